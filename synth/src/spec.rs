@@ -1,0 +1,304 @@
+//! The task spec: a TOML file describing the manipulator, its workspace, the fuzzy model,
+//! the reference model, the synthesis levels, the simulation and the output. Field by
+//! field documentation: `specs/README.md`.
+//!
+//! [`Spec::load`] parses (serde, unknown fields rejected), then validates everything that
+//! later stages rely on, including what needs the kinematics (reachable, well-conditioned
+//! operating points, positive tendon lengths over the workspace, memberships that are a
+//! partition of unity and weigh each rule most at its own point). Problems come back as a
+//! [`SpecError`] naming the file, line, column, field and what was expected.
+
+use std::path::{Path, PathBuf};
+
+mod raw;
+mod validate;
+
+use serde::Deserialize;
+
+use crate::diag::{self, Diagnostic, SpecError};
+use crate::fuzzy::FuzzyModel;
+use crate::kinematics::Manipulator;
+use crate::mat3::{self, Mat3, Vec3};
+use raw::RawSpec;
+use validate::{Problems, validate};
+
+/// Default tendon angles (degrees), CONVENTIONS.md.
+pub const DEFAULT_TENDON_ANGLES_DEG: [f64; 3] = [90.0, 210.0, 330.0];
+/// Default sigmoid width as a fraction of the spacing of the two operating values.
+pub const DEFAULT_WIDTH_FRACTION: f64 = 0.1;
+/// Default fidelity grid: points per axis.
+pub const DEFAULT_FIDELITY_GRID: usize = 41;
+/// Largest fidelity grid accepted (points per axis).
+pub const MAX_FIDELITY_GRID: usize = 201;
+/// Default bound on the condition number of `J` at an operating point.
+pub const DEFAULT_MAX_CONDITION: f64 = 1e3;
+/// Tolerance of the partition-of-unity check.
+pub const UNITY_TOLERANCE: f64 = 1e-12;
+
+// ---------------------------------------------------------------------------------------
+// The validated spec.
+
+/// The workspace box, eq. (18): `[lo, hi]` per axis, in metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Workspace {
+    /// x interval.
+    pub x: [f64; 2],
+    /// y interval.
+    pub y: [f64; 2],
+    /// z interval.
+    pub z: [f64; 2],
+}
+
+impl Workspace {
+    /// The intervals, in axis order.
+    pub fn axes(&self) -> [[f64; 2]; 3] {
+        [self.x, self.y, self.z]
+    }
+
+    /// Whether `eta` lies in the box (boundary included).
+    pub fn contains(&self, eta: &Vec3) -> bool {
+        self.axes()
+            .iter()
+            .zip(eta)
+            .all(|([lo, hi], v)| lo <= v && v <= hi)
+    }
+
+    /// `n` evenly spaced values of axis `axis`, end points included.
+    pub fn axis_grid(&self, axis: usize, n: usize) -> impl Iterator<Item = f64> {
+        let [lo, hi] = self.axes()[axis];
+        let n = n.max(2);
+        (0..n).map(move |i| {
+            if i + 1 == n {
+                hi
+            } else {
+                lo + (hi - lo) * i as f64 / (n - 1) as f64
+            }
+        })
+    }
+
+    /// The `n x n x n` grid of the box, x outermost.
+    pub fn grid(&self, n: usize) -> impl Iterator<Item = Vec3> + '_ {
+        self.axis_grid(0, n).flat_map(move |x| {
+            self.axis_grid(1, n)
+                .flat_map(move |y| self.axis_grid(2, n).map(move |z| [x, y, z]))
+        })
+    }
+}
+
+/// Fuzzy-model settings besides the memberships.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FuzzySettings {
+    /// Fidelity grid, points per axis (eq. 27).
+    pub fidelity_grid: usize,
+    /// Largest accepted condition number of `J` at an operating point.
+    pub max_condition: f64,
+    /// Accept rules whose own membership is not the largest at their own point.
+    pub allow_label_mismatch: bool,
+}
+
+/// The reference model, eq. (13): `eta_r' = A_r eta_r + B_r r(t)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reference {
+    /// `A_r` (3 x 3).
+    pub a_r: Mat3,
+    /// `B_r`, 3 rows of `m` entries each.
+    pub b_r: [Vec<f64>; 3],
+    /// `eta_r(0)`.
+    pub initial: Vec3,
+    /// Piecewise-constant `r(t)`: `(from, r)` segments, `from` strictly increasing from 0.
+    pub schedule: Vec<(f64, Vec<f64>)>,
+}
+
+impl Reference {
+    /// Number of reference inputs `m`.
+    pub fn inputs(&self) -> usize {
+        self.b_r[0].len()
+    }
+
+    /// `r(t)`: the segment in force at `t` (the last one whose `from <= t`).
+    pub fn r_at(&self, t: f64) -> &[f64] {
+        let k = self
+            .schedule
+            .partition_point(|(from, _)| *from <= t)
+            .saturating_sub(1);
+        &self.schedule[k].1
+    }
+
+    /// Whether `A_r = 0` (then the synthesis drops `N_j`).
+    pub fn a_r_is_zero(&self) -> bool {
+        self.a_r.iter().flatten().all(|v| *v == 0.0)
+    }
+}
+
+/// H-infinity levels and LMI margins of Theorem 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Synthesis {
+    /// `sigma1` (> 0).
+    pub sigma1: f64,
+    /// `sigma2` (> 0).
+    pub sigma2: f64,
+    /// `eps1` (> 0): `X >= eps1 I`.
+    pub eps1: f64,
+    /// `eps2` (> 0): `Xi_ij + Xi_ji <= -eps2 I`.
+    pub eps2: f64,
+}
+
+/// Additive model error of the simulated plant, `dJ(t) = D0 + D1 sin(omega t)`, eq. (31).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelError {
+    /// Constant part `D0`.
+    pub d0: Mat3,
+    /// Amplitude `D1` of the sinusoidal part.
+    pub d1: Mat3,
+    /// Angular frequency `omega` (rad/s).
+    pub omega: f64,
+}
+
+impl Default for ModelError {
+    fn default() -> Self {
+        ModelError {
+            d0: mat3::ZERO,
+            d1: mat3::ZERO,
+            omega: 0.0,
+        }
+    }
+}
+
+impl ModelError {
+    /// `dJ(t)`.
+    pub fn at(&self, t: f64) -> Mat3 {
+        mat3::add_scaled(&self.d0, (self.omega * t).sin(), &self.d1)
+    }
+}
+
+/// Closed-loop simulation settings (Section IV).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulation {
+    /// Final time `t_f` (s).
+    pub duration: f64,
+    /// Plant initial tip position `eta(0)` (defaults to the reference's).
+    pub initial: Vec3,
+    /// Model error `dJ(t)`.
+    pub model_error: ModelError,
+    /// Integrator relative tolerance.
+    pub rtol: f64,
+    /// Integrator absolute tolerance.
+    pub atol: f64,
+    /// Diagonal of the Jacobian closed-loop controller's gain `K`.
+    pub jacobian_gain: Vec3,
+}
+
+/// Float type of the generated code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FloatType {
+    /// `f32`.
+    F32,
+    /// `f64`.
+    #[default]
+    F64,
+}
+
+/// Output options.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// Float type of the generated controller.
+    #[serde(default)]
+    pub float: FloatType,
+}
+
+/// A validated task spec.
+#[derive(Debug, Clone)]
+pub struct Spec {
+    /// The file it was read from.
+    pub file: PathBuf,
+    /// Its text.
+    pub source: String,
+    /// Module name of the generated controller (a snake_case Rust identifier).
+    pub name: String,
+    /// Free-form description.
+    pub description: String,
+    /// The manipulator.
+    pub manipulator: Manipulator,
+    /// The workspace box.
+    pub workspace: Workspace,
+    /// Fuzzy-model settings.
+    pub fuzzy: FuzzySettings,
+    /// The fuzzy model: memberships and local models `B_i`.
+    pub model: FuzzyModel,
+    /// The reference model.
+    pub reference: Reference,
+    /// Synthesis parameters.
+    pub synthesis: Synthesis,
+    /// Simulation settings.
+    pub simulation: Simulation,
+    /// Output options.
+    pub output: Output,
+}
+
+impl Spec {
+    /// Reads and validates the spec at `path`.
+    pub fn load(path: &Path) -> Result<Spec, SpecError> {
+        let source = std::fs::read_to_string(path)
+            .map_err(|e| SpecError::whole_file(path, format!("cannot read the spec file: {e}")))?;
+        Spec::parse(path, source)
+    }
+
+    /// Parses and validates spec text; `path` names it in errors.
+    pub fn parse(path: &Path, source: String) -> Result<Spec, SpecError> {
+        let fail = |source: String, diagnostics: Vec<Diagnostic>| SpecError {
+            file: path.to_path_buf(),
+            source: Some(source),
+            diagnostics,
+        };
+        let raw: RawSpec = match toml::from_str(&source) {
+            Ok(raw) => raw,
+            Err(e) => {
+                let field = e
+                    .span()
+                    .map(|s| diag::field_at(&source, s.start))
+                    .unwrap_or_default();
+                let message = e.message().trim_end().to_string();
+                let d = Diagnostic {
+                    field,
+                    message,
+                    span: e.span(),
+                };
+                return Err(fail(source, vec![d]));
+            }
+        };
+        let non_finite = diag::non_finite_floats(&source);
+        if !non_finite.is_empty() {
+            let ds = non_finite
+                .into_iter()
+                .map(|(field, span)| Diagnostic {
+                    field,
+                    message: "expected a finite number, found NaN or infinity".into(),
+                    span: Some(span),
+                })
+                .collect();
+            return Err(fail(source, ds));
+        }
+        let mut p = Problems::default();
+        let spec = validate(path, &source, raw, &mut p);
+        match spec {
+            Some(spec) if p.is_empty() => Ok(spec),
+            _ => {
+                let ds =
+                    p.0.into_iter()
+                        .map(|(field, message)| {
+                            let span = diag::locate(&source, &field);
+                            Diagnostic {
+                                field,
+                                message,
+                                span,
+                            }
+                        })
+                        .collect();
+                Err(fail(source, ds))
+            }
+        }
+    }
+}

@@ -1,0 +1,146 @@
+//! The spec file as written: serde structs mirroring the TOML, unknown fields rejected.
+//! [`super::validate`] turns them into a [`super::Spec`].
+
+use serde::Deserialize;
+
+use super::{
+    DEFAULT_FIDELITY_GRID, DEFAULT_MAX_CONDITION, DEFAULT_TENDON_ANGLES_DEG, ModelError, Output,
+};
+use crate::mat3::{Mat3, Vec3};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSpec {
+    pub(super) name: String,
+    #[serde(default)]
+    pub(super) description: String,
+    pub(super) manipulator: RawManipulator,
+    pub(super) workspace: RawWorkspace,
+    pub(super) fuzzy: RawFuzzy,
+    pub(super) reference: RawReference,
+    pub(super) synthesis: RawSynthesis,
+    #[serde(default)]
+    pub(super) simulation: RawSimulation,
+    #[serde(default)]
+    pub(super) output: Output,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawManipulator {
+    pub(super) d: f64,
+    #[serde(default = "default_angles")]
+    pub(super) tendon_angles_deg: [f64; 3],
+}
+
+fn default_angles() -> [f64; 3] {
+    DEFAULT_TENDON_ANGLES_DEG
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawWorkspace {
+    pub(super) x: [f64; 2],
+    pub(super) y: [f64; 2],
+    pub(super) z: [f64; 2],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawFuzzy {
+    #[serde(default = "default_grid")]
+    pub(super) fidelity_grid: usize,
+    #[serde(default = "default_max_condition")]
+    pub(super) max_condition: f64,
+    #[serde(default)]
+    pub(super) allow_label_mismatch: bool,
+    pub(super) x: RawVariable,
+    pub(super) y: RawVariable,
+    pub(super) z: RawVariable,
+}
+
+fn default_grid() -> usize {
+    DEFAULT_FIDELITY_GRID
+}
+
+fn default_max_condition() -> f64 {
+    DEFAULT_MAX_CONDITION
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawVariable {
+    pub(super) values: Vec<f64>,
+    pub(super) breaks: Option<Vec<f64>>,
+    pub(super) widths: Option<Vec<f64>>,
+    pub(super) terms: Option<Vec<RawTerm>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawTerm {
+    pub(super) rise: Option<RawSigmoid>,
+    pub(super) fall: Option<RawSigmoid>,
+}
+
+#[derive(Debug, Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSigmoid {
+    pub(super) at: f64,
+    pub(super) width: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawReference {
+    pub(super) a_r: Option<Mat3>,
+    pub(super) b_r: Vec<Vec<f64>>,
+    pub(super) initial: Vec3,
+    pub(super) schedule: Option<Vec<RawSegment>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSegment {
+    pub(super) from: f64,
+    pub(super) r: Vec<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSynthesis {
+    pub(super) sigma1: f64,
+    pub(super) sigma2: f64,
+    #[serde(default = "default_eps")]
+    pub(super) eps1: f64,
+    #[serde(default = "default_eps")]
+    pub(super) eps2: f64,
+}
+
+fn default_eps() -> f64 {
+    1e-3
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(super) struct RawSimulation {
+    pub(super) duration: f64,
+    pub(super) initial: Option<Vec3>,
+    pub(super) model_error: ModelError,
+    pub(super) rtol: f64,
+    pub(super) atol: f64,
+    pub(super) jacobian_gain: Vec3,
+}
+
+impl Default for RawSimulation {
+    fn default() -> Self {
+        RawSimulation {
+            duration: 100.0,
+            initial: None,
+            model_error: ModelError::default(),
+            rtol: 1e-3,
+            atol: 1e-6,
+            jacobian_gain: [0.1; 3],
+        }
+    }
+}

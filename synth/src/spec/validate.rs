@@ -1,0 +1,591 @@
+//! Semantic validation of a parsed spec, including the checks that need the kinematics.
+//! Problems are collected as `(field path, message)`; [`super::Spec::parse`] locates them.
+
+use std::path::Path;
+
+use super::raw::{RawSigmoid, RawSpec, RawVariable};
+use super::{DEFAULT_WIDTH_FRACTION, MAX_FIDELITY_GRID};
+use super::{FuzzySettings, Reference, Simulation, Spec, Synthesis, UNITY_TOLERANCE, Workspace};
+use crate::fuzzy::FuzzyModel;
+use crate::kinematics::Manipulator;
+use crate::mat3::{self, Vec3};
+use crate::membership::{MAX_TERMS, Partition, RuleBase, Sigmoid, Term, VARIABLES};
+
+/// Collects `(field, message)` problems; spans are resolved at the end.
+#[derive(Default)]
+pub(super) struct Problems(pub(super) Vec<(String, String)>);
+
+impl Problems {
+    fn add(&mut self, field: impl Into<String>, message: impl Into<String>) {
+        self.0.push((field.into(), message.into()));
+    }
+
+    fn positive(&mut self, field: &str, v: f64) {
+        if v <= 0.0 {
+            self.add(field, format!("expected a positive number, found {v}"));
+        }
+    }
+
+    pub(super) fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+const RUST_KEYWORDS: &[&str] = &[
+    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern",
+    "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut",
+    "pub", "ref", "return", "self", "static", "struct", "super", "trait", "true", "type", "unsafe",
+    "use", "where", "while", "abstract", "become", "box", "do", "final", "macro", "override",
+    "priv", "typeof", "unsized", "virtual", "yield", "try", "lib",
+];
+
+fn is_module_name(s: &str) -> bool {
+    let mut chars = s.chars();
+    let first_ok = chars
+        .next()
+        .is_some_and(|c| c.is_ascii_lowercase() || c == '_');
+    first_ok
+        && s != "_"
+        && s.chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+        && !RUST_KEYWORDS.contains(&s)
+}
+
+pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems) -> Option<Spec> {
+    if !is_module_name(&raw.name) {
+        p.add(
+            "name",
+            format!(
+                "expected a snake_case Rust identifier that is not a keyword (it names the generated module), found {:?}",
+                raw.name
+            ),
+        );
+    }
+    let manipulator = match Manipulator::new(raw.manipulator.d, raw.manipulator.tendon_angles_deg) {
+        Ok(m) => Some(m),
+        Err(e) => {
+            let field = if raw.manipulator.d > 0.0 {
+                "manipulator.tendon_angles_deg"
+            } else {
+                "manipulator.d"
+            };
+            p.add(field, format!("expected a valid tendon geometry: {e}"));
+            None
+        }
+    };
+    let workspace = Workspace {
+        x: raw.workspace.x,
+        y: raw.workspace.y,
+        z: raw.workspace.z,
+    };
+    for (v, [lo, hi]) in VARIABLES.iter().zip(workspace.axes()) {
+        if lo >= hi {
+            p.add(
+                format!("workspace.{v}"),
+                format!("expected an interval [lo, hi] with lo < hi, found [{lo}, {hi}] (empty or inverted)"),
+            );
+        }
+    }
+    if workspace.z[0] <= 0.0 {
+        p.add(
+            "workspace.z",
+            format!("expected z > 0 over the workspace (tip above the base plane), found lower bound {}", workspace.z[0]),
+        );
+    }
+    let ws_ok = p.is_empty();
+
+    // Fuzzy terms, per variable.
+    let f = &raw.fuzzy;
+    if !(2..=MAX_FIDELITY_GRID).contains(&f.fidelity_grid) {
+        p.add(
+            "fuzzy.fidelity_grid",
+            format!(
+                "expected 2 to {MAX_FIDELITY_GRID} points per axis, found {}",
+                f.fidelity_grid
+            ),
+        );
+    }
+    if f.max_condition < 1.0 {
+        p.add(
+            "fuzzy.max_condition",
+            format!(
+                "expected a condition-number bound >= 1, found {}",
+                f.max_condition
+            ),
+        );
+    }
+    let vars = [&f.x, &f.y, &f.z];
+    let partitions: Vec<Option<Partition>> = (0..3)
+        .map(|k| {
+            partition(
+                VARIABLES[k],
+                vars[k],
+                if ws_ok {
+                    Some(workspace.axes()[k])
+                } else {
+                    None
+                },
+                p,
+            )
+        })
+        .collect();
+
+    // Reference model.
+    let r = &raw.reference;
+    let m = r.b_r.first().map_or(0, Vec::len);
+    if r.b_r.len() != 3 {
+        p.add(
+            "reference.b_r",
+            format!(
+                "expected 3 rows (one per task variable), found {}",
+                r.b_r.len()
+            ),
+        );
+    } else if m == 0 {
+        p.add(
+            "reference.b_r",
+            "expected at least one column (reference input)",
+        );
+    }
+    for (i, row) in r.b_r.iter().enumerate() {
+        if row.len() != m {
+            p.add(
+                format!("reference.b_r[{i}]"),
+                format!("expected {m} entries like row 0, found {}", row.len()),
+            );
+        }
+    }
+    let schedule: Vec<(f64, Vec<f64>)> = match &r.schedule {
+        None => vec![(0.0, vec![1.0; m])],
+        Some(segs) => segs.iter().map(|s| (s.from, s.r.clone())).collect(),
+    };
+    if schedule.is_empty() {
+        p.add("reference.schedule", "expected at least one segment");
+    }
+    for (k, (from, rv)) in schedule.iter().enumerate() {
+        if k == 0 && *from != 0.0 {
+            p.add(
+                "reference.schedule[0].from",
+                format!("expected the first segment to start at 0, found {from}"),
+            );
+        }
+        if k > 0 && *from <= schedule[k - 1].0 {
+            p.add(
+                format!("reference.schedule[{k}].from"),
+                format!(
+                    "expected segment start times strictly increasing, found {from} after {}",
+                    schedule[k - 1].0
+                ),
+            );
+        }
+        if rv.len() != m {
+            p.add(
+                format!("reference.schedule[{k}].r"),
+                format!("expected {m} entries (columns of b_r), found {}", rv.len()),
+            );
+        }
+    }
+    if ws_ok && !workspace.contains(&r.initial) {
+        p.add(
+            "reference.initial",
+            format!(
+                "expected a point inside the workspace, found {:?}",
+                r.initial
+            ),
+        );
+    }
+
+    // Synthesis and simulation.
+    let s = &raw.synthesis;
+    p.positive("synthesis.sigma1", s.sigma1);
+    p.positive("synthesis.sigma2", s.sigma2);
+    p.positive("synthesis.eps1", s.eps1);
+    p.positive("synthesis.eps2", s.eps2);
+    let sim = &raw.simulation;
+    p.positive("simulation.duration", sim.duration);
+    p.positive("simulation.rtol", sim.rtol);
+    p.positive("simulation.atol", sim.atol);
+    for (i, k) in sim.jacobian_gain.iter().enumerate() {
+        if *k < 0.0 {
+            p.add(
+                format!("simulation.jacobian_gain[{i}]"),
+                format!("expected a non-negative gain, found {k}"),
+            );
+        }
+    }
+    let sim_initial = sim.initial.unwrap_or(r.initial);
+    if ws_ok && sim.initial.is_some() && !workspace.contains(&sim_initial) {
+        p.add(
+            "simulation.initial",
+            format!("expected a point inside the workspace, found {sim_initial:?}"),
+        );
+    }
+
+    // Everything below needs the kinematics and the memberships.
+    let manipulator = manipulator?;
+    let [Some(px), Some(py), Some(pz)] = <[Option<Partition>; 3]>::try_from(partitions).ok()?
+    else {
+        return None;
+    };
+    if !p.is_empty() {
+        return None;
+    }
+    let rules = RuleBase { vars: [px, py, pz] };
+    let fuzzy = FuzzySettings {
+        fidelity_grid: f.fidelity_grid,
+        max_condition: f.max_condition,
+        allow_label_mismatch: f.allow_label_mismatch,
+    };
+    check_memberships(&rules, &workspace, &fuzzy, vars, p);
+    let model = match FuzzyModel::new(&manipulator, rules) {
+        Ok(m) => m,
+        Err(u) => {
+            p.add(
+                "fuzzy",
+                format!(
+                    "expected reachable operating points: no arc reaches rule {} at {:?}",
+                    u.rule + 1,
+                    u.point
+                ),
+            );
+            return None;
+        }
+    };
+    check_local_models(&model, &fuzzy, p);
+    check_tendons(
+        &manipulator,
+        &workspace,
+        fuzzy.fidelity_grid,
+        &[("reference.initial", r.initial)],
+        p,
+    );
+
+    let reference = Reference {
+        a_r: r.a_r.unwrap_or(mat3::ZERO),
+        b_r: [r.b_r[0].clone(), r.b_r[1].clone(), r.b_r[2].clone()],
+        initial: r.initial,
+        schedule,
+    };
+    Some(Spec {
+        file: path.to_path_buf(),
+        source: source.to_string(),
+        name: raw.name,
+        description: raw.description,
+        manipulator,
+        workspace,
+        fuzzy,
+        model,
+        reference,
+        synthesis: Synthesis {
+            sigma1: s.sigma1,
+            sigma2: s.sigma2,
+            eps1: s.eps1,
+            eps2: s.eps2,
+        },
+        simulation: Simulation {
+            duration: sim.duration,
+            initial: sim_initial,
+            model_error: sim.model_error,
+            rtol: sim.rtol,
+            atol: sim.atol,
+            jacobian_gain: sim.jacobian_gain,
+        },
+        output: raw.output,
+    })
+}
+
+/// Builds one variable's partition, checking values, breaks, widths or explicit terms.
+fn partition(
+    var: &str,
+    raw: &RawVariable,
+    interval: Option<[f64; 2]>,
+    p: &mut Problems,
+) -> Option<Partition> {
+    let before = p.0.len();
+    let at = |f: &str| format!("fuzzy.{var}.{f}");
+    let v = &raw.values;
+    let n = v.len();
+    if n == 0 || n > MAX_TERMS {
+        p.add(
+            at("values"),
+            format!("expected 1 to {MAX_TERMS} operating values, found {n}"),
+        );
+        return None;
+    }
+    for k in 1..n {
+        if v[k] <= v[k - 1] {
+            p.add(
+                format!("{}[{k}]", at("values")),
+                format!(
+                    "expected strictly increasing operating values, found {} after {}",
+                    v[k],
+                    v[k - 1]
+                ),
+            );
+        }
+    }
+    if let Some([lo, hi]) = interval {
+        for (k, x) in v.iter().enumerate() {
+            if *x < lo || *x > hi {
+                p.add(
+                    format!("{}[{k}]", at("values")),
+                    format!("expected an operating value inside the workspace interval [{lo}, {hi}], found {x}"),
+                );
+            }
+        }
+    }
+    let sig = |field: String, s: RawSigmoid, p: &mut Problems| {
+        if s.width <= 0.0 {
+            p.add(
+                format!("{field}.width"),
+                format!("expected a positive sigmoid width, found {}", s.width),
+            );
+        }
+        Sigmoid {
+            at: s.at,
+            width: s.width,
+        }
+    };
+    let result = if let Some(terms) = &raw.terms {
+        if raw.breaks.is_some() || raw.widths.is_some() {
+            p.add(
+                at("terms"),
+                "expected either `terms` or `breaks`/`widths`, not both",
+            );
+        }
+        if terms.len() != n {
+            p.add(
+                at("terms"),
+                format!(
+                    "expected one term per operating value ({n}), found {}",
+                    terms.len()
+                ),
+            );
+        }
+        let terms: Vec<Term> = terms
+            .iter()
+            .enumerate()
+            .map(|(t, raw_t)| {
+                let base = format!("{}[{t}]", at("terms"));
+                if n > 1 && raw_t.rise.is_none() && raw_t.fall.is_none() {
+                    p.add(base.clone(), "expected a `rise` or a `fall` sigmoid (a term without either is constant 1)");
+                }
+                Term {
+                    rise: raw_t.rise.map(|s| sig(format!("{base}.rise"), s, p)),
+                    fall: raw_t.fall.map(|s| sig(format!("{base}.fall"), s, p)),
+                }
+            })
+            .collect();
+        Partition {
+            values: v.clone(),
+            terms,
+        }
+    } else {
+        let breaks = raw
+            .breaks
+            .clone()
+            .unwrap_or_else(|| v.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect());
+        let widths = raw.widths.clone().unwrap_or_else(|| {
+            v.windows(2)
+                .map(|w| DEFAULT_WIDTH_FRACTION * (w[1] - w[0]))
+                .collect()
+        });
+        for (field, list) in [("breaks", &breaks), ("widths", &widths)] {
+            if list.len() != n - 1 {
+                p.add(
+                    at(field),
+                    format!("expected {} {field} (one between each pair of adjacent operating values), found {}", n - 1, list.len()),
+                );
+            }
+        }
+        if p.0.len() > before {
+            return None;
+        }
+        for (t, b) in breaks.iter().enumerate() {
+            if !(v[t] < *b && *b < v[t + 1]) {
+                p.add(
+                    format!("{}[{t}]", at("breaks")),
+                    format!("expected a break point strictly between operating values {} and {}, found {b}", v[t], v[t + 1]),
+                );
+            }
+            if t > 0 && *b <= breaks[t - 1] {
+                p.add(
+                    format!("{}[{t}]", at("breaks")),
+                    format!(
+                        "expected increasing break points, found {b} after {}",
+                        breaks[t - 1]
+                    ),
+                );
+            }
+        }
+        for (t, w) in widths.iter().enumerate() {
+            if *w <= 0.0 {
+                p.add(
+                    format!("{}[{t}]", at("widths")),
+                    format!("expected a positive sigmoid width, found {w}"),
+                );
+            }
+        }
+        Partition::from_breaks(v.clone(), &breaks, &widths)
+    };
+    (p.0.len() == before).then_some(result)
+}
+
+/// Partition of unity and grades in [0, 1] on the grid, and the label lint: every term is
+/// the largest at its own operating value (CONVENTIONS.md erratum 2, eqs. 23/24).
+fn check_memberships(
+    rules: &RuleBase,
+    ws: &Workspace,
+    fuzzy: &FuzzySettings,
+    raw: [&RawVariable; 3],
+    p: &mut Problems,
+) {
+    for (k, part) in rules.vars.iter().enumerate() {
+        let var = VARIABLES[k];
+        let field = if raw[k].terms.is_some() {
+            format!("fuzzy.{var}.terms")
+        } else {
+            format!("fuzzy.{var}")
+        };
+        let points = ws
+            .axis_grid(k, fuzzy.fidelity_grid)
+            .chain(part.values.iter().copied());
+        let mut worst: Option<(f64, f64)> = None;
+        let mut out_of_range: Option<(usize, f64, f64)> = None;
+        for v in points {
+            let grades: Vec<f64> = part.eval(v).collect();
+            let defect = (grades.iter().sum::<f64>() - 1.0).abs();
+            if defect > UNITY_TOLERANCE && worst.is_none_or(|(d, _)| defect > d) {
+                worst = Some((defect, v));
+            }
+            if let Some((t, g)) = grades
+                .iter()
+                .enumerate()
+                .find(|(_, g)| !(-UNITY_TOLERANCE..=1.0 + UNITY_TOLERANCE).contains(*g))
+            {
+                out_of_range.get_or_insert((t, *g, v));
+            }
+        }
+        if let Some((defect, v)) = worst {
+            p.add(
+                field.clone(),
+                format!(
+                    "expected memberships that sum to 1 within {UNITY_TOLERANCE:e} over the workspace, found a sum off by {defect:.3e} at {var} = {v}"
+                ),
+            );
+        }
+        if let Some((t, g, v)) = out_of_range {
+            p.add(
+                field.clone(),
+                format!(
+                    "expected grades of membership in [0, 1], found term {t} = {g} at {var} = {v}"
+                ),
+            );
+        }
+        if fuzzy.allow_label_mismatch {
+            continue;
+        }
+        for (t, value) in part.values.iter().enumerate() {
+            let grades: Vec<f64> = part.eval(*value).collect();
+            let (best, g_best) =
+                grades
+                    .iter()
+                    .copied()
+                    .enumerate()
+                    .fold(
+                        (t, grades[t]),
+                        |acc, (j, g)| if g > acc.1 { (j, g) } else { acc },
+                    );
+            if best != t {
+                let affected: Vec<String> = (0..rules.len())
+                    .filter(|&i| rules.terms_of(i)[k] == t)
+                    .map(|i| (i + 1).to_string())
+                    .collect();
+                p.add(
+                    field.clone(),
+                    format!(
+                        "expected term {t} to weigh most at its own operating value {var} = {value}, but term {best} does ({g_best:.4} against {:.4}); rule(s) {} would weigh most at another rule's point (the paper's eq. 23/24 label swap). Reorder the terms, or set fuzzy.allow_label_mismatch = true to accept it",
+                        grades[t],
+                        affected.join(", ")
+                    ),
+                );
+            }
+        }
+    }
+}
+
+/// Every operating point is well conditioned and has positive tendon lengths.
+fn check_local_models(model: &FuzzyModel, fuzzy: &FuzzySettings, p: &mut Problems) {
+    for (i, lm) in model.local.iter().enumerate() {
+        let at = format!("rule {} at operating point {:?}", i + 1, lm.point);
+        if !(lm.condition.is_finite() && lm.condition <= fuzzy.max_condition) {
+            p.add(
+                "fuzzy",
+                format!(
+                    "expected J well conditioned at every operating point, but J is {} at {at}: condition number {:.4e} (bound fuzzy.max_condition = {})",
+                    if lm.condition.is_finite() { "ill-conditioned" } else { "singular" },
+                    lm.condition,
+                    fuzzy.max_condition
+                ),
+            );
+        }
+        if let Some((k, tau)) = lm.tendons.iter().enumerate().find(|(_, t)| **t <= 0.0) {
+            p.add(
+                "fuzzy",
+                format!(
+                    "expected positive tendon lengths, but tendon {} would be {tau:.6} m at {at}",
+                    k + 1
+                ),
+            );
+        }
+    }
+}
+
+/// Every point of the workspace grid (and the named points) is reachable with positive
+/// tendon lengths.
+fn check_tendons(
+    m: &Manipulator,
+    ws: &Workspace,
+    n: usize,
+    points: &[(&str, Vec3)],
+    p: &mut Problems,
+) {
+    let mut worst: Option<(f64, usize, Vec3)> = None;
+    for eta in ws.grid(n) {
+        match m.tendon_lengths(&eta) {
+            None => {
+                p.add("workspace", format!("expected every workspace point to be reachable by a constant-curvature arc, found {eta:?}"));
+                return;
+            }
+            Some(u) => {
+                for (k, tau) in u.iter().enumerate() {
+                    if *tau <= 0.0 && worst.is_none_or(|(w, _, _)| *tau < w) {
+                        worst = Some((*tau, k, eta));
+                    }
+                }
+            }
+        }
+    }
+    if let Some((tau, k, eta)) = worst {
+        p.add(
+            "workspace",
+            format!(
+                "expected positive tendon lengths over the workspace, but tendon {} would be {tau:.6} m at {eta:?} (curvature too high for d = {}: shrink the workspace or d)",
+                k + 1,
+                m.d()
+            ),
+        );
+    }
+    for (field, eta) in points {
+        let u = m.tendon_lengths(eta).unwrap_or([f64::NAN; 3]);
+        if let Some((k, tau)) = u.iter().enumerate().find(|(_, t)| t.is_nan() || **t <= 0.0) {
+            p.add(
+                *field,
+                format!(
+                    "expected positive tendon lengths, but tendon {} would be {tau:.6} m here",
+                    k + 1
+                ),
+            );
+        }
+    }
+}

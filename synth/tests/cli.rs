@@ -1,0 +1,50 @@
+//! The `synth` binary as a process: exit codes, help, and where output goes.
+
+use std::process::Command;
+
+fn synth(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_synth"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .expect("run synth")
+}
+
+#[test]
+fn help_explains_the_workflow() {
+    let out = synth(&["--help"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("Workflow:")
+            && text.contains("synth check SPEC")
+            && text.contains("Exit codes"),
+        "{text}"
+    );
+    let out = synth(&["check", "--help"]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("eq. 27"));
+}
+
+#[test]
+fn check_succeeds_on_a_shipped_spec() {
+    let out = synth(&["check", "specs/paper_line.toml"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("rules: 6"));
+    assert!(out.stderr.is_empty());
+}
+
+#[test]
+fn invalid_spec_exits_3_and_usage_errors_exit_2() {
+    let out = synth(&["check", "specs/does_not_exist.toml"]);
+    assert_eq!(out.status.code(), Some(synth::exit::INVALID_SPEC));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("specs/does_not_exist.toml"));
+    assert!(out.stdout.is_empty());
+    let out = synth(&["frobnicate"]);
+    assert_eq!(out.status.code(), Some(synth::exit::USAGE));
+}

@@ -1,0 +1,70 @@
+//! Helpers for arcsynth's end-to-end tests: run the `synth` command line in-process and
+//! find the repository's files.
+
+use std::path::{Path, PathBuf};
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ has a parent")
+        .to_path_buf()
+}
+
+/// A shipped spec, by file name.
+pub fn spec(name: &str) -> PathBuf {
+    root().join("specs").join(name)
+}
+
+/// Every shipped spec.
+pub fn shipped_specs() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("specs"))
+        .expect("specs/ exists")
+        .map(|e| e.expect("readable entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// What one run of `synth` gave.
+#[derive(Debug)]
+pub struct Run {
+    /// Exit code.
+    pub code: i32,
+    /// Standard output.
+    pub stdout: String,
+    /// Standard error.
+    pub stderr: String,
+}
+
+/// Runs `synth ARGS...` in-process.
+pub fn synth(args: &[&str]) -> Run {
+    let mut out = Vec::new();
+    let mut err = Vec::new();
+    let argv = std::iter::once("synth").chain(args.iter().copied());
+    let code = synth::cli::run(argv, &mut out, &mut err);
+    Run {
+        code,
+        stdout: String::from_utf8(out).expect("utf-8 stdout"),
+        stderr: String::from_utf8(err).expect("utf-8 stderr"),
+    }
+}
+
+/// The paper's line spec with `from` replaced by `to` (exactly once), for bad-input tests.
+pub fn paper_line_with(from: &str, to: &str) -> String {
+    let src = std::fs::read_to_string(spec("paper_line.toml")).expect("paper_line.toml");
+    assert_eq!(
+        src.matches(from).count(),
+        1,
+        "`{from}` must occur exactly once in paper_line.toml"
+    );
+    src.replacen(from, to, 1)
+}
+
+/// Writes `text` to a fresh file in a fresh temporary directory; returns the file.
+pub fn temp_spec(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
+    let p = dir.path().join(name);
+    std::fs::write(&p, text).expect("write temp spec");
+    p
+}
