@@ -2,13 +2,18 @@
 
 use std::ffi::OsString;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use clap::{Parser, Subcommand};
+use serde_json::json;
 
-use crate::exit;
+use crate::gains::{self, GainsFile};
+use crate::lmi::{Problem, SolveSettings};
+use crate::mat3::{self, Mat3, Vec3};
 use crate::report::CheckReport;
 use crate::spec::Spec;
+use crate::{exit, synthesis};
 
 const ABOUT: &str =
     "Design fuzzy-model-based kinematic controllers for tendon-driven continuum robots";
@@ -21,8 +26,14 @@ Workflow:
   1. Write a task spec (see specs/README.md; specs/paper_line.toml is a complete one).
   2. synth check SPEC    validate it and inspect the fuzzy model: local models
                          B_i = J(eta_i), memberships, fidelity to the Jacobian (eq. 27).
+  3. synth solve SPEC    solve the LMIs of Theorem 1 with Clarabel, check the result
+                         independently, and write the certified gains F_j, G_j to
+                         generated/gains/<name>.toml.
+  4. synth certify SPEC --gains FILE
+                         decide whether gains designed elsewhere carry the certificate.
 
-Exit codes: 0 success, 1 I/O or internal failure, 2 bad usage, 3 invalid spec.";
+Exit codes: 0 success, 1 I/O or internal failure, 2 bad usage, 3 invalid spec or gains
+file, 4 infeasible LMIs, 5 solver trouble, 6 not certified.";
 
 /// The `synth` command line.
 #[derive(Debug, Parser)]
@@ -52,6 +63,52 @@ workspace grid. Writes nothing.")]
         #[arg(long)]
         json: bool,
     },
+    /// Synthesise certified gains from a task spec (Theorem 1) and write a gains file.
+    #[command(long_about = "\
+Synthesise certified gains from a task spec and write a gains file.
+
+Builds the LMIs of Theorem 1 (shared/reference/LMI.md) for the spec's local models,
+reference model, sigma1, sigma2, eps1 and eps2, solves them with Clarabel, forms
+F_j = M_j X^-1 and G_j = N_j X^-1, and checks every Xi_ij + Xi_ji and X again with a dense
+eigensolver, independently of Clarabel. Only a certified design is written, to
+OUT/<name>.toml (atomically); its file records X, the certificate, the solver's name,
+version, settings and status, the spec's SHA-256 and arcsynth's version. Where A_r = 0
+the N_j are dropped (N_j = 0 is optimal there) and every G_j is exactly 0.
+
+Outcomes: certified (exit 0), infeasible (4: says which sigma/eps were used and what to
+relax), solver trouble (5), not certified (6).")]
+    Solve {
+        /// The task spec (TOML).
+        spec: PathBuf,
+        /// Folder for the gains file.
+        #[arg(long, default_value = "generated/gains")]
+        out: PathBuf,
+        /// Print the outcome as JSON (status, gains, X, margin, solve_time_ms, ...).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Decide whether given gains carry Theorem 1's certificate for a spec.
+    #[command(long_about = "\
+Decide whether given gains F_j, G_j carry Theorem 1's certificate for a spec.
+
+With the gains fixed, M_j = F_j X and N_j = G_j X are linear in X, so the LMIs in X
+decide it: arcsynth maximises the margin t in -(Xi_ij + Xi_ji) >= t I over
+eps1 I <= X <= x_max I, then checks the best X independently. Certified (exit 0) when
+the check passes with t >= eps2; otherwise exit 6, with the best margin found and where it
+fails. Also prints each local loop's spectral abscissa max Re eig(B_j F_j).")]
+    Certify {
+        /// The task spec (TOML).
+        spec: PathBuf,
+        /// The gains file (the format `synth solve` writes).
+        #[arg(long)]
+        gains: PathBuf,
+        /// Upper bound on X while maximising the margin.
+        #[arg(long, default_value_t = crate::synthesis::DEFAULT_X_MAX)]
+        x_max: f64,
+        /// Print the outcome as JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Runs `synth` with `args` (the first is the program name), writing to `out` and `err`;
@@ -78,36 +135,252 @@ where
             return code;
         }
     };
+    let mut io = Io { out, err };
     match cli.command {
-        Command::Check { spec, json } => check(&spec, json, out, err),
+        Command::Check { spec, json } => check(&spec, json, &mut io),
+        Command::Solve { spec, out, json } => solve(&spec, &out, json, &mut io),
+        Command::Certify {
+            spec,
+            gains,
+            x_max,
+            json,
+        } => certify(&spec, &gains, x_max, json, &mut io),
     }
 }
 
-fn check(path: &std::path::Path, json: bool, out: &mut dyn Write, err: &mut dyn Write) -> i32 {
-    let spec = match Spec::load(path) {
+struct Io<'a> {
+    out: &'a mut dyn Write,
+    err: &'a mut dyn Write,
+}
+
+impl Io<'_> {
+    /// Prints `text` to stdout; I/O failure is exit 1.
+    fn print(&mut self, text: &str, code: i32) -> i32 {
+        match self.out.write_all(text.as_bytes()) {
+            Ok(()) => code,
+            Err(e) => self.fail(&format!("cannot write the output: {e}"), exit::FAILURE),
+        }
+    }
+
+    fn fail(&mut self, message: &str, code: i32) -> i32 {
+        let _ = writeln!(self.err, "error: {message}");
+        code
+    }
+
+    fn json(&mut self, value: &serde_json::Value, code: i32) -> i32 {
+        match serde_json::to_string_pretty(value) {
+            Ok(s) => self.print(&(s + "\n"), code),
+            Err(e) => self.fail(&format!("cannot encode JSON: {e}"), exit::FAILURE),
+        }
+    }
+
+    fn load(&mut self, path: &Path) -> Result<Spec, i32> {
+        Spec::load(path).map_err(|e| {
+            let _ = writeln!(self.err, "{e}");
+            exit::INVALID_SPEC
+        })
+    }
+}
+
+fn check(path: &Path, json: bool, io: &mut Io<'_>) -> i32 {
+    let spec = match io.load(path) {
         Ok(s) => s,
+        Err(code) => return code,
+    };
+    let report = CheckReport::new(&spec);
+    if json {
+        match serde_json::to_value(&report) {
+            Ok(v) => io.json(&v, exit::OK),
+            Err(e) => io.fail(
+                &format!("cannot encode the report as JSON: {e}"),
+                exit::FAILURE,
+            ),
+        }
+    } else {
+        io.print(&report.to_text(), exit::OK)
+    }
+}
+
+fn gains_json(points: &[Vec3], f: &[Mat3], g: &[Mat3]) -> serde_json::Value {
+    let rules: Vec<_> = points
+        .iter()
+        .zip(f.iter().zip(g))
+        .map(|(p, (f, g))| json!({ "point": p, "F": f, "G": g }))
+        .collect();
+    json!(rules)
+}
+
+fn solve(path: &Path, out_dir: &Path, json: bool, io: &mut Io<'_>) -> i32 {
+    let spec = match io.load(path) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let started = Instant::now();
+    let problem = Problem::from_spec(&spec);
+    let points: Vec<Vec3> = spec.model.local.iter().map(|m| m.point).collect();
+    let settings = SolveSettings::default();
+    let outcome = synthesis::synthesize(&problem, &points, &settings);
+    let elapsed_ms = started.elapsed().as_secs_f64() * 1e3;
+    let design = match outcome {
+        Ok(d) => d,
         Err(e) => {
-            let _ = writeln!(err, "{e}");
+            let code = e.exit_code();
+            let _ = writeln!(
+                io.err,
+                "error: spec `{}` ({}): {e}",
+                spec.name,
+                path.display()
+            );
+            if json {
+                return io.json(&json!({ "status": e.status(), "message": e.to_string(), "solve_time_ms": elapsed_ms }), code);
+            }
+            return code;
+        }
+    };
+    let file = GainsFile::from_design(&spec, &path.display().to_string(), &design);
+    let target = out_dir.join(format!("{}.toml", spec.name));
+    let command = format!("synth solve {}", path.display());
+    if let Err(e) = gains::write_atomic(&target, &file.to_toml(&command)) {
+        return io.fail(
+            &format!("cannot write {}: {e}", target.display()),
+            exit::FAILURE,
+        );
+    }
+    let c = &design.certificate;
+    if json {
+        let v = json!({
+            "status": "certified",
+            "spec": spec.name,
+            "rules": design.points.len(),
+            "n_j_dropped": design.reduced,
+            "gains": gains_json(&design.points, &design.f, &design.g),
+            "X": design.x,
+            "margin": c.margin,
+            "worst": c.worst.to_string(),
+            "lambda_min_x": c.lambda_min_x,
+            "lambda_max_xi": c.lambda_max_xi,
+            "solver": { "name": "clarabel", "version": gains::CLARABEL_VERSION, "status": design.solver.status,
+                        "iterations": design.solver.iterations, "variables": design.solver.variables,
+                        "cones": design.solver.cones },
+            "solve_time_ms": elapsed_ms,
+            "gains_file": target.display().to_string(),
+        });
+        return io.json(&v, exit::OK);
+    }
+    let reduced = if design.reduced {
+        "; A_r = 0, so N_j was dropped and every G_j is exactly 0"
+    } else {
+        ""
+    };
+    let text = format!(
+        "spec `{}`: certified ({} rule{}{reduced})\n  margin {:.4e} at {}; lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  Clarabel {}: {} after {} iterations ({} variables, {} PSD cones), {:.1} ms in all\n  wrote {}\n",
+        spec.name,
+        design.points.len(),
+        if design.points.len() == 1 { "" } else { "s" },
+        c.margin,
+        c.worst,
+        c.lambda_min_x,
+        c.lambda_max_xi,
+        gains::CLARABEL_VERSION,
+        design.solver.status,
+        design.solver.iterations,
+        design.solver.variables,
+        design.solver.cones,
+        elapsed_ms,
+        target.display()
+    );
+    io.print(&text, exit::OK)
+}
+
+fn certify(path: &Path, gains_path: &Path, x_max: f64, json: bool, io: &mut Io<'_>) -> i32 {
+    let spec = match io.load(path) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    if !(x_max.is_finite() && x_max > spec.synthesis.eps1) {
+        return io.fail(
+            &format!(
+                "--x-max must be a finite number above eps1 = {}, found {x_max}",
+                spec.synthesis.eps1
+            ),
+            exit::USAGE,
+        );
+    }
+    let file = match GainsFile::load_for(gains_path, &spec) {
+        Ok(f) => f,
+        Err(e) => {
+            let _ = writeln!(io.err, "{e}");
             return exit::INVALID_SPEC;
         }
     };
-    let report = CheckReport::new(&spec);
-    let text = if json {
-        match serde_json::to_string_pretty(&report) {
-            Ok(s) => s + "\n",
-            Err(e) => {
-                let _ = writeln!(err, "error: cannot encode the report as JSON: {e}");
-                return exit::FAILURE;
-            }
-        }
-    } else {
-        report.to_text()
-    };
-    match out.write_all(text.as_bytes()) {
-        Ok(()) => exit::OK,
+    let problem = Problem::from_spec(&spec);
+    let (f, g) = (file.f(), file.g());
+    let report = match synthesis::certify(&problem, &f, &g, x_max, &SolveSettings::default()) {
+        Ok(r) => r,
         Err(e) => {
-            let _ = writeln!(err, "error: cannot write the report: {e}");
-            exit::FAILURE
+            let _ = writeln!(io.err, "error: {e}");
+            return e.exit_code();
         }
+    };
+    let loops: Vec<f64> = problem
+        .b
+        .iter()
+        .zip(&f)
+        .map(|(b, f)| mat3::spectral_abscissa(&mat3::mul(b, f)))
+        .collect();
+    let c = &report.certificate;
+    let code = if c.certified {
+        exit::OK
+    } else {
+        exit::NOT_CERTIFIED
+    };
+    let status = if c.certified {
+        "certified"
+    } else {
+        "not-certified"
+    };
+    if json {
+        let v = json!({
+            "status": status,
+            "spec": spec.name,
+            "gains_file": gains_path.display().to_string(),
+            "best_t": report.t,
+            "eps2": spec.synthesis.eps2,
+            "x_max": report.x_max,
+            "X": report.x,
+            "margin": c.margin,
+            "worst": c.worst.to_string(),
+            "lambda_min_x": c.lambda_min_x,
+            "lambda_max_xi": c.lambda_max_xi,
+            "local_loop_abscissa": loops,
+            "solver": { "status": report.solver.status, "iterations": report.solver.iterations },
+        });
+        return io.json(&v, code);
     }
+    let mut text = format!(
+        "gains {} for spec `{}`: {}\n  best margin over eps1 I <= X <= {} I: t = {:.6e} (certified needs t >= eps2 = {})\n  independent check with that X: margin {:.4e} at {}, lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  local loops, max Re eig(B_j F_j):",
+        gains_path.display(),
+        spec.name,
+        if c.certified {
+            "certified"
+        } else {
+            "NOT certified"
+        },
+        report.x_max,
+        report.t,
+        spec.synthesis.eps2,
+        c.margin,
+        c.worst,
+        c.lambda_min_x,
+        c.lambda_max_xi
+    );
+    for (j, a) in loops.iter().enumerate() {
+        text.push_str(&format!(
+            " {}: {a:.4}{}",
+            j + 1,
+            if *a >= 0.0 { " (unstable)" } else { "" }
+        ));
+    }
+    text.push('\n');
+    io.print(&text, code)
 }

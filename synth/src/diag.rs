@@ -1,5 +1,5 @@
-//! Spec diagnostics: every problem names the file, the line and column, the field and
-//! what was expected.
+//! Diagnostics for input files (task specs, gains files): every problem names the file,
+//! the line and column, the field and what was expected.
 //!
 //! Semantic checks report a *field path* such as `fuzzy.y.breaks[1]`; [`locate`] finds
 //! that field in the TOML source (through the `toml` crate's spans) so that the message
@@ -24,10 +24,10 @@ pub struct Diagnostic {
     pub span: Option<Range<usize>>,
 }
 
-/// Everything wrong with one spec file.
+/// Everything wrong with one input file.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SpecError {
-    /// The spec file.
+pub struct InputError {
+    /// The input file.
     pub file: PathBuf,
     /// Its text, when it could be read (for line numbers and snippets).
     pub source: Option<String>,
@@ -35,10 +35,75 @@ pub struct SpecError {
     pub diagnostics: Vec<Diagnostic>,
 }
 
-impl SpecError {
-    /// A spec error with one diagnostic not tied to a place in the source.
+/// Deserialises TOML text into `T`: a syntax or type error becomes a located
+/// diagnostic, and so does every NaN or infinity anywhere in the document.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    source: &str,
+) -> Result<T, InputError> {
+    let fail = |diagnostics: Vec<Diagnostic>| InputError {
+        file: path.to_path_buf(),
+        source: Some(source.to_string()),
+        diagnostics,
+    };
+    let value: T = toml::from_str(source).map_err(|e| {
+        let field = e
+            .span()
+            .map(|s| field_at(source, s.start))
+            .unwrap_or_default();
+        let message = e.message().trim_end().to_string();
+        fail(vec![Diagnostic {
+            field,
+            message,
+            span: e.span(),
+        }])
+    })?;
+    let non_finite = non_finite_floats(source);
+    if !non_finite.is_empty() {
+        return Err(fail(
+            non_finite
+                .into_iter()
+                .map(|(field, span)| Diagnostic {
+                    field,
+                    message: "expected a finite number, found NaN or infinity".into(),
+                    span: Some(span),
+                })
+                .collect(),
+        ));
+    }
+    Ok(value)
+}
+
+impl InputError {
+    /// Problems at field paths of `source`, located.
+    pub fn at_fields(file: &Path, source: &str, problems: Vec<(String, String)>) -> Self {
+        let diagnostics = problems
+            .into_iter()
+            .map(|(field, message)| {
+                let span = locate(source, &field);
+                Diagnostic {
+                    field,
+                    message,
+                    span,
+                }
+            })
+            .collect();
+        InputError {
+            file: file.to_path_buf(),
+            source: Some(source.to_string()),
+            diagnostics,
+        }
+    }
+
+    /// The same error, keeping `source` (moved in, to avoid a copy).
+    pub fn with_source(mut self, source: String) -> Self {
+        self.source = Some(source);
+        self
+    }
+
+    /// An error with one diagnostic not tied to a place in the source.
     pub fn whole_file(file: &Path, message: String) -> Self {
-        SpecError {
+        InputError {
             file: file.to_path_buf(),
             source: None,
             diagnostics: vec![Diagnostic {
@@ -60,7 +125,7 @@ pub fn line_col(source: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
-impl fmt::Display for SpecError {
+impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let file = self.file.display();
         for (k, d) in self.diagnostics.iter().enumerate() {
@@ -99,7 +164,7 @@ impl fmt::Display for SpecError {
     }
 }
 
-impl std::error::Error for SpecError {}
+impl std::error::Error for InputError {}
 
 enum Seg<'a> {
     Key(&'a str),

@@ -12,11 +12,15 @@
 pub mod cli;
 pub mod diag;
 pub mod fuzzy;
+pub mod gains;
 pub mod kinematics;
+pub mod lmi;
 pub mod mat3;
 pub mod membership;
 pub mod report;
 pub mod spec;
+pub mod synthesis;
+pub mod verify;
 
 /// Process exit codes of `synth`, one per outcome.
 pub mod exit {
@@ -26,6 +30,16 @@ pub mod exit {
     pub const FAILURE: i32 = 1;
     /// Bad command-line usage (clap's own code).
     pub const USAGE: i32 = 2;
-    /// The spec file is invalid: it names the file, line, column and field.
+    /// An input file (spec or gains) is invalid: the message names the file, line, column
+    /// and field.
     pub const INVALID_SPEC: i32 = 3;
+    /// The LMIs are infeasible at the spec's levels: no design exists.
+    pub const INFEASIBLE: i32 = 4;
+    /// The solver stopped without a solution or a proof of infeasibility.
+    pub const SOLVER_TROUBLE: i32 = 5;
+    /// The solver's answer (or the given gains) fails the independent check.
+    pub const NOT_CERTIFIED: i32 = 6;
 }
+
+// Links the system OpenBLAS that Clarabel's SDP cones use.
+use openblas_src as _;

@@ -115,6 +115,16 @@ pub fn singular_values(a: &Mat3) -> [f64; 3] {
     }
 }
 
+/// The spectral abscissa: the largest real part of an eigenvalue (faer's eigensolver).
+/// Negative exactly when `x' = a x` is stable.
+pub fn spectral_abscissa(a: &Mat3) -> f64 {
+    let m = faer::Mat::from_fn(3, 3, |i, j| a[i][j]);
+    match m.eigenvalues() {
+        Ok(ev) => ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max),
+        Err(_) => f64::NAN,
+    }
+}
+
 /// The 2-norm condition number `sigma_max / sigma_min` (infinite when singular).
 pub fn condition_number(a: &Mat3) -> f64 {
     let s = singular_values(a);
@@ -145,6 +155,15 @@ mod tests {
         let a = [[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 1.0, 1.0]];
         assert!(solve(&a, &[1.0, 2.0, 3.0]).is_none() || det(&a).abs() < 1e-15);
         assert!(condition_number(&a) > 1e15);
+    }
+
+    #[test]
+    fn spectral_abscissa_of_a_rotation_and_a_shift() {
+        // eigenvalues -1 +- 2i and 0.5
+        let a = [[-1.0, 2.0, 0.0], [-2.0, -1.0, 0.0], [0.0, 0.0, 0.5]];
+        assert!((spectral_abscissa(&a) - 0.5).abs() < 1e-12);
+        let b = add_scaled(&a, -1.0, &IDENTITY);
+        assert!((spectral_abscissa(&b) + 0.5).abs() < 1e-12);
     }
 
     #[test]

@@ -6,7 +6,7 @@
 //! later stages rely on, including what needs the kinematics (reachable, well-conditioned
 //! operating points, positive tendon lengths over the workspace, memberships that are a
 //! partition of unity and weigh each rule most at its own point). Problems come back as a
-//! [`SpecError`] naming the file, line, column, field and what was expected.
+//! [`InputError`] naming the file, line, column, field and what was expected.
 
 use std::path::{Path, PathBuf};
 
@@ -15,7 +15,7 @@ mod validate;
 
 use serde::Deserialize;
 
-use crate::diag::{self, Diagnostic, SpecError};
+use crate::diag::{self, InputError};
 use crate::fuzzy::FuzzyModel;
 use crate::kinematics::Manipulator;
 use crate::mat3::{self, Mat3, Vec3};
@@ -240,65 +240,23 @@ pub struct Spec {
 
 impl Spec {
     /// Reads and validates the spec at `path`.
-    pub fn load(path: &Path) -> Result<Spec, SpecError> {
+    pub fn load(path: &Path) -> Result<Spec, InputError> {
         let source = std::fs::read_to_string(path)
-            .map_err(|e| SpecError::whole_file(path, format!("cannot read the spec file: {e}")))?;
+            .map_err(|e| InputError::whole_file(path, format!("cannot read the spec file: {e}")))?;
         Spec::parse(path, source)
     }
 
     /// Parses and validates spec text; `path` names it in errors.
-    pub fn parse(path: &Path, source: String) -> Result<Spec, SpecError> {
-        let fail = |source: String, diagnostics: Vec<Diagnostic>| SpecError {
-            file: path.to_path_buf(),
-            source: Some(source),
-            diagnostics,
-        };
-        let raw: RawSpec = match toml::from_str(&source) {
+    pub fn parse(path: &Path, source: String) -> Result<Spec, InputError> {
+        let raw: RawSpec = match diag::parse_toml(path, &source) {
             Ok(raw) => raw,
-            Err(e) => {
-                let field = e
-                    .span()
-                    .map(|s| diag::field_at(&source, s.start))
-                    .unwrap_or_default();
-                let message = e.message().trim_end().to_string();
-                let d = Diagnostic {
-                    field,
-                    message,
-                    span: e.span(),
-                };
-                return Err(fail(source, vec![d]));
-            }
+            Err(e) => return Err(e.with_source(source)),
         };
-        let non_finite = diag::non_finite_floats(&source);
-        if !non_finite.is_empty() {
-            let ds = non_finite
-                .into_iter()
-                .map(|(field, span)| Diagnostic {
-                    field,
-                    message: "expected a finite number, found NaN or infinity".into(),
-                    span: Some(span),
-                })
-                .collect();
-            return Err(fail(source, ds));
-        }
         let mut p = Problems::default();
         let spec = validate(path, &source, raw, &mut p);
         match spec {
             Some(spec) if p.is_empty() => Ok(spec),
-            _ => {
-                let ds =
-                    p.0.into_iter()
-                        .map(|(field, message)| {
-                            let span = diag::locate(&source, &field);
-                            Diagnostic {
-                                field,
-                                message,
-                                span,
-                            }
-                        })
-                        .collect();
-                Err(fail(source, ds))
-            }
+            _ => Err(InputError::at_fields(path, &source, p.0)),
         }
     }
 }

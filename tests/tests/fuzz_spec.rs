@@ -1,7 +1,7 @@
 //! Fuzz-style property tests: the spec loader never panics, whatever the text. Arbitrary
 //! strings, arbitrary TOML-looking token soup, and mutations of the paper's spec (numbers
 //! replaced by extreme values, lines deleted or duplicated, bytes spliced) all come back as
-//! `Ok` or as a `SpecError` that renders.
+//! `Ok` or as a `InputError` that renders.
 
 use std::path::Path;
 

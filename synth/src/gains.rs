@@ -1,0 +1,297 @@
+//! Gains files: what `synth solve` writes (`generated/gains/<name>.toml`) and what
+//! `synth certify`, the simulator and the code generator read.
+//!
+//! A gains file holds, per rule, the operating point and `F_j`, `G_j`; for a design made
+//! by arcsynth also `X`, the certificate, the solver's name, version, settings and status,
+//! the spec's SHA-256 and arcsynth's version. Hand-written gains files (the paper's printed
+//! gains, say) need only `[design] spec_name` and the rules. Writing is atomic (a
+//! temporary file renamed into place) and deterministic: the same design gives the same
+//! bytes.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::diag::{self, InputError};
+use crate::lmi::SolveSettings;
+use crate::mat3::{Mat3, Vec3};
+use crate::spec::Spec;
+use crate::synthesis::Design;
+
+/// arcsynth's version.
+pub const ARCSYNTH_VERSION: &str = env!("CARGO_PKG_VERSION");
+/// Clarabel's version, from `Cargo.lock` at build time.
+pub const CLARABEL_VERSION: &str = env!("SYNTH_CLARABEL_VERSION");
+
+/// A gains file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GainsFile {
+    /// What the gains are for and where they came from.
+    pub design: DesignInfo,
+    /// The certificate (designs made by `synth solve`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<CertificateInfo>,
+    /// The solver run (designs made by `synth solve`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solver: Option<SolverInfo>,
+    /// Per rule: operating point, `F_j`, `G_j`.
+    pub rule: Vec<RuleGains>,
+}
+
+/// `[design]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignInfo {
+    /// Name of the spec the gains are for.
+    pub spec_name: String,
+    /// Path of that spec, as given to `synth solve`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spec_file: Option<String>,
+    /// SHA-256 of the spec file's bytes; when present, readers check it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spec_sha256: Option<String>,
+    /// Where the gains come from (`synth solve`, or a citation).
+    pub source: String,
+    /// arcsynth's version, for designs it made.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arcsynth_version: Option<String>,
+    /// The synthesis objective.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective: Option<String>,
+    /// Whether `N_j` was dropped because `A_r = 0` (then every `G_j` is exactly 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub n_j_dropped: Option<bool>,
+    /// Number of rules.
+    pub rules: usize,
+}
+
+/// `[certificate]`: the independent check (`verify`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CertificateInfo {
+    /// `"certified"`.
+    pub status: String,
+    /// `sigma1`.
+    pub sigma1: f64,
+    /// `sigma2`.
+    pub sigma2: f64,
+    /// `eps1`.
+    pub eps1: f64,
+    /// `eps2`.
+    pub eps2: f64,
+    /// Smallest slack over every condition.
+    pub margin: f64,
+    /// Where it is.
+    pub worst: String,
+    /// `lambda_min(X)`.
+    pub lambda_min_x: f64,
+    /// Largest `lambda_max(Xi_ij + Xi_ji)`.
+    pub lambda_max_xi: f64,
+    /// Tolerance granted to the tightest condition.
+    pub tolerance: f64,
+    /// The Lyapunov matrix `X` (`V = e' X^-1 e`).
+    #[serde(rename = "X")]
+    pub x: Mat3,
+}
+
+/// `[solver]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverInfo {
+    /// `"clarabel"`.
+    pub name: String,
+    /// Its version.
+    pub version: String,
+    /// Its final status.
+    pub status: String,
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// Decision variables.
+    pub variables: usize,
+    /// PSD cones.
+    pub cones: usize,
+    /// Settings it ran with.
+    pub settings: SolveSettings,
+}
+
+/// `[[rule]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RuleGains {
+    /// Operating point `eta_j`.
+    pub point: Vec3,
+    /// `F_j`.
+    #[serde(rename = "F")]
+    pub f: Mat3,
+    /// `G_j`.
+    #[serde(rename = "G")]
+    pub g: Mat3,
+}
+
+/// SHA-256 of a spec's bytes, lowercase hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+impl GainsFile {
+    /// The gains file for a certified design of `spec` (read from `spec_file`).
+    pub fn from_design(spec: &Spec, spec_file: &str, d: &Design) -> Self {
+        let c = &d.certificate;
+        let s = &spec.synthesis;
+        GainsFile {
+            design: DesignInfo {
+                spec_name: spec.name.clone(),
+                spec_file: Some(spec_file.to_string()),
+                spec_sha256: Some(sha256_hex(spec.source.as_bytes())),
+                source: "synth solve".into(),
+                arcsynth_version: Some(ARCSYNTH_VERSION.into()),
+                objective: Some("feasibility".into()),
+                n_j_dropped: Some(d.reduced),
+                rules: d.points.len(),
+            },
+            certificate: Some(CertificateInfo {
+                status: "certified".into(),
+                sigma1: s.sigma1,
+                sigma2: s.sigma2,
+                eps1: s.eps1,
+                eps2: s.eps2,
+                margin: c.margin,
+                worst: c.worst.to_string(),
+                lambda_min_x: c.lambda_min_x,
+                lambda_max_xi: c.lambda_max_xi,
+                tolerance: c.tolerance,
+                x: d.x,
+            }),
+            solver: Some(SolverInfo {
+                name: "clarabel".into(),
+                version: CLARABEL_VERSION.into(),
+                status: d.solver.status.clone(),
+                iterations: d.solver.iterations,
+                variables: d.solver.variables,
+                cones: d.solver.cones,
+                settings: d.settings,
+            }),
+            rule: d
+                .points
+                .iter()
+                .zip(d.f.iter().zip(&d.g))
+                .map(|(p, (f, g))| RuleGains {
+                    point: *p,
+                    f: *f,
+                    g: *g,
+                })
+                .collect(),
+        }
+    }
+
+    /// The file's text: a header, then TOML.
+    pub fn to_toml(&self, command: &str) -> String {
+        let body = toml::to_string(self).unwrap_or_else(|e| format!("# cannot encode: {e}\n"));
+        format!(
+            "# Gains for spec `{}`, generated by `{command}`.\n# Do not edit: regenerate with `scripts/regenerate`.\n\n{body}",
+            self.design.spec_name
+        )
+    }
+
+    /// `F_j`, in rule order.
+    pub fn f(&self) -> Vec<Mat3> {
+        self.rule.iter().map(|r| r.f).collect()
+    }
+
+    /// `G_j`, in rule order.
+    pub fn g(&self) -> Vec<Mat3> {
+        self.rule.iter().map(|r| r.g).collect()
+    }
+
+    /// Reads a gains file and checks it against `spec`: same name, same rule count, the
+    /// same operating points, and (when recorded) the same spec hash.
+    pub fn load_for(path: &Path, spec: &Spec) -> Result<GainsFile, InputError> {
+        let source = std::fs::read_to_string(path).map_err(|e| {
+            InputError::whole_file(path, format!("cannot read the gains file: {e}"))
+        })?;
+        let file: GainsFile = diag::parse_toml(path, &source)?;
+        let mut p: Vec<(String, String)> = Vec::new();
+        if file.design.spec_name != spec.name {
+            p.push((
+                "design.spec_name".into(),
+                format!(
+                    "expected gains for spec `{}`, found gains for `{}`",
+                    spec.name, file.design.spec_name
+                ),
+            ));
+        }
+        let want = sha256_hex(spec.source.as_bytes());
+        if let Some(h) = &file.design.spec_sha256
+            && *h != want
+        {
+            p.push((
+                "design.spec_sha256".into(),
+                format!(
+                    "expected the SHA-256 of {} ({want}), found {h}: the gains were made for another version of the spec; regenerate them with `synth solve`",
+                    spec.file.display()
+                ),
+            ));
+        }
+        let rules = spec.model.len();
+        if file.rule.len() != rules || file.design.rules != rules {
+            p.push((
+                "rule".into(),
+                format!(
+                    "expected {rules} rules (the spec's), found {} [[rule]] entries and design.rules = {}",
+                    file.rule.len(),
+                    file.design.rules
+                ),
+            ));
+        }
+        for (j, (r, lm)) in file.rule.iter().zip(&spec.model.local).enumerate() {
+            if r.point
+                .iter()
+                .zip(&lm.point)
+                .any(|(a, b)| (a - b).abs() > 1e-12 * b.abs().max(1e-3))
+            {
+                p.push((
+                    format!("rule[{j}].point"),
+                    format!(
+                        "expected rule {}'s operating point {:?} (from the spec), found {:?}",
+                        j + 1,
+                        lm.point,
+                        r.point
+                    ),
+                ));
+            }
+        }
+        if p.is_empty() {
+            Ok(file)
+        } else {
+            Err(InputError::at_fields(path, &source, p))
+        }
+    }
+}
+
+/// Writes `text` to `path` atomically: a temporary file in the same folder, then a rename.
+/// Creates the folder if needed.
+pub fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let tmp: PathBuf = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(text.as_bytes())?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}

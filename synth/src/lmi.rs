@@ -1,0 +1,608 @@
+//! The LMI conditions of Theorem 1 (`shared/reference/LMI.md`) as a Clarabel SDP.
+//!
+//! With `M_j = F_j X`, `N_j = G_j X`, `e~ = X^-1 e`, `zeta = [e~; eta_r~; r]`:
+//!
+//! ```text
+//! Xi_ij = [ He(B_i M_j) + I      B_i N_j - A_r X     -B_r          ]
+//!         [ (B_i N_j - A_r X)^T  -sigma1^2 I_n        0             ]
+//!         [ -B_r^T               0                   -sigma2^2 I_m  ]
+//!
+//! X - eps1 I >= 0,   -(Xi_ij + Xi_ji + eps2 I) >= 0   for all i <= j.
+//! ```
+//!
+//! Every constraint is an affine symmetric matrix `S(x) = S0 + sum_k x_k S_k >= 0`. Each is
+//! assembled as a small dense matrix of affine expressions and emitted straight into the
+//! triplets of Clarabel's `A x + s = b`, `s = svec(S(x))` (upper triangle by columns,
+//! off-diagonal entries scaled by sqrt 2); the whole problem is never dense.
+//!
+//! Two modes share the builder:
+//! - [`Mode::Design`]: decide `X`, `M_j`, `N_j` (Theorem 1 in feasibility form). Where
+//!   `A_r = 0`, `N_j = 0` is optimal (the `(e, eta_r)` block then vanishes and the rest is
+//!   a principal submatrix), so `N_j` and the `eta_r` block are dropped: each cone has size
+//!   `n + m` instead of `2n + m`, and `2 sigma1^2 >= eps2` is all that block asked.
+//! - [`Mode::Certify`]: `F_j`, `G_j` fixed, so `M_j = F_j X` and `N_j = G_j X` are linear in
+//!   `X`; maximise the margin `t` in `-(Xi_ij + Xi_ji) >= t I` over
+//!   `eps1 I <= X <= x_max I`.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::mat3::{Mat3, ZERO};
+use crate::spec::Spec;
+
+/// Number of task-space states, `n`.
+pub const N: usize = 3;
+
+/// The data of Theorem 1 for one fuzzy model and reference model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    /// Local models `B_i`, one per rule.
+    pub b: Vec<Mat3>,
+    /// `A_r`.
+    pub a_r: Mat3,
+    /// `B_r`: 3 rows of `m` entries.
+    pub b_r: [Vec<f64>; 3],
+    /// H-infinity level `sigma1`.
+    pub sigma1: f64,
+    /// H-infinity level `sigma2`.
+    pub sigma2: f64,
+    /// `X >= eps1 I`.
+    pub eps1: f64,
+    /// `Xi_ij + Xi_ji <= -eps2 I`.
+    pub eps2: f64,
+}
+
+impl Problem {
+    /// The problem a validated spec poses.
+    pub fn from_spec(spec: &Spec) -> Self {
+        Problem {
+            b: spec.model.local.iter().map(|m| m.b).collect(),
+            a_r: spec.reference.a_r,
+            b_r: spec.reference.b_r.clone(),
+            sigma1: spec.synthesis.sigma1,
+            sigma2: spec.synthesis.sigma2,
+            eps1: spec.synthesis.eps1,
+            eps2: spec.synthesis.eps2,
+        }
+    }
+
+    /// Number of rules `p`.
+    pub fn rules(&self) -> usize {
+        self.b.len()
+    }
+
+    /// Number of reference inputs `m`.
+    pub fn inputs(&self) -> usize {
+        self.b_r[0].len()
+    }
+
+    /// Whether `A_r = 0`.
+    pub fn a_r_is_zero(&self) -> bool {
+        self.a_r.iter().flatten().all(|v| *v == 0.0)
+    }
+}
+
+/// What the SDP decides.
+#[derive(Debug, Clone, Copy)]
+pub enum Mode<'a> {
+    /// Decide `X`, `M_j` and (unless `A_r = 0`) `N_j`.
+    Design,
+    /// Gains fixed: decide `X` and the margin `t`, maximising `t`.
+    Certify {
+        /// `F_j`, one per rule.
+        f: &'a [Mat3],
+        /// `G_j`, one per rule.
+        g: &'a [Mat3],
+        /// Upper bound on `X` (normalises the margin, which otherwise grows with `X`).
+        x_max: f64,
+    },
+}
+
+/// Settings of the solve, recorded in every gains file. Built like Clarabel's own:
+/// `SolveSettings::default().max_iter(100)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolveSettings {
+    /// Clarabel iteration limit.
+    pub max_iter: u32,
+    /// Clarabel absolute duality-gap tolerance.
+    pub tol_gap_abs: f64,
+    /// Clarabel relative duality-gap tolerance.
+    pub tol_gap_rel: f64,
+    /// Clarabel feasibility tolerance.
+    pub tol_feas: f64,
+    /// Clarabel absolute infeasibility tolerance.
+    pub tol_infeas_abs: f64,
+    /// Clarabel relative infeasibility tolerance.
+    pub tol_infeas_rel: f64,
+    /// The design is solved with margins `eps * margin_factor`, so that the solver's
+    /// residuals cannot eat the margins the independent check demands.
+    pub margin_factor: f64,
+}
+
+impl Default for SolveSettings {
+    fn default() -> Self {
+        SolveSettings {
+            max_iter: 200,
+            tol_gap_abs: 1e-8,
+            tol_gap_rel: 1e-8,
+            tol_feas: 1e-8,
+            tol_infeas_abs: 1e-8,
+            tol_infeas_rel: 1e-8,
+            margin_factor: 1.001,
+        }
+    }
+}
+
+impl SolveSettings {
+    /// Sets the iteration limit.
+    pub fn max_iter(mut self, v: u32) -> Self {
+        self.max_iter = v;
+        self
+    }
+
+    /// Sets the margin factor.
+    pub fn margin_factor(mut self, v: f64) -> Self {
+        self.margin_factor = v;
+        self
+    }
+
+    fn clarabel(&self) -> DefaultSettings<f64> {
+        DefaultSettingsBuilder::default()
+            .verbose(false)
+            .max_iter(self.max_iter)
+            .tol_gap_abs(self.tol_gap_abs)
+            .tol_gap_rel(self.tol_gap_rel)
+            .tol_feas(self.tol_feas)
+            .tol_infeas_abs(self.tol_infeas_abs)
+            .tol_infeas_rel(self.tol_infeas_rel)
+            .max_threads(1)
+            .build()
+            .unwrap_or_default()
+    }
+}
+
+/// An affine expression `c + sum coeff_k x_k`.
+#[derive(Debug, Clone, Default)]
+struct Affine {
+    c: f64,
+    terms: Vec<(usize, f64)>,
+}
+
+impl Affine {
+    fn constant(c: f64) -> Self {
+        Affine {
+            c,
+            terms: Vec::new(),
+        }
+    }
+
+    fn var(k: usize) -> Self {
+        Affine {
+            c: 0.0,
+            terms: vec![(k, 1.0)],
+        }
+    }
+
+    /// `self += s * other`.
+    fn add_scaled(&mut self, s: f64, other: &Affine) {
+        if s == 0.0 {
+            return;
+        }
+        self.c += s * other.c;
+        self.terms
+            .extend(other.terms.iter().map(|&(k, v)| (k, s * v)));
+    }
+}
+
+/// Where each unknown lives in Clarabel's `x`.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    rules: usize,
+    /// Whether the `eta_r` block (and, in design mode, `N_j`) is present.
+    coupled: bool,
+}
+
+impl Layout {
+    /// `X` entry `(r, c)`: 6 variables, the upper triangle by columns.
+    fn x(r: usize, c: usize) -> usize {
+        let (r, c) = if r <= c { (r, c) } else { (c, r) };
+        c * (c + 1) / 2 + r
+    }
+
+    fn m(&self, j: usize, r: usize, c: usize) -> usize {
+        6 + 9 * j + 3 * r + c
+    }
+
+    fn n(&self, j: usize, r: usize, c: usize) -> usize {
+        6 + 9 * self.rules + 9 * j + 3 * r + c
+    }
+
+    fn design_vars(&self) -> usize {
+        6 + 9 * self.rules * if self.coupled { 2 } else { 1 }
+    }
+}
+
+/// The assembled SDP, ready for Clarabel.
+pub struct Sdp {
+    p: CscMatrix<f64>,
+    q: Vec<f64>,
+    a: CscMatrix<f64>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+    layout: Layout,
+    certify: bool,
+}
+
+impl Sdp {
+    /// Number of decision variables.
+    pub fn variables(&self) -> usize {
+        self.q.len()
+    }
+
+    /// Number of PSD cones.
+    pub fn cones(&self) -> usize {
+        self.cones.len()
+    }
+
+    /// Whether the `eta_r` block is present (false when `A_r = 0` and `N_j = 0`).
+    pub fn coupled(&self) -> bool {
+        self.layout.coupled
+    }
+}
+
+/// Emits rows for `S >= 0` (S dense symmetric of affine expressions, `d x d`).
+struct Emitter {
+    rows: usize,
+    ii: Vec<usize>,
+    jj: Vec<usize>,
+    vv: Vec<f64>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+}
+
+impl Emitter {
+    fn psd(&mut self, s: &[Affine], d: usize) {
+        for c in 0..d {
+            for r in 0..=c {
+                let scale = if r == c {
+                    1.0
+                } else {
+                    std::f64::consts::SQRT_2
+                };
+                let e = &s[r * d + c];
+                self.b.push(scale * e.c);
+                for &(k, v) in &e.terms {
+                    if v != 0.0 {
+                        self.ii.push(self.rows);
+                        self.jj.push(k);
+                        self.vv.push(-scale * v);
+                    }
+                }
+                self.rows += 1;
+            }
+        }
+        self.cones.push(SupportedConeT::PSDTriangleConeT(d));
+    }
+}
+
+/// Builds the SDP of `problem` in `mode`.
+pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp {
+    let p = problem.rules();
+    let m = problem.inputs();
+    let a_r_zero = problem.a_r_is_zero();
+    let (coupled, certify) = match mode {
+        Mode::Design => (!a_r_zero, false),
+        Mode::Certify { g, .. } => (
+            !a_r_zero || g.iter().any(|gj| gj.iter().flatten().any(|v| *v != 0.0)),
+            true,
+        ),
+    };
+    let layout = Layout { rules: p, coupled };
+    let t_var = 6; // certify mode: x = [X (6), t]
+    let n_vars = if certify { 7 } else { layout.design_vars() };
+
+    let x_expr: Vec<Affine> = (0..9)
+        .map(|k| Affine::var(Layout::x(k / 3, k % 3)))
+        .collect();
+    // M_j and N_j entries as affine expressions.
+    let gain_expr = |gains: &[Mat3], j: usize| -> Vec<Affine> {
+        (0..9)
+            .map(|k| {
+                let (r, c) = (k / 3, k % 3);
+                let mut e = Affine::default();
+                for l in 0..N {
+                    e.add_scaled(gains[j][r][l], &x_expr[l * 3 + c]);
+                }
+                e
+            })
+            .collect()
+    };
+    let (m_expr, n_expr): (Vec<Vec<Affine>>, Vec<Vec<Affine>>) = match mode {
+        Mode::Design => (
+            (0..p)
+                .map(|j| {
+                    (0..9)
+                        .map(|k| Affine::var(layout.m(j, k / 3, k % 3)))
+                        .collect()
+                })
+                .collect(),
+            (0..p)
+                .map(|j| {
+                    (0..9)
+                        .map(|k| {
+                            if coupled {
+                                Affine::var(layout.n(j, k / 3, k % 3))
+                            } else {
+                                Affine::default()
+                            }
+                        })
+                        .collect()
+                })
+                .collect(),
+        ),
+        Mode::Certify { f, g, .. } => (
+            (0..p).map(|j| gain_expr(f, j)).collect(),
+            (0..p).map(|j| gain_expr(g, j)).collect(),
+        ),
+    };
+    // (B_i Y_j)[r][c] for Y = M or N.
+    let product = |bi: &Mat3, y: &[Affine], r: usize, c: usize| -> Affine {
+        let mut e = Affine::default();
+        for k in 0..N {
+            e.add_scaled(bi[r][k], &y[k * 3 + c]);
+        }
+        e
+    };
+
+    let mut em = Emitter {
+        rows: 0,
+        ii: Vec::new(),
+        jj: Vec::new(),
+        vv: Vec::new(),
+        b: Vec::new(),
+        cones: Vec::new(),
+    };
+
+    // X - eps1 I >= 0 (and x_max I - X >= 0 when certifying).
+    let eps1 = problem.eps1 * settings.margin_factor;
+    let eps2 = problem.eps2 * settings.margin_factor;
+    let xc: Vec<Affine> = (0..9)
+        .map(|k| {
+            let mut e = x_expr[k].clone();
+            if k / 3 == k % 3 {
+                e.c -= eps1;
+            }
+            e
+        })
+        .collect();
+    em.psd(&xc, N);
+    if let Mode::Certify { x_max, .. } = mode {
+        let xu: Vec<Affine> = (0..9)
+            .map(|k| {
+                let mut e = Affine::constant(if k / 3 == k % 3 { x_max } else { 0.0 });
+                e.add_scaled(-1.0, &x_expr[k]);
+                e
+            })
+            .collect();
+        em.psd(&xu, N);
+    }
+
+    // -(Xi_ij + Xi_ji) - margin I >= 0 for i <= j; blocks [e; eta_r; r].
+    let d = if coupled { 2 * N + m } else { N + m };
+    let (er, rr) = (N, if coupled { 2 * N } else { N }); // first index of the eta_r and r blocks
+    let margin = || {
+        if certify {
+            Affine {
+                c: 0.0,
+                terms: vec![(t_var, 1.0)],
+            }
+        } else {
+            Affine::constant(eps2)
+        }
+    };
+    for j in 0..p {
+        for i in 0..=j {
+            let mut s = vec![Affine::default(); d * d];
+            let (bi, bj) = (&problem.b[i], &problem.b[j]);
+            let mut set = |r: usize, c: usize, e: Affine| {
+                s[c * d + r] = e.clone();
+                s[r * d + c] = e;
+            };
+            // e block: -(He(B_i M_j + B_j M_i) + 2 I) - margin I
+            for r in 0..N {
+                for c in r..N {
+                    let mut e = Affine::default();
+                    e.add_scaled(-1.0, &product(bi, &m_expr[j], r, c));
+                    e.add_scaled(-1.0, &product(bj, &m_expr[i], r, c));
+                    e.add_scaled(-1.0, &product(bi, &m_expr[j], c, r));
+                    e.add_scaled(-1.0, &product(bj, &m_expr[i], c, r));
+                    if r == c {
+                        e.c -= 2.0;
+                        e.add_scaled(-1.0, &margin());
+                    }
+                    set(r, c, e);
+                }
+            }
+            // (e, r) block: +2 B_r
+            for r in 0..N {
+                for c in 0..m {
+                    set(r, rr + c, Affine::constant(2.0 * problem.b_r[r][c]));
+                }
+            }
+            // r block: 2 sigma2^2 I - margin I
+            for c in 0..m {
+                let mut e = Affine::constant(2.0 * problem.sigma2 * problem.sigma2);
+                e.add_scaled(-1.0, &margin());
+                set(rr + c, rr + c, e);
+            }
+            if coupled {
+                // (e, eta_r) block: -(B_i N_j + B_j N_i - 2 A_r X)
+                for r in 0..N {
+                    for c in 0..N {
+                        let mut e = Affine::default();
+                        e.add_scaled(-1.0, &product(bi, &n_expr[j], r, c));
+                        e.add_scaled(-1.0, &product(bj, &n_expr[i], r, c));
+                        e.add_scaled(2.0, &product(&problem.a_r, &x_expr, r, c));
+                        set(r, er + c, e);
+                    }
+                }
+                // eta_r block: 2 sigma1^2 I - margin I
+                for c in 0..N {
+                    let mut e = Affine::constant(2.0 * problem.sigma1 * problem.sigma1);
+                    e.add_scaled(-1.0, &margin());
+                    set(er + c, er + c, e);
+                }
+            }
+            em.psd(&s, d);
+        }
+    }
+
+    let mut q = vec![0.0; n_vars];
+    if certify {
+        q[t_var] = -1.0; // maximise t
+    }
+    let a = CscMatrix::new_from_triplets(em.rows, n_vars, em.ii, em.jj, em.vv);
+    Sdp {
+        p: CscMatrix::zeros((n_vars, n_vars)),
+        q,
+        a,
+        b: em.b,
+        cones: em.cones,
+        layout,
+        certify,
+    }
+}
+
+/// What Clarabel returned, decoded.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    /// Clarabel's status.
+    pub status: SolverStatus,
+    /// Interior-point iterations.
+    pub iterations: u32,
+    /// Clarabel's own solve time (s).
+    pub solve_time: f64,
+    /// `X`.
+    pub x: Mat3,
+    /// `M_j` (design mode; empty when certifying).
+    pub m: Vec<Mat3>,
+    /// `N_j` (design mode; zero when dropped).
+    pub n: Vec<Mat3>,
+    /// The margin `t` (certify mode).
+    pub t: Option<f64>,
+}
+
+/// Clarabel rejected the problem data before solving (a bug in the builder if it happens).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SetupError(pub String);
+
+/// Solves the SDP with Clarabel.
+pub fn solve(sdp: &Sdp, settings: &SolveSettings) -> Result<Solution, SetupError> {
+    let mut solver = DefaultSolver::new(
+        &sdp.p,
+        &sdp.q,
+        &sdp.a,
+        &sdp.b,
+        &sdp.cones,
+        settings.clarabel(),
+    )
+    .map_err(|e| SetupError(e.to_string()))?;
+    solver.solve();
+    let sol = &solver.solution;
+    let v = &sol.x;
+    let mut x = ZERO;
+    for (r, row) in x.iter_mut().enumerate() {
+        for (c, xrc) in row.iter_mut().enumerate() {
+            *xrc = v[Layout::x(r, c)];
+        }
+    }
+    let lay = sdp.layout;
+    let read = |f: &dyn Fn(usize, usize, usize) -> usize, j: usize| -> Mat3 {
+        [0, 1, 2].map(|r| [0, 1, 2].map(|c| v[f(j, r, c)]))
+    };
+    let (m, n, t) = if sdp.certify {
+        (Vec::new(), Vec::new(), Some(v[6]))
+    } else {
+        let m = (0..lay.rules)
+            .map(|j| read(&|j, r, c| lay.m(j, r, c), j))
+            .collect();
+        let n = (0..lay.rules)
+            .map(|j| {
+                if lay.coupled {
+                    read(&|j, r, c| lay.n(j, r, c), j)
+                } else {
+                    ZERO
+                }
+            })
+            .collect();
+        (m, n, None)
+    };
+    Ok(Solution {
+        status: sol.status,
+        iterations: sol.iterations,
+        solve_time: sol.solve_time,
+        x,
+        m,
+        n,
+        t,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiny() -> Problem {
+        Problem {
+            b: vec![[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 0.5]]],
+            a_r: ZERO,
+            b_r: [vec![0.001], vec![0.0], vec![-0.002]],
+            sigma1: 0.1,
+            sigma2: 0.1,
+            eps1: 1e-3,
+            eps2: 1e-3,
+        }
+    }
+
+    #[test]
+    fn sizes_follow_the_reduction() {
+        let mut prob = tiny();
+        prob.b.push(prob.b[0]);
+        let s = build(&prob, Mode::Design, &SolveSettings::default());
+        assert_eq!(s.variables(), 6 + 9 * 2);
+        assert_eq!(s.cones(), 1 + 3);
+        assert!(!s.coupled());
+        assert_eq!(s.b.len(), 6 + 3 * 10);
+        prob.a_r[0][1] = 0.1;
+        let s = build(&prob, Mode::Design, &SolveSettings::default());
+        assert_eq!(s.variables(), 6 + 18 * 2);
+        assert!(s.coupled());
+        assert_eq!(s.b.len(), 6 + 3 * 28);
+    }
+
+    #[test]
+    fn svec_layout_is_clarabels() {
+        // X - eps1 I: b holds -eps1 on the diagonal, A = -I scaled by sqrt 2 off the diagonal.
+        let s = build(
+            &tiny(),
+            Mode::Design,
+            &SolveSettings::default().margin_factor(1.0),
+        );
+        assert_eq!(&s.b[..6], &[-1e-3, 0.0, -1e-3, 0.0, 0.0, -1e-3]);
+        for (row, k) in (0..6).map(|k| (k, k)) {
+            let diag = [0, 2, 5].contains(&row);
+            let want = if diag {
+                -1.0
+            } else {
+                -std::f64::consts::SQRT_2
+            };
+            let col = &s.a.rowval[s.a.colptr[k]..s.a.colptr[k + 1]];
+            let pos = col.iter().position(|&r| r == row).unwrap();
+            assert_eq!(s.a.nzval[s.a.colptr[k] + pos], want);
+        }
+    }
+}

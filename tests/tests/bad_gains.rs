@@ -1,0 +1,97 @@
+//! Bad gains files given to `synth certify`: each names the file, the line, the field and
+//! what was expected, with exit code 3.
+
+use arcsynth_tests::{root, spec, synth, temp_spec};
+
+fn certify_text(text: &str) -> (i32, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = temp_spec(&dir, "gains.toml", text);
+    let s = spec("paper_line.toml");
+    let run = synth(&[
+        "certify",
+        s.to_str().unwrap(),
+        "--gains",
+        path.to_str().unwrap(),
+    ]);
+    (run.code, run.stderr)
+}
+
+fn own_gains() -> String {
+    std::fs::read_to_string(root().join("generated/gains/paper_line.toml")).unwrap()
+}
+
+#[test]
+fn gains_for_another_spec_version_are_rejected() {
+    let text = own_gains();
+    let hash = text.lines().find(|l| l.starts_with("spec_sha256")).unwrap();
+    let (code, err) = certify_text(&text.replacen(hash, "spec_sha256 = \"00ff\"", 1));
+    assert_eq!(code, synth::exit::INVALID_SPEC);
+    assert!(
+        err.contains("field `design.spec_sha256`") && err.contains("expected the SHA-256"),
+        "{err}"
+    );
+    assert!(err.contains("gains.toml:7:"), "points at the line: {err}");
+}
+
+#[test]
+fn gains_for_another_spec_are_rejected() {
+    let (code, err) = certify_text(&own_gains().replacen(
+        "spec_name = \"paper_line\"",
+        "spec_name = \"other\"",
+        1,
+    ));
+    assert_eq!(code, synth::exit::INVALID_SPEC);
+    assert!(
+        err.contains("field `design.spec_name`")
+            && err.contains("expected gains for spec `paper_line`"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_different_rule_count_is_rejected() {
+    let printed =
+        std::fs::read_to_string(root().join("specs/gains/paper_printed_line.toml")).unwrap();
+    let cut = printed.rfind("[[rule]]").unwrap();
+    let (code, err) = certify_text(&printed[..cut]);
+    assert_eq!(code, synth::exit::INVALID_SPEC);
+    assert!(
+        err.contains("field `rule`") && err.contains("expected 6 rules"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_wrong_operating_point_is_rejected() {
+    let printed =
+        std::fs::read_to_string(root().join("specs/gains/paper_printed_line.toml")).unwrap();
+    let (code, err) = certify_text(&printed.replacen(
+        "point = [0.015, 0.0, 0.075]",
+        "point = [0.02, 0.0, 0.075]",
+        1,
+    ));
+    assert_eq!(code, synth::exit::INVALID_SPEC);
+    assert!(
+        err.contains("field `rule[1].point`") && err.contains("expected rule 2's operating point"),
+        "{err}"
+    );
+}
+
+#[test]
+fn malformed_gains_are_rejected() {
+    let printed =
+        std::fs::read_to_string(root().join("specs/gains/paper_printed_line.toml")).unwrap();
+    let (code, err) = certify_text(&printed.replacen("F = [[-1.14", "F = [[nan", 1));
+    assert_eq!(code, synth::exit::INVALID_SPEC);
+    assert!(
+        err.contains("rule[0].F[0][0]") && err.contains("expected a finite number"),
+        "{err}"
+    );
+    let (code, err) = certify_text(&printed.replacen("rules = 6", "rules = 6\ncolour = 1", 1));
+    assert_eq!(code, synth::exit::INVALID_SPEC);
+    assert!(err.contains("unknown field `colour`"), "{err}");
+    let (code, err) =
+        certify_text(&printed.replacen("F = [[-1.14, -0.22, -0.39]", "F = [[-1.14, -0.22]", 1));
+    assert_eq!(code, synth::exit::INVALID_SPEC);
+    assert!(err.contains("rule[0].F"), "{err}");
+}

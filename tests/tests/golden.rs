@@ -1,0 +1,126 @@
+//! Golden regression: for every shipped spec, the checked-in gains file under
+//! `generated/gains/` is what `synth solve` produces now, entry by entry within 1e-6
+//! relative plus 1e-9 absolute. This is the test users keep: it catches any change in the
+//! gains. Regenerate deliberately with `scripts/regenerate`, never as a side effect.
+
+use std::path::Path;
+
+use arcsynth_tests::{root, shipped_specs};
+use synth::gains::GainsFile;
+use synth::lmi::{Problem, SolveSettings};
+use synth::spec::Spec;
+use toml::Value;
+
+const REGENERATE: &str = "scripts/regenerate";
+
+/// Walks two TOML values; returns the first structural difference, or the largest numeric
+/// deviation beyond tolerance as (entry, got, want, deviation).
+fn compare(
+    path: &str,
+    got: &Value,
+    want: &Value,
+    worst: &mut Option<(String, f64, f64, f64)>,
+) -> Result<(), String> {
+    let num = |v: &Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+    match (got, want) {
+        (Value::Table(a), Value::Table(b)) => {
+            let keys: std::collections::BTreeSet<_> = a.keys().chain(b.keys()).collect();
+            for k in keys {
+                let p = if path.is_empty() {
+                    k.to_string()
+                } else {
+                    format!("{path}.{k}")
+                };
+                match (a.get(k), b.get(k)) {
+                    (Some(x), Some(y)) => compare(&p, x, y, worst)?,
+                    (None, _) => return Err(format!("`{p}` is missing from the fresh solve")),
+                    (_, None) => return Err(format!("`{p}` is new in the fresh solve")),
+                }
+            }
+            Ok(())
+        }
+        (Value::Array(a), Value::Array(b)) => {
+            if a.len() != b.len() {
+                return Err(format!(
+                    "`{path}` has {} entries, the checked-in file {}",
+                    a.len(),
+                    b.len()
+                ));
+            }
+            a.iter()
+                .zip(b)
+                .enumerate()
+                .try_for_each(|(i, (x, y))| compare(&format!("{path}[{i}]"), x, y, worst))
+        }
+        _ => match (num(got), num(want)) {
+            (Some(x), Some(y)) => {
+                let dev = (x - y).abs();
+                if dev > 1e-6 * y.abs() + 1e-9 && worst.as_ref().is_none_or(|w| dev > w.3) {
+                    *worst = Some((path.to_string(), x, y, dev));
+                }
+                Ok(())
+            }
+            _ if got == want => Ok(()),
+            _ => Err(format!("`{path}` is {got}, the checked-in file has {want}")),
+        },
+    }
+}
+
+#[test]
+fn checked_in_gains_match_a_fresh_solve() {
+    let mut failures = Vec::new();
+    for file in shipped_specs() {
+        let rel = Path::new("specs").join(file.file_name().unwrap());
+        let spec = Spec::load(&file).unwrap();
+        let points: Vec<_> = spec.model.local.iter().map(|m| m.point).collect();
+        let design = synth::synthesis::synthesize(
+            &Problem::from_spec(&spec),
+            &points,
+            &SolveSettings::default(),
+        )
+        .unwrap_or_else(|e| panic!("{}: {e}", rel.display()));
+        let fresh = GainsFile::from_design(&spec, &rel.display().to_string(), &design);
+        let fresh: Value = toml::from_str(&toml::to_string(&fresh).unwrap()).unwrap();
+        let golden_path = root()
+            .join("generated/gains")
+            .join(format!("{}.toml", spec.name));
+        let Ok(text) = std::fs::read_to_string(&golden_path) else {
+            failures.push(format!(
+                "{}: missing; run `{REGENERATE}`",
+                golden_path.display()
+            ));
+            continue;
+        };
+        let golden: Value = toml::from_str(&text).unwrap();
+        let mut worst = None;
+        match compare("", &fresh, &golden, &mut worst) {
+            Err(e) => failures.push(format!("{}: {e}", golden_path.display())),
+            Ok(()) => {
+                if let Some((entry, got, want, dev)) = worst {
+                    failures.push(format!(
+                        "{}: largest deviation {dev:.3e} at `{entry}`: fresh solve {got:e}, checked in {want:e}",
+                        golden_path.display()
+                    ));
+                }
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "the gains changed:\n  {}\nIf the change is intended, regenerate with `{REGENERATE}` and review the diff.",
+        failures.join("\n  ")
+    );
+}
+
+#[test]
+fn the_comparison_catches_a_change() {
+    let a: Value = toml::from_str("x = [1.0, 2.0]\nname = \"a\"").unwrap();
+    let b: Value = toml::from_str("x = [1.0, 2.00001]\nname = \"a\"").unwrap();
+    let mut worst = None;
+    compare("", &a, &b, &mut worst).unwrap();
+    let (entry, _, _, dev) = worst.expect("a deviation of 5e-6 relative is caught");
+    assert_eq!(entry, "x[1]");
+    assert!((dev - 1e-5).abs() < 1e-12);
+    let c: Value = toml::from_str("x = [1.0, 2.0]\nname = \"b\"").unwrap();
+    assert!(compare("", &a, &c, &mut None).is_err());
+}

@@ -1,0 +1,152 @@
+//! Property tests of the synthesis: random fuzzy models that solve pass the independent
+//! check (and a second, Cholesky-based one written here); constructed infeasible models
+//! come back as `Infeasible` with their message.
+
+use faer::{Mat, Side};
+use proptest::prelude::*;
+use synth::kinematics::Manipulator;
+use synth::lmi::{Problem, SolveSettings};
+use synth::mat3::{Mat3, Vec3};
+use synth::synthesis::{SynthesisError, synthesize};
+use synth::verify;
+
+fn problem(b: Vec<Mat3>, a_r: Mat3, sigma: f64) -> Problem {
+    Problem {
+        b,
+        a_r,
+        b_r: [vec![-0.0005], vec![-0.002], vec![0.0018]],
+        sigma1: sigma,
+        sigma2: sigma,
+        eps1: 1e-3,
+        eps2: 1e-3,
+    }
+}
+
+/// `-(Xi_ij + Xi_ji) - eps2 I` and `X - eps1 I` are positive semidefinite: Cholesky of each
+/// shifted by a relative tolerance succeeds.
+fn cholesky_check(p: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> bool {
+    let pd = |m: &[f64], d: usize, shift: f64| {
+        let scale = m.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        Mat::from_fn(d, d, |r, c| {
+            m[r * d + c] + if r == c { shift + 1e-9 * scale } else { 0.0 }
+        })
+        .llt(Side::Lower)
+        .is_ok()
+    };
+    let xs: Vec<f64> = x.iter().flatten().copied().collect();
+    if !pd(&xs, 3, -p.eps1) {
+        return false;
+    }
+    for j in 0..p.rules() {
+        for i in 0..=j {
+            let (s, d) = verify::xi_pair(p, x, f, g, i, j);
+            let neg: Vec<f64> = s.iter().map(|v| -v).collect();
+            if !pd(&neg, d, -p.eps2) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+fn point() -> impl Strategy<Value = Vec3> {
+    (0.015..=0.075f64, -0.075..=0.075f64, 0.03..=0.15f64).prop_map(|(x, y, z)| [x, y, z])
+}
+
+#[test]
+fn random_models_that_solve_pass_the_check() {
+    use proptest::test_runner::{Config, TestRunner};
+    let m = Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
+    let certified = std::cell::Cell::new(0usize);
+    let mut runner = TestRunner::new(Config {
+        cases: 48,
+        ..Config::default()
+    });
+    let strategy = (prop::collection::vec(point(), 2..=12), any::<bool>());
+    runner
+        .run(&strategy, |(points, ellipse)| {
+            let b: Vec<Mat3> = points.iter().map(|p| m.jacobian(p).unwrap()).collect();
+            let a_r = if ellipse {
+                [[0.0, -0.1, 0.0], [0.1, 0.0, 0.0], [0.2, 0.0, -0.1]]
+            } else {
+                [[0.0; 3]; 3]
+            };
+            let prob = problem(b, a_r, if ellipse { 1.0 } else { 0.1 });
+            match synthesize(&prob, &points, &SolveSettings::default()) {
+                Ok(d) => {
+                    let again = verify::verify(&prob, &d.x, &d.f, &d.g);
+                    prop_assert!(again.certified, "{again:?}");
+                    prop_assert!(cholesky_check(&prob, &d.x, &d.f, &d.g));
+                    if !ellipse {
+                        prop_assert!(
+                            d.reduced && d.g.iter().flatten().flatten().all(|v| *v == 0.0)
+                        );
+                    }
+                    certified.set(certified.get() + 1);
+                }
+                Err(
+                    e @ (SynthesisError::Infeasible { .. } | SynthesisError::SolverTrouble { .. }),
+                ) => {
+                    prop_assert!(!e.to_string().is_empty());
+                }
+                Err(e) => prop_assert!(false, "unexpected outcome: {e}"),
+            }
+            Ok(())
+        })
+        .unwrap();
+    // The property must not hold vacuously: most random models are feasible.
+    assert!(
+        certified.get() >= 40,
+        "only {} of 48 random models certified",
+        certified.get()
+    );
+}
+
+#[test]
+fn a_rank_deficient_local_model_is_infeasible() {
+    let m = Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
+    let points = [[0.015, 0.0, 0.075], [0.075, 0.0, 0.075]];
+    let mut b: Vec<Mat3> = points.iter().map(|p| m.jacobian(p).unwrap()).collect();
+    b[1][2] = [0.0; 3]; // B_2 loses rank: z cannot be driven under rule 2
+    let prob = problem(b, [[0.0; 3]; 3], 0.1);
+    let e = synthesize(&prob, &points, &SolveSettings::default()).unwrap_err();
+    assert!(matches!(e, SynthesisError::Infeasible { .. }), "{e}");
+    assert_eq!(e.exit_code(), synth::exit::INFEASIBLE);
+    assert!(
+        e.to_string()
+            .contains("sigma1 = 0.1, sigma2 = 0.1, eps1 = 0.001, eps2 = 0.001"),
+        "{e}"
+    );
+}
+
+#[test]
+fn sigma_too_small_is_infeasible_and_says_why() {
+    let m = Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
+    let points = [[0.04, 0.0, 0.075]];
+    let prob = problem(vec![m.jacobian(&points[0]).unwrap()], [[0.0; 3]; 3], 0.01);
+    let e = synthesize(&prob, &points, &SolveSettings::default()).unwrap_err();
+    assert!(matches!(e, SynthesisError::Infeasible { .. }), "{e}");
+    assert!(
+        e.to_string().contains("2 sigma2^2 = 2e-4 < eps2 = 0.001"),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_iteration_limit_is_solver_trouble() {
+    let m = Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
+    let points = [[0.015, -0.075, 0.075], [0.075, 0.075, 0.075]];
+    let b = points.iter().map(|p| m.jacobian(p).unwrap()).collect();
+    let prob = problem(
+        b,
+        [[0.0, -0.1, 0.0], [0.1, 0.0, 0.0], [0.2, 0.0, -0.1]],
+        1.0,
+    );
+    let e = synthesize(&prob, &points, &SolveSettings::default().max_iter(1)).unwrap_err();
+    assert!(matches!(e, SynthesisError::SolverTrouble { .. }), "{e}");
+    assert_eq!(e.exit_code(), synth::exit::SOLVER_TROUBLE);
+    assert!(
+        e.to_string().contains("MaxIterations after 1 iterations"),
+        "{e}"
+    );
+}

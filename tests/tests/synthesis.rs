@@ -1,0 +1,165 @@
+//! `synth solve`: every shipped spec certifies, outcomes are typed, output is
+//! deterministic, and nothing is written for an uncertified design.
+
+use arcsynth_tests::{paper_line_with, shipped_specs, spec, synth, temp_spec};
+use serde_json::Value;
+use synth::exit;
+
+fn solve_json(spec_path: &std::path::Path, out: &std::path::Path) -> (i32, Value, String) {
+    let run = synth(&[
+        "solve",
+        spec_path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let v: Value = serde_json::from_str(&run.stdout).unwrap_or(Value::Null);
+    (run.code, v, run.stderr)
+}
+
+#[test]
+fn every_shipped_spec_solves_and_certifies() {
+    let dir = tempfile::tempdir().unwrap();
+    for file in shipped_specs() {
+        let (code, v, err) = solve_json(&file, dir.path());
+        assert_eq!(code, 0, "{}: {err}", file.display());
+        assert_eq!(v["status"], "certified");
+        assert!(v["margin"].as_f64().unwrap() >= 0.0);
+        assert!(v["solve_time_ms"].as_f64().unwrap() > 0.0);
+        let rules = v["rules"].as_u64().unwrap() as usize;
+        let gains = v["gains"].as_array().unwrap();
+        assert_eq!(gains.len(), rules);
+        for g in gains {
+            assert_eq!(g["point"].as_array().unwrap().len(), 3);
+            assert_eq!(g["F"].as_array().unwrap().len(), 3);
+            assert_eq!(g["G"].as_array().unwrap().len(), 3);
+        }
+        assert_eq!(v["X"].as_array().unwrap().len(), 3);
+        let name = v["spec"].as_str().unwrap();
+        assert!(dir.path().join(format!("{name}.toml")).is_file());
+    }
+}
+
+#[test]
+fn line_specs_have_g_at_round_off_and_say_why() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in [
+        "paper_line.toml",
+        "paper_line_sigma100.toml",
+        "prototype_line.toml",
+    ] {
+        let (code, v, err) = solve_json(&spec(name), dir.path());
+        assert_eq!(code, 0, "{err}");
+        assert_eq!(v["n_j_dropped"], true, "{name}: A_r = 0 must drop N_j");
+        let max_g = v["gains"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|g| {
+                g["G"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .flat_map(|r| r.as_array().unwrap().clone())
+            })
+            .map(|x| x.as_f64().unwrap().abs())
+            .fold(0.0, f64::max);
+        assert!(max_g < 1e-14, "{name}: |G| = {max_g}");
+    }
+    // The text output states it.
+    let run = synth(&[
+        "solve",
+        spec("paper_line.toml").to_str().unwrap(),
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(
+        run.stdout
+            .contains("N_j was dropped and every G_j is exactly 0"),
+        "{}",
+        run.stdout
+    );
+    // The ellipse (A_r != 0) keeps N_j, and its G_j are not zero.
+    let (_, v, _) = solve_json(&spec("paper_ellipse.toml"), dir.path());
+    assert_eq!(v["n_j_dropped"], false);
+    assert!(v["gains"][0]["G"][0][0].as_f64().unwrap().abs() > 1e-3);
+}
+
+#[test]
+fn gains_files_are_byte_identical_across_runs() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    for file in shipped_specs() {
+        for d in [&a, &b] {
+            let run = synth(&[
+                "solve",
+                file.to_str().unwrap(),
+                "--out",
+                d.path().to_str().unwrap(),
+            ]);
+            assert_eq!(run.code, 0, "{}", run.stderr);
+        }
+        let name = file.file_stem().unwrap().to_str().unwrap();
+        let read =
+            |d: &tempfile::TempDir| std::fs::read(d.path().join(format!("{name}.toml"))).unwrap();
+        assert_eq!(read(&a), read(&b), "{name}: two runs differ");
+    }
+}
+
+#[test]
+fn infeasible_levels_are_reported_and_nothing_is_written() {
+    // 2 sigma2^2 = 2e-4 < eps2 = 1e-3: the r block alone rules every design out.
+    let text = paper_line_with("sigma2 = 0.1\n", "sigma2 = 0.01\n");
+    let dir = tempfile::tempdir().unwrap();
+    let path = temp_spec(&dir, "tight.toml", &text);
+    let out = dir.path().join("out");
+    let run = synth(&[
+        "solve",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, exit::INFEASIBLE, "{}", run.stderr);
+    for needle in [
+        "infeasible",
+        "sigma1 = 0.1",
+        "sigma2 = 0.01",
+        "eps1 = 0.001",
+        "eps2 = 0.001",
+        "To relax",
+        "2 sigma2^2",
+    ] {
+        assert!(
+            run.stderr.contains(needle),
+            "`{needle}` missing from: {}",
+            run.stderr
+        );
+    }
+    assert!(
+        !out.exists(),
+        "nothing may be written for an uncertified design"
+    );
+    let (code, v, _) = solve_json(&path, &out);
+    assert_eq!(code, exit::INFEASIBLE);
+    assert_eq!(v["status"], "infeasible");
+    assert!(!out.exists());
+}
+
+#[test]
+fn solve_rejects_an_invalid_spec_without_writing() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = temp_spec(
+        &dir,
+        "bad.toml",
+        &paper_line_with("sigma1 = 0.1", "sigma1 = -0.1"),
+    );
+    let out = dir.path().join("out");
+    let run = synth(&[
+        "solve",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, exit::INVALID_SPEC);
+    assert!(run.stderr.contains("synthesis.sigma1"));
+    assert!(!out.exists());
+}
