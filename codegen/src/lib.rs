@@ -1,6 +1,300 @@
-//! arcsynth code generation: renders certified designs through the minijinja templates
-//! in `templates/` into the `generated` crate.
+//! arcsynth code generation: renders certified designs through the minijinja templates in
+//! `templates/` into the `generated` crate.
 //!
-//! This crate is the home of the renderer; it is filled by the code-generation work (a
-//! `no_std` controller module per spec, with the gains and sigmoid memberships baked in).
-//! Until then it holds only this description, and `generated/` holds no controller.
+//! The renderer knows nothing of the synthesis: it takes a [`Controller`], plain data that
+//! `synth` fills from a certified design (gains, operating points, memberships, reference
+//! model, float type, provenance), checks it, and renders
+//!
+//! - [`render_module`]: one self-contained `no_std` Rust module per spec
+//!   (`generated/src/<name>.rs`), with the gains and the sigmoid memberships baked in;
+//! - [`render_lib`]: the `generated/src/lib.rs` that declares the modules.
+//!
+//! Numbers are printed so that they parse back to the same value: shortest round-trip
+//! formatting of the f64, or of the f64 rounded once to f32 for an f32 controller. The
+//! output is rustfmt-clean as rendered (tables carry `#[rustfmt::skip]` and keep one matrix
+//! row per line; everything else follows rustfmt's layout) and byte-identical across runs.
+
+use std::fmt;
+
+use minijinja::{Environment, context};
+
+mod layout;
+
+/// The module template.
+pub const MODULE_TEMPLATE: &str = include_str!("../../templates/controller.rs.j2");
+/// The crate-root template.
+pub const LIB_TEMPLATE: &str = include_str!("../../templates/lib.rs.j2");
+
+/// A 3 x 3 matrix, row-major.
+pub type Mat3 = [[f64; 3]; 3];
+
+/// Float type of the generated controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Float {
+    /// `f32` (single-precision FPUs such as the Cortex-M4F's).
+    F32,
+    /// `f64`.
+    F64,
+}
+
+impl Float {
+    /// The Rust type name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Float::F32 => "f32",
+            Float::F64 => "f64",
+        }
+    }
+
+    /// A Rust literal that parses back to `v` in this type (rounded once for `f32`).
+    pub fn literal(self, v: f64) -> String {
+        // `{:?}` is the shortest round-trip form, `1e-7` or `0.5`: both float literals.
+        match self {
+            Float::F32 => format!("{:?}", v as f32),
+            Float::F64 => format!("{v:?}"),
+        }
+    }
+}
+
+/// A logistic sigmoid `1 / (1 + exp(-(v - at) / width))`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sigmoid {
+    /// Where it is 1/2.
+    pub at: f64,
+    /// Width (> 0).
+    pub width: f64,
+}
+
+/// One fuzzy term: `rise(v) - fall(v)`, a missing rise standing for 1, a missing fall for 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Term {
+    /// Rising edge.
+    pub rise: Option<Sigmoid>,
+    /// Falling edge.
+    pub fall: Option<Sigmoid>,
+}
+
+/// The terms of one task variable.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variable {
+    /// Operating values, one per term.
+    pub values: Vec<f64>,
+    /// Terms, one per operating value.
+    pub terms: Vec<Term>,
+}
+
+/// Everything the renderer needs of a certified design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Controller {
+    /// Module name (a snake_case Rust identifier).
+    pub name: String,
+    /// The spec's description.
+    pub description: String,
+    /// Path of the spec, as given to `synth`.
+    pub spec_file: String,
+    /// SHA-256 of the spec's bytes.
+    pub spec_sha256: String,
+    /// Path of the gains file the numbers come from.
+    pub gains_file: String,
+    /// The command that renders this module.
+    pub command: String,
+    /// arcsynth's version.
+    pub arcsynth_version: String,
+    /// Float type.
+    pub float: Float,
+    /// Workspace box, `[lo, hi]` per axis (m).
+    pub workspace: [[f64; 2]; 3],
+    /// Memberships of x, y, z; rules are their Cartesian product, x outermost.
+    pub variables: [Variable; 3],
+    /// Operating points, one per rule.
+    pub points: Vec<[f64; 3]>,
+    /// `F_j`.
+    pub f: Vec<Mat3>,
+    /// `G_j`.
+    pub g: Vec<Mat3>,
+    /// Local models `B_j = J(eta_j)`.
+    pub local_models: Vec<Mat3>,
+    /// `A_r`.
+    pub a_r: Mat3,
+    /// `B_r`: 3 rows of `m` entries.
+    pub b_r: [Vec<f64>; 3],
+    /// H-infinity levels and margins the design is certified for.
+    pub sigma: [f64; 2],
+    /// `eps1`, `eps2`.
+    pub eps: [f64; 2],
+    /// Worst slack of the independent check.
+    pub margin: f64,
+}
+
+/// Why a controller could not be rendered.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RenderError {
+    /// The data is inconsistent (a bug in the caller; nothing is rendered).
+    Invalid(String),
+    /// The template engine failed.
+    Template(String),
+}
+
+impl fmt::Display for RenderError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RenderError::Invalid(m) => write!(f, "cannot render the controller: {m}"),
+            RenderError::Template(m) => write!(f, "template error: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for RenderError {}
+
+/// Whether `s` is a snake_case identifier usable as a module name.
+pub fn is_module_name(s: &str) -> bool {
+    let mut chars = s.chars();
+    matches!(chars.next(), Some('a'..='z' | '_'))
+        && chars.all(|c| matches!(c, 'a'..='z' | '0'..='9' | '_'))
+        && s != "_"
+        && s != "lib"
+}
+
+fn check(c: &Controller) -> Result<(), RenderError> {
+    let bad = |m: String| Err(RenderError::Invalid(m));
+    if !is_module_name(&c.name) {
+        return bad(format!("`{}` is not a module name", c.name));
+    }
+    let rules: usize = c.variables.iter().map(|v| v.terms.len()).product();
+    if rules == 0 || c.variables.iter().any(|v| v.values.len() != v.terms.len()) {
+        return bad("every variable needs one term per operating value".into());
+    }
+    if [c.points.len(), c.f.len(), c.g.len(), c.local_models.len()] != [rules; 4] {
+        return bad(format!(
+            "{rules} rules, but {} points, {} F, {} G and {} local models",
+            c.points.len(),
+            c.f.len(),
+            c.g.len(),
+            c.local_models.len()
+        ));
+    }
+    let m = c.b_r[0].len();
+    if m == 0 || c.b_r.iter().any(|row| row.len() != m) {
+        return bad("B_r needs 3 rows of equal, non-zero length".into());
+    }
+    let sigmoids = c
+        .variables
+        .iter()
+        .flat_map(|v| &v.terms)
+        .flat_map(|t| [t.rise, t.fall])
+        .flatten();
+    if sigmoids
+        .clone()
+        .any(|s| !(s.width > 0.0 && s.width.is_finite() && s.at.is_finite()))
+    {
+        return bad("every sigmoid needs a finite break point and a finite width > 0".into());
+    }
+    let numbers = c
+        .points
+        .iter()
+        .flatten()
+        .chain(c.f.iter().flatten().flatten())
+        .chain(c.g.iter().flatten().flatten())
+        .chain(c.local_models.iter().flatten().flatten())
+        .chain(c.a_r.iter().flatten())
+        .chain(c.b_r.iter().flatten())
+        .chain(c.workspace.iter().flatten())
+        .chain(c.variables.iter().flat_map(|v| &v.values));
+    let f32_max = f64::from(f32::MAX);
+    for v in numbers {
+        if !v.is_finite() || (c.float == Float::F32 && v.abs() > f32_max) {
+            return bad(format!(
+                "{v} cannot be a constant of a {} controller",
+                c.float.name()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Renders the controller module `generated/src/<name>.rs`.
+pub fn render_module(c: &Controller) -> Result<String, RenderError> {
+    check(c)?;
+    let ctx = layout::module_context(c);
+    render(MODULE_TEMPLATE, "controller.rs", ctx)
+}
+
+/// Renders `generated/src/lib.rs`, declaring the modules `names` (sorted, duplicates
+/// removed).
+pub fn render_lib(names: &[String], arcsynth_version: &str) -> Result<String, RenderError> {
+    if let Some(n) = names.iter().find(|n| !is_module_name(n)) {
+        return Err(RenderError::Invalid(format!("`{n}` is not a module name")));
+    }
+    let mut names = names.to_vec();
+    names.sort();
+    names.dedup();
+    render(
+        LIB_TEMPLATE,
+        "lib.rs",
+        context! { modules => names, version => arcsynth_version },
+    )
+}
+
+fn render(source: &str, name: &str, ctx: minijinja::Value) -> Result<String, RenderError> {
+    let mut env = Environment::new();
+    let syntax = minijinja::syntax::SyntaxConfig::builder()
+        .trim_blocks(true)
+        .lstrip_blocks(true)
+        .keep_trailing_newline(true)
+        .build()
+        .map_err(|e| RenderError::Template(e.to_string()))?;
+    env.set_syntax(syntax);
+    env.set_undefined_behavior(minijinja::UndefinedBehavior::Strict);
+    env.add_template(name, source)
+        .map_err(|e| RenderError::Template(e.to_string()))?;
+    env.get_template(name)
+        .and_then(|t| t.render(ctx))
+        .map_err(|e| RenderError::Template(e.to_string()))
+}
+
+/// The first line of a module file rendered by arcsynth: how [`is_generated`] recognises one.
+pub const HEADER: &str = "//! Generated by arcsynth";
+
+/// Whether `text` is a module rendered by arcsynth.
+pub fn is_generated(text: &str) -> bool {
+    text.starts_with(HEADER)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn literals_round_trip() {
+        for v in [
+            0.1,
+            -0.075,
+            1e-7,
+            1e21,
+            -0.0,
+            0.0,
+            123456.789,
+            f64::MIN_POSITIVE,
+            1.0 / 3.0,
+        ] {
+            let s = Float::F64.literal(v);
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{s}");
+            let s = Float::F32.literal(v);
+            assert_eq!(
+                s.parse::<f32>().unwrap().to_bits(),
+                (v as f32).to_bits(),
+                "{s}"
+            );
+        }
+    }
+
+    #[test]
+    fn module_names() {
+        assert!(is_module_name("paper_line"));
+        assert!(is_module_name("_x1"));
+        assert!(!is_module_name("Paper"));
+        assert!(!is_module_name("1x"));
+        assert!(!is_module_name("lib"));
+        assert!(!is_module_name(""));
+    }
+}

@@ -8,6 +8,7 @@ use std::time::Instant;
 use clap::{Parser, Subcommand};
 use serde_json::json;
 
+use crate::emit;
 use crate::gains::{self, GainsFile};
 use crate::lmi::{Problem, SolveSettings};
 use crate::mat3::{self, Mat3, Vec3};
@@ -27,8 +28,9 @@ Workflow:
   2. synth check SPEC    validate it and inspect the fuzzy model: local models
                          B_i = J(eta_i), memberships, fidelity to the Jacobian (eq. 27).
   3. synth solve SPEC    solve the LMIs of Theorem 1 with Clarabel, check the result
-                         independently, and write the certified gains F_j, G_j to
-                         generated/gains/<name>.toml.
+                         independently, write the certified gains F_j, G_j to
+                         generated/gains/<name>.toml and render the no_std controller
+                         generated/src/<name>.rs that firmware includes.
   4. synth certify SPEC --gains FILE
                          decide whether gains designed elsewhere carry the certificate.
 
@@ -75,6 +77,11 @@ OUT/<name>.toml (atomically); its file records X, the certificate, the solver's 
 version, settings and status, the spec's SHA-256 and arcsynth's version. Where A_r = 0
 the N_j are dropped (N_j = 0 is optimal there) and every G_j is exactly 0.
 
+Then renders the controller through the templates into CODE/<name>.rs, a self-contained
+no_std module with the gains and memberships baked in, and rewrites CODE/lib.rs to
+declare every generated module in CODE (CODE is the src/ of a crate such as generated/).
+Everything is rendered before anything is written.
+
 Outcomes: certified (exit 0), infeasible (4: says which sigma/eps were used and what to
 relax), solver trouble (5), not certified (6).")]
     Solve {
@@ -83,6 +90,12 @@ relax), solver trouble (5), not certified (6).")]
         /// Folder for the gains file.
         #[arg(long, default_value = "generated/gains")]
         out: PathBuf,
+        /// Folder for the generated controller module and lib.rs.
+        #[arg(long, default_value = "generated/src", conflicts_with = "no_code")]
+        code: PathBuf,
+        /// Write the gains file only; render no code.
+        #[arg(long)]
+        no_code: bool,
         /// Print the outcome as JSON (status, gains, X, margin, solve_time_ms, ...).
         #[arg(long)]
         json: bool,
@@ -138,7 +151,19 @@ where
     let mut io = Io { out, err };
     match cli.command {
         Command::Check { spec, json } => check(&spec, json, &mut io),
-        Command::Solve { spec, out, json } => solve(&spec, &out, json, &mut io),
+        Command::Solve {
+            spec,
+            out,
+            code,
+            no_code,
+            json,
+        } => solve(
+            &spec,
+            &out,
+            (!no_code).then_some(code.as_path()),
+            json,
+            &mut io,
+        ),
         Command::Certify {
             spec,
             gains,
@@ -210,7 +235,7 @@ fn gains_json(points: &[Vec3], f: &[Mat3], g: &[Mat3]) -> serde_json::Value {
     json!(rules)
 }
 
-fn solve(path: &Path, out_dir: &Path, json: bool, io: &mut Io<'_>) -> i32 {
+fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &mut Io<'_>) -> i32 {
     let spec = match io.load(path) {
         Ok(s) => s,
         Err(code) => return code,
@@ -240,12 +265,36 @@ fn solve(path: &Path, out_dir: &Path, json: bool, io: &mut Io<'_>) -> i32 {
     let file = GainsFile::from_design(&spec, &path.display().to_string(), &design);
     let target = out_dir.join(format!("{}.toml", spec.name));
     let command = format!("synth solve {}", path.display());
+    // Render everything first, so that a render failure writes nothing.
+    let rendered = match code_dir {
+        Some(dir) => {
+            let c = emit::controller(
+                &spec,
+                &path.display().to_string(),
+                &file,
+                &target.display().to_string(),
+                &command,
+            );
+            match emit::render(&c, dir) {
+                Ok(r) => Some((r, dir)),
+                Err(e) => return io.fail(&e, exit::FAILURE),
+            }
+        }
+        None => None,
+    };
     if let Err(e) = gains::write_atomic(&target, &file.to_toml(&command)) {
         return io.fail(
             &format!("cannot write {}: {e}", target.display()),
             exit::FAILURE,
         );
     }
+    let module = match &rendered {
+        Some((r, dir)) => match emit::write(r, &spec.name, dir) {
+            Ok(()) => Some(dir.join(format!("{}.rs", spec.name))),
+            Err(e) => return io.fail(&e, exit::FAILURE),
+        },
+        None => None,
+    };
     let c = &design.certificate;
     if json {
         let v = json!({
@@ -264,6 +313,7 @@ fn solve(path: &Path, out_dir: &Path, json: bool, io: &mut Io<'_>) -> i32 {
                         "cones": design.solver.cones },
             "solve_time_ms": elapsed_ms,
             "gains_file": target.display().to_string(),
+            "module": module.as_ref().map(|m| m.display().to_string()),
         });
         return io.json(&v, exit::OK);
     }
@@ -273,7 +323,7 @@ fn solve(path: &Path, out_dir: &Path, json: bool, io: &mut Io<'_>) -> i32 {
         ""
     };
     let text = format!(
-        "spec `{}`: certified ({} rule{}{reduced})\n  margin {:.4e} at {}; lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  Clarabel {}: {} after {} iterations ({} variables, {} PSD cones), {:.1} ms in all\n  wrote {}\n",
+        "spec `{}`: certified ({} rule{}{reduced})\n  margin {:.4e} at {}; lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  Clarabel {}: {} after {} iterations ({} variables, {} PSD cones), {:.1} ms in all\n  wrote {}{}\n",
         spec.name,
         design.points.len(),
         if design.points.len() == 1 { "" } else { "s" },
@@ -287,7 +337,10 @@ fn solve(path: &Path, out_dir: &Path, json: bool, io: &mut Io<'_>) -> i32 {
         design.solver.variables,
         design.solver.cones,
         elapsed_ms,
-        target.display()
+        target.display(),
+        module
+            .map(|m| format!(" and {}", m.display()))
+            .unwrap_or_default()
     );
     io.print(&text, exit::OK)
 }

@@ -10,7 +10,9 @@
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod controller;
 pub mod diag;
+pub mod emit;
 pub mod fuzzy;
 pub mod gains;
 pub mod kinematics;

@@ -132,8 +132,8 @@ impl RuleBase {
         [0, 1, 2].map(|v| self.vars[v].values[t[v]])
     }
 
-    /// Rule weights `w_i(eta)`, eq. (25), written into `out` (length [`RuleBase::len`]).
-    pub fn weights_into(&self, eta: &Vec3, out: &mut [f64]) {
+    /// Calls `visit(i, w_i(eta))` for every rule in order, eq. (25); allocates nothing.
+    pub fn for_each_weight(&self, eta: &Vec3, mut visit: impl FnMut(usize, f64)) {
         let mut grades: [[f64; MAX_TERMS]; 3] = [[0.0; MAX_TERMS]; 3];
         for v in 0..3 {
             for (g, mu) in grades[v].iter_mut().zip(self.vars[v].eval(eta[v])) {
@@ -142,10 +142,19 @@ impl RuleBase {
         }
         let ny = self.vars[1].terms.len();
         let nz = self.vars[2].terms.len();
-        for (i, w) in out.iter_mut().enumerate() {
+        for i in 0..self.len() {
             let (tx, ty, tz) = (i / (ny * nz), (i / nz) % ny, i % nz);
-            *w = grades[0][tx] * grades[1][ty] * grades[2][tz];
+            visit(i, grades[0][tx] * grades[1][ty] * grades[2][tz]);
         }
+    }
+
+    /// Rule weights `w_i(eta)`, eq. (25), written into `out` (length [`RuleBase::len`]).
+    pub fn weights_into(&self, eta: &Vec3, out: &mut [f64]) {
+        self.for_each_weight(eta, |i, w| {
+            if let Some(slot) = out.get_mut(i) {
+                *slot = w;
+            }
+        });
     }
 
     /// Rule weights `w_i(eta)`, eq. (25).

@@ -1,0 +1,127 @@
+//! From a certified design to code: fills [`codegen::Controller`] from the spec and the
+//! gains file, renders the module and the crate root, and writes them atomically.
+//!
+//! The rendered code is a pure function of the spec and the gains file: rendering the
+//! checked-in gains file gives the checked-in module byte for byte (the freshness test
+//! relies on it), and `synth solve` renders from the same gains it writes.
+
+use std::path::Path;
+
+use codegen::{Controller, Float, RenderError, Sigmoid, Term, Variable};
+
+use crate::gains::{self, GainsFile};
+use crate::membership;
+use crate::spec::{FloatType, Spec};
+
+/// The renderer's input for `spec` with the gains of `file`.
+///
+/// `spec_file`, `gains_file` and `command` are written into the header as given, so that
+/// the output does not depend on the folder it was made in.
+pub fn controller(
+    spec: &Spec,
+    spec_file: &str,
+    file: &GainsFile,
+    gains_file: &str,
+    command: &str,
+) -> Controller {
+    let term = |t: &membership::Term| Term {
+        rise: t.rise.map(|s| Sigmoid {
+            at: s.at,
+            width: s.width,
+        }),
+        fall: t.fall.map(|s| Sigmoid {
+            at: s.at,
+            width: s.width,
+        }),
+    };
+    let variables = spec.model.rules.vars.clone().map(|p| Variable {
+        terms: p.terms.iter().map(term).collect(),
+        values: p.values,
+    });
+    let (sigma, eps, margin) = match &file.certificate {
+        Some(c) => ([c.sigma1, c.sigma2], [c.eps1, c.eps2], c.margin),
+        None => {
+            let s = &spec.synthesis;
+            ([s.sigma1, s.sigma2], [s.eps1, s.eps2], f64::NAN)
+        }
+    };
+    Controller {
+        name: spec.name.clone(),
+        description: spec.description.clone(),
+        spec_file: spec_file.to_string(),
+        spec_sha256: gains::sha256_hex(spec.source.as_bytes()),
+        gains_file: gains_file.to_string(),
+        command: command.to_string(),
+        arcsynth_version: gains::ARCSYNTH_VERSION.to_string(),
+        float: match spec.output.float {
+            FloatType::F32 => Float::F32,
+            FloatType::F64 => Float::F64,
+        },
+        workspace: spec.workspace.axes(),
+        variables,
+        points: file.rule.iter().map(|r| r.point).collect(),
+        f: file.f(),
+        g: file.g(),
+        local_models: spec.model.local.iter().map(|m| m.b).collect(),
+        a_r: spec.reference.a_r,
+        b_r: spec.reference.b_r.clone(),
+        sigma,
+        eps,
+        margin,
+    }
+}
+
+/// The rendered files of one controller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rendered {
+    /// `<name>.rs`.
+    pub module: String,
+    /// `lib.rs`, declaring this module and every other generated module found beside it.
+    pub lib: String,
+}
+
+/// Modules rendered by arcsynth in `dir` (files whose first line is [`codegen::HEADER`]),
+/// without the `.rs`; `lib.rs` excluded.
+pub fn generated_modules(dir: &Path) -> std::io::Result<Vec<String>> {
+    let mut names = Vec::new();
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(names),
+        Err(e) => return Err(e),
+    };
+    for entry in entries {
+        let path = entry?.path();
+        let Some(stem) = path.file_stem().and_then(|s| s.to_str()) else {
+            continue;
+        };
+        if path.extension().is_some_and(|e| e == "rs")
+            && stem != "lib"
+            && codegen::is_module_name(stem)
+            && std::fs::read_to_string(&path).is_ok_and(|t| codegen::is_generated(&t))
+        {
+            names.push(stem.to_string());
+        }
+    }
+    names.sort();
+    Ok(names)
+}
+
+/// Renders `c` and the crate root of `code_dir` (its existing generated modules plus `c`).
+pub fn render(c: &Controller, code_dir: &Path) -> Result<Rendered, String> {
+    let module = codegen::render_module(c).map_err(|e: RenderError| e.to_string())?;
+    let mut names = generated_modules(code_dir)
+        .map_err(|e| format!("cannot list {}: {e}", code_dir.display()))?;
+    names.push(c.name.clone());
+    let lib = codegen::render_lib(&names, gains::ARCSYNTH_VERSION).map_err(|e| e.to_string())?;
+    Ok(Rendered { module, lib })
+}
+
+/// Writes `r` into `code_dir` (`<name>.rs`, then `lib.rs`), each atomically.
+pub fn write(r: &Rendered, name: &str, code_dir: &Path) -> Result<(), String> {
+    for (file, text) in [(format!("{name}.rs"), &r.module), ("lib.rs".into(), &r.lib)] {
+        let path = code_dir.join(file);
+        gains::write_atomic(&path, text)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,274 @@
+//! The generated crate is fresh and rustfmt-clean.
+//!
+//! Freshness follows rust-analyzer's sourcegen pattern: every shipped spec is rendered again
+//! from its checked-in gains file, and the test fails when `generated/src/` differs, printing
+//! the command that regenerates it. The code is a pure function of the spec and the gains
+//! file, so this comparison is byte for byte; the gains themselves are compared with a fresh
+//! solve, within tolerance, by `golden.rs` (a solver's last bits may differ between CPUs).
+
+use std::path::Path;
+use std::process::Command;
+
+use arcsynth_tests::{root, shipped_specs, synth};
+use codegen::{Controller, Float, Sigmoid, Term, Variable};
+use proptest::prelude::*;
+use synth::emit;
+use synth::gains::GainsFile;
+use synth::spec::Spec;
+
+const REGENERATE: &str = "scripts/regenerate";
+
+/// What `synth solve specs/<file>` renders for a shipped spec, from the checked-in gains.
+fn render_shipped(file: &Path) -> (String, String) {
+    let rel = format!("specs/{}", file.file_name().unwrap().to_str().unwrap());
+    let spec = Spec::load(file).unwrap();
+    let gains_rel = format!("generated/gains/{}.toml", spec.name);
+    let gains = GainsFile::load_for(&root().join(&gains_rel), &spec)
+        .unwrap_or_else(|e| panic!("{e}\nregenerate with `{REGENERATE}`"));
+    assert_eq!(
+        gains.certificate.as_ref().map(|c| c.status.as_str()),
+        Some("certified"),
+        "{gains_rel} must hold a certified design"
+    );
+    let c = emit::controller(
+        &spec,
+        &rel,
+        &gains,
+        &gains_rel,
+        &format!("synth solve {rel}"),
+    );
+    (spec.name, codegen::render_module(&c).unwrap())
+}
+
+#[test]
+fn generated_crate_is_fresh() {
+    let src = root().join("generated/src");
+    let mut stale = Vec::new();
+    let mut names = Vec::new();
+    for file in shipped_specs() {
+        let (name, module) = render_shipped(&file);
+        let path = src.join(format!("{name}.rs"));
+        if std::fs::read_to_string(&path).ok().as_deref() != Some(module.as_str()) {
+            stale.push(path.display().to_string());
+        }
+        names.push(name);
+    }
+    let lib = codegen::render_lib(&names, synth::gains::ARCSYNTH_VERSION).unwrap();
+    let lib_path = src.join("lib.rs");
+    if std::fs::read_to_string(&lib_path).ok().as_deref() != Some(lib.as_str()) {
+        stale.push(lib_path.display().to_string());
+    }
+    names.sort();
+    let present = emit::generated_modules(&src).unwrap();
+    for extra in present.iter().filter(|m| !names.contains(m)) {
+        stale.push(format!(
+            "{}/{extra}.rs (no shipped spec renders it)",
+            src.display()
+        ));
+    }
+    assert!(
+        stale.is_empty(),
+        "generated/ is stale:\n  {}\nregenerate with `{REGENERATE}` and review the diff",
+        stale.join("\n  ")
+    );
+}
+
+#[test]
+fn solve_renders_what_its_gains_file_renders() {
+    // `synth solve` renders from the design in memory; reading its gains file back must
+    // give the same bytes (the numbers round-trip exactly through TOML).
+    let dir = tempfile::tempdir().unwrap();
+    let gains_dir = dir.path().join("gains");
+    let code_dir = dir.path().join("src");
+    let spec_path = root().join("specs/paper_ellipse.toml");
+    let spec_arg = spec_path.to_str().unwrap();
+    let run = synth(&[
+        "solve",
+        spec_arg,
+        "--out",
+        gains_dir.to_str().unwrap(),
+        "--code",
+        code_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let spec = Spec::load(&spec_path).unwrap();
+    let gains_path = gains_dir.join("paper_ellipse.toml");
+    let gains = GainsFile::load_for(&gains_path, &spec).unwrap();
+    let c = emit::controller(
+        &spec,
+        spec_arg,
+        &gains,
+        gains_path.to_str().unwrap(),
+        &format!("synth solve {spec_arg}"),
+    );
+    let again = codegen::render_module(&c).unwrap();
+    let written = std::fs::read_to_string(code_dir.join("paper_ellipse.rs")).unwrap();
+    assert_eq!(written, again);
+    let lib = std::fs::read_to_string(code_dir.join("lib.rs")).unwrap();
+    assert!(lib.contains("pub mod paper_ellipse;"), "{lib}");
+    // A second solve of another spec into the same folder keeps the first module declared.
+    let other = root().join("specs/paper_line.toml");
+    let run = synth(&[
+        "solve",
+        other.to_str().unwrap(),
+        "--out",
+        gains_dir.to_str().unwrap(),
+        "--code",
+        code_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let lib = std::fs::read_to_string(code_dir.join("lib.rs")).unwrap();
+    assert!(
+        lib.contains("pub mod paper_ellipse;\npub mod paper_line;\n"),
+        "{lib}"
+    );
+}
+
+#[test]
+fn no_code_writes_only_the_gains() {
+    let dir = tempfile::tempdir().unwrap();
+    let code_dir = dir.path().join("src");
+    let run = synth(&[
+        "solve",
+        root().join("specs/paper_line.toml").to_str().unwrap(),
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--no-code",
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(dir.path().join("paper_line.toml").exists());
+    assert!(!code_dir.exists());
+}
+
+fn rustfmt_clean(text: &str) -> Result<(), String> {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("module.rs");
+    std::fs::write(&path, text).unwrap();
+    let out = Command::new("rustfmt")
+        .args(["--edition", "2024", "--check"])
+        .arg(&path)
+        .output()
+        .map_err(|e| format!("cannot run rustfmt: {e}"))?;
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(String::from_utf8_lossy(&out.stdout).into_owned())
+    }
+}
+
+#[test]
+fn shipped_modules_are_rustfmt_clean_as_rendered() {
+    for file in shipped_specs() {
+        let (name, module) = render_shipped(&file);
+        rustfmt_clean(&module).unwrap_or_else(|d| panic!("{name}: rustfmt would change:\n{d}"));
+    }
+}
+
+/// A partition-form variable with `n` terms on `[lo, hi]`.
+fn variable(n: usize, lo: f64, hi: f64, width: f64) -> Variable {
+    let values: Vec<f64> = (0..n)
+        .map(|k| lo + (hi - lo) * k as f64 / (n.max(2) - 1) as f64)
+        .collect();
+    let edge = |k: usize| Sigmoid {
+        at: (values[k] + values[k + 1]) / 2.0,
+        width,
+    };
+    let terms = (0..n)
+        .map(|k| Term {
+            rise: (k > 0).then(|| edge(k - 1)),
+            fall: (k + 1 < n).then(|| edge(k)),
+        })
+        .collect();
+    Variable { values, terms }
+}
+
+fn random_controller(terms: [usize; 3], scale: f64, f32: bool, with_g: bool) -> Controller {
+    let vars = [
+        variable(terms[0], 0.015, 0.075, 0.0045),
+        variable(terms[1], -0.075, 0.075, 0.0075 * scale.min(1.0)),
+        variable(terms[2], -1e-3, 0.15, 0.01),
+    ];
+    let rules = terms.iter().product::<usize>();
+    let mut k = 0.0f64;
+    let mut next = || {
+        k += 1.0;
+        scale
+            * (k * 0.618_033_988_749_894_9).fract()
+            * if (k as u64).is_multiple_of(3) {
+                -1.0
+            } else {
+                1.0
+            }
+    };
+    let mut mat = || {
+        [
+            [next(), next(), next()],
+            [next(), next(), next()],
+            [next(), next(), next()],
+        ]
+    };
+    let f: Vec<_> = (0..rules).map(|_| mat()).collect();
+    let g: Vec<_> = (0..rules)
+        .map(|_| if with_g { mat() } else { [[0.0; 3]; 3] })
+        .collect();
+    let b: Vec<_> = (0..rules).map(|_| mat()).collect();
+    Controller {
+        name: "random_design".into(),
+        description: "A random design\nover two lines".into(),
+        spec_file: "specs/random_design.toml".into(),
+        spec_sha256: "0".repeat(64),
+        gains_file: "generated/gains/random_design.toml".into(),
+        command: "synth solve specs/random_design.toml".into(),
+        arcsynth_version: "0.1.0".into(),
+        float: if f32 { Float::F32 } else { Float::F64 },
+        workspace: [[0.015, 0.075], [-0.075, 0.075], [0.015, 0.15]],
+        points: (0..rules).map(|j| [0.01 * j as f64, -0.02, 0.1]).collect(),
+        variables: vars,
+        f,
+        g,
+        local_models: b,
+        a_r: if with_g {
+            [[-0.1, 1.0, 0.0], [-1.0, -0.1, 0.0], [0.0, 0.0, -0.5]]
+        } else {
+            [[0.0; 3]; 3]
+        },
+        b_r: [vec![next()], vec![next()], vec![next()]],
+        sigma: [0.1, 0.1],
+        eps: [1e-3, 1e-3],
+        margin: 0.0189,
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Any number of terms per variable (so short and long arrays), any magnitude of
+    /// numbers, both float types, with and without feedforward: rustfmt leaves the output
+    /// as it is.
+    #[test]
+    fn rendered_modules_are_rustfmt_clean(
+        tx in 1usize..7, ty in 1usize..13, tz in 1usize..4,
+        exp in -12i32..7, f32 in any::<bool>(), with_g in any::<bool>(),
+    ) {
+        let c = random_controller([tx, ty, tz], 10f64.powi(exp), f32, with_g);
+        let text = codegen::render_module(&c).unwrap();
+        prop_assert!(rustfmt_clean(&text).is_ok(), "{:?}\n{}", rustfmt_clean(&text), text);
+        prop_assert_eq!(codegen::render_module(&c).unwrap(), text, "deterministic");
+    }
+}
+
+#[test]
+fn the_renderer_refuses_inconsistent_data() {
+    let mut c = random_controller([2, 3, 1], 1.0, false, false);
+    c.f.pop();
+    assert!(codegen::render_module(&c).is_err());
+    let mut c = random_controller([2, 3, 1], 1.0, true, false);
+    c.f[0][0][0] = 1e300; // not an f32
+    assert!(codegen::render_module(&c).is_err());
+    let mut c = random_controller([2, 3, 1], 1.0, false, false);
+    c.f[0][0][0] = f64::NAN;
+    assert!(codegen::render_module(&c).is_err());
+    let mut c = random_controller([2, 3, 1], 1.0, false, false);
+    c.name = "Not-A-Module".into();
+    assert!(codegen::render_module(&c).is_err());
+}
