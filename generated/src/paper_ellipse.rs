@@ -237,7 +237,11 @@ pub fn try_control(eta: &[Real; 3], eta_r: &[Real; 3]) -> Result<[Real; 3], Faul
     }
     let w = memberships(eta);
     let e = sub(eta, eta_r);
-    let u = add(&mul(&blend(&w, &F), &e), &mul(&blend(&w, &G), eta_r));
+    let mut u = [0.0; 3];
+    for ((wj, fj), gj) in w.iter().zip(&F).zip(&G) {
+        let [a, b, c] = add(&mul(fj, &e), &mul(gj, eta_r));
+        u = [u[0] + wj * a, u[1] + wj * b, u[2] + wj * c];
+    }
     if u.iter().all(|v| v.is_finite()) {
         Ok(u)
     } else {
@@ -246,12 +250,25 @@ pub fn try_control(eta: &[Real; 3], eta_r: &[Real; 3]) -> Result<[Real; 3], Faul
 }
 
 /// Rule weights `w_j(eta)`, eq. (25), in rule order; they sum to 1.
+///
+/// Each term is a difference of logistic sigmoids (eqs. 20-24); every distinct sigmoid is
+/// evaluated once, all of them together, so that the compiler can use vector registers.
 pub fn memberships(eta: &[Real; 3]) -> [Real; RULES] {
     let [x, y, _] = *eta;
+    let s = logistic([
+        (x - 0.045) * 222.22222222222223,
+        (y + 0.03) * 133.33333333333334,
+        (y - 0.03) * 133.33333333333334,
+        0.0,
+    ]);
+    // Terms of x, around [0.015, 0.075].
+    let gx = [1.0 - s[0], s[0]];
+    // Terms of y, around [-0.075, 0.0, 0.075].
+    let gy = [1.0 - s[1], s[1] - s[2], s[2]];
     let mut w = [0.0; RULES];
     let mut slots = w.iter_mut();
-    for a in grades_x(x) {
-        for b in grades_y(y) {
+    for a in gx {
+        for b in gy {
             if let Some(s) = slots.next() {
                 *s = a * b;
             }
@@ -279,19 +296,6 @@ pub fn in_workspace(eta: &[Real; 3]) -> bool {
     eta.iter()
         .zip(&WORKSPACE)
         .all(|(v, [lo, hi])| *lo <= *v && *v <= *hi)
-}
-
-/// Grades of the terms of x (operating values [0.015, 0.075]), eqs. (20)-(24).
-fn grades_x(v: Real) -> [Real; 2] {
-    let s0 = logistic((v - 0.045) / 0.0045);
-    [1.0 - s0, s0]
-}
-
-/// Grades of the terms of y (operating values [-0.075, 0.0, 0.075]), eqs. (20)-(24).
-fn grades_y(v: Real) -> [Real; 3] {
-    let s0 = logistic((v + 0.03) / 0.0075);
-    let s1 = logistic((v - 0.03) / 0.0075);
-    [1.0 - s0, s0 - s1, s1]
 }
 
 /// `sum_j w_j M_j`.
@@ -325,12 +329,64 @@ fn add(a: &[Real; 3], b: &[Real; 3]) -> [Real; 3] {
     [a0 + b0, a1 + b1, a2 + b2]
 }
 
-/// `1 / (1 + exp(-s))`, with a non-positive exponent on both sides of 0: never overflows.
-fn logistic(s: Real) -> Real {
-    if s >= 0.0 {
-        1.0 / (1.0 + libm::exp(-s))
-    } else {
-        let e = libm::exp(s);
-        e / (1.0 + e)
+/// `1 / (1 + e^-s)`, lane by lane, branch-free; [`exp`] saturates, so nothing overflows.
+fn logistic(s: [Real; 4]) -> [Real; 4] {
+    let mut out = [0.0; 4];
+    for (o, s) in out.iter_mut().zip(s) {
+        *o = 1.0 / (1.0 + exp(-s));
     }
+    out
+}
+
+/// Taylor coefficients `1/n!` of `e^r` on `|r| <= ln(2)/2`; truncation below 5e-18.
+#[rustfmt::skip]
+const EXP_TAYLOR: [Real; 14] = [
+    1.0,
+    1.0,
+    0.5,
+    0.16666666666666666,
+    0.041666666666666664,
+    0.008333333333333333,
+    0.001388888888888889,
+    0.0001984126984126984,
+    2.48015873015873e-5,
+    2.7557319223985893e-6,
+    2.755731922398589e-7,
+    2.505210838544172e-8,
+    2.08767569878681e-9,
+    1.6059043836821613e-10,
+];
+
+/// `e^x` for `|x| <= 700.0`, saturating beyond (so it never overflows), branch-free:
+/// `x = k ln(2) + r` (Cody-Waite, two-part `ln(2)`), `e^r` from [`EXP_TAYLOR`], `2^k` built in the
+/// exponent bits. Within 2 ulp of libm's `exp` over the whole range
+/// (`tests/tests/equivalence.rs`).
+pub fn exp(x: Real) -> Real {
+    const LN2_HI: Real = 6.931_471_803_691_238e-1;
+    const LN2_LO: Real = 1.908_214_929_270_587_7e-10;
+    const ROUND: Real = 6_755_399_441_055_744.0; // 1.5 * 2^52: adding it rounds to an integer
+    let x = x.clamp(-700.0, 700.0);
+    let t = x * core::f64::consts::LOG2_E + ROUND;
+    let k = t - ROUND;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    // e^r by Estrin's scheme: a shorter chain of dependent operations than Horner's.
+    let c = EXP_TAYLOR;
+    let p0_0 = c[0] + c[1] * r;
+    let p0_1 = c[2] + c[3] * r;
+    let p0_2 = c[4] + c[5] * r;
+    let p0_3 = c[6] + c[7] * r;
+    let p0_4 = c[8] + c[9] * r;
+    let p0_5 = c[10] + c[11] * r;
+    let p0_6 = c[12] + c[13] * r;
+    let r2 = r * r;
+    let p1_0 = p0_0 + p0_1 * r2;
+    let p1_1 = p0_2 + p0_3 * r2;
+    let p1_2 = p0_4 + p0_5 * r2;
+    let r4 = r2 * r2;
+    let p2_0 = p1_0 + p1_1 * r4;
+    let p2_1 = p1_2 + p0_6 * r4;
+    let r8 = r4 * r4;
+    let p3_0 = p2_0 + p2_1 * r8;
+    // The low bits of `t` hold `k`: move `k + bias` into the exponent field.
+    p3_0 * f64::from_bits(t.to_bits().wrapping_add(1023) << 52)
 }

@@ -142,7 +142,11 @@ pub fn try_control(eta: &[Real; 3], eta_r: &[Real; 3]) -> Result<[Real; 3], Faul
     }
     let w = memberships(eta);
     let e = sub(eta, eta_r);
-    let u = add(&mul(&blend(&w, &F), &e), &mul(&blend(&w, &G), eta_r));
+    let mut u = [0.0; 3];
+    for ((wj, fj), gj) in w.iter().zip(&F).zip(&G) {
+        let [a, b, c] = add(&mul(fj, &e), &mul(gj, eta_r));
+        u = [u[0] + wj * a, u[1] + wj * b, u[2] + wj * c];
+    }
     if u.iter().all(|v| v.is_finite()) {
         Ok(u)
     } else {
@@ -151,6 +155,9 @@ pub fn try_control(eta: &[Real; 3], eta_r: &[Real; 3]) -> Result<[Real; 3], Faul
 }
 
 /// Rule weights `w_j(eta)`, eq. (25), in rule order; they sum to 1.
+///
+/// Each term is a difference of logistic sigmoids (eqs. 20-24); every distinct sigmoid is
+/// evaluated once, all of them together, so that the compiler can use vector registers.
 pub fn memberships(eta: &[Real; 3]) -> [Real; RULES] {
     let _ = eta;
     [1.0]

@@ -238,7 +238,11 @@ pub fn try_control(eta: &[Real; 3], eta_r: &[Real; 3]) -> Result<[Real; 3], Faul
     }
     let w = memberships(eta);
     let e = sub(eta, eta_r);
-    let u = mul(&blend(&w, &F), &e);
+    let mut u = [0.0; 3];
+    for (wj, fj) in w.iter().zip(&F) {
+        let [a, b, c] = mul(fj, &e);
+        u = [u[0] + wj * a, u[1] + wj * b, u[2] + wj * c];
+    }
     if u.iter().all(|v| v.is_finite()) {
         Ok(u)
     } else {
@@ -247,12 +251,25 @@ pub fn try_control(eta: &[Real; 3], eta_r: &[Real; 3]) -> Result<[Real; 3], Faul
 }
 
 /// Rule weights `w_j(eta)`, eq. (25), in rule order; they sum to 1.
+///
+/// Each term is a difference of logistic sigmoids (eqs. 20-24); every distinct sigmoid is
+/// evaluated once, all of them together, so that the compiler can use vector registers.
 pub fn memberships(eta: &[Real; 3]) -> [Real; RULES] {
     let [x, y, _] = *eta;
+    let s = logistic([
+        (x - 0.01925) * 544.2177,
+        (y + 0.0126) * 317.46033,
+        (y - 0.0126) * 317.46033,
+        0.0,
+    ]);
+    // Terms of x, around [0.007, 0.0315].
+    let gx = [1.0 - s[0], s[0]];
+    // Terms of y, around [-0.0315, 0.0, 0.0315].
+    let gy = [1.0 - s[1], s[1] - s[2], s[2]];
     let mut w = [0.0; RULES];
     let mut slots = w.iter_mut();
-    for a in grades_x(x) {
-        for b in grades_y(y) {
+    for a in gx {
+        for b in gy {
             if let Some(s) = slots.next() {
                 *s = a * b;
             }
@@ -282,19 +299,6 @@ pub fn in_workspace(eta: &[Real; 3]) -> bool {
         .all(|(v, [lo, hi])| *lo <= *v && *v <= *hi)
 }
 
-/// Grades of the terms of x (operating values [0.007, 0.0315]), eqs. (20)-(24).
-fn grades_x(v: Real) -> [Real; 2] {
-    let s0 = logistic((v - 0.01925) / 0.0018375);
-    [1.0 - s0, s0]
-}
-
-/// Grades of the terms of y (operating values [-0.0315, 0.0, 0.0315]), eqs. (20)-(24).
-fn grades_y(v: Real) -> [Real; 3] {
-    let s0 = logistic((v + 0.0126) / 0.00315);
-    let s1 = logistic((v - 0.0126) / 0.00315);
-    [1.0 - s0, s0 - s1, s1]
-}
-
 /// `sum_j w_j M_j`.
 fn blend(w: &[Real; RULES], m: &[Mat3; RULES]) -> Mat3 {
     let mut out = [[0.0; 3]; 3];
@@ -320,12 +324,51 @@ fn sub(a: &[Real; 3], b: &[Real; 3]) -> [Real; 3] {
     [a0 - b0, a1 - b1, a2 - b2]
 }
 
-/// `1 / (1 + exp(-s))`, with a non-positive exponent on both sides of 0: never overflows.
-fn logistic(s: Real) -> Real {
-    if s >= 0.0 {
-        1.0 / (1.0 + libm::expf(-s))
-    } else {
-        let e = libm::expf(s);
-        e / (1.0 + e)
+/// `1 / (1 + e^-s)`, lane by lane, branch-free; [`exp`] saturates, so nothing overflows.
+fn logistic(s: [Real; 4]) -> [Real; 4] {
+    let mut out = [0.0; 4];
+    for (o, s) in out.iter_mut().zip(s) {
+        *o = 1.0 / (1.0 + exp(-s));
     }
+    out
+}
+
+/// Taylor coefficients `1/n!` of `e^r` on `|r| <= ln(2)/2`; truncation below 5e-9.
+#[rustfmt::skip]
+const EXP_TAYLOR: [Real; 8] = [
+    1.0,
+    1.0,
+    0.5,
+    0.16666667,
+    0.041666668,
+    0.008333334,
+    0.0013888889,
+    0.0001984127,
+];
+
+/// `e^x` for `|x| <= 87.0`, saturating beyond (so it never overflows), branch-free:
+/// `x = k ln(2) + r` (Cody-Waite, two-part `ln(2)`), `e^r` from [`EXP_TAYLOR`], `2^k` built in the
+/// exponent bits. Within 2 ulp of libm's `expf` over the whole range
+/// (`tests/tests/equivalence.rs`).
+pub fn exp(x: Real) -> Real {
+    const LN2_HI: Real = 0.693_145_75;
+    const LN2_LO: Real = 1.428_606_8e-6;
+    const ROUND: Real = 12_582_912.0; // 1.5 * 2^23: adding it rounds to an integer
+    let x = x.clamp(-87.0, 87.0);
+    let t = x * core::f32::consts::LOG2_E + ROUND;
+    let k = t - ROUND;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    // e^r by Estrin's scheme: a shorter chain of dependent operations than Horner's.
+    let c = EXP_TAYLOR;
+    let p0_0 = c[0] + c[1] * r;
+    let p0_1 = c[2] + c[3] * r;
+    let p0_2 = c[4] + c[5] * r;
+    let p0_3 = c[6] + c[7] * r;
+    let r2 = r * r;
+    let p1_0 = p0_0 + p0_1 * r2;
+    let p1_1 = p0_2 + p0_3 * r2;
+    let r4 = r2 * r2;
+    let p2_0 = p1_0 + p1_1 * r4;
+    // The low bits of `t` hold `k`: move `k + bias` into the exponent field.
+    p2_0 * f32::from_bits(t.to_bits().wrapping_add(127) << 23)
 }

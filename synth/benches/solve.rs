@@ -69,6 +69,8 @@ fn main() {
                 "specs/paper_line.toml",
                 "--out",
                 out.to_str().unwrap(),
+                "--code",
+                out.join("src").to_str().unwrap(),
             ])
             .output()
             .unwrap();

@@ -269,3 +269,42 @@ fn reference_model_matches_the_spec() {
         );
     }
 }
+
+/// Relative error of a generated `exp` against libm's over `[-limit, limit]`, in ulps of
+/// the type (`eps`): a dense sweep plus the end points and the neighbourhood of 0.
+fn exp_error(exp: impl Fn(f64) -> f64, libm: impl Fn(f64) -> f64, limit: f64, eps: f64) -> f64 {
+    let n = 200_000;
+    let sweep = (0..=n).map(|i| -limit + 2.0 * limit * i as f64 / n as f64);
+    let near0 = (-1000..=1000).map(|i| i as f64 * 1e-4);
+    sweep
+        .chain(near0)
+        .map(|x| ((exp(x) - libm(x)) / libm(x)).abs() / eps)
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn generated_exp_matches_libm() {
+    let e64 = exp_error(
+        generated::paper_ellipse::exp,
+        libm::exp,
+        700.0,
+        f64::EPSILON,
+    );
+    let e32 = exp_error(
+        |x| f64::from(generated::paper_line::exp(x as f32)),
+        |x| f64::from(libm::expf(x as f32)),
+        87.0,
+        f64::from(f32::EPSILON),
+    );
+    println!("exp: worst {e64:.2} ulp (f64), {e32:.2} ulp (f32) from libm");
+    assert!(e64 <= 2.0, "f64 exp is {e64} ulp off");
+    assert!(e32 <= 2.0, "f32 exp is {e32} ulp off");
+    // Saturation, never overflow.
+    assert_eq!(
+        generated::paper_ellipse::exp(1e300),
+        generated::paper_ellipse::exp(700.0)
+    );
+    assert!(generated::paper_ellipse::exp(-1e300) > 0.0);
+    assert!(generated::paper_line::exp(f32::MAX).is_finite());
+    assert!(generated::paper_line::exp(-f32::MAX) > 0.0);
+}

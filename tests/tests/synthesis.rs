@@ -11,6 +11,7 @@ fn solve_json(spec_path: &std::path::Path, out: &std::path::Path) -> (i32, Value
         spec_path.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
+        "--no-code",
         "--json",
     ]);
     let v: Value = serde_json::from_str(&run.stdout).unwrap_or(Value::Null);
@@ -72,6 +73,7 @@ fn line_specs_have_g_at_round_off_and_say_why() {
         spec("paper_line.toml").to_str().unwrap(),
         "--out",
         dir.path().to_str().unwrap(),
+        "--no-code",
     ]);
     assert!(
         run.stdout
@@ -86,22 +88,30 @@ fn line_specs_have_g_at_round_off_and_say_why() {
 }
 
 #[test]
-fn gains_files_are_byte_identical_across_runs() {
-    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+fn gains_and_code_are_byte_identical_across_runs() {
+    // Two runs into the same folder (the header names the paths it was given).
+    let d = tempfile::tempdir().unwrap();
     for file in shipped_specs() {
-        for d in [&a, &b] {
+        let name = file.file_stem().unwrap().to_str().unwrap();
+        let mut runs = Vec::new();
+        for _ in 0..2 {
             let run = synth(&[
                 "solve",
                 file.to_str().unwrap(),
                 "--out",
                 d.path().to_str().unwrap(),
+                "--code",
+                d.path().join("src").to_str().unwrap(),
             ]);
             assert_eq!(run.code, 0, "{}", run.stderr);
+            let read = |p: std::path::PathBuf| std::fs::read_to_string(p).unwrap();
+            runs.push((
+                read(d.path().join(format!("{name}.toml"))),
+                read(d.path().join("src").join(format!("{name}.rs"))),
+            ));
         }
-        let name = file.file_stem().unwrap().to_str().unwrap();
-        let read =
-            |d: &tempfile::TempDir| std::fs::read(d.path().join(format!("{name}.toml"))).unwrap();
-        assert_eq!(read(&a), read(&b), "{name}: two runs differ");
+        assert!(runs[0].0 == runs[1].0, "{name}: two gains files differ");
+        assert!(runs[0].1 == runs[1].1, "{name}: two renders differ");
     }
 }
 
@@ -117,6 +127,7 @@ fn infeasible_levels_are_reported_and_nothing_is_written() {
         path.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
+        "--no-code",
     ]);
     assert_eq!(run.code, exit::INFEASIBLE, "{}", run.stderr);
     for needle in [
@@ -158,6 +169,7 @@ fn solve_rejects_an_invalid_spec_without_writing() {
         path.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
+        "--no-code",
     ]);
     assert_eq!(run.code, exit::INVALID_SPEC);
     assert!(run.stderr.contains("synthesis.sigma1"));

@@ -1,0 +1,82 @@
+//! One control tick: the generated fuzzy controllers (memberships + blend + products)
+//! beside the paper's closed-loop Jacobian controller (evaluate `J(u)` from the tendon
+//! lengths, solve the 3 x 3 system), in the same run.
+//!
+//! `cargo bench -p arcsynth-tests --bench tick`. The paper's 6-rule line design is
+//! `paper_line` (rendered in f32); `paper_line_sigma100` has the same six rules in f64, and
+//! `paper_ellipse` six rules with feedforward `G_j` (f64).
+
+use std::hint::black_box;
+
+use arcsynth_tests::root;
+use criterion::{Criterion, criterion_group, criterion_main};
+use synth::controller::JacobianController;
+use synth::spec::Spec;
+
+/// Tip positions the ticks cycle through: a walk over the paper's workspace.
+fn points() -> Vec<[f64; 3]> {
+    (0..64)
+        .map(|k| {
+            let t = k as f64 / 64.0;
+            [
+                0.02 + 0.05 * t,
+                -0.07 + 0.14 * (t * 7.0).fract(),
+                0.03 + 0.1 * (t * 3.0).fract(),
+            ]
+        })
+        .collect()
+}
+
+fn ticks(c: &mut Criterion) {
+    let pts = points();
+    let pts32: Vec<[f32; 3]> = pts.iter().map(|p| p.map(|v| v as f32)).collect();
+    let eta_r = [0.05, 0.01, 0.08];
+    let eta_r32 = eta_r.map(|v| v as f32);
+    let mut g = c.benchmark_group("tick");
+
+    let mut k = 0;
+    g.bench_function("fuzzy paper_line f32 (6 rules)", |b| {
+        b.iter(|| {
+            k = (k + 1) & 63;
+            generated::paper_line::control(black_box(&pts32[k]), black_box(&eta_r32))
+        })
+    });
+    g.bench_function("fuzzy paper_line_sigma100 f64 (6 rules)", |b| {
+        b.iter(|| {
+            k = (k + 1) & 63;
+            generated::paper_line_sigma100::control(black_box(&pts[k]), black_box(&eta_r))
+        })
+    });
+    g.bench_function("fuzzy paper_ellipse f64 (6 rules, with G)", |b| {
+        b.iter(|| {
+            k = (k + 1) & 63;
+            generated::paper_ellipse::control(black_box(&pts[k]), black_box(&eta_r))
+        })
+    });
+
+    let spec = Spec::load(&root().join("specs/paper_line.toml")).unwrap();
+    let jac = JacobianController {
+        manipulator: spec.manipulator.clone(),
+        k: [0.1; 3],
+    };
+    let tendons: Vec<[f64; 3]> = pts
+        .iter()
+        .map(|p| spec.manipulator.tendon_lengths(p).unwrap())
+        .collect();
+    let rate = [-0.0005, -0.002, 0.0018];
+    g.bench_function("closed-loop Jacobian f64", |b| {
+        b.iter(|| {
+            k = (k + 1) & 63;
+            jac.control(
+                black_box(&tendons[k]),
+                black_box(&pts[k]),
+                black_box(&eta_r),
+                black_box(&rate),
+            )
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, ticks);
+criterion_main!(benches);
