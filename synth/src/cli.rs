@@ -9,6 +9,8 @@ use clap::{Parser, Subcommand};
 use serde_json::json;
 
 use crate::emit;
+
+mod simulate;
 use crate::gains::{self, GainsFile};
 use crate::lmi::{Problem, SolveSettings};
 use crate::mat3::{self, Mat3, Vec3};
@@ -33,9 +35,11 @@ Workflow:
                          generated/src/<name>.rs that firmware includes.
   4. synth certify SPEC --gains FILE
                          decide whether gains designed elsewhere carry the certificate.
+  5. synth simulate SPEC run a controller on the nonlinear plant with model error;
+     synth compare SPEC  set the design beside the paper's Jacobian baselines.
 
 Exit codes: 0 success, 1 I/O or internal failure, 2 bad usage, 3 invalid spec or gains
-file, 4 infeasible LMIs, 5 solver trouble, 6 not certified.";
+file, 4 infeasible LMIs, 5 solver trouble, 6 not certified, 7 simulation stopped early.";
 
 /// The `synth` command line.
 #[derive(Debug, Parser)]
@@ -122,6 +126,77 @@ fails. Also prints each local loop's spectral abscissa max Re eig(B_j F_j).")]
         #[arg(long)]
         json: bool,
     },
+    /// Simulate one controller on the nonlinear plant with the spec's model error.
+    #[command(long_about = "\
+Simulate one controller on the nonlinear plant with the spec's model error.
+
+The plant is eta' = (J(u) + dJ(t)) u' with the tendon lengths u integrated (Section IV);
+the reference follows the spec's A_r, B_r and r(t). Integration: Bogacki-Shampine 3(2)
+with MATLAB ode23's step control, at the spec's rtol and atol. Prints IAE, ITAE, IAV over
+[0, duration], the final and largest tracking error, the largest tendon speed and the
+shortest tendon length, and flags a tip that leaves the workspace. A run that cannot go on
+(a tendon length reaching zero, a singular J) stops with the reason and exit code 7.")]
+    Simulate {
+        /// The task spec (TOML).
+        spec: PathBuf,
+        /// The gains file for the fuzzy controller (default generated/gains/<name>.toml).
+        #[arg(long)]
+        gains: Option<PathBuf>,
+        /// Which controller to run.
+        #[arg(long, value_enum, default_value = "fuzzy")]
+        controller: simulate::Which,
+        /// Run the controller at this rate (Hz) with zero-order hold, as firmware would;
+        /// continuous when absent.
+        #[arg(long)]
+        rate: Option<f64>,
+        /// Print the outcome as JSON (iae, itae, iav, final_error, ...).
+        #[arg(long)]
+        json: bool,
+        /// Write the trajectory (t, eta, eta_r, u, u') to this CSV file.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Draw the run (xy and xz paths, error, tendon speeds) to this SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// Render docs/reproduction.md: the paper's tables beside arcsynth's simulations.
+    #[command(long_about = "\
+Render docs/reproduction.md: the paper's Tables I and II beside what arcsynth's simulator
+gives for every controller (its own designs, the paper's printed gains, the Jacobian
+baselines), from the shipped specs and gains files. Run from the repository root;
+scripts/regenerate runs it.")]
+    Reproduce {
+        /// Where to write it.
+        #[arg(long, default_value = "docs/reproduction.md")]
+        out: PathBuf,
+    },
+    /// Compare the designed controller with the paper's baselines on the plant.
+    #[command(long_about = "\
+Compare the designed controller with the paper's baselines on the plant.
+
+Runs the fuzzy controller of generated/gains/<name>.toml, every extra gains file given
+with --gains, and the closed- and open-loop Jacobian controllers, each with the spec's
+model error, and prints a table in the layout of the paper's Tables I and II: IAE, ITAE,
+IAV, the final error, and the host's rate of each controller's tick.")]
+    Compare {
+        /// The task spec (TOML).
+        spec: PathBuf,
+        /// The designed gains file (default generated/gains/<name>.toml).
+        #[arg(long)]
+        design: Option<PathBuf>,
+        /// More gains files to compare (repeatable).
+        #[arg(long)]
+        gains: Vec<PathBuf>,
+        /// Run every controller at this rate (Hz) with zero-order hold.
+        #[arg(long)]
+        rate: Option<f64>,
+        /// Print the results as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Draw every run, each controller in its own colour, to this SVG file.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
 }
 
 /// Runs `synth` with `args` (the first is the program name), writing to `out` and `err`;
@@ -170,6 +245,49 @@ where
             x_max,
             json,
         } => certify(&spec, &gains, x_max, json, &mut io),
+        Command::Simulate {
+            spec,
+            gains,
+            controller,
+            rate,
+            json,
+            csv,
+            plot,
+        } => simulate::simulate(
+            &spec,
+            gains.as_deref(),
+            controller,
+            rate,
+            json,
+            (csv.as_deref(), plot.as_deref()),
+            &mut io,
+        ),
+        Command::Compare {
+            spec,
+            design,
+            gains,
+            rate,
+            json,
+            plot,
+        } => simulate::compare(
+            &spec,
+            design.as_deref(),
+            &gains,
+            rate,
+            json,
+            plot.as_deref(),
+            &mut io,
+        ),
+        Command::Reproduce { out } => match crate::reproduction::render(Path::new(".")) {
+            Ok(text) => match gains::write_atomic(&out, &text) {
+                Ok(()) => io.print(&format!("wrote {}\n", out.display()), exit::OK),
+                Err(e) => io.fail(
+                    &format!("cannot write {}: {e}", out.display()),
+                    exit::FAILURE,
+                ),
+            },
+            Err(e) => io.fail(&e, exit::FAILURE),
+        },
     }
 }
 

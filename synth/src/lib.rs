@@ -19,7 +19,11 @@ pub mod kinematics;
 pub mod lmi;
 pub mod mat3;
 pub mod membership;
+pub mod ode;
+pub mod plot;
 pub mod report;
+pub mod reproduction;
+pub mod sim;
 pub mod spec;
 pub mod synthesis;
 pub mod verify;
@@ -41,6 +45,9 @@ pub mod exit {
     pub const SOLVER_TROUBLE: i32 = 5;
     /// The solver's answer (or the given gains) fails the independent check.
     pub const NOT_CERTIFIED: i32 = 6;
+    /// A simulation stopped before its final time (a tendon length reached zero, `J` was
+    /// singular, the state blew up); the message says when and why.
+    pub const SIM_STOPPED: i32 = 7;
 }
 
 // Links the system OpenBLAS that Clarabel's SDP cones use.

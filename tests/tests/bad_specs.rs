@@ -217,7 +217,7 @@ fn name_not_an_identifier() {
 #[test]
 fn reference_shapes() {
     let t = paper_line_with(
-        "b_r = [[-0.0005], [-0.002], [0.0018]]",
+        "b_r = [[-0.0005], [-0.002], [0.00175]]",
         "b_r = [[-0.0005], [-0.002, 1.0], [0.0018]]",
     );
     rejects(

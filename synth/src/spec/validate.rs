@@ -255,7 +255,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
     check_tendons(
         &manipulator,
         &workspace,
-        fuzzy.fidelity_grid,
+        TENDON_GRID,
         &[("reference.initial", r.initial)],
         p,
     );
@@ -540,6 +540,11 @@ fn check_local_models(model: &FuzzyModel, fuzzy: &FuzzySettings, p: &mut Problem
         }
     }
 }
+
+/// Points per axis of the grid on which tendon lengths are checked. The lengths are smooth
+/// in `eta`, so a 21^3 grid finds a workspace that reaches a non-positive length; the
+/// simulator checks every step of a run as well.
+const TENDON_GRID: usize = 21;
 
 /// Every point of the workspace grid (and the named points) is reachable with positive
 /// tendon lengths.

@@ -1,0 +1,308 @@
+//! `synth simulate` and `synth compare`: closed-loop runs on the nonlinear plant.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde_json::json;
+
+use super::Io;
+use crate::controller::FuzzyController;
+use crate::exit;
+use crate::gains::{self, GainsFile};
+use crate::sim::{self, Controller, Fuzzy, Jacobian, Measurement, Outcome, Setup, Timing};
+use crate::spec::Spec;
+
+/// Which controller `synth simulate` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Which {
+    /// The fuzzy controller of eq. (29) with the gains file's F_j, G_j.
+    Fuzzy,
+    /// u' = J(u)^-1 (eta_r' + K (eta_r - eta)), K from the spec.
+    JacobianClosed,
+    /// u' = J(u)^-1 eta_r'.
+    JacobianOpen,
+}
+
+/// The default gains file of a spec: `generated/gains/<name>.toml`.
+pub fn default_gains(spec: &Spec) -> PathBuf {
+    Path::new("generated/gains").join(format!("{}.toml", spec.name))
+}
+
+fn load_fuzzy(spec: &Spec, path: &Path, io: &mut Io<'_>) -> Result<Fuzzy, i32> {
+    match GainsFile::load_for(path, spec) {
+        Ok(g) => Ok(Fuzzy {
+            name: format!("fuzzy ({})", path.display()),
+            controller: FuzzyController::new(spec.model.rules.clone(), &g),
+        }),
+        Err(e) => {
+            let _ = writeln!(io.err, "{e}");
+            Err(exit::INVALID_SPEC)
+        }
+    }
+}
+
+fn setup(spec: &Spec, rate: Option<f64>, record: bool, io: &mut Io<'_>) -> Result<Setup, i32> {
+    let mut s = Setup::from_spec(spec);
+    s.record = record;
+    if let Some(rate) = rate {
+        if !(rate.is_finite() && rate > 0.0) {
+            return Err(io.fail(
+                &format!("--rate: expected a rate > 0 Hz, found {rate}"),
+                exit::USAGE,
+            ));
+        }
+        s.timing = Timing::Sampled { rate };
+    }
+    Ok(s)
+}
+
+fn outcome_json(o: &Outcome, rate: Option<f64>) -> serde_json::Value {
+    let i = &o.indices;
+    json!({
+        "controller": o.controller,
+        "timing": rate.map_or("continuous".to_string(), |r| format!("sampled at {r} Hz")),
+        "iae": i.iae, "itae": i.itae, "iav": i.iav,
+        "final_error": i.final_error, "max_error": i.max_error,
+        "max_tendon_speed": i.max_tendon_speed, "min_tendon_length": i.min_tendon_length,
+        "left_workspace_at": o.flags.left_workspace_at,
+        "stopped": o.stopped, "t_end": o.t_end,
+        "steps": o.stats.steps, "rejected": o.stats.rejected, "evaluations": o.stats.evaluations,
+    })
+}
+
+fn outcome_text(o: &Outcome) -> String {
+    let i = &o.indices;
+    let mut s = format!(
+        "{}: IAE {:.4}, ITAE {:.4}, IAV {:.4}\n  final error {:.3e} m, largest error {:.3e} m, largest tendon speed {:.3e} m/s, shortest tendon {:.4} m\n  {} steps ({} rejected), {} evaluations\n",
+        o.controller,
+        i.iae,
+        i.itae,
+        i.iav,
+        i.final_error,
+        i.max_error,
+        i.max_tendon_speed,
+        i.min_tendon_length,
+        o.stats.steps,
+        o.stats.rejected,
+        o.stats.evaluations
+    );
+    if let Some(t) = o.flags.left_workspace_at {
+        let _ = writeln!(s, "  WARNING: the tip left the workspace at t = {t:.3} s");
+    }
+    if let Some(why) = &o.stopped {
+        let _ = writeln!(s, "  STOPPED early (t = {:.3} s): {why}", o.t_end);
+    }
+    s
+}
+
+fn csv(o: &Outcome) -> String {
+    let mut s = String::from("t,x,y,z,x_r,y_r,z_r,u1,u2,u3,du1,du2,du3\n");
+    for p in &o.trajectory {
+        let row: Vec<String> = std::iter::once(p.t)
+            .chain(p.eta)
+            .chain(p.eta_r)
+            .chain(p.u)
+            .chain(p.u_dot)
+            .map(|v| format!("{v:e}"))
+            .collect();
+        s.push_str(&row.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// `synth simulate`.
+pub fn simulate(
+    path: &Path,
+    gains_path: Option<&Path>,
+    which: Which,
+    rate: Option<f64>,
+    json: bool,
+    (csv_path, plot_path): (Option<&Path>, Option<&Path>),
+    io: &mut Io<'_>,
+) -> i32 {
+    let spec = match io.load(path) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let s = match setup(&spec, rate, csv_path.is_some() || plot_path.is_some(), io) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let controller: Box<dyn Controller> = match which {
+        Which::Fuzzy => {
+            let g = gains_path.map_or_else(|| default_gains(&spec), Path::to_path_buf);
+            match load_fuzzy(&spec, &g, io) {
+                Ok(f) => Box::new(f),
+                Err(code) => return code,
+            }
+        }
+        Which::JacobianClosed => Box::new(Jacobian::closed(&spec)),
+        Which::JacobianOpen => Box::new(Jacobian::open(&spec)),
+    };
+    let started = Instant::now();
+    let o = match sim::simulate(&s, controller.as_ref()) {
+        Ok(o) => o,
+        Err(e) => return io.fail(&format!("{}: {e}", path.display()), exit::USAGE),
+    };
+    let elapsed_ms = started.elapsed().as_secs_f64() * 1e3;
+    if let Some(p) = csv_path
+        && let Err(e) = gains::write_atomic(p, &csv(&o))
+    {
+        return io.fail(&format!("cannot write {}: {e}", p.display()), exit::FAILURE);
+    }
+    if let Some(p) = plot_path {
+        let title = format!("{}: {}", spec.name, o.controller);
+        if let Err(e) =
+            gains::write_atomic(p, &crate::plot::figure(&title, std::slice::from_ref(&o)))
+        {
+            return io.fail(&format!("cannot write {}: {e}", p.display()), exit::FAILURE);
+        }
+    }
+    let code = if o.stopped.is_some() {
+        exit::SIM_STOPPED
+    } else {
+        exit::OK
+    };
+    if json {
+        let mut v = outcome_json(&o, rate);
+        v["spec"] = json!(spec.name);
+        v["run_time_ms"] = json!(elapsed_ms);
+        return io.json(&v, code);
+    }
+    let mut text = format!("spec `{}`, {} s, ", spec.name, spec.simulation.duration);
+    text.push_str(&rate.map_or("continuous control\n".to_string(), |r| {
+        format!("control sampled at {r} Hz\n")
+    }));
+    text.push_str(&outcome_text(&o));
+    let _ = writeln!(text, "  ran in {elapsed_ms:.1} ms");
+    io.print(&text, code)
+}
+
+/// Median time of one `control` call over the measurements of a recorded run, in ns.
+fn tick_ns(c: &dyn Controller, o: &Outcome) -> f64 {
+    let ms: Vec<Measurement> = o
+        .trajectory
+        .iter()
+        .map(|p| Measurement {
+            t: p.t,
+            eta: p.eta,
+            u: p.u,
+            eta_r: p.eta_r,
+            eta_r_dot: [0.0; 3],
+        })
+        .collect();
+    if ms.is_empty() {
+        return f64::NAN;
+    }
+    let mut times = Vec::new();
+    for _ in 0..15 {
+        let t = Instant::now();
+        let mut sink = 0.0;
+        for _ in 0..(2000 / ms.len()).max(1) {
+            for m in &ms {
+                sink += c.control(m).map_or(0.0, |u| u[0]);
+            }
+        }
+        std::hint::black_box(sink);
+        let calls = ms.len() * (2000 / ms.len()).max(1);
+        times.push(t.elapsed().as_secs_f64() * 1e9 / calls as f64);
+    }
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+/// `synth compare`.
+pub fn compare(
+    path: &Path,
+    design: Option<&Path>,
+    extra: &[PathBuf],
+    rate: Option<f64>,
+    json: bool,
+    plot: Option<&Path>,
+    io: &mut Io<'_>,
+) -> i32 {
+    let spec = match io.load(path) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let s = match setup(&spec, rate, true, io) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let mut controllers: Vec<Box<dyn Controller>> = Vec::new();
+    let design = design.map_or_else(|| default_gains(&spec), Path::to_path_buf);
+    for g in std::iter::once(design).chain(extra.iter().cloned()) {
+        match load_fuzzy(&spec, &g, io) {
+            Ok(f) => controllers.push(Box::new(f)),
+            Err(code) => return code,
+        }
+    }
+    controllers.push(Box::new(Jacobian::closed(&spec)));
+    controllers.push(Box::new(Jacobian::open(&spec)));
+    let started = Instant::now();
+    let mut rows = Vec::new();
+    let n = controllers.len();
+    for (k, c) in controllers.iter().enumerate() {
+        let o = match sim::simulate(&s, c.as_ref()) {
+            Ok(o) => o,
+            Err(e) => return io.fail(&format!("{}: {e}", path.display()), exit::USAGE),
+        };
+        let ns = tick_ns(c.as_ref(), &o);
+        if started.elapsed().as_secs_f64() > 1.0 {
+            let _ = writeln!(io.err, "[{}/{n}] {} done", k + 1, o.controller);
+        }
+        rows.push((o, ns));
+    }
+    if let Some(p) = plot {
+        let runs: Vec<Outcome> = rows.iter().map(|(o, _)| o.clone()).collect();
+        let title = format!("{}: controllers compared", spec.name);
+        if let Err(e) = gains::write_atomic(p, &crate::plot::figure(&title, &runs)) {
+            return io.fail(&format!("cannot write {}: {e}", p.display()), exit::FAILURE);
+        }
+    }
+    if json {
+        let v: Vec<_> = rows
+            .iter()
+            .map(|(o, ns)| {
+                let mut v = outcome_json(o, rate);
+                v["tick_ns"] = json!(ns);
+                v
+            })
+            .collect();
+        return io.json(&json!({ "spec": spec.name, "controllers": v }), exit::OK);
+    }
+    let mut text = format!(
+        "spec `{}`: {} s with the spec's dJ, {}\n\n",
+        spec.name,
+        spec.simulation.duration,
+        rate.map_or("continuous control".to_string(), |r| format!(
+            "control sampled at {r} Hz"
+        ))
+    );
+    let _ = writeln!(
+        text,
+        "{:<50} {:>9} {:>10} {:>8} {:>11} {:>14}",
+        "controller", "IAE", "ITAE", "IAV", "final (m)", "tick rate"
+    );
+    for (o, ns) in &rows {
+        let i = &o.indices;
+        let flag = match (&o.stopped, o.flags.left_workspace_at) {
+            (Some(_), _) => "  (stopped early)",
+            (None, Some(_)) => "  (left the workspace)",
+            _ => "",
+        };
+        let _ = writeln!(
+            text,
+            "{:<50} {:>9.4} {:>10.4} {:>8.4} {:>11.3e} {:>10.2} MHz{flag}",
+            o.controller,
+            i.iae,
+            i.itae,
+            i.iav,
+            i.final_error,
+            1e3 / ns
+        );
+    }
+    io.print(&text, exit::OK)
+}

@@ -1,0 +1,341 @@
+//! An adaptive Bogacki-Shampine 3(2) integrator: the method and the step-size control of
+//! MATLAB's `ode23`, which the paper's simulations used (CONVENTIONS.md), so that its
+//! tables can be reproduced with its settings (RelTol 1e-3, AbsTol 1e-6 by default).
+//!
+//! Differences from `ode23`, both deliberate: the integrator never steps over a
+//! breakpoint (a switching time of the reference schedule, or a controller tick in
+//! sampled-data mode) but lands on it and restarts there, since the right-hand side jumps;
+//! and it reports a failure as an [`OdeError`] instead of a warning.
+
+use std::fmt;
+
+/// Integrator settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// Largest step; `ode23` uses a tenth of the interval.
+    pub max_step: f64,
+    /// Take steps of exactly this size, without error control (for convergence tests).
+    pub fixed_step: Option<f64>,
+    /// Also observe this many points inside every accepted step, by the cubic Hermite
+    /// interpolant through both ends and their slopes (for plots and for the maxima of a
+    /// run; 0 for none).
+    pub dense: usize,
+}
+
+impl Settings {
+    /// `ode23`'s control with the given tolerances, over an interval of `span` seconds.
+    pub fn ode23(rtol: f64, atol: f64, span: f64) -> Self {
+        Settings {
+            rtol,
+            atol,
+            max_step: 0.1 * span.abs(),
+            fixed_step: None,
+            dense: 0,
+        }
+    }
+}
+
+/// Counters of one integration.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Accepted steps.
+    pub steps: usize,
+    /// Rejected steps.
+    pub rejected: usize,
+    /// Right-hand-side evaluations.
+    pub evaluations: usize,
+}
+
+/// Why an integration stopped early.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OdeError<E> {
+    /// The right-hand side (or the observer) failed at time `t`.
+    Stopped {
+        /// When.
+        t: f64,
+        /// Why.
+        reason: E,
+    },
+    /// The step size fell below the smallest step at time `t` (a singularity, or a
+    /// tolerance that cannot be met).
+    StepTooSmall {
+        /// When.
+        t: f64,
+    },
+    /// A non-finite state at time `t`.
+    NonFinite {
+        /// When.
+        t: f64,
+    },
+}
+
+impl<E: fmt::Display> fmt::Display for OdeError<E> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            OdeError::Stopped { t, reason } => write!(f, "stopped at t = {t:.6} s: {reason}"),
+            OdeError::StepTooSmall { t } => write!(
+                f,
+                "the step size fell below the smallest step at t = {t:.6} s (the tolerances cannot be met)"
+            ),
+            OdeError::NonFinite { t } => write!(f, "the state became non-finite at t = {t:.6} s"),
+        }
+    }
+}
+
+/// `ode23`'s Bogacki-Shampine tableau.
+const A: [f64; 3] = [0.5, 0.75, 1.0];
+const B: [f64; 3] = [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0];
+/// Error weights: third-order minus second-order solution, per stage.
+const E: [f64; 4] = [-5.0 / 72.0, 1.0 / 12.0, 1.0 / 9.0, -1.0 / 8.0];
+
+fn axpy<const N: usize>(y: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> [f64; N] {
+    let mut out = *y;
+    for (c, k) in terms {
+        for (o, v) in out.iter_mut().zip(k.iter()) {
+            *o += h * c * v;
+        }
+    }
+    out
+}
+
+/// Integrates `y' = f(t, y)` from `(t0, y0)` to `tf`, landing on every breakpoint in
+/// `breaks` (sorted; those outside `(t0, tf)` are ignored) and restarting there. Calls
+/// `observe(t, y)` at `t0` and after every accepted step; either closure may stop the run
+/// with an error. Returns the final state and the counters.
+pub fn integrate<const N: usize, Er>(
+    mut f: impl FnMut(f64, &[f64; N]) -> Result<[f64; N], Er>,
+    t0: f64,
+    y0: [f64; N],
+    tf: f64,
+    breaks: &[f64],
+    settings: &Settings,
+    mut observe: impl FnMut(f64, &[f64; N]) -> Result<(), Er>,
+) -> Result<([f64; N], Stats), OdeError<Er>> {
+    let mut stats = Stats::default();
+    let mut eval = |t: f64, y: &[f64; N], stats: &mut Stats| {
+        stats.evaluations += 1;
+        f(t, y).map_err(|reason| OdeError::Stopped { t, reason })
+    };
+    let pow = 1.0 / 3.0;
+    let threshold = settings.atol / settings.rtol;
+    let mut t = t0;
+    let mut y = y0;
+    observe(t, &y).map_err(|reason| OdeError::Stopped { t, reason })?;
+    let mut breaks = breaks
+        .iter()
+        .copied()
+        .filter(|b| *b > t0 && *b < tf)
+        .peekable();
+    let mut f1 = eval(t, &y, &mut stats)?;
+    // Initial step, as ode23 chooses it.
+    let mut absh = settings.max_step.min((tf - t0).abs());
+    let rh = y
+        .iter()
+        .zip(&f1)
+        .map(|(yi, fi)| (fi / yi.abs().max(threshold)).abs())
+        .fold(0.0, f64::max)
+        / (0.8 * settings.rtol.powf(pow));
+    if absh * rh > 1.0 {
+        absh = 1.0 / rh;
+    }
+    while t < tf {
+        let hmin = 16.0 * f64::EPSILON * t.abs().max(1.0);
+        let stop = breaks.peek().copied().unwrap_or(tf);
+        absh = match settings.fixed_step {
+            Some(h) => h,
+            None => absh.max(hmin).min(settings.max_step),
+        };
+        let mut landing = false;
+        if 1.1 * absh >= stop - t {
+            absh = stop - t;
+            landing = true;
+        }
+        let mut nofailed = true;
+        let (ynew, f4, err) = loop {
+            let h = absh;
+            let f2 = eval(t + A[0] * h, &axpy(&y, h, &[(0.5, &f1)]), &mut stats)?;
+            let f3 = eval(t + A[1] * h, &axpy(&y, h, &[(0.75, &f2)]), &mut stats)?;
+            let tnew = if landing { stop } else { t + h };
+            let ynew = axpy(&y, h, &[(B[0], &f1), (B[1], &f2), (B[2], &f3)]);
+            if ynew.iter().any(|v| !v.is_finite()) {
+                return Err(OdeError::NonFinite { t: tnew });
+            }
+            let f4 = eval(tnew, &ynew, &mut stats)?;
+            let err = (0..N)
+                .map(|i| {
+                    let e = E[0] * f1[i] + E[1] * f2[i] + E[2] * f3[i] + E[3] * f4[i];
+                    (e / y[i].abs().max(ynew[i].abs()).max(threshold)).abs()
+                })
+                .fold(0.0, f64::max)
+                * h;
+            if settings.fixed_step.is_some() || err <= settings.rtol {
+                break (ynew, f4, err);
+            }
+            stats.rejected += 1;
+            if absh <= hmin {
+                return Err(OdeError::StepTooSmall { t });
+            }
+            absh = if nofailed {
+                nofailed = false;
+                hmin.max(absh * 0.5f64.max(0.8 * (settings.rtol / err).powf(pow)))
+            } else {
+                hmin.max(0.5 * absh)
+            };
+            landing = false;
+        };
+        stats.steps += 1;
+        let tnew = if landing { stop } else { t + absh };
+        let h = tnew - t;
+        for k in 1..=settings.dense {
+            let s = k as f64 / (settings.dense + 1) as f64;
+            let (s2, s3) = (s * s, s * s * s);
+            let (h00, h10, h01, h11) = (
+                2.0 * s3 - 3.0 * s2 + 1.0,
+                s3 - 2.0 * s2 + s,
+                -2.0 * s3 + 3.0 * s2,
+                s3 - s2,
+            );
+            let mut ym = [0.0; N];
+            for i in 0..N {
+                ym[i] = h00 * y[i] + h10 * h * f1[i] + h01 * ynew[i] + h11 * h * f4[i];
+            }
+            let tm = t + s * h;
+            observe(tm, &ym).map_err(|reason| OdeError::Stopped { t: tm, reason })?;
+        }
+        t = tnew;
+        y = ynew;
+        observe(t, &y).map_err(|reason| OdeError::Stopped { t, reason })?;
+        if nofailed {
+            let temp = 1.25 * (err / settings.rtol).powf(pow);
+            absh = if temp > 0.2 { absh / temp } else { 5.0 * absh };
+        }
+        if landing && t < tf {
+            // A breakpoint: the right-hand side may jump here, so evaluate it afresh.
+            breaks.next();
+            f1 = eval(t, &y, &mut stats)?;
+        } else {
+            f1 = f4;
+        }
+    }
+    Ok((y, stats))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    type R<T> = Result<T, String>;
+
+    fn decay(_: f64, y: &[f64; 1]) -> R<[f64; 1]> {
+        Ok([-y[0]])
+    }
+
+    #[test]
+    fn exponential_decay_within_tolerance() {
+        for rtol in [1e-3, 1e-6, 1e-9] {
+            let s = Settings::ode23(rtol, rtol * 1e-3, 5.0);
+            let (y, stats) = integrate(decay, 0.0, [1.0], 5.0, &[], &s, |_, _| Ok(())).unwrap();
+            let err = (y[0] - (-5.0f64).exp()).abs() / (-5.0f64).exp();
+            assert!(err < 50.0 * rtol, "rtol {rtol}: error {err:e} ({stats:?})");
+        }
+    }
+
+    /// `y' = A y` with `A = [[-0.1, 1], [-1, -0.1]]`, whose matrix exponential is
+    /// `e^(-0.1 t) [[cos t, sin t], [-sin t, cos t]]`.
+    #[test]
+    fn linear_system_matches_its_matrix_exponential() {
+        let f =
+            |_: f64, y: &[f64; 2]| -> R<[f64; 2]> { Ok([-0.1 * y[0] + y[1], -y[0] - 0.1 * y[1]]) };
+        let tf = 20.0;
+        let s = Settings::ode23(1e-8, 1e-10, tf);
+        let (y, _) = integrate(f, 0.0, [1.0, 0.5], tf, &[], &s, |_, _| Ok(())).unwrap();
+        let d = (-0.1 * tf).exp();
+        let (c, sn) = (tf.cos(), tf.sin());
+        let want = [d * (c + 0.5 * sn), d * (-sn + 0.5 * c)];
+        for i in 0..2 {
+            assert!((y[i] - want[i]).abs() < 1e-6, "{y:?} vs {want:?}");
+        }
+    }
+
+    #[test]
+    fn third_order_convergence() {
+        let f = |t: f64, y: &[f64; 1]| -> R<[f64; 1]> { Ok([y[0] * t.cos()]) };
+        let exact = 2f64.sin().exp();
+        let err = |h: f64| {
+            let s = Settings {
+                fixed_step: Some(h),
+                ..Settings::ode23(1e-3, 1e-6, 2.0)
+            };
+            let (y, _) = integrate(f, 0.0, [1.0], 2.0, &[], &s, |_, _| Ok(())).unwrap();
+            (y[0] - exact).abs()
+        };
+        let (e1, e2, e3) = (err(0.1), err(0.05), err(0.025));
+        let (r1, r2) = (e1 / e2, e2 / e3);
+        assert!(
+            (6.5..9.5).contains(&r1) && (6.5..9.5).contains(&r2),
+            "ratios {r1}, {r2}"
+        );
+    }
+
+    #[test]
+    fn dense_output_is_third_order_accurate() {
+        let s = Settings {
+            dense: 3,
+            ..Settings::ode23(1e-6, 1e-9, 5.0)
+        };
+        let mut worst = 0.0f64;
+        let mut count = 0;
+        integrate(decay, 0.0, [1.0], 5.0, &[], &s, |t, y| {
+            worst = worst.max((y[0] - (-t).exp()).abs());
+            count += 1;
+            Ok(())
+        })
+        .unwrap();
+        assert!(worst < 1e-5, "{worst:e}");
+        assert!(count > 40, "{count}");
+    }
+
+    #[test]
+    fn lands_on_breakpoints_and_restarts() {
+        // y' = 1 before t = 1, 0 after: exact with a breakpoint, y(3) = 1.
+        let f = |t: f64, _: &[f64; 1]| -> R<[f64; 1]> { Ok([if t < 1.0 { 1.0 } else { 0.0 }]) };
+        let mut seen = Vec::new();
+        let s = Settings::ode23(1e-3, 1e-6, 3.0);
+        let (y, _) = integrate(f, 0.0, [0.0], 3.0, &[1.0], &s, |t, _| {
+            seen.push(t);
+            Ok(())
+        })
+        .unwrap();
+        assert!(seen.contains(&1.0), "{seen:?}");
+        assert!((y[0] - 1.0).abs() < 1e-12, "{y:?}");
+        assert_eq!(*seen.last().unwrap(), 3.0);
+    }
+
+    #[test]
+    fn failures_are_reported_not_panicked() {
+        let s = Settings::ode23(1e-3, 1e-6, 2.0);
+        // Blows up at t = 1: y' = y^2, y(0) = 1.
+        let f = |_: f64, y: &[f64; 1]| -> R<[f64; 1]> { Ok([y[0] * y[0]]) };
+        let r = integrate(f, 0.0, [1.0], 2.0, &[], &s, |_, _| Ok(()));
+        assert!(
+            matches!(
+                r,
+                Err(OdeError::StepTooSmall { .. } | OdeError::NonFinite { .. })
+            ),
+            "{r:?}"
+        );
+        let g = |t: f64, _: &[f64; 1]| -> R<[f64; 1]> {
+            if t > 0.5 {
+                Err("singular".into())
+            } else {
+                Ok([1.0])
+            }
+        };
+        let r = integrate(g, 0.0, [0.0], 2.0, &[], &s, |_, _| Ok(()));
+        assert!(matches!(r, Err(OdeError::Stopped { .. })), "{r:?}");
+    }
+}

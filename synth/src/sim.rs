@@ -1,0 +1,455 @@
+//! Closed-loop simulation of the nonlinear robot with model error (Section IV).
+//!
+//! State: tip position `eta`, tendon lengths `u`, reference `eta_r`, and the running
+//! integrals of the indices. Plant `eta' = (J(u) + dJ(t)) u'` with `u' ` from the
+//! controller and `u` integrated from `u(0) = g^-1(h^-1(eta(0)))`; reference
+//! `eta_r' = A_r eta_r + B_r r(t)` (CONVENTIONS.md, "Simulation set-up"). The controller
+//! runs continuously, as in the paper, or at a rate with zero-order hold between ticks, as
+//! firmware would. Integration: [`crate::ode`], `ode23`'s method and control.
+
+use std::fmt;
+
+use crate::controller::{FuzzyController, JacobianController};
+use crate::kinematics::Manipulator;
+use crate::mat3::{self, Mat3, Vec3};
+use crate::ode::{self, Settings};
+use crate::spec::{ModelError, Reference, Spec, Workspace};
+
+/// What a controller sees at one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// Time (s).
+    pub t: f64,
+    /// Tip position.
+    pub eta: Vec3,
+    /// Tendon lengths.
+    pub u: Vec3,
+    /// Reference.
+    pub eta_r: Vec3,
+    /// Reference rate `A_r eta_r + B_r r(t)`.
+    pub eta_r_dot: Vec3,
+}
+
+/// A kinematic controller: tendon speeds from a measurement.
+pub trait Controller {
+    /// A short name for tables and plots.
+    fn name(&self) -> String;
+    /// Tendon speeds `u'`, or why there are none.
+    fn control(&self, m: &Measurement) -> Result<Vec3, String>;
+}
+
+/// The fuzzy controller of eq. (29), from a gains file.
+pub struct Fuzzy {
+    /// Its name.
+    pub name: String,
+    /// The gains on the spec's rule base.
+    pub controller: FuzzyController,
+}
+
+impl Controller for Fuzzy {
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+    fn control(&self, m: &Measurement) -> Result<Vec3, String> {
+        Ok(self.controller.control(&m.eta, &m.eta_r))
+    }
+}
+
+/// The Jacobian controllers: closed loop `u' = J(u)^-1 (eta_r' + K (eta_r - eta))`, open
+/// loop with `K = 0`. They use the model `J(u)`, without `dJ`.
+pub struct Jacobian {
+    /// Its name.
+    pub name: String,
+    /// The controller.
+    pub controller: JacobianController,
+}
+
+impl Jacobian {
+    /// The closed-loop controller with the spec's `K`.
+    pub fn closed(spec: &Spec) -> Self {
+        Jacobian {
+            name: "Jacobian closed loop".into(),
+            controller: JacobianController {
+                manipulator: spec.manipulator.clone(),
+                k: spec.simulation.jacobian_gain,
+            },
+        }
+    }
+
+    /// The open-loop controller.
+    pub fn open(spec: &Spec) -> Self {
+        Jacobian {
+            name: "Jacobian open loop".into(),
+            controller: JacobianController {
+                manipulator: spec.manipulator.clone(),
+                k: [0.0; 3],
+            },
+        }
+    }
+}
+
+impl Controller for Jacobian {
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+    fn control(&self, m: &Measurement) -> Result<Vec3, String> {
+        self.controller
+            .control(&m.u, &m.eta, &m.eta_r, &m.eta_r_dot)
+            .ok_or_else(|| format!("J(u) is singular at u = {:?}", m.u))
+    }
+}
+
+/// How the controller runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Timing {
+    /// Evaluated at every right-hand-side evaluation, as in the paper's simulations.
+    Continuous,
+    /// At `rate` Hz, held between ticks (zero-order hold), as firmware runs it.
+    Sampled {
+        /// Ticks per second (> 0).
+        rate: f64,
+    },
+}
+
+/// A simulation set-up.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// The manipulator.
+    pub manipulator: Manipulator,
+    /// The workspace (leaving it is flagged).
+    pub workspace: Workspace,
+    /// The reference model.
+    pub reference: Reference,
+    /// Model error of the plant.
+    pub model_error: ModelError,
+    /// Plant start `eta(0)`.
+    pub initial: Vec3,
+    /// Final time `t_f`.
+    pub duration: f64,
+    /// Integrator settings.
+    pub ode: Settings,
+    /// Controller timing.
+    pub timing: Timing,
+    /// Record the trajectory (every accepted step) for plots and CSV.
+    pub record: bool,
+}
+
+impl Setup {
+    /// The spec's `[simulation]` set-up, continuous, with the trajectory not recorded.
+    pub fn from_spec(spec: &Spec) -> Self {
+        let s = &spec.simulation;
+        Setup {
+            manipulator: spec.manipulator.clone(),
+            workspace: spec.workspace,
+            reference: spec.reference.clone(),
+            model_error: s.model_error,
+            initial: s.initial,
+            duration: s.duration,
+            ode: Settings {
+                dense: DENSE,
+                ..Settings::ode23(s.rtol, s.atol, s.duration)
+            },
+            timing: Timing::Continuous,
+            record: false,
+        }
+    }
+}
+
+/// One recorded point of the trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time.
+    pub t: f64,
+    /// Tip.
+    pub eta: Vec3,
+    /// Reference.
+    pub eta_r: Vec3,
+    /// Tendon lengths.
+    pub u: Vec3,
+    /// Tendon speeds in force.
+    pub u_dot: Vec3,
+}
+
+/// The indices of Section IV and the checks around them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Indices {
+    /// `int_0^tf |e|_1 dt`.
+    pub iae: f64,
+    /// `int_0^tf t |e|_1 dt`.
+    pub itae: f64,
+    /// `int_0^tf |u'|_1 dt`.
+    pub iav: f64,
+    /// `|e(t_f)|_2`: for a reference that comes to rest, the targeting precision of
+    /// Table III.
+    pub final_error: f64,
+    /// Largest `|e|_2` at the accepted steps.
+    pub max_error: f64,
+    /// Largest `|u'_k|` at the accepted steps (m/s).
+    pub max_tendon_speed: f64,
+    /// Shortest tendon length seen (m).
+    pub min_tendon_length: f64,
+}
+
+/// A flagged event of a run that went on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Flags {
+    /// First time the tip left the workspace box, if it did.
+    pub left_workspace_at: Option<f64>,
+}
+
+/// What one run gave.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// The controller's name.
+    pub controller: String,
+    /// Indices over `[0, t_f]` (over `[0, t_stop]` if the run stopped).
+    pub indices: Indices,
+    /// Flags.
+    pub flags: Flags,
+    /// Why the run stopped before `t_f`, if it did.
+    pub stopped: Option<String>,
+    /// The time reached.
+    pub t_end: f64,
+    /// Integrator counters.
+    pub stats: ode::Stats,
+    /// The trajectory, when recorded.
+    pub trajectory: Vec<Sample>,
+}
+
+/// A set-up that cannot run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SetupError(pub String);
+
+impl fmt::Display for SetupError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for SetupError {}
+
+const N: usize = 12;
+
+/// Points observed inside every accepted step (cubic Hermite): the maxima of a run and the
+/// recorded trajectory see the path between the integrator's steps too.
+pub const DENSE: usize = 4;
+
+fn l1(v: &Vec3) -> f64 {
+    v.iter().map(|x| x.abs()).sum()
+}
+
+fn norm2(v: &Vec3) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+fn part(y: &[f64; N], k: usize) -> Vec3 {
+    [y[k], y[k + 1], y[k + 2]]
+}
+
+fn reference_rate(r: &Reference, t: f64, eta_r: &Vec3) -> Vec3 {
+    let a = mat3::mul_vec(&r.a_r, eta_r);
+    let input = r.r_at(t);
+    [0, 1, 2].map(|i| a[i] + r.b_r[i].iter().zip(input).map(|(b, v)| b * v).sum::<f64>())
+}
+
+/// Runs `controller` on the plant of `setup`.
+pub fn simulate(setup: &Setup, controller: &dyn Controller) -> Result<Outcome, SetupError> {
+    if let Timing::Sampled { rate } = setup.timing
+        && !(rate.is_finite() && rate > 0.0)
+    {
+        return Err(SetupError(format!(
+            "expected a controller rate > 0 Hz, found {rate}"
+        )));
+    }
+    if !(setup.duration.is_finite() && setup.duration > 0.0) {
+        return Err(SetupError(format!(
+            "expected a duration > 0 s, found {}",
+            setup.duration
+        )));
+    }
+    let u0 = setup
+        .manipulator
+        .tendon_lengths(&setup.initial)
+        .ok_or_else(|| {
+            SetupError(format!(
+                "no arc reaches the initial tip position {:?}",
+                setup.initial
+            ))
+        })?;
+    let mut y0 = [0.0; N];
+    y0[0..3].copy_from_slice(&setup.initial);
+    y0[3..6].copy_from_slice(&u0);
+    y0[6..9].copy_from_slice(&setup.reference.initial);
+
+    // Breakpoints: the schedule's switching times. In sampled-data mode the run is cut
+    // into one segment per tick, the command held over each.
+    let mut breaks: Vec<f64> = setup
+        .reference
+        .schedule
+        .iter()
+        .map(|(from, _)| *from)
+        .collect();
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup();
+    let segments: Vec<f64> = match setup.timing {
+        Timing::Continuous => vec![0.0, setup.duration],
+        Timing::Sampled { rate } => {
+            let n = (setup.duration * rate).ceil() as usize;
+            (0..=n)
+                .map(|k| (k as f64 / rate).min(setup.duration))
+                .collect()
+        }
+    };
+
+    let measure = |t: f64, y: &[f64; N]| {
+        let eta_r = part(y, 6);
+        Measurement {
+            t,
+            eta: part(y, 0),
+            u: part(y, 3),
+            eta_r,
+            eta_r_dot: reference_rate(&setup.reference, t, &eta_r),
+        }
+    };
+    let command = |t: f64, y: &[f64; N], held: Option<Vec3>| -> Result<Vec3, String> {
+        match held {
+            Some(u) => Ok(u),
+            None => controller.control(&measure(t, y)),
+        }
+    };
+    let rhs = |t: f64, y: &[f64; N], held: Option<Vec3>| -> Result<[f64; N], String> {
+        let m = measure(t, y);
+        if m.u.iter().any(|l| *l <= 0.0) {
+            return Err(format!(
+                "a tendon length became non-positive: u = [{:.4e}, {:.4e}, {:.4e}] m",
+                m.u[0], m.u[1], m.u[2]
+            ));
+        }
+        let ud = command(t, y, held)?;
+        let j: Mat3 = mat3::add_scaled(
+            &setup.manipulator.jacobian_u(&m.u),
+            1.0,
+            &setup.model_error.at(t),
+        );
+        let eta_dot = mat3::mul_vec(&j, &ud);
+        let e = [
+            m.eta[0] - m.eta_r[0],
+            m.eta[1] - m.eta_r[1],
+            m.eta[2] - m.eta_r[2],
+        ];
+        let mut d = [0.0; N];
+        d[0..3].copy_from_slice(&eta_dot);
+        d[3..6].copy_from_slice(&ud);
+        d[6..9].copy_from_slice(&m.eta_r_dot);
+        d[9] = l1(&e);
+        d[10] = t * l1(&e);
+        d[11] = l1(&ud);
+        Ok(d)
+    };
+
+    let mut indices = Indices {
+        iae: 0.0,
+        itae: 0.0,
+        iav: 0.0,
+        final_error: f64::NAN,
+        max_error: 0.0,
+        max_tendon_speed: 0.0,
+        min_tendon_length: f64::INFINITY,
+    };
+    let mut flags = Flags {
+        left_workspace_at: None,
+    };
+    let mut trajectory = Vec::new();
+    let mut last = (0.0, y0);
+    let mut stats = ode::Stats::default();
+    let mut stopped = None;
+    let mut observe = |t: f64, y: &[f64; N], ud: Vec3| {
+        let m = measure(t, y);
+        let e = [
+            m.eta[0] - m.eta_r[0],
+            m.eta[1] - m.eta_r[1],
+            m.eta[2] - m.eta_r[2],
+        ];
+        indices.max_error = indices.max_error.max(norm2(&e));
+        indices.max_tendon_speed = indices
+            .max_tendon_speed
+            .max(ud.iter().fold(0.0, |a, v| a.max(v.abs())));
+        indices.min_tendon_length = indices
+            .min_tendon_length
+            .min(m.u.iter().copied().fold(f64::INFINITY, f64::min));
+        if flags.left_workspace_at.is_none() && !setup.workspace.contains(&m.eta) {
+            flags.left_workspace_at = Some(t);
+        }
+        if setup.record {
+            trajectory.push(Sample {
+                t,
+                eta: m.eta,
+                eta_r: m.eta_r,
+                u: m.u,
+                u_dot: ud,
+            });
+        }
+        last = (t, *y);
+    };
+    let mut y = y0;
+    for w in segments.windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        if t1 <= t0 {
+            continue;
+        }
+        let held = match setup.timing {
+            Timing::Continuous => None,
+            Timing::Sampled { .. } => match controller.control(&measure(t0, &y)) {
+                Ok(u) => Some(u),
+                Err(reason) => {
+                    stopped = Some(format!("stopped at t = {t0:.6} s: {reason}"));
+                    break;
+                }
+            },
+        };
+        let settings = Settings {
+            max_step: setup.ode.max_step.min(t1 - t0),
+            ..setup.ode
+        };
+        let result = ode::integrate(
+            |t, y| rhs(t, y, held),
+            t0,
+            y,
+            t1,
+            &breaks,
+            &settings,
+            |t, y| {
+                let ud = command(t, y, held)?;
+                observe(t, y, ud);
+                Ok(())
+            },
+        );
+        match result {
+            Ok((yn, s)) => {
+                y = yn;
+                stats.steps += s.steps;
+                stats.rejected += s.rejected;
+                stats.evaluations += s.evaluations;
+            }
+            Err(e) => {
+                stopped = Some(e.to_string());
+                break;
+            }
+        }
+    }
+    let (t_end, y) = last;
+    let e = [y[0] - y[6], y[1] - y[7], y[2] - y[8]];
+    indices.iae = y[9];
+    indices.itae = y[10];
+    indices.iav = y[11];
+    indices.final_error = norm2(&e);
+    Ok(Outcome {
+        controller: controller.name(),
+        indices,
+        flags,
+        stopped,
+        t_end,
+        stats,
+        trajectory,
+    })
+}
