@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/paper_line.toml` from
 //!
-//! - the spec `specs/paper_line.toml`, SHA-256 `e2fc2e82f3c99bc055ab40499dbef8f9f07a39371e277d72ce574aa0d282fc90`;
+//! - the spec `specs/paper_line.toml`, SHA-256 `3d593c75a74f58698738811e59d2e89e297d015d0ccbd845602b8761991f3dbd`;
 //! - the certified gains `generated/gains/paper_line.toml`.
 //!
 //! Straight-line tracking, paper Section III.D: six rules over x and y, sigma1 = sigma2 = 0.1
@@ -56,7 +56,7 @@ pub const RULES: usize = 6;
 pub const REFERENCE_INPUTS: usize = 1;
 
 /// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "e2fc2e82f3c99bc055ab40499dbef8f9f07a39371e277d72ce574aa0d282fc90";
+pub const SPEC_SHA256: &str = "3d593c75a74f58698738811e59d2e89e297d015d0ccbd845602b8761991f3dbd";
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]

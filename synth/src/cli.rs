@@ -122,6 +122,10 @@ fails. Also prints each local loop's spectral abscissa max Re eig(B_j F_j).")]
         /// Upper bound on X while maximising the margin.
         #[arg(long, default_value_t = crate::synthesis::DEFAULT_X_MAX)]
         x_max: f64,
+        /// Also check the gains with the manipulator's own J(eta) on an N^3 grid of the
+        /// workspace (default: the spec's synthesis.certify_grid, if any).
+        #[arg(long, value_name = "N")]
+        grid: Option<usize>,
         /// Print the outcome as JSON.
         #[arg(long)]
         json: bool,
@@ -243,8 +247,9 @@ where
             spec,
             gains,
             x_max,
+            grid,
             json,
-        } => certify(&spec, &gains, x_max, json, &mut io),
+        } => certify(&spec, &gains, x_max, grid, json, &mut io),
         Command::Simulate {
             spec,
             gains,
@@ -381,6 +386,10 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
         }
     };
     let file = GainsFile::from_design(&spec, &path.display().to_string(), &design);
+    let grid = file
+        .certificate
+        .as_ref()
+        .and_then(|c| c.true_jacobian.clone());
     let target = out_dir.join(format!("{}.toml", spec.name));
     let command = format!("synth solve {}", path.display());
     // Render everything first, so that a render failure writes nothing.
@@ -432,6 +441,7 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
             "solve_time_ms": elapsed_ms,
             "gains_file": target.display().to_string(),
             "module": module.as_ref().map(|m| m.display().to_string()),
+            "true_jacobian": grid,
         });
         return io.json(&v, exit::OK);
     }
@@ -460,10 +470,21 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
             .map(|m| format!(" and {}", m.display()))
             .unwrap_or_default()
     );
+    let text = match &grid {
+        Some(r) => text + &grid_text(r),
+        None => text,
+    };
     io.print(&text, exit::OK)
 }
 
-fn certify(path: &Path, gains_path: &Path, x_max: f64, json: bool, io: &mut Io<'_>) -> i32 {
+fn certify(
+    path: &Path,
+    gains_path: &Path,
+    x_max: f64,
+    grid: Option<usize>,
+    json: bool,
+    io: &mut Io<'_>,
+) -> i32 {
     let spec = match io.load(path) {
         Ok(s) => s,
         Err(code) => return code,
@@ -505,6 +526,21 @@ fn certify(path: &Path, gains_path: &Path, x_max: f64, json: bool, io: &mut Io<'
     } else {
         exit::NOT_CERTIFIED
     };
+    let grid = match grid.or(spec.synthesis.certify_grid) {
+        Some(n) if !(2..=crate::spec::MAX_FIDELITY_GRID).contains(&n) => {
+            return io.fail(
+                &format!(
+                    "--grid: expected 2 to {} points per axis, found {n}",
+                    crate::spec::MAX_FIDELITY_GRID
+                ),
+                exit::USAGE,
+            );
+        }
+        Some(n) => Some(crate::verify::true_jacobian(
+            &spec, &problem, &report.x, &f, &g, n,
+        )),
+        None => None,
+    };
     let status = if c.certified {
         "certified"
     } else {
@@ -525,6 +561,7 @@ fn certify(path: &Path, gains_path: &Path, x_max: f64, json: bool, io: &mut Io<'
             "lambda_max_xi": c.lambda_max_xi,
             "local_loop_abscissa": loops,
             "solver": { "status": report.solver.status, "iterations": report.solver.iterations },
+            "true_jacobian": grid,
         });
         return io.json(&v, code);
     }
@@ -553,5 +590,22 @@ fn certify(path: &Path, gains_path: &Path, x_max: f64, json: bool, io: &mut Io<'
         ));
     }
     text.push('\n');
+    if let Some(r) = &grid {
+        text.push_str(&grid_text(r));
+    }
     io.print(&text, code)
+}
+
+fn grid_text(r: &crate::verify::GridReport) -> String {
+    format!(
+        "  with the true J(eta) on a {n}^3 grid of the workspace: holds at {} of {} points ({:.1} %); worst margin {:.4e} at [{:.4}, {:.4}, {:.4}]\n",
+        r.holds,
+        r.points,
+        100.0 * r.fraction,
+        r.worst_margin,
+        r.worst_point[0],
+        r.worst_point[1],
+        r.worst_point[2],
+        n = r.n
+    )
 }

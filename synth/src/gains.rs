@@ -95,6 +95,10 @@ pub struct CertificateInfo {
     /// The Lyapunov matrix `X` (`V = e' X^-1 e`).
     #[serde(rename = "X")]
     pub x: Mat3,
+    /// The same condition with the manipulator's own `J(eta)` on a grid of the workspace
+    /// (when the spec asks for it with `synthesis.certify_grid`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub true_jacobian: Option<crate::verify::GridReport>,
 }
 
 /// `[solver]`.
@@ -140,7 +144,8 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 }
 
 impl GainsFile {
-    /// The gains file for a certified design of `spec` (read from `spec_file`).
+    /// The gains file for a certified design of `spec` (read from `spec_file`); with the
+    /// true-Jacobian grid check when the spec asks for it (`synthesis.certify_grid`).
     pub fn from_design(spec: &Spec, spec_file: &str, d: &Design) -> Self {
         let c = &d.certificate;
         let s = &spec.synthesis;
@@ -167,6 +172,10 @@ impl GainsFile {
                 lambda_max_xi: c.lambda_max_xi,
                 tolerance: c.tolerance,
                 x: d.x,
+                true_jacobian: s.certify_grid.map(|n| {
+                    let problem = crate::lmi::Problem::from_spec(spec);
+                    crate::verify::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, n)
+                }),
             }),
             solver: Some(SolverInfo {
                 name: "clarabel".into(),

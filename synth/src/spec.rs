@@ -141,6 +141,9 @@ pub struct Synthesis {
     pub eps1: f64,
     /// `eps2` (> 0): `Xi_ij + Xi_ji <= -eps2 I`.
     pub eps2: f64,
+    /// Points per axis of the workspace grid on which a design is also checked with the
+    /// manipulator's own `J(eta)` (`synth solve` reports it); `None` for no such check.
+    pub certify_grid: Option<usize>,
 }
 
 /// Additive model error of the simulated plant, `dJ(t) = D0 + D1 sin(omega t)`, eq. (31).

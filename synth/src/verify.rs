@@ -144,3 +144,183 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
         tolerance: best.2,
     }
 }
+
+/// The design checked on the manipulator's own kinematics instead of the fuzzy model.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridReport {
+    /// Points per axis.
+    pub n: usize,
+    /// Grid points checked (`n^3`).
+    pub points: usize,
+    /// Points where the condition holds.
+    pub holds: usize,
+    /// `holds / points`.
+    pub fraction: f64,
+    /// The point with the smallest margin.
+    pub worst_point: [f64; 3],
+    /// Its margin `-eps2 - lambda_max(2 Xi(eta))` (negative where the condition fails).
+    pub worst_margin: f64,
+}
+
+/// Checks the Lyapunov and H-infinity condition of Theorem 1 at every point of an `n^3`
+/// grid of the workspace with `plant(eta)` (the manipulator's own `J(eta)`, say) in place
+/// of the fuzzy model.
+///
+/// At a point the memberships are numbers, so the blended gains `F(eta) = sum_j w_j F_j`,
+/// `G(eta)` give one matrix `Xi(eta)`: `Xi_ij` of LMI.md with `B_i = J(eta)`,
+/// `M_j = F(eta) X`, `N_j = G(eta) X`, bilinear in the plant and the gains, so that with the
+/// fuzzy model `B~(eta)` it equals `sum_ij w_i w_j Xi_ij`, which the relaxation bounds by
+/// `-eps2/2 I`. The same bound is asked with `plant(eta)`: `lambda_max(2 Xi(eta)) <= -eps2`,
+/// within [`TOLERANCE`]. A point where the plant cannot be evaluated fails.
+#[allow(clippy::too_many_arguments)]
+pub fn grid_check(
+    problem: &Problem,
+    plant: &dyn Fn(&[f64; 3]) -> Option<Mat3>,
+    rules: &crate::membership::RuleBase,
+    workspace: &crate::spec::Workspace,
+    x: &Mat3,
+    f: &[Mat3],
+    g: &[Mat3],
+    n: usize,
+) -> GridReport {
+    // Pass/fail at every point by a Cholesky factorisation of -(2 Xi) - eps2 I (cheap);
+    // eigenvalues, for the margins, only where it fails, or everywhere if nothing fails.
+    let mut one = Problem {
+        b: vec![mat3::ZERO],
+        ..problem.clone()
+    };
+    let mut matrices = Vec::new();
+    for eta in workspace.grid(n) {
+        let w = rules.weights(&eta);
+        let blend = |ms: &[Mat3]| {
+            w.iter()
+                .zip(ms)
+                .fold(mat3::ZERO, |acc, (wj, m)| mat3::add_scaled(&acc, *wj, m))
+        };
+        let (fb, gb) = (blend(f), blend(g));
+        let entry = plant(&eta).map(|j| {
+            one.b[0] = j;
+            let (s, d) = xi_pair(&one, x, &[fb], &[gb], 0, 0);
+            let tol = TOLERANCE * s.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+            let ok = definite(&s, d, problem.eps2 - tol);
+            (s, d, tol, ok)
+        });
+        matrices.push((eta, entry));
+    }
+    let points = matrices.len();
+    let holds = matrices
+        .iter()
+        .filter(|(_, e)| e.as_ref().is_some_and(|m| m.3))
+        .count();
+    let all_hold = holds == points;
+    let mut worst = ([f64::NAN; 3], f64::INFINITY);
+    for (eta, entry) in &matrices {
+        let margin = match entry {
+            None => f64::NEG_INFINITY,
+            Some((_, _, _, true)) if !all_hold => continue,
+            Some((s, d, _, _)) => {
+                -problem.eps2 - eigenvalues(s, *d).last().copied().unwrap_or(f64::NAN)
+            }
+        };
+        if margin.is_nan() || margin < worst.1 {
+            worst = (*eta, margin);
+        }
+    }
+    GridReport {
+        n,
+        points,
+        holds,
+        fraction: holds as f64 / points.max(1) as f64,
+        worst_point: worst.0,
+        worst_margin: worst.1,
+    }
+}
+
+/// Whether `-s - shift I` is positive definite (`s` symmetric, `d x d`, row-major), by a
+/// Cholesky factorisation: `lambda_max(s) < -shift`.
+fn definite(s: &[f64], d: usize, shift: f64) -> bool {
+    let mut a: Vec<f64> = s.iter().map(|v| -v).collect();
+    for k in 0..d {
+        a[k * d + k] -= shift;
+    }
+    for c in 0..d {
+        let mut diag = a[c * d + c];
+        for k in 0..c {
+            diag -= a[c * d + k] * a[c * d + k];
+        }
+        if diag.is_nan() || diag <= 0.0 {
+            return false;
+        }
+        let l = diag.sqrt();
+        a[c * d + c] = l;
+        for r in c + 1..d {
+            let mut v = a[r * d + c];
+            for k in 0..c {
+                v -= a[r * d + k] * a[c * d + k];
+            }
+            a[r * d + c] = v / l;
+        }
+    }
+    true
+}
+
+/// [`grid_check`] with the manipulator's own `J(eta)`, on the spec's rule base and workspace.
+pub fn true_jacobian(
+    spec: &crate::spec::Spec,
+    problem: &Problem,
+    x: &Mat3,
+    f: &[Mat3],
+    g: &[Mat3],
+    n: usize,
+) -> GridReport {
+    grid_check(
+        problem,
+        &|eta| spec.manipulator.jacobian(eta),
+        &spec.model.rules,
+        &spec.workspace,
+        x,
+        f,
+        g,
+        n,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_test_agrees_with_the_eigenvalues() {
+        // Symmetric matrices with known spread: s = Q diag Q^T built from a few rotations.
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for d in [2, 4, 7] {
+            for _ in 0..200 {
+                let mut s = vec![0.0; d * d];
+                for r in 0..d {
+                    for c in 0..=r {
+                        let v = next();
+                        s[r * d + c] = v;
+                        s[c * d + r] = v;
+                    }
+                }
+                let lmax = *eigenvalues(&s, d).last().unwrap();
+                for shift in [-1.0, -0.3, 0.0, 0.2, 0.7] {
+                    if (lmax + shift).abs() > 1e-9 {
+                        assert_eq!(
+                            definite(&s, d, shift),
+                            lmax < -shift,
+                            "d {d}, lmax {lmax}, shift {shift}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}

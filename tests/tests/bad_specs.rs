@@ -202,6 +202,19 @@ fn non_positive_sigma_and_eps() {
 }
 
 #[test]
+fn certify_grid_out_of_range() {
+    let t = paper_line_with("certify_grid = 21", "certify_grid = 1");
+    rejects(
+        &t,
+        "certify_grid",
+        "synthesis.certify_grid",
+        "expected 2 to 201 points per axis, found 1",
+    );
+    let t = paper_line_with("certify_grid = 21", "certify_grid = -3");
+    rejects(&t, "certify_grid", "synthesis.certify_grid", "");
+}
+
+#[test]
 fn name_not_an_identifier() {
     for bad in ["paper-line", "fn", "2line", "PaperLine", ""] {
         let t = paper_line_with("name = \"paper_line\"", &format!("name = \"{bad}\""));

@@ -175,3 +175,51 @@ fn solve_rejects_an_invalid_spec_without_writing() {
     assert!(run.stderr.contains("synthesis.sigma1"));
     assert!(!out.exists());
 }
+
+#[test]
+fn grid_check_holds_everywhere_on_the_fuzzy_model_and_is_reported_on_the_true_jacobian() {
+    use synth::lmi::{Problem, SolveSettings};
+    use synth::spec::Spec;
+    use synth::verify::grid_check;
+    let line = spec("paper_line.toml");
+    let spec = Spec::load(&line).unwrap();
+    let problem = Problem::from_spec(&spec);
+    let points: Vec<_> = spec.model.local.iter().map(|m| m.point).collect();
+    let d = synth::synthesis::synthesize(&problem, &points, &SolveSettings::default()).unwrap();
+    // With the fuzzy model B~(eta) as the plant, Xi(eta) = sum w_i w_j Xi_ij: it must hold
+    // at every point for a certified design.
+    let fuzzy = |eta: &[f64; 3]| Some(spec.model.blend(eta));
+    let r = grid_check(
+        &problem,
+        &fuzzy,
+        &spec.model.rules,
+        &spec.workspace,
+        &d.x,
+        &d.f,
+        &d.g,
+        11,
+    );
+    assert_eq!(r.holds, r.points, "{r:?}");
+    // With the true J(eta) it is a measurement; the paper's design fails somewhere.
+    let truth = |eta: &[f64; 3]| spec.manipulator.jacobian(eta);
+    let r = grid_check(
+        &problem,
+        &truth,
+        &spec.model.rules,
+        &spec.workspace,
+        &d.x,
+        &d.f,
+        &d.g,
+        11,
+    );
+    assert_eq!(r.points, 1331);
+    assert!(r.fraction > 0.0 && r.fraction < 1.0, "{r:?}");
+    assert!(r.worst_margin < 0.0);
+    // `synth solve` records it for a spec that asks (paper_line: certify_grid = 21).
+    let dir = tempfile::tempdir().unwrap();
+    let (code, v, err) = solve_json(&line, dir.path());
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(v["true_jacobian"]["points"], 9261);
+    let text = std::fs::read_to_string(dir.path().join("paper_line.toml")).unwrap();
+    assert!(text.contains("[certificate.true_jacobian]"), "{text}");
+}

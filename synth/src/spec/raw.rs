@@ -115,6 +115,7 @@ pub(super) struct RawSynthesis {
     pub(super) eps1: f64,
     #[serde(default = "default_eps")]
     pub(super) eps2: f64,
+    pub(super) certify_grid: Option<usize>,
 }
 
 fn default_eps() -> f64 {

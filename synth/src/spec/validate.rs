@@ -201,6 +201,14 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
     p.positive("synthesis.sigma2", s.sigma2);
     p.positive("synthesis.eps1", s.eps1);
     p.positive("synthesis.eps2", s.eps2);
+    if let Some(n) = s.certify_grid
+        && !(2..=MAX_FIDELITY_GRID).contains(&n)
+    {
+        p.add(
+            "synthesis.certify_grid",
+            format!("expected 2 to {MAX_FIDELITY_GRID} points per axis, found {n}"),
+        );
+    }
     let sim = &raw.simulation;
     p.positive("simulation.duration", sim.duration);
     p.positive("simulation.rtol", sim.rtol);
@@ -281,6 +289,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             sigma2: s.sigma2,
             eps1: s.eps1,
             eps2: s.eps2,
+            certify_grid: s.certify_grid,
         },
         simulation: Simulation {
             duration: sim.duration,
