@@ -95,6 +95,9 @@ pub struct CertificateInfo {
     /// The Lyapunov matrix `X` (`V = e' X^-1 e`).
     #[serde(rename = "X")]
     pub x: Mat3,
+    /// The control rate (Hz) the sampled-data condition was imposed for, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample_rate_hz: Option<f64>,
     /// The same condition with the manipulator's own `J(eta)` on a grid of the workspace
     /// (when the spec asks for it with `synthesis.certify_grid`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -172,6 +175,7 @@ impl GainsFile {
                 lambda_max_xi: c.lambda_max_xi,
                 tolerance: c.tolerance,
                 x: d.x,
+                sample_rate_hz: s.sample_rate_hz,
                 true_jacobian: s.certify_grid.map(|n| {
                     let problem = crate::lmi::Problem::from_spec(spec);
                     crate::verify::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, n)

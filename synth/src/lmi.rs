@@ -53,6 +53,9 @@ pub struct Problem {
     pub eps1: f64,
     /// `Xi_ij + Xi_ji <= -eps2 I`.
     pub eps2: f64,
+    /// Control period `T` (s) when the design must also hold for the Euler-discretised
+    /// loop at the firmware's rate (`synthesis.sample_rate_hz`); `None` for continuous time.
+    pub sample_period: Option<f64>,
 }
 
 impl Problem {
@@ -66,6 +69,7 @@ impl Problem {
             sigma2: spec.synthesis.sigma2,
             eps1: spec.synthesis.eps1,
             eps2: spec.synthesis.eps2,
+            sample_period: spec.synthesis.sample_rate_hz.map(|r| 1.0 / r),
         }
     }
 
@@ -461,6 +465,42 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
         }
     }
 
+    // Sampled data, e[k+1] = (I + T sum w_i w_j B_i F_j) e[k]: with P = X^-1 the discrete
+    // Lyapunov inequality is [[X, X + T B_i M_j], [*, X]] > 0; relaxed pairwise,
+    // [[2X, 2X + T (B_i M_j + B_j M_i)], [*, 2X]] - margin I >= 0 for i <= j
+    // (docs/synthesis.md).
+    if let Some(period) = problem.sample_period {
+        let d = 2 * N;
+        for j in 0..p {
+            for i in 0..=j {
+                let (bi, bj) = (&problem.b[i], &problem.b[j]);
+                let mut s = vec![Affine::default(); d * d];
+                let mut set = |r: usize, c: usize, e: Affine| {
+                    s[c * d + r] = e.clone();
+                    s[r * d + c] = e;
+                };
+                for r in 0..N {
+                    for c in 0..N {
+                        let mut diag = Affine::default();
+                        diag.add_scaled(2.0, &x_expr[r * 3 + c]);
+                        let mut off = diag.clone();
+                        off.add_scaled(period, &product(bi, &m_expr[j], r, c));
+                        off.add_scaled(period, &product(bj, &m_expr[i], r, c));
+                        if r == c {
+                            diag.add_scaled(-1.0, &margin());
+                        }
+                        if r <= c {
+                            set(r, c, diag.clone());
+                            set(N + r, N + c, diag);
+                        }
+                        set(r, N + c, off);
+                    }
+                }
+                em.psd(&s, d);
+            }
+        }
+    }
+
     let mut q = vec![0.0; n_vars];
     if certify {
         q[t_var] = -1.0; // maximise t
@@ -558,6 +598,7 @@ mod tests {
 
     fn tiny() -> Problem {
         Problem {
+            sample_period: None,
             b: vec![[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 0.5]]],
             a_r: ZERO,
             b_r: [vec![0.001], vec![0.0], vec![-0.002]],

@@ -144,6 +144,9 @@ pub struct Synthesis {
     /// Points per axis of the workspace grid on which a design is also checked with the
     /// manipulator's own `J(eta)` (`synth solve` reports it); `None` for no such check.
     pub certify_grid: Option<usize>,
+    /// Control rate (Hz) at which the Euler-discretised loop must also be stable (the
+    /// discrete Lyapunov LMIs with the same `X`); `None` for the paper's continuous time.
+    pub sample_rate_hz: Option<f64>,
 }
 
 /// Additive model error of the simulated plant, `dJ(t) = D0 + D1 sin(omega t)`, eq. (31).

@@ -25,6 +25,8 @@ pub enum Worst {
     X,
     /// `Xi_ij + Xi_ji <= -eps2 I` for rules `i <= j` (numbered from 1).
     Pair(usize, usize),
+    /// The sampled-data condition `Phi_ij + Phi_ji >= eps2 I` for rules `i <= j`.
+    Sampled(usize, usize),
 }
 
 impl std::fmt::Display for Worst {
@@ -32,6 +34,7 @@ impl std::fmt::Display for Worst {
         match self {
             Worst::X => write!(f, "X >= eps1 I"),
             Worst::Pair(i, j) => write!(f, "rules ({i}, {j})"),
+            Worst::Sampled(i, j) => write!(f, "the sampled-data condition of rules ({i}, {j})"),
         }
     }
 }
@@ -108,7 +111,38 @@ pub fn xi_pair(
     (s, d)
 }
 
-/// Checks `X`, `F_j`, `G_j` against Theorem 1 for `problem`.
+/// `Phi_ij + Phi_ji = [[2X, 2X + T (B_i M_j + B_j M_i)], [*, 2X]]` (size `2n`), the
+/// discrete Lyapunov condition of the Euler-discretised loop with period `T`.
+pub fn phi_pair(
+    problem: &Problem,
+    x: &Mat3,
+    f: &[Mat3],
+    period: f64,
+    i: usize,
+    j: usize,
+) -> (Vec<f64>, usize) {
+    let d = 2 * N;
+    let mut s = vec![0.0; d * d];
+    let (mi, mj) = (mat3::mul(&f[i], x), mat3::mul(&f[j], x));
+    let bm = mat3::add_scaled(
+        &mat3::mul(&problem.b[i], &mj),
+        1.0,
+        &mat3::mul(&problem.b[j], &mi),
+    );
+    for r in 0..N {
+        for c in 0..N {
+            s[r * d + c] = 2.0 * x[r][c];
+            s[(N + r) * d + N + c] = 2.0 * x[r][c];
+            let off = 2.0 * x[r][c] + period * bm[r][c];
+            s[r * d + N + c] = off;
+            s[(N + c) * d + r] = off;
+        }
+    }
+    (s, d)
+}
+
+/// Checks `X`, `F_j`, `G_j` against Theorem 1 for `problem` (and, with a sample period,
+/// the sampled-data condition).
 pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificate {
     let xs: Vec<f64> = x.iter().flatten().copied().collect();
     let lambda_min_x = eigenvalues(&xs, N).first().copied().unwrap_or(f64::NAN);
@@ -131,6 +165,20 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
             }
             if slack.is_nan() || slack < best.0 {
                 best = (slack, Worst::Pair(i + 1, j + 1), tol);
+            }
+        }
+    }
+    if let Some(period) = problem.sample_period {
+        for j in 0..problem.rules() {
+            for i in 0..=j {
+                let (s, d) = phi_pair(problem, x, f, period, i, j);
+                let lmin = eigenvalues(&s, d).first().copied().unwrap_or(f64::NAN);
+                let tol = TOLERANCE * s.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+                let slack = lmin - problem.eps2;
+                ok &= slack >= -tol;
+                if slack.is_nan() || slack < best.0 {
+                    best = (slack, Worst::Sampled(i + 1, j + 1), tol);
+                }
             }
         }
     }

@@ -212,6 +212,13 @@ fn certify_grid_out_of_range() {
     );
     let t = paper_line_with("certify_grid = 21", "certify_grid = -3");
     rejects(&t, "certify_grid", "synthesis.certify_grid", "");
+    let t = paper_line_with("certify_grid = 21", "sample_rate_hz = 0.0");
+    rejects(
+        &t,
+        "sample_rate_hz",
+        "synthesis.sample_rate_hz",
+        "expected a positive number",
+    );
 }
 
 #[test]

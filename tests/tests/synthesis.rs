@@ -223,3 +223,68 @@ fn grid_check_holds_everywhere_on_the_fuzzy_model_and_is_reported_on_the_true_ja
     let text = std::fs::read_to_string(dir.path().join("paper_line.toml")).unwrap();
     assert!(text.contains("[certificate.true_jacobian]"), "{text}");
 }
+
+/// `synthesis.sample_rate_hz`: the discrete Lyapunov condition of the Euler-discretised
+/// loop, imposed in the synthesis and checked independently, holds on the plant too.
+#[test]
+fn sample_rate_condition_is_imposed_checked_and_holds_in_sampled_simulation() {
+    use synth::controller::FuzzyController;
+    use synth::lmi::{Problem, SolveSettings};
+    use synth::sim::{self, Fuzzy, Setup, Timing};
+    use synth::spec::Spec;
+    use synth::verify::{self, Worst};
+
+    let dir = tempfile::tempdir().unwrap();
+    let text = paper_line_with("certify_grid = 21\n", "sample_rate_hz = 2.0\n");
+    let path = temp_spec(&dir, "paper_line.toml", &text);
+    let sampled = Spec::load(&path).unwrap();
+    let continuous = Spec::load(&spec("paper_line.toml")).unwrap();
+    let points: Vec<_> = sampled.model.local.iter().map(|m| m.point).collect();
+    let problem = Problem::from_spec(&sampled);
+    assert_eq!(problem.sample_period, Some(0.5));
+    let design =
+        synth::synthesis::synthesize(&problem, &points, &SolveSettings::default()).unwrap();
+    assert!(design.certificate.certified);
+    // The continuous-time design fails the 2 Hz condition, and the check names it.
+    let paper = synth::synthesis::synthesize(
+        &Problem::from_spec(&continuous),
+        &points,
+        &SolveSettings::default(),
+    )
+    .unwrap();
+    let c = verify::verify(&problem, &paper.x, &paper.f, &paper.g);
+    assert!(!c.certified);
+    assert!(matches!(c.worst, Worst::Sampled(..)), "{:?}", c.worst);
+    // On the plant at 2 Hz with the paper's dJ: the rate-aware design tracks, the
+    // continuous one does not.
+    let run = |f: &[synth::mat3::Mat3], s: &Spec| {
+        let mut setup = Setup::from_spec(s);
+        setup.timing = Timing::Sampled { rate: 2.0 };
+        let gains = synth::gains::GainsFile::from_design(
+            s,
+            "x",
+            &synth::synthesis::Design {
+                f: f.to_vec(),
+                ..design.clone()
+            },
+        );
+        let c = Fuzzy {
+            name: "fuzzy".into(),
+            controller: FuzzyController::new(s.model.rules.clone(), &gains),
+        };
+        sim::simulate(&setup, &c).unwrap()
+    };
+    let good = run(&design.f, &sampled);
+    assert!(
+        good.stopped.is_none() && good.indices.final_error < 1e-3,
+        "{:?}",
+        good.indices
+    );
+    let bad = run(&paper.f, &continuous);
+    assert!(
+        bad.stopped.is_some() || bad.indices.final_error > 1e-2,
+        "{:?}",
+        bad.indices
+    );
+    assert!(good.indices.iae < bad.indices.iae);
+}

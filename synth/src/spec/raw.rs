@@ -116,6 +116,7 @@ pub(super) struct RawSynthesis {
     #[serde(default = "default_eps")]
     pub(super) eps2: f64,
     pub(super) certify_grid: Option<usize>,
+    pub(super) sample_rate_hz: Option<f64>,
 }
 
 fn default_eps() -> f64 {

@@ -201,6 +201,9 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
     p.positive("synthesis.sigma2", s.sigma2);
     p.positive("synthesis.eps1", s.eps1);
     p.positive("synthesis.eps2", s.eps2);
+    if let Some(rate) = s.sample_rate_hz {
+        p.positive("synthesis.sample_rate_hz", rate);
+    }
     if let Some(n) = s.certify_grid
         && !(2..=MAX_FIDELITY_GRID).contains(&n)
     {
@@ -290,6 +293,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             eps1: s.eps1,
             eps2: s.eps2,
             certify_grid: s.certify_grid,
+            sample_rate_hz: s.sample_rate_hz,
         },
         simulation: Simulation {
             duration: sim.duration,
