@@ -21,6 +21,7 @@
     clippy::todo
 )]
 
+pub mod firmware_line;
 pub mod paper_ellipse;
 pub mod paper_line;
 pub mod paper_line_sigma100;

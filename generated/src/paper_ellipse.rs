@@ -253,6 +253,7 @@ pub fn try_control(eta: &[Real; 3], eta_r: &[Real; 3]) -> Result<[Real; 3], Faul
 ///
 /// Each term is a difference of logistic sigmoids (eqs. 20-24); every distinct sigmoid is
 /// evaluated once, all of them together, so that the compiler can use vector registers.
+#[rustfmt::skip] // laid out by the renderer: its array layout depends on the data
 pub fn memberships(eta: &[Real; 3]) -> [Real; RULES] {
     let [x, y, _] = *eta;
     let s = logistic([

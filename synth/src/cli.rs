@@ -390,6 +390,7 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
         .certificate
         .as_ref()
         .and_then(|c| c.true_jacobian.clone());
+    let validation = file.certificate.as_ref().and_then(|c| c.validation.clone());
     let target = out_dir.join(format!("{}.toml", spec.name));
     let command = format!("synth solve {}", path.display());
     // Render everything first, so that a render failure writes nothing.
@@ -442,6 +443,7 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
             "gains_file": target.display().to_string(),
             "module": module.as_ref().map(|m| m.display().to_string()),
             "true_jacobian": grid,
+            "validation": validation,
         });
         return io.json(&v, exit::OK);
     }
@@ -472,6 +474,10 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
     );
     let text = match &grid {
         Some(r) => text + &grid_text(r),
+        None => text,
+    };
+    let text = match &validation {
+        Some(r) => text + &grid_text(r).replacen("  with", "  validation, with", 1),
         None => text,
     };
     io.print(&text, exit::OK)

@@ -102,6 +102,10 @@ pub struct CertificateInfo {
     /// (when the spec asks for it with `synthesis.certify_grid`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub true_jacobian: Option<crate::verify::GridReport>,
+    /// For `robust = "grid"` designs: the same check on a grid three times finer than the
+    /// one imposed, which tells what holds between the imposed points.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation: Option<crate::verify::GridReport>,
 }
 
 /// `[solver]`.
@@ -179,6 +183,10 @@ impl GainsFile {
                 true_jacobian: s.certify_grid.map(|n| {
                     let problem = crate::lmi::Problem::from_spec(spec);
                     crate::verify::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, n)
+                }),
+                validation: s.certify_grid.filter(|_| s.robust_grid).map(|n| {
+                    let problem = crate::lmi::Problem::from_spec(spec);
+                    crate::verify::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, 3 * n)
                 }),
             }),
             solver: Some(SolverInfo {

@@ -30,7 +30,7 @@ use clarabel::solver::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::mat3::{Mat3, ZERO};
+use crate::mat3::{self, Mat3, Vec3, ZERO};
 use crate::spec::Spec;
 
 /// Number of task-space states, `n`.
@@ -56,6 +56,53 @@ pub struct Problem {
     /// Control period `T` (s) when the design must also hold for the Euler-discretised
     /// loop at the firmware's rate (`synthesis.sample_rate_hz`); `None` for continuous time.
     pub sample_period: Option<f64>,
+    /// Points where the condition must hold with a plant matrix of their own (the
+    /// manipulator's `J(eta)` plus a model-error vertex): `robust = "grid"`.
+    pub robust: Vec<RobustPoint>,
+}
+
+/// One robust condition: `Xi` with plant `b` and the gains blended by `w`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustPoint {
+    /// Where (for reports).
+    pub eta: Vec3,
+    /// Rule weights there.
+    pub w: Vec<f64>,
+    /// The plant matrix, `J(eta) + D_k`.
+    pub b: Mat3,
+}
+
+/// The robust points of `spec`: every point of its `certify_grid` grid, once per
+/// model-error vertex (once with `dJ = 0` when there is none); none unless `robust = "grid"`.
+pub fn robust_points(spec: &Spec) -> Vec<RobustPoint> {
+    let Some(n) = spec
+        .synthesis
+        .certify_grid
+        .filter(|_| spec.synthesis.robust_grid)
+    else {
+        return Vec::new();
+    };
+    let zero = [ZERO];
+    let vertices: &[Mat3] = if spec.synthesis.model_error_vertices.is_empty() {
+        &zero
+    } else {
+        &spec.synthesis.model_error_vertices
+    };
+    let mut out = Vec::new();
+    for eta in spec.workspace.grid(n) {
+        let Some(j) = spec.manipulator.jacobian(&eta) else {
+            continue;
+        };
+        let w = spec.model.rules.weights(&eta);
+        for d in vertices {
+            out.push(RobustPoint {
+                eta,
+                w: w.clone(),
+                b: mat3::add_scaled(&j, 1.0, d),
+            });
+        }
+    }
+    out
 }
 
 impl Problem {
@@ -70,6 +117,7 @@ impl Problem {
             eps1: spec.synthesis.eps1,
             eps2: spec.synthesis.eps2,
             sample_period: spec.synthesis.sample_rate_hz.map(|r| 1.0 / r),
+            robust: robust_points(spec),
         }
     }
 
@@ -408,10 +456,11 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
             Affine::constant(eps2)
         }
     };
-    for j in 0..p {
-        for i in 0..=j {
+    // -(Xi_ij + Xi_ji) - margin I as a dense matrix of affine expressions, for plants
+    // B_i, B_j and gains M_i, M_j, N_i, N_j (rows and columns: e, eta_r, r).
+    let xi_cone =
+        |bi: &Mat3, bj: &Mat3, mi: &[Affine], mj: &[Affine], ni: &[Affine], nj: &[Affine]| {
             let mut s = vec![Affine::default(); d * d];
-            let (bi, bj) = (&problem.b[i], &problem.b[j]);
             let mut set = |r: usize, c: usize, e: Affine| {
                 s[c * d + r] = e.clone();
                 s[r * d + c] = e;
@@ -420,10 +469,10 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
             for r in 0..N {
                 for c in r..N {
                     let mut e = Affine::default();
-                    e.add_scaled(-1.0, &product(bi, &m_expr[j], r, c));
-                    e.add_scaled(-1.0, &product(bj, &m_expr[i], r, c));
-                    e.add_scaled(-1.0, &product(bi, &m_expr[j], c, r));
-                    e.add_scaled(-1.0, &product(bj, &m_expr[i], c, r));
+                    e.add_scaled(-1.0, &product(bi, mj, r, c));
+                    e.add_scaled(-1.0, &product(bj, mi, r, c));
+                    e.add_scaled(-1.0, &product(bi, mj, c, r));
+                    e.add_scaled(-1.0, &product(bj, mi, c, r));
                     if r == c {
                         e.c -= 2.0;
                         e.add_scaled(-1.0, &margin());
@@ -448,8 +497,8 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
                 for r in 0..N {
                     for c in 0..N {
                         let mut e = Affine::default();
-                        e.add_scaled(-1.0, &product(bi, &n_expr[j], r, c));
-                        e.add_scaled(-1.0, &product(bj, &n_expr[i], r, c));
+                        e.add_scaled(-1.0, &product(bi, nj, r, c));
+                        e.add_scaled(-1.0, &product(bj, ni, r, c));
                         e.add_scaled(2.0, &product(&problem.a_r, &x_expr, r, c));
                         set(r, er + c, e);
                     }
@@ -461,8 +510,37 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
                     set(er + c, er + c, e);
                 }
             }
+            s
+        };
+    for j in 0..p {
+        for i in 0..=j {
+            let s = xi_cone(
+                &problem.b[i],
+                &problem.b[j],
+                &m_expr[i],
+                &m_expr[j],
+                &n_expr[i],
+                &n_expr[j],
+            );
             em.psd(&s, d);
         }
+    }
+    // robust = "grid": the same with each robust point's plant and the blended gains.
+    let blend = |exprs: &[Vec<Affine>], w: &[f64]| -> Vec<Affine> {
+        (0..9)
+            .map(|k| {
+                let mut e = Affine::default();
+                for (wj, ej) in w.iter().zip(exprs) {
+                    e.add_scaled(*wj, &ej[k]);
+                }
+                e
+            })
+            .collect()
+    };
+    for pt in &problem.robust {
+        let (mb, nb) = (blend(&m_expr, &pt.w), blend(&n_expr, &pt.w));
+        let s = xi_cone(&pt.b, &pt.b, &mb, &mb, &nb, &nb);
+        em.psd(&s, d);
     }
 
     // Sampled data, e[k+1] = (I + T sum w_i w_j B_i F_j) e[k]: with P = X^-1 the discrete
@@ -599,6 +677,7 @@ mod tests {
     fn tiny() -> Problem {
         Problem {
             sample_period: None,
+            robust: Vec::new(),
             b: vec![[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 0.5]]],
             a_r: ZERO,
             b_r: [vec![0.001], vec![0.0], vec![-0.002]],

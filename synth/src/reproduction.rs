@@ -221,7 +221,19 @@ recorded as they are.\n\n",
         s.timing = Timing::Sampled { rate: 40.0 };
         s
     };
+    let firmware = load(root, "specs/firmware_line.toml")?;
     let sampled_rows = vec![
+        Row {
+            setup: {
+                let mut s = Setup::from_spec(&firmware);
+                s.timing = Timing::Sampled { rate: 40.0 };
+                s
+            },
+            label: "",
+            what: "arcsynth's firmware design: 40 Hz, robust on the true J for dJ in conv{0, 0.2 ones} (`generated/gains/firmware_line.toml`)".into(),
+            paper: None,
+            controller: fuzzy(root, &firmware, "generated/gains/firmware_line.toml")?,
+        },
         Row {
             setup: sampled(),
             label: "",

@@ -131,7 +131,7 @@ impl Reference {
 }
 
 /// H-infinity levels and LMI margins of Theorem 1.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Synthesis {
     /// `sigma1` (> 0).
     pub sigma1: f64,
@@ -147,6 +147,12 @@ pub struct Synthesis {
     /// Control rate (Hz) at which the Euler-discretised loop must also be stable (the
     /// discrete Lyapunov LMIs with the same `X`); `None` for the paper's continuous time.
     pub sample_rate_hz: Option<f64>,
+    /// `robust = "grid"`: impose the condition with the manipulator's own `J(eta)` (plus each
+    /// model-error vertex) at every point of the `certify_grid` grid in the synthesis.
+    pub robust_grid: bool,
+    /// Vertices `D_k` of the additive model-error polytope `dJ in conv{D_k}` (the conditions
+    /// are affine in `dJ`, so the vertices cover the polytope); empty for none.
+    pub model_error_vertices: Vec<Mat3>,
 }
 
 /// Additive model error of the simulated plant, `dJ(t) = D0 + D1 sin(omega t)`, eq. (31).

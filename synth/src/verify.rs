@@ -27,6 +27,8 @@ pub enum Worst {
     Pair(usize, usize),
     /// The sampled-data condition `Phi_ij + Phi_ji >= eps2 I` for rules `i <= j`.
     Sampled(usize, usize),
+    /// The robust condition at robust point `k` (numbered from 1) at `eta`.
+    Robust(usize, [f64; 3]),
 }
 
 impl std::fmt::Display for Worst {
@@ -35,6 +37,11 @@ impl std::fmt::Display for Worst {
             Worst::X => write!(f, "X >= eps1 I"),
             Worst::Pair(i, j) => write!(f, "rules ({i}, {j})"),
             Worst::Sampled(i, j) => write!(f, "the sampled-data condition of rules ({i}, {j})"),
+            Worst::Robust(k, eta) => write!(
+                f,
+                "robust point {k} at [{:.4}, {:.4}, {:.4}]",
+                eta[0], eta[1], eta[2]
+            ),
         }
     }
 }
@@ -182,6 +189,27 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
             }
         }
     }
+    let mut one = Problem {
+        b: vec![mat3::ZERO],
+        robust: Vec::new(),
+        ..problem.clone()
+    };
+    for (k, pt) in problem.robust.iter().enumerate() {
+        let blend = |ms: &[Mat3]| {
+            pt.w.iter()
+                .zip(ms)
+                .fold(mat3::ZERO, |acc, (wj, m)| mat3::add_scaled(&acc, *wj, m))
+        };
+        one.b[0] = pt.b;
+        let (s, d) = xi_pair(&one, x, &[blend(f)], &[blend(g)], 0, 0);
+        let lmax = eigenvalues(&s, d).last().copied().unwrap_or(f64::NAN);
+        let tol = TOLERANCE * s.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        let slack = -problem.eps2 - lmax;
+        ok &= slack >= -tol;
+        if slack.is_nan() || slack < best.0 {
+            best = (slack, Worst::Robust(k + 1, pt.eta), tol);
+        }
+    }
     Certificate {
         certified: ok && best.0.is_finite(),
         margin: best.0,
@@ -199,7 +227,8 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
 pub struct GridReport {
     /// Points per axis.
     pub n: usize,
-    /// Grid points checked (`n^3`).
+    /// Grid points checked (`n^3`); with model-error vertices, a point holds when the
+    /// condition holds at every vertex there.
     pub points: usize,
     /// Points where the condition holds.
     pub holds: usize,
@@ -225,6 +254,7 @@ pub struct GridReport {
 pub fn grid_check(
     problem: &Problem,
     plant: &dyn Fn(&[f64; 3]) -> Option<Mat3>,
+    vertices: &[Mat3],
     rules: &crate::membership::RuleBase,
     workspace: &crate::spec::Workspace,
     x: &Mat3,
@@ -247,19 +277,25 @@ pub fn grid_check(
                 .fold(mat3::ZERO, |acc, (wj, m)| mat3::add_scaled(&acc, *wj, m))
         };
         let (fb, gb) = (blend(f), blend(g));
-        let entry = plant(&eta).map(|j| {
-            one.b[0] = j;
-            let (s, d) = xi_pair(&one, x, &[fb], &[gb], 0, 0);
-            let tol = TOLERANCE * s.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-            let ok = definite(&s, d, problem.eps2 - tol);
-            (s, d, tol, ok)
-        });
-        matrices.push((eta, entry));
+        let zero = [mat3::ZERO];
+        let offsets: &[Mat3] = if vertices.is_empty() { &zero } else { vertices };
+        for dj in offsets {
+            let entry = plant(&eta).map(|j| {
+                one.b[0] = mat3::add_scaled(&j, 1.0, dj);
+                let (s, d) = xi_pair(&one, x, &[fb], &[gb], 0, 0);
+                let tol = TOLERANCE * s.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+                let ok = definite(&s, d, problem.eps2 - tol);
+                (s, d, tol, ok)
+            });
+            matrices.push((eta, entry));
+        }
     }
-    let points = matrices.len();
+    // A point holds when every vertex holds there.
+    let per_point = vertices.len().max(1);
+    let points = matrices.len() / per_point;
     let holds = matrices
-        .iter()
-        .filter(|(_, e)| e.as_ref().is_some_and(|m| m.3))
+        .chunks(per_point)
+        .filter(|c| c.iter().all(|(_, e)| e.as_ref().is_some_and(|m| m.3)))
         .count();
     let all_hold = holds == points;
     let mut worst = ([f64::NAN; 3], f64::INFINITY);
@@ -313,7 +349,8 @@ fn definite(s: &[f64], d: usize, shift: f64) -> bool {
     true
 }
 
-/// [`grid_check`] with the manipulator's own `J(eta)`, on the spec's rule base and workspace.
+/// [`grid_check`] with the manipulator's own `J(eta)` and the spec's model-error vertices,
+/// on the spec's rule base and workspace.
 pub fn true_jacobian(
     spec: &crate::spec::Spec,
     problem: &Problem,
@@ -325,6 +362,7 @@ pub fn true_jacobian(
     grid_check(
         problem,
         &|eta| spec.manipulator.jacobian(eta),
+        &spec.synthesis.model_error_vertices,
         &spec.model.rules,
         &spec.workspace,
         x,

@@ -126,6 +126,7 @@ macro_rules! f32_module {
     };
 }
 
+f32_module!(firmware_line_agrees, firmware_line);
 f32_module!(paper_line_agrees, paper_line);
 f64_module!(paper_line_sigma100_agrees, paper_line_sigma100);
 f64_module!(paper_ellipse_agrees, paper_ellipse);
@@ -135,6 +136,7 @@ f32_module!(prototype_line_agrees, prototype_line);
 #[test]
 fn every_shipped_spec_is_compared() {
     let tested = [
+        "firmware_line",
         "paper_ellipse",
         "paper_line",
         "paper_line_sigma100",

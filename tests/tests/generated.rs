@@ -240,7 +240,7 @@ fn random_controller(terms: [usize; 3], scale: f64, f32: bool, with_g: bool) -> 
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
+    #![proptest_config(ProptestConfig::with_cases(64))]
 
     /// Any number of terms per variable (so short and long arrays), any magnitude of
     /// numbers, both float types, with and without feedforward: rustfmt leaves the output

@@ -13,6 +13,7 @@ use synth::verify;
 fn problem(b: Vec<Mat3>, a_r: Mat3, sigma: f64) -> Problem {
     Problem {
         sample_period: None,
+        robust: Vec::new(),
         b,
         a_r,
         b_r: [vec![-0.0005], vec![-0.002], vec![0.0018]],

@@ -192,6 +192,7 @@ fn grid_check_holds_everywhere_on_the_fuzzy_model_and_is_reported_on_the_true_ja
     let r = grid_check(
         &problem,
         &fuzzy,
+        &[],
         &spec.model.rules,
         &spec.workspace,
         &d.x,
@@ -205,6 +206,7 @@ fn grid_check_holds_everywhere_on_the_fuzzy_model_and_is_reported_on_the_true_ja
     let r = grid_check(
         &problem,
         &truth,
+        &[],
         &spec.model.rules,
         &spec.workspace,
         &d.x,

@@ -117,6 +117,9 @@ pub(super) struct RawSynthesis {
     pub(super) eps2: f64,
     pub(super) certify_grid: Option<usize>,
     pub(super) sample_rate_hz: Option<f64>,
+    pub(super) robust: Option<String>,
+    #[serde(default)]
+    pub(super) model_error_vertices: Vec<[[f64; 3]; 3]>,
 }
 
 fn default_eps() -> f64 {

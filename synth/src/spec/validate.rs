@@ -204,6 +204,25 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
     if let Some(rate) = s.sample_rate_hz {
         p.positive("synthesis.sample_rate_hz", rate);
     }
+    let robust_grid = match s.robust.as_deref() {
+        None | Some("none") => false,
+        Some("grid") => {
+            if s.certify_grid.is_none() {
+                p.add(
+                    "synthesis.robust",
+                    "robust = \"grid\" imposes the conditions on the synthesis.certify_grid grid: set certify_grid too (5 to 9 points per axis keeps the solve short)",
+                );
+            }
+            true
+        }
+        Some(other) => {
+            p.add(
+                "synthesis.robust",
+                format!("expected \"none\" or \"grid\", found {other:?}"),
+            );
+            false
+        }
+    };
     if let Some(n) = s.certify_grid
         && !(2..=MAX_FIDELITY_GRID).contains(&n)
     {
@@ -294,6 +313,8 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             eps2: s.eps2,
             certify_grid: s.certify_grid,
             sample_rate_hz: s.sample_rate_hz,
+            robust_grid,
+            model_error_vertices: s.model_error_vertices.clone(),
         },
         simulation: Simulation {
             duration: sim.duration,
