@@ -201,6 +201,26 @@ fn run_of(sol: &lmi::Solution, sdp: &lmi::Sdp) -> SolverRun {
     }
 }
 
+/// Solves `sdp`; a status other than solved becomes the matching [`SynthesisError`].
+fn solved(
+    problem: &Problem,
+    sdp: &lmi::Sdp,
+    settings: &SolveSettings,
+) -> Result<(lmi::Solution, SolverRun), SynthesisError> {
+    let sol = lmi::solve(sdp, settings).map_err(|e| SynthesisError::Setup(e.0))?;
+    let solver = run_of(&sol, sdp);
+    match sol.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok((sol, solver)),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            Err(SynthesisError::Infeasible {
+                solver,
+                problem: Levels::of(problem),
+            })
+        }
+        _ => Err(SynthesisError::SolverTrouble { solver }),
+    }
+}
+
 /// Synthesises certified gains for `problem` (Theorem 1, feasibility form).
 pub fn synthesize(
     problem: &Problem,
@@ -208,18 +228,7 @@ pub fn synthesize(
     settings: &SolveSettings,
 ) -> Result<Design, SynthesisError> {
     let sdp = lmi::build(problem, Mode::Design, settings);
-    let sol = lmi::solve(&sdp, settings).map_err(|e| SynthesisError::Setup(e.0))?;
-    let solver = run_of(&sol, &sdp);
-    match sol.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-            return Err(SynthesisError::Infeasible {
-                solver,
-                problem: Levels::of(problem),
-            });
-        }
-        _ => return Err(SynthesisError::SolverTrouble { solver }),
-    }
+    let (sol, solver) = solved(problem, &sdp, settings)?;
     let gains = |ys: &[Mat3]| {
         ys.iter()
             .map(|y| right_divide(y, &sol.x))
@@ -293,18 +302,7 @@ pub fn certify(
     settings: &SolveSettings,
 ) -> Result<CertifyReport, SynthesisError> {
     let sdp = lmi::build(problem, Mode::Certify { f, g, x_max }, settings);
-    let sol = lmi::solve(&sdp, settings).map_err(|e| SynthesisError::Setup(e.0))?;
-    let solver = run_of(&sol, &sdp);
-    match sol.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-            return Err(SynthesisError::Infeasible {
-                solver,
-                problem: Levels::of(problem),
-            });
-        }
-        _ => return Err(SynthesisError::SolverTrouble { solver }),
-    }
+    let (sol, solver) = solved(problem, &sdp, settings)?;
     let certificate = verify::verify(problem, &sol.x, f, g);
     Ok(CertifyReport {
         certificate,

@@ -61,39 +61,8 @@ fn f6_corrected_gains_fix_loop_6_but_are_not_certified() {
 
 #[test]
 fn with_the_printed_local_models_every_corrected_loop_is_stable_yet_uncertified() {
+    use arcsynth_tests::PRINTED_B;
     use synth::lmi::{Problem, SolveSettings};
-    const PRINTED_B: [[[f64; 3]; 3]; 6] = [
-        [
-            [-0.50, 5.77, -5.15],
-            [-3.91, 2.11, 1.17],
-            [-6.15, 2.29, 4.49],
-        ],
-        [
-            [0.06, 4.34, -4.21],
-            [-5.07, 2.53, 2.53],
-            [0.32, -0.83, 1.48],
-        ],
-        [
-            [-0.50, -5.15, 5.77],
-            [3.91, -1.17, -2.11],
-            [-6.15, 4.49, 2.29],
-        ],
-        [
-            [-2.24, 5.70, -2.96],
-            [-5.16, 4.42, 0.26],
-            [-6.04, -2.11, 8.64],
-        ],
-        [
-            [0.21, 3.36, -2.93],
-            [-6.37, 3.18, 3.18],
-            [0.21, -5.30, 5.73],
-        ],
-        [
-            [2.57, 3.29, -5.37],
-            [-4.84, 0.58, 4.74],
-            [6.37, -8.31, 2.43],
-        ],
-    ];
     let s = synth::spec::Spec::load(&spec("paper_line.toml")).unwrap();
     let gains = synth::gains::GainsFile::load_for(
         &root().join("specs/gains/paper_printed_line_f6_fixed.toml"),

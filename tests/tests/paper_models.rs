@@ -1,41 +1,8 @@
 //! `synth check specs/paper_line.toml --json` reproduces the paper's local models, eq. (19).
 
+use arcsynth_tests::PRINTED_B;
 use arcsynth_tests::{spec, synth};
 use serde_json::Value;
-
-/// B1..B6 as printed in eq. (19).
-const PRINTED: [[[f64; 3]; 3]; 6] = [
-    [
-        [-0.50, 5.77, -5.15],
-        [-3.91, 2.11, 1.17],
-        [-6.15, 2.29, 4.49],
-    ],
-    [
-        [0.06, 4.34, -4.21],
-        [-5.07, 2.53, 2.53],
-        [0.32, -0.83, 1.48],
-    ],
-    [
-        [-0.50, -5.15, 5.77],
-        [3.91, -1.17, -2.11],
-        [-6.15, 4.49, 2.29],
-    ],
-    [
-        [-2.24, 5.70, -2.96],
-        [-5.16, 4.42, 0.26],
-        [-6.04, -2.11, 8.64],
-    ],
-    [
-        [0.21, 3.36, -2.93],
-        [-6.37, 3.18, 3.18],
-        [0.21, -5.30, 5.73],
-    ],
-    [
-        [2.57, 3.29, -5.37],
-        [-4.84, 0.58, 4.74],
-        [6.37, -8.31, 2.43],
-    ],
-];
 
 fn local_models() -> Vec<(Vec<f64>, [[f64; 3]; 3])> {
     let path = spec("paper_line.toml");
@@ -86,7 +53,7 @@ fn b1_b2_b4_b5_b6_match_the_printed_matrices() {
             i + 1
         );
         if i != 2 {
-            let d = max_dev(b, &PRINTED[i]);
+            let d = max_dev(b, &PRINTED_B[i]);
             assert!(d <= 0.005, "B{} deviates from eq. (19) by {d}", i + 1);
         }
     }
@@ -98,16 +65,16 @@ fn b3_differs_from_the_printed_one_as_conventions_explain() {
     let b3 = models[2].1;
     // The printed B3 is not J(eta3) ...
     assert!(
-        max_dev(&b3, &PRINTED[2]) > 1.0,
+        max_dev(&b3, &PRINTED_B[2]) > 1.0,
         "printed B3 should not be J(eta3)"
     );
     // ... it is B1 mirrored: row 2 negated, columns 2 and 3 swapped (CONVENTIONS.md erratum 1).
-    let b1 = PRINTED[0];
+    let b1 = PRINTED_B[0];
     let mirrored = [0, 1, 2].map(|r| {
         let sign = if r == 1 { -1.0 } else { 1.0 };
         [sign * b1[r][0], sign * b1[r][2], sign * b1[r][1]]
     });
-    assert!(max_dev(&mirrored, &PRINTED[2]) < 1e-12);
+    assert!(max_dev(&mirrored, &PRINTED_B[2]) < 1e-12);
     // Mirroring y -> -y maps the tendon angles (90, 210, 330) to (270, 150, 30): not a
     // permutation of the tendons, so J(eta3) is not that mirror image of J(eta1).
     assert!(max_dev(&b3, &mirrored) > 1.0);
