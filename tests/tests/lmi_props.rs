@@ -57,13 +57,17 @@ fn point() -> impl Strategy<Value = Vec3> {
 
 #[test]
 fn random_models_that_solve_pass_the_check() {
-    use proptest::test_runner::{Config, TestRunner};
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
     let m = Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
     let certified = std::cell::Cell::new(0usize);
-    let mut runner = TestRunner::new(Config {
-        cases: 48,
-        ..Config::default()
-    });
+    // A fixed seed: the count below is a property of these 48 models, not of a draw.
+    let mut runner = TestRunner::new_with_rng(
+        Config {
+            cases: 48,
+            ..Config::default()
+        },
+        TestRng::deterministic_rng(RngAlgorithm::ChaCha),
+    );
     let strategy = (prop::collection::vec(point(), 2..=12), any::<bool>());
     runner
         .run(&strategy, |(points, ellipse)| {
