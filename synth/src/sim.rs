@@ -254,6 +254,15 @@ fn reference_rate(r: &Reference, t: f64, eta_r: &Vec3) -> Vec3 {
 
 /// Runs `controller` on the plant of `setup`.
 pub fn simulate(setup: &Setup, controller: &dyn Controller) -> Result<Outcome, SetupError> {
+    simulate_with_progress(setup, controller, &mut |_| {})
+}
+
+/// [`simulate`], calling `progress(t)` after every accepted step (for a progress line).
+pub fn simulate_with_progress(
+    setup: &Setup,
+    controller: &dyn Controller,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Outcome, SetupError> {
     if let Timing::Sampled { rate } = setup.timing
         && !(rate.is_finite() && rate > 0.0)
     {
@@ -390,6 +399,7 @@ pub fn simulate(setup: &Setup, controller: &dyn Controller) -> Result<Outcome, S
             });
         }
         last = (t, *y);
+        progress(t);
     };
     let mut y = y0;
     for w in segments.windows(2) {

@@ -142,7 +142,21 @@ pub fn simulate(
         Which::JacobianOpen => Box::new(Jacobian::open(&spec)),
     };
     let started = Instant::now();
-    let o = match sim::simulate(&s, controller.as_ref()) {
+    let mut last_report = 0.0;
+    let duration = s.duration;
+    let err = &mut *io.err;
+    let mut progress = |t: f64| {
+        let elapsed = started.elapsed().as_secs_f64();
+        if elapsed > 1.0 && elapsed - last_report > 0.5 {
+            last_report = elapsed;
+            let _ = writeln!(
+                err,
+                "simulating: t = {t:.1} s of {duration} s ({elapsed:.0} s so far)"
+            );
+        }
+    };
+    let result = sim::simulate_with_progress(&s, controller.as_ref(), &mut progress);
+    let o = match result {
         Ok(o) => o,
         Err(e) => return io.fail(&format!("{}: {e}", path.display()), exit::USAGE),
     };
