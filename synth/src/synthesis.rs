@@ -81,7 +81,7 @@ pub enum SynthesisError {
 }
 
 /// `sigma1`, `sigma2`, `eps1`, `eps2`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Levels {
     /// `sigma1`.
     pub sigma1: f64,
@@ -91,15 +91,31 @@ pub struct Levels {
     pub eps1: f64,
     /// `eps2`.
     pub eps2: f64,
+    /// The conditions added to Theorem 1's (sampled data, robust points), described.
+    pub added: Vec<String>,
 }
 
 impl Levels {
     fn of(p: &Problem) -> Self {
+        let mut added = Vec::new();
+        if let Some(t) = p.sample_period {
+            added.push(format!(
+                "the sampled-data condition at {} Hz (synthesis.sample_rate_hz: a higher rate relaxes it)",
+                1.0 / t
+            ));
+        }
+        if !p.robust.is_empty() {
+            added.push(format!(
+                "the robust condition with the true J(eta) at {} grid points and model-error vertices (synthesis.robust, certify_grid, model_error_vertices: a smaller model-error polytope or workspace relaxes it)",
+                p.robust.len()
+            ));
+        }
         Levels {
             sigma1: p.sigma1,
             sigma2: p.sigma2,
             eps1: p.eps1,
             eps2: p.eps2,
+            added,
         }
     }
 }
@@ -137,6 +153,9 @@ impl fmt::Display for SynthesisError {
                      (a finer fuzzy model), or shrink the workspace.",
                     l.sigma1, l.sigma2, l.eps1, l.eps2, solver.status, solver.iterations
                 )?;
+                if !l.added.is_empty() {
+                    write!(f, " The spec adds {}.", l.added.join(" and "))?;
+                }
                 for (name, s) in [("sigma1", l.sigma1), ("sigma2", l.sigma2)] {
                     if 2.0 * s * s < l.eps2 {
                         write!(

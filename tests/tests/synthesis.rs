@@ -290,3 +290,32 @@ fn sample_rate_condition_is_imposed_checked_and_holds_in_sampled_simulation() {
     );
     assert!(good.indices.iae < bad.indices.iae);
 }
+
+#[test]
+fn a_too_large_model_error_polytope_is_infeasible_and_named() {
+    let src = std::fs::read_to_string(spec("firmware_line.toml")).unwrap();
+    let text = src.replace(
+        "[[0.2, 0.2, 0.2], [0.2, 0.2, 0.2], [0.2, 0.2, 0.2]],",
+        "[[2.0, 2.0, 2.0], [2.0, 2.0, 2.0], [2.0, 2.0, 2.0]],",
+    );
+    assert_ne!(src, text);
+    let dir = tempfile::tempdir().unwrap();
+    let path = temp_spec(&dir, "firmware_line.toml", &text);
+    let out = dir.path().join("out");
+    let run = synth(&[
+        "solve",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-code",
+    ]);
+    assert_eq!(run.code, exit::INFEASIBLE, "{}", run.stderr);
+    for needle in [
+        "model_error_vertices",
+        "250 grid points",
+        "sampled-data condition at 40 Hz",
+    ] {
+        assert!(run.stderr.contains(needle), "`{needle}` in: {}", run.stderr);
+    }
+    assert!(!out.exists(), "nothing is written for an infeasible design");
+}
