@@ -156,3 +156,53 @@ fn an_iteration_limit_is_solver_trouble() {
         "{e}"
     );
 }
+
+/// Spectral radius of a 3 x 3 matrix.
+fn spectral_radius(a: &Mat3) -> f64 {
+    let m = Mat::from_fn(3, 3, |i, j| a[i][j]);
+    m.eigenvalues()
+        .map(|ev| ev.iter().map(|z| z.norm()).fold(0.0, f64::max))
+        .unwrap_or(f64::NAN)
+}
+
+/// Random fuzzy models with a random control period: every design that certifies has each
+/// local Euler-discretised loop `I + T B_j F_j` Schur stable, a consequence of the
+/// sampled-data LMIs (`Phi_jj >= eps2 I`) checked here by eigenvalues, not through them.
+#[test]
+fn sampled_designs_have_schur_stable_local_loops() {
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+    let m = Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
+    let certified = std::cell::Cell::new(0usize);
+    let mut runner = TestRunner::new_with_rng(
+        Config {
+            cases: 16,
+            ..Config::default()
+        },
+        TestRng::deterministic_rng(RngAlgorithm::ChaCha),
+    );
+    let strategy = (prop::collection::vec(point(), 2..=6), 0.02f64..1.0);
+    runner
+        .run(&strategy, |(points, period)| {
+            let b: Vec<Mat3> = points.iter().map(|p| m.jacobian(p).unwrap()).collect();
+            let mut prob = problem(b.clone(), [[0.0; 3]; 3], 0.1);
+            prob.sample_period = Some(period);
+            if let Ok(d) = synthesize(&prob, &points, &SolveSettings::default()) {
+                for (bj, fj) in b.iter().zip(&d.f) {
+                    let bf = synth::mat3::mul(bj, fj);
+                    let a = [0, 1, 2].map(|r| {
+                        [0, 1, 2].map(|c| f64::from(u8::from(r == c)) + period * bf[r][c])
+                    });
+                    let rho = spectral_radius(&a);
+                    prop_assert!(rho < 1.0, "T = {period}: spectral radius {rho}");
+                }
+                certified.set(certified.get() + 1);
+            }
+            Ok(())
+        })
+        .unwrap();
+    assert!(
+        certified.get() >= 12,
+        "only {} of 16 certified",
+        certified.get()
+    );
+}
