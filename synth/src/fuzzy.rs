@@ -73,10 +73,7 @@ impl FuzzyModel {
     /// `B~(eta) = sum_i w_i(eta) B_i`, with the weights written into `w` (one per rule).
     pub fn blend_with(&self, eta: &Vec3, w: &mut [f64]) -> Mat3 {
         self.rules.weights_into(eta, w);
-        self.local
-            .iter()
-            .zip(w.iter())
-            .fold(mat3::ZERO, |acc, (m, &wi)| mat3::add_scaled(&acc, wi, &m.b))
+        mat3::weighted_sum(w, self.local.iter().map(|m| &m.b))
     }
 
     /// `B~(eta)`.

@@ -57,6 +57,14 @@ pub fn add_scaled(a: &Mat3, s: f64, b: &Mat3) -> Mat3 {
     c
 }
 
+/// `sum_k w_k M_k` over as many terms as both sides have (the blend of eq. 26 and of the
+/// gains of eq. 29).
+pub fn weighted_sum<'a>(w: &[f64], ms: impl IntoIterator<Item = &'a Mat3>) -> Mat3 {
+    w.iter()
+        .zip(ms)
+        .fold(ZERO, |acc, (wk, m)| add_scaled(&acc, *wk, m))
+}
+
 /// The determinant.
 pub fn det(a: &Mat3) -> f64 {
     a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])

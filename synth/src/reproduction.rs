@@ -6,8 +6,6 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::controller::FuzzyController;
-use crate::gains::GainsFile;
 use crate::sim::{self, Controller, Fuzzy, Jacobian, Outcome, Setup, Timing};
 use crate::spec::Spec;
 
@@ -21,11 +19,8 @@ struct Row {
 }
 
 fn fuzzy(root: &Path, spec: &Spec, gains: &str) -> Result<Box<dyn Controller>, String> {
-    let g = GainsFile::load_for(&root.join(gains), spec).map_err(|e| e.to_string())?;
-    Ok(Box::new(Fuzzy {
-        name: gains.to_string(),
-        controller: FuzzyController::new(spec.model.rules.clone(), &g),
-    }))
+    let f = Fuzzy::load(spec, &root.join(gains), gains.to_string()).map_err(|e| e.to_string())?;
+    Ok(Box::new(f))
 }
 
 fn load(root: &Path, file: &str) -> Result<Spec, String> {

@@ -10,6 +10,8 @@
 use std::fmt;
 
 use crate::controller::{FuzzyController, JacobianController};
+use crate::diag::InputError;
+use crate::gains::GainsFile;
 use crate::kinematics::Manipulator;
 use crate::mat3::{self, Mat3, Vec3};
 use crate::ode::{self, Settings};
@@ -44,6 +46,18 @@ pub struct Fuzzy {
     pub name: String,
     /// The gains on the spec's rule base.
     pub controller: FuzzyController,
+}
+
+impl Fuzzy {
+    /// The fuzzy controller of the gains file at `path`, checked against `spec`
+    /// ([`GainsFile::load_for`]: name, hash, rules, operating points).
+    pub fn load(spec: &Spec, path: &std::path::Path, name: String) -> Result<Self, InputError> {
+        let gains = GainsFile::load_for(path, spec)?;
+        Ok(Fuzzy {
+            name,
+            controller: FuzzyController::new(spec.model.rules.clone(), &gains),
+        })
+    }
 }
 
 impl Controller for Fuzzy {

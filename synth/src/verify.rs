@@ -195,13 +195,9 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
         ..problem.clone()
     };
     for (k, pt) in problem.robust.iter().enumerate() {
-        let blend = |ms: &[Mat3]| {
-            pt.w.iter()
-                .zip(ms)
-                .fold(mat3::ZERO, |acc, (wj, m)| mat3::add_scaled(&acc, *wj, m))
-        };
         one.b[0] = pt.b;
-        let (s, d) = xi_pair(&one, x, &[blend(f)], &[blend(g)], 0, 0);
+        let (fb, gb) = (mat3::weighted_sum(&pt.w, f), mat3::weighted_sum(&pt.w, g));
+        let (s, d) = xi_pair(&one, x, &[fb], &[gb], 0, 0);
         let lmax = eigenvalues(&s, d).last().copied().unwrap_or(f64::NAN);
         let tol = TOLERANCE * s.iter().fold(1.0f64, |a, v| a.max(v.abs()));
         let slack = -problem.eps2 - lmax;
@@ -271,12 +267,7 @@ pub fn grid_check(
     let mut matrices = Vec::new();
     for eta in workspace.grid(n) {
         let w = rules.weights(&eta);
-        let blend = |ms: &[Mat3]| {
-            w.iter()
-                .zip(ms)
-                .fold(mat3::ZERO, |acc, (wj, m)| mat3::add_scaled(&acc, *wj, m))
-        };
-        let (fb, gb) = (blend(f), blend(g));
+        let (fb, gb) = (mat3::weighted_sum(&w, f), mat3::weighted_sum(&w, g));
         let zero = [mat3::ZERO];
         let offsets: &[Mat3] = if vertices.is_empty() { &zero } else { vertices };
         for dj in offsets {

@@ -2,8 +2,6 @@
 //! sampled-data mode, and bad set-ups.
 
 use arcsynth_tests::{root, spec};
-use synth::controller::FuzzyController;
-use synth::gains::GainsFile;
 use synth::sim::{self, Controller, Fuzzy, Jacobian, Setup, Timing};
 use synth::spec::Spec;
 
@@ -12,11 +10,7 @@ fn load(file: &str) -> Spec {
 }
 
 fn fuzzy(spec: &Spec, gains: &str) -> Fuzzy {
-    let g = GainsFile::load_for(&root().join(gains), spec).unwrap();
-    Fuzzy {
-        name: gains.into(),
-        controller: FuzzyController::new(spec.model.rules.clone(), &g),
-    }
+    Fuzzy::load(spec, &root().join(gains), gains.into()).unwrap()
 }
 
 fn within(name: &str, got: f64, paper: f64, rel: f64) {

@@ -7,9 +7,8 @@ use std::time::Instant;
 use serde_json::json;
 
 use super::Io;
-use crate::controller::FuzzyController;
 use crate::exit;
-use crate::gains::{self, GainsFile};
+use crate::gains;
 use crate::sim::{self, Controller, Fuzzy, Jacobian, Measurement, Outcome, Setup, Timing};
 use crate::spec::Spec;
 
@@ -30,11 +29,8 @@ pub fn default_gains(spec: &Spec) -> PathBuf {
 }
 
 fn load_fuzzy(spec: &Spec, path: &Path, io: &mut Io<'_>) -> Result<Fuzzy, i32> {
-    match GainsFile::load_for(path, spec) {
-        Ok(g) => Ok(Fuzzy {
-            name: format!("fuzzy ({})", path.display()),
-            controller: FuzzyController::new(spec.model.rules.clone(), &g),
-        }),
+    match Fuzzy::load(spec, path, format!("fuzzy ({})", path.display())) {
+        Ok(f) => Ok(f),
         Err(e) => {
             let _ = writeln!(io.err, "{e}");
             Err(exit::INVALID_SPEC)
