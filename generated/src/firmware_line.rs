@@ -2,10 +2,10 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line.toml` from
 //!
-//! - the spec `specs/firmware_line.toml`, SHA-256 `e5c5f458c68d8e45da88510b8db65e9490d552ca3436cb1ba672fb239c763ae1`;
+//! - the spec `specs/firmware_line.toml`, SHA-256 `ef0427a059f913f74d0b8fcabe7dbf6d22335893c9460d7048d2c37735290612`;
 //! - the certified gains `generated/gains/firmware_line.toml`.
 //!
-//! Straight-line tracking at 40 Hz, certified on the true Jacobian for dJ in conv{0, 0.2 ones}
+//! Straight-line tracking at 40 Hz, certified on the true Jacobian for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
 //!
 //! # Control law
 //!
@@ -19,7 +19,7 @@
 //! tendon speeds (m/s). The gains are blended before they are applied, so a tick costs one
 //! 3 x 3 product per gain set. The design is certified (Theorem 1, checked independently of
 //! the solver) for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3, eps2 = 1e-3; worst
-//! margin 1.822e-2.
+//! margin 9.032e-5.
 //!
 //! # Faults
 //!
@@ -56,7 +56,7 @@ pub const RULES: usize = 6;
 pub const REFERENCE_INPUTS: usize = 1;
 
 /// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "e5c5f458c68d8e45da88510b8db65e9490d552ca3436cb1ba672fb239c763ae1";
+pub const SPEC_SHA256: &str = "ef0427a059f913f74d0b8fcabe7dbf6d22335893c9460d7048d2c37735290612";
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]
@@ -82,39 +82,39 @@ pub const OPERATING_POINTS: [[Real; 3]; RULES] = [
 pub const F: [Mat3; RULES] = [
     // Rule 1, eta_1 = [0.015, -0.075, 0.075].
     [
-        [-2.6017623, 2.2740057, -0.300458],
-        [-2.4271557, 1.7171714, -0.44416273],
-        [-2.338035, 2.2311316, -0.5753701],
+        [-5.050091, 21.215239, 8.043368],
+        [-4.7749877, 15.420388, 4.967211],
+        [-4.612893, 18.990767, 6.398305],
     ],
     // Rule 2, eta_2 = [0.015, 0.0, 0.075].
     [
-        [-0.3251581, 0.081221074, -0.47015706],
-        [-0.3228476, -0.1354055, -0.46192753],
-        [-0.14230716, -0.03019493, -0.57141995],
+        [-4.910043, -1.2079864, -6.519124],
+        [-5.458939, -6.9721923, -9.035521],
+        [-2.6979473, -8.034292, -9.812985],
     ],
     // Rule 3, eta_3 = [0.015, 0.075, 0.075].
     [
-        [-1.6033441, -0.49492916, -1.2171106],
-        [-1.5384965, -0.7037354, -1.0718746],
-        [-1.3859265, -0.9580118, -1.4713289],
+        [-3.156877, -14.113155, -11.07379],
+        [-3.5451474, -15.605888, -11.5116005],
+        [-1.2445874, -20.200191, -13.93641],
     ],
     // Rule 4, eta_4 = [0.075, -0.075, 0.075].
     [
-        [-0.91823435, 0.59250444, -0.2210868],
-        [-0.94306535, 0.40983275, -0.2418185],
-        [-0.84305805, 0.48748177, -0.3286104],
+        [-7.102397, 10.16902, 0.05337934],
+        [-7.4018745, 4.6113935, -2.7065365],
+        [-6.079219, 5.3146014, -2.907332],
     ],
     // Rule 5, eta_5 = [0.075, 0.0, 0.075].
     [
-        [-0.77444583, 0.34875962, -0.20300037],
-        [-0.81702185, 0.15299788, -0.21576576],
-        [-0.71220493, 0.21648322, -0.34956852],
+        [-7.077586, -0.04571925, -4.9279056],
+        [-6.8266106, -4.3336873, -6.180258],
+        [-5.6375375, -5.5057235, -7.788774],
     ],
     // Rule 6, eta_6 = [0.075, 0.075, 0.075].
     [
-        [-1.7928215, 0.3688484, -0.49198735],
-        [-1.7660784, 0.061542705, -0.5063558],
-        [-1.7592065, -0.030514432, -0.8166786],
+        [-5.1691484, -9.994744, -8.284699],
+        [-4.8093386, -14.0973, -10.018699],
+        [-3.7037039, -16.609314, -11.539969],
     ],
 ];
 

@@ -1,7 +1,8 @@
 //! Synthesis benchmarks (a bench binary: the large problems take seconds, too long for
 //! criterion's sampling). Run: `cargo bench -p synth --bench solve`.
 //!
-//! - `synth solve specs/paper_line.toml` end to end, as a process (spawned 21 times);
+//! - `synth solve specs/paper_line.toml` end to end, as a process (spawned 21 times), and
+//!   `synth solve specs/firmware_line.toml` (7 times; target under 2 s);
 //! - the LMIs of Theorem 1 for x-by-y-by-z grids of 6, 12, 24, 48 and 96 rules over the
 //!   paper's workspace (build + Clarabel + independent check, in process).
 //!
@@ -55,18 +56,18 @@ fn grid_spec(root: &Path, nx: usize, ny: usize, nz: usize) -> Spec {
     Spec::parse(Path::new("grid.toml"), text).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn main() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+/// Median wall time (ms) of `synth solve <spec>` as a process, gains and code written.
+fn process(root: &Path, spec: &str, runs: usize) -> f64 {
     let exe = env!("CARGO_BIN_EXE_synth");
     let out = std::env::temp_dir().join(format!("arcsynth-bench-{}", std::process::id()));
     let mut times = Vec::new();
-    for _ in 0..21 {
+    for _ in 0..runs {
         let t = Instant::now();
         let status = Command::new(exe)
-            .current_dir(&root)
+            .current_dir(root)
             .args([
                 "solve",
-                "specs/paper_line.toml",
+                spec,
                 "--out",
                 out.to_str().unwrap(),
                 "--code",
@@ -78,9 +79,20 @@ fn main() {
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
     let _ = std::fs::remove_dir_all(&out);
+    median(times)
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     println!(
         "synth solve specs/paper_line.toml (process, 21 runs): median {:.2} ms",
-        median(times)
+        process(&root, "specs/paper_line.toml", 21)
+    );
+    // 40 Hz, robust on a 5^3 grid at 2 model-error vertices, tendon limit, min-gain, and the
+    // 15^3 validation: target under 2 s.
+    println!(
+        "synth solve specs/firmware_line.toml (process, 7 runs): median {:.1} ms",
+        process(&root, "specs/firmware_line.toml", 7)
     );
 
     let grids = [(2, 3, 1), (2, 3, 2), (2, 4, 3), (4, 4, 3), (4, 6, 4)];

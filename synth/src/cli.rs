@@ -119,9 +119,11 @@ fails. Also prints each local loop's spectral abscissa max Re eig(B_j F_j).")]
         /// The gains file (the format `synth solve` writes).
         #[arg(long)]
         gains: PathBuf,
-        /// Upper bound on X while maximising the margin.
-        #[arg(long, default_value_t = crate::synthesis::DEFAULT_X_MAX)]
-        x_max: f64,
+        /// Upper bound on X while maximising the margin [default: 1000, or 1000 times
+        /// ENVELOPE_SCALE = 100 when the spec sets synthesis.max_initial_error, whose
+        /// ellipsoid asks for X >= 100 I].
+        #[arg(long)]
+        x_max: Option<f64>,
         /// Also check the gains with the manipulator's own J(eta) on an N^3 grid of the
         /// workspace (default: the spec's synthesis.certify_grid, if any).
         #[arg(long, value_name = "N")]
@@ -444,6 +446,8 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
             "module": module.as_ref().map(|m| m.display().to_string()),
             "true_jacobian": grid,
             "validation": validation,
+            "optimum": design.optimum,
+            "tendon_bound": c.tendon_bound,
         });
         return io.json(&v, exit::OK);
     }
@@ -472,6 +476,7 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
             .map(|m| format!(" and {}", m.display()))
             .unwrap_or_default()
     );
+    let text = text + &optimum_text(&spec, &design);
     let text = match &grid {
         Some(r) => text + &grid_text(r),
         None => text,
@@ -483,10 +488,53 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
     io.print(&text, exit::OK)
 }
 
+/// The objective's line of `synth solve`'s report, and the tendon bound when there is one.
+fn optimum_text(spec: &Spec, design: &synthesis::Design) -> String {
+    let o = &design.optimum;
+    let mut out = String::new();
+    match o.objective.as_str() {
+        "max-decay" => {
+            let upper = o
+                .decay_rate_upper
+                .map_or("none failed".into(), |h| format!("none above {h:.6}"));
+            out += &format!(
+                "  objective max-decay: decay rate {:.6} 1/s ({upper}; relative tolerance {}, {} solves)\n",
+                o.decay_rate,
+                o.relative_tolerance.unwrap_or(f64::NAN),
+                o.solves
+            );
+        }
+        "min-gain" => {
+            out += &format!(
+                "  objective min-gain: gamma = {:.6} m/s, the largest tendon-speed vector any rule asks for on E; decay rate {} 1/s\n",
+                o.gain_bound.unwrap_or(f64::NAN),
+                o.decay_rate
+            );
+        }
+        _ if o.decay_rate > 0.0 => {
+            out += &format!("  decay rate {} 1/s\n", o.decay_rate);
+        }
+        _ => {}
+    }
+    if let (Some(b), Some(r0)) = (
+        design.certificate.tendon_bound,
+        spec.synthesis.max_initial_error,
+    ) {
+        let limit = spec.synthesis.max_tendon_speed.map_or(String::new(), |mu| {
+            format!(" (limit [{}, {}, {}])", mu[0], mu[1], mu[2])
+        });
+        out += &format!(
+            "  tendon speeds within [{:.4}, {:.4}, {:.4}] m/s{limit} for every error in E, which holds every initial error up to {r0} m\n",
+            b[0], b[1], b[2]
+        );
+    }
+    out
+}
+
 fn certify(
     path: &Path,
     gains_path: &Path,
-    x_max: f64,
+    x_max: Option<f64>,
     grid: Option<usize>,
     json: bool,
     io: &mut Io<'_>,
@@ -495,6 +543,11 @@ fn certify(
         Ok(s) => s,
         Err(code) => return code,
     };
+    let x_max = x_max.unwrap_or(if spec.synthesis.max_initial_error.is_some() {
+        crate::synthesis::DEFAULT_X_MAX * crate::lmi::ENVELOPE_SCALE
+    } else {
+        crate::synthesis::DEFAULT_X_MAX
+    });
     if !(x_max.is_finite() && x_max > spec.synthesis.eps1) {
         return io.fail(
             &format!(
@@ -511,7 +564,15 @@ fn certify(
             return exit::INVALID_SPEC;
         }
     };
-    let problem = Problem::from_spec(&spec);
+    // A max-decay design is checked with the decay rate its gains file records.
+    let problem = Problem {
+        decay: file
+            .certificate
+            .as_ref()
+            .and_then(|c| c.decay_rate)
+            .unwrap_or(spec.synthesis.decay_rate),
+        ..Problem::from_spec(&spec)
+    };
     let (f, g) = (file.f(), file.g());
     let report = match synthesis::certify(&problem, &f, &g, x_max, &SolveSettings::default()) {
         Ok(r) => r,
@@ -603,11 +664,15 @@ fn certify(
 }
 
 fn grid_text(r: &crate::verify::GridReport) -> String {
+    // A grid with a failing point never reads "100.0 %".
+    let mut percent = 100.0 * r.fraction;
+    if r.holds < r.points {
+        percent = percent.min(99.9);
+    }
     format!(
-        "  with the true J(eta) on a {n}^3 grid of the workspace: holds at {} of {} points ({:.1} %); worst margin {:.4e} at [{:.4}, {:.4}, {:.4}]\n",
+        "  with the true J(eta) on a {n}^3 grid of the workspace: holds at {} of {} points ({percent:.1} %); worst margin {:.4e} at [{:.4}, {:.4}, {:.4}]\n",
         r.holds,
         r.points,
-        100.0 * r.fraction,
         r.worst_margin,
         r.worst_point[0],
         r.worst_point[1],

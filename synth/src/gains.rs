@@ -34,6 +34,9 @@ pub struct GainsFile {
     /// The certificate (designs made by `synth solve`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub certificate: Option<CertificateInfo>,
+    /// What the objective reached (designs made by `synth solve`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimum: Option<crate::synthesis::Optimum>,
     /// The solver run (designs made by `synth solve`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub solver: Option<SolverInfo>,
@@ -106,6 +109,22 @@ pub struct CertificateInfo {
     /// one imposed, which tells what holds between the imposed points.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub validation: Option<crate::verify::GridReport>,
+    /// The decay rate `alpha` (1/s) the conditions hold with (`V' <= -2 alpha V`), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decay_rate: Option<f64>,
+    /// The norm bound `delta` on the model error the conditions hold for, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_error_bound: Option<f64>,
+    /// Radius `r0` (m) of the ball of initial errors inside the ellipsoid `E`, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_initial_error: Option<f64>,
+    /// The tendon-speed limit (m/s) imposed, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_tendon_speed: Option<Vec3>,
+    /// Per tendon, the largest speed (m/s) the controller asks for with the error in `E`
+    /// (checked independently of the solver), when there is an ellipsoid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tendon_bound: Option<Vec3>,
 }
 
 /// `[solver]`.
@@ -156,6 +175,12 @@ impl GainsFile {
     pub fn from_design(spec: &Spec, spec_file: &str, d: &Design) -> Self {
         let c = &d.certificate;
         let s = &spec.synthesis;
+        // The grid reports check Theorem 1's condition itself (no decay term): what the true
+        // J(eta) keeps of the stability and H-infinity certificate between imposed points.
+        let problem = crate::lmi::Problem {
+            decay: 0.0,
+            ..crate::lmi::Problem::from_spec(spec)
+        };
         GainsFile {
             design: DesignInfo {
                 spec_name: spec.name.clone(),
@@ -163,7 +188,7 @@ impl GainsFile {
                 spec_sha256: Some(sha256_hex(spec.source.as_bytes())),
                 source: "synth solve".into(),
                 arcsynth_version: Some(ARCSYNTH_VERSION.into()),
-                objective: Some("feasibility".into()),
+                objective: Some(d.optimum.objective.clone()),
                 n_j_dropped: Some(d.reduced),
                 rules: d.points.len(),
             },
@@ -180,15 +205,20 @@ impl GainsFile {
                 tolerance: c.tolerance,
                 x: d.x,
                 sample_rate_hz: s.sample_rate_hz,
-                true_jacobian: s.certify_grid.map(|n| {
-                    let problem = crate::lmi::Problem::from_spec(spec);
-                    crate::verify::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, n)
-                }),
-                validation: s.certify_grid.filter(|_| s.robust_grid).map(|n| {
-                    let problem = crate::lmi::Problem::from_spec(spec);
-                    crate::verify::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, 3 * n)
-                }),
+                true_jacobian: s
+                    .certify_grid
+                    .map(|n| crate::verify::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, n)),
+                validation: s
+                    .certify_grid
+                    .filter(|_| s.robust_grid)
+                    .map(|n| crate::verify::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, 3 * n)),
+                decay_rate: (d.optimum.decay_rate > 0.0).then_some(d.optimum.decay_rate),
+                model_error_bound: s.model_error_bound,
+                max_initial_error: s.max_initial_error,
+                max_tendon_speed: s.max_tendon_speed,
+                tendon_bound: c.tendon_bound,
             }),
+            optimum: Some(d.optimum.clone()),
             solver: Some(SolverInfo {
                 name: "clarabel".into(),
                 version: CLARABEL_VERSION.into(),

@@ -6,9 +6,10 @@
 //! `B_i = J(eta_i)` and the sigmoid memberships of [`membership`], and measures its
 //! fidelity (eq. 27); [`report`] summarises it for `synth check`.
 
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)] // allowed in `blas` alone: one C call, see there
 #![warn(missing_docs)]
 
+mod blas;
 pub mod cli;
 pub mod controller;
 pub mod diag;

@@ -59,6 +59,95 @@ pub struct Problem {
     /// Points where the condition must hold with a plant matrix of their own (the
     /// manipulator's `J(eta)` plus a model-error vertex): `robust = "grid"`.
     pub robust: Vec<RobustPoint>,
+    /// Guaranteed decay rate `alpha` (1/s): `V' <= -2 alpha V` on top of Theorem 1's
+    /// inequality (`+ 2 alpha X` in the `e` block of every `Xi`); 0 for Theorem 1's own.
+    pub decay: f64,
+    /// The Lyapunov ellipsoid `E = {e : e' X^-1 e <= 1}` the tendon-speed limit and the gain
+    /// bound are stated on (`synthesis.max_initial_error`); `None` for none.
+    pub envelope: Option<Envelope>,
+    /// Tendon-speed limit `mu_k` (m/s), one per tendon: `|u'_k| <= mu_k` for every error in
+    /// the ellipsoid (`synthesis.max_tendon_speed`).
+    pub max_tendon_speed: Option<Vec3>,
+    /// Norm bound `delta` on an additive model error: the conditions hold for every `dJ`
+    /// with `||dJ||_2 <= delta` added to the plant (`synthesis.model_error_bound`).
+    pub model_error_bound: Option<f64>,
+    /// What the synthesis optimises.
+    pub objective: Objective,
+}
+
+impl Default for Problem {
+    /// No rules, `A_r = 0`, one zero reference input, levels 1, margins 1e-3, nothing added.
+    fn default() -> Self {
+        Problem {
+            b: Vec::new(),
+            a_r: ZERO,
+            b_r: [vec![0.0], vec![0.0], vec![0.0]],
+            sigma1: 1.0,
+            sigma2: 1.0,
+            eps1: 1e-3,
+            eps2: 1e-3,
+            sample_period: None,
+            robust: Vec::new(),
+            decay: 0.0,
+            envelope: None,
+            max_tendon_speed: None,
+            model_error_bound: None,
+            objective: Objective::Feasibility,
+        }
+    }
+}
+
+/// The synthesis objective (`synthesis.objective`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Objective {
+    /// Theorem 1 as the paper states it: any point of the feasible set.
+    #[default]
+    Feasibility,
+    /// The largest decay rate `alpha`, by bisection on LMI feasibility problems.
+    MaxDecay,
+    /// The smallest `gamma` with `F_j X F_j' + G_j X G_j' <= gamma^2 I` for every rule.
+    MinGain,
+}
+
+impl Objective {
+    /// Its name in specs and gains files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Objective::Feasibility => "feasibility",
+            Objective::MaxDecay => "max-decay",
+            Objective::MinGain => "min-gain",
+        }
+    }
+}
+
+/// Scale of the Lyapunov matrix when an envelope is stated: `X >= ENVELOPE_SCALE I`.
+///
+/// With `A_r = 0`, scaling `X`, `M_j` up by `c >= 1` keeps Theorem 1's LMIs feasible and
+/// shrinks the weight of their constant terms (the `I` of `z1 = X^-1 e`, the `B_r` of the
+/// reference input) against `He(B_i M_j)`; at this scale they are worth a decay rate of
+/// `1 / (2 ENVELOPE_SCALE)`, so the tendon-speed limit, not the H-infinity index's
+/// normalisation, decides how fast the design can be (docs/synthesis.md).
+pub const ENVELOPE_SCALE: f64 = 1e2;
+
+/// The ellipsoid `E = {e : e' X^-1 e <= s}` the tendon-speed limit and the gain bound are
+/// stated on (docs/synthesis.md): with `X >= ENVELOPE_SCALE I` and the level
+/// `s = r0^2 / ENVELOPE_SCALE` it contains the ball of initial errors `|e| <= r0`, and with
+/// a decay rate `alpha > 0` and `X >= (r_max / alpha)^2 / s B_r B_r'` it is invariant under
+/// every reference input `|r| <= r_max`. For `A_r = 0` only.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Envelope {
+    /// Largest initial error `r0` (m).
+    pub initial_error: f64,
+    /// Largest reference input `|r|` over the schedule.
+    pub reference_input: f64,
+}
+
+impl Envelope {
+    /// The level `s` of `E = {e' X^-1 e <= s}`.
+    pub fn level(&self) -> f64 {
+        self.initial_error * self.initial_error / ENVELOPE_SCALE
+    }
 }
 
 /// One robust condition: `Xi` with plant `b` and the gains blended by `w`.
@@ -118,6 +207,19 @@ impl Problem {
             eps2: spec.synthesis.eps2,
             sample_period: spec.synthesis.sample_rate_hz.map(|r| 1.0 / r),
             robust: robust_points(spec),
+            decay: spec.synthesis.decay_rate,
+            envelope: spec.synthesis.max_initial_error.map(|r0| Envelope {
+                initial_error: r0,
+                reference_input: spec
+                    .reference
+                    .schedule
+                    .iter()
+                    .map(|(_, r)| r.iter().map(|v| v * v).sum::<f64>().sqrt())
+                    .fold(0.0, f64::max),
+            }),
+            max_tendon_speed: spec.synthesis.max_tendon_speed,
+            model_error_bound: spec.synthesis.model_error_bound,
+            objective: spec.synthesis.objective,
         }
     }
 
@@ -173,6 +275,14 @@ pub struct SolveSettings {
     /// The design is solved with margins `eps * margin_factor`, so that the solver's
     /// residuals cannot eat the margins the independent check demands.
     pub margin_factor: f64,
+    /// `objective = "max-decay"`: the bisection stops when the bracket `[lo, hi]` of the
+    /// largest decay rate has `hi - lo <= decay_rel_tol * lo`.
+    #[serde(default = "default_decay_rel_tol")]
+    pub decay_rel_tol: f64,
+}
+
+fn default_decay_rel_tol() -> f64 {
+    1e-2
 }
 
 impl Default for SolveSettings {
@@ -185,6 +295,7 @@ impl Default for SolveSettings {
             tol_infeas_abs: 1e-8,
             tol_infeas_rel: 1e-8,
             margin_factor: 1.001,
+            decay_rel_tol: default_decay_rel_tol(),
         }
     }
 }
@@ -193,6 +304,12 @@ impl SolveSettings {
     /// Sets the iteration limit.
     pub fn max_iter(mut self, v: u32) -> Self {
         self.max_iter = v;
+        self
+    }
+
+    /// Sets the relative tolerance of the max-decay bisection.
+    pub fn decay_rel_tol(mut self, v: f64) -> Self {
+        self.decay_rel_tol = v;
         self
     }
 
@@ -287,6 +404,8 @@ pub struct Sdp {
     cones: Vec<SupportedConeT<f64>>,
     layout: Layout,
     certify: bool,
+    /// `g = gamma^2` (min-gain).
+    gain_var: Option<usize>,
 }
 
 impl Sdp {
@@ -339,6 +458,28 @@ impl Emitter {
         }
         self.cones.push(SupportedConeT::PSDTriangleConeT(d));
     }
+
+    /// `S(dJ) = S - He(E' dJ Q) >= 0` for every `||dJ||_2 <= delta` (`E = [I_3 0]`, `Q`
+    /// `3 x d` row-major): by Young's inequality with the multiplier `lambda` (variable
+    /// `lam`), `[[S - lambda delta^2 E'E, Q'], [Q, lambda I_3]] >= 0` (docs/synthesis.md).
+    fn psd_robust(&mut self, s: &[Affine], d: usize, q: &[Affine], delta: f64, lam: usize) {
+        let dd = d + N;
+        let mut big = vec![Affine::default(); dd * dd];
+        for r in 0..d {
+            for c in 0..d {
+                big[r * dd + c] = s[r * d + c].clone();
+            }
+        }
+        for k in 0..N {
+            big[k * dd + k].add_scaled(-delta * delta, &Affine::var(lam));
+            big[(d + k) * dd + d + k] = Affine::var(lam);
+            for c in 0..d {
+                big[c * dd + d + k] = q[k * d + c].clone();
+                big[(d + k) * dd + c] = q[k * d + c].clone();
+            }
+        }
+        self.psd(&big, dd);
+    }
 }
 
 /// Builds the SDP of `problem` in `mode`.
@@ -354,8 +495,13 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
         ),
     };
     let layout = Layout { rules: p, coupled };
-    let t_var = 6; // certify mode: x = [X (6), t]
-    let n_vars = if certify { 7 } else { layout.design_vars() };
+    let t_var = 6; // certify mode: x = [X (6), t, ...]
+    // Variables beyond X, M_j, N_j (or X, t) are handed out as the constraints need them.
+    let mut n_vars = if certify { 7 } else { layout.design_vars() };
+    let mut new_var = || {
+        n_vars += 1;
+        n_vars - 1
+    };
 
     let x_expr: Vec<Affine> = (0..9)
         .map(|k| Affine::var(Layout::x(k / 3, k % 3)))
@@ -409,6 +555,17 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
         }
         e
     };
+    let sum = |a: &[Affine], b: &[Affine], s: f64| -> Vec<Affine> {
+        a.iter()
+            .zip(b)
+            .map(|(a, b)| {
+                let mut e = Affine::default();
+                e.add_scaled(s, a);
+                e.add_scaled(s, b);
+                e
+            })
+            .collect()
+    };
 
     let mut em = Emitter {
         rows: 0,
@@ -419,28 +576,43 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
         cones: Vec::new(),
     };
 
-    // X - eps1 I >= 0 (and x_max I - X >= 0 when certifying).
+    // X >= x_lo I: eps1, or the envelope's scale (then E holds the ball of initial
+    // errors); X <= x_max I when certifying.
     let eps1 = problem.eps1 * settings.margin_factor;
     let eps2 = problem.eps2 * settings.margin_factor;
-    let xc: Vec<Affine> = (0..9)
-        .map(|k| {
-            let mut e = x_expr[k].clone();
-            if k / 3 == k % 3 {
-                e.c -= eps1;
-            }
-            e
-        })
-        .collect();
-    em.psd(&xc, N);
-    if let Mode::Certify { x_max, .. } = mode {
-        let xu: Vec<Affine> = (0..9)
+    let envelope = problem.envelope.as_ref();
+    let x_lo = if envelope.is_some() {
+        eps1.max(ENVELOPE_SCALE * settings.margin_factor)
+    } else {
+        eps1
+    };
+    // c0 + c1 X >= 0 (c0 a constant 3 x 3 matrix).
+    let x_cone = |c0: &Mat3, c1: f64| -> Vec<Affine> {
+        (0..9)
             .map(|k| {
-                let mut e = Affine::constant(if k / 3 == k % 3 { x_max } else { 0.0 });
-                e.add_scaled(-1.0, &x_expr[k]);
+                let mut e = Affine::constant(c0[k / 3][k % 3]);
+                e.add_scaled(c1, &x_expr[k]);
                 e
             })
-            .collect();
-        em.psd(&xu, N);
+            .collect()
+    };
+    let eye = |v: f64| [0, 1, 2].map(|r| [0, 1, 2].map(|c| if r == c { v } else { 0.0 }));
+    em.psd(&x_cone(&eye(-x_lo), 1.0), N);
+    if let Mode::Certify { x_max, .. } = mode {
+        em.psd(&x_cone(&eye(x_max), -1.0), N);
+    }
+    // E invariant under the reference input: X >= (r_max / alpha)^2 / s B_r B_r'.
+    if let Some(env) = envelope.filter(|e| e.reference_input > 0.0 && problem.decay > 0.0) {
+        let k =
+            (env.reference_input / problem.decay).powi(2) / env.level() * settings.margin_factor;
+        let brbr = [0, 1, 2].map(|r| {
+            [0, 1, 2].map(|c| {
+                -k * (0..m)
+                    .map(|l| problem.b_r[r][l] * problem.b_r[c][l])
+                    .sum::<f64>()
+            })
+        });
+        em.psd(&x_cone(&brbr, 1.0), N);
     }
 
     // -(Xi_ij + Xi_ji) - margin I >= 0 for i <= j; blocks [e; eta_r; r].
@@ -456,8 +628,11 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
             Affine::constant(eps2)
         }
     };
+    let alpha = problem.decay;
     // -(Xi_ij + Xi_ji) - margin I as a dense matrix of affine expressions, for plants
-    // B_i, B_j and gains M_i, M_j, N_i, N_j (rows and columns: e, eta_r, r).
+    // B_i, B_j and gains M_i, M_j, N_i, N_j (rows and columns: e, eta_r, r), and the
+    // matrix Q through which a model error dJ enters: -He(E' dJ Q), Q = [M_i + M_j,
+    // N_i + N_j, 0].
     let xi_cone =
         |bi: &Mat3, bj: &Mat3, mi: &[Affine], mj: &[Affine], ni: &[Affine], nj: &[Affine]| {
             let mut s = vec![Affine::default(); d * d];
@@ -465,7 +640,7 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
                 s[c * d + r] = e.clone();
                 s[r * d + c] = e;
             };
-            // e block: -(He(B_i M_j + B_j M_i) + 2 I) - margin I
+            // e block: -(He(B_i M_j + B_j M_i) + 2 I + 4 alpha X) - margin I
             for r in 0..N {
                 for c in r..N {
                     let mut e = Affine::default();
@@ -473,6 +648,7 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
                     e.add_scaled(-1.0, &product(bj, mi, r, c));
                     e.add_scaled(-1.0, &product(bi, mj, c, r));
                     e.add_scaled(-1.0, &product(bj, mi, c, r));
+                    e.add_scaled(-4.0 * alpha, &x_expr[r * 3 + c]);
                     if r == c {
                         e.c -= 2.0;
                         e.add_scaled(-1.0, &margin());
@@ -492,6 +668,13 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
                 e.add_scaled(-1.0, &margin());
                 set(rr + c, rr + c, e);
             }
+            let mut q = vec![Affine::default(); N * d];
+            let sm = sum(mi, mj, 1.0);
+            for r in 0..N {
+                for c in 0..N {
+                    q[r * d + c] = sm[r * 3 + c].clone();
+                }
+            }
             if coupled {
                 // (e, eta_r) block: -(B_i N_j + B_j N_i - 2 A_r X)
                 for r in 0..N {
@@ -509,12 +692,24 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
                     e.add_scaled(-1.0, &margin());
                     set(er + c, er + c, e);
                 }
+                let sn = sum(ni, nj, 1.0);
+                for r in 0..N {
+                    for c in 0..N {
+                        q[r * d + er + c] = sn[r * 3 + c].clone();
+                    }
+                }
             }
-            s
+            (s, q)
         };
+    // Every model condition, with the norm-bound model error when the spec has one.
+    let delta = problem.model_error_bound.filter(|v| *v > 0.0);
+    let mut model_cone = |em: &mut Emitter, s: Vec<Affine>, q: Vec<Affine>, d: usize| match delta {
+        Some(delta) => em.psd_robust(&s, d, &q, delta, new_var()),
+        None => em.psd(&s, d),
+    };
     for j in 0..p {
         for i in 0..=j {
-            let s = xi_cone(
+            let (s, q) = xi_cone(
                 &problem.b[i],
                 &problem.b[j],
                 &m_expr[i],
@@ -522,7 +717,7 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
                 &n_expr[i],
                 &n_expr[j],
             );
-            em.psd(&s, d);
+            model_cone(&mut em, s, q, d);
         }
     }
     // robust = "grid": the same with each robust point's plant and the blended gains.
@@ -539,49 +734,145 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
     };
     for pt in &problem.robust {
         let (mb, nb) = (blend(&m_expr, &pt.w), blend(&n_expr, &pt.w));
-        let s = xi_cone(&pt.b, &pt.b, &mb, &mb, &nb, &nb);
-        em.psd(&s, d);
+        let (s, q) = xi_cone(&pt.b, &pt.b, &mb, &mb, &nb, &nb);
+        model_cone(&mut em, s, q, d);
     }
 
     // Sampled data, e[k+1] = (I + T sum w_i w_j B_i F_j) e[k]: with P = X^-1 the discrete
     // Lyapunov inequality is [[X, X + T B_i M_j], [*, X]] > 0; relaxed pairwise,
     // [[2X, 2X + T (B_i M_j + B_j M_i)], [*, 2X]] - margin I >= 0 for i <= j
-    // (docs/synthesis.md).
+    // (docs/synthesis.md). A model error enters as He(E' dJ [0, T (M_i + M_j)]).
+    // At the robust points the same with the point's plant and the blended gains, so that
+    // the loop with the manipulator's own J(eta) + D_k is stable at that rate too.
     if let Some(period) = problem.sample_period {
         let d = 2 * N;
+        let phi_cone = |bi: &Mat3, bj: &Mat3, mi: &[Affine], mj: &[Affine]| {
+            let mut s = vec![Affine::default(); d * d];
+            let mut set = |r: usize, c: usize, e: Affine| {
+                s[c * d + r] = e.clone();
+                s[r * d + c] = e;
+            };
+            for r in 0..N {
+                for c in 0..N {
+                    let mut diag = Affine::default();
+                    diag.add_scaled(2.0, &x_expr[r * 3 + c]);
+                    let mut off = diag.clone();
+                    off.add_scaled(period, &product(bi, mj, r, c));
+                    off.add_scaled(period, &product(bj, mi, r, c));
+                    if r == c {
+                        diag.add_scaled(-1.0, &margin());
+                    }
+                    if r <= c {
+                        set(r, c, diag.clone());
+                        set(N + r, N + c, diag);
+                    }
+                    set(r, N + c, off);
+                }
+            }
+            let mut q = vec![Affine::default(); N * d];
+            let sm = sum(mi, mj, period);
+            for r in 0..N {
+                for c in 0..N {
+                    q[r * d + N + c] = sm[r * 3 + c].clone();
+                }
+            }
+            (s, q)
+        };
         for j in 0..p {
             for i in 0..=j {
-                let (bi, bj) = (&problem.b[i], &problem.b[j]);
-                let mut s = vec![Affine::default(); d * d];
-                let mut set = |r: usize, c: usize, e: Affine| {
-                    s[c * d + r] = e.clone();
-                    s[r * d + c] = e;
-                };
-                for r in 0..N {
-                    for c in 0..N {
-                        let mut diag = Affine::default();
-                        diag.add_scaled(2.0, &x_expr[r * 3 + c]);
-                        let mut off = diag.clone();
-                        off.add_scaled(period, &product(bi, &m_expr[j], r, c));
-                        off.add_scaled(period, &product(bj, &m_expr[i], r, c));
-                        if r == c {
-                            diag.add_scaled(-1.0, &margin());
-                        }
-                        if r <= c {
-                            set(r, c, diag.clone());
-                            set(N + r, N + c, diag);
-                        }
-                        set(r, N + c, off);
-                    }
+                let (s, q) = phi_cone(&problem.b[i], &problem.b[j], &m_expr[i], &m_expr[j]);
+                model_cone(&mut em, s, q, d);
+            }
+        }
+        for pt in &problem.robust {
+            let mb = blend(&m_expr, &pt.w);
+            let (s, q) = phi_cone(&pt.b, &pt.b, &mb, &mb);
+            model_cone(&mut em, s, q, d);
+        }
+    }
+
+    // [[X, 0, A'], [0, X, B'], [A, B, R]] >= 0 (the X blocks only for the present blocks):
+    // A X^-1 A' + B X^-1 B' <= R.
+    let bound_cone = |em: &mut Emitter, a: &[Affine], b: &[Affine], rows: usize, rhs: &[Affine]| {
+        let blocks = if coupled { 2 } else { 1 };
+        let dd = blocks * N + rows;
+        let mut s = vec![Affine::default(); dd * dd];
+        for blk in 0..blocks {
+            let y = if blk == 0 { a } else { b };
+            for r in 0..N {
+                for c in 0..N {
+                    s[(blk * N + r) * dd + blk * N + c] = x_expr[r * 3 + c].clone();
                 }
-                em.psd(&s, d);
+                for k in 0..rows {
+                    let e = y[k * 3 + r].clone();
+                    s[(blk * N + r) * dd + blocks * N + k] = e.clone();
+                    s[(blocks * N + k) * dd + blk * N + r] = e;
+                }
+            }
+        }
+        for k in 0..rows {
+            for l in 0..rows {
+                s[(blocks * N + k) * dd + blocks * N + l] = rhs[k * rows + l].clone();
+            }
+        }
+        em.psd(&s, dd);
+    };
+    // Tendon-speed limit: |u'_k| = |F_jk e| <= sqrt(s F_jk X F_jk') <= mu_k on E, i.e.
+    // s M_jk X^-1 M_jk' <= mu_k^2, rows scaled by sqrt(s) / mu_k (and, were N_j present,
+    // the same with N_jk and 1/2).
+    if let (Some(mu), Some(env)) = (problem.max_tendon_speed, envelope) {
+        let root_s = env.level().sqrt();
+        for j in 0..p {
+            for (k, mu_k) in mu.iter().enumerate() {
+                let row = |y: &[Affine]| -> Vec<Affine> {
+                    (0..3)
+                        .map(|c| {
+                            let mut e = Affine::default();
+                            e.add_scaled(root_s / mu_k, &y[k * 3 + c]);
+                            e
+                        })
+                        .collect()
+                };
+                let rhs = Affine::constant(if coupled { 0.5 } else { 1.0 });
+                bound_cone(&mut em, &row(&m_expr[j]), &row(&n_expr[j]), 1, &[rhs]);
             }
         }
     }
+    // min-gain: s (F_j X F_j' + G_j X G_j') <= g I, minimise g = gamma^2: every rule's
+    // feedback asks for at most gamma (2-norm over the tendons) on E.
+    let gain_var = (!certify && problem.objective == Objective::MinGain).then(|| {
+        let g = new_var();
+        let root_s = envelope.map_or(1.0, |e| e.level().sqrt());
+        let scaled = |y: &[Affine]| -> Vec<Affine> {
+            y.iter()
+                .map(|v| {
+                    let mut e = Affine::default();
+                    e.add_scaled(root_s, v);
+                    e
+                })
+                .collect()
+        };
+        for j in 0..p {
+            let rhs: Vec<Affine> = (0..9)
+                .map(|k| {
+                    if k / 3 == k % 3 {
+                        Affine::var(g)
+                    } else {
+                        Affine::default()
+                    }
+                })
+                .collect();
+            bound_cone(&mut em, &scaled(&m_expr[j]), &scaled(&n_expr[j]), N, &rhs);
+        }
+        g
+    });
 
     let mut q = vec![0.0; n_vars];
     if certify {
         q[t_var] = -1.0; // maximise t
+    }
+    if let Some(g) = gain_var {
+        q[g] = 1.0; // minimise gamma^2
     }
     let a = CscMatrix::new_from_triplets(em.rows, n_vars, em.ii, em.jj, em.vv);
     Sdp {
@@ -592,6 +883,7 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
         cones: em.cones,
         layout,
         certify,
+        gain_var,
     }
 }
 
@@ -612,6 +904,8 @@ pub struct Solution {
     pub n: Vec<Mat3>,
     /// The margin `t` (certify mode).
     pub t: Option<f64>,
+    /// `gamma^2`, the solver's optimum (min-gain).
+    pub gamma2: Option<f64>,
 }
 
 /// Clarabel rejected the problem data before solving (a bug in the builder if it happens).
@@ -620,6 +914,7 @@ pub struct SetupError(pub String);
 
 /// Solves the SDP with Clarabel.
 pub fn solve(sdp: &Sdp, settings: &SolveSettings) -> Result<Solution, SetupError> {
+    crate::blas::single_threaded();
     let mut solver = DefaultSolver::new(
         &sdp.p,
         &sdp.q,
@@ -667,6 +962,7 @@ pub fn solve(sdp: &Sdp, settings: &SolveSettings) -> Result<Solution, SetupError
         m,
         n,
         t,
+        gamma2: sdp.gain_var.map(|g| v[g]),
     })
 }
 
@@ -676,15 +972,11 @@ mod tests {
 
     fn tiny() -> Problem {
         Problem {
-            sample_period: None,
-            robust: Vec::new(),
             b: vec![[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 0.5]]],
-            a_r: ZERO,
             b_r: [vec![0.001], vec![0.0], vec![-0.002]],
             sigma1: 0.1,
             sigma2: 0.1,
-            eps1: 1e-3,
-            eps2: 1e-3,
+            ..Problem::default()
         }
     }
 

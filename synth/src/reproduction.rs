@@ -225,7 +225,7 @@ recorded as they are.\n\n",
                 s
             },
             label: "",
-            what: "arcsynth's firmware design: 40 Hz, robust on the true J for dJ in conv{0, 0.2 ones} (`generated/gains/firmware_line.toml`)".into(),
+            what: "arcsynth's firmware design: 40 Hz, robust on the true J for dJ in conv{0, 0.2 ones}, tendons certified within 0.3 m/s (`generated/gains/firmware_line.toml`)".into(),
             paper: None,
             controller: fuzzy(root, &firmware, "generated/gains/firmware_line.toml")?,
         },

@@ -153,6 +153,16 @@ pub struct Synthesis {
     /// Vertices `D_k` of the additive model-error polytope `dJ in conv{D_k}` (the conditions
     /// are affine in `dJ`, so the vertices cover the polytope); empty for none.
     pub model_error_vertices: Vec<Mat3>,
+    /// What the synthesis optimises (`"feasibility"`, `"max-decay"`, `"min-gain"`).
+    pub objective: crate::lmi::Objective,
+    /// Imposed decay rate `alpha` (1/s), `V' <= -2 alpha V`; 0 for none.
+    pub decay_rate: f64,
+    /// Largest initial error `r0` (m) the tendon-speed limit and the gain bound hold for.
+    pub max_initial_error: Option<f64>,
+    /// Tendon-speed limit `mu_k` (m/s) per tendon.
+    pub max_tendon_speed: Option<Vec3>,
+    /// Norm bound `delta` on an additive model error `dJ` (`||dJ||_2 <= delta`).
+    pub model_error_bound: Option<f64>,
 }
 
 /// Additive model error of the simulated plant, `dJ(t) = D0 + D1 sin(omega t)`, eq. (31).

@@ -8,13 +8,15 @@
 
 use std::fmt;
 
+use serde::{Deserialize, Serialize};
+
 use clarabel::solver::SolverStatus;
 use faer::Mat;
 use faer::Side;
 use faer::linalg::solvers::Solve;
 
 use crate::exit;
-use crate::lmi::{self, Mode, Problem, SolveSettings};
+use crate::lmi::{self, Mode, Objective, Problem, SolveSettings};
 use crate::mat3::{Mat3, Vec3, ZERO};
 use crate::verify::{self, Certificate};
 
@@ -52,7 +54,41 @@ pub struct Design {
     pub solver: SolverRun,
     /// The settings it ran with.
     pub settings: SolveSettings,
+    /// What the objective reached.
+    pub optimum: Optimum,
 }
+
+/// What the objective reached, recorded in the gains file (`[optimum]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Optimum {
+    /// `"feasibility"`, `"max-decay"` or `"min-gain"`.
+    pub objective: String,
+    /// The decay rate `alpha` (1/s) the design is certified with: for max-decay the largest
+    /// found by the bisection.
+    pub decay_rate: f64,
+    /// max-decay: the smallest rate tried that gave no certified design (the optimum lies in
+    /// `[decay_rate, decay_rate_upper]`); absent when none failed up to [`MAX_DECAY`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decay_rate_upper: Option<f64>,
+    /// max-decay: the bisection's relative tolerance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relative_tolerance: Option<f64>,
+    /// min-gain: the solver's optimum `gamma` (`F_j X F_j' + G_j X G_j' <= gamma^2 I`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solver_gamma: Option<f64>,
+    /// With an envelope, `gamma` recomputed from the written gains by the independent check:
+    /// the largest tendon-speed vector (2-norm, m/s) any rule asks for with the error in `E`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gain_bound: Option<f64>,
+    /// LMI solves it took.
+    pub solves: usize,
+}
+
+/// Largest decay rate (1/s) the max-decay bisection tries.
+pub const MAX_DECAY: f64 = 1e6;
+/// Smallest positive decay rate the max-decay bisection tries before settling for 0.
+pub const MIN_DECAY: f64 = 1e-6;
 
 /// Why no certified design came out.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,6 +138,28 @@ impl Levels {
             added.push(format!(
                 "the sampled-data condition at {} Hz (synthesis.sample_rate_hz: a higher rate relaxes it)",
                 1.0 / t
+            ));
+        }
+        if p.decay > 0.0 {
+            added.push(format!(
+                "the decay rate {} 1/s (synthesis.decay_rate: a lower rate relaxes it)",
+                p.decay
+            ));
+        }
+        if let Some(delta) = p.model_error_bound.filter(|d| *d > 0.0) {
+            added.push(format!(
+                "the norm-bound model error ||dJ||_2 <= {delta} (synthesis.model_error_bound: a smaller bound relaxes it; no controller is robust to a dJ as large as the smallest singular value of J)"
+            ));
+        }
+        if let (Some(mu), Some(e)) = (p.max_tendon_speed, p.envelope.as_ref()) {
+            added.push(format!(
+                "the tendon-speed limit {:?} m/s for initial errors up to {} m (synthesis.max_tendon_speed, max_initial_error: a higher limit or a smaller initial error relaxes it)",
+                mu, e.initial_error
+            ));
+        } else if let Some(e) = p.envelope.as_ref() {
+            added.push(format!(
+                "the ellipsoid of initial errors up to {} m (synthesis.max_initial_error)",
+                e.initial_error
             ));
         }
         if !p.robust.is_empty() {
@@ -240,12 +298,108 @@ fn solved(
     }
 }
 
-/// Synthesises certified gains for `problem` (Theorem 1, feasibility form).
+/// Synthesises certified gains for `problem` with its objective: one solve for
+/// feasibility and min-gain, a bisection on the decay rate for max-decay.
 pub fn synthesize(
     problem: &Problem,
     points: &[Vec3],
     settings: &SolveSettings,
 ) -> Result<Design, SynthesisError> {
+    match problem.objective {
+        Objective::Feasibility | Objective::MinGain => {
+            let (mut design, gamma2) = synthesize_once(problem, points, settings)?;
+            design.optimum.solver_gamma = gamma2.map(|g| g.max(0.0).sqrt());
+            Ok(design)
+        }
+        Objective::MaxDecay => max_decay(problem, points, settings),
+    }
+}
+
+/// The largest decay rate `alpha` with a certified design, by bisection: each step solves
+/// the LMIs with `+ 2 alpha X` as a feasibility problem (the generalized eigenvalue problem
+/// of docs/synthesis.md). Brackets from `alpha = 1` by factors of 4, then halves the
+/// bracket until `hi - lo <= decay_rel_tol * lo`. A step that gives no certified design
+/// (infeasible, solver trouble, or not certified) counts as above the optimum.
+fn max_decay(
+    problem: &Problem,
+    points: &[Vec3],
+    settings: &SolveSettings,
+) -> Result<Design, SynthesisError> {
+    let mut solves = 0;
+    let mut attempt = |alpha: f64| -> Result<Option<Design>, SynthesisError> {
+        solves += 1;
+        let p = Problem {
+            decay: alpha,
+            objective: Objective::Feasibility,
+            ..problem.clone()
+        };
+        match synthesize_once(&p, points, settings) {
+            Ok((d, _)) => Ok(Some(d)),
+            Err(SynthesisError::Setup(e)) => Err(SynthesisError::Setup(e)),
+            Err(_) => Ok(None),
+        }
+    };
+    let (mut lo, mut best, mut hi) = match attempt(1.0)? {
+        Some(d) => {
+            let (mut lo, mut best, mut hi) = (1.0, d, None);
+            while hi.is_none() && lo * 4.0 <= MAX_DECAY {
+                match attempt(lo * 4.0)? {
+                    Some(d) => (lo, best) = (lo * 4.0, d),
+                    None => hi = Some(lo * 4.0),
+                }
+            }
+            (lo, best, hi)
+        }
+        None => {
+            let mut hi = 1.0;
+            loop {
+                let a = hi / 4.0;
+                if a < MIN_DECAY {
+                    // Theorem 1 without a decay term: its error names the conditions.
+                    let p = Problem {
+                        decay: 0.0,
+                        objective: Objective::Feasibility,
+                        ..problem.clone()
+                    };
+                    let (d, _) = synthesize_once(&p, points, settings)?;
+                    break (0.0, d, Some(hi));
+                }
+                if let Some(d) = attempt(a)? {
+                    break (a, d, Some(hi));
+                }
+                hi = a;
+            }
+        }
+    };
+    while let Some(h) = hi {
+        if lo == 0.0 || h - lo <= settings.decay_rel_tol * lo {
+            break;
+        }
+        let mid = 0.5 * (lo + h);
+        match attempt(mid)? {
+            Some(d) => (lo, best) = (mid, d),
+            None => hi = Some(mid),
+        }
+    }
+    best.optimum = Optimum {
+        objective: Objective::MaxDecay.name().into(),
+        decay_rate: lo,
+        decay_rate_upper: hi,
+        relative_tolerance: Some(settings.decay_rel_tol),
+        solver_gamma: None,
+        gain_bound: best.certificate.gain_bound,
+        solves: solves + usize::from(lo == 0.0),
+    };
+    Ok(best)
+}
+
+/// One solve of `problem`'s LMIs (its decay rate fixed; min-gain minimises `gamma^2`) and
+/// the independent check; with the solver's `gamma^2` for min-gain.
+fn synthesize_once(
+    problem: &Problem,
+    points: &[Vec3],
+    settings: &SolveSettings,
+) -> Result<(Design, Option<f64>), SynthesisError> {
     let sdp = lmi::build(problem, Mode::Design, settings);
     let (sol, solver) = solved(problem, &sdp, settings)?;
     let gains = |ys: &[Mat3]| {
@@ -280,16 +434,29 @@ pub fn synthesize(
             certificate: Box::new(certificate),
         });
     }
-    Ok(Design {
-        points: points.to_vec(),
-        x: sol.x,
-        f,
-        g,
-        reduced: !sdp.coupled(),
-        certificate,
-        solver,
-        settings: *settings,
-    })
+    let optimum = Optimum {
+        objective: problem.objective.name().into(),
+        decay_rate: problem.decay,
+        decay_rate_upper: None,
+        relative_tolerance: None,
+        solver_gamma: None,
+        gain_bound: certificate.gain_bound,
+        solves: 1,
+    };
+    Ok((
+        Design {
+            points: points.to_vec(),
+            x: sol.x,
+            f,
+            g,
+            reduced: !sdp.coupled(),
+            certificate,
+            solver,
+            settings: *settings,
+            optimum,
+        },
+        sol.gamma2,
+    ))
 }
 
 /// What [`certify`] found for given gains.

@@ -1,18 +1,27 @@
-//! Independent check of a design, not through the solver: rebuild every `Xi_ij + Xi_ji`
-//! (LMI.md) and `X` densely from `X`, `F_j`, `G_j` (with `M_j = F_j X`, `N_j = G_j X`, the
-//! gains as they will be written), and compute their eigenvalues with faer.
+//! Independent check of a design, not through the solver: rebuild every condition of the
+//! synthesis (Theorem 1's `Xi_ij + Xi_ji` of LMI.md, and whatever the spec adds) densely
+//! from `X`, `F_j`, `G_j` (with `M_j = F_j X`, `N_j = G_j X`, the gains as they will be
+//! written), and decide it with faer's eigenvalues.
 //!
-//! Certified when `lambda_min(X) >= eps1` and `lambda_max(Xi_ij + Xi_ji) <= -eps2` for every
-//! `i <= j`, each within [`TOLERANCE`] times the size of the matrix's entries (the rounding
-//! of a dense eigensolver; the solver itself works with margins a little tighter than the
-//! spec's, so that its residuals cannot take them away).
+//! Certified when every condition holds, each within [`TOLERANCE`] times the size of the
+//! matrix's entries (the rounding of a dense eigensolver; the solver itself works with
+//! margins a little tighter than the spec's, so that its residuals cannot take them away):
+//!
+//! - `lambda_min(X) >= eps1` (and `>= r0^2`, the ball of initial errors, with an envelope;
+//!   `lambda_max(X) <= x_max`, its invariance bound);
+//! - `lambda_max(Xi_ij + Xi_ji) <= -eps2` for every `i <= j`, with the decay term `4 alpha X`;
+//! - the sampled-data, robust-point, envelope and tendon-speed conditions of the spec;
+//! - with a norm-bound model error `||dJ|| <= delta`, each model condition for every such
+//!   `dJ`: by Petersen's lemma, exactly when `max_lambda lambda_min(C - lambda delta^2 E'E -
+//!   Q'Q / lambda) >= 0`, found here by a golden-section search over `lambda` (the function
+//!   is concave in `lambda`), not from the solver's multipliers.
 
 use faer::Mat;
 use faer::Side;
 use serde::Serialize;
 
 use crate::lmi::{N, Problem};
-use crate::mat3::{self, Mat3};
+use crate::mat3::{self, Mat3, Vec3};
 
 /// Relative tolerance of the eigenvalue checks.
 pub const TOLERANCE: f64 = 1e-9;
@@ -21,7 +30,7 @@ pub const TOLERANCE: f64 = 1e-9;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Worst {
-    /// `X >= eps1 I`.
+    /// `X >= eps1 I` (with an envelope, `X >= ENVELOPE_SCALE I`).
     X,
     /// `Xi_ij + Xi_ji <= -eps2 I` for rules `i <= j` (numbered from 1).
     Pair(usize, usize),
@@ -29,6 +38,12 @@ pub enum Worst {
     Sampled(usize, usize),
     /// The robust condition at robust point `k` (numbered from 1) at `eta`.
     Robust(usize, [f64; 3]),
+    /// The sampled-data condition at robust point `k` (numbered from 1) at `eta`.
+    RobustSampled(usize, [f64; 3]),
+    /// The speed limit of tendon `k` under rule `j` (both numbered from 1).
+    Tendon(usize, usize),
+    /// The invariance of the ellipsoid `E` under the reference input.
+    Invariance,
 }
 
 impl std::fmt::Display for Worst {
@@ -42,6 +57,13 @@ impl std::fmt::Display for Worst {
                 "robust point {k} at [{:.4}, {:.4}, {:.4}]",
                 eta[0], eta[1], eta[2]
             ),
+            Worst::RobustSampled(k, eta) => write!(
+                f,
+                "the sampled-data condition at robust point {k} at [{:.4}, {:.4}, {:.4}]",
+                eta[0], eta[1], eta[2]
+            ),
+            Worst::Tendon(j, k) => write!(f, "the speed limit of tendon {k} under rule {j}"),
+            Worst::Invariance => write!(f, "the invariance of the ellipsoid"),
         }
     }
 }
@@ -63,6 +85,15 @@ pub struct Certificate {
     pub worst_pair: (usize, usize),
     /// Absolute tolerance the tightest condition was granted.
     pub tolerance: f64,
+    /// The decay rate `alpha` the conditions were checked with.
+    pub decay_rate: f64,
+    /// With an envelope, `gamma = max_j sqrt(s lambda_max(F_j X F_j'))`: the largest
+    /// tendon-speed vector (2-norm) the feedback of any rule asks for at an error in `E`
+    /// (so `||F_j||_2 <= gamma / r0`).
+    pub gain_bound: Option<f64>,
+    /// With an envelope, per tendon `max_j sqrt(s (F_j X F_j')_kk)`: the largest speed
+    /// `|u'_k|` asked for at an error in `E`.
+    pub tendon_bound: Option<Vec3>,
 }
 
 fn eigenvalues(m: &[f64], d: usize) -> Vec<f64> {
@@ -71,7 +102,60 @@ fn eigenvalues(m: &[f64], d: usize) -> Vec<f64> {
         .unwrap_or_else(|_| vec![f64::NAN; d])
 }
 
-/// `Xi_ij + Xi_ji` in full (size `2n + m`), for gains `F`, `G` and `X`.
+fn lambda_min(m: &[f64], d: usize) -> f64 {
+    eigenvalues(m, d).first().copied().unwrap_or(f64::NAN)
+}
+
+fn scale(m: &[f64]) -> f64 {
+    m.iter().fold(1.0f64, |a, v| a.max(v.abs()))
+}
+
+/// `max over lambda > 0 of lambda_min(C - lambda delta^2 E'E - Q'Q / lambda)` with
+/// `E = [I_3 0]` (`C` `d x d`, `Q` `3 x d`, row-major): non-negative exactly when
+/// `C + He(E' dJ Q) >= 0` for every `||dJ||_2 <= delta` (Petersen's lemma). The function of
+/// `lambda` is concave, so a golden-section search over `ln lambda` finds its maximum.
+pub fn worst_case_slack(c: &[f64], d: usize, q: &[f64], delta: f64) -> f64 {
+    if delta == 0.0 {
+        return lambda_min(c, d);
+    }
+    let at = |t: f64| {
+        let lam = t.exp();
+        let mut s = c.to_vec();
+        for r in 0..d {
+            for col in 0..d {
+                let qq: f64 = (0..N).map(|k| q[k * d + r] * q[k * d + col]).sum();
+                s[r * d + col] -= qq / lam;
+            }
+        }
+        for k in 0..N {
+            s[k * d + k] -= lam * delta * delta;
+        }
+        lambda_min(&s, d)
+    };
+    let phi = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (-60.0f64, 60.0f64);
+    let (mut x1, mut x2) = (b - phi * (b - a), a + phi * (b - a));
+    let (mut f1, mut f2) = (at(x1), at(x2));
+    for _ in 0..100 {
+        if f1 < f2 {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = a + phi * (b - a);
+            f2 = at(x2);
+        } else {
+            b = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = b - phi * (b - a);
+            f1 = at(x1);
+        }
+    }
+    f1.max(f2)
+}
+
+/// `Xi_ij + Xi_ji` in full (size `2n + m`), for gains `F`, `G` and `X`, with the decay term
+/// `4 alpha X` in the `e` block.
 pub fn xi_pair(
     problem: &Problem,
     x: &Mat3,
@@ -101,7 +185,8 @@ pub fn xi_pair(
     };
     for r in 0..N {
         for k in 0..N {
-            let he = e[r][k] + e[k][r] + if r == k { 2.0 } else { 0.0 };
+            let he =
+                e[r][k] + e[k][r] + if r == k { 2.0 } else { 0.0 } + 4.0 * problem.decay * x[r][k];
             put(r, k, he);
             put(r, N + k, c[r][k]);
         }
@@ -116,6 +201,29 @@ pub fn xi_pair(
         put(2 * N + k, 2 * N + k, -2.0 * problem.sigma2 * problem.sigma2);
     }
     (s, d)
+}
+
+/// The `3 x (2n + m)` matrix `Q = [(F_i + F_j) X, (G_i + G_j) X, 0]` through which a model
+/// error enters [`xi_pair`]: `Xi_ij + Xi_ji` becomes `... + He(E' dJ Q)`.
+pub fn xi_pair_coupling(
+    problem: &Problem,
+    x: &Mat3,
+    f: &[Mat3],
+    g: &[Mat3],
+    i: usize,
+    j: usize,
+) -> Vec<f64> {
+    let d = 2 * N + problem.inputs();
+    let sm = mat3::mul(&mat3::add_scaled(&f[i], 1.0, &f[j]), x);
+    let sn = mat3::mul(&mat3::add_scaled(&g[i], 1.0, &g[j]), x);
+    let mut q = vec![0.0; N * d];
+    for r in 0..N {
+        for c in 0..N {
+            q[r * d + c] = sm[r][c];
+            q[r * d + N + c] = sn[r][c];
+        }
+    }
+    q
 }
 
 /// `Phi_ij + Phi_ji = [[2X, 2X + T (B_i M_j + B_j M_i)], [*, 2X]]` (size `2n`), the
@@ -148,44 +256,101 @@ pub fn phi_pair(
     (s, d)
 }
 
-/// Checks `X`, `F_j`, `G_j` against Theorem 1 for `problem` (and, with a sample period,
-/// the sampled-data condition).
+/// The `3 x 2n` matrix `Q = [0, T (F_i + F_j) X]` through which a model error enters
+/// [`phi_pair`]: `Phi_ij + Phi_ji` becomes `... + He(E' dJ Q)`.
+pub fn phi_pair_coupling(x: &Mat3, f: &[Mat3], period: f64, i: usize, j: usize) -> Vec<f64> {
+    let d = 2 * N;
+    let sm = mat3::mul(&mat3::add_scaled(&f[i], 1.0, &f[j]), x);
+    let mut q = vec![0.0; N * d];
+    for r in 0..N {
+        for c in 0..N {
+            q[r * d + N + c] = period * sm[r][c];
+        }
+    }
+    q
+}
+
+/// The tightest condition so far, and whether all hold.
+struct Tally {
+    ok: bool,
+    best: (f64, Worst, f64),
+}
+
+impl Tally {
+    /// Records a condition `slack >= 0` granted tolerance `tol` (NaN fails).
+    fn add(&mut self, slack: f64, worst: Worst, tol: f64) {
+        self.ok &= slack >= -tol;
+        if slack.is_nan() || slack < self.best.0 {
+            self.best = (slack, worst, tol);
+        }
+    }
+
+    /// A model condition `C >= 0` (with `C` holding its margin), for every `||dJ|| <=
+    /// delta` when the problem has a norm bound.
+    fn matrix(&mut self, problem: &Problem, c: &[f64], d: usize, q: &[f64], worst: Worst) {
+        let tol = TOLERANCE * scale(c).max(scale(q));
+        let slack = worst_case_slack(c, d, q, problem.model_error_bound.unwrap_or(0.0));
+        self.add(slack, worst, tol);
+    }
+}
+
+/// `-s - shift I` for a symmetric `d x d` `s`.
+fn negated(s: &[f64], d: usize, shift: f64) -> Vec<f64> {
+    let mut c: Vec<f64> = s.iter().map(|v| -v).collect();
+    for k in 0..d {
+        c[k * d + k] -= shift;
+    }
+    c
+}
+
+/// Checks `X`, `F_j`, `G_j` against Theorem 1 for `problem` and every condition the
+/// problem adds (sampled data, robust points, decay rate, model-error bound, tendon-speed
+/// envelope).
 pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificate {
     let xs: Vec<f64> = x.iter().flatten().copied().collect();
-    let lambda_min_x = eigenvalues(&xs, N).first().copied().unwrap_or(f64::NAN);
+    let ex = eigenvalues(&xs, N);
+    let lambda_min_x = ex.first().copied().unwrap_or(f64::NAN);
     let scale_x = mat3::max_abs(x).max(1.0);
-    let x_slack = lambda_min_x - problem.eps1;
-    let mut best = (x_slack, Worst::X, TOLERANCE * scale_x);
+    let env = problem.envelope.as_ref();
+    let x_lo = if env.is_some() {
+        problem.eps1.max(crate::lmi::ENVELOPE_SCALE)
+    } else {
+        problem.eps1
+    };
+    let mut tally = Tally {
+        ok: true,
+        best: (f64::INFINITY, Worst::X, 0.0),
+    };
+    tally.add(lambda_min_x - x_lo, Worst::X, TOLERANCE * scale_x);
     let mut worst_pair = (1, 1);
     let mut lambda_max_xi = f64::NEG_INFINITY;
-    let mut ok = x_slack >= -TOLERANCE * scale_x;
     for j in 0..problem.rules() {
         for i in 0..=j {
             let (s, d) = xi_pair(problem, x, f, g, i, j);
             let lmax = eigenvalues(&s, d).last().copied().unwrap_or(f64::NAN);
-            let tol = TOLERANCE * s.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-            let slack = -problem.eps2 - lmax;
-            ok &= slack >= -tol; // false for NaN too
             if lmax.is_nan() || lmax > lambda_max_xi {
                 lambda_max_xi = lmax;
                 worst_pair = (i + 1, j + 1);
             }
-            if slack.is_nan() || slack < best.0 {
-                best = (slack, Worst::Pair(i + 1, j + 1), tol);
-            }
+            let q = xi_pair_coupling(problem, x, f, g, i, j);
+            tally.matrix(
+                problem,
+                &negated(&s, d, problem.eps2),
+                d,
+                &q,
+                Worst::Pair(i + 1, j + 1),
+            );
         }
     }
     if let Some(period) = problem.sample_period {
         for j in 0..problem.rules() {
             for i in 0..=j {
-                let (s, d) = phi_pair(problem, x, f, period, i, j);
-                let lmin = eigenvalues(&s, d).first().copied().unwrap_or(f64::NAN);
-                let tol = TOLERANCE * s.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-                let slack = lmin - problem.eps2;
-                ok &= slack >= -tol;
-                if slack.is_nan() || slack < best.0 {
-                    best = (slack, Worst::Sampled(i + 1, j + 1), tol);
+                let (mut s, d) = phi_pair(problem, x, f, period, i, j);
+                for k in 0..d {
+                    s[k * d + k] -= problem.eps2;
                 }
+                let q = phi_pair_coupling(x, f, period, i, j);
+                tally.matrix(problem, &s, d, &q, Worst::Sampled(i + 1, j + 1));
             }
         }
     }
@@ -198,14 +363,87 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
         one.b[0] = pt.b;
         let (fb, gb) = (mat3::weighted_sum(&pt.w, f), mat3::weighted_sum(&pt.w, g));
         let (s, d) = xi_pair(&one, x, &[fb], &[gb], 0, 0);
-        let lmax = eigenvalues(&s, d).last().copied().unwrap_or(f64::NAN);
-        let tol = TOLERANCE * s.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-        let slack = -problem.eps2 - lmax;
-        ok &= slack >= -tol;
-        if slack.is_nan() || slack < best.0 {
-            best = (slack, Worst::Robust(k + 1, pt.eta), tol);
+        let q = xi_pair_coupling(&one, x, &[fb], &[gb], 0, 0);
+        tally.matrix(
+            problem,
+            &negated(&s, d, problem.eps2),
+            d,
+            &q,
+            Worst::Robust(k + 1, pt.eta),
+        );
+        if let Some(period) = problem.sample_period {
+            let (mut s, d) = phi_pair(&one, x, &[fb], period, 0, 0);
+            for i in 0..d {
+                s[i * d + i] -= problem.eps2;
+            }
+            let q = phi_pair_coupling(x, &[fb], period, 0, 0);
+            tally.matrix(problem, &s, d, &q, Worst::RobustSampled(k + 1, pt.eta));
         }
     }
+
+    // The ellipsoid E = {e' X^-1 e <= s} and what is bounded on it: |F_jk e| <=
+    // sqrt(s (F_j X F_j')_kk) there.
+    let coupled = !problem.a_r_is_zero() || g.iter().any(|gj| mat3::max_abs(gj) != 0.0);
+    let quad = |a: &Mat3| mat3::mul(&mat3::mul(a, x), &mat3::transpose(a)); // A X A'
+    let level = env.map(|e| e.level());
+    let gain_bound = level.map(|s| {
+        f.iter()
+            .map(|fj| {
+                let v: Vec<f64> = quad(fj).iter().flatten().map(|v| s * v).collect();
+                eigenvalues(&v, N)
+                    .last()
+                    .copied()
+                    .unwrap_or(f64::NAN)
+                    .max(0.0)
+                    .sqrt()
+            })
+            .fold(0.0, |a: f64, b| if b.is_nan() { b } else { a.max(b) })
+    });
+    let tendon_bound = level.map(|s| {
+        let mut bound = [0.0f64; 3];
+        for fj in f {
+            let q = quad(fj);
+            for (k, b) in bound.iter_mut().enumerate() {
+                let v = (s * q[k][k]).max(0.0).sqrt();
+                *b = if v.is_nan() { v } else { b.max(v) };
+            }
+        }
+        bound
+    });
+    if let (Some(e), Some(s)) = (env, level) {
+        // E invariant under |r| <= r_max (A_r = 0, G_j = 0): s X >= (r_max / alpha)^2 B_r B_r'.
+        let slack = if coupled {
+            f64::NAN // the argument of docs/synthesis.md needs A_r = 0 and G_j = 0
+        } else if e.reference_input == 0.0 {
+            0.0
+        } else if problem.decay > 0.0 {
+            let k = (e.reference_input / problem.decay).powi(2);
+            let m = problem.inputs();
+            let v: Vec<f64> = (0..9)
+                .map(|i| {
+                    let (r, c) = (i / 3, i % 3);
+                    s * x[r][c]
+                        - k * (0..m)
+                            .map(|l| problem.b_r[r][l] * problem.b_r[c][l])
+                            .sum::<f64>()
+                })
+                .collect();
+            lambda_min(&v, N) / s
+        } else {
+            f64::NEG_INFINITY // no decay rate: nothing keeps E invariant
+        };
+        tally.add(slack, Worst::Invariance, TOLERANCE * scale_x);
+        if let Some(mu) = problem.max_tendon_speed {
+            for (j, fj) in f.iter().enumerate() {
+                let q = quad(fj);
+                for (k, mu_k) in mu.iter().enumerate() {
+                    let v = (s * q[k][k]).max(0.0).sqrt();
+                    tally.add(mu_k - v, Worst::Tendon(j + 1, k + 1), TOLERANCE * mu_k);
+                }
+            }
+        }
+    }
+    let Tally { ok, best } = tally;
     Certificate {
         certified: ok && best.0.is_finite(),
         margin: best.0,
@@ -214,6 +452,9 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
         lambda_max_xi,
         worst_pair,
         tolerance: best.2,
+        decay_rate: problem.decay,
+        gain_bound,
+        tendon_bound,
     }
 }
 

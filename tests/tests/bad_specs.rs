@@ -350,3 +350,76 @@ fn every_problem_is_reported_at_once() {
         run.stderr
     );
 }
+
+#[test]
+fn synthesis_options_of_issue_6() {
+    let with =
+        |extra: &str| paper_line_with("certify_grid = 21", &format!("certify_grid = 21\n{extra}"));
+    rejects(
+        &with("objective = \"fastest\""),
+        "objective",
+        "synthesis.objective",
+        "expected \"feasibility\", \"max-decay\" or \"min-gain\", found \"fastest\"",
+    );
+    rejects(
+        &with("objective = \"max-decay\""),
+        "objective",
+        "synthesis.objective",
+        "the decay rate is unbounded",
+    );
+    rejects(
+        &with("objective = \"max-decay\"\nsample_rate_hz = 40.0\ndecay_rate = 0.5"),
+        "decay_rate",
+        "synthesis.decay_rate",
+        "remove decay_rate",
+    );
+    rejects(
+        &with("max_tendon_speed = [0.1, 0.1, 0.1]"),
+        "max_tendon_speed",
+        "synthesis.max_tendon_speed",
+        "set it too",
+    );
+    rejects(
+        &with("decay_rate = 0.1\nmax_initial_error = 0.005\nmax_tendon_speed = [0.1, -0.1, 0.1]"),
+        "max_tendon_speed",
+        "synthesis.max_tendon_speed[1]",
+        "expected a positive number, found -0.1",
+    );
+    rejects(
+        &with("max_initial_error = 0.005"),
+        "max_initial_error",
+        "synthesis.max_initial_error",
+        "set synthesis.decay_rate > 0",
+    );
+    rejects(
+        &with("objective = \"min-gain\"\ndecay_rate = 0.1"),
+        "objective",
+        "synthesis.objective",
+        "max_initial_error",
+    );
+    rejects(
+        &with("model_error_bound = -0.1"),
+        "model_error_bound",
+        "synthesis.model_error_bound",
+        "expected a non-negative bound",
+    );
+    rejects(
+        &with("decay_rate = -1.0"),
+        "decay_rate",
+        "synthesis.decay_rate",
+        "expected a non-negative decay rate",
+    );
+    // The tendon-speed argument is for A_r = 0: the ellipse spec is refused.
+    let ellipse = std::fs::read_to_string(arcsynth_tests::spec("paper_ellipse.toml")).unwrap();
+    let t = ellipse.replace(
+        "[synthesis]\n",
+        "[synthesis]\ndecay_rate = 0.1\nmax_initial_error = 0.005\n",
+    );
+    assert_ne!(t, ellipse);
+    rejects(
+        &t,
+        "max_initial_error",
+        "synthesis.max_initial_error",
+        "derived for A_r = 0",
+    );
+}

@@ -44,6 +44,13 @@ fn stable_at_40_hz_with_the_papers_model_error_and_better_than_the_jacobian_cont
     assert!(o.stopped.is_none(), "{:?}", o.stopped);
     assert_eq!(o.flags.left_workspace_at, None);
     assert!(o.indices.final_error < 1e-3, "{:?}", o.indices);
+    // The largest tendon speed of the run is within the spec's limit.
+    let limit = s.synthesis.max_tendon_speed.expect("a tendon-speed limit");
+    assert!(
+        o.indices.max_tendon_speed <= limit.iter().copied().fold(f64::INFINITY, f64::min),
+        "largest tendon speed {} m/s vs the limit {limit:?}",
+        o.indices.max_tendon_speed
+    );
     let jac = sim::simulate(&setup, &Jacobian::closed(&s)).unwrap();
     assert!(
         o.indices.iae < jac.indices.iae,
@@ -51,4 +58,58 @@ fn stable_at_40_hz_with_the_papers_model_error_and_better_than_the_jacobian_cont
         o.indices.iae,
         jac.indices.iae
     );
+}
+
+#[test]
+fn the_tendon_speed_limit_is_certified_and_recorded() {
+    let (s, g) = load();
+    let c = g.certificate.as_ref().expect("a certificate");
+    let limit = s.synthesis.max_tendon_speed.expect("a tendon-speed limit");
+    assert_eq!(c.max_tendon_speed, Some(limit));
+    assert_eq!(c.max_initial_error, s.synthesis.max_initial_error);
+    let bound = c.tendon_bound.expect("the certified tendon bound");
+    for (b, mu) in bound.iter().zip(&limit) {
+        assert!(*b > 0.0 && b <= mu, "bound {bound:?} vs limit {limit:?}");
+    }
+    // The objective and its optimum are in the file.
+    let o = g.optimum.as_ref().expect("an [optimum] section");
+    assert_eq!(o.objective, "min-gain");
+    assert_eq!(g.design.objective.as_deref(), Some("min-gain"));
+    assert_eq!(o.decay_rate, s.synthesis.decay_rate);
+    let gamma = o.gain_bound.expect("gamma");
+    let solver = o.solver_gamma.unwrap();
+    assert!(
+        gamma <= solver * (1.0 + 1e-9) && solver <= gamma * 1.01,
+        "{o:?}"
+    );
+}
+
+/// The bound is a statement about every initial error up to `max_initial_error`: start the
+/// 40 Hz run with an error of exactly that size in each axis direction, both signs, and the
+/// tendons stay within the limit (the tip starts away from the reference).
+#[test]
+fn initial_errors_up_to_the_stated_size_keep_the_tendons_within_the_limit() {
+    let (s, g) = load();
+    let r0 = s.synthesis.max_initial_error.unwrap();
+    let limit = s.synthesis.max_tendon_speed.unwrap();
+    let fuzzy = Fuzzy {
+        name: "firmware_line".into(),
+        controller: FuzzyController::new(s.model.rules.clone(), &g),
+    };
+    for axis in 0..3 {
+        for sign in [-1.0, 1.0] {
+            let mut setup = Setup::from_spec(&s);
+            setup.timing = Timing::Sampled { rate: 40.0 };
+            setup.duration = 20.0;
+            setup.initial[axis] += sign * r0;
+            let o = sim::simulate(&setup, &fuzzy).unwrap();
+            assert!(o.stopped.is_none(), "{:?}", o.stopped);
+            assert!(
+                o.indices.max_tendon_speed <= limit[0],
+                "axis {axis}, sign {sign}: {} m/s vs {limit:?}",
+                o.indices.max_tendon_speed
+            );
+            assert!(o.indices.final_error < 1e-3, "{:?}", o.indices);
+        }
+    }
 }

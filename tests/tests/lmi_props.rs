@@ -12,8 +12,6 @@ use synth::verify;
 
 fn problem(b: Vec<Mat3>, a_r: Mat3, sigma: f64) -> Problem {
     Problem {
-        sample_period: None,
-        robust: Vec::new(),
         b,
         a_r,
         b_r: [vec![-0.0005], vec![-0.002], vec![0.0018]],
@@ -21,6 +19,7 @@ fn problem(b: Vec<Mat3>, a_r: Mat3, sigma: f64) -> Problem {
         sigma2: sigma,
         eps1: 1e-3,
         eps2: 1e-3,
+        ..Problem::default()
     }
 }
 

@@ -120,6 +120,11 @@ pub(super) struct RawSynthesis {
     pub(super) robust: Option<String>,
     #[serde(default)]
     pub(super) model_error_vertices: Vec<[[f64; 3]; 3]>,
+    pub(super) objective: Option<String>,
+    pub(super) decay_rate: Option<f64>,
+    pub(super) max_initial_error: Option<f64>,
+    pub(super) max_tendon_speed: Option<[f64; 3]>,
+    pub(super) model_error_bound: Option<f64>,
 }
 
 fn default_eps() -> f64 {

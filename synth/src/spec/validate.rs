@@ -5,6 +5,8 @@ use std::path::Path;
 
 use super::raw::{RawSigmoid, RawSpec, RawVariable};
 use super::{DEFAULT_WIDTH_FRACTION, MAX_FIDELITY_GRID};
+use crate::lmi::Objective;
+
 use super::{FuzzySettings, Reference, Simulation, Spec, Synthesis, UNITY_TOLERANCE, Workspace};
 use crate::fuzzy::FuzzyModel;
 use crate::kinematics::Manipulator;
@@ -21,7 +23,7 @@ impl Problems {
     }
 
     fn positive(&mut self, field: &str, v: f64) {
-        if v <= 0.0 {
+        if !(v > 0.0 && v.is_finite()) {
             self.add(field, format!("expected a positive number, found {v}"));
         }
     }
@@ -223,6 +225,83 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             false
         }
     };
+    let objective = match s.objective.as_deref() {
+        None | Some("feasibility") => Objective::Feasibility,
+        Some("max-decay") => Objective::MaxDecay,
+        Some("min-gain") => Objective::MinGain,
+        Some(other) => {
+            p.add(
+                "synthesis.objective",
+                format!("expected \"feasibility\", \"max-decay\" or \"min-gain\", found {other:?}"),
+            );
+            Objective::Feasibility
+        }
+    };
+    if let Some(a) = s.decay_rate {
+        if !(a >= 0.0 && a.is_finite()) {
+            p.add(
+                "synthesis.decay_rate",
+                format!("expected a non-negative decay rate (1/s), found {a}"),
+            );
+        }
+        if objective == Objective::MaxDecay {
+            p.add(
+                "synthesis.decay_rate",
+                "objective = \"max-decay\" finds the largest decay rate itself: remove decay_rate, or choose another objective",
+            );
+        }
+    }
+    if let Some(r0) = s.max_initial_error {
+        p.positive("synthesis.max_initial_error", r0);
+    }
+    if let Some(mu) = s.max_tendon_speed {
+        for (k, v) in mu.iter().enumerate() {
+            p.positive(&format!("synthesis.max_tendon_speed[{k}]"), *v);
+        }
+        if s.max_initial_error.is_none() {
+            p.add(
+                "synthesis.max_tendon_speed",
+                "the tendon-speed limit holds for errors up to synthesis.max_initial_error (m): set it too",
+            );
+        }
+    }
+    if s.max_initial_error.is_some() {
+        if r.a_r.is_some_and(|a| a.iter().flatten().any(|v| *v != 0.0)) {
+            p.add(
+                "synthesis.max_initial_error",
+                "the tendon-speed limit and the gain bound are derived for A_r = 0 (docs/synthesis.md): with A_r != 0 the reference state drives the error through G_j and the ellipsoid argument does not bound it",
+            );
+        }
+        if objective != Objective::MaxDecay && !s.decay_rate.is_some_and(|a| a > 0.0) {
+            p.add(
+                "synthesis.max_initial_error",
+                "the ellipsoid of initial errors is kept invariant by a decay rate: set synthesis.decay_rate > 0 or objective = \"max-decay\"",
+            );
+        }
+    }
+    if objective == Objective::MinGain && s.max_initial_error.is_none() {
+        p.add(
+            "synthesis.objective",
+            "objective = \"min-gain\" bounds the tendon speeds for errors up to synthesis.max_initial_error (m): set it too",
+        );
+    }
+    if objective == Objective::MaxDecay
+        && s.max_tendon_speed.is_none()
+        && s.sample_rate_hz.is_none()
+    {
+        p.add(
+            "synthesis.objective",
+            "objective = \"max-decay\" needs a bound on the gains, or the decay rate is unbounded: set synthesis.max_tendon_speed (with max_initial_error) or synthesis.sample_rate_hz",
+        );
+    }
+    if let Some(delta) = s.model_error_bound
+        && !(delta >= 0.0 && delta.is_finite())
+    {
+        p.add(
+            "synthesis.model_error_bound",
+            format!("expected a non-negative bound on ||dJ||_2, found {delta}"),
+        );
+    }
     if let Some(n) = s.certify_grid
         && !(2..=MAX_FIDELITY_GRID).contains(&n)
     {
@@ -315,6 +394,11 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             sample_rate_hz: s.sample_rate_hz,
             robust_grid,
             model_error_vertices: s.model_error_vertices.clone(),
+            objective,
+            decay_rate: s.decay_rate.unwrap_or(0.0),
+            max_initial_error: s.max_initial_error,
+            max_tendon_speed: s.max_tendon_speed,
+            model_error_bound: s.model_error_bound,
         },
         simulation: Simulation {
             duration: sim.duration,
