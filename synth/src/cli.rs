@@ -523,8 +523,13 @@ fn optimum_text(spec: &Spec, design: &synthesis::Design) -> String {
         let limit = spec.synthesis.max_tendon_speed.map_or(String::new(), |mu| {
             format!(" (limit [{}, {}, {}])", mu[0], mu[1], mu[2])
         });
+        let invariance = if design.certificate.envelope_invariant == Some(false) {
+            " (A_r != 0: that the error stays in E is assumed, not proved; eta_r in the workspace)"
+        } else {
+            ""
+        };
         out += &format!(
-            "  tendon speeds within [{:.4}, {:.4}, {:.4}] m/s{limit} for every error in E, which holds every initial error up to {r0} m\n",
+            "  tendon speeds within [{:.4}, {:.4}, {:.4}] m/s{limit} for every error in E, which holds every initial error up to {r0} m{invariance}\n",
             b[0], b[1], b[2]
         );
     }

@@ -125,6 +125,10 @@ pub struct CertificateInfo {
     /// (checked independently of the solver), when there is an ellipsoid.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tendon_bound: Option<Vec3>,
+    /// Whether the ellipsoid's invariance, on which the tendon bound rests, is `"proved"`
+    /// (`A_r = 0`, by the decay rate) or `"assumed"` (`A_r != 0`, docs/synthesis.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub envelope_invariance: Option<String>,
 }
 
 /// `[solver]`.
@@ -217,6 +221,9 @@ impl GainsFile {
                 max_initial_error: s.max_initial_error,
                 max_tendon_speed: s.max_tendon_speed,
                 tendon_bound: c.tendon_bound,
+                envelope_invariance: c
+                    .envelope_invariant
+                    .map(|p| if p { "proved" } else { "assumed" }.to_string()),
             }),
             optimum: Some(d.optimum.clone()),
             solver: Some(SolverInfo {

@@ -132,21 +132,36 @@ pub const ENVELOPE_SCALE: f64 = 1e2;
 
 /// The ellipsoid `E = {e : e' X^-1 e <= s}` the tendon-speed limit and the gain bound are
 /// stated on (docs/synthesis.md): with `X >= ENVELOPE_SCALE I` and the level
-/// `s = r0^2 / ENVELOPE_SCALE` it contains the ball of initial errors `|e| <= r0`, and with
-/// a decay rate `alpha > 0` and `X >= (r_max / alpha)^2 / s B_r B_r'` it is invariant under
-/// every reference input `|r| <= r_max`. For `A_r = 0` only.
+/// `s = r0^2 / ENVELOPE_SCALE` it contains the ball of initial errors `|e| <= r0`. For
+/// `A_r = 0`, a decay rate `alpha > 0` and `X >= (r_max / alpha)^2 / s B_r B_r'` make it
+/// invariant under every reference input `|r| <= r_max`; for `A_r != 0` the feedforward
+/// `G_j eta_r` is bounded over the workspace (`eta_r' X^-1 eta_r <= R^2 / ENVELOPE_SCALE`
+/// for `|eta_r| <= R`) and the invariance of `E` is an assumption.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Envelope {
     /// Largest initial error `r0` (m).
     pub initial_error: f64,
     /// Largest reference input `|r|` over the schedule.
     pub reference_input: f64,
+    /// Radius `R` (m) of a ball about the origin holding the workspace, where `eta_r` stays.
+    pub reference_reach: f64,
 }
 
 impl Envelope {
     /// The level `s` of `E = {e' X^-1 e <= s}`.
     pub fn level(&self) -> f64 {
         self.initial_error * self.initial_error / ENVELOPE_SCALE
+    }
+
+    /// `s_r = R^2 / ENVELOPE_SCALE >= eta_r' X^-1 eta_r` for every `eta_r` in the workspace.
+    pub fn reach_level(&self) -> f64 {
+        self.reference_reach * self.reference_reach / ENVELOPE_SCALE
+    }
+
+    /// The factor `c` in `|F_k e + G_k eta_r|^2 <= c (M_k X^-1 M_k' + N_k X^-1 N_k')`: `s`
+    /// without `N_j`, `s + s_r` with it (Cauchy-Schwarz).
+    pub fn bound_level(&self, coupled: bool) -> f64 {
+        self.level() + if coupled { self.reach_level() } else { 0.0 }
     }
 }
 
@@ -215,6 +230,11 @@ impl Problem {
                     .schedule
                     .iter()
                     .map(|(_, r)| r.iter().map(|v| v * v).sum::<f64>().sqrt())
+                    .fold(0.0, f64::max),
+                reference_reach: spec
+                    .workspace
+                    .grid(2)
+                    .map(|v| v.iter().map(|a| a * a).sum::<f64>().sqrt())
                     .fold(0.0, f64::max),
             }),
             max_tendon_speed: spec.synthesis.max_tendon_speed,
@@ -601,8 +621,10 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
     if let Mode::Certify { x_max, .. } = mode {
         em.psd(&x_cone(&eye(x_max), -1.0), N);
     }
-    // E invariant under the reference input: X >= (r_max / alpha)^2 / s B_r B_r'.
-    if let Some(env) = envelope.filter(|e| e.reference_input > 0.0 && problem.decay > 0.0) {
+    // E invariant under the reference input: X >= (r_max / alpha)^2 / s B_r B_r' (A_r = 0).
+    if let Some(env) =
+        envelope.filter(|e| !coupled && e.reference_input > 0.0 && problem.decay > 0.0)
+    {
         let k =
             (env.reference_input / problem.decay).powi(2) / env.level() * settings.margin_factor;
         let brbr = [0, 1, 2].map(|r| {
@@ -818,10 +840,10 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
         em.psd(&s, dd);
     };
     // Tendon-speed limit: |u'_k| = |F_jk e| <= sqrt(s F_jk X F_jk') <= mu_k on E, i.e.
-    // s M_jk X^-1 M_jk' <= mu_k^2, rows scaled by sqrt(s) / mu_k (and, were N_j present,
-    // the same with N_jk and 1/2).
+    // s M_jk X^-1 M_jk' <= mu_k^2, rows scaled by sqrt(s) / mu_k; with N_j,
+    // (s + s_r) (M_jk X^-1 M_jk' + N_jk X^-1 N_jk') <= mu_k^2.
     if let (Some(mu), Some(env)) = (problem.max_tendon_speed, envelope) {
-        let root_s = env.level().sqrt();
+        let root_s = env.bound_level(coupled).sqrt();
         for j in 0..p {
             for (k, mu_k) in mu.iter().enumerate() {
                 let row = |y: &[Affine]| -> Vec<Affine> {
@@ -833,16 +855,16 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
                         })
                         .collect()
                 };
-                let rhs = Affine::constant(if coupled { 0.5 } else { 1.0 });
+                let rhs = Affine::constant(1.0);
                 bound_cone(&mut em, &row(&m_expr[j]), &row(&n_expr[j]), 1, &[rhs]);
             }
         }
     }
-    // min-gain: s (F_j X F_j' + G_j X G_j') <= g I, minimise g = gamma^2: every rule's
-    // feedback asks for at most gamma (2-norm over the tendons) on E.
+    // min-gain: c (M_j X^-1 M_j' + N_j X^-1 N_j') <= g I (c = s, or s + s_r with N_j),
+    // minimise g = gamma^2: every rule asks for at most gamma (2-norm over the tendons) on E.
     let gain_var = (!certify && problem.objective == Objective::MinGain).then(|| {
         let g = new_var();
-        let root_s = envelope.map_or(1.0, |e| e.level().sqrt());
+        let root_s = envelope.map_or(1.0, |e| e.bound_level(coupled).sqrt());
         let scaled = |y: &[Affine]| -> Vec<Affine> {
             y.iter()
                 .map(|v| {

@@ -87,13 +87,16 @@ pub struct Certificate {
     pub tolerance: f64,
     /// The decay rate `alpha` the conditions were checked with.
     pub decay_rate: f64,
-    /// With an envelope, `gamma = max_j sqrt(s lambda_max(F_j X F_j'))`: the largest
-    /// tendon-speed vector (2-norm) the feedback of any rule asks for at an error in `E`
-    /// (so `||F_j||_2 <= gamma / r0`).
+    /// With an envelope, `gamma = max_j (sqrt(s lambda_max(F_j X F_j')) + sqrt(s_r
+    /// lambda_max(G_j X G_j')))`: the largest tendon-speed vector (2-norm) any rule asks for
+    /// with the error in `E` (and `eta_r` in the workspace); `||F_j||_2 <= gamma / r0`.
     pub gain_bound: Option<f64>,
-    /// With an envelope, per tendon `max_j sqrt(s (F_j X F_j')_kk)`: the largest speed
-    /// `|u'_k|` asked for at an error in `E`.
+    /// With an envelope, per tendon `max_j (sqrt(s (F_j X F_j')_kk) + sqrt(s_r (G_j X
+    /// G_j')_kk))`: the largest speed `|u'_k|` asked for there.
     pub tendon_bound: Option<Vec3>,
+    /// With an envelope, whether the invariance of `E` is proved (`A_r = 0`, by the decay
+    /// rate) or assumed (`A_r != 0`).
+    pub envelope_invariant: Option<bool>,
 }
 
 fn eigenvalues(m: &[f64], d: usize) -> Vec<f64> {
@@ -382,62 +385,74 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
     }
 
     // The ellipsoid E = {e' X^-1 e <= s} and what is bounded on it: |F_jk e| <=
-    // sqrt(s (F_j X F_j')_kk) there.
+    // sqrt(s (F_j X F_j')_kk) there, and |G_jk eta_r| <= sqrt(s_r (G_j X G_j')_kk) for
+    // eta_r in the workspace (eta_r' X^-1 eta_r <= R^2 / lambda_min(X) <= s_r).
     let coupled = !problem.a_r_is_zero() || g.iter().any(|gj| mat3::max_abs(gj) != 0.0);
     let quad = |a: &Mat3| mat3::mul(&mat3::mul(a, x), &mat3::transpose(a)); // A X A'
-    let level = env.map(|e| e.level());
-    let gain_bound = level.map(|s| {
-        f.iter()
-            .map(|fj| {
-                let v: Vec<f64> = quad(fj).iter().flatten().map(|v| s * v).collect();
-                eigenvalues(&v, N)
-                    .last()
-                    .copied()
-                    .unwrap_or(f64::NAN)
-                    .max(0.0)
-                    .sqrt()
-            })
-            .fold(0.0, |a: f64, b| if b.is_nan() { b } else { a.max(b) })
-    });
-    let tendon_bound = level.map(|s| {
-        let mut bound = [0.0f64; 3];
-        for fj in f {
-            let q = quad(fj);
-            for (k, b) in bound.iter_mut().enumerate() {
-                let v = (s * q[k][k]).max(0.0).sqrt();
-                *b = if v.is_nan() { v } else { b.max(v) };
-            }
-        }
-        bound
-    });
-    if let (Some(e), Some(s)) = (env, level) {
-        // E invariant under |r| <= r_max (A_r = 0, G_j = 0): s X >= (r_max / alpha)^2 B_r B_r'.
-        let slack = if coupled {
-            f64::NAN // the argument of docs/synthesis.md needs A_r = 0 and G_j = 0
-        } else if e.reference_input == 0.0 {
-            0.0
-        } else if problem.decay > 0.0 {
-            let k = (e.reference_input / problem.decay).powi(2);
-            let m = problem.inputs();
-            let v: Vec<f64> = (0..9)
-                .map(|i| {
-                    let (r, c) = (i / 3, i % 3);
-                    s * x[r][c]
-                        - k * (0..m)
-                            .map(|l| problem.b_r[r][l] * problem.b_r[c][l])
-                            .sum::<f64>()
-                })
-                .collect();
-            lambda_min(&v, N) / s
+    let largest = |m: &Mat3| {
+        let v: Vec<f64> = m.iter().flatten().copied().collect();
+        eigenvalues(&v, N)
+            .last()
+            .copied()
+            .unwrap_or(f64::NAN)
+            .max(0.0)
+    };
+    let max_nan = |a: f64, b: f64| {
+        if a.is_nan() || b.is_nan() {
+            f64::NAN
         } else {
-            f64::NEG_INFINITY // no decay rate: nothing keeps E invariant
-        };
-        tally.add(slack, Worst::Invariance, TOLERANCE * scale_x);
+            a.max(b)
+        }
+    };
+    let levels = env.map(|e| (e.level(), if coupled { e.reach_level() } else { 0.0 }));
+    let gain_bound = levels.map(|(s, sr)| {
+        f.iter().zip(g).fold(0.0, |acc, (fj, gj)| {
+            max_nan(
+                acc,
+                (s * largest(&quad(fj))).sqrt() + (sr * largest(&quad(gj))).sqrt(),
+            )
+        })
+    });
+    let speed = |fj: &Mat3, gj: &Mat3, k: usize, (s, sr): (f64, f64)| {
+        (s * quad(fj)[k][k]).max(0.0).sqrt() + (sr * quad(gj)[k][k]).max(0.0).sqrt()
+    };
+    let tendon_bound = levels.map(|lv| {
+        [0, 1, 2].map(|k| {
+            f.iter()
+                .zip(g)
+                .fold(0.0, |acc, (fj, gj)| max_nan(acc, speed(fj, gj, k, lv)))
+        })
+    });
+    if let (Some(e), Some(lv)) = (env, levels) {
+        let s = lv.0;
+        // eta_r in the workspace lies in {eta' X^-1 eta <= s_r}: lambda_min(X) >= S (above).
+        // E invariant under |r| <= r_max (A_r = 0, G_j = 0): s X >= (r_max / alpha)^2 B_r
+        // B_r'. With A_r != 0 the invariance is an assumption (docs/synthesis.md).
+        if !coupled {
+            let slack = if e.reference_input == 0.0 {
+                0.0
+            } else if problem.decay > 0.0 {
+                let k = (e.reference_input / problem.decay).powi(2);
+                let m = problem.inputs();
+                let v: Vec<f64> = (0..9)
+                    .map(|i| {
+                        let (r, c) = (i / 3, i % 3);
+                        s * x[r][c]
+                            - k * (0..m)
+                                .map(|l| problem.b_r[r][l] * problem.b_r[c][l])
+                                .sum::<f64>()
+                    })
+                    .collect();
+                lambda_min(&v, N) / s
+            } else {
+                f64::NEG_INFINITY // no decay rate: nothing keeps E invariant
+            };
+            tally.add(slack, Worst::Invariance, TOLERANCE * scale_x);
+        }
         if let Some(mu) = problem.max_tendon_speed {
-            for (j, fj) in f.iter().enumerate() {
-                let q = quad(fj);
+            for (j, (fj, gj)) in f.iter().zip(g).enumerate() {
                 for (k, mu_k) in mu.iter().enumerate() {
-                    let v = (s * q[k][k]).max(0.0).sqrt();
+                    let v = speed(fj, gj, k, lv);
                     tally.add(mu_k - v, Worst::Tendon(j + 1, k + 1), TOLERANCE * mu_k);
                 }
             }
@@ -455,6 +470,7 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
         decay_rate: problem.decay,
         gain_bound,
         tendon_bound,
+        envelope_invariant: env.map(|_| !coupled),
     }
 }
 

@@ -145,6 +145,7 @@ fn designs_with_a_tendon_limit_keep_it_on_the_ellipsoid() {
             let env = Envelope {
                 initial_error: r0,
                 reference_input: 1.0,
+                reference_reach: 0.2,
             };
             let s = env.level();
             let p = Problem {
@@ -207,6 +208,7 @@ fn a_too_tight_tendon_limit_is_infeasible_and_named() {
         envelope: Some(Envelope {
             initial_error: 0.005,
             reference_input: 1.0,
+            reference_reach: 0.2,
         }),
         max_tendon_speed: Some([1e-4; 3]),
         ..problem(b)
@@ -285,6 +287,7 @@ fn min_gain_is_no_larger_than_feasibility() {
     let env = Envelope {
         initial_error: 0.005,
         reference_input: 1.0,
+        reference_reach: 0.2,
     };
     let base = Problem {
         decay: 0.3,
@@ -313,4 +316,60 @@ fn min_gain_is_no_larger_than_feasibility() {
         gm <= solver * (1.0 + 1e-9) && solver <= gm * 1.01,
         "{solver} vs {gm}"
     );
+}
+
+/// With `A_r != 0` the feedforward `G_j eta_r` counts too: a design with a tendon limit keeps
+/// `|F_j e + G_j eta_r|` within it for random errors on the boundary of `E` and `eta_r` at
+/// the corners of the box `|eta_r|_inf <= R / sqrt(3)` (inside the ball of radius `R`).
+#[test]
+fn with_a_reference_state_the_feedforward_counts_in_the_tendon_limit() {
+    let (points, b) = two_rule_line();
+    let reach = 0.2;
+    let env = Envelope {
+        initial_error: 0.005,
+        reference_input: 1.0,
+        reference_reach: reach,
+    };
+    let s = env.level();
+    let mu = 2.0;
+    let p = Problem {
+        a_r: [[0.0, -0.1, 0.0], [0.1, 0.0, 0.0], [0.0, 0.0, -0.1]],
+        sigma1: 1.0,
+        sigma2: 1.0,
+        envelope: Some(env),
+        max_tendon_speed: Some([mu; 3]),
+        ..problem(b)
+    };
+    let d = synthesize(&p, &points, &SolveSettings::default()).unwrap();
+    assert_eq!(d.certificate.envelope_invariant, Some(false));
+    assert!(!d.reduced && d.g.iter().any(|g| mat3::max_abs(g) > 0.0));
+    let xm = Mat::from_fn(3, 3, |r, c| d.x[r][c]);
+    let l = xm.llt(Side::Lower).unwrap();
+    let lf = l.L();
+    let c = reach / 3f64.sqrt();
+    let mut worst = 0.0f64;
+    for k in 0..64 {
+        let v = [
+            (k % 4) as f64 - 1.5,
+            ((k / 4) % 4) as f64 - 1.5,
+            (k / 16) as f64 - 1.5,
+        ];
+        let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let e: Vec3 =
+            [0, 1, 2].map(|r| (0..=r).map(|q| lf[(r, q)] * v[q]).sum::<f64>() * s.sqrt() / n);
+        for corner in 0..8 {
+            let eta_r: Vec3 = [0, 1, 2].map(|a| if corner >> a & 1 == 1 { c } else { -c });
+            for (fj, gj) in d.f.iter().zip(&d.g) {
+                let fe = mat3::mul_vec(fj, &e);
+                let ge = mat3::mul_vec(gj, &eta_r);
+                for t in 0..3 {
+                    worst = worst.max((fe[t] + ge[t]).abs());
+                }
+            }
+        }
+    }
+    assert!(worst <= mu * (1.0 + 1e-6), "{worst} > {mu}");
+    let bound = d.certificate.tendon_bound.unwrap();
+    assert!(bound.iter().all(|b| *b <= mu * (1.0 + 1e-9)), "{bound:?}");
+    assert!(worst <= bound.iter().copied().fold(0.0, f64::max) * (1.0 + 1e-6));
 }

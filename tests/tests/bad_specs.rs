@@ -409,17 +409,13 @@ fn synthesis_options_of_issue_6() {
         "synthesis.decay_rate",
         "expected a non-negative decay rate",
     );
-    // The tendon-speed argument is for A_r = 0: the ellipse spec is refused.
+    // With A_r != 0 no decay rate is asked for (the invariance of E is an assumption there):
+    // the ellipse spec with an initial-error size is accepted.
     let ellipse = std::fs::read_to_string(arcsynth_tests::spec("paper_ellipse.toml")).unwrap();
-    let t = ellipse.replace(
-        "[synthesis]\n",
-        "[synthesis]\ndecay_rate = 0.1\nmax_initial_error = 0.005\n",
-    );
+    let t = ellipse.replace("[synthesis]\n", "[synthesis]\nmax_initial_error = 0.005\n");
     assert_ne!(t, ellipse);
-    rejects(
-        &t,
-        "max_initial_error",
-        "synthesis.max_initial_error",
-        "derived for A_r = 0",
-    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = temp_spec(&dir, "ellipse.toml", &t);
+    let run = synth(&["check", path.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
 }

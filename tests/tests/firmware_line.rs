@@ -67,6 +67,8 @@ fn the_tendon_speed_limit_is_certified_and_recorded() {
     let limit = s.synthesis.max_tendon_speed.expect("a tendon-speed limit");
     assert_eq!(c.max_tendon_speed, Some(limit));
     assert_eq!(c.max_initial_error, s.synthesis.max_initial_error);
+    // A_r = 0: the ellipsoid's invariance is proved by the decay rate, not assumed.
+    assert_eq!(c.envelope_invariance.as_deref(), Some("proved"));
     let bound = c.tendon_bound.expect("the certified tendon bound");
     for (b, mu) in bound.iter().zip(&limit) {
         assert!(*b > 0.0 && b <= mu, "bound {bound:?} vs limit {limit:?}");

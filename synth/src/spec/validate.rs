@@ -265,19 +265,16 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             );
         }
     }
-    if s.max_initial_error.is_some() {
-        if r.a_r.is_some_and(|a| a.iter().flatten().any(|v| *v != 0.0)) {
-            p.add(
-                "synthesis.max_initial_error",
-                "the tendon-speed limit and the gain bound are derived for A_r = 0 (docs/synthesis.md): with A_r != 0 the reference state drives the error through G_j and the ellipsoid argument does not bound it",
-            );
-        }
-        if objective != Objective::MaxDecay && !s.decay_rate.is_some_and(|a| a > 0.0) {
-            p.add(
-                "synthesis.max_initial_error",
-                "the ellipsoid of initial errors is kept invariant by a decay rate: set synthesis.decay_rate > 0 or objective = \"max-decay\"",
-            );
-        }
+    let a_r_zero = !r.a_r.is_some_and(|a| a.iter().flatten().any(|v| *v != 0.0));
+    if s.max_initial_error.is_some()
+        && a_r_zero
+        && objective != Objective::MaxDecay
+        && !s.decay_rate.is_some_and(|a| a > 0.0)
+    {
+        p.add(
+            "synthesis.max_initial_error",
+            "the ellipsoid of initial errors is kept invariant by a decay rate: set synthesis.decay_rate > 0 or objective = \"max-decay\"",
+        );
     }
     if objective == Objective::MinGain && s.max_initial_error.is_none() {
         p.add(
