@@ -213,11 +213,21 @@ fn a_too_tight_tendon_limit_is_infeasible_and_named() {
         max_tendon_speed: Some([1e-4; 3]),
         ..problem(b)
     };
-    let e = synthesize(&p, &points, &SolveSettings::default()).unwrap_err();
+    infeasible_naming(
+        &p,
+        &points,
+        &["tendon-speed limit", "synthesis.max_tendon_speed"],
+    );
+}
+
+/// `p` is infeasible, and the message names each of `needles`.
+fn infeasible_naming(p: &Problem, points: &[Vec3], needles: &[&str]) {
+    let e = synthesize(p, points, &SolveSettings::default()).unwrap_err();
     assert!(matches!(e, SynthesisError::Infeasible { .. }), "{e}");
     let msg = e.to_string();
-    assert!(msg.contains("tendon-speed limit"), "{msg}");
-    assert!(msg.contains("synthesis.max_tendon_speed"), "{msg}");
+    for n in needles {
+        assert!(msg.contains(n), "`{n}` not in: {msg}");
+    }
 }
 
 /// The true J's smallest singular value over the workspace is about 0.35: no controller is
@@ -229,11 +239,11 @@ fn a_too_large_norm_bound_is_infeasible_and_named() {
         model_error_bound: Some(0.6),
         ..problem(b)
     };
-    let e = synthesize(&p, &points, &SolveSettings::default()).unwrap_err();
-    assert!(matches!(e, SynthesisError::Infeasible { .. }), "{e}");
-    let msg = e.to_string();
-    assert!(msg.contains("||dJ||_2 <= 0.6"), "{msg}");
-    assert!(msg.contains("synthesis.model_error_bound"), "{msg}");
+    infeasible_naming(
+        &p,
+        &points,
+        &["||dJ||_2 <= 0.6", "synthesis.model_error_bound"],
+    );
 }
 
 /// max-decay brackets the largest decay rate within its tolerance: the design at the lower
