@@ -39,8 +39,8 @@ fn deviation(got: f64, paper: f64) -> String {
 /// fraction) of each row.
 fn table(out: &mut String, rows: &[Row]) -> Result<Vec<f64>, String> {
     let mut worst = Vec::new();
-    out.push_str("| row | controller | paper IAE | ITAE | IAV | arcsynth IAE | ITAE | IAV | vs paper (IAE, ITAE, IAV) | final error (m) |\n");
-    out.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    out.push_str("| row | controller | paper IAE | ITAE | IAV | arcsynth IAE | ITAE | IAV | vs paper (IAE, ITAE, IAV) | final error (m) | largest tendon speed (m/s) |\n");
+    out.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
     for r in rows {
         let o: Outcome =
             sim::simulate(&r.setup, r.controller.as_ref()).map_err(|e| e.to_string())?;
@@ -70,7 +70,7 @@ fn table(out: &mut String, rows: &[Row]) -> Result<Vec<f64>, String> {
         };
         let _ = writeln!(
             out,
-            "| {} | {}{note} | {} | {} | {} | {} | {} | {} | {dev} | {:.2e} |",
+            "| {} | {}{note} | {} | {} | {} | {} | {} | {} | {dev} | {:.2e} | {:.2e} |",
             r.label,
             r.what,
             p[0],
@@ -79,7 +79,8 @@ fn table(out: &mut String, rows: &[Row]) -> Result<Vec<f64>, String> {
             cell(i.iae),
             cell(i.itae),
             cell(i.iav),
-            i.final_error
+            i.final_error,
+            i.max_tendon_speed
         );
     }
     Ok(worst)
@@ -252,5 +253,46 @@ recorded as they are.\n\n",
         },
     ];
     table(&mut out, &sampled_rows)?;
+
+    out.push_str(
+        "\n## The line designs on the manipulator's own Jacobian\n\n\
+The certificates the gains files record (`synth solve`): Theorem 1's condition checked\n\
+with the true `J(eta)` (and every model-error vertex of the spec) on a workspace grid,\n\
+the validation grid of a robust design, and the tendon bound on the Lyapunov ellipsoid.\n\n\
+| design | true-J grid | holds | worst margin | validation grid | holds | tendon bound (m/s) |\n\
+| --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for (spec, gains) in [
+        (&firmware, "generated/gains/firmware_line.toml"),
+        (&line, "generated/gains/paper_line.toml"),
+    ] {
+        let file = crate::gains::GainsFile::load_for(&root.join(gains), spec)
+            .map_err(|e| e.to_string())?;
+        let c = file
+            .certificate
+            .ok_or_else(|| format!("{gains} has no [certificate]: run scripts/regenerate"))?;
+        let grid = |r: &Option<crate::verify::GridReport>| match r {
+            Some(r) => (
+                format!("{}^3", r.n),
+                format!("{} of {} ({:.1} %)", r.holds, r.points, 100.0 * r.fraction),
+                format!("{:.3e}", r.worst_margin),
+            ),
+            None => ("none".into(), String::new(), String::new()),
+        };
+        let (g, gh, gm) = grid(&c.true_jacobian);
+        let (v, vh, _) = grid(&c.validation);
+        let bound = c.tendon_bound.map_or("none".into(), |b| {
+            format!("[{:.3}, {:.3}, {:.3}]", b[0], b[1], b[2])
+        });
+        let _ = writeln!(
+            out,
+            "| `{gains}` | {g} | {gh} | {gm} | {v} | {vh} | {bound} |"
+        );
+    }
+    out.push_str(
+        "\nThe paper-formulation design (`paper_line`) is certified on the fuzzy model only; the\n\
+row says how much of the robot's workspace its certificate reaches, and the 40 Hz table\n\
+above how it runs at the firmware's rate, for which it was not designed.\n",
+    );
     Ok(out)
 }
