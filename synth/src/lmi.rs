@@ -62,7 +62,7 @@ pub struct Problem {
     /// Guaranteed decay rate `alpha` (1/s): `V' <= -2 alpha V` on top of Theorem 1's
     /// inequality (`+ 2 alpha X` in the `e` block of every `Xi`); 0 for Theorem 1's own.
     pub decay: f64,
-    /// The Lyapunov ellipsoid `E = {e : e' X^-1 e <= 1}` the tendon-speed limit and the gain
+    /// The Lyapunov ellipsoid `E = {e : e' X^-1 e <= s}` the tendon-speed limit and the gain
     /// bound are stated on (`synthesis.max_initial_error`); `None` for none.
     pub envelope: Option<Envelope>,
     /// Tendon-speed limit `mu_k` (m/s), one per tendon: `|u'_k| <= mu_k` for every error in
@@ -106,7 +106,8 @@ pub enum Objective {
     Feasibility,
     /// The largest decay rate `alpha`, by bisection on LMI feasibility problems.
     MaxDecay,
-    /// The smallest `gamma` with `F_j X F_j' + G_j X G_j' <= gamma^2 I` for every rule.
+    /// The smallest `gamma` bounding every rule's tendon-speed vector on the ellipsoid `E`
+    /// (`s F_j X F_j' <= gamma^2 I` for `A_r = 0`).
     MinGain,
 }
 
@@ -123,9 +124,9 @@ impl Objective {
 
 /// Scale of the Lyapunov matrix when an envelope is stated: `X >= ENVELOPE_SCALE I`.
 ///
-/// With `A_r = 0`, scaling `X`, `M_j` up by `c >= 1` keeps Theorem 1's LMIs feasible and
-/// shrinks the weight of their constant terms (the `I` of `z1 = X^-1 e`, the `B_r` of the
-/// reference input) against `He(B_i M_j)`; at this scale they are worth a decay rate of
+/// In the ellipsoid's physical shape `Y = s X` the ball, the tendon rows and the invariance
+/// do not involve this scale; only Theorem 1's constant terms (the `I` of `z1 = X^-1 e`, the
+/// `B_r` block) do, and at this scale they are worth a decay rate of at most about
 /// `1 / (2 ENVELOPE_SCALE)`, so the tendon-speed limit, not the H-infinity index's
 /// normalisation, decides how fast the design can be (docs/synthesis.md).
 pub const ENVELOPE_SCALE: f64 = 1e2;
@@ -251,6 +252,19 @@ impl Problem {
     /// Number of reference inputs `m`.
     pub fn inputs(&self) -> usize {
         self.b_r[0].len()
+    }
+
+    /// `B_r B_r'` (3 x 3).
+    pub fn b_r_outer(&self) -> Mat3 {
+        [0, 1, 2].map(|r| {
+            [0, 1, 2].map(|c| {
+                self.b_r[r]
+                    .iter()
+                    .zip(&self.b_r[c])
+                    .map(|(a, b)| a * b)
+                    .sum()
+            })
+        })
     }
 
     /// Whether `A_r = 0`.
@@ -575,6 +589,15 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
         }
         e
     };
+    let scaled = |y: &[Affine], f: f64| -> Vec<Affine> {
+        y.iter()
+            .map(|v| {
+                let mut e = Affine::default();
+                e.add_scaled(f, v);
+                e
+            })
+            .collect()
+    };
     let sum = |a: &[Affine], b: &[Affine], s: f64| -> Vec<Affine> {
         a.iter()
             .zip(b)
@@ -627,14 +650,10 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
     {
         let k =
             (env.reference_input / problem.decay).powi(2) / env.level() * settings.margin_factor;
-        let brbr = [0, 1, 2].map(|r| {
-            [0, 1, 2].map(|c| {
-                -k * (0..m)
-                    .map(|l| problem.b_r[r][l] * problem.b_r[c][l])
-                    .sum::<f64>()
-            })
-        });
-        em.psd(&x_cone(&brbr, 1.0), N);
+        em.psd(
+            &x_cone(&mat3::add_scaled(&ZERO, -k, &problem.b_r_outer()), 1.0),
+            N,
+        );
     }
 
     // -(Xi_ij + Xi_ji) - margin I >= 0 for i <= j; blocks [e; eta_r; r].
@@ -846,15 +865,7 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
         let root_s = env.bound_level(coupled).sqrt();
         for j in 0..p {
             for (k, mu_k) in mu.iter().enumerate() {
-                let row = |y: &[Affine]| -> Vec<Affine> {
-                    (0..3)
-                        .map(|c| {
-                            let mut e = Affine::default();
-                            e.add_scaled(root_s / mu_k, &y[k * 3 + c]);
-                            e
-                        })
-                        .collect()
-                };
+                let row = |y: &[Affine]| scaled(&y[3 * k..3 * k + 3], root_s / mu_k);
                 let rhs = Affine::constant(1.0);
                 bound_cone(&mut em, &row(&m_expr[j]), &row(&n_expr[j]), 1, &[rhs]);
             }
@@ -865,15 +876,6 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
     let gain_var = (!certify && problem.objective == Objective::MinGain).then(|| {
         let g = new_var();
         let root_s = envelope.map_or(1.0, |e| e.bound_level(coupled).sqrt());
-        let scaled = |y: &[Affine]| -> Vec<Affine> {
-            y.iter()
-                .map(|v| {
-                    let mut e = Affine::default();
-                    e.add_scaled(root_s, v);
-                    e
-                })
-                .collect()
-        };
         for j in 0..p {
             let rhs: Vec<Affine> = (0..9)
                 .map(|k| {
@@ -884,7 +886,13 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
                     }
                 })
                 .collect();
-            bound_cone(&mut em, &scaled(&m_expr[j]), &scaled(&n_expr[j]), N, &rhs);
+            bound_cone(
+                &mut em,
+                &scaled(&m_expr[j], root_s),
+                &scaled(&n_expr[j], root_s),
+                N,
+                &rhs,
+            );
         }
         g
     });

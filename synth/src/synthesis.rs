@@ -325,16 +325,20 @@ fn max_decay(
     points: &[Vec3],
     settings: &SolveSettings,
 ) -> Result<Design, SynthesisError> {
-    let mut solves = 0;
-    let mut attempt = |alpha: f64| -> Result<Option<Design>, SynthesisError> {
-        solves += 1;
+    let solves = std::cell::Cell::new(0usize);
+    // One feasibility solve at a fixed rate.
+    let at = |alpha: f64| {
+        solves.set(solves.get() + 1);
         let p = Problem {
             decay: alpha,
             objective: Objective::Feasibility,
             ..problem.clone()
         };
-        match synthesize_once(&p, points, settings) {
-            Ok((d, _)) => Ok(Some(d)),
+        synthesize_once(&p, points, settings).map(|(d, _)| d)
+    };
+    let attempt = |alpha: f64| -> Result<Option<Design>, SynthesisError> {
+        match at(alpha) {
+            Ok(d) => Ok(Some(d)),
             Err(SynthesisError::Setup(e)) => Err(SynthesisError::Setup(e)),
             Err(_) => Ok(None),
         }
@@ -356,13 +360,7 @@ fn max_decay(
                 let a = hi / 4.0;
                 if a < MIN_DECAY {
                     // Theorem 1 without a decay term: its error names the conditions.
-                    let p = Problem {
-                        decay: 0.0,
-                        objective: Objective::Feasibility,
-                        ..problem.clone()
-                    };
-                    let (d, _) = synthesize_once(&p, points, settings)?;
-                    break (0.0, d, Some(hi));
+                    break (0.0, at(0.0)?, Some(hi));
                 }
                 if let Some(d) = attempt(a)? {
                     break (a, d, Some(hi));
@@ -388,7 +386,7 @@ fn max_decay(
         relative_tolerance: Some(settings.decay_rel_tol),
         solver_gamma: None,
         gain_bound: best.certificate.gain_bound,
-        solves: solves + usize::from(lo == 0.0),
+        solves: solves.get(),
     };
     Ok(best)
 }

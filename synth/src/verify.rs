@@ -7,8 +7,8 @@
 //! matrix's entries (the rounding of a dense eigensolver; the solver itself works with
 //! margins a little tighter than the spec's, so that its residuals cannot take them away):
 //!
-//! - `lambda_min(X) >= eps1` (and `>= r0^2`, the ball of initial errors, with an envelope;
-//!   `lambda_max(X) <= x_max`, its invariance bound);
+//! - `lambda_min(X) >= eps1` (with an envelope, `>= ENVELOPE_SCALE`, so that its ellipsoid
+//!   holds the ball of initial errors);
 //! - `lambda_max(Xi_ij + Xi_ji) <= -eps2` for every `i <= j`, with the decay term `4 alpha X`;
 //! - the sampled-data, robust-point, envelope and tendon-speed conditions of the spec;
 //! - with a norm-bound model error `||dJ|| <= delta`, each model condition for every such
@@ -297,9 +297,9 @@ impl Tally {
     }
 }
 
-/// `-s - shift I` for a symmetric `d x d` `s`.
-fn negated(s: &[f64], d: usize, shift: f64) -> Vec<f64> {
-    let mut c: Vec<f64> = s.iter().map(|v| -v).collect();
+/// `sign s - shift I` for a symmetric `d x d` `s`.
+fn shifted(s: &[f64], d: usize, sign: f64, shift: f64) -> Vec<f64> {
+    let mut c: Vec<f64> = s.iter().map(|v| sign * v).collect();
     for k in 0..d {
         c[k * d + k] -= shift;
     }
@@ -338,7 +338,7 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
             let q = xi_pair_coupling(problem, x, f, g, i, j);
             tally.matrix(
                 problem,
-                &negated(&s, d, problem.eps2),
+                &shifted(&s, d, -1.0, problem.eps2),
                 d,
                 &q,
                 Worst::Pair(i + 1, j + 1),
@@ -348,12 +348,10 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
     if let Some(period) = problem.sample_period {
         for j in 0..problem.rules() {
             for i in 0..=j {
-                let (mut s, d) = phi_pair(problem, x, f, period, i, j);
-                for k in 0..d {
-                    s[k * d + k] -= problem.eps2;
-                }
+                let (s, d) = phi_pair(problem, x, f, period, i, j);
                 let q = phi_pair_coupling(x, f, period, i, j);
-                tally.matrix(problem, &s, d, &q, Worst::Sampled(i + 1, j + 1));
+                let c = shifted(&s, d, 1.0, problem.eps2);
+                tally.matrix(problem, &c, d, &q, Worst::Sampled(i + 1, j + 1));
             }
         }
     }
@@ -369,18 +367,16 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
         let q = xi_pair_coupling(&one, x, &[fb], &[gb], 0, 0);
         tally.matrix(
             problem,
-            &negated(&s, d, problem.eps2),
+            &shifted(&s, d, -1.0, problem.eps2),
             d,
             &q,
             Worst::Robust(k + 1, pt.eta),
         );
         if let Some(period) = problem.sample_period {
-            let (mut s, d) = phi_pair(&one, x, &[fb], period, 0, 0);
-            for i in 0..d {
-                s[i * d + i] -= problem.eps2;
-            }
+            let (s, d) = phi_pair(&one, x, &[fb], period, 0, 0);
             let q = phi_pair_coupling(x, &[fb], period, 0, 0);
-            tally.matrix(problem, &s, d, &q, Worst::RobustSampled(k + 1, pt.eta));
+            let c = shifted(&s, d, 1.0, problem.eps2);
+            tally.matrix(problem, &c, d, &q, Worst::RobustSampled(k + 1, pt.eta));
         }
     }
 
@@ -433,17 +429,12 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
                 0.0
             } else if problem.decay > 0.0 {
                 let k = (e.reference_input / problem.decay).powi(2);
-                let m = problem.inputs();
-                let v: Vec<f64> = (0..9)
-                    .map(|i| {
-                        let (r, c) = (i / 3, i % 3);
-                        s * x[r][c]
-                            - k * (0..m)
-                                .map(|l| problem.b_r[r][l] * problem.b_r[c][l])
-                                .sum::<f64>()
-                    })
-                    .collect();
-                lambda_min(&v, N) / s
+                let v = mat3::add_scaled(
+                    &mat3::add_scaled(&mat3::ZERO, s, x),
+                    -k,
+                    &problem.b_r_outer(),
+                );
+                lambda_min(&v.iter().flatten().copied().collect::<Vec<_>>(), N) / s
             } else {
                 f64::NEG_INFINITY // no decay rate: nothing keeps E invariant
             };
