@@ -222,11 +222,11 @@ pub(crate) fn module_context(c: &Controller) -> Value {
     let sci = |v: f64| format!("{v:e}");
     context! {
         name => c.name.clone(),
-        description => one_line(&c.description),
-        spec_file => c.spec_file.clone(),
+        description => crate::escape_text(&one_line(&c.description)),
+        spec_file => crate::escape_text(&c.spec_file),
         spec_sha256 => c.spec_sha256.clone(),
-        gains_file => c.gains_file.clone(),
-        command => c.command.clone(),
+        gains_file => crate::escape_text(&c.gains_file),
+        command => crate::escape_text(&c.command),
         version => c.arcsynth_version.clone(),
         real => float.name(),
         exp_terms => exp_taylor(float),

@@ -146,13 +146,54 @@ impl fmt::Display for RenderError {
 
 impl std::error::Error for RenderError {}
 
-/// Whether `s` is a snake_case identifier usable as a module name.
+/// Words a generated module may not be named: Rust's keywords (strict, reserved and
+/// weak), `lib` (the crate root's file) and the crates a `no_std` crate can name (`core`,
+/// `std`, `alloc`), which a module of that name would shadow.
+pub const RESERVED_NAMES: &[&str] = &[
+    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern",
+    "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut",
+    "pub", "ref", "return", "self", "static", "struct", "super", "trait", "true", "type", "unsafe",
+    "use", "where", "while", "abstract", "become", "box", "do", "final", "macro", "override",
+    "priv", "typeof", "unsized", "virtual", "yield", "try", "lib", "core", "std", "alloc",
+];
+
+/// Longest module name (bytes): the name becomes file names such as
+/// `<name>.gains.toml` and temporaries beside them, which must fit a file system's
+/// 255-byte limit with room to spare.
+pub const MAX_NAME_LEN: usize = 64;
+
+/// Whether `s` is a snake_case identifier usable as a module name: a lowercase letter or
+/// `_` first, then lowercase letters, digits and `_`, at most [`MAX_NAME_LEN`] bytes, not
+/// `_` and none of [`RESERVED_NAMES`].
 pub fn is_module_name(s: &str) -> bool {
     let mut chars = s.chars();
     matches!(chars.next(), Some('a'..='z' | '_'))
         && chars.all(|c| matches!(c, 'a'..='z' | '0'..='9' | '_'))
         && s != "_"
-        && s != "lib"
+        && s.len() <= MAX_NAME_LEN
+        && !RESERVED_NAMES.contains(&s)
+}
+
+/// `text` safe to place in a comment or a one-line message: every control character
+/// (newlines included), Unicode line and paragraph separator and bidirectional-override
+/// character becomes a visible `\u{..}` escape, so no input (a path holding a newline,
+/// say) can end a comment line and inject code, or reorder what a reader sees.
+pub fn escape_text(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        let invisible = c.is_control()
+            || matches!(
+                c,
+                '\u{2028}' | '\u{2029}' | '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}'
+                    | '\u{2066}'..='\u{2069}' | '\u{feff}'
+            );
+        if invisible {
+            out.push_str(&format!("\\u{{{:x}}}", u32::from(c)));
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
 
 fn check(c: &Controller) -> Result<(), RenderError> {
@@ -289,6 +330,16 @@ mod tests {
     }
 
     #[test]
+    fn escaped_text_has_no_line_breaks() {
+        let e = escape_text("a\nfn evil() {}\r\u{2028}x\u{202e}y\tz");
+        assert_eq!(e, "a\\u{a}fn evil() {}\\u{d}\\u{2028}x\\u{202e}y\\u{9}z");
+        assert_eq!(
+            escape_text("specs/paper_line.toml"),
+            "specs/paper_line.toml"
+        );
+    }
+
+    #[test]
     fn module_names() {
         assert!(is_module_name("paper_line"));
         assert!(is_module_name("_x1"));
@@ -296,5 +347,10 @@ mod tests {
         assert!(!is_module_name("1x"));
         assert!(!is_module_name("lib"));
         assert!(!is_module_name(""));
+        for reserved in ["core", "std", "alloc", "fn", "lib"] {
+            assert!(!is_module_name(reserved), "{reserved}");
+        }
+        assert!(is_module_name(&"a".repeat(MAX_NAME_LEN)));
+        assert!(!is_module_name(&"a".repeat(MAX_NAME_LEN + 1)));
     }
 }

@@ -3,7 +3,7 @@
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line.toml` from
 //!
 //! - the spec `specs/firmware_line.toml`, SHA-256 `ef0427a059f913f74d0b8fcabe7dbf6d22335893c9460d7048d2c37735290612`;
-//! - the certified gains `generated/gains/firmware_line.toml`.
+//! - the certified gains `generated/gains/firmware_line.gains.toml`.
 //!
 //! Straight-line tracking at 40 Hz, certified on the true Jacobian for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
 //!

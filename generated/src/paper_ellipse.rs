@@ -3,7 +3,7 @@
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/paper_ellipse.toml` from
 //!
 //! - the spec `specs/paper_ellipse.toml`, SHA-256 `0c9baa97ee3d9bdd41dccfca1de5de2c932b4baa37172203f301796961d90279`;
-//! - the certified gains `generated/gains/paper_ellipse.toml`.
+//! - the certified gains `generated/gains/paper_ellipse.gains.toml`.
 //!
 //! Ellipse tracking, paper eq. (30): six rules over x and y, sigma1 = sigma2 = 1
 //!

@@ -3,7 +3,7 @@
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/paper_line.toml` from
 //!
 //! - the spec `specs/paper_line.toml`, SHA-256 `3d593c75a74f58698738811e59d2e89e297d015d0ccbd845602b8761991f3dbd`;
-//! - the certified gains `generated/gains/paper_line.toml`.
+//! - the certified gains `generated/gains/paper_line.gains.toml`.
 //!
 //! Straight-line tracking, paper Section III.D: six rules over x and y, sigma1 = sigma2 = 0.1
 //!

@@ -3,7 +3,7 @@
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/paper_line_sigma100.toml` from
 //!
 //! - the spec `specs/paper_line_sigma100.toml`, SHA-256 `29068bd13d0e9cd6fa6e39424e88045461b046480d67757a0f04d6f6df395e68`;
-//! - the certified gains `generated/gains/paper_line_sigma100.toml`.
+//! - the certified gains `generated/gains/paper_line_sigma100.gains.toml`.
 //!
 //! Straight-line tracking, controller I-B: as paper_line but sigma1 = sigma2 = 100
 //!

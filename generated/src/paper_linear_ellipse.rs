@@ -3,7 +3,7 @@
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/paper_linear_ellipse.toml` from
 //!
 //! - the spec `specs/paper_linear_ellipse.toml`, SHA-256 `a72605dde283adad8dda6caf6da6a27055f4d973a9856e56f03f76f6459c3abb`;
-//! - the certified gains `generated/gains/paper_linear_ellipse.toml`.
+//! - the certified gains `generated/gains/paper_linear_ellipse.gains.toml`.
 //!
 //! Ellipse tracking with one rule at [0.04, 0, 0.075] (a linear controller, eq. 32), sigma1 = sigma2 = 1
 //!

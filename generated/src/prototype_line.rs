@@ -3,7 +3,7 @@
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/prototype_line.toml` from
 //!
 //! - the spec `specs/prototype_line.toml`, SHA-256 `4fe32ab04fd55fb7272f5ed9e0b57125f6b2fcea4a89bf85475d9d52161047cc`;
-//! - the certified gains `generated/gains/prototype_line.toml`.
+//! - the certified gains `generated/gains/prototype_line.gains.toml`.
 //!
 //! Straight-line tracking on the 3-D-printed prototype (Section V): six rules at z = 122 mm, 70 s run
 //!

@@ -23,10 +23,12 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     let spec = Spec::load(&root.join("specs/paper_line.toml")).unwrap();
-    let gains = GainsFile::load_for(&root.join("generated/gains/paper_line.toml"), &spec).unwrap();
+    let gains =
+        GainsFile::load_for(&root.join("generated/gains/paper_line.gains.toml"), &spec).unwrap();
     let c = Fuzzy {
         name: "fuzzy".into(),
         controller: FuzzyController::new(spec.model.rules.clone(), &gains),
+        gains: gains.clone(),
     };
     for (label, rtol, atol) in [("rtol 1e-6", 1e-6, 1e-9), ("ode23 defaults", 1e-3, 1e-6)] {
         let mut setup = Setup::from_spec(&spec);

@@ -31,15 +31,17 @@ Workflow:
                          B_i = J(eta_i), memberships, fidelity to the Jacobian (eq. 27).
   3. synth solve SPEC    solve the LMIs of Theorem 1 with Clarabel, check the result
                          independently, write the certified gains F_j, G_j to
-                         generated/gains/<name>.toml and render the no_std controller
+                         generated/gains/<name>.gains.toml and render the no_std controller
                          generated/src/<name>.rs that firmware includes.
   4. synth certify SPEC --gains FILE
                          decide whether gains designed elsewhere carry the certificate.
   5. synth simulate SPEC run a controller on the nonlinear plant with model error;
      synth compare SPEC  set the design beside the paper's Jacobian baselines.
 
-Exit codes: 0 success, 1 I/O or internal failure, 2 bad usage, 3 invalid spec or gains
-file, 4 infeasible LMIs, 5 solver trouble, 6 not certified, 7 simulation stopped early.";
+Exit codes: 0 success, 1 I/O or internal failure (a missing input, a failed write), 2 bad
+usage (also a call that would write over its input), 3 invalid spec or gains file (also
+work too large for the machine), 4 infeasible LMIs, 5 solver trouble, 6 not certified,
+7 simulation stopped early.";
 
 /// The `synth` command line.
 #[derive(Debug, Parser)]
@@ -77,26 +79,30 @@ Builds the LMIs of Theorem 1 (shared/reference/LMI.md) for the spec's local mode
 reference model, sigma1, sigma2, eps1 and eps2, solves them with Clarabel, forms
 F_j = M_j X^-1 and G_j = N_j X^-1, and checks every Xi_ij + Xi_ji and X again with a dense
 eigensolver, independently of Clarabel. Only a certified design is written, to
-OUT/<name>.toml (atomically); its file records X, the certificate, the solver's name,
+OUT/<name>.gains.toml (atomically); its file records X, the certificate, the solver's name,
 version, settings and status, the spec's SHA-256 and arcsynth's version. Where A_r = 0
 the N_j are dropped (N_j = 0 is optimal there) and every G_j is exactly 0.
 
 Then renders the controller through the templates into CODE/<name>.rs, a self-contained
 no_std module with the gains and memberships baked in, and rewrites CODE/lib.rs to
-declare every generated module in CODE (CODE is the src/ of a crate such as generated/).
-Everything is rendered before anything is written.
+declare every generated module in CODE (CODE is the src/ of a crate such as generated/;
+it defaults to the --out folder when --out is given). The files are written as one set:
+exclusive temporaries renamed together once all are written, under a lock on the output
+folders; no output may be the spec itself. A problem estimated too large for the machine
+is refused before it is built (specs/README.md, \"Limits\").
 
 Outcomes: certified (exit 0), infeasible (4: says which sigma/eps were used and what to
-relax), solver trouble (5), not certified (6).")]
+relax), solver trouble (5), not certified (6), too large or invalid (3).")]
     Solve {
         /// The task spec (TOML).
         spec: PathBuf,
-        /// Folder for the gains file.
-        #[arg(long, default_value = "generated/gains")]
-        out: PathBuf,
-        /// Folder for the generated controller module and lib.rs.
-        #[arg(long, default_value = "generated/src", conflicts_with = "no_code")]
-        code: PathBuf,
+        /// Folder for the gains file `<name>.gains.toml` [default: generated/gains].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Folder for the generated controller module and lib.rs [default: the --out
+        /// folder when --out is given, else generated/src].
+        #[arg(long, conflicts_with = "no_code")]
+        code: Option<PathBuf>,
         /// Write the gains file only; render no code.
         #[arg(long)]
         no_code: bool,
@@ -145,7 +151,7 @@ shortest tendon length, and flags a tip that leaves the workspace. A run that ca
     Simulate {
         /// The task spec (TOML).
         spec: PathBuf,
-        /// The gains file for the fuzzy controller (default generated/gains/<name>.toml).
+        /// The gains file for the fuzzy controller (default generated/gains/<name>.gains.toml).
         #[arg(long)]
         gains: Option<PathBuf>,
         /// Which controller to run.
@@ -180,14 +186,14 @@ scripts/regenerate runs it.")]
     #[command(long_about = "\
 Compare the designed controller with the paper's baselines on the plant.
 
-Runs the fuzzy controller of generated/gains/<name>.toml, every extra gains file given
+Runs the fuzzy controller of generated/gains/<name>.gains.toml, every extra gains file given
 with --gains, and the closed- and open-loop Jacobian controllers, each with the spec's
 model error, and prints a table in the layout of the paper's Tables I and II: IAE, ITAE,
 IAV, the final error, and the host's rate of each controller's tick.")]
     Compare {
         /// The task spec (TOML).
         spec: PathBuf,
-        /// The designed gains file (default generated/gains/<name>.toml).
+        /// The designed gains file (default generated/gains/<name>.gains.toml).
         #[arg(long)]
         design: Option<PathBuf>,
         /// More gains files to compare (repeatable).
@@ -238,13 +244,10 @@ where
             code,
             no_code,
             json,
-        } => solve(
-            &spec,
-            &out,
-            (!no_code).then_some(code.as_path()),
-            json,
-            &mut io,
-        ),
+        } => {
+            let (out, code) = solve_dirs(out, code, no_code);
+            solve(&spec, &out, code.as_deref(), json, &mut io)
+        }
         Command::Certify {
             spec,
             gains,
@@ -285,16 +288,36 @@ where
             plot.as_deref(),
             &mut io,
         ),
-        Command::Reproduce { out } => match crate::reproduction::render(Path::new(".")) {
-            Ok(text) => match gains::write_atomic(&out, &text) {
-                Ok(()) => io.print(&format!("wrote {}\n", out.display()), exit::OK),
-                Err(e) => io.fail(
-                    &format!("cannot write {}: {e}", out.display()),
-                    exit::FAILURE,
-                ),
-            },
-            Err(e) => io.fail(&e, exit::FAILURE),
-        },
+        Command::Reproduce { out } => reproduce(&out, &mut io),
+    }
+}
+
+/// `synth reproduce`: renders the reproduction page from the repository in the current
+/// folder, refusing to write over any file it reads.
+fn reproduce(out: &Path, io: &mut Io<'_>) -> i32 {
+    let root = Path::new(".");
+    if !root.join("specs/paper_line.toml").is_file() {
+        return io.fail(
+            "synth reproduce renders docs/reproduction.md from a checkout of arcsynth (its specs/, specs/gains/ and generated/gains/): run it from the repository root; there is no specs/paper_line.toml here",
+            exit::FAILURE,
+        );
+    }
+    let text = match crate::reproduction::render(root) {
+        Ok(text) => text,
+        Err(e) => {
+            let _ = writeln!(io.err, "{}", e.trim_end());
+            return exit::FAILURE;
+        }
+    };
+    let inputs: Vec<PathBuf> = ["specs", "specs/gains", "generated/gains"]
+        .iter()
+        .filter_map(|d| std::fs::read_dir(root.join(d)).ok())
+        .flat_map(|entries| entries.flatten().map(|e| e.path()))
+        .collect();
+    let ins: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    match crate::output::write_file(out, text, &ins) {
+        Ok(()) => io.print(&format!("wrote {}\n", crate::diag::shown(out)), exit::OK),
+        Err(e) => io.fail(&e.to_string(), write_error_code(&e)),
     }
 }
 
@@ -327,15 +350,23 @@ impl Io<'_> {
     fn load(&mut self, path: &Path) -> Result<Spec, i32> {
         Spec::load(path).map_err(|e| {
             let _ = writeln!(self.err, "{e}");
-            exit::INVALID_SPEC
+            e.exit_code()
         })
     }
 }
 
 fn check(path: &Path, json: bool, io: &mut Io<'_>) -> i32 {
-    let spec = match io.load(path) {
+    let spec = match Spec::load(path) {
         Ok(s) => s,
-        Err(code) => return code,
+        Err(e) => {
+            let _ = writeln!(io.err, "{e}");
+            // With --json the errors are also the output, for tools that read stdout.
+            return if json {
+                io.json(&e.to_json(), e.exit_code())
+            } else {
+                e.exit_code()
+            };
+        }
     };
     let report = CheckReport::new(&spec);
     if json {
@@ -365,6 +396,18 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
         Ok(s) => s,
         Err(code) => return code,
     };
+    if let Err(e) = check_solve_targets(path, &spec, out_dir, code_dir) {
+        return io.fail(&e.to_string(), write_error_code(&e));
+    }
+    let size = synthesis::dims_of_spec(&spec).size();
+    if let Err(e) =
+        crate::budget::check_solve(&size, crate::budget::solves_for(spec.synthesis.objective))
+    {
+        return io.fail(
+            &format!("{}: {e}", crate::diag::shown(path)),
+            exit::INVALID_SPEC,
+        );
+    }
     let started = Instant::now();
     let problem = Problem::from_spec(&spec);
     let points: Vec<Vec3> = spec.model.local.iter().map(|m| m.point).collect();
@@ -387,44 +430,17 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
             return code;
         }
     };
-    let file = GainsFile::from_design(&spec, &path.display().to_string(), &design);
+    let file = GainsFile::from_design(&spec, &path.to_string_lossy(), &design);
     let grid = file
         .certificate
         .as_ref()
         .and_then(|c| c.true_jacobian.clone());
     let validation = file.certificate.as_ref().and_then(|c| c.validation.clone());
-    let target = out_dir.join(format!("{}.toml", spec.name));
-    let command = format!("synth solve {}", path.display());
-    // Render everything first, so that a render failure writes nothing.
-    let rendered = match code_dir {
-        Some(dir) => {
-            let c = emit::controller(
-                &spec,
-                &path.display().to_string(),
-                &file,
-                &target.display().to_string(),
-                &command,
-            );
-            match emit::render(&c, dir) {
-                Ok(r) => Some((r, dir)),
-                Err(e) => return io.fail(&e, exit::FAILURE),
-            }
-        }
-        None => None,
-    };
-    if let Err(e) = gains::write_atomic(&target, &file.to_toml(&command)) {
-        return io.fail(
-            &format!("cannot write {}: {e}", target.display()),
-            exit::FAILURE,
-        );
+    let target = out_dir.join(GainsFile::file_name(&spec.name));
+    let module = code_dir.map(|d| d.join(format!("{}.rs", spec.name)));
+    if let Err(code) = write_design(path, &spec, &file, &target, code_dir, io) {
+        return code;
     }
-    let module = match &rendered {
-        Some((r, dir)) => match emit::write(r, &spec.name, dir) {
-            Ok(()) => Some(dir.join(format!("{}.rs", spec.name))),
-            Err(e) => return io.fail(&e, exit::FAILURE),
-        },
-        None => None,
-    };
     let c = &design.certificate;
     if json {
         let v = json!({
@@ -442,8 +458,8 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
                         "iterations": design.solver.iterations, "variables": design.solver.variables,
                         "cones": design.solver.cones },
             "solve_time_ms": elapsed_ms,
-            "gains_file": target.display().to_string(),
-            "module": module.as_ref().map(|m| m.display().to_string()),
+            "gains_file": target.to_string_lossy(),
+            "module": module.as_ref().map(|m| m.to_string_lossy()),
             "true_jacobian": grid,
             "validation": validation,
             "optimum": design.optimum,
@@ -471,9 +487,9 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
         design.solver.variables,
         design.solver.cones,
         elapsed_ms,
-        target.display(),
+        crate::diag::shown(&target),
         module
-            .map(|m| format!(" and {}", m.display()))
+            .map(|m| format!(" and {}", crate::diag::shown(&m)))
             .unwrap_or_default()
     );
     let text = text + &optimum_text(&spec, &design);
@@ -486,6 +502,87 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
         None => text,
     };
     io.print(&text, exit::OK)
+}
+
+/// `synth solve`'s output folders: `--out` (default `generated/gains`) and, unless
+/// `--no-code`, `--code`, which defaults to the `--out` folder when that is given (so that
+/// a solve into another folder never touches `generated/src`), else to `generated/src`.
+fn solve_dirs(
+    out: Option<PathBuf>,
+    code: Option<PathBuf>,
+    no_code: bool,
+) -> (PathBuf, Option<PathBuf>) {
+    let code = match (&out, code) {
+        _ if no_code => None,
+        (_, Some(c)) => Some(c),
+        (Some(o), None) => Some(o.clone()),
+        (None, None) => Some(PathBuf::from("generated/src")),
+    };
+    (
+        out.unwrap_or_else(|| PathBuf::from("generated/gains")),
+        code,
+    )
+}
+
+/// The exit code of a failed write: 2 for a call that would write over its input or
+/// write one file twice, 1 for an I/O failure.
+fn write_error_code(e: &crate::output::WriteError) -> i32 {
+    match e {
+        crate::output::WriteError::Io { .. } => exit::FAILURE,
+        _ => exit::USAGE,
+    }
+}
+
+/// Fails early (before any solve) on a `synth solve` whose outputs would replace its spec
+/// or each other.
+fn check_solve_targets(
+    path: &Path,
+    spec: &Spec,
+    out_dir: &Path,
+    code_dir: Option<&Path>,
+) -> Result<(), crate::output::WriteError> {
+    let mut targets = vec![out_dir.join(GainsFile::file_name(&spec.name))];
+    if let Some(d) = code_dir {
+        targets.push(d.join(format!("{}.rs", spec.name)));
+        targets.push(d.join("lib.rs"));
+    }
+    crate::output::check_targets(targets.iter().map(PathBuf::as_path), &[path.to_path_buf()])
+}
+
+/// Writes a certified design's files as one set: the gains file, and with `code_dir` the
+/// module and the crate root, rendered under the output folders' locks (so that a
+/// concurrent solve into the same folder cannot drop a module from `lib.rs`).
+fn write_design(
+    path: &Path,
+    spec: &Spec,
+    file: &GainsFile,
+    target: &Path,
+    code_dir: Option<&Path>,
+    io: &mut Io<'_>,
+) -> Result<(), i32> {
+    let command = format!("synth solve {}", path.to_string_lossy());
+    let text = file
+        .to_toml(&command)
+        .map_err(|e| io.fail(&e, exit::FAILURE))?;
+    let dirs = std::iter::once(crate::output::parent_dir(target)).chain(code_dir);
+    let _locks = crate::output::DirLock::acquire_all(dirs)
+        .map_err(|e| io.fail(&e.to_string(), write_error_code(&e)))?;
+    let mut set = crate::output::OutputSet::new();
+    set.protect(path).add(target, text);
+    if let Some(dir) = code_dir {
+        let c = emit::controller(
+            spec,
+            &path.to_string_lossy(),
+            file,
+            &target.to_string_lossy(),
+            &command,
+        );
+        let r = emit::render(&c, dir).map_err(|e| io.fail(&e, exit::FAILURE))?;
+        set.add(&dir.join(format!("{}.rs", spec.name)), r.module)
+            .add(&dir.join("lib.rs"), r.lib);
+    }
+    set.commit()
+        .map_err(|e| io.fail(&e.to_string(), write_error_code(&e)))
 }
 
 /// The objective's line of `synth solve`'s report, and the tendon bound when there is one.
@@ -566,18 +663,35 @@ fn certify(
         Ok(f) => f,
         Err(e) => {
             let _ = writeln!(io.err, "{e}");
-            return exit::INVALID_SPEC;
+            return e.exit_code();
         }
     };
-    // A max-decay design is checked with the decay rate its gains file records.
-    let problem = Problem {
-        decay: file
-            .certificate
-            .as_ref()
-            .and_then(|c| c.decay_rate)
-            .unwrap_or(spec.synthesis.decay_rate),
-        ..Problem::from_spec(&spec)
-    };
+    // Every level from the spec (a max-decay design's claimed rate is checked, not trusted).
+    let problem = synthesis::judged_problem(&spec, &file);
+    let grid_n = grid.or(spec.synthesis.certify_grid);
+    if let Some(n) = grid_n {
+        let vertices = spec.synthesis.model_error_vertices.len().max(1) as f64;
+        let points = (n as f64).powi(3) * vertices;
+        if !(2..=crate::spec::MAX_FIDELITY_GRID).contains(&n)
+            || points > crate::budget::MAX_GRID_POINTS
+        {
+            return io.fail(
+                &format!(
+                    "--grid: expected 2 to {} points per axis and at most {} grid checks, found {n} ({} checks)",
+                    crate::spec::MAX_FIDELITY_GRID,
+                    crate::diag::Num(crate::budget::MAX_GRID_POINTS),
+                    crate::diag::Num(points)
+                ),
+                exit::USAGE,
+            );
+        }
+    }
+    if let Err(e) = crate::budget::check_solve(&synthesis::dims_of_spec(&spec).size(), 1) {
+        return io.fail(
+            &format!("{}: {e}", crate::diag::shown(path)),
+            exit::INVALID_SPEC,
+        );
+    }
     let (f, g) = (file.f(), file.g());
     let report = match synthesis::certify(&problem, &f, &g, x_max, &SolveSettings::default()) {
         Ok(r) => r,
@@ -598,21 +712,7 @@ fn certify(
     } else {
         exit::NOT_CERTIFIED
     };
-    let grid = match grid.or(spec.synthesis.certify_grid) {
-        Some(n) if !(2..=crate::spec::MAX_FIDELITY_GRID).contains(&n) => {
-            return io.fail(
-                &format!(
-                    "--grid: expected 2 to {} points per axis, found {n}",
-                    crate::spec::MAX_FIDELITY_GRID
-                ),
-                exit::USAGE,
-            );
-        }
-        Some(n) => Some(crate::verify::true_jacobian(
-            &spec, &problem, &report.x, &f, &g, n,
-        )),
-        None => None,
-    };
+    let grid = grid_n.map(|n| crate::verify::true_jacobian(&spec, &problem, &report.x, &f, &g, n));
     let status = if c.certified {
         "certified"
     } else {

@@ -24,9 +24,20 @@ pub struct Diagnostic {
     pub span: Option<Range<usize>>,
 }
 
+/// Whether an input could not be read at all or was read and is invalid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputKind {
+    /// The file is missing, unreadable or not a file (exit 1, an I/O failure).
+    Unreadable,
+    /// The file was read and is invalid (exit 3).
+    Invalid,
+}
+
 /// Everything wrong with one input file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputError {
+    /// Unreadable or invalid.
+    pub kind: InputKind,
     /// The input file.
     pub file: PathBuf,
     /// Its text, when it could be read (for line numbers and snippets).
@@ -42,6 +53,7 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(
     source: &str,
 ) -> Result<T, InputError> {
     let fail = |diagnostics: Vec<Diagnostic>| InputError {
+        kind: InputKind::Invalid,
         file: path.to_path_buf(),
         source: Some(source.to_string()),
         diagnostics,
@@ -89,6 +101,7 @@ impl InputError {
             })
             .collect();
         InputError {
+            kind: InputKind::Invalid,
             file: file.to_path_buf(),
             source: Some(source.to_string()),
             diagnostics,
@@ -101,9 +114,56 @@ impl InputError {
         self
     }
 
+    /// The process exit code: 1 for a file that cannot be read, 3 for an invalid one.
+    pub fn exit_code(&self) -> i32 {
+        match self.kind {
+            InputKind::Unreadable => crate::exit::FAILURE,
+            InputKind::Invalid => crate::exit::INVALID_SPEC,
+        }
+    }
+
+    /// The problems as JSON: `{"status": "invalid" | "unreadable", "file": ..., "errors":
+    /// [{"field", "line", "column", "message"}]}` (line and column 1-based, absent when
+    /// the problem has no place in the file).
+    pub fn to_json(&self) -> serde_json::Value {
+        let errors: Vec<serde_json::Value> = self
+            .diagnostics
+            .iter()
+            .map(|d| {
+                let at = match (&self.source, &d.span) {
+                    (Some(src), Some(span)) => Some(line_col(src, span.start)),
+                    _ => None,
+                };
+                serde_json::json!({
+                    "field": d.field,
+                    "line": at.map(|a| a.0),
+                    "column": at.map(|a| a.1),
+                    "message": d.message,
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "status": match self.kind {
+                InputKind::Unreadable => "unreadable",
+                InputKind::Invalid => "invalid",
+            },
+            "file": self.file.to_string_lossy(),
+            "errors": errors,
+        })
+    }
+
+    /// An input that cannot be read (exit 1).
+    pub fn unreadable(file: &Path, message: String) -> Self {
+        InputError {
+            kind: InputKind::Unreadable,
+            ..InputError::whole_file(file, message)
+        }
+    }
+
     /// An error with one diagnostic not tied to a place in the source.
     pub fn whole_file(file: &Path, message: String) -> Self {
         InputError {
+            kind: InputKind::Invalid,
             file: file.to_path_buf(),
             source: None,
             diagnostics: vec![Diagnostic {
@@ -113,6 +173,76 @@ impl InputError {
             }],
         }
     }
+}
+
+/// Largest input file read (bytes): a spec or gains file is a few kilobytes; anything
+/// past this is refused before it is parsed (and `/dev/zero` is not read without end).
+pub const MAX_INPUT_BYTES: u64 = 1 << 20;
+
+/// Reads the input file `path` (`what` names it in errors: "spec", "gains"): refused when
+/// missing or unreadable (exit 1), and when larger than [`MAX_INPUT_BYTES`] or not UTF-8
+/// (exit 3). Reads at most one byte past the limit, whatever the file is.
+pub fn read_input(path: &Path, what: &str) -> Result<String, InputError> {
+    use std::io::Read as _;
+    let file = std::fs::File::open(path)
+        .map_err(|e| InputError::unreadable(path, format!("cannot read the {what} file: {e}")))?;
+    if file.metadata().is_ok_and(|m| m.is_dir()) {
+        return Err(InputError::unreadable(
+            path,
+            format!("cannot read the {what} file: it is a directory"),
+        ));
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| InputError::unreadable(path, format!("cannot read the {what} file: {e}")))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(InputError::whole_file(
+            path,
+            format!(
+                "expected a {what} file of at most {MAX_INPUT_BYTES} bytes, found a larger one"
+            ),
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        InputError::whole_file(
+            path,
+            format!(
+                "expected UTF-8 text, found an invalid byte at offset {}",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
+}
+
+/// A number as messages print it: plain where that is short (`0.075`, `40`), in
+/// exponent form from 1e9 up and below 1e-6 (`1e300`, not 301 digits; `1e-300`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let a = self.0.abs();
+        if !self.0.is_finite() || a == 0.0 || (1e-6..1e9).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}
+
+/// A path as messages print it: escaped ([`codegen::escape_text`]), so that a name holding
+/// a newline or a terminal control sequence shows as text.
+pub fn shown(path: &Path) -> String {
+    codegen::escape_text(&path.to_string_lossy())
+}
+
+/// A user's string as messages quote it: escaped, in double quotes, cut after 80
+/// characters.
+pub fn quoted(s: &str) -> String {
+    let cut: String = s.chars().take(80).collect();
+    let more = if cut.len() < s.len() { "..." } else { "" };
+    format!("\"{}{more}\"", codegen::escape_text(&cut))
 }
 
 /// 1-based line and column (in characters) of a byte offset.
@@ -127,7 +257,7 @@ pub fn line_col(source: &str, offset: usize) -> (usize, usize) {
 
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let file = self.file.display();
+        let file = shown(&self.file);
         for (k, d) in self.diagnostics.iter().enumerate() {
             if k > 0 {
                 writeln!(f)?;

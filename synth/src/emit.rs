@@ -115,13 +115,3 @@ pub fn render(c: &Controller, code_dir: &Path) -> Result<Rendered, String> {
     let lib = codegen::render_lib(&names, gains::ARCSYNTH_VERSION).map_err(|e| e.to_string())?;
     Ok(Rendered { module, lib })
 }
-
-/// Writes `r` into `code_dir` (`<name>.rs`, then `lib.rs`), each atomically.
-pub fn write(r: &Rendered, name: &str, code_dir: &Path) -> Result<(), String> {
-    for (file, text) in [(format!("{name}.rs"), &r.module), ("lib.rs".into(), &r.lib)] {
-        let path = code_dir.join(file);
-        gains::write_atomic(&path, text)
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    }
-    Ok(())
-}

@@ -10,10 +10,12 @@
 #![warn(missing_docs)]
 
 mod blas;
+pub mod budget;
 pub mod cli;
 pub mod controller;
 pub mod diag;
 pub mod emit;
+pub mod exact;
 pub mod fuzzy;
 pub mod gains;
 pub mod kinematics;
@@ -21,6 +23,7 @@ pub mod lmi;
 pub mod mat3;
 pub mod membership;
 pub mod ode;
+pub mod output;
 pub mod plot;
 pub mod report;
 pub mod reproduction;

@@ -273,6 +273,131 @@ impl Problem {
     }
 }
 
+/// The shape of an SDP, enough to count its size before building it ([`Dims::size`]):
+/// `synth solve` refuses a problem that would not fit the machine before allocating it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Dims {
+    /// Rules `p`.
+    pub rules: usize,
+    /// Reference inputs `m`.
+    pub inputs: usize,
+    /// Whether the `eta_r` block and `N_j` are present (`A_r != 0`).
+    pub coupled: bool,
+    /// Robust conditions (grid points times model-error vertices).
+    pub robust: usize,
+    /// Whether the sampled-data condition is imposed.
+    pub sampled: bool,
+    /// Whether a norm-bound model error is stated (each model cone grows by 3 and gains a
+    /// multiplier).
+    pub norm_bound: bool,
+    /// Whether tendon-speed rows are imposed.
+    pub tendon_rows: bool,
+    /// Whether the min-gain rows are imposed.
+    pub min_gain: bool,
+    /// Whether the ellipsoid's invariance cone is imposed.
+    pub invariance: bool,
+}
+
+/// The size of an SDP: what Clarabel is handed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct SdpSize {
+    /// Decision variables.
+    pub variables: usize,
+    /// PSD cones.
+    pub cones: usize,
+    /// Rows of `A x + s = b` (the cones' svec sizes, summed).
+    pub rows: usize,
+    /// Upper bound on the nonzeros of `A`.
+    pub nonzeros: usize,
+}
+
+fn svec(d: usize) -> usize {
+    d * (d + 1) / 2
+}
+
+impl Dims {
+    /// The dimensions of `problem` in design mode.
+    pub fn of(problem: &Problem) -> Self {
+        Dims {
+            rules: problem.rules(),
+            inputs: problem.inputs(),
+            coupled: !problem.a_r_is_zero(),
+            robust: problem.robust.len(),
+            sampled: problem.sample_period.is_some(),
+            norm_bound: problem.model_error_bound.is_some_and(|d| d > 0.0),
+            tendon_rows: problem.max_tendon_speed.is_some() && problem.envelope.is_some(),
+            min_gain: problem.objective == Objective::MinGain,
+            invariance: problem.envelope.as_ref().is_some_and(|e| {
+                problem.a_r_is_zero() && e.reference_input > 0.0 && problem.decay > 0.0
+            }),
+        }
+    }
+
+    /// The design-mode SDP's size, counted cone family by cone family as [`build`] emits
+    /// them (saturating, so that absurd dimensions give a huge count, not an overflow).
+    pub fn size(&self) -> SdpSize {
+        let (p, c) = (self.rules, usize::from(self.coupled));
+        let pairs = p.saturating_mul(p.saturating_add(1)) / 2;
+        let extra = if self.norm_bound { N } else { 0 };
+        let d = (1 + c) * N + self.inputs + extra;
+        let model = pairs.saturating_add(self.robust);
+        let sampled_cones = if self.sampled { model } else { 0 };
+        let tendon = if self.tendon_rows { 3 * p } else { 0 };
+        let gain = if self.min_gain { p } else { 0 };
+        let bound_d = (1 + c) * N;
+        let invariance = usize::from(self.invariance);
+        let rows = [
+            svec(N) * (1 + invariance),
+            pairs.saturating_mul(svec(d)),
+            self.robust.saturating_mul(svec(d)),
+            sampled_cones.saturating_mul(svec(2 * N + extra)),
+            tendon.saturating_mul(svec(bound_d + 1)),
+            gain.saturating_mul(svec(bound_d + N)),
+        ]
+        .iter()
+        .fold(0usize, |a, b| a.saturating_add(*b));
+        // Terms per cone: a pair cone's entries name two rules' gains; a robust cone's name
+        // every rule's (the blended gains), so its count grows with p.
+        let per_pair = 100 + 100 * c + 50 * usize::from(self.norm_bound);
+        let per_robust = (72 + 54 * c + 18 * usize::from(self.norm_bound)) * p.max(1) + 100;
+        let sampled_terms = if self.sampled {
+            pairs
+                .saturating_mul(100)
+                .saturating_add(self.robust.saturating_mul(54 * p.max(1) + 20))
+        } else {
+            0
+        };
+        let nonzeros = [
+            pairs.saturating_mul(per_pair),
+            self.robust.saturating_mul(per_robust),
+            sampled_terms,
+            tendon.saturating_mul(30),
+            gain.saturating_mul(60),
+            12,
+        ]
+        .iter()
+        .fold(0usize, |a, b| a.saturating_add(*b));
+        let multipliers = if self.norm_bound {
+            model.saturating_add(sampled_cones)
+        } else {
+            0
+        };
+        let variables = (6 + 9 * p * (1 + c))
+            .saturating_add(multipliers)
+            .saturating_add(usize::from(self.min_gain));
+        SdpSize {
+            variables,
+            cones: (1 + invariance)
+                .saturating_add(model)
+                .saturating_add(sampled_cones)
+                .saturating_add(tendon)
+                .saturating_add(gain),
+            rows,
+            nonzeros,
+        }
+    }
+}
+
 /// What the SDP decides.
 #[derive(Debug, Clone, Copy)]
 pub enum Mode<'a> {
@@ -451,6 +576,16 @@ impl Sdp {
     /// Number of PSD cones.
     pub fn cones(&self) -> usize {
         self.cones.len()
+    }
+
+    /// Rows of `A x + s = b`.
+    pub fn rows(&self) -> usize {
+        self.b.len()
+    }
+
+    /// Nonzeros of `A`.
+    pub fn nonzeros(&self) -> usize {
+        self.a.nnz()
     }
 
     /// Whether the `eta_r` block is present (false when `A_r = 0` and `N_j = 0`).
@@ -1024,6 +1159,61 @@ mod tests {
         assert_eq!(s.variables(), 6 + 18 * 2);
         assert!(s.coupled());
         assert_eq!(s.b.len(), 6 + 3 * 28);
+    }
+
+    /// The size counted before building is the size built, for every family of conditions.
+    #[test]
+    fn counted_size_is_built_size() {
+        let settings = SolveSettings::default();
+        for mask in 0u32..128 {
+            let mut prob = tiny();
+            let rules = 1 + (mask % 3) as usize;
+            for k in 1..rules {
+                let mut b = prob.b[0];
+                b[0][1] = 0.1 * k as f64;
+                prob.b.push(b);
+            }
+            let bit = |k: u32| mask & (1 << k) != 0;
+            if bit(2) {
+                prob.a_r[0][0] = -0.1;
+            }
+            if bit(3) {
+                prob.sample_period = Some(0.025);
+            }
+            if bit(4) {
+                prob.model_error_bound = Some(0.05);
+            }
+            if bit(5) {
+                prob.robust = (0..3)
+                    .map(|k| RobustPoint {
+                        eta: [0.0, 0.0, 0.1 * k as f64],
+                        w: vec![1.0 / rules as f64; rules],
+                        b: prob.b[0],
+                    })
+                    .collect();
+            }
+            if bit(6) {
+                prob.decay = 0.1;
+                prob.envelope = Some(Envelope {
+                    initial_error: 0.005,
+                    reference_input: 1.0,
+                    reference_reach: 0.2,
+                });
+                prob.max_tendon_speed = Some([0.3; 3]);
+                prob.objective = Objective::MinGain;
+            }
+            let sdp = build(&prob, Mode::Design, &settings);
+            let size = Dims::of(&prob).size();
+            assert_eq!(size.variables, sdp.variables(), "mask {mask}");
+            assert_eq!(size.cones, sdp.cones(), "mask {mask}");
+            assert_eq!(size.rows, sdp.rows(), "mask {mask}");
+            assert!(
+                size.nonzeros >= sdp.nonzeros(),
+                "mask {mask}: {} < {}",
+                size.nonzeros,
+                sdp.nonzeros()
+            );
+        }
     }
 
     #[test]

@@ -24,7 +24,13 @@ pub struct Settings {
     /// interpolant through both ends and their slopes (for plots and for the maxima of a
     /// run; 0 for none).
     pub dense: usize,
+    /// Largest number of steps (accepted and rejected) one call may take: past it the
+    /// integration stops with [`OdeError::Budget`] instead of running without end.
+    pub max_steps: usize,
 }
+
+/// Default step budget of one integration ([`Settings::max_steps`]).
+pub const MAX_STEPS: usize = 10_000_000;
 
 impl Settings {
     /// `ode23`'s control with the given tolerances, over an interval of `span` seconds.
@@ -35,6 +41,7 @@ impl Settings {
             max_step: 0.1 * span.abs(),
             fixed_step: None,
             dense: 0,
+            max_steps: MAX_STEPS,
         }
     }
 }
@@ -71,6 +78,13 @@ pub enum OdeError<E> {
         /// When.
         t: f64,
     },
+    /// The step budget ([`Settings::max_steps`]) ran out at time `t`.
+    Budget {
+        /// When.
+        t: f64,
+        /// The budget.
+        steps: usize,
+    },
 }
 
 impl<E: fmt::Display> fmt::Display for OdeError<E> {
@@ -82,6 +96,10 @@ impl<E: fmt::Display> fmt::Display for OdeError<E> {
                 "the step size fell below the smallest step at t = {t:.6} s (the tolerances cannot be met)"
             ),
             OdeError::NonFinite { t } => write!(f, "the state became non-finite at t = {t:.6} s"),
+            OdeError::Budget { t, steps } => write!(
+                f,
+                "the integrator took its budget of {steps} steps by t = {t:.6} s (loosen simulation.rtol or atol, or shorten simulation.duration)"
+            ),
         }
     }
 }
@@ -105,8 +123,26 @@ fn axpy<const N: usize>(y: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> [f6
 /// Integrates `y' = f(t, y)` from `(t0, y0)` to `tf`, landing on every breakpoint in
 /// `breaks` (sorted; those outside `(t0, tf)` are ignored) and restarting there. Calls
 /// `observe(t, y)` at `t0` and after every accepted step; either closure may stop the run
-/// with an error. Returns the final state and the counters.
+/// with an error. A failure of `f` at a trial stage of a step (a state the step only
+/// probes) rejects the step and retries it shorter; only at the smallest step, or at an
+/// accepted state, does it stop the run. Returns the final state, the counters added into
+/// `stats` whatever the outcome.
 pub fn integrate<const N: usize, Er>(
+    f: impl FnMut(f64, &[f64; N]) -> Result<[f64; N], Er>,
+    t0: f64,
+    y0: [f64; N],
+    tf: f64,
+    breaks: &[f64],
+    settings: &Settings,
+    observe: impl FnMut(f64, &[f64; N]) -> Result<(), Er>,
+) -> Result<([f64; N], Stats), OdeError<Er>> {
+    let mut stats = Stats::default();
+    integrate_counted(f, t0, y0, tf, breaks, settings, observe, &mut stats).map(|y| (y, stats))
+}
+
+/// [`integrate`], adding the counters into `stats` (also when it fails).
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_counted<const N: usize, Er>(
     mut f: impl FnMut(f64, &[f64; N]) -> Result<[f64; N], Er>,
     t0: f64,
     y0: [f64; N],
@@ -114,8 +150,8 @@ pub fn integrate<const N: usize, Er>(
     breaks: &[f64],
     settings: &Settings,
     mut observe: impl FnMut(f64, &[f64; N]) -> Result<(), Er>,
-) -> Result<([f64; N], Stats), OdeError<Er>> {
-    let mut stats = Stats::default();
+    stats: &mut Stats,
+) -> Result<[f64; N], OdeError<Er>> {
     let mut eval = |t: f64, y: &[f64; N], stats: &mut Stats| {
         stats.evaluations += 1;
         f(t, y).map_err(|reason| OdeError::Stopped { t, reason })
@@ -130,7 +166,7 @@ pub fn integrate<const N: usize, Er>(
         .copied()
         .filter(|b| *b > t0 && *b < tf)
         .peekable();
-    let mut f1 = eval(t, &y, &mut stats)?;
+    let mut f1 = eval(t, &y, stats)?;
     // Initial step, as ode23 chooses it.
     let mut absh = settings.max_step.min((tf - t0).abs());
     let rh = y
@@ -156,15 +192,36 @@ pub fn integrate<const N: usize, Er>(
         }
         let mut nofailed = true;
         let (ynew, f4, err) = loop {
-            let h = absh;
-            let f2 = eval(t + A[0] * h, &axpy(&y, h, &[(0.5, &f1)]), &mut stats)?;
-            let f3 = eval(t + A[1] * h, &axpy(&y, h, &[(0.75, &f2)]), &mut stats)?;
-            let tnew = if landing { stop } else { t + h };
-            let ynew = axpy(&y, h, &[(B[0], &f1), (B[1], &f2), (B[2], &f3)]);
-            if ynew.iter().any(|v| !v.is_finite()) {
-                return Err(OdeError::NonFinite { t: tnew });
+            if stats.steps + stats.rejected >= settings.max_steps {
+                return Err(OdeError::Budget {
+                    t,
+                    steps: settings.max_steps,
+                });
             }
-            let f4 = eval(tnew, &ynew, &mut stats)?;
+            let h = absh;
+            let tnew = if landing { stop } else { t + h };
+            let trial = (|| {
+                let f2 = eval(t + A[0] * h, &axpy(&y, h, &[(0.5, &f1)]), stats)?;
+                let f3 = eval(t + A[1] * h, &axpy(&y, h, &[(0.75, &f2)]), stats)?;
+                let ynew = axpy(&y, h, &[(B[0], &f1), (B[1], &f2), (B[2], &f3)]);
+                if ynew.iter().any(|v| !v.is_finite()) {
+                    return Err(OdeError::NonFinite { t: tnew });
+                }
+                let f4 = eval(tnew, &ynew, stats)?;
+                Ok((f2, f3, ynew, f4))
+            })();
+            let (f2, f3, ynew, f4) = match trial {
+                Ok(v) => v,
+                // A stage failed: shorten the step, unless it is as short as it gets.
+                Err(_) if absh > hmin && settings.fixed_step.is_none() => {
+                    stats.rejected += 1;
+                    absh = hmin.max(0.5 * absh);
+                    nofailed = false;
+                    landing = false;
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
             let err = (0..N)
                 .map(|i| {
                     let e = E[0] * f1[i] + E[1] * f2[i] + E[2] * f3[i] + E[3] * f4[i];
@@ -216,12 +273,12 @@ pub fn integrate<const N: usize, Er>(
         if landing && t < tf {
             // A breakpoint: the right-hand side may jump here, so evaluate it afresh.
             breaks.next();
-            f1 = eval(t, &y, &mut stats)?;
+            f1 = eval(t, &y, stats)?;
         } else {
             f1 = f4;
         }
     }
-    Ok((y, stats))
+    Ok(y)
 }
 
 #[cfg(test)]
@@ -337,5 +394,49 @@ mod tests {
         };
         let r = integrate(g, 0.0, [0.0], 2.0, &[], &s, |_, _| Ok(()));
         assert!(matches!(r, Err(OdeError::Stopped { .. })), "{r:?}");
+    }
+
+    /// A failure at a trial stage (a state only probed by a too-long step) shortens the
+    /// step instead of stopping the run: `y' = -y` with `f` failing for `y < 0`, which the
+    /// true solution never reaches but a long first step's stages do.
+    #[test]
+    fn a_failing_trial_stage_shortens_the_step() {
+        let failures = std::cell::Cell::new(0);
+        let f = |_: f64, y: &[f64; 1]| -> R<[f64; 1]> {
+            if y[0] < 0.0 {
+                failures.set(failures.get() + 1);
+                Err("negative".into())
+            } else {
+                Ok([-y[0]])
+            }
+        };
+        let s = Settings::ode23(0.5, 1e-3, 30.0);
+        let mut stats = Stats::default();
+        let y = integrate_counted(f, 0.0, [1.0], 30.0, &[], &s, |_, _| Ok(()), &mut stats)
+            .unwrap_or_else(|e| panic!("{e} after {stats:?}"));
+        assert!(y[0] >= 0.0 && y[0] < 1e-2, "{y:?}");
+        assert!(
+            failures.get() > 0,
+            "no stage failed: the test tests nothing"
+        );
+        assert!(stats.rejected >= failures.get(), "{stats:?}");
+    }
+
+    /// The step budget stops a run that would not end, and the counters survive the stop.
+    #[test]
+    fn the_step_budget_stops_the_run() {
+        let s = Settings {
+            max_steps: 50,
+            ..Settings::ode23(1e-10, 1e-12, 1e6)
+        };
+        let f = |t: f64, _: &[f64; 1]| -> R<[f64; 1]> { Ok([(50.0 * t).sin()]) };
+        let mut stats = Stats::default();
+        let r = integrate_counted(f, 0.0, [0.0], 1e6, &[], &s, |_, _| Ok(()), &mut stats);
+        assert!(
+            matches!(r, Err(OdeError::Budget { steps: 50, .. })),
+            "{r:?}"
+        );
+        assert_eq!(stats.steps + stats.rejected, 50);
+        assert!(stats.evaluations > 50);
     }
 }

@@ -108,23 +108,23 @@ AbsTol 1e-6), indices over 100 s (`synth simulate`, `synth compare`).\n\n",
         Row {
             setup: l(),
             label: "I-A",
-            what: "arcsynth's design, sigma = 0.1 (`generated/gains/paper_line.toml`)".into(),
+            what: "arcsynth's design, sigma = 0.1 (`generated/gains/paper_line.gains.toml`)".into(),
             paper: Some([0.3513, 11.4858, 0.1871]),
-            controller: fuzzy(root, &line, "generated/gains/paper_line.toml")?,
+            controller: fuzzy(root, &line, "generated/gains/paper_line.gains.toml")?,
         },
         Row {
             setup: l(),
             label: "I-A",
-            what: "the paper's printed gains, F6 sign corrected (`specs/gains/paper_printed_line_f6_fixed.toml`)".into(),
+            what: "the paper's printed gains, F6 sign corrected (`specs/gains/paper_printed_line_f6_fixed.gains.toml`)".into(),
             paper: Some([0.3513, 11.4858, 0.1871]),
-            controller: fuzzy(root, &line, "specs/gains/paper_printed_line_f6_fixed.toml")?,
+            controller: fuzzy(root, &line, "specs/gains/paper_printed_line_f6_fixed.gains.toml")?,
         },
         Row {
             setup: l(),
             label: "I-A",
-            what: "the paper's printed gains as printed (`specs/gains/paper_printed_line.toml`)".into(),
+            what: "the paper's printed gains as printed (`specs/gains/paper_printed_line.gains.toml`)".into(),
             paper: Some([0.3513, 11.4858, 0.1871]),
-            controller: fuzzy(root, &line, "specs/gains/paper_printed_line.toml")?,
+            controller: fuzzy(root, &line, "specs/gains/paper_printed_line.gains.toml")?,
         },
         Row {
             setup: l(),
@@ -144,9 +144,14 @@ AbsTol 1e-6), indices over 100 s (`synth simulate`, `synth compare`).\n\n",
     let b_row = Row {
         setup: Setup::from_spec(&line100),
         label: "I-B",
-        what: "arcsynth's design, sigma = 100 (`generated/gains/paper_line_sigma100.toml`)".into(),
+        what: "arcsynth's design, sigma = 100 (`generated/gains/paper_line_sigma100.gains.toml`)"
+            .into(),
         paper: Some([0.4279, 14.3184, 0.1906]),
-        controller: fuzzy(root, &line100, "generated/gains/paper_line_sigma100.toml")?,
+        controller: fuzzy(
+            root,
+            &line100,
+            "generated/gains/paper_line_sigma100.gains.toml",
+        )?,
     };
     let mut line_rows = line_rows;
     line_rows.insert(3, b_row);
@@ -171,9 +176,10 @@ fails. arcsynth's own designs track better than the printed row I-A.\n\n",
         Row {
             setup: e(),
             label: "II-A",
-            what: "arcsynth's design, sigma = 1 (`generated/gains/paper_ellipse.toml`)".into(),
+            what: "arcsynth's design, sigma = 1 (`generated/gains/paper_ellipse.gains.toml`)"
+                .into(),
             paper: Some([0.0214, 0.6555, 0.8120]),
-            controller: fuzzy(root, &ellipse, "generated/gains/paper_ellipse.toml")?,
+            controller: fuzzy(root, &ellipse, "generated/gains/paper_ellipse.gains.toml")?,
         },
         Row {
             setup: e(),
@@ -193,9 +199,9 @@ fails. arcsynth's own designs track better than the printed row I-A.\n\n",
     let linear_row = Row {
         setup: Setup::from_spec(&linear),
         label: "II-B",
-        what: "arcsynth's one-rule linear design at [0.04, 0, 0.075] (`generated/gains/paper_linear_ellipse.toml`)".into(),
+        what: "arcsynth's one-rule linear design at [0.04, 0, 0.075] (`generated/gains/paper_linear_ellipse.gains.toml`)".into(),
         paper: Some([0.7800, 25.5389, 0.3570]),
-        controller: fuzzy(root, &linear, "generated/gains/paper_linear_ellipse.toml")?,
+        controller: fuzzy(root, &linear, "generated/gains/paper_linear_ellipse.gains.toml")?,
     };
     let mut ellipse_rows = ellipse_rows;
     ellipse_rows.insert(1, linear_row);
@@ -226,23 +232,23 @@ recorded as they are.\n\n",
                 s
             },
             label: "",
-            what: "arcsynth's firmware design: 40 Hz, robust on the true J for dJ in conv{0, 0.2 ones}, tendons certified within 0.3 m/s (`generated/gains/firmware_line.toml`)".into(),
+            what: "arcsynth's firmware design: 40 Hz, robust on the true J for dJ in conv{0, 0.2 ones}, tendons certified within 0.3 m/s (`generated/gains/firmware_line.gains.toml`)".into(),
             paper: None,
-            controller: fuzzy(root, &firmware, "generated/gains/firmware_line.toml")?,
+            controller: fuzzy(root, &firmware, "generated/gains/firmware_line.gains.toml")?,
         },
         Row {
             setup: sampled(),
             label: "",
-            what: "arcsynth's design (`generated/gains/paper_line.toml`)".into(),
+            what: "arcsynth's design (`generated/gains/paper_line.gains.toml`)".into(),
             paper: None,
-            controller: fuzzy(root, &line, "generated/gains/paper_line.toml")?,
+            controller: fuzzy(root, &line, "generated/gains/paper_line.gains.toml")?,
         },
         Row {
             setup: sampled(),
             label: "",
             what: "the paper's printed gains, F6 corrected".into(),
             paper: None,
-            controller: fuzzy(root, &line, "specs/gains/paper_printed_line_f6_fixed.toml")?,
+            controller: fuzzy(root, &line, "specs/gains/paper_printed_line_f6_fixed.gains.toml")?,
         },
         Row {
             setup: sampled(),
@@ -263,8 +269,8 @@ the validation grid of a robust design, and the tendon bound on the Lyapunov ell
 | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for (spec, gains) in [
-        (&firmware, "generated/gains/firmware_line.toml"),
-        (&line, "generated/gains/paper_line.toml"),
+        (&firmware, "generated/gains/firmware_line.gains.toml"),
+        (&line, "generated/gains/paper_line.gains.toml"),
     ] {
         let file = crate::gains::GainsFile::load_for(&root.join(gains), spec)
             .map_err(|e| e.to_string())?;

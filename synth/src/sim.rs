@@ -46,6 +46,8 @@ pub struct Fuzzy {
     pub name: String,
     /// The gains on the spec's rule base.
     pub controller: FuzzyController,
+    /// The gains file they came from.
+    pub gains: GainsFile,
 }
 
 impl Fuzzy {
@@ -56,6 +58,7 @@ impl Fuzzy {
         Ok(Fuzzy {
             name,
             controller: FuzzyController::new(spec.model.rules.clone(), &gains),
+            gains,
         })
     }
 }
@@ -266,30 +269,87 @@ fn reference_rate(r: &Reference, t: f64, eta_r: &Vec3) -> Vec3 {
     [0, 1, 2].map(|i| a[i] + r.b_r[i].iter().zip(input).map(|(b, v)| b * v).sum::<f64>())
 }
 
-/// Runs `controller` on the plant of `setup`.
-pub fn simulate(setup: &Setup, controller: &dyn Controller) -> Result<Outcome, SetupError> {
-    simulate_with_progress(setup, controller, &mut |_| {})
+/// Largest number of controller ticks a sampled-data run may take (`duration * rate`);
+/// a run that needs more is refused before it starts.
+pub const MAX_TICKS: f64 = 1e7;
+
+/// Most trajectory samples a run keeps for plots and `tick_ns` (the CSV stream gets every
+/// sample): past it every other sample is dropped and the stride doubles, so memory stays
+/// bounded however long the run.
+pub const MAX_RECORDED: usize = 1 << 16;
+
+/// A consumer of a run's samples; an error stops the run.
+pub type SampleSink<'a> = dyn FnMut(&Sample) -> Result<(), String> + 'a;
+
+/// Where the observed samples of a run go besides the indices.
+pub struct Observers<'a> {
+    /// Called after every accepted step with the time reached (for a progress line).
+    pub progress: &'a mut dyn FnMut(f64),
+    /// Called with every observed sample, in time order (for a streamed CSV); an error stops
+    /// the run.
+    pub sink: Option<&'a mut SampleSink<'a>>,
 }
 
-/// [`simulate`], calling `progress(t)` after every accepted step (for a progress line).
-pub fn simulate_with_progress(
-    setup: &Setup,
-    controller: &dyn Controller,
-    progress: &mut dyn FnMut(f64),
-) -> Result<Outcome, SetupError> {
-    if let Timing::Sampled { rate } = setup.timing
-        && !(rate.is_finite() && rate > 0.0)
-    {
+/// Runs `controller` on the plant of `setup`.
+pub fn simulate(setup: &Setup, controller: &dyn Controller) -> Result<Outcome, SetupError> {
+    simulate_with(
+        setup,
+        controller,
+        Observers {
+            progress: &mut |_| {},
+            sink: None,
+        },
+    )
+}
+
+/// The number of controller ticks of a sampled-data run, refused when it exceeds
+/// [`MAX_TICKS`] or is below one.
+pub fn ticks(duration: f64, rate: f64) -> Result<usize, SetupError> {
+    if !(rate.is_finite() && rate > 0.0) {
         return Err(SetupError(format!(
-            "expected a controller rate > 0 Hz, found {rate}"
+            "expected a controller rate > 0 Hz, found {}",
+            crate::diag::Num(rate)
         )));
     }
+    let n = (duration * rate).ceil();
+    if n.is_nan() || n > MAX_TICKS {
+        return Err(SetupError(format!(
+            "a run of {} s at {} Hz takes {} controller ticks, more than the limit of {} (lower the rate or shorten simulation.duration)",
+            crate::diag::Num(duration),
+            crate::diag::Num(rate),
+            crate::diag::Num(n),
+            crate::diag::Num(MAX_TICKS)
+        )));
+    }
+    if duration * rate < 1.0 {
+        return Err(SetupError(format!(
+            "a run of {} s at {} Hz never ticks after its start: expected a rate of at least 1 / duration = {} Hz",
+            crate::diag::Num(duration),
+            crate::diag::Num(rate),
+            crate::diag::Num(1.0 / duration)
+        )));
+    }
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    Ok(n as usize)
+}
+
+/// [`simulate`], with observers of the run's progress and samples.
+pub fn simulate_with(
+    setup: &Setup,
+    controller: &dyn Controller,
+    observers: Observers<'_>,
+) -> Result<Outcome, SetupError> {
+    let Observers { progress, mut sink } = observers;
     if !(setup.duration.is_finite() && setup.duration > 0.0) {
         return Err(SetupError(format!(
             "expected a duration > 0 s, found {}",
-            setup.duration
+            crate::diag::Num(setup.duration)
         )));
     }
+    let tick_count = match setup.timing {
+        Timing::Sampled { rate } => Some((ticks(setup.duration, rate)?, rate)),
+        Timing::Continuous => None,
+    };
     let u0 = setup
         .manipulator
         .tendon_lengths(&setup.initial)
@@ -314,14 +374,14 @@ pub fn simulate_with_progress(
         .collect();
     breaks.sort_by(f64::total_cmp);
     breaks.dedup();
-    let segments: Vec<f64> = match setup.timing {
-        Timing::Continuous => vec![0.0, setup.duration],
-        Timing::Sampled { rate } => {
-            let n = (setup.duration * rate).ceil() as usize;
-            (0..=n)
-                .map(|k| (k as f64 / rate).min(setup.duration))
-                .collect()
-        }
+    // Segment k is [t_k, t_k+1]: the whole run, or one controller tick.
+    let segments = tick_count.map_or(1, |(n, _)| n);
+    let tick_segment = |k: usize| match tick_count {
+        Some((_, rate)) => (
+            (k as f64 / rate).min(setup.duration),
+            ((k + 1) as f64 / rate).min(setup.duration),
+        ),
+        None => (0.0, setup.duration),
     };
 
     let measure = |t: f64, y: &[f64; N]| {
@@ -383,10 +443,12 @@ pub fn simulate_with_progress(
         left_workspace_at: None,
     };
     let mut trajectory = Vec::new();
+    let mut stride = 1usize;
+    let mut seen = 0usize;
     let mut last = (0.0, y0);
     let mut stats = ode::Stats::default();
     let mut stopped = None;
-    let mut observe = |t: f64, y: &[f64; N], ud: Vec3| {
+    let mut observe = |t: f64, y: &[f64; N], ud: Vec3| -> Result<(), String> {
         let m = measure(t, y);
         let e = [
             m.eta[0] - m.eta_r[0],
@@ -403,21 +465,38 @@ pub fn simulate_with_progress(
         if flags.left_workspace_at.is_none() && !setup.workspace.contains(&m.eta) {
             flags.left_workspace_at = Some(t);
         }
+        let sample = Sample {
+            t,
+            eta: m.eta,
+            eta_r: m.eta_r,
+            u: m.u,
+            u_dot: ud,
+        };
+        if let Some(sink) = sink.as_mut() {
+            sink(&sample)?;
+        }
         if setup.record {
-            trajectory.push(Sample {
-                t,
-                eta: m.eta,
-                eta_r: m.eta_r,
-                u: m.u,
-                u_dot: ud,
-            });
+            if seen.is_multiple_of(stride) {
+                trajectory.push(sample);
+            }
+            seen += 1;
+            if trajectory.len() >= MAX_RECORDED {
+                // Keep every other sample and double the stride.
+                let mut k = 0;
+                trajectory.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                stride *= 2;
+            }
         }
         last = (t, *y);
         progress(t);
+        Ok(())
     };
     let mut y = y0;
-    for w in segments.windows(2) {
-        let (t0, t1) = (w[0], w[1]);
+    for k in 0..segments {
+        let (t0, t1) = tick_segment(k);
         if t1 <= t0 {
             continue;
         }
@@ -435,26 +514,28 @@ pub fn simulate_with_progress(
             max_step: setup.ode.max_step.min(t1 - t0),
             ..setup.ode
         };
-        let result = ode::integrate(
+        let budget = setup
+            .ode
+            .max_steps
+            .saturating_sub(stats.steps + stats.rejected);
+        let result = ode::integrate_counted(
             |t, y| rhs(t, y, held),
             t0,
             y,
             t1,
             &breaks,
-            &settings,
+            &Settings {
+                max_steps: budget,
+                ..settings
+            },
             |t, y| {
                 let ud = command(t, y, held)?;
-                observe(t, y, ud);
-                Ok(())
+                observe(t, y, ud)
             },
+            &mut stats,
         );
         match result {
-            Ok((yn, s)) => {
-                y = yn;
-                stats.steps += s.steps;
-                stats.rejected += s.rejected;
-                stats.evaluations += s.evaluations;
-            }
+            Ok(yn) => y = yn,
             Err(e) => {
                 stopped = Some(e.to_string());
                 break;

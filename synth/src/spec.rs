@@ -170,8 +170,10 @@ pub struct Synthesis {
 #[serde(deny_unknown_fields, default)]
 pub struct ModelError {
     /// Constant part `D0`.
+    #[serde(deserialize_with = "crate::exact::de")]
     pub d0: Mat3,
     /// Amplitude `D1` of the sinusoidal part.
+    #[serde(deserialize_with = "crate::exact::de")]
     pub d1: Mat3,
     /// Angular frequency `omega` (rad/s).
     pub omega: f64,
@@ -263,8 +265,7 @@ pub struct Spec {
 impl Spec {
     /// Reads and validates the spec at `path`.
     pub fn load(path: &Path) -> Result<Spec, InputError> {
-        let source = std::fs::read_to_string(path)
-            .map_err(|e| InputError::whole_file(path, format!("cannot read the spec file: {e}")))?;
+        let source = diag::read_input(path, "spec")?;
         Spec::parse(path, source)
     }
 

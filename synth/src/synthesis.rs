@@ -85,6 +85,72 @@ pub struct Optimum {
     pub solves: usize,
 }
 
+/// The problem a gains file for `spec` is judged against: every level from the spec. The
+/// one exception is the decay rate of a max-decay spec, which the spec leaves to the
+/// design: there the file's claimed rate (already checked to be a number `>= 0` by
+/// [`crate::gains::level_mismatches`]) is what is checked; a higher rate is a stricter
+/// condition, so the claim is verified, never assumed.
+pub fn judged_problem(spec: &crate::spec::Spec, file: &crate::gains::GainsFile) -> Problem {
+    let spec_problem = Problem::from_spec(spec);
+    let claimed = file
+        .certificate
+        .as_ref()
+        .and_then(|c| c.decay_rate)
+        .filter(|a| a.is_finite() && *a >= 0.0);
+    match (spec.synthesis.objective, claimed) {
+        (Objective::MaxDecay, Some(a)) => Problem {
+            decay: a.max(spec_problem.decay),
+            ..spec_problem
+        },
+        _ => spec_problem,
+    }
+}
+
+/// Why the gains of `file` do not carry the certificate for `spec`, checked with the
+/// file's own `X` against the spec's levels by the independent check; `None` when they
+/// do. A file without `X` (hand-written gains) is not certified.
+pub fn not_certified_because(
+    spec: &crate::spec::Spec,
+    file: &crate::gains::GainsFile,
+) -> Option<String> {
+    let Some(c) = &file.certificate else {
+        return Some("the gains file records no Lyapunov matrix X".into());
+    };
+    let problem = judged_problem(spec, file);
+    let cert = verify::verify(&problem, &c.x, &file.f(), &file.g());
+    (!cert.certified).then(|| {
+        format!(
+            "with the file's X the independent check fails at {} (margin {:.3e})",
+            cert.worst, cert.margin
+        )
+    })
+}
+
+/// The shape of the design SDP a spec poses, counted without building it (the robust
+/// grid counted in full, an upper bound on its reachable points).
+pub fn dims_of_spec(spec: &crate::spec::Spec) -> lmi::Dims {
+    let s = &spec.synthesis;
+    let robust = match s.certify_grid.filter(|_| s.robust_grid) {
+        Some(n) => n
+            .saturating_pow(3)
+            .saturating_mul(s.model_error_vertices.len().max(1)),
+        None => 0,
+    };
+    lmi::Dims {
+        rules: spec.model.len(),
+        inputs: spec.reference.inputs(),
+        coupled: !spec.reference.a_r_is_zero(),
+        robust,
+        sampled: s.sample_rate_hz.is_some(),
+        norm_bound: s.model_error_bound.is_some_and(|d| d > 0.0),
+        tendon_rows: s.max_tendon_speed.is_some() && s.max_initial_error.is_some(),
+        min_gain: s.objective == Objective::MinGain,
+        invariance: s.max_initial_error.is_some()
+            && spec.reference.a_r_is_zero()
+            && (s.decay_rate > 0.0 || s.objective == Objective::MaxDecay),
+    }
+}
+
 /// Largest decay rate (1/s) the max-decay bisection tries.
 pub const MAX_DECAY: f64 = 1e6;
 /// Smallest positive decay rate the max-decay bisection tries before settling for 0.

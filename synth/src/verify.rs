@@ -479,6 +479,7 @@ pub struct GridReport {
     /// `holds / points`.
     pub fraction: f64,
     /// The point with the smallest margin.
+    #[serde(deserialize_with = "crate::exact::de")]
     pub worst_point: [f64; 3],
     /// Its margin `-eps2 - lambda_max(2 Xi(eta))` (negative where the condition fails).
     pub worst_margin: f64,

@@ -40,9 +40,9 @@ fn check_succeeds_on_a_shipped_spec() {
 }
 
 #[test]
-fn invalid_spec_exits_3_and_usage_errors_exit_2() {
+fn missing_spec_exits_1_and_usage_errors_exit_2() {
     let out = synth(&["check", "specs/does_not_exist.toml"]);
-    assert_eq!(out.status.code(), Some(synth::exit::INVALID_SPEC));
+    assert_eq!(out.status.code(), Some(synth::exit::FAILURE));
     assert!(String::from_utf8_lossy(&out.stderr).contains("specs/does_not_exist.toml"));
     assert!(out.stdout.is_empty());
     let out = synth(&["frobnicate"]);
@@ -70,11 +70,27 @@ fn gains_do_not_depend_on_the_blas_thread_count() {
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        files.push(std::fs::read(dir.join("firmware_line.toml")).unwrap());
+        files.push(std::fs::read(dir.join("firmware_line.gains.toml")).unwrap());
     }
     let _ = std::fs::remove_dir_all(&base);
     assert!(
         files[0] == files[1],
         "gains differ between 1 and 2 BLAS threads"
     );
+}
+
+#[test]
+fn reproduce_outside_the_repository_says_what_it_needs() {
+    let dir = std::env::temp_dir().join(format!("arcsynth-reproduce-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_synth"))
+        .arg("reproduce")
+        .current_dir(&dir)
+        .output()
+        .expect("run synth");
+    let _ = std::fs::remove_dir_all(&dir);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("run it from the repository root"), "{err}");
+    assert!(!err.contains("error: error:"), "{err}");
 }

@@ -17,7 +17,7 @@ fn certify_text(text: &str) -> (i32, String) {
 }
 
 fn own_gains() -> String {
-    std::fs::read_to_string(root().join("generated/gains/paper_line.toml")).unwrap()
+    std::fs::read_to_string(root().join("generated/gains/paper_line.gains.toml")).unwrap()
 }
 
 #[test]
@@ -51,7 +51,7 @@ fn gains_for_another_spec_are_rejected() {
 #[test]
 fn a_different_rule_count_is_rejected() {
     let printed =
-        std::fs::read_to_string(root().join("specs/gains/paper_printed_line.toml")).unwrap();
+        std::fs::read_to_string(root().join("specs/gains/paper_printed_line.gains.toml")).unwrap();
     let cut = printed.rfind("[[rule]]").unwrap();
     let (code, err) = certify_text(&printed[..cut]);
     assert_eq!(code, synth::exit::INVALID_SPEC);
@@ -64,7 +64,7 @@ fn a_different_rule_count_is_rejected() {
 #[test]
 fn a_wrong_operating_point_is_rejected() {
     let printed =
-        std::fs::read_to_string(root().join("specs/gains/paper_printed_line.toml")).unwrap();
+        std::fs::read_to_string(root().join("specs/gains/paper_printed_line.gains.toml")).unwrap();
     let (code, err) = certify_text(&printed.replacen(
         "point = [0.015, 0.0, 0.075]",
         "point = [0.02, 0.0, 0.075]",
@@ -80,7 +80,7 @@ fn a_wrong_operating_point_is_rejected() {
 #[test]
 fn malformed_gains_are_rejected() {
     let printed =
-        std::fs::read_to_string(root().join("specs/gains/paper_printed_line.toml")).unwrap();
+        std::fs::read_to_string(root().join("specs/gains/paper_printed_line.gains.toml")).unwrap();
     let (code, err) = certify_text(&printed.replacen("F = [[-1.14", "F = [[nan", 1));
     assert_eq!(code, synth::exit::INVALID_SPEC);
     assert!(

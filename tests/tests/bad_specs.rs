@@ -217,7 +217,7 @@ fn certify_grid_out_of_range() {
         &t,
         "sample_rate_hz",
         "synthesis.sample_rate_hz",
-        "expected a positive number",
+        "expected a control rate from 0.001 to 1000000 Hz, found 0",
     );
 }
 
@@ -323,8 +323,9 @@ fn memberships_that_do_not_sum_to_one() {
 
 #[test]
 fn unreadable_file() {
+    // A missing file is an I/O failure (exit 1), not an invalid spec.
     let run = synth(&["check", "/nonexistent/spec.toml"]);
-    assert_eq!(run.code, INVALID_SPEC);
+    assert_eq!(run.code, synth::exit::FAILURE);
     assert!(
         run.stderr.contains("/nonexistent/spec.toml")
             && run.stderr.contains("cannot read the spec file")

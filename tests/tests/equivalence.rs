@@ -32,8 +32,11 @@ impl Rng {
 
 fn load(name: &str) -> (Spec, FuzzyController) {
     let spec = Spec::load(&root().join(format!("specs/{name}.toml"))).unwrap();
-    let gains =
-        GainsFile::load_for(&root().join(format!("generated/gains/{name}.toml")), &spec).unwrap();
+    let gains = GainsFile::load_for(
+        &root().join(format!("generated/gains/{name}.gains.toml")),
+        &spec,
+    )
+    .unwrap();
     let ctl = FuzzyController::new(spec.model.rules.clone(), &gains);
     (spec, ctl)
 }

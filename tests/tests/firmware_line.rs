@@ -9,7 +9,8 @@ use synth::spec::Spec;
 
 fn load() -> (Spec, GainsFile) {
     let s = Spec::load(&spec("firmware_line.toml")).unwrap();
-    let g = GainsFile::load_for(&root().join("generated/gains/firmware_line.toml"), &s).unwrap();
+    let g =
+        GainsFile::load_for(&root().join("generated/gains/firmware_line.gains.toml"), &s).unwrap();
     (s, g)
 }
 
@@ -39,6 +40,7 @@ fn stable_at_40_hz_with_the_papers_model_error_and_better_than_the_jacobian_cont
     let fuzzy = Fuzzy {
         name: "firmware_line".into(),
         controller: FuzzyController::new(s.model.rules.clone(), &g),
+        gains: g.clone(),
     };
     let o = sim::simulate(&setup, &fuzzy).unwrap();
     assert!(o.stopped.is_none(), "{:?}", o.stopped);
@@ -97,6 +99,7 @@ fn initial_errors_up_to_the_stated_size_keep_the_tendons_within_the_limit() {
     let fuzzy = Fuzzy {
         name: "firmware_line".into(),
         controller: FuzzyController::new(s.model.rules.clone(), &g),
+        gains: g.clone(),
     };
     for axis in 0..3 {
         for sign in [-1.0, 1.0] {

@@ -22,7 +22,7 @@ const REGENERATE: &str = "scripts/regenerate";
 fn render_shipped(file: &Path) -> (String, String) {
     let rel = format!("specs/{}", file.file_name().unwrap().to_str().unwrap());
     let spec = Spec::load(file).unwrap();
-    let gains_rel = format!("generated/gains/{}.toml", spec.name);
+    let gains_rel = format!("generated/gains/{}.gains.toml", spec.name);
     let gains = GainsFile::load_for(&root().join(&gains_rel), &spec)
         .unwrap_or_else(|e| panic!("{e}\nregenerate with `{REGENERATE}`"));
     assert_eq!(
@@ -92,7 +92,7 @@ fn solve_renders_what_its_gains_file_renders() {
     ]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let spec = Spec::load(&spec_path).unwrap();
-    let gains_path = gains_dir.join("paper_ellipse.toml");
+    let gains_path = gains_dir.join("paper_ellipse.gains.toml");
     let gains = GainsFile::load_for(&gains_path, &spec).unwrap();
     let c = emit::controller(
         &spec,
@@ -136,7 +136,7 @@ fn no_code_writes_only_the_gains() {
         "--no-code",
     ]);
     assert_eq!(run.code, 0, "{}", run.stderr);
-    assert!(dir.path().join("paper_line.toml").exists());
+    assert!(dir.path().join("paper_line.gains.toml").exists());
     assert!(!code_dir.exists());
 }
 
@@ -217,7 +217,7 @@ fn random_controller(terms: [usize; 3], scale: f64, f32: bool, with_g: bool) -> 
         description: "A random design\nover two lines".into(),
         spec_file: "specs/random_design.toml".into(),
         spec_sha256: "0".repeat(64),
-        gains_file: "generated/gains/random_design.toml".into(),
+        gains_file: "generated/gains/random_design.gains.toml".into(),
         command: "synth solve specs/random_design.toml".into(),
         arcsynth_version: "0.1.0".into(),
         float: if f32 { Float::F32 } else { Float::F64 },

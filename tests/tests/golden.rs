@@ -83,7 +83,7 @@ fn checked_in_gains_match_a_fresh_solve() {
         let fresh: Value = toml::from_str(&toml::to_string(&fresh).unwrap()).unwrap();
         let golden_path = root()
             .join("generated/gains")
-            .join(format!("{}.toml", spec.name));
+            .join(format!("{}.gains.toml", spec.name));
         let Ok(text) = std::fs::read_to_string(&golden_path) else {
             failures.push(format!(
                 "{}: missing; run `{REGENERATE}`",

@@ -42,7 +42,7 @@ fn unstable_loops(v: &Value) -> Vec<usize> {
 
 #[test]
 fn printed_gains_are_not_certified() {
-    let (code, v) = certify("specs/gains/paper_printed_line.toml");
+    let (code, v) = certify("specs/gains/paper_printed_line.gains.toml");
     assert_eq!(code, exit::NOT_CERTIFIED);
     assert_eq!(v["status"], "not-certified");
     assert_eq!(unstable_loops(&v), [3, 6], "{v}");
@@ -52,7 +52,7 @@ fn printed_gains_are_not_certified() {
 
 #[test]
 fn f6_corrected_gains_fix_loop_6_but_are_not_certified() {
-    let (code, v) = certify("specs/gains/paper_printed_line_f6_fixed.toml");
+    let (code, v) = certify("specs/gains/paper_printed_line_f6_fixed.gains.toml");
     assert_eq!(code, exit::NOT_CERTIFIED);
     assert_eq!(unstable_loops(&v), [3], "{v}");
     let a6 = v["local_loop_abscissa"][5].as_f64().unwrap();
@@ -65,7 +65,7 @@ fn with_the_printed_local_models_every_corrected_loop_is_stable_yet_uncertified(
     use synth::lmi::{Problem, SolveSettings};
     let s = synth::spec::Spec::load(&spec("paper_line.toml")).unwrap();
     let gains = synth::gains::GainsFile::load_for(
-        &root().join("specs/gains/paper_printed_line_f6_fixed.toml"),
+        &root().join("specs/gains/paper_printed_line_f6_fixed.gains.toml"),
         &s,
     )
     .unwrap();
@@ -84,7 +84,7 @@ fn with_the_printed_local_models_every_corrected_loop_is_stable_yet_uncertified(
 
 #[test]
 fn arcsynths_own_design_certifies() {
-    let (code, v) = certify("generated/gains/paper_line.toml");
+    let (code, v) = certify("generated/gains/paper_line.gains.toml");
     assert_eq!(code, 0, "{v}");
     assert_eq!(v["status"], "certified");
     assert!(v["best_t"].as_f64().unwrap() >= 1e-3);

@@ -49,7 +49,11 @@ fn table_one_jacobian_rows_reproduce() {
 fn designed_controller_tracks_the_line() {
     let spec = load("paper_line.toml");
     let setup = Setup::from_spec(&spec);
-    let o = sim::simulate(&setup, &fuzzy(&spec, "generated/gains/paper_line.toml")).unwrap();
+    let o = sim::simulate(
+        &setup,
+        &fuzzy(&spec, "generated/gains/paper_line.gains.toml"),
+    )
+    .unwrap();
     assert_eq!(o.stopped, None);
     assert!(o.indices.iae < 0.2, "{:?}", o.indices);
     assert!(o.indices.final_error < 1e-3, "{:?}", o.indices);
@@ -98,7 +102,11 @@ fn sampled_data_mode_holds_the_command_between_ticks() {
     setup.timing = Timing::Sampled { rate: 2.0 };
     setup.duration = 100.0;
     setup.record = false;
-    let slow = sim::simulate(&setup, &fuzzy(&spec, "generated/gains/paper_line.toml")).unwrap();
+    let slow = sim::simulate(
+        &setup,
+        &fuzzy(&spec, "generated/gains/paper_line.gains.toml"),
+    )
+    .unwrap();
     assert!(slow.indices.iae.is_finite() || slow.stopped.is_some());
 }
 
@@ -134,7 +142,7 @@ fn the_linear_controller_is_a_one_rule_design() {
     let setup = Setup::from_spec(&spec);
     let o = sim::simulate(
         &setup,
-        &fuzzy(&spec, "generated/gains/paper_linear_ellipse.toml"),
+        &fuzzy(&spec, "generated/gains/paper_linear_ellipse.gains.toml"),
     )
     .unwrap();
     assert_eq!(o.stopped, None);
@@ -149,7 +157,7 @@ mod cli {
     fn simulate_json_and_csv() {
         let dir = tempfile::tempdir().unwrap();
         let csv = dir.path().join("run.csv");
-        let gains = root().join("generated/gains/paper_line.toml");
+        let gains = root().join("generated/gains/paper_line.gains.toml");
         let run = synth(&[
             "simulate",
             spec("paper_line.toml").to_str().unwrap(),
@@ -194,7 +202,7 @@ mod cli {
         assert_eq!(run.code, synth::exit::USAGE);
         assert!(run.stderr.contains("--rate"), "{}", run.stderr);
         // Gains made for another spec (another rule count and name).
-        let other = root().join("generated/gains/paper_linear_ellipse.toml");
+        let other = root().join("generated/gains/paper_linear_ellipse.gains.toml");
         let run = synth(&[
             "simulate",
             line.to_str().unwrap(),
@@ -207,7 +215,7 @@ mod cli {
         let dir = tempfile::tempdir().unwrap();
         let text = arcsynth_tests::paper_line_with("duration = 100.0", "duration = 50.0");
         let edited = arcsynth_tests::temp_spec(&dir, "paper_line.toml", &text);
-        let gains = root().join("generated/gains/paper_line.toml");
+        let gains = root().join("generated/gains/paper_line.gains.toml");
         let run = synth(&[
             "simulate",
             edited.to_str().unwrap(),
@@ -217,7 +225,7 @@ mod cli {
         assert_eq!(run.code, synth::exit::INVALID_SPEC);
         assert!(run.stderr.contains("spec_sha256"), "{}", run.stderr);
         // A run that fails (the printed gains with the F6 typo drive a tendon to zero).
-        let printed = root().join("specs/gains/paper_printed_line.toml");
+        let printed = root().join("specs/gains/paper_printed_line.gains.toml");
         let run = synth(&[
             "simulate",
             line.to_str().unwrap(),
@@ -235,12 +243,12 @@ mod cli {
             spec("paper_line.toml").to_str().unwrap(),
             "--design",
             root()
-                .join("generated/gains/paper_line.toml")
+                .join("generated/gains/paper_line.gains.toml")
                 .to_str()
                 .unwrap(),
             "--gains",
             root()
-                .join("specs/gains/paper_printed_line_f6_fixed.toml")
+                .join("specs/gains/paper_printed_line_f6_fixed.gains.toml")
                 .to_str()
                 .unwrap(),
             "--json",

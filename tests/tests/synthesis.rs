@@ -37,7 +37,7 @@ fn every_shipped_spec_solves_and_certifies() {
         }
         assert_eq!(v["X"].as_array().unwrap().len(), 3);
         let name = v["spec"].as_str().unwrap();
-        assert!(dir.path().join(format!("{name}.toml")).is_file());
+        assert!(dir.path().join(format!("{name}.gains.toml")).is_file());
     }
 }
 
@@ -106,7 +106,7 @@ fn gains_and_code_are_byte_identical_across_runs() {
             assert_eq!(run.code, 0, "{}", run.stderr);
             let read = |p: std::path::PathBuf| std::fs::read_to_string(p).unwrap();
             runs.push((
-                read(d.path().join(format!("{name}.toml"))),
+                read(d.path().join(format!("{name}.gains.toml"))),
                 read(d.path().join("src").join(format!("{name}.rs"))),
             ));
         }
@@ -222,7 +222,7 @@ fn grid_check_holds_everywhere_on_the_fuzzy_model_and_is_reported_on_the_true_ja
     let (code, v, err) = solve_json(&line, dir.path());
     assert_eq!(code, 0, "{err}");
     assert_eq!(v["true_jacobian"]["points"], 9261);
-    let text = std::fs::read_to_string(dir.path().join("paper_line.toml")).unwrap();
+    let text = std::fs::read_to_string(dir.path().join("paper_line.gains.toml")).unwrap();
     assert!(text.contains("[certificate.true_jacobian]"), "{text}");
 }
 
@@ -273,6 +273,7 @@ fn sample_rate_condition_is_imposed_checked_and_holds_in_sampled_simulation() {
         let c = Fuzzy {
             name: "fuzzy".into(),
             controller: FuzzyController::new(s.model.rules.clone(), &gains),
+            gains,
         };
         sim::simulate(&setup, &c).unwrap()
     };

@@ -23,34 +23,55 @@ pub enum Which {
     JacobianOpen,
 }
 
-/// The default gains file of a spec: `generated/gains/<name>.toml`.
+/// The default gains file of a spec: `generated/gains/<name>.gains.toml`.
 pub fn default_gains(spec: &Spec) -> PathBuf {
-    Path::new("generated/gains").join(format!("{}.toml", spec.name))
+    Path::new("generated/gains").join(gains::GainsFile::file_name(&spec.name))
 }
 
+/// Loads the fuzzy controller of a gains file, and says on stderr when the gains do not
+/// carry the certificate for this spec (checked with the file's `X` against the spec's
+/// levels, independently of the solver): simulating uncertified gains is allowed, but
+/// never silently.
 fn load_fuzzy(spec: &Spec, path: &Path, io: &mut Io<'_>) -> Result<Fuzzy, i32> {
-    match Fuzzy::load(spec, path, format!("fuzzy ({})", path.display())) {
-        Ok(f) => Ok(f),
-        Err(e) => {
+    let f =
+        Fuzzy::load(spec, path, format!("fuzzy ({})", crate::diag::shown(path))).map_err(|e| {
             let _ = writeln!(io.err, "{e}");
-            Err(exit::INVALID_SPEC)
-        }
+            e.exit_code()
+        })?;
+    if let Some(why) = crate::synthesis::not_certified_because(spec, &f.gains) {
+        let _ = writeln!(
+            io.err,
+            "warning: the gains {} are not certified for spec `{}`: {why}; `synth certify` searches for a certificate",
+            crate::diag::shown(path),
+            spec.name
+        );
     }
+    Ok(f)
 }
 
 fn setup(spec: &Spec, rate: Option<f64>, record: bool, io: &mut Io<'_>) -> Result<Setup, i32> {
     let mut s = Setup::from_spec(spec);
     s.record = record;
     if let Some(rate) = rate {
-        if !(rate.is_finite() && rate > 0.0) {
-            return Err(io.fail(
-                &format!("--rate: expected a rate > 0 Hz, found {rate}"),
-                exit::USAGE,
-            ));
+        if let Err(e) = sim::ticks(s.duration, rate) {
+            return Err(io.fail(&format!("--rate: {e}"), exit::USAGE));
         }
         s.timing = Timing::Sampled { rate };
     }
     Ok(s)
+}
+
+const CSV_HEADER: &str = "t,x,y,z,x_r,y_r,z_r,u1,u2,u3,du1,du2,du3\n";
+
+fn csv_row(p: &sim::Sample) -> String {
+    let row: Vec<String> = std::iter::once(p.t)
+        .chain(p.eta)
+        .chain(p.eta_r)
+        .chain(p.u)
+        .chain(p.u_dot)
+        .map(|v| format!("{v:e}"))
+        .collect();
+    row.join(",") + "\n"
 }
 
 fn outcome_json(o: &Outcome, rate: Option<f64>) -> serde_json::Value {
@@ -92,22 +113,6 @@ fn outcome_text(o: &Outcome) -> String {
     s
 }
 
-fn csv(o: &Outcome) -> String {
-    let mut s = String::from("t,x,y,z,x_r,y_r,z_r,u1,u2,u3,du1,du2,du3\n");
-    for p in &o.trajectory {
-        let row: Vec<String> = std::iter::once(p.t)
-            .chain(p.eta)
-            .chain(p.eta_r)
-            .chain(p.u)
-            .chain(p.u_dot)
-            .map(|v| format!("{v:e}"))
-            .collect();
-        s.push_str(&row.join(","));
-        s.push('\n');
-    }
-    s
-}
-
 /// `synth simulate`.
 pub fn simulate(
     path: &Path,
@@ -122,13 +127,15 @@ pub fn simulate(
         Ok(s) => s,
         Err(code) => return code,
     };
-    let s = match setup(&spec, rate, csv_path.is_some() || plot_path.is_some(), io) {
+    let s = match setup(&spec, rate, plot_path.is_some(), io) {
         Ok(s) => s,
         Err(code) => return code,
     };
+    let mut inputs = vec![path.to_path_buf()];
     let controller: Box<dyn Controller> = match which {
         Which::Fuzzy => {
             let g = gains_path.map_or_else(|| default_gains(&spec), Path::to_path_buf);
+            inputs.push(g.clone());
             match load_fuzzy(&spec, &g, io) {
                 Ok(f) => Box::new(f),
                 Err(code) => return code,
@@ -137,6 +144,20 @@ pub fn simulate(
         Which::JacobianClosed => Box::new(Jacobian::closed(&spec)),
         Which::JacobianOpen => Box::new(Jacobian::open(&spec)),
     };
+    let outputs = csv_path.iter().chain(plot_path.iter()).copied();
+    if let Err(e) = crate::output::check_targets(outputs, &inputs) {
+        return io.fail(&e.to_string(), super::write_error_code(&e));
+    }
+    // The CSV is streamed to its temporary (or written in place to a FIFO) as the run goes.
+    let mut csv = match csv_path.map(crate::output::Pending::open).transpose() {
+        Ok(c) => c,
+        Err(e) => return io.fail(&e.to_string(), super::write_error_code(&e)),
+    };
+    if let Some(c) = csv.as_mut()
+        && let Err(e) = c.writer().write_all(CSV_HEADER.as_bytes())
+    {
+        return io.fail(&format!("cannot write the CSV: {e}"), exit::FAILURE);
+    }
     let started = Instant::now();
     let mut last_report = 0.0;
     let duration = s.duration;
@@ -151,23 +172,42 @@ pub fn simulate(
             );
         }
     };
-    let result = sim::simulate_with_progress(&s, controller.as_ref(), &mut progress);
+    let mut csv_error = None;
+    let mut write_row = |p: &sim::Sample| -> Result<(), String> {
+        let Some(c) = csv.as_mut() else {
+            return Ok(());
+        };
+        c.writer().write_all(csv_row(p).as_bytes()).map_err(|e| {
+            let m = format!("cannot write the CSV: {e}");
+            csv_error = Some(m.clone());
+            m
+        })
+    };
+    let observers = sim::Observers {
+        progress: &mut progress,
+        sink: csv_path
+            .map(|_| &mut write_row as &mut dyn FnMut(&sim::Sample) -> Result<(), String>),
+    };
+    let result = sim::simulate_with(&s, controller.as_ref(), observers);
     let o = match result {
         Ok(o) => o,
-        Err(e) => return io.fail(&format!("{}: {e}", path.display()), exit::USAGE),
+        Err(e) => return io.fail(&format!("{}: {e}", crate::diag::shown(path)), exit::USAGE),
     };
+    if let Some(m) = csv_error {
+        return io.fail(&m, exit::FAILURE);
+    }
     let elapsed_ms = started.elapsed().as_secs_f64() * 1e3;
-    if let Some(p) = csv_path
-        && let Err(e) = gains::write_atomic(p, &csv(&o))
+    if let Some(c) = csv
+        && let Err(e) = c.commit()
     {
-        return io.fail(&format!("cannot write {}: {e}", p.display()), exit::FAILURE);
+        return io.fail(&e.to_string(), super::write_error_code(&e));
     }
     if let Some(p) = plot_path {
         let title = format!("{}: {}", spec.name, o.controller);
-        if let Err(e) =
-            gains::write_atomic(p, &crate::plot::figure(&title, std::slice::from_ref(&o)))
-        {
-            return io.fail(&format!("cannot write {}: {e}", p.display()), exit::FAILURE);
+        let svg = crate::plot::figure(&title, std::slice::from_ref(&o));
+        let ins: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+        if let Err(e) = crate::output::write_file(p, svg, &ins) {
+            return io.fail(&e.to_string(), super::write_error_code(&e));
         }
     }
     let code = if o.stopped.is_some() {
@@ -243,6 +283,13 @@ pub fn compare(
     };
     let mut controllers: Vec<Box<dyn Controller>> = Vec::new();
     let design = design.map_or_else(|| default_gains(&spec), Path::to_path_buf);
+    let mut inputs = vec![path.to_path_buf()];
+    inputs.extend(std::iter::once(design.clone()).chain(extra.iter().cloned()));
+    if let Some(p) = plot
+        && let Err(e) = crate::output::check_targets([p], &inputs)
+    {
+        return io.fail(&e.to_string(), super::write_error_code(&e));
+    }
     for g in std::iter::once(design).chain(extra.iter().cloned()) {
         match load_fuzzy(&spec, &g, io) {
             Ok(f) => controllers.push(Box::new(f)),
@@ -257,7 +304,7 @@ pub fn compare(
     for (k, c) in controllers.iter().enumerate() {
         let o = match sim::simulate(&s, c.as_ref()) {
             Ok(o) => o,
-            Err(e) => return io.fail(&format!("{}: {e}", path.display()), exit::USAGE),
+            Err(e) => return io.fail(&format!("{}: {e}", crate::diag::shown(path)), exit::USAGE),
         };
         let ns = tick_ns(c.as_ref(), &o);
         if started.elapsed().as_secs_f64() > 1.0 {
@@ -268,8 +315,9 @@ pub fn compare(
     if let Some(p) = plot {
         let runs: Vec<Outcome> = rows.iter().map(|(o, _)| o.clone()).collect();
         let title = format!("{}: controllers compared", spec.name);
-        if let Err(e) = gains::write_atomic(p, &crate::plot::figure(&title, &runs)) {
-            return io.fail(&format!("cannot write {}: {e}", p.display()), exit::FAILURE);
+        let ins: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+        if let Err(e) = crate::output::write_file(p, crate::plot::figure(&title, &runs), &ins) {
+            return io.fail(&e.to_string(), super::write_error_code(&e));
         }
     }
     if json {

@@ -29,7 +29,7 @@ pub(super) struct RawSpec {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawManipulator {
     pub(super) d: f64,
-    #[serde(default = "default_angles")]
+    #[serde(default = "default_angles", deserialize_with = "crate::exact::de")]
     pub(super) tendon_angles_deg: [f64; 3],
 }
 
@@ -40,8 +40,11 @@ fn default_angles() -> [f64; 3] {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawWorkspace {
+    #[serde(deserialize_with = "crate::exact::de")]
     pub(super) x: [f64; 2],
+    #[serde(deserialize_with = "crate::exact::de")]
     pub(super) y: [f64; 2],
+    #[serde(deserialize_with = "crate::exact::de")]
     pub(super) z: [f64; 2],
 }
 
@@ -93,8 +96,10 @@ pub(super) struct RawSigmoid {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawReference {
+    #[serde(default, deserialize_with = "crate::exact::de")]
     pub(super) a_r: Option<Mat3>,
     pub(super) b_r: Vec<Vec<f64>>,
+    #[serde(deserialize_with = "crate::exact::de")]
     pub(super) initial: Vec3,
     pub(super) schedule: Option<Vec<RawSegment>>,
 }
@@ -118,11 +123,12 @@ pub(super) struct RawSynthesis {
     pub(super) certify_grid: Option<usize>,
     pub(super) sample_rate_hz: Option<f64>,
     pub(super) robust: Option<String>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::exact::de")]
     pub(super) model_error_vertices: Vec<[[f64; 3]; 3]>,
     pub(super) objective: Option<String>,
     pub(super) decay_rate: Option<f64>,
     pub(super) max_initial_error: Option<f64>,
+    #[serde(default, deserialize_with = "crate::exact::de")]
     pub(super) max_tendon_speed: Option<[f64; 3]>,
     pub(super) model_error_bound: Option<f64>,
 }
@@ -135,10 +141,12 @@ fn default_eps() -> f64 {
 #[serde(deny_unknown_fields, default)]
 pub(super) struct RawSimulation {
     pub(super) duration: f64,
+    #[serde(deserialize_with = "crate::exact::de")]
     pub(super) initial: Option<Vec3>,
     pub(super) model_error: ModelError,
     pub(super) rtol: f64,
     pub(super) atol: f64,
+    #[serde(deserialize_with = "crate::exact::de")]
     pub(super) jacobian_gain: Vec3,
 }
 

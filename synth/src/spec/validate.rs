@@ -8,10 +8,26 @@ use super::{DEFAULT_WIDTH_FRACTION, MAX_FIDELITY_GRID};
 use crate::lmi::Objective;
 
 use super::{FuzzySettings, Reference, Simulation, Spec, Synthesis, UNITY_TOLERANCE, Workspace};
+use crate::diag::Num;
 use crate::fuzzy::FuzzyModel;
 use crate::kinematics::Manipulator;
 use crate::mat3::{self, Vec3};
 use crate::membership::{MAX_TERMS, Partition, RuleBase, Sigmoid, Term, VARIABLES};
+
+/// Slowest control rate accepted (Hz).
+pub const MIN_SAMPLE_RATE_HZ: f64 = 1e-3;
+/// Fastest control rate accepted (Hz): beyond it no run fits the tick budget.
+pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
+/// Smallest integrator relative tolerance: `ode23`'s own floor, 100 machine epsilons.
+pub const MIN_RTOL: f64 = 100.0 * f64::EPSILON;
+/// Largest integrator relative tolerance (exclusive).
+pub const MAX_RTOL: f64 = 1.0;
+/// Largest tendon angle magnitude accepted (degrees).
+pub const MAX_ANGLE_DEG: f64 = 360.0;
+
+/// Most rules a spec may have: beyond this no LMI solve fits the machine, and a
+/// simulation's every step blends them all.
+pub const MAX_RULES: usize = 1024;
 
 /// Collects `(field, message)` problems; spans are resolved at the end.
 #[derive(Default)]
@@ -24,7 +40,10 @@ impl Problems {
 
     fn positive(&mut self, field: &str, v: f64) {
         if !(v > 0.0 && v.is_finite()) {
-            self.add(field, format!("expected a positive number, found {v}"));
+            self.add(
+                field,
+                format!("expected a positive number, found {}", Num(v)),
+            );
         }
     }
 
@@ -33,37 +52,30 @@ impl Problems {
     }
 }
 
-const RUST_KEYWORDS: &[&str] = &[
-    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern",
-    "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut",
-    "pub", "ref", "return", "self", "static", "struct", "super", "trait", "true", "type", "unsafe",
-    "use", "where", "while", "abstract", "become", "box", "do", "final", "macro", "override",
-    "priv", "typeof", "unsized", "virtual", "yield", "try", "lib",
-];
-
-fn is_module_name(s: &str) -> bool {
-    let mut chars = s.chars();
-    let first_ok = chars
-        .next()
-        .is_some_and(|c| c.is_ascii_lowercase() || c == '_');
-    first_ok
-        && s != "_"
-        && s.chars()
-            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
-        && !RUST_KEYWORDS.contains(&s)
-}
-
 pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems) -> Option<Spec> {
-    if !is_module_name(&raw.name) {
+    if !codegen::is_module_name(&raw.name) {
         p.add(
             "name",
             format!(
-                "expected a snake_case Rust identifier that is not a keyword (it names the generated module), found {:?}",
-                raw.name
+                "expected a snake_case Rust identifier of at most {} bytes that is not a keyword, `lib`, `core`, `std` or `alloc` (it names the generated module and its files), found {}",
+                codegen::MAX_NAME_LEN,
+                crate::diag::quoted(&raw.name)
             ),
         );
     }
-    let manipulator = match Manipulator::new(raw.manipulator.d, raw.manipulator.tendon_angles_deg) {
+    let angles = raw.manipulator.tendon_angles_deg;
+    for (k, a) in angles.iter().enumerate() {
+        if a.is_nan() || a.abs() > MAX_ANGLE_DEG {
+            p.add(
+                format!("manipulator.tendon_angles_deg[{k}]"),
+                format!(
+                    "expected a tendon angle from -{MAX_ANGLE_DEG} to {MAX_ANGLE_DEG} degrees, found {}",
+                    Num(*a)
+                ),
+            );
+        }
+    }
+    let manipulator = match Manipulator::new(raw.manipulator.d, angles) {
         Ok(m) => Some(m),
         Err(e) => {
             let field = if raw.manipulator.d > 0.0 {
@@ -84,7 +96,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         if lo >= hi {
             p.add(
                 format!("workspace.{v}"),
-                format!("expected an interval [lo, hi] with lo < hi, found [{lo}, {hi}] (empty or inverted)"),
+                format!("expected an interval [lo, hi] with lo < hi, found [{}, {}] (empty or inverted)", Num(lo), Num(hi)),
             );
         }
     }
@@ -112,11 +124,33 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             "fuzzy.max_condition",
             format!(
                 "expected a condition-number bound >= 1, found {}",
-                f.max_condition
+                Num(f.max_condition)
             ),
         );
     }
     let vars = [&f.x, &f.y, &f.z];
+    let rule_count: usize = vars.iter().map(|v| v.values.len().max(1)).product();
+    if rule_count > MAX_RULES {
+        p.add(
+            "fuzzy",
+            format!(
+                "expected at most {MAX_RULES} rules (the product of the operating values' counts per variable), found {rule_count}"
+            ),
+        );
+    } else {
+        let work = (f.fidelity_grid as f64).powi(3) * rule_count as f64;
+        if work > crate::budget::MAX_FIDELITY_WORK {
+            p.add(
+                "fuzzy.fidelity_grid",
+                format!(
+                    "expected a fidelity grid of at most {} rule-weight evaluations, found {}^3 points times {rule_count} rules = {} (a smaller fidelity_grid)",
+                    crate::diag::Num(crate::budget::MAX_FIDELITY_WORK),
+                    f.fidelity_grid,
+                    crate::diag::Num(work)
+                ),
+            );
+        }
+    }
     let partitions: Vec<Option<Partition>> = (0..3)
         .map(|k| {
             partition(
@@ -168,15 +202,19 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         if k == 0 && *from != 0.0 {
             p.add(
                 "reference.schedule[0].from",
-                format!("expected the first segment to start at 0, found {from}"),
+                format!(
+                    "expected the first segment to start at 0, found {}",
+                    Num(*from)
+                ),
             );
         }
         if k > 0 && *from <= schedule[k - 1].0 {
             p.add(
                 format!("reference.schedule[{k}].from"),
                 format!(
-                    "expected segment start times strictly increasing, found {from} after {}",
-                    schedule[k - 1].0
+                    "expected segment start times strictly increasing, found {} after {}",
+                    Num(*from),
+                    Num(schedule[k - 1].0)
                 ),
             );
         }
@@ -203,8 +241,18 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
     p.positive("synthesis.sigma2", s.sigma2);
     p.positive("synthesis.eps1", s.eps1);
     p.positive("synthesis.eps2", s.eps2);
-    if let Some(rate) = s.sample_rate_hz {
-        p.positive("synthesis.sample_rate_hz", rate);
+    if let Some(rate) = s.sample_rate_hz
+        && !(MIN_SAMPLE_RATE_HZ..=MAX_SAMPLE_RATE_HZ).contains(&rate)
+    {
+        p.add(
+            "synthesis.sample_rate_hz",
+            format!(
+                "expected a control rate from {} to {} Hz, found {}",
+                Num(MIN_SAMPLE_RATE_HZ),
+                Num(MAX_SAMPLE_RATE_HZ),
+                Num(rate)
+            ),
+        );
     }
     let robust_grid = match s.robust.as_deref() {
         None | Some("none") => false,
@@ -241,7 +289,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         if !(a >= 0.0 && a.is_finite()) {
             p.add(
                 "synthesis.decay_rate",
-                format!("expected a non-negative decay rate (1/s), found {a}"),
+                format!("expected a non-negative decay rate (1/s), found {}", Num(a)),
             );
         }
         if objective == Objective::MaxDecay {
@@ -296,7 +344,10 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
     {
         p.add(
             "synthesis.model_error_bound",
-            format!("expected a non-negative bound on ||dJ||_2, found {delta}"),
+            format!(
+                "expected a non-negative bound on ||dJ||_2, found {}",
+                Num(delta)
+            ),
         );
     }
     if let Some(n) = s.certify_grid
@@ -307,15 +358,48 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             format!("expected 2 to {MAX_FIDELITY_GRID} points per axis, found {n}"),
         );
     }
+    if let Some(n) = s.certify_grid {
+        let vertices = s.model_error_vertices.len().max(1) as f64;
+        let points = (n as f64).powi(3) * vertices * if robust_grid { 28.0 } else { 1.0 };
+        if points > crate::budget::MAX_GRID_POINTS {
+            p.add(
+                "synthesis.certify_grid",
+                format!(
+                    "expected a grid whose reports check at most {} points, found {n}^3 points{} times {vertices} model-error vertex(es) = {} (a smaller certify_grid)",
+                    crate::diag::Num(crate::budget::MAX_GRID_POINTS),
+                    if robust_grid { " plus the (3n)^3 validation grid" } else { "" },
+                    crate::diag::Num(points)
+                ),
+            );
+        }
+    }
     let sim = &raw.simulation;
     p.positive("simulation.duration", sim.duration);
-    p.positive("simulation.rtol", sim.rtol);
-    p.positive("simulation.atol", sim.atol);
+    if !(MIN_RTOL..MAX_RTOL).contains(&sim.rtol) {
+        p.add(
+            "simulation.rtol",
+            format!(
+                "expected a relative tolerance from {} (100 machine epsilons, as ode23 requires) up to {}, found {}",
+                Num(MIN_RTOL),
+                Num(MAX_RTOL),
+                Num(sim.rtol)
+            ),
+        );
+    }
+    if !(sim.atol > 0.0 && sim.atol <= 1.0) {
+        p.add(
+            "simulation.atol",
+            format!(
+                "expected an absolute tolerance in (0, 1] m, found {}",
+                Num(sim.atol)
+            ),
+        );
+    }
     for (i, k) in sim.jacobian_gain.iter().enumerate() {
         if *k < 0.0 {
             p.add(
                 format!("simulation.jacobian_gain[{i}]"),
-                format!("expected a non-negative gain, found {k}"),
+                format!("expected a non-negative gain, found {}", Num(*k)),
             );
         }
     }
@@ -433,8 +517,8 @@ fn partition(
                 format!("{}[{k}]", at("values")),
                 format!(
                     "expected strictly increasing operating values, found {} after {}",
-                    v[k],
-                    v[k - 1]
+                    Num(v[k]),
+                    Num(v[k - 1])
                 ),
             );
         }
@@ -444,17 +528,29 @@ fn partition(
             if *x < lo || *x > hi {
                 p.add(
                     format!("{}[{k}]", at("values")),
-                    format!("expected an operating value inside the workspace interval [{lo}, {hi}], found {x}"),
+                    format!("expected an operating value inside the workspace interval [{}, {}], found {}", Num(lo), Num(hi), Num(*x)),
                 );
             }
         }
     }
+    // A sigmoid wider than the workspace barely varies over it: a width that cannot be
+    // meant (1e300, say) is refused.
+    let span = interval.map_or(f64::INFINITY, |[lo, hi]| hi - lo);
+    let too_wide = |w: f64| {
+        format!(
+            "expected a sigmoid width of at most the workspace's {var} extent {} m, found {}",
+            Num(span),
+            Num(w)
+        )
+    };
     let sig = |field: String, s: RawSigmoid, p: &mut Problems| {
         if s.width <= 0.0 {
             p.add(
                 format!("{field}.width"),
-                format!("expected a positive sigmoid width, found {}", s.width),
+                format!("expected a positive sigmoid width, found {}", Num(s.width)),
             );
+        } else if s.width > span {
+            p.add(format!("{field}.width"), too_wide(s.width));
         }
         Sigmoid {
             at: s.at,
@@ -520,15 +616,16 @@ fn partition(
             if !(v[t] < *b && *b < v[t + 1]) {
                 p.add(
                     format!("{}[{t}]", at("breaks")),
-                    format!("expected a break point strictly between operating values {} and {}, found {b}", v[t], v[t + 1]),
+                    format!("expected a break point strictly between operating values {} and {}, found {}", Num(v[t]), Num(v[t + 1]), Num(*b)),
                 );
             }
             if t > 0 && *b <= breaks[t - 1] {
                 p.add(
                     format!("{}[{t}]", at("breaks")),
                     format!(
-                        "expected increasing break points, found {b} after {}",
-                        breaks[t - 1]
+                        "expected increasing break points, found {} after {}",
+                        Num(*b),
+                        Num(breaks[t - 1])
                     ),
                 );
             }
@@ -537,8 +634,10 @@ fn partition(
             if *w <= 0.0 {
                 p.add(
                     format!("{}[{t}]", at("widths")),
-                    format!("expected a positive sigmoid width, found {w}"),
+                    format!("expected a positive sigmoid width, found {}", Num(*w)),
                 );
+            } else if *w > span {
+                p.add(format!("{}[{t}]", at("widths")), too_wide(*w));
             }
         }
         Partition::from_breaks(v.clone(), &breaks, &widths)

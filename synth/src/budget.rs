@@ -1,0 +1,87 @@
+//! Work budgets: every run estimates its work before doing it and refuses what would not
+//! finish on the machine arcsynth is made for (2 cores, 24 GB) within minutes, with the
+//! estimate and the field to change in the message. `specs/README.md` states the limits.
+//!
+//! The SDP estimate is a model calibrated on this machine (`synth solve` on grids of
+//! rules, docs in `specs/README.md`): Clarabel's KKT factorisation makes the cost grow as
+//! the cube of the number of decision variables, plus the rows and nonzeros handed to it.
+//! It is an estimate, deliberately on the high side; the limits leave room for its error.
+
+use crate::diag::Num;
+use crate::lmi::SdpSize;
+
+/// Largest estimated time of one `synth solve` (s).
+pub const MAX_SOLVE_SECONDS: f64 = 300.0;
+/// Largest estimated memory of one SDP solve (bytes).
+pub const MAX_SOLVE_BYTES: f64 = 16e9;
+/// Interior-point iterations the estimate assumes per solve (Clarabel takes 5 to 40 on
+/// the shipped specs).
+const ITERATIONS: f64 = 40.0;
+/// Floating-point operations per second the estimate assumes (one core, measured).
+const FLOPS: f64 = 2e9;
+/// Bytes per nonzero of `A` while it is built and handed over (triplets, affine
+/// expressions, the CSC copy and Clarabel's KKT entries).
+const BYTES_PER_NONZERO: f64 = 96.0;
+
+/// Largest number of rule-weight evaluations `synth check` spends on the fidelity grid and
+/// the membership checks (`fidelity_grid^3` points times the rules).
+pub const MAX_FIDELITY_WORK: f64 = 2e9;
+/// Largest number of point checks of the true-Jacobian grid reports of one design
+/// (`certify_grid^3`, and `(3 certify_grid)^3` for the validation grid of a robust
+/// design, times the model-error vertices).
+pub const MAX_GRID_POINTS: f64 = 2e7;
+
+/// What one SDP solve is estimated to cost.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolveEstimate {
+    /// Seconds, all solves of the objective included.
+    pub seconds: f64,
+    /// Peak bytes of one solve.
+    pub bytes: f64,
+}
+
+/// The estimate for `solves` solves of an SDP of `size`.
+pub fn solve_estimate(size: &SdpSize, solves: usize) -> SolveEstimate {
+    let n = size.variables as f64;
+    let per_iteration = n * n * n / 3.0 + 50.0 * size.nonzeros as f64 + 200.0 * size.rows as f64;
+    SolveEstimate {
+        seconds: solves as f64 * ITERATIONS * per_iteration / FLOPS,
+        bytes: 8.0 * n * n + BYTES_PER_NONZERO * size.nonzeros as f64,
+    }
+}
+
+/// Refuses an SDP whose estimate exceeds the limits; the message names the size, the
+/// estimate and what to change.
+pub fn check_solve(size: &SdpSize, solves: usize) -> Result<SolveEstimate, String> {
+    let e = solve_estimate(size, solves);
+    if e.seconds <= MAX_SOLVE_SECONDS && e.bytes <= MAX_SOLVE_BYTES {
+        return Ok(e);
+    }
+    Err(format!(
+        "the LMI problem is too large for this machine: {} variables, {} PSD cones, {} rows, up to {} nonzeros, {solves} solve(s); estimated {} s and {} GB (limits {} s, {} GB). Use fewer rules (fuzzy.x/y/z.values), a coarser robust grid (synthesis.certify_grid) or fewer model-error vertices (synthesis.model_error_vertices)",
+        size.variables,
+        size.cones,
+        size.rows,
+        size.nonzeros,
+        Num(round3(e.seconds)),
+        Num(round3(e.bytes / 1e9)),
+        Num(MAX_SOLVE_SECONDS),
+        Num(MAX_SOLVE_BYTES / 1e9)
+    ))
+}
+
+/// Solves an objective takes at most: one, or the max-decay bisection's.
+pub fn solves_for(objective: crate::lmi::Objective) -> usize {
+    match objective {
+        crate::lmi::Objective::MaxDecay => 30,
+        _ => 1,
+    }
+}
+
+fn round3(v: f64) -> f64 {
+    if v.is_finite() && v.abs() < 1e12 {
+        (v * 1e3).round() / 1e3
+    } else {
+        v
+    }
+}
