@@ -2,10 +2,26 @@
 //! finish on the machine arcsynth is made for (2 cores, 24 GB) within minutes, with the
 //! estimate and the field to change in the message. `specs/README.md` states the limits.
 //!
-//! The SDP estimate is a model calibrated on this machine (`synth solve` on grids of
-//! rules, docs in `specs/README.md`): Clarabel's KKT factorisation makes the cost grow as
-//! the cube of the number of decision variables, plus the rows and nonzeros handed to it.
-//! It is an estimate, deliberately on the high side; the limits leave room for its error.
+//! The SDP estimate is a model calibrated on the 2-core CI machine: Clarabel's KKT
+//! factorisation makes the cost grow as the cube of the number of decision variables,
+//! plus, per PSD cone, its dense block times the variables it names (a robust cone names
+//! every rule's gains), plus the rows and nonzeros handed over. Measured with `synth
+//! solve` (release build, one process each, wall time and peak RSS; `synth check` prints
+//! the estimate) on x-by-y-by-z grids of rules in the paper's workspace and on
+//! `firmware_line` with its robust grid of 5^3 and 9^3 points:
+//!
+//! | problem | measured | estimated | measured memory | estimated |
+//! | --- | --- | --- | --- | --- |
+//! | 48 rules | 0.39 s | 0.91 s | 0.033 GB | 0.045 GB |
+//! | 96 rules | 2.59 s | 4.84 s | 0.105 GB | 0.119 GB |
+//! | 144 rules | 7.68 s | 13.6 s | 0.224 GB | 0.242 GB |
+//! | 216 rules | 21.5 s | 40.0 s | 0.492 GB | 0.519 GB |
+//! | 256 rules | 35.8 s | 63.4 s | 0.688 GB | 0.720 GB |
+//! | `firmware_line`, 5^3 robust grid | 1.34 s | 2.03 s | 0.036 GB | 0.065 GB |
+//! | `firmware_line`, 9^3 robust grid | 10.8 s | 11.7 s | 0.160 GB | 0.276 GB |
+//!
+//! It errs on the high side (by up to a factor of 2.3); 512 rules are estimated at 440 s
+//! and refused.
 
 use crate::diag::Num;
 use crate::lmi::SdpSize;
@@ -18,10 +34,12 @@ pub const MAX_SOLVE_BYTES: f64 = 16e9;
 /// the shipped specs).
 const ITERATIONS: f64 = 40.0;
 /// Floating-point operations per second the estimate assumes (one core, measured).
-const FLOPS: f64 = 2e9;
+const FLOPS: f64 = 3.5e9;
 /// Bytes per nonzero of `A` while it is built and handed over (triplets, affine
 /// expressions, the CSC copy and Clarabel's KKT entries).
-const BYTES_PER_NONZERO: f64 = 96.0;
+const BYTES_PER_NONZERO: f64 = 200.0;
+/// Bytes of the process besides the SDP (code, OpenBLAS, the spec and its model).
+const BASE_BYTES: f64 = 20e6;
 
 /// Largest number of rule-weight evaluations `synth check` spends on the fidelity grid and
 /// the membership checks (`fidelity_grid^3` points times the rules).
@@ -43,10 +61,13 @@ pub struct SolveEstimate {
 /// The estimate for `solves` solves of an SDP of `size`.
 pub fn solve_estimate(size: &SdpSize, solves: usize) -> SolveEstimate {
     let n = size.variables as f64;
-    let per_iteration = n * n * n / 3.0 + 50.0 * size.nonzeros as f64 + 200.0 * size.rows as f64;
+    let per_iteration = n * n * n / 3.0
+        + 4.5 * size.cone_work
+        + 50.0 * size.nonzeros as f64
+        + 200.0 * size.rows as f64;
     SolveEstimate {
         seconds: solves as f64 * ITERATIONS * per_iteration / FLOPS,
-        bytes: 8.0 * n * n + BYTES_PER_NONZERO * size.nonzeros as f64,
+        bytes: BASE_BYTES + 8.0 * n * n + BYTES_PER_NONZERO * size.nonzeros as f64,
     }
 }
 

@@ -369,16 +369,39 @@ fn check(path: &Path, json: bool, io: &mut Io<'_>) -> i32 {
         }
     };
     let report = CheckReport::new(&spec);
+    let size = synthesis::dims_of_spec(&spec).size();
+    let solves = crate::budget::solves_for(spec.synthesis.objective);
+    let estimate = crate::budget::solve_estimate(&size, solves);
+    let refused = crate::budget::check_solve(&size, solves).err();
     if json {
         match serde_json::to_value(&report) {
-            Ok(v) => io.json(&v, exit::OK),
+            Ok(mut v) => {
+                v["lmi"] = json!({
+                    "variables": size.variables, "cones": size.cones, "rows": size.rows,
+                    "nonzeros_bound": size.nonzeros, "solves": solves,
+                    "estimated_seconds": estimate.seconds, "estimated_bytes": estimate.bytes,
+                    "refused": refused,
+                });
+                io.json(&v, exit::OK)
+            }
             Err(e) => io.fail(
                 &format!("cannot encode the report as JSON: {e}"),
                 exit::FAILURE,
             ),
         }
     } else {
-        io.print(&report.to_text(), exit::OK)
+        let mut text = report.to_text();
+        text.push_str(&format!(
+            "LMI problem of synth solve: {} variables, {} PSD cones, {} rows, at most {} nonzeros; estimated {:.3} s and {:.3} GB{}\n",
+            size.variables,
+            size.cones,
+            size.rows,
+            size.nonzeros,
+            estimate.seconds,
+            estimate.bytes / 1e9,
+            if refused.is_some() { " (too large: synth solve refuses it)" } else { "" }
+        ));
+        io.print(&text, exit::OK)
     }
 }
 

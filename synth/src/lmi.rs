@@ -299,7 +299,7 @@ pub struct Dims {
 }
 
 /// The size of an SDP: what Clarabel is handed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SdpSize {
     /// Decision variables.
     pub variables: usize,
@@ -309,6 +309,9 @@ pub struct SdpSize {
     pub rows: usize,
     /// Upper bound on the nonzeros of `A`.
     pub nonzeros: usize,
+    /// Work of one KKT factorisation's cone blocks: per cone `s v (s + v)` for its svec
+    /// size `s` and the `v` variables it names (a robust cone names every rule's gains).
+    pub cone_work: f64,
 }
 
 fn svec(d: usize) -> usize {
@@ -385,8 +388,20 @@ impl Dims {
         let variables = (6 + 9 * p * (1 + c))
             .saturating_add(multipliers)
             .saturating_add(usize::from(self.min_gain));
+        let block =
+            |count: usize, s: usize, v: usize| count as f64 * s as f64 * v as f64 * (s + v) as f64;
+        let (v_pair, v_all) = (6 + 18 * (1 + c), 6 + 9 * p * (1 + c));
+        let cone_work = block(pairs, svec(d), v_pair)
+            + block(self.robust, svec(d), v_all)
+            + if self.sampled {
+                block(pairs, svec(2 * N + extra), v_pair)
+                    + block(self.robust, svec(2 * N + extra), v_all)
+            } else {
+                0.0
+            };
         SdpSize {
             variables,
+            cone_work,
             cones: (1 + invariance)
                 .saturating_add(model)
                 .saturating_add(sampled_cones)

@@ -469,3 +469,48 @@ fn smaller_defects() {
         assert!(run.stderr.contains(field), "{to}: {}", run.stderr);
     }
 }
+
+/// Item 8: temporaries a killed solve left behind (its process gone) are removed by the
+/// next solve into that folder; a live process's are not touched.
+#[test]
+fn stale_temporaries_are_cleaned_up() {
+    let dir = tempfile::tempdir().unwrap();
+    // A pid that is not running: above the kernel's pid_max default range.
+    let stale = dir.path().join(".paper_line.rs.p4194999-1a2b-0.synth-tmp");
+    let live = dir.path().join(format!(
+        ".other.rs.p{}-1a2b-0.synth-tmp",
+        std::process::id()
+    ));
+    std::fs::write(&stale, "half a module").unwrap();
+    std::fs::write(&live, "being written").unwrap();
+    let run = synth(&["solve", s(&spec("paper_line.toml")), "--out", s(dir.path())]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    assert!(!stale.exists(), "stale temporary left");
+    assert!(live.exists(), "a live process's temporary was removed");
+}
+
+/// Item 9: a FIFO is written in place (its reader gets the data), never replaced.
+#[test]
+fn a_fifo_is_written_in_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("plot.fifo");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+    assert!(made.is_ok_and(|s| s.success()), "mkfifo (coreutils) failed");
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    let run = synth(&[
+        "simulate",
+        s(&spec("paper_line.toml")),
+        "--gains",
+        s(&own()),
+        "--plot",
+        s(&fifo),
+    ]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    let text = reader.join().unwrap();
+    assert!(text.contains("<svg"), "the reader got {} bytes", text.len());
+    use std::os::unix::fs::FileTypeExt as _;
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+}
