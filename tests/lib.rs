@@ -102,3 +102,55 @@ pub const PRINTED_B: [[[f64; 3]; 3]; 6] = [
         [6.37, -8.31, 2.43],
     ],
 ];
+
+/// SplitMix64: a fixed, seedable sequence, so that a failing case reproduces from its seed.
+#[derive(Debug, Clone)]
+pub struct SplitMix(pub u64);
+
+impl SplitMix {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// A uniform number in `[0, 1)`.
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// A number in `0..n` (0 for `n = 0`).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n.max(1) as u64) as usize
+    }
+}
+
+/// Byte ranges of every number in a TOML text (digits with an optional sign, point and
+/// exponent, not part of a name).
+pub fn number_spans(s: &str) -> Vec<(usize, usize)> {
+    let b = s.as_bytes();
+    let mut spans = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        let start_ok = (b[i].is_ascii_digit() || b[i] == b'-')
+            && (i == 0 || !b[i - 1].is_ascii_alphanumeric() && b[i - 1] != b'_');
+        if start_ok {
+            let mut j = i + 1;
+            while j < b.len()
+                && (b[j].is_ascii_digit() || matches!(b[j], b'.' | b'e' | b'E' | b'-' | b'+'))
+            {
+                j += 1;
+            }
+            if b[i..j].iter().any(u8::is_ascii_digit) {
+                spans.push((i, j));
+            }
+            i = j;
+        } else {
+            i += 1;
+        }
+    }
+    spans
+}

@@ -10,50 +10,12 @@ use std::path::{Path, PathBuf};
 use arcsynth_tests::{root, synth};
 use synth::exit;
 
-/// A small deterministic generator (SplitMix64).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
+use arcsynth_tests::{SplitMix as Rng, number_spans as numbers};
 
 const NUMBERS: &[&str] = &[
     "nan", "inf", "-inf", "1e300", "-1e300", "1e-300", "0", "-0.0", "5e-324", "1e9", "-1", "0.5",
     "3",
 ];
-
-/// Spans of numbers in `text`.
-fn numbers(text: &str) -> Vec<(usize, usize)> {
-    let b = text.as_bytes();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < b.len() {
-        let starts = (b[i].is_ascii_digit() || b[i] == b'-')
-            && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_'));
-        if starts {
-            let mut j = i + 1;
-            while j < b.len() && (b[j].is_ascii_digit() || b".eE-+".contains(&b[j])) {
-                j += 1;
-            }
-            if b[i..j].iter().any(u8::is_ascii_digit) {
-                out.push((i, j));
-            }
-            i = j;
-        } else {
-            i += 1;
-        }
-    }
-    out
-}
 
 /// One mutation of `text`.
 fn mutate(text: &str, rng: &mut Rng) -> String {

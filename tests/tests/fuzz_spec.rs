@@ -43,31 +43,7 @@ fn extreme_number() -> impl Strategy<Value = String> {
     ]
 }
 
-/// Positions of every number in the base text.
-fn number_spans(s: &str) -> Vec<(usize, usize)> {
-    let b = s.as_bytes();
-    let mut spans = Vec::new();
-    let mut i = 0;
-    while i < b.len() {
-        let start_ok = (b[i].is_ascii_digit() || b[i] == b'-')
-            && (i == 0 || !b[i - 1].is_ascii_alphanumeric() && b[i - 1] != b'_');
-        if start_ok {
-            let mut j = i + 1;
-            while j < b.len()
-                && (b[j].is_ascii_digit() || matches!(b[j], b'.' | b'e' | b'E' | b'-' | b'+'))
-            {
-                j += 1;
-            }
-            if b[i..j].iter().any(u8::is_ascii_digit) {
-                spans.push((i, j));
-            }
-            i = j;
-        } else {
-            i += 1;
-        }
-    }
-    spans
-}
+use arcsynth_tests::number_spans;
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]

@@ -15,6 +15,14 @@ fn printed_gains() -> String {
     std::fs::read_to_string(root().join("specs/gains/paper_printed_line.gains.toml")).unwrap()
 }
 
+/// `synth simulate specs/paper_line.toml --gains GAINS EXTRA...`.
+fn simulate_line(gains: &Path, extra: &[&str]) -> arcsynth_tests::Run {
+    let line = spec("paper_line.toml");
+    let mut args = vec!["simulate", s(&line), "--gains", s(gains)];
+    args.extend_from_slice(extra);
+    synth(&args)
+}
+
 fn own() -> std::path::PathBuf {
     root().join("generated/gains/paper_line.gains.toml")
 }
@@ -46,7 +54,7 @@ fn a_gains_file_cannot_set_its_own_decay_rate() {
     // Every other recorded level too: a sigma that disagrees with the spec is named.
     let sigma = own_gains().replacen("sigma1 = 0.1", "sigma1 = 100.0", 1);
     let path = temp_spec(&dir, "sigma.gains.toml", &sigma);
-    let run = synth(&["simulate", s(&spec("paper_line.toml")), "--gains", s(&path)]);
+    let run = simulate_line(&path, &[]);
     assert_eq!(run.code, exit::INVALID_SPEC, "{}", run.stderr);
     assert!(run.stderr.contains("certificate.sigma1"), "{}", run.stderr);
 }
@@ -54,12 +62,10 @@ fn a_gains_file_cannot_set_its_own_decay_rate() {
 /// Item 1, the printed gains: certify still says not certified, and simulate says so.
 #[test]
 fn uncertified_gains_are_flagged_by_simulate() {
-    let run = synth(&[
-        "simulate",
-        s(&spec("paper_line.toml")),
-        "--gains",
-        s(&root().join("specs/gains/paper_printed_line_f6_fixed.gains.toml")),
-    ]);
+    let run = simulate_line(
+        &root().join("specs/gains/paper_printed_line_f6_fixed.gains.toml"),
+        &[],
+    );
     assert_eq!(run.code, exit::OK, "{}", run.stderr);
     assert!(
         run.stderr
@@ -67,12 +73,7 @@ fn uncertified_gains_are_flagged_by_simulate() {
         "{}",
         run.stderr
     );
-    let run = synth(&[
-        "simulate",
-        s(&spec("paper_line.toml")),
-        "--gains",
-        s(&own()),
-    ]);
+    let run = simulate_line(&own(), &[]);
     assert_eq!(run.code, exit::OK, "{}", run.stderr);
     assert!(!run.stderr.contains("not certified"), "{}", run.stderr);
 }
@@ -163,13 +164,10 @@ fn runs_that_cannot_finish_are_refused() {
 /// Item 5: an early stop reports the work done, not "0 steps".
 #[test]
 fn early_stops_report_their_steps() {
-    let run = synth(&[
-        "simulate",
-        s(&spec("paper_line.toml")),
-        "--gains",
-        s(&root().join("specs/gains/paper_printed_line.gains.toml")),
-        "--json",
-    ]);
+    let run = simulate_line(
+        &root().join("specs/gains/paper_printed_line.gains.toml"),
+        &["--json"],
+    );
     assert_eq!(run.code, exit::SIM_STOPPED, "{}", run.stderr);
     let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     assert!(v["steps"].as_u64().unwrap() > 10, "{v}");
@@ -183,16 +181,7 @@ fn early_stops_report_their_steps() {
 fn csv_is_streamed_and_memory_bounded() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("run.csv");
-    let run = synth(&[
-        "simulate",
-        s(&spec("paper_line.toml")),
-        "--gains",
-        s(&own()),
-        "--rate",
-        "2000",
-        "--csv",
-        s(&csv),
-    ]);
+    let run = simulate_line(&own(), &["--rate", "2000", "--csv", s(&csv)]);
     assert_eq!(run.code, exit::OK, "{}", run.stderr);
     let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
     assert!(rows > synth::sim::MAX_RECORDED, "{rows} rows");
@@ -382,14 +371,7 @@ fn special_files_are_not_replaced() {
     let link = dir.path().join("link.svg");
     std::os::unix::fs::symlink(&target, &link).unwrap();
     let g = own();
-    let run = synth(&[
-        "simulate",
-        s(&spec("paper_line.toml")),
-        "--gains",
-        s(&g),
-        "--plot",
-        s(&link),
-    ]);
+    let run = simulate_line(&g, &["--plot", s(&link)]);
     assert_eq!(run.code, exit::OK, "{}", run.stderr);
     assert!(
         std::fs::symlink_metadata(&link)
@@ -399,26 +381,12 @@ fn special_files_are_not_replaced() {
     );
     assert!(std::fs::read_to_string(&target).unwrap().contains("<svg"));
     // /dev/full: the write fails with exit 1 and the device is still a device.
-    let run = synth(&[
-        "simulate",
-        s(&spec("paper_line.toml")),
-        "--gains",
-        s(&g),
-        "--csv",
-        "/dev/full",
-    ]);
+    let run = simulate_line(&g, &["--csv", "/dev/full"]);
     assert_eq!(run.code, exit::FAILURE, "{}", run.stderr);
     assert!(run.stderr.contains("cannot write"), "{}", run.stderr);
     assert!(!std::fs::metadata("/dev/full").unwrap().is_file());
     // /dev/null takes the plot and stays a device.
-    let run = synth(&[
-        "simulate",
-        s(&spec("paper_line.toml")),
-        "--gains",
-        s(&g),
-        "--plot",
-        "/dev/null",
-    ]);
+    let run = simulate_line(&g, &["--plot", "/dev/null"]);
     assert_eq!(run.code, exit::OK, "{}", run.stderr);
     assert!(!std::fs::metadata("/dev/null").unwrap().is_file());
 }
@@ -500,17 +468,86 @@ fn a_fifo_is_written_in_place() {
         let fifo = fifo.clone();
         std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
     };
-    let run = synth(&[
-        "simulate",
-        s(&spec("paper_line.toml")),
-        "--gains",
-        s(&own()),
-        "--plot",
-        s(&fifo),
-    ]);
+    let run = simulate_line(&own(), &["--plot", s(&fifo)]);
     assert_eq!(run.code, exit::OK, "{}", run.stderr);
     let text = reader.join().unwrap();
     assert!(text.contains("<svg"), "the reader got {} bytes", text.len());
     use std::os::unix::fs::FileTypeExt as _;
     assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+}
+
+/// Every limit of `specs/README.md` ("Limits") has its message: the ones not tested above.
+#[test]
+fn every_limit_has_its_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let check = |name: &str, text: &str| {
+        let path = temp_spec(&dir, name, text);
+        synth(&["check", s(&path)])
+    };
+    // A 4-row a_r and d0.
+    let ellipse = std::fs::read_to_string(spec("paper_ellipse.toml")).unwrap();
+    let run = check(
+        "a_r.toml",
+        &ellipse.replacen("[0.2, 0.0, -0.1]]", "[0.2, 0.0, -0.1], [1.0, 1.0, 1.0]]", 1),
+    );
+    assert!(
+        run.stderr.contains("reference.a_r") && run.stderr.contains("invalid length 4"),
+        "{}",
+        run.stderr
+    );
+    let run = check(
+        "d0.toml",
+        &paper_line_with("[0.2, 0.2, 0.2]] }", "[0.2, 0.2, 0.2], [0.0, 0.0, 0.0]] }"),
+    );
+    assert!(run.stderr.contains("invalid length 4"), "{}", run.stderr);
+    // Fidelity work: 1024 rules on a 201^3 grid.
+    let values = |n: usize, lo: f64, hi: f64| -> String {
+        let v: Vec<String> = (0..n)
+            .map(|i| format!("{:?}", lo + (hi - lo) * i as f64 / (n - 1) as f64))
+            .collect();
+        format!("values = [{}]", v.join(", "))
+    };
+    let base = std::fs::read_to_string(spec("paper_line.toml")).unwrap();
+    let (a, b) = (
+        base.find("[fuzzy]").unwrap(),
+        base.find("[reference]").unwrap(),
+    );
+    let fuzzy = format!(
+        "[fuzzy]\nfidelity_grid = 201\n\n[fuzzy.x]\n{}\n\n[fuzzy.y]\n{}\n\n[fuzzy.z]\n{}\n\n",
+        values(16, 0.015, 0.075),
+        values(8, -0.075, 0.075),
+        values(8, 0.04, 0.14)
+    );
+    let run = check("work.toml", &format!("{}{fuzzy}{}", &base[..a], &base[b..]));
+    assert_eq!(run.code, exit::INVALID_SPEC, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("fuzzy.fidelity_grid") && run.stderr.contains("rule-weight"),
+        "{}",
+        run.stderr
+    );
+    // Sample rates and tolerances outside their ranges.
+    for (from, to, field) in [
+        (
+            "certify_grid = 21",
+            "sample_rate_hz = 1e7",
+            "synthesis.sample_rate_hz",
+        ),
+        ("atol = 1e-6", "atol = 5.0", "simulation.atol"),
+        ("rtol = 1e-3", "rtol = 2.0", "simulation.rtol"),
+    ] {
+        let run = check("range.toml", &paper_line_with(from, to));
+        assert_eq!(run.code, exit::INVALID_SPEC, "{to}: {}", run.stderr);
+        assert!(run.stderr.contains(field), "{to}: {}", run.stderr);
+    }
+    // certify --grid beyond the grid budget.
+    let run = synth(&[
+        "certify",
+        s(&spec("paper_line.toml")),
+        "--gains",
+        s(&own()),
+        "--grid",
+        "300",
+    ]);
+    assert_eq!(run.code, exit::USAGE, "{}", run.stderr);
+    assert!(run.stderr.contains("--grid"), "{}", run.stderr);
 }
