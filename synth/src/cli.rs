@@ -692,22 +692,8 @@ fn certify(
     // Every level from the spec (a max-decay design's claimed rate is checked, not trusted).
     let problem = synthesis::judged_problem(&spec, &file);
     let grid_n = grid.or(spec.synthesis.certify_grid);
-    if let Some(n) = grid_n {
-        let vertices = spec.synthesis.model_error_vertices.len().max(1) as f64;
-        let points = (n as f64).powi(3) * vertices;
-        if !(2..=crate::spec::MAX_FIDELITY_GRID).contains(&n)
-            || points > crate::budget::MAX_GRID_POINTS
-        {
-            return io.fail(
-                &format!(
-                    "--grid: expected 2 to {} points per axis and at most {} grid checks, found {n} ({} checks)",
-                    crate::spec::MAX_FIDELITY_GRID,
-                    crate::diag::Num(crate::budget::MAX_GRID_POINTS),
-                    crate::diag::Num(points)
-                ),
-                exit::USAGE,
-            );
-        }
+    if let Err(e) = check_grid_arg(&spec, grid_n) {
+        return io.fail(&e, exit::USAGE);
     }
     if let Err(e) = crate::budget::check_solve(&synthesis::dims_of_spec(&spec).size(), 1) {
         return io.fail(
@@ -789,6 +775,25 @@ fn certify(
         text.push_str(&grid_text(r));
     }
     io.print(&text, code)
+}
+
+/// `--grid N`: 2 to 201 points per axis, within the grid budget.
+fn check_grid_arg(spec: &Spec, grid: Option<usize>) -> Result<(), String> {
+    let Some(n) = grid else {
+        return Ok(());
+    };
+    let vertices = spec.synthesis.model_error_vertices.len().max(1) as f64;
+    let points = (n as f64).powi(3) * vertices;
+    if (2..=crate::spec::MAX_FIDELITY_GRID).contains(&n) && points <= crate::budget::MAX_GRID_POINTS
+    {
+        return Ok(());
+    }
+    Err(format!(
+        "--grid: expected 2 to {} points per axis and at most {} grid checks, found {n} ({} checks)",
+        crate::spec::MAX_FIDELITY_GRID,
+        crate::diag::Num(crate::budget::MAX_GRID_POINTS),
+        crate::diag::Num(points)
+    ))
 }
 
 fn grid_text(r: &crate::verify::GridReport) -> String {

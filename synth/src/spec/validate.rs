@@ -64,17 +64,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         );
     }
     let angles = raw.manipulator.tendon_angles_deg;
-    for (k, a) in angles.iter().enumerate() {
-        if a.is_nan() || a.abs() > MAX_ANGLE_DEG {
-            p.add(
-                format!("manipulator.tendon_angles_deg[{k}]"),
-                format!(
-                    "expected a tendon angle from -{MAX_ANGLE_DEG} to {MAX_ANGLE_DEG} degrees, found {}",
-                    Num(*a)
-                ),
-            );
-        }
-    }
+    check_angles(&angles, p);
     let manipulator = match Manipulator::new(raw.manipulator.d, angles) {
         Ok(m) => Some(m),
         Err(e) => {
@@ -129,28 +119,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         );
     }
     let vars = [&f.x, &f.y, &f.z];
-    let rule_count: usize = vars.iter().map(|v| v.values.len().max(1)).product();
-    if rule_count > MAX_RULES {
-        p.add(
-            "fuzzy",
-            format!(
-                "expected at most {MAX_RULES} rules (the product of the operating values' counts per variable), found {rule_count}"
-            ),
-        );
-    } else {
-        let work = (f.fidelity_grid as f64).powi(3) * rule_count as f64;
-        if work > crate::budget::MAX_FIDELITY_WORK {
-            p.add(
-                "fuzzy.fidelity_grid",
-                format!(
-                    "expected a fidelity grid of at most {} rule-weight evaluations, found {}^3 points times {rule_count} rules = {} (a smaller fidelity_grid)",
-                    crate::diag::Num(crate::budget::MAX_FIDELITY_WORK),
-                    f.fidelity_grid,
-                    crate::diag::Num(work)
-                ),
-            );
-        }
-    }
+    check_fidelity_work(vars, f.fidelity_grid, p);
     let partitions: Vec<Option<Partition>> = (0..3)
         .map(|k| {
             partition(
@@ -358,43 +327,10 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             format!("expected 2 to {MAX_FIDELITY_GRID} points per axis, found {n}"),
         );
     }
-    if let Some(n) = s.certify_grid {
-        let vertices = s.model_error_vertices.len().max(1) as f64;
-        let points = (n as f64).powi(3) * vertices * if robust_grid { 28.0 } else { 1.0 };
-        if points > crate::budget::MAX_GRID_POINTS {
-            p.add(
-                "synthesis.certify_grid",
-                format!(
-                    "expected a grid whose reports check at most {} points, found {n}^3 points{} times {vertices} model-error vertex(es) = {} (a smaller certify_grid)",
-                    crate::diag::Num(crate::budget::MAX_GRID_POINTS),
-                    if robust_grid { " plus the (3n)^3 validation grid" } else { "" },
-                    crate::diag::Num(points)
-                ),
-            );
-        }
-    }
+    check_grid_work(s.certify_grid, s.model_error_vertices.len(), robust_grid, p);
     let sim = &raw.simulation;
     p.positive("simulation.duration", sim.duration);
-    if !(MIN_RTOL..MAX_RTOL).contains(&sim.rtol) {
-        p.add(
-            "simulation.rtol",
-            format!(
-                "expected a relative tolerance from {} (100 machine epsilons, as ode23 requires) up to {}, found {}",
-                Num(MIN_RTOL),
-                Num(MAX_RTOL),
-                Num(sim.rtol)
-            ),
-        );
-    }
-    if !(sim.atol > 0.0 && sim.atol <= 1.0) {
-        p.add(
-            "simulation.atol",
-            format!(
-                "expected an absolute tolerance in (0, 1] m, found {}",
-                Num(sim.atol)
-            ),
-        );
-    }
+    check_tolerances(sim.rtol, sim.atol, p);
     for (i, k) in sim.jacobian_gain.iter().enumerate() {
         if *k < 0.0 {
             p.add(
@@ -491,6 +427,96 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         },
         output: raw.output,
     })
+}
+
+/// Tendon angles within one turn either way (an angle of 1e300 degrees cannot be meant).
+fn check_angles(angles: &[f64; 3], p: &mut Problems) {
+    for (k, a) in angles.iter().enumerate() {
+        if a.is_nan() || a.abs() > MAX_ANGLE_DEG {
+            p.add(
+                format!("manipulator.tendon_angles_deg[{k}]"),
+                format!(
+                    "expected a tendon angle from -{MAX_ANGLE_DEG} to {MAX_ANGLE_DEG} degrees, found {}",
+                    Num(*a)
+                ),
+            );
+        }
+    }
+}
+
+/// At most [`MAX_RULES`] rules, and a fidelity grid whose rule-weight evaluations fit the
+/// budget ([`crate::budget::MAX_FIDELITY_WORK`]).
+fn check_fidelity_work(vars: [&RawVariable; 3], fidelity_grid: usize, p: &mut Problems) {
+    let rule_count: usize = vars.iter().map(|v| v.values.len().max(1)).product();
+    if rule_count > MAX_RULES {
+        p.add(
+            "fuzzy",
+            format!(
+                "expected at most {MAX_RULES} rules (the product of the operating values' counts per variable), found {rule_count}"
+            ),
+        );
+    } else {
+        let work = (fidelity_grid as f64).powi(3) * rule_count as f64;
+        if work > crate::budget::MAX_FIDELITY_WORK {
+            p.add(
+                "fuzzy.fidelity_grid",
+                format!(
+                    "expected a fidelity grid of at most {} rule-weight evaluations, found {}^3 points times {rule_count} rules = {} (a smaller fidelity_grid)",
+                    crate::diag::Num(crate::budget::MAX_FIDELITY_WORK),
+                    fidelity_grid,
+                    crate::diag::Num(work)
+                ),
+            );
+        }
+    }
+}
+
+/// Grid reports within [`crate::budget::MAX_GRID_POINTS`] points.
+fn check_grid_work(
+    certify_grid: Option<usize>,
+    vertices: usize,
+    robust_grid: bool,
+    p: &mut Problems,
+) {
+    if let Some(n) = certify_grid {
+        let vertices = vertices.max(1) as f64;
+        let points = (n as f64).powi(3) * vertices * if robust_grid { 28.0 } else { 1.0 };
+        if points > crate::budget::MAX_GRID_POINTS {
+            p.add(
+                "synthesis.certify_grid",
+                format!(
+                    "expected a grid whose reports check at most {} points, found {n}^3 points{} times {vertices} model-error vertex(es) = {} (a smaller certify_grid)",
+                    crate::diag::Num(crate::budget::MAX_GRID_POINTS),
+                    if robust_grid { " plus the (3n)^3 validation grid" } else { "" },
+                    crate::diag::Num(points)
+                ),
+            );
+        }
+    }
+}
+
+/// Integrator tolerances ode23 can meet: `rtol` from [`MIN_RTOL`], `atol` in (0, 1].
+fn check_tolerances(rtol: f64, atol: f64, p: &mut Problems) {
+    if !(MIN_RTOL..MAX_RTOL).contains(&rtol) {
+        p.add(
+            "simulation.rtol",
+            format!(
+                "expected a relative tolerance from {} (100 machine epsilons, as ode23 requires) up to {}, found {}",
+                Num(MIN_RTOL),
+                Num(MAX_RTOL),
+                Num(rtol)
+            ),
+        );
+    }
+    if !(atol > 0.0 && atol <= 1.0) {
+        p.add(
+            "simulation.atol",
+            format!(
+                "expected an absolute tolerance in (0, 1] m, found {}",
+                Num(atol)
+            ),
+        );
+    }
 }
 
 /// Builds one variable's partition, checking values, breaks, widths or explicit terms.
