@@ -375,14 +375,16 @@ pub fn level_mismatches(file: &GainsFile, spec: &Spec) -> Vec<(String, String)> 
                     file_v: Option<String>,
                     spec_v: Option<String>| {
         if file_v != spec_v {
-            let show = |v: &Option<String>| v.clone().unwrap_or_else(|| "nothing".into());
+            let spec_says = spec_v.as_ref().map_or_else(
+                || format!("does not set {spec_field}"),
+                |v| format!("says {spec_field} = {v}"),
+            );
             out.push((
                 format!("certificate.{field}"),
                 format!(
-                    "expected the spec's level ({} says {spec_field} = {}), found {}: a gains file supplies gains only, and is judged against the spec's levels; regenerate it with `synth solve`",
+                    "expected the spec's level ({} {spec_says}), found {}: a gains file supplies gains only, and is judged against the spec's levels; regenerate it with `synth solve`",
                     crate::diag::shown(&spec.file),
-                    show(&spec_v),
-                    show(&file_v)
+                    file_v.as_deref().unwrap_or("no value")
                 ),
             ));
         }
