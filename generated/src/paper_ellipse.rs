@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/paper_ellipse.toml` from
 //!
-//! - the spec `specs/paper_ellipse.toml`, SHA-256 `0c9baa97ee3d9bdd41dccfca1de5de2c932b4baa37172203f301796961d90279`;
+//! - the spec `specs/paper_ellipse.toml`, SHA-256 `4417f0b8009501644a611ecfb36008e563af4bff18d3a8f96a7944cc18787827`;
 //! - the certified gains `generated/gains/paper_ellipse.gains.toml`.
 //!
 //! Ellipse tracking, paper eq. (30): six rules over x and y, sigma1 = sigma2 = 1
@@ -56,7 +56,7 @@ pub const RULES: usize = 6;
 pub const REFERENCE_INPUTS: usize = 1;
 
 /// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "0c9baa97ee3d9bdd41dccfca1de5de2c932b4baa37172203f301796961d90279";
+pub const SPEC_SHA256: &str = "4417f0b8009501644a611ecfb36008e563af4bff18d3a8f96a7944cc18787827";
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]

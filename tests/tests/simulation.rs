@@ -24,6 +24,26 @@ fn within(name: &str, got: f64, paper: f64, rel: f64) {
 
 /// Table I, rows I-C and I-D: the Jacobian baselines on the line task with the paper's
 /// dJ and ode23's default tolerances. They depend on the model only.
+/// Table II, rows II-C and II-D: the Jacobian baselines on the ellipse task, dJ = 0.1
+/// sin(pi t / 30), over 60 s (one period of dJ; the specs say why). Model only.
+#[test]
+fn table_two_jacobian_rows_reproduce() {
+    let spec = load("paper_ellipse.toml");
+    let setup = Setup::from_spec(&spec);
+    assert_eq!(setup.duration, 60.0);
+    for (c, paper) in [
+        (Jacobian::closed(&spec), [0.6271, 24.8722, 0.4170]),
+        (Jacobian::open(&spec), [2.0268, 85.0483, 0.3893]),
+    ] {
+        let o = sim::simulate(&setup, &c).unwrap();
+        assert_eq!(o.stopped, None);
+        let i = o.indices;
+        within(&format!("{} IAE", o.controller), i.iae, paper[0], 0.05);
+        within(&format!("{} ITAE", o.controller), i.itae, paper[1], 0.05);
+        within(&format!("{} IAV", o.controller), i.iav, paper[2], 0.05);
+    }
+}
+
 #[test]
 fn table_one_jacobian_rows_reproduce() {
     let spec = load("paper_line.toml");
