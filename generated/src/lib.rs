@@ -5,8 +5,8 @@
 //!
 //! `#![no_std]`, no allocation, no `unsafe`: firmware depends on this crate and calls a
 //! controller's `control(&eta, &eta_r)` every control tick. Each module is self-contained
-//! (it needs only `core` and `libm`) and documents its gains, its memberships and its fault
-//! policy.
+//! (it needs only `core`: its `exp` is its own) and documents its gains, its memberships
+//! and its fault policy.
 
 #![no_std]
 #![forbid(unsafe_code)]

@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/paper_ellipse.toml` from
 //!
-//! - the spec `specs/paper_ellipse.toml`, SHA-256 `4417f0b8009501644a611ecfb36008e563af4bff18d3a8f96a7944cc18787827`;
+//! - the spec `specs/paper_ellipse.toml`, SHA-256 `cd913144bd5e780b0ca72804332549a14797677971231cc45eed29732e872370`;
 //! - the certified gains `generated/gains/paper_ellipse.gains.toml`.
 //!
 //! Ellipse tracking, paper eq. (30): six rules over x and y, sigma1 = sigma2 = 1
@@ -56,7 +56,7 @@ pub const RULES: usize = 6;
 pub const REFERENCE_INPUTS: usize = 1;
 
 /// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "4417f0b8009501644a611ecfb36008e563af4bff18d3a8f96a7944cc18787827";
+pub const SPEC_SHA256: &str = "cd913144bd5e780b0ca72804332549a14797677971231cc45eed29732e872370";
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]

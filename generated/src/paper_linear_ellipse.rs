@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/paper_linear_ellipse.toml` from
 //!
-//! - the spec `specs/paper_linear_ellipse.toml`, SHA-256 `14b929490c66de0a0590ad0053b2787e6493a2ab2504364ea41e4ac142299ec2`;
+//! - the spec `specs/paper_linear_ellipse.toml`, SHA-256 `20dc6ccfe45c0a7e5d4fedde2c8e9a621fe22e7d9e995ec8b34cdc9653994759`;
 //! - the certified gains `generated/gains/paper_linear_ellipse.gains.toml`.
 //!
 //! Ellipse tracking with one rule at [0.04, 0, 0.075] (a linear controller, eq. 32), sigma1 = sigma2 = 1
@@ -56,7 +56,7 @@ pub const RULES: usize = 1;
 pub const REFERENCE_INPUTS: usize = 1;
 
 /// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "14b929490c66de0a0590ad0053b2787e6493a2ab2504364ea41e4ac142299ec2";
+pub const SPEC_SHA256: &str = "20dc6ccfe45c0a7e5d4fedde2c8e9a621fe22e7d9e995ec8b34cdc9653994759";
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]

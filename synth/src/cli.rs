@@ -75,7 +75,7 @@ workspace grid. Writes nothing.")]
     #[command(long_about = "\
 Synthesise certified gains from a task spec and write a gains file.
 
-Builds the LMIs of Theorem 1 (shared/reference/LMI.md) for the spec's local models,
+Builds the LMIs of Theorem 1 (docs/lmi.md) for the spec's local models,
 reference model, sigma1, sigma2, eps1 and eps2, solves them with Clarabel, forms
 F_j = M_j X^-1 and G_j = N_j X^-1, and checks every Xi_ij + Xi_ji and X again with a dense
 eigensolver, independently of Clarabel. Only a certified design is written, to

@@ -1,5 +1,5 @@
 //! Constant-curvature kinematics of a three-tendon continuum section (paper Section II,
-//! conventions in `shared/reference/CONVENTIONS.md`).
+//! conventions in `docs/conventions.md`).
 //!
 //! - configuration `q = (k, phi, l)`: curvature, bending-plane angle, arc length;
 //! - task space `eta = (x, y, z)`: tip position, eq. (4);
@@ -207,7 +207,7 @@ pub fn h(q: &Config) -> Vec3 {
     eta_of_bend(Bend::from_config(q))
 }
 
-/// Inverse map `h^-1` (CONVENTIONS.md): `phi = atan2(y, x)`, `k = 2r/(r^2 + z^2)`,
+/// Inverse map `h^-1` (docs/conventions.md): `phi = atan2(y, x)`, `k = 2r/(r^2 + z^2)`,
 /// `l = theta/k` with `theta` in `[0, 2 pi)` (in `(0, pi)` for `z > 0`). `None` where no
 /// arc reaches `eta`.
 pub fn h_inv(eta: &Vec3) -> Option<Config> {

@@ -1,4 +1,4 @@
-//! The LMI conditions of Theorem 1 (`shared/reference/LMI.md`) as a Clarabel SDP.
+//! The LMI conditions of Theorem 1 (`docs/lmi.md`) as a Clarabel SDP.
 //!
 //! With `M_j = F_j X`, `N_j = G_j X`, `e~ = X^-1 e`, `zeta = [e~; eta_r~; r]`:
 //!

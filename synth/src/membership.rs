@@ -173,7 +173,7 @@ mod tests {
     use super::*;
 
     /// The paper's memberships, eqs. (20)-(25), with eqs. (23) and (24) attached to the
-    /// terms they are high on (CONVENTIONS.md, erratum 2).
+    /// terms they are high on (docs/conventions.md, erratum 2).
     fn paper() -> RuleBase {
         RuleBase {
             vars: [

@@ -1,5 +1,5 @@
 //! An adaptive Bogacki-Shampine 3(2) integrator: the method and the step-size control of
-//! MATLAB's `ode23`, which the paper's simulations used (CONVENTIONS.md), so that its
+//! MATLAB's `ode23`, which the paper's simulations used (docs/conventions.md), so that its
 //! tables can be reproduced with its settings (RelTol 1e-3, AbsTol 1e-6 by default).
 //!
 //! Differences from `ode23`, both deliberate: the integrator never steps over a

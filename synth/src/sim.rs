@@ -3,7 +3,7 @@
 //! State: tip position `eta`, tendon lengths `u`, reference `eta_r`, and the running
 //! integrals of the indices. Plant `eta' = (J(u) + dJ(t)) u'` with `u' ` from the
 //! controller and `u` integrated from `u(0) = g^-1(h^-1(eta(0)))`; reference
-//! `eta_r' = A_r eta_r + B_r r(t)` (CONVENTIONS.md, "Simulation set-up"). The controller
+//! `eta_r' = A_r eta_r + B_r r(t)` (docs/conventions.md, "Simulation set-up"). The controller
 //! runs continuously, as in the paper, or at a rate with zero-order hold between ticks, as
 //! firmware would. Integration: [`crate::ode`], `ode23`'s method and control.
 

@@ -22,7 +22,7 @@ use crate::mat3::{self, Mat3, Vec3};
 use raw::RawSpec;
 use validate::{Problems, validate};
 
-/// Default tendon angles (degrees), CONVENTIONS.md.
+/// Default tendon angles (degrees), docs/conventions.md.
 pub const DEFAULT_TENDON_ANGLES_DEG: [f64; 3] = [90.0, 210.0, 330.0];
 /// Default sigmoid width as a fraction of the spacing of the two operating values.
 pub const DEFAULT_WIDTH_FRACTION: f64 = 0.1;

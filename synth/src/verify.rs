@@ -1,5 +1,5 @@
 //! Independent check of a design, not through the solver: rebuild every condition of the
-//! synthesis (Theorem 1's `Xi_ij + Xi_ji` of LMI.md, and whatever the spec adds) densely
+//! synthesis (Theorem 1's `Xi_ij + Xi_ji` of docs/lmi.md, and whatever the spec adds) densely
 //! from `X`, `F_j`, `G_j` (with `M_j = F_j X`, `N_j = G_j X`, the gains as they will be
 //! written), and decide it with faer's eigenvalues.
 //!
@@ -490,7 +490,7 @@ pub struct GridReport {
 /// of the fuzzy model.
 ///
 /// At a point the memberships are numbers, so the blended gains `F(eta) = sum_j w_j F_j`,
-/// `G(eta)` give one matrix `Xi(eta)`: `Xi_ij` of LMI.md with `B_i = J(eta)`,
+/// `G(eta)` give one matrix `Xi(eta)`: `Xi_ij` of docs/lmi.md with `B_i = J(eta)`,
 /// `M_j = F(eta) X`, `N_j = G(eta) X`, bilinear in the plant and the gains, so that with the
 /// fuzzy model `B~(eta)` it equals `sum_ij w_i w_j Xi_ij`, which the relaxation bounds by
 /// `-eps2/2 I`. The same bound is asked with `plant(eta)`: `lambda_max(2 Xi(eta)) <= -eps2`,

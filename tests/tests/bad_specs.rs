@@ -266,7 +266,7 @@ fn reference_shapes() {
 }
 
 /// The paper's eqs. (22)-(24) exactly as printed: eq. (23) is attached to "around 0" and
-/// eq. (24) to "around 0.075" (CONVENTIONS.md erratum 2).
+/// eq. (24) to "around 0.075" (docs/conventions.md erratum 2).
 const LITERAL_Y: &str = "[fuzzy.y]
 values = [-0.075, 0.0, 0.075]
 terms = [

@@ -1,6 +1,6 @@
 //! The fidelity table of eq. (27) for the paper's spec, checked against an independent
 //! brute-force computation written here straight from the paper's formulas: `h^-1` and
-//! `g^-1` of CONVENTIONS.md, `Jh` of eq. (9) (with the corrected row 3), `Jg` of eq. (10),
+//! `g^-1` of docs/conventions.md, `Jh` of eq. (9) (with the corrected row 3), `Jg` of eq. (10),
 //! and the memberships of eqs. (20)-(25).
 
 use arcsynth_tests::{spec, synth};

@@ -1,5 +1,5 @@
 //! `synth certify` on the paper's printed straight-line gains, as printed and with the F6
-//! sign typo corrected (CONVENTIONS.md erratum 3). This records what arcsynth finds.
+//! sign typo corrected (docs/conventions.md erratum 3). This records what arcsynth finds.
 //!
 //! Findings: neither carries Theorem 1's certificate on the spec's fuzzy model. As
 //! printed, the local loops B_3 F_3 and B_6 F_6 are unstable; correcting F6 makes B_6 F_6

@@ -68,7 +68,7 @@ fn b3_differs_from_the_printed_one_as_conventions_explain() {
         max_dev(&b3, &PRINTED_B[2]) > 1.0,
         "printed B3 should not be J(eta3)"
     );
-    // ... it is B1 mirrored: row 2 negated, columns 2 and 3 swapped (CONVENTIONS.md erratum 1).
+    // ... it is B1 mirrored: row 2 negated, columns 2 and 3 swapped (docs/conventions.md erratum 1).
     let b1 = PRINTED_B[0];
     let mirrored = [0, 1, 2].map(|r| {
         let sign = if r == 1 { -1.0 } else { 1.0 };

@@ -672,7 +672,7 @@ fn partition(
 }
 
 /// Partition of unity and grades in [0, 1] on the grid, and the label lint: every term is
-/// the largest at its own operating value (CONVENTIONS.md erratum 2, eqs. 23/24).
+/// the largest at its own operating value (docs/conventions.md erratum 2, eqs. 23/24).
 fn check_memberships(
     rules: &RuleBase,
     ws: &Workspace,
