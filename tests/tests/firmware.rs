@@ -4,8 +4,9 @@
 //!
 //! Needs the `thumbv7em-none-eabihf` target and `qemu-system-arm`, which `scripts/setup`
 //! installs. Where they cannot be had, `scripts/test` says so and sets
-//! `ARCSYNTH_NO_FIRMWARE=1`, and this test reports that it did not run; without that
-//! variable a missing tool is a failure.
+//! `ARCSYNTH_NO_FIRMWARE=1`, and this test says on stderr that it did not run; without that
+//! variable a missing tool is a failure, and so is the variable where both tools are
+//! installed (a skip that CI would not notice).
 
 use std::io::Read;
 use std::process::{Command, Stdio};
@@ -92,11 +93,36 @@ fn run_on_qemu() -> Result<String, String> {
     Ok(out)
 }
 
+/// Whether rustup lists the firmware target as installed.
+fn target_installed() -> bool {
+    Command::new("rustup")
+        .args(["target", "list", "--installed"])
+        .output()
+        .is_ok_and(|o| {
+            String::from_utf8_lossy(&o.stdout)
+                .lines()
+                .any(|l| l.trim() == "thumbv7em-none-eabihf")
+        })
+}
+
+/// Whether `qemu-system-arm` runs.
+fn qemu_installed() -> bool {
+    Command::new("qemu-system-arm")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
 #[test]
 fn qemu_run_matches_the_host() {
     if std::env::var_os("ARCSYNTH_NO_FIRMWARE").is_some() {
-        println!(
-            "NOT RUN: ARCSYNTH_NO_FIRMWARE is set (no thumbv7em-none-eabihf target or no qemu-system-arm on this machine)"
+        // The skip is for machines without the tools; where they are there it is a failure.
+        assert!(
+            !(target_installed() && qemu_installed()),
+            "ARCSYNTH_NO_FIRMWARE is set, but the thumbv7em-none-eabihf target and qemu-system-arm are installed: the firmware test must run"
+        );
+        eprintln!(
+            "SKIPPED: the QEMU firmware test did not run: ARCSYNTH_NO_FIRMWARE is set (no thumbv7em-none-eabihf target or no qemu-system-arm on this machine)"
         );
         return;
     }

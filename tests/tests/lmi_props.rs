@@ -79,9 +79,15 @@ fn random_models_that_solve_pass_the_check() {
             let prob = problem(b, a_r, if ellipse { 1.0 } else { 0.1 });
             match synthesize(&prob, &points, &SolveSettings::default()) {
                 Ok(d) => {
-                    let again = verify::verify(&prob, &d.x, &d.f, &d.g);
-                    prop_assert!(again.certified, "{again:?}");
+                    // `synthesize` returns only what `verify` passed; check consequences
+                    // by other means: a Cholesky factorisation of every condition, and
+                    // the Lyapunov consequence that every local loop B_j F_j is Hurwitz
+                    // (nonsymmetric eigenvalues, not the LMIs).
                     prop_assert!(cholesky_check(&prob, &d.x, &d.f, &d.g));
+                    for (b, f) in prob.b.iter().zip(&d.f) {
+                        let a = synth::mat3::spectral_abscissa(&synth::mat3::mul(b, f));
+                        prop_assert!(a < 0.0, "local loop with max Re eig {a}");
+                    }
                     if !ellipse {
                         prop_assert!(
                             d.reduced && d.g.iter().flatten().flatten().all(|v| *v == 0.0)
@@ -89,10 +95,19 @@ fn random_models_that_solve_pass_the_check() {
                     }
                     certified.set(certified.get() + 1);
                 }
-                Err(
-                    e @ (SynthesisError::Infeasible { .. } | SynthesisError::SolverTrouble { .. }),
-                ) => {
-                    prop_assert!(!e.to_string().is_empty());
+                Err(e @ SynthesisError::Infeasible { .. }) => {
+                    let m = e.to_string();
+                    prop_assert!(
+                        m.starts_with("infeasible") && m.contains("sigma1 = "),
+                        "{m}"
+                    );
+                }
+                Err(e @ SynthesisError::SolverTrouble { .. }) => {
+                    let m = e.to_string();
+                    prop_assert!(
+                        m.starts_with("solver trouble") && m.contains("status"),
+                        "{m}"
+                    );
                 }
                 Err(e) => prop_assert!(false, "unexpected outcome: {e}"),
             }
