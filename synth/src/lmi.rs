@@ -269,7 +269,7 @@ impl Problem {
 
     /// Whether `A_r = 0`.
     pub fn a_r_is_zero(&self) -> bool {
-        self.a_r.iter().flatten().all(|v| *v == 0.0)
+        mat3::is_zero(&self.a_r)
     }
 }
 
@@ -493,7 +493,9 @@ impl SolveSettings {
         self
     }
 
-    fn clarabel(&self) -> DefaultSettings<f64> {
+    /// Clarabel's settings; a setting Clarabel rejects is an error, never a silent fall
+    /// back to its defaults (which the gains file would then misrecord).
+    fn clarabel(&self) -> Result<DefaultSettings<f64>, SolverRejected> {
         DefaultSettingsBuilder::default()
             .verbose(false)
             .max_iter(self.max_iter)
@@ -504,7 +506,7 @@ impl SolveSettings {
             .tol_infeas_rel(self.tol_infeas_rel)
             .max_threads(1)
             .build()
-            .unwrap_or_default()
+            .map_err(|e| SolverRejected(format!("settings: {e}")))
     }
 }
 
@@ -1088,12 +1090,21 @@ pub struct Solution {
     pub gamma2: Option<f64>,
 }
 
-/// Clarabel rejected the problem data before solving (a bug in the builder if it happens).
+/// Clarabel rejected the settings or the problem data before solving (a bug of arcsynth's
+/// if it happens).
 #[derive(Debug, Clone, PartialEq)]
-pub struct SetupError(pub String);
+pub struct SolverRejected(pub String);
+
+impl std::fmt::Display for SolverRejected {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Clarabel rejected the problem: {}", self.0)
+    }
+}
+
+impl std::error::Error for SolverRejected {}
 
 /// Solves the SDP with Clarabel.
-pub fn solve(sdp: &Sdp, settings: &SolveSettings) -> Result<Solution, SetupError> {
+pub fn solve(sdp: &Sdp, settings: &SolveSettings) -> Result<Solution, SolverRejected> {
     crate::blas::single_threaded();
     let mut solver = DefaultSolver::new(
         &sdp.p,
@@ -1101,9 +1112,9 @@ pub fn solve(sdp: &Sdp, settings: &SolveSettings) -> Result<Solution, SetupError
         &sdp.a,
         &sdp.b,
         &sdp.cones,
-        settings.clarabel(),
+        settings.clarabel()?,
     )
-    .map_err(|e| SetupError(e.to_string()))?;
+    .map_err(|e| SolverRejected(e.to_string()))?;
     solver.solve();
     let sol = &solver.solution;
     let v = &sol.x;

@@ -109,6 +109,11 @@ pub fn max_abs(a: &Mat3) -> f64 {
     a.iter().flatten().fold(0.0_f64, |m, v| m.max(v.abs()))
 }
 
+/// Whether every entry is exactly 0 (`A_r = 0` decides the reduction of docs/lmi.md).
+pub fn is_zero(a: &Mat3) -> bool {
+    a.iter().flatten().all(|v| *v == 0.0)
+}
+
 /// Whether every entry is finite.
 pub fn is_finite(a: &Mat3) -> bool {
     a.iter().flatten().all(|v| v.is_finite())

@@ -233,19 +233,90 @@ pub struct Outcome {
     pub trajectory: Vec<Sample>,
 }
 
-/// A set-up that cannot run.
+/// Why a run is refused before it starts.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SetupError(pub String);
+pub enum RunRefused {
+    /// The controller rate is not a positive finite number (Hz).
+    Rate(f64),
+    /// The run would take more than [`MAX_TICKS`] controller ticks.
+    TooManyTicks {
+        /// Seconds.
+        duration: f64,
+        /// Hz.
+        rate: f64,
+        /// `ceil(duration * rate)`.
+        ticks: f64,
+    },
+    /// The rate is so low that the controller never ticks after its start.
+    NoTick {
+        /// Seconds.
+        duration: f64,
+        /// Hz.
+        rate: f64,
+    },
+    /// The duration is not a positive finite number (s).
+    Duration(f64),
+    /// No constant-curvature arc reaches the plant's initial tip position.
+    Unreachable(Vec3),
+}
 
-impl fmt::Display for SetupError {
+impl fmt::Display for RunRefused {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
+        use crate::diag::Num;
+        match *self {
+            RunRefused::Rate(r) => write!(f, "expected a controller rate > 0 Hz, found {}", Num(r)),
+            RunRefused::TooManyTicks {
+                duration,
+                rate,
+                ticks,
+            } => write!(
+                f,
+                "a run of {} s at {} Hz takes {} controller ticks, more than the limit of {} (lower the rate or shorten simulation.duration)",
+                Num(duration),
+                Num(rate),
+                Num(ticks),
+                Num(MAX_TICKS)
+            ),
+            RunRefused::NoTick { duration, rate } => write!(
+                f,
+                "a run of {} s at {} Hz never ticks after its start: expected a rate of at least 1 / duration = {} Hz",
+                Num(duration),
+                Num(rate),
+                Num(1.0 / duration)
+            ),
+            RunRefused::Duration(d) => write!(f, "expected a duration > 0 s, found {}", Num(d)),
+            RunRefused::Unreachable(eta) => {
+                write!(f, "no arc reaches the initial tip position {eta:?}")
+            }
+        }
     }
 }
 
-impl std::error::Error for SetupError {}
+impl std::error::Error for RunRefused {}
 
-const N: usize = 12;
+/// The integrated state: named slices of one array.
+mod state {
+    /// Tip position `eta` (3).
+    pub const ETA: usize = 0;
+    /// Tendon lengths `u` (3).
+    pub const U: usize = 3;
+    /// Reference `eta_r` (3).
+    pub const ETA_R: usize = 6;
+    /// The running integral of `|e|_1` (IAE).
+    pub const IAE: usize = 9;
+    /// The running integral of `t |e|_1` (ITAE).
+    pub const ITAE: usize = 10;
+    /// The running integral of `|u'|_1` (IAV).
+    pub const IAV: usize = 11;
+    /// Its length.
+    pub const LEN: usize = 12;
+}
+use state::LEN as N;
+
+/// Writes `v` into the 3-slice of `y` at `k`.
+fn set_part(y: &mut [f64; N], k: usize, v: &Vec3) {
+    y[k..k + 3].copy_from_slice(v);
+}
 
 /// Points observed inside every accepted step (cubic Hermite): the maxima of a run and the
 /// recorded trajectory see the path between the integrator's steps too.
@@ -291,7 +362,7 @@ pub struct Observers<'a> {
 }
 
 /// Runs `controller` on the plant of `setup`.
-pub fn simulate(setup: &Setup, controller: &dyn Controller) -> Result<Outcome, SetupError> {
+pub fn simulate(setup: &Setup, controller: &dyn Controller) -> Result<Outcome, RunRefused> {
     simulate_with(
         setup,
         controller,
@@ -304,30 +375,20 @@ pub fn simulate(setup: &Setup, controller: &dyn Controller) -> Result<Outcome, S
 
 /// The number of controller ticks of a sampled-data run, refused when it exceeds
 /// [`MAX_TICKS`] or is below one.
-pub fn ticks(duration: f64, rate: f64) -> Result<usize, SetupError> {
+pub fn ticks(duration: f64, rate: f64) -> Result<usize, RunRefused> {
     if !(rate.is_finite() && rate > 0.0) {
-        return Err(SetupError(format!(
-            "expected a controller rate > 0 Hz, found {}",
-            crate::diag::Num(rate)
-        )));
+        return Err(RunRefused::Rate(rate));
     }
     let n = (duration * rate).ceil();
     if n.is_nan() || n > MAX_TICKS {
-        return Err(SetupError(format!(
-            "a run of {} s at {} Hz takes {} controller ticks, more than the limit of {} (lower the rate or shorten simulation.duration)",
-            crate::diag::Num(duration),
-            crate::diag::Num(rate),
-            crate::diag::Num(n),
-            crate::diag::Num(MAX_TICKS)
-        )));
+        return Err(RunRefused::TooManyTicks {
+            duration,
+            rate,
+            ticks: n,
+        });
     }
     if duration * rate < 1.0 {
-        return Err(SetupError(format!(
-            "a run of {} s at {} Hz never ticks after its start: expected a rate of at least 1 / duration = {} Hz",
-            crate::diag::Num(duration),
-            crate::diag::Num(rate),
-            crate::diag::Num(1.0 / duration)
-        )));
+        return Err(RunRefused::NoTick { duration, rate });
     }
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     Ok(n as usize)
@@ -338,13 +399,10 @@ pub fn simulate_with(
     setup: &Setup,
     controller: &dyn Controller,
     observers: Observers<'_>,
-) -> Result<Outcome, SetupError> {
+) -> Result<Outcome, RunRefused> {
     let Observers { progress, mut sink } = observers;
     if !(setup.duration.is_finite() && setup.duration > 0.0) {
-        return Err(SetupError(format!(
-            "expected a duration > 0 s, found {}",
-            crate::diag::Num(setup.duration)
-        )));
+        return Err(RunRefused::Duration(setup.duration));
     }
     let tick_count = match setup.timing {
         Timing::Sampled { rate } => Some((ticks(setup.duration, rate)?, rate)),
@@ -353,16 +411,11 @@ pub fn simulate_with(
     let u0 = setup
         .manipulator
         .tendon_lengths(&setup.initial)
-        .ok_or_else(|| {
-            SetupError(format!(
-                "no arc reaches the initial tip position {:?}",
-                setup.initial
-            ))
-        })?;
+        .ok_or(RunRefused::Unreachable(setup.initial))?;
     let mut y0 = [0.0; N];
-    y0[0..3].copy_from_slice(&setup.initial);
-    y0[3..6].copy_from_slice(&u0);
-    y0[6..9].copy_from_slice(&setup.reference.initial);
+    set_part(&mut y0, state::ETA, &setup.initial);
+    set_part(&mut y0, state::U, &u0);
+    set_part(&mut y0, state::ETA_R, &setup.reference.initial);
 
     // Breakpoints: the schedule's switching times. In sampled-data mode the run is cut
     // into one segment per tick, the command held over each.
@@ -385,11 +438,11 @@ pub fn simulate_with(
     };
 
     let measure = |t: f64, y: &[f64; N]| {
-        let eta_r = part(y, 6);
+        let eta_r = part(y, state::ETA_R);
         Measurement {
             t,
-            eta: part(y, 0),
-            u: part(y, 3),
+            eta: part(y, state::ETA),
+            u: part(y, state::U),
             eta_r,
             eta_r_dot: reference_rate(&setup.reference, t, &eta_r),
         }
@@ -421,12 +474,12 @@ pub fn simulate_with(
             m.eta[2] - m.eta_r[2],
         ];
         let mut d = [0.0; N];
-        d[0..3].copy_from_slice(&eta_dot);
-        d[3..6].copy_from_slice(&ud);
-        d[6..9].copy_from_slice(&m.eta_r_dot);
-        d[9] = l1(&e);
-        d[10] = t * l1(&e);
-        d[11] = l1(&ud);
+        set_part(&mut d, state::ETA, &eta_dot);
+        set_part(&mut d, state::U, &ud);
+        set_part(&mut d, state::ETA_R, &m.eta_r_dot);
+        d[state::IAE] = l1(&e);
+        d[state::ITAE] = t * l1(&e);
+        d[state::IAV] = l1(&ud);
         Ok(d)
     };
 
@@ -543,10 +596,11 @@ pub fn simulate_with(
         }
     }
     let (t_end, y) = last;
-    let e = [y[0] - y[6], y[1] - y[7], y[2] - y[8]];
-    indices.iae = y[9];
-    indices.itae = y[10];
-    indices.iav = y[11];
+    let (eta, eta_r) = (part(&y, state::ETA), part(&y, state::ETA_R));
+    let e = [eta[0] - eta_r[0], eta[1] - eta_r[1], eta[2] - eta_r[2]];
+    indices.iae = y[state::IAE];
+    indices.itae = y[state::ITAE];
+    indices.iav = y[state::IAV];
     indices.final_error = norm2(&e);
     Ok(Outcome {
         controller: controller.name(),

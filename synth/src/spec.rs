@@ -126,7 +126,7 @@ impl Reference {
 
     /// Whether `A_r = 0` (then the synthesis drops `N_j`).
     pub fn a_r_is_zero(&self) -> bool {
-        self.a_r.iter().flatten().all(|v| *v == 0.0)
+        mat3::is_zero(&self.a_r)
     }
 }
 

@@ -315,7 +315,7 @@ impl fmt::Display for SynthesisError {
                 c.worst_pair
             ),
             SynthesisError::Setup(e) => {
-                write!(f, "internal error: Clarabel rejected the problem data: {e}")
+                write!(f, "internal error: {e}")
             }
         }
     }
@@ -350,7 +350,7 @@ fn solved(
     sdp: &lmi::Sdp,
     settings: &SolveSettings,
 ) -> Result<(lmi::Solution, SolverRun), SynthesisError> {
-    let sol = lmi::solve(sdp, settings).map_err(|e| SynthesisError::Setup(e.0))?;
+    let sol = lmi::solve(sdp, settings).map_err(|e| SynthesisError::Setup(e.to_string()))?;
     let solver = run_of(&sol, sdp);
     match sol.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => Ok((sol, solver)),

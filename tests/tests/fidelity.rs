@@ -1,58 +1,52 @@
 //! The fidelity table of eq. (27) for the paper's spec, checked against an independent
-//! brute-force computation written here straight from the paper's formulas: `h^-1` and
-//! `g^-1` of docs/conventions.md, `Jh` of eq. (9) (with the corrected row 3), `Jg` of eq. (10),
-//! and the memberships of eqs. (20)-(25).
+//! brute-force computation written here: `J(eta)` by finite differences of the forward
+//! kinematics `h(g(u))` (not the closed forms of eqs. (9) and (10) that arcsynth uses),
+//! at `u = g^-1(h^-1(eta))` (docs/conventions.md), and the memberships of eqs. (20)-(25).
 
 use arcsynth_tests::{spec, synth};
 use serde_json::Value;
 
 const D: f64 = 0.005;
 
+/// The tip position from the tendon lengths, `h(g(u))`: eq. (4) after the forward map
+/// `g` of Webster and Jones (docs/conventions.md), written out here.
+fn tip(u: [f64; 3]) -> [f64; 3] {
+    let [t1, t2, t3] = u;
+    let l = (t1 + t2 + t3) / 3.0;
+    let phi = (3f64.sqrt() * (t2 + t3 - 2.0 * t1)).atan2(3.0 * (t2 - t3));
+    let k = 2.0 * (t1 * t1 + t2 * t2 + t3 * t3 - t1 * t2 - t1 * t3 - t2 * t3).sqrt()
+        / (D * (t1 + t2 + t3));
+    let (s, c) = (k * l).sin_cos();
+    [phi.cos() * (1.0 - c) / k, phi.sin() * (1.0 - c) / k, s / k]
+}
+
+/// `J(eta)`, the derivative of the tip position by the tendon lengths at
+/// `u = g^-1(h^-1(eta))`, by central differences with one Richardson step (error of
+/// order `delta^4`), independently of the closed forms of eqs. (9) and (10) that arcsynth
+/// implements.
 fn jacobian_paper(eta: [f64; 3]) -> [[f64; 3]; 3] {
     let [x, y, z] = eta;
     // h^-1
     let phi = y.atan2(x);
     let r = x.hypot(y);
     let k = 2.0 * r / (r * r + z * z);
-    let theta = (z * k).atan2(1.0 - r * k);
-    let l = theta / k;
+    let l = (z * k).atan2(1.0 - r * k) / k;
     // g^-1
-    let psi = [90f64, 210.0, 330.0].map(f64::to_radians);
-    let [t1, t2, t3] = psi.map(|p| l * (1.0 - k * D * (p - phi).cos()));
-    // eq. (9)
-    let kl = k * l;
-    let (sp, cp) = phi.sin_cos();
-    let a = (kl * kl.sin() + kl.cos() - 1.0) / (k * k);
-    let jh = [
-        [cp * a, -sp * (1.0 - kl.cos()) / k, cp * kl.sin()],
-        [sp * a, cp * (1.0 - kl.cos()) / k, sp * kl.sin()],
-        [(kl * kl.cos() - kl.sin()) / (k * k), 0.0, kl.cos()],
-    ];
-    // eq. (10)
-    let sum = t1 + t2 + t3;
-    let sq = (t1 * t1 + t2 * t2 + t3 * t3 - t1 * t2 - t1 * t3 - t2 * t3).sqrt();
-    let den = D * sum * sum * sq;
-    let s3 = 3f64.sqrt();
-    let jg = [
-        [
-            3.0 * (t1 * t2 + t1 * t3 - t2 * t2 - t3 * t3) / den,
-            -3.0 * (t1 * t1 - t1 * t2 - t2 * t3 + t3 * t3) / den,
-            -3.0 * (t1 * t1 - t1 * t3 - t2 * t3 + t2 * t2) / den,
-        ],
-        [
-            s3 * (t3 - t2) / (2.0 * sq * sq),
-            s3 * (t1 - t3) / (2.0 * sq * sq),
-            s3 * (t2 - t1) / (2.0 * sq * sq),
-        ],
-        [1.0 / 3.0; 3],
-    ];
-    let mut j = [[0.0; 3]; 3];
-    for rr in 0..3 {
-        for c in 0..3 {
-            j[rr][c] = (0..3).map(|m| jh[rr][m] * jg[m][c]).sum();
-        }
-    }
-    j
+    let u = [90f64, 210.0, 330.0].map(|p| l * (1.0 - k * D * (p.to_radians() - phi).cos()));
+    let central = |c: usize, h: f64| -> [f64; 3] {
+        let (mut up, mut down) = (u, u);
+        up[c] += h;
+        down[c] -= h;
+        let (a, b) = (tip(up), tip(down));
+        [0, 1, 2].map(|r| (a[r] - b[r]) / (2.0 * h))
+    };
+    let delta = 1e-4 * l;
+    // Column c is the derivative by tendon c.
+    let columns = [0, 1, 2].map(|c| {
+        let (coarse, fine) = (central(c, delta), central(c, 0.5 * delta));
+        [0, 1, 2].map(|r| (4.0 * fine[r] - coarse[r]) / 3.0)
+    });
+    [0, 1, 2].map(|r| columns.map(|col| col[r]))
 }
 
 fn weights_paper(x: f64, y: f64) -> [f64; 6] {

@@ -282,7 +282,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             );
         }
     }
-    let a_r_zero = !r.a_r.is_some_and(|a| a.iter().flatten().any(|v| *v != 0.0));
+    let a_r_zero = r.a_r.as_ref().is_none_or(mat3::is_zero);
     if s.max_initial_error.is_some()
         && a_r_zero
         && objective != Objective::MaxDecay
