@@ -612,8 +612,8 @@ fn write_design(
 fn optimum_text(spec: &Spec, design: &synthesis::Design) -> String {
     let o = &design.optimum;
     let mut out = String::new();
-    match o.objective.as_str() {
-        "max-decay" => {
+    match o.objective {
+        crate::lmi::Objective::MaxDecay => {
             let upper = o
                 .decay_rate_upper
                 .map_or("none failed".into(), |h| format!("none above {h:.6}"));
@@ -624,7 +624,7 @@ fn optimum_text(spec: &Spec, design: &synthesis::Design) -> String {
                 o.solves
             );
         }
-        "min-gain" => {
+        crate::lmi::Objective::MinGain => {
             out += &format!(
                 "  objective min-gain: gamma = {:.6} m/s, the largest tendon-speed vector any rule asks for on E; decay rate {} 1/s\n",
                 o.gain_bound.unwrap_or(f64::NAN),

@@ -62,7 +62,7 @@ pub struct DesignInfo {
     pub arcsynth_version: Option<String>,
     /// The synthesis objective.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub objective: Option<String>,
+    pub objective: Option<crate::lmi::Objective>,
     /// Whether `N_j` was dropped because `A_r = 0` (then every `G_j` is exactly 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub n_j_dropped: Option<bool>,
@@ -200,7 +200,7 @@ impl GainsFile {
                 spec_sha256: Some(sha256_hex(spec.source.as_bytes())),
                 source: "synth solve".into(),
                 arcsynth_version: Some(ARCSYNTH_VERSION.into()),
-                objective: Some(d.optimum.objective.clone()),
+                objective: Some(d.optimum.objective),
                 n_j_dropped: Some(d.reduced),
                 rules: d.points.len(),
             },

@@ -233,6 +233,34 @@ pub fn jh(q: &Config) -> Mat3 {
     ]
 }
 
+/// Why a tendon geometry is refused ([`Manipulator::new`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GeometryError {
+    /// The tendon distance `d` (m) is not positive and finite.
+    Distance(f64),
+    /// The tendon angles (degrees) do not determine the bending: two tendons coincide or
+    /// are opposite.
+    Angles([f64; 3]),
+}
+
+impl std::fmt::Display for GeometryError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GeometryError::Distance(d) => write!(
+                f,
+                "tendon distance d must be positive and finite, found {}",
+                crate::diag::Num(*d)
+            ),
+            GeometryError::Angles(a) => write!(
+                f,
+                "tendon angles {a:?} do not determine the bending (two tendons coincide or are opposite)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for GeometryError {}
+
 /// A three-tendon continuum section: tendons at distance `d` from the backbone, at angles
 /// `psi_i` around it.
 #[derive(Debug, Clone)]
@@ -249,20 +277,16 @@ impl Manipulator {
     /// The section for tendon distance `d` (m) and tendon angles `psi_deg` (degrees).
     /// Fails when `d` is not positive and finite or the angles do not determine the
     /// bending (two tendons at the same angle).
-    pub fn new(d: f64, psi_deg: [f64; 3]) -> Result<Self, String> {
+    pub fn new(d: f64, psi_deg: [f64; 3]) -> Result<Self, GeometryError> {
         if !(d > 0.0 && d.is_finite()) {
-            return Err(format!(
-                "tendon distance d must be positive and finite, found {d}"
-            ));
+            return Err(GeometryError::Distance(d));
         }
         let psi = psi_deg.map(f64::to_radians);
         let t = psi.map(|p| [1.0, -d * p.cos(), -d * p.sin()]);
         let tm = faer::Mat::from_fn(3, 3, |i, j| t[i][j]);
         let cond = mat3::condition_number(&t) * d; // scale-free: columns 2, 3 carry d
         if !(cond.is_finite() && cond < 1e6) {
-            return Err(format!(
-                "tendon angles {psi_deg:?} do not determine the bending (two tendons coincide or are opposite)"
-            ));
+            return Err(GeometryError::Angles(psi_deg));
         }
         let inv = faer::linalg::solvers::DenseSolveCore::inverse(&tm.partial_piv_lu());
         let t_inv = [0, 1, 2].map(|i| [0, 1, 2].map(|j| inv[(i, j)]));

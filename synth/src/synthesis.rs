@@ -62,8 +62,8 @@ pub struct Design {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Optimum {
-    /// `"feasibility"`, `"max-decay"` or `"min-gain"`.
-    pub objective: String,
+    /// The objective.
+    pub objective: Objective,
     /// The decay rate `alpha` (1/s) the design is certified with: for max-decay the largest
     /// found by the bisection.
     pub decay_rate: f64,
@@ -446,7 +446,7 @@ fn max_decay(
         }
     }
     best.optimum = Optimum {
-        objective: Objective::MaxDecay.name().into(),
+        objective: Objective::MaxDecay,
         decay_rate: lo,
         decay_rate_upper: hi,
         relative_tolerance: Some(settings.decay_rel_tol),
@@ -499,7 +499,7 @@ fn synthesize_once(
         });
     }
     let optimum = Optimum {
-        objective: problem.objective.name().into(),
+        objective: problem.objective,
         decay_rate: problem.decay,
         decay_rate_upper: None,
         relative_tolerance: None,

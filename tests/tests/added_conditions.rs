@@ -260,7 +260,7 @@ fn max_decay_brackets_the_optimum() {
     let settings = SolveSettings::default();
     let d = synthesize(&p, &points, &settings).unwrap();
     let o = &d.optimum;
-    assert_eq!(o.objective, "max-decay");
+    assert_eq!(o.objective, synth::lmi::Objective::MaxDecay);
     let (lo, hi) = (o.decay_rate, o.decay_rate_upper.expect("a bracket"));
     assert!(
         lo > 1.0 && hi > lo && hi - lo <= settings.decay_rel_tol * lo,

@@ -360,7 +360,7 @@ fn synthesis_options_of_issue_6() {
         &with("objective = \"fastest\""),
         "objective",
         "synthesis.objective",
-        "expected \"feasibility\", \"max-decay\" or \"min-gain\", found \"fastest\"",
+        "unknown variant `fastest`, expected one of `feasibility`, `max-decay`, `min-gain`",
     );
     rejects(
         &with("objective = \"max-decay\""),

@@ -77,8 +77,8 @@ fn the_tendon_speed_limit_is_certified_and_recorded() {
     }
     // The objective and its optimum are in the file.
     let o = g.optimum.as_ref().expect("an [optimum] section");
-    assert_eq!(o.objective, "min-gain");
-    assert_eq!(g.design.objective.as_deref(), Some("min-gain"));
+    assert_eq!(o.objective, synth::lmi::Objective::MinGain);
+    assert_eq!(g.design.objective, Some(synth::lmi::Objective::MinGain));
     assert_eq!(o.decay_rate, s.synthesis.decay_rate);
     let gamma = o.gain_bound.expect("gamma");
     let solver = o.solver_gamma.unwrap();

@@ -122,15 +122,25 @@ pub(super) struct RawSynthesis {
     pub(super) eps2: f64,
     pub(super) certify_grid: Option<usize>,
     pub(super) sample_rate_hz: Option<f64>,
-    pub(super) robust: Option<String>,
+    pub(super) robust: Option<Robust>,
     #[serde(default, deserialize_with = "crate::exact::de")]
     pub(super) model_error_vertices: Vec<[[f64; 3]; 3]>,
-    pub(super) objective: Option<String>,
+    pub(super) objective: Option<crate::lmi::Objective>,
     pub(super) decay_rate: Option<f64>,
     pub(super) max_initial_error: Option<f64>,
     #[serde(default, deserialize_with = "crate::exact::de")]
     pub(super) max_tendon_speed: Option<[f64; 3]>,
     pub(super) model_error_bound: Option<f64>,
+}
+
+/// `synthesis.robust`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub(super) enum Robust {
+    /// The conditions on the fuzzy model only.
+    None,
+    /// Also at every point of the `certify_grid` grid with the manipulator's own `J(eta)`.
+    Grid,
 }
 
 fn default_eps() -> f64 {

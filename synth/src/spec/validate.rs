@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use super::raw::{RawSigmoid, RawSpec, RawVariable};
+use super::raw::{RawSigmoid, RawSpec, RawVariable, Robust};
 use super::{DEFAULT_WIDTH_FRACTION, MAX_FIDELITY_GRID};
 use crate::lmi::Objective;
 
@@ -68,10 +68,9 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
     let manipulator = match Manipulator::new(raw.manipulator.d, angles) {
         Ok(m) => Some(m),
         Err(e) => {
-            let field = if raw.manipulator.d > 0.0 {
-                "manipulator.tendon_angles_deg"
-            } else {
-                "manipulator.d"
+            let field = match e {
+                crate::kinematics::GeometryError::Distance(_) => "manipulator.d",
+                crate::kinematics::GeometryError::Angles(_) => "manipulator.tendon_angles_deg",
             };
             p.add(field, format!("expected a valid tendon geometry: {e}"));
             None
@@ -223,37 +222,14 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             ),
         );
     }
-    let robust_grid = match s.robust.as_deref() {
-        None | Some("none") => false,
-        Some("grid") => {
-            if s.certify_grid.is_none() {
-                p.add(
-                    "synthesis.robust",
-                    "robust = \"grid\" imposes the conditions on the synthesis.certify_grid grid: set certify_grid too (5 to 9 points per axis keeps the solve short)",
-                );
-            }
-            true
-        }
-        Some(other) => {
-            p.add(
-                "synthesis.robust",
-                format!("expected \"none\" or \"grid\", found {other:?}"),
-            );
-            false
-        }
-    };
-    let objective = match s.objective.as_deref() {
-        None | Some("feasibility") => Objective::Feasibility,
-        Some("max-decay") => Objective::MaxDecay,
-        Some("min-gain") => Objective::MinGain,
-        Some(other) => {
-            p.add(
-                "synthesis.objective",
-                format!("expected \"feasibility\", \"max-decay\" or \"min-gain\", found {other:?}"),
-            );
-            Objective::Feasibility
-        }
-    };
+    let robust_grid = s.robust == Some(Robust::Grid);
+    if robust_grid && s.certify_grid.is_none() {
+        p.add(
+            "synthesis.robust",
+            "robust = \"grid\" imposes the conditions on the synthesis.certify_grid grid: set certify_grid too (5 to 9 points per axis keeps the solve short)",
+        );
+    }
+    let objective = s.objective.unwrap_or_default();
     if let Some(a) = s.decay_rate {
         if !(a >= 0.0 && a.is_finite()) {
             p.add(
