@@ -12,7 +12,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use synth::lmi::{Problem, SolveSettings};
+use synth::lmi::SolveSettings;
 use synth::spec::Spec;
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -99,7 +99,7 @@ fn main() {
     let mut base = None;
     for (nx, ny, nz) in grids {
         let spec = grid_spec(&root, nx, ny, nz);
-        let problem = Problem::from_spec(&spec);
+        let problem = synth::synthesis::problem_of(&spec);
         let points: Vec<_> = spec.model.local.iter().map(|m| m.point).collect();
         let runs = if points.len() >= 48 { 3 } else { 11 };
         let mut times = Vec::new();

@@ -12,7 +12,7 @@ use crate::emit;
 
 mod simulate;
 use crate::gains::{self, GainsFile};
-use crate::lmi::{Problem, SolveSettings};
+use crate::lmi::SolveSettings;
 use crate::mat3::{self, Mat3, Vec3};
 use crate::report::CheckReport;
 use crate::spec::Spec;
@@ -432,7 +432,7 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
         );
     }
     let started = Instant::now();
-    let problem = Problem::from_spec(&spec);
+    let problem = synthesis::problem_of(&spec);
     let points: Vec<Vec3> = spec.model.local.iter().map(|m| m.point).collect();
     let settings = SolveSettings::default();
     let outcome = synthesis::synthesize(&problem, &points, &settings);
@@ -690,7 +690,8 @@ fn certify(
         }
     };
     // Every level from the spec (a max-decay design's claimed rate is checked, not trusted).
-    let problem = synthesis::judged_problem(&spec, &file);
+    let claimed = file.certificate.as_ref().and_then(|c| c.decay_rate);
+    let problem = synthesis::judged_problem(&spec, claimed);
     let grid_n = grid.or(spec.synthesis.certify_grid);
     if let Err(e) = check_grid_arg(&spec, grid_n) {
         return io.fail(&e, exit::USAGE);
@@ -721,7 +722,8 @@ fn certify(
     } else {
         exit::NOT_CERTIFIED
     };
-    let grid = grid_n.map(|n| crate::verify::true_jacobian(&spec, &problem, &report.x, &f, &g, n));
+    let grid =
+        grid_n.map(|n| crate::synthesis::true_jacobian(&spec, &problem, &report.x, &f, &g, n));
     let status = if c.certified {
         "certified"
     } else {

@@ -2,9 +2,9 @@
 //! into `B~(eta) = sum_i w_i(eta) B_i` (eq. 26), and its fidelity to the Jacobian (eq. 27).
 
 use crate::kinematics::Manipulator;
+use crate::kinematics::Workspace;
 use crate::mat3::{self, Mat3, Vec3};
 use crate::membership::RuleBase;
-use crate::spec::Workspace;
 
 /// One rule's local model.
 #[derive(Debug, Clone, PartialEq)]

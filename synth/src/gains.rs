@@ -191,7 +191,7 @@ impl GainsFile {
         // J(eta) keeps of the stability and H-infinity certificate between imposed points.
         let problem = crate::lmi::Problem {
             decay: 0.0,
-            ..crate::lmi::Problem::from_spec(spec)
+            ..crate::synthesis::problem_of(spec)
         };
         GainsFile {
             design: DesignInfo {
@@ -219,11 +219,10 @@ impl GainsFile {
                 sample_rate_hz: s.sample_rate_hz,
                 true_jacobian: s
                     .certify_grid
-                    .map(|n| crate::verify::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, n)),
-                validation: s
-                    .certify_grid
-                    .filter(|_| s.robust_grid)
-                    .map(|n| crate::verify::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, 3 * n)),
+                    .map(|n| crate::synthesis::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, n)),
+                validation: s.certify_grid.filter(|_| s.robust_grid).map(|n| {
+                    crate::synthesis::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, 3 * n)
+                }),
                 decay_rate: (d.optimum.decay_rate > 0.0).then_some(d.optimum.decay_rate),
                 model_error_bound: s.model_error_bound,
                 max_initial_error: s.max_initial_error,
@@ -440,4 +439,21 @@ pub fn level_mismatches(file: &GainsFile, spec: &Spec) -> Vec<(String, String)> 
         );
     }
     out
+}
+
+/// Why the gains of `file` do not carry the certificate for `spec`, checked with the
+/// file's own `X` against the spec's levels by the independent check; `None` when they
+/// do. A file without `X` (hand-written gains) is not certified.
+pub fn not_certified_because(spec: &Spec, file: &GainsFile) -> Option<String> {
+    let Some(c) = &file.certificate else {
+        return Some("the gains file records no Lyapunov matrix X".into());
+    };
+    let problem = crate::synthesis::judged_problem(spec, c.decay_rate);
+    let cert = crate::verify::verify(&problem, &c.x, &file.f(), &file.g());
+    (!cert.certified).then(|| {
+        format!(
+            "with the file's X the independent check fails at {} (margin {:.3e})",
+            cert.worst, cert.margin
+        )
+    })
 }

@@ -31,7 +31,6 @@ use clarabel::solver::{
 use serde::{Deserialize, Serialize};
 
 use crate::mat3::{self, Mat3, Vec3, ZERO};
-use crate::spec::Spec;
 
 /// Number of task-space states, `n`.
 pub const N: usize = 3;
@@ -177,73 +176,7 @@ pub struct RobustPoint {
     pub b: Mat3,
 }
 
-/// The robust points of `spec`: every point of its `certify_grid` grid, once per
-/// model-error vertex (once with `dJ = 0` when there is none); none unless `robust = "grid"`.
-pub fn robust_points(spec: &Spec) -> Vec<RobustPoint> {
-    let Some(n) = spec
-        .synthesis
-        .certify_grid
-        .filter(|_| spec.synthesis.robust_grid)
-    else {
-        return Vec::new();
-    };
-    let zero = [ZERO];
-    let vertices: &[Mat3] = if spec.synthesis.model_error_vertices.is_empty() {
-        &zero
-    } else {
-        &spec.synthesis.model_error_vertices
-    };
-    let mut out = Vec::new();
-    for eta in spec.workspace.grid(n) {
-        let Some(j) = spec.manipulator.jacobian(&eta) else {
-            continue;
-        };
-        let w = spec.model.rules.weights(&eta);
-        for d in vertices {
-            out.push(RobustPoint {
-                eta,
-                w: w.clone(),
-                b: mat3::add_scaled(&j, 1.0, d),
-            });
-        }
-    }
-    out
-}
-
 impl Problem {
-    /// The problem a validated spec poses.
-    pub fn from_spec(spec: &Spec) -> Self {
-        Problem {
-            b: spec.model.local.iter().map(|m| m.b).collect(),
-            a_r: spec.reference.a_r,
-            b_r: spec.reference.b_r.clone(),
-            sigma1: spec.synthesis.sigma1,
-            sigma2: spec.synthesis.sigma2,
-            eps1: spec.synthesis.eps1,
-            eps2: spec.synthesis.eps2,
-            sample_period: spec.synthesis.sample_rate_hz.map(|r| 1.0 / r),
-            robust: robust_points(spec),
-            decay: spec.synthesis.decay_rate,
-            envelope: spec.synthesis.max_initial_error.map(|r0| Envelope {
-                initial_error: r0,
-                reference_input: spec
-                    .reference
-                    .schedule
-                    .iter()
-                    .map(|(_, r)| r.iter().map(|v| v * v).sum::<f64>().sqrt())
-                    .fold(0.0, f64::max),
-                reference_reach: spec
-                    .workspace
-                    .grid(2)
-                    .map(|v| v.iter().map(|a| a * a).sum::<f64>().sqrt())
-                    .fold(0.0, f64::max),
-            }),
-            max_tendon_speed: spec.synthesis.max_tendon_speed,
-            model_error_bound: spec.synthesis.model_error_bound,
-            objective: spec.synthesis.objective,
-        }
-    }
-
     /// Number of rules `p`.
     pub fn rules(&self) -> usize {
         self.b.len()

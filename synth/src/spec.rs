@@ -38,52 +38,7 @@ pub const UNITY_TOLERANCE: f64 = 1e-12;
 // ---------------------------------------------------------------------------------------
 // The validated spec.
 
-/// The workspace box, eq. (18): `[lo, hi]` per axis, in metres.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Workspace {
-    /// x interval.
-    pub x: [f64; 2],
-    /// y interval.
-    pub y: [f64; 2],
-    /// z interval.
-    pub z: [f64; 2],
-}
-
-impl Workspace {
-    /// The intervals, in axis order.
-    pub fn axes(&self) -> [[f64; 2]; 3] {
-        [self.x, self.y, self.z]
-    }
-
-    /// Whether `eta` lies in the box (boundary included).
-    pub fn contains(&self, eta: &Vec3) -> bool {
-        self.axes()
-            .iter()
-            .zip(eta)
-            .all(|([lo, hi], v)| lo <= v && v <= hi)
-    }
-
-    /// `n` evenly spaced values of axis `axis`, end points included.
-    pub fn axis_grid(&self, axis: usize, n: usize) -> impl Iterator<Item = f64> {
-        let [lo, hi] = self.axes()[axis];
-        let n = n.max(2);
-        (0..n).map(move |i| {
-            if i + 1 == n {
-                hi
-            } else {
-                lo + (hi - lo) * i as f64 / (n - 1) as f64
-            }
-        })
-    }
-
-    /// The `n x n x n` grid of the box, x outermost.
-    pub fn grid(&self, n: usize) -> impl Iterator<Item = Vec3> + '_ {
-        self.axis_grid(0, n).flat_map(move |x| {
-            self.axis_grid(1, n)
-                .flat_map(move |y| self.axis_grid(2, n).map(move |z| [x, y, z]))
-        })
-    }
-}
+pub use crate::kinematics::Workspace;
 
 /// Fuzzy-model settings besides the memberships.
 #[derive(Debug, Clone, PartialEq)]

@@ -18,6 +18,7 @@ use faer::linalg::solvers::Solve;
 use crate::exit;
 use crate::lmi::{self, Mode, Objective, Problem, SolveSettings};
 use crate::mat3::{Mat3, Vec3, ZERO};
+use crate::spec::Spec;
 use crate::verify::{self, Certificate};
 
 /// How the solver run went.
@@ -85,18 +86,104 @@ pub struct Optimum {
     pub solves: usize,
 }
 
-/// The problem a gains file for `spec` is judged against: every level from the spec. The
-/// one exception is the decay rate of a max-decay spec, which the spec leaves to the
-/// design: there the file's claimed rate (already checked to be a number `>= 0` by
+/// The problem a validated spec poses: the glue from the input format to the solver's
+/// plain data ([`Problem`] knows nothing of specs).
+pub fn problem_of(spec: &Spec) -> Problem {
+    Problem {
+        b: spec.model.local.iter().map(|m| m.b).collect(),
+        a_r: spec.reference.a_r,
+        b_r: spec.reference.b_r.clone(),
+        sigma1: spec.synthesis.sigma1,
+        sigma2: spec.synthesis.sigma2,
+        eps1: spec.synthesis.eps1,
+        eps2: spec.synthesis.eps2,
+        sample_period: spec.synthesis.sample_rate_hz.map(|r| 1.0 / r),
+        robust: robust_points(spec),
+        decay: spec.synthesis.decay_rate,
+        envelope: spec.synthesis.max_initial_error.map(|r0| lmi::Envelope {
+            initial_error: r0,
+            reference_input: spec
+                .reference
+                .schedule
+                .iter()
+                .map(|(_, r)| r.iter().map(|v| v * v).sum::<f64>().sqrt())
+                .fold(0.0, f64::max),
+            reference_reach: spec
+                .workspace
+                .grid(2)
+                .map(|v| v.iter().map(|a| a * a).sum::<f64>().sqrt())
+                .fold(0.0, f64::max),
+        }),
+        max_tendon_speed: spec.synthesis.max_tendon_speed,
+        model_error_bound: spec.synthesis.model_error_bound,
+        objective: spec.synthesis.objective,
+    }
+}
+
+/// The robust points of `spec`: every point of its `certify_grid` grid, once per
+/// model-error vertex (once with `dJ = 0` when there is none); none unless `robust = "grid"`.
+pub fn robust_points(spec: &Spec) -> Vec<lmi::RobustPoint> {
+    let Some(n) = spec
+        .synthesis
+        .certify_grid
+        .filter(|_| spec.synthesis.robust_grid)
+    else {
+        return Vec::new();
+    };
+    let zero = [ZERO];
+    let vertices: &[Mat3] = if spec.synthesis.model_error_vertices.is_empty() {
+        &zero
+    } else {
+        &spec.synthesis.model_error_vertices
+    };
+    let mut out = Vec::new();
+    for eta in spec.workspace.grid(n) {
+        let Some(j) = spec.manipulator.jacobian(&eta) else {
+            continue;
+        };
+        let w = spec.model.rules.weights(&eta);
+        for d in vertices {
+            out.push(lmi::RobustPoint {
+                eta,
+                w: w.clone(),
+                b: crate::mat3::add_scaled(&j, 1.0, d),
+            });
+        }
+    }
+    out
+}
+
+/// [`grid_check`] with the manipulator's own `J(eta)` and the spec's model-error vertices,
+/// on the spec's rule base and workspace.
+pub fn true_jacobian(
+    spec: &Spec,
+    problem: &Problem,
+    x: &Mat3,
+    f: &[Mat3],
+    g: &[Mat3],
+    n: usize,
+) -> verify::GridReport {
+    verify::grid_check(
+        problem,
+        &|eta| spec.manipulator.jacobian(eta),
+        &spec.synthesis.model_error_vertices,
+        &spec.model.rules,
+        &spec.workspace,
+        x,
+        f,
+        g,
+        n,
+    )
+}
+
+/// The problem gains for `spec` are judged against: every level from the spec. The one
+/// exception is the decay rate of a max-decay spec, which the spec leaves to the design:
+/// there the rate the gains file claims (`claimed_decay`) (already checked to be a number `>= 0` by
 /// [`crate::gains::level_mismatches`]) is what is checked; a higher rate is a stricter
 /// condition, so the claim is verified, never assumed.
-pub fn judged_problem(spec: &crate::spec::Spec, file: &crate::gains::GainsFile) -> Problem {
-    let spec_problem = Problem::from_spec(spec);
-    let claimed = file
-        .certificate
-        .as_ref()
-        .and_then(|c| c.decay_rate)
-        .filter(|a| a.is_finite() && *a >= 0.0);
+pub fn judged_problem(spec: &Spec, claimed_decay: Option<f64>) -> Problem {
+    let spec_problem = problem_of(spec);
+    let claimed = claimed_decay.filter(|a| a.is_finite() && *a >= 0.0);
     match (spec.synthesis.objective, claimed) {
         (Objective::MaxDecay, Some(a)) => Problem {
             decay: a.max(spec_problem.decay),
@@ -104,26 +191,6 @@ pub fn judged_problem(spec: &crate::spec::Spec, file: &crate::gains::GainsFile) 
         },
         _ => spec_problem,
     }
-}
-
-/// Why the gains of `file` do not carry the certificate for `spec`, checked with the
-/// file's own `X` against the spec's levels by the independent check; `None` when they
-/// do. A file without `X` (hand-written gains) is not certified.
-pub fn not_certified_because(
-    spec: &crate::spec::Spec,
-    file: &crate::gains::GainsFile,
-) -> Option<String> {
-    let Some(c) = &file.certificate else {
-        return Some("the gains file records no Lyapunov matrix X".into());
-    };
-    let problem = judged_problem(spec, file);
-    let cert = verify::verify(&problem, &c.x, &file.f(), &file.g());
-    (!cert.certified).then(|| {
-        format!(
-            "with the file's X the independent check fails at {} (margin {:.3e})",
-            cert.worst, cert.margin
-        )
-    })
 }
 
 /// The shape of the design SDP a spec poses, counted without building it (the robust

@@ -501,7 +501,7 @@ pub fn grid_check(
     plant: &dyn Fn(&[f64; 3]) -> Option<Mat3>,
     vertices: &[Mat3],
     rules: &crate::membership::RuleBase,
-    workspace: &crate::spec::Workspace,
+    workspace: &crate::kinematics::Workspace,
     x: &Mat3,
     f: &[Mat3],
     g: &[Mat3],
@@ -587,29 +587,6 @@ fn definite(s: &[f64], d: usize, shift: f64) -> bool {
         }
     }
     true
-}
-
-/// [`grid_check`] with the manipulator's own `J(eta)` and the spec's model-error vertices,
-/// on the spec's rule base and workspace.
-pub fn true_jacobian(
-    spec: &crate::spec::Spec,
-    problem: &Problem,
-    x: &Mat3,
-    f: &[Mat3],
-    g: &[Mat3],
-    n: usize,
-) -> GridReport {
-    grid_check(
-        problem,
-        &|eta| spec.manipulator.jacobian(eta),
-        &spec.synthesis.model_error_vertices,
-        &spec.model.rules,
-        &spec.workspace,
-        x,
-        f,
-        g,
-        n,
-    )
 }
 
 #[cfg(test)]

@@ -120,7 +120,8 @@ fn independently_certified(spec: &Path, gains: &Path, x: &serde_json::Value) -> 
     let Ok(x) = serde_json::from_value::<synth::mat3::Mat3>(x.clone()) else {
         return false;
     };
-    let problem = synth::synthesis::judged_problem(&spec, &file);
+    let claimed = file.certificate.as_ref().and_then(|c| c.decay_rate);
+    let problem = synth::synthesis::judged_problem(&spec, claimed);
     synth::verify::verify(&problem, &x, &file.f(), &file.g()).certified
 }
 

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use arcsynth_tests::{root, shipped_specs};
 use synth::gains::GainsFile;
-use synth::lmi::{Problem, SolveSettings};
+use synth::lmi::SolveSettings;
 use synth::spec::Spec;
 use toml::Value;
 
@@ -74,7 +74,7 @@ fn checked_in_gains_match_a_fresh_solve() {
         let spec = Spec::load(&file).unwrap();
         let points: Vec<_> = spec.model.local.iter().map(|m| m.point).collect();
         let design = synth::synthesis::synthesize(
-            &Problem::from_spec(&spec),
+            &synth::synthesis::problem_of(&spec),
             &points,
             &SolveSettings::default(),
         )

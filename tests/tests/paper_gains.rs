@@ -62,14 +62,14 @@ fn f6_corrected_gains_fix_loop_6_but_are_not_certified() {
 #[test]
 fn with_the_printed_local_models_every_corrected_loop_is_stable_yet_uncertified() {
     use arcsynth_tests::PRINTED_B;
-    use synth::lmi::{Problem, SolveSettings};
+    use synth::lmi::SolveSettings;
     let s = synth::spec::Spec::load(&spec("paper_line.toml")).unwrap();
     let gains = synth::gains::GainsFile::load_for(
         &root().join("specs/gains/paper_printed_line_f6_fixed.gains.toml"),
         &s,
     )
     .unwrap();
-    let mut prob = Problem::from_spec(&s);
+    let mut prob = synth::synthesis::problem_of(&s);
     prob.b = PRINTED_B.to_vec();
     let f = gains.f();
     for (j, (b, fj)) in prob.b.iter().zip(&f).enumerate() {

@@ -178,12 +178,12 @@ fn solve_rejects_an_invalid_spec_without_writing() {
 
 #[test]
 fn grid_check_holds_everywhere_on_the_fuzzy_model_and_is_reported_on_the_true_jacobian() {
-    use synth::lmi::{Problem, SolveSettings};
+    use synth::lmi::SolveSettings;
     use synth::spec::Spec;
     use synth::verify::grid_check;
     let line = spec("paper_line.toml");
     let spec = Spec::load(&line).unwrap();
-    let problem = Problem::from_spec(&spec);
+    let problem = synth::synthesis::problem_of(&spec);
     let points: Vec<_> = spec.model.local.iter().map(|m| m.point).collect();
     let d = synth::synthesis::synthesize(&problem, &points, &SolveSettings::default()).unwrap();
     // With the fuzzy model B~(eta) as the plant, Xi(eta) = sum w_i w_j Xi_ij: it must hold
@@ -231,7 +231,7 @@ fn grid_check_holds_everywhere_on_the_fuzzy_model_and_is_reported_on_the_true_ja
 #[test]
 fn sample_rate_condition_is_imposed_checked_and_holds_in_sampled_simulation() {
     use synth::controller::FuzzyController;
-    use synth::lmi::{Problem, SolveSettings};
+    use synth::lmi::SolveSettings;
     use synth::sim::{self, Fuzzy, Setup, Timing};
     use synth::spec::Spec;
     use synth::verify::{self, Worst};
@@ -242,14 +242,14 @@ fn sample_rate_condition_is_imposed_checked_and_holds_in_sampled_simulation() {
     let sampled = Spec::load(&path).unwrap();
     let continuous = Spec::load(&spec("paper_line.toml")).unwrap();
     let points: Vec<_> = sampled.model.local.iter().map(|m| m.point).collect();
-    let problem = Problem::from_spec(&sampled);
+    let problem = synth::synthesis::problem_of(&sampled);
     assert_eq!(problem.sample_period, Some(0.5));
     let design =
         synth::synthesis::synthesize(&problem, &points, &SolveSettings::default()).unwrap();
     assert!(design.certificate.certified);
     // The continuous-time design fails the 2 Hz condition, and the check names it.
     let paper = synth::synthesis::synthesize(
-        &Problem::from_spec(&continuous),
+        &synth::synthesis::problem_of(&continuous),
         &points,
         &SolveSettings::default(),
     )

@@ -38,7 +38,7 @@ fn load_fuzzy(spec: &Spec, path: &Path, io: &mut Io<'_>) -> Result<Fuzzy, i32> {
             let _ = writeln!(io.err, "{e}");
             e.exit_code()
         })?;
-    if let Some(why) = crate::synthesis::not_certified_because(spec, &f.gains) {
+    if let Some(why) = crate::gains::not_certified_because(spec, &f.gains) {
         let _ = writeln!(
             io.err,
             "warning: the gains {} are not certified for spec `{}`: {why}; `synth certify` searches for a certificate",
