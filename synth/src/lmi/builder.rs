@@ -1,0 +1,458 @@
+//! The SDP builder: one method per family of conditions, in the order they are emitted
+//! (that order is the rows' order, which the golden gains depend on):
+//!
+//! 1. [`Builder::lyapunov_bounds`]: `X >= x_lo I`, `X <= x_max I` when certifying, and the
+//!    ellipsoid's invariance `X >= k B_r B_r'`;
+//! 2. [`Builder::pair_conditions`]: `-(Xi_ij + Xi_ji) - margin I >= 0` for `i <= j`
+//!    (docs/lmi.md);
+//! 3. [`Builder::robust_conditions`]: the same at each robust point with its own plant;
+//! 4. [`Builder::sampled_data`]: the discrete Lyapunov condition at the sample rate, for the
+//!    pairs and the robust points (docs/synthesis.md);
+//! 5. [`Builder::tendon_rows`]: the tendon-speed limit on the ellipsoid;
+//! 6. [`Builder::gain_bound`]: min-gain's bound `gamma^2`.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::SupportedConeT;
+
+use super::affine::{AffMat, Affine};
+use super::{ENVELOPE_SCALE, Layout, Mode, N, Objective, Problem, Sdp, SolveSettings};
+use crate::mat3::{self, Mat3, ZERO};
+
+/// Emits rows for `S >= 0` (`S` dense symmetric of affine expressions).
+#[derive(Default)]
+struct Emitter {
+    rows: usize,
+    ii: Vec<usize>,
+    jj: Vec<usize>,
+    vv: Vec<f64>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+}
+
+impl Emitter {
+    /// `svec(S)`: the upper triangle column by column, off-diagonal entries scaled by
+    /// `sqrt 2` (Clarabel's `PSDTriangleConeT`).
+    fn psd(&mut self, s: &AffMat) {
+        let d = s.rows();
+        for c in 0..d {
+            for r in 0..=c {
+                let scale = if r == c {
+                    1.0
+                } else {
+                    std::f64::consts::SQRT_2
+                };
+                let e = s.at(r, c);
+                self.b.push(scale * e.c);
+                for &(k, v) in &e.terms {
+                    if v != 0.0 {
+                        self.ii.push(self.rows);
+                        self.jj.push(k);
+                        self.vv.push(-scale * v);
+                    }
+                }
+                self.rows += 1;
+            }
+        }
+        self.cones.push(SupportedConeT::PSDTriangleConeT(d));
+    }
+
+    /// `S(dJ) = S - He(E' dJ Q) >= 0` for every `||dJ||_2 <= delta` (`E = [I_3 0]`, `Q`
+    /// `3 x d`): by Young's inequality with the multiplier `lambda` (variable `lam`),
+    /// `[[S - lambda delta^2 E'E, Q'], [Q, lambda I_3]] >= 0` (docs/synthesis.md).
+    fn psd_robust(&mut self, s: &AffMat, q: &AffMat, delta: f64, lam: usize) {
+        let d = s.rows();
+        let mut big = AffMat::zeros(d + N, d + N);
+        big.put(0, 0, s);
+        for k in 0..N {
+            big.at_mut(k, k)
+                .add_scaled(-delta * delta, &Affine::var(lam));
+            *big.at_mut(d + k, d + k) = Affine::var(lam);
+            for c in 0..d {
+                *big.at_mut(c, d + k) = q.at(k, c).clone();
+                *big.at_mut(d + k, c) = q.at(k, c).clone();
+            }
+        }
+        self.psd(&big);
+    }
+}
+
+/// One condition `S >= 0` with the matrix `Q` through which a model error enters.
+struct ModelCone {
+    s: AffMat,
+    q: AffMat,
+}
+
+/// The SDP under construction.
+struct Builder<'a> {
+    problem: &'a Problem,
+    settings: &'a SolveSettings,
+    mode: Mode<'a>,
+    em: Emitter,
+    /// Decision variables handed out so far.
+    n_vars: usize,
+    coupled: bool,
+    certify: bool,
+    layout: Layout,
+    /// `X`, `M_j`, `N_j` as affine expressions (in certify mode `M_j = F_j X`).
+    x: AffMat,
+    m: Vec<AffMat>,
+    n: Vec<AffMat>,
+}
+
+/// `t`, the margin maximised in certify mode: `x = [X (6), t, ...]`.
+const T_VAR: usize = 6;
+
+impl<'a> Builder<'a> {
+    fn new(problem: &'a Problem, mode: Mode<'a>, settings: &'a SolveSettings) -> Self {
+        let p = problem.rules();
+        let a_r_zero = problem.a_r_is_zero();
+        let (coupled, certify) = match mode {
+            Mode::Design => (!a_r_zero, false),
+            Mode::Certify { g, .. } => (!a_r_zero || g.iter().any(|gj| !mat3::is_zero(gj)), true),
+        };
+        let layout = Layout { rules: p, coupled };
+        let x = AffMat::from_fn(N, N, |r, c| Affine::var(Layout::x(r, c)));
+        // M_j = F_j X and N_j = G_j X when the gains are fixed.
+        let times_x = |gain: &Mat3| AffMat::from_fn(N, N, |r, c| x.left_mul_at(gain, r, c));
+        let (m, n): (Vec<AffMat>, Vec<AffMat>) = match mode {
+            Mode::Design => (
+                (0..p)
+                    .map(|j| AffMat::from_fn(N, N, |r, c| Affine::var(layout.m(j, r, c))))
+                    .collect(),
+                (0..p)
+                    .map(|j| {
+                        AffMat::from_fn(N, N, |r, c| {
+                            if coupled {
+                                Affine::var(layout.n(j, r, c))
+                            } else {
+                                Affine::default()
+                            }
+                        })
+                    })
+                    .collect(),
+            ),
+            Mode::Certify { f, g, .. } => (
+                f.iter().map(times_x).collect(),
+                g.iter().map(times_x).collect(),
+            ),
+        };
+        Builder {
+            problem,
+            settings,
+            mode,
+            em: Emitter::default(),
+            n_vars: if certify { 7 } else { layout.design_vars() },
+            coupled,
+            certify,
+            layout,
+            x,
+            m,
+            n,
+        }
+    }
+
+    /// A new decision variable (multipliers, `gamma^2`).
+    fn new_var(&mut self) -> usize {
+        self.n_vars += 1;
+        self.n_vars - 1
+    }
+
+    /// The margin of the strict inequalities: `eps2`, or the variable `t` when certifying.
+    fn margin(&self) -> Affine {
+        if self.certify {
+            Affine::var(T_VAR)
+        } else {
+            Affine::constant(self.problem.eps2 * self.settings.margin_factor)
+        }
+    }
+
+    /// `c0 + c1 X` (`c0` a constant matrix).
+    fn x_cone(&self, c0: &Mat3, c1: f64) -> AffMat {
+        AffMat::from_fn(N, N, |r, c| {
+            let mut e = Affine::constant(c0[r][c]);
+            e.add_scaled(c1, self.x.at(r, c));
+            e
+        })
+    }
+
+    /// Emits a model condition, robust to the norm-bound model error when there is one.
+    fn model_cone(&mut self, cone: &ModelCone) {
+        match self.problem.model_error_bound.filter(|v| *v > 0.0) {
+            Some(delta) => {
+                let lam = self.new_var();
+                self.em.psd_robust(&cone.s, &cone.q, delta, lam);
+            }
+            None => self.em.psd(&cone.s),
+        }
+    }
+
+    /// `X >= x_lo I` (eps1, or the envelope's scale, so that `E` holds the ball of initial
+    /// errors); `X <= x_max I` when certifying; and, for `A_r = 0` with an envelope and a
+    /// decay rate, the invariance of `E` under the reference input:
+    /// `X >= (r_max / alpha)^2 / s B_r B_r'`.
+    fn lyapunov_bounds(&mut self) {
+        let f = self.settings.margin_factor;
+        let eps1 = self.problem.eps1 * f;
+        let envelope = self.problem.envelope.as_ref();
+        let x_lo = if envelope.is_some() {
+            eps1.max(ENVELOPE_SCALE * f)
+        } else {
+            eps1
+        };
+        let eye = |v: f64| [0, 1, 2].map(|r| [0, 1, 2].map(|c| if r == c { v } else { 0.0 }));
+        let lower = self.x_cone(&eye(-x_lo), 1.0);
+        self.em.psd(&lower);
+        if let Mode::Certify { x_max, .. } = self.mode {
+            let upper = self.x_cone(&eye(x_max), -1.0);
+            self.em.psd(&upper);
+        }
+        let decay = self.problem.decay;
+        if let Some(env) =
+            envelope.filter(|e| !self.coupled && e.reference_input > 0.0 && decay > 0.0)
+        {
+            let k = (env.reference_input / decay).powi(2) / env.level() * f;
+            let cone = self.x_cone(&mat3::add_scaled(&ZERO, -k, &self.problem.b_r_outer()), 1.0);
+            self.em.psd(&cone);
+        }
+    }
+
+    /// `-(Xi_ij + Xi_ji) - margin I` for plants `B_i`, `B_j` and gains `M_i`, `M_j`, `N_i`,
+    /// `N_j` (rows and columns: `e`, `eta_r`, `r`), and `Q = [M_i + M_j, N_i + N_j, 0]`,
+    /// through which a model error enters as `-He(E' dJ Q)`.
+    fn xi_cone(&self, b: [&Mat3; 2], m: [&AffMat; 2], n: [&AffMat; 2]) -> ModelCone {
+        let p = self.problem;
+        let inputs = p.inputs();
+        let d = if self.coupled {
+            2 * N + inputs
+        } else {
+            N + inputs
+        };
+        // First index of the eta_r and r blocks.
+        let (er, rr) = (N, if self.coupled { 2 * N } else { N });
+        let ([bi, bj], [mi, mj], [ni, nj]) = (b, m, n);
+        let mut s = AffMat::zeros(d, d);
+        // e block: -(He(B_i M_j + B_j M_i) + 2 I + 4 alpha X) - margin I
+        for r in 0..N {
+            for c in r..N {
+                let mut e = Affine::default();
+                e.add_scaled(-1.0, &mj.left_mul_at(bi, r, c));
+                e.add_scaled(-1.0, &mi.left_mul_at(bj, r, c));
+                e.add_scaled(-1.0, &mj.left_mul_at(bi, c, r));
+                e.add_scaled(-1.0, &mi.left_mul_at(bj, c, r));
+                e.add_scaled(-4.0 * p.decay, self.x.at(r, c));
+                if r == c {
+                    e.c -= 2.0;
+                    e.add_scaled(-1.0, &self.margin());
+                }
+                s.set_sym(r, c, e);
+            }
+        }
+        // (e, r) block: +2 B_r; r block: 2 sigma2^2 I - margin I
+        for r in 0..N {
+            for c in 0..inputs {
+                s.set_sym(r, rr + c, Affine::constant(2.0 * p.b_r[r][c]));
+            }
+        }
+        for c in 0..inputs {
+            let mut e = Affine::constant(2.0 * p.sigma2 * p.sigma2);
+            e.add_scaled(-1.0, &self.margin());
+            s.set_sym(rr + c, rr + c, e);
+        }
+        let mut q = AffMat::zeros(N, d);
+        q.put(0, 0, &mi.sum_scaled(mj, 1.0));
+        if self.coupled {
+            // (e, eta_r) block: -(B_i N_j + B_j N_i - 2 A_r X); eta_r block: 2 sigma1^2 I - margin I
+            for r in 0..N {
+                for c in 0..N {
+                    let mut e = Affine::default();
+                    e.add_scaled(-1.0, &nj.left_mul_at(bi, r, c));
+                    e.add_scaled(-1.0, &ni.left_mul_at(bj, r, c));
+                    e.add_scaled(2.0, &self.x.left_mul_at(&p.a_r, r, c));
+                    s.set_sym(r, er + c, e);
+                }
+            }
+            for c in 0..N {
+                let mut e = Affine::constant(2.0 * p.sigma1 * p.sigma1);
+                e.add_scaled(-1.0, &self.margin());
+                s.set_sym(er + c, er + c, e);
+            }
+            q.put(0, er, &ni.sum_scaled(nj, 1.0));
+        }
+        ModelCone { s, q }
+    }
+
+    /// Theorem 1's pairs, `i <= j`.
+    fn pair_conditions(&mut self) {
+        let p = self.problem;
+        for j in 0..p.rules() {
+            for i in 0..=j {
+                let cone = self.xi_cone(
+                    [&p.b[i], &p.b[j]],
+                    [&self.m[i], &self.m[j]],
+                    [&self.n[i], &self.n[j]],
+                );
+                self.model_cone(&cone);
+            }
+        }
+    }
+
+    /// `robust = "grid"`: the condition with each robust point's plant and the gains
+    /// blended by its weights.
+    fn robust_conditions(&mut self) {
+        let p = self.problem;
+        for pt in &p.robust {
+            let (mb, nb) = (AffMat::blend(&self.m, &pt.w), AffMat::blend(&self.n, &pt.w));
+            let cone = self.xi_cone([&pt.b, &pt.b], [&mb, &mb], [&nb, &nb]);
+            self.model_cone(&cone);
+        }
+    }
+
+    /// `[[2X, 2X + T (B_i M_j + B_j M_i)], [*, 2X]] - margin I` and `Q = [0, T (M_i + M_j)]`.
+    fn phi_cone(&self, period: f64, b: [&Mat3; 2], m: [&AffMat; 2]) -> ModelCone {
+        let ([bi, bj], [mi, mj]) = (b, m);
+        let mut s = AffMat::zeros(2 * N, 2 * N);
+        for r in 0..N {
+            for c in 0..N {
+                let mut diag = Affine::default();
+                diag.add_scaled(2.0, self.x.at(r, c));
+                let mut off = diag.clone();
+                off.add_scaled(period, &mj.left_mul_at(bi, r, c));
+                off.add_scaled(period, &mi.left_mul_at(bj, r, c));
+                if r == c {
+                    diag.add_scaled(-1.0, &self.margin());
+                }
+                if r <= c {
+                    s.set_sym(r, c, diag.clone());
+                    s.set_sym(N + r, N + c, diag);
+                }
+                s.set_sym(r, N + c, off);
+            }
+        }
+        let mut q = AffMat::zeros(N, 2 * N);
+        q.put(0, N, &mi.sum_scaled(mj, period));
+        ModelCone { s, q }
+    }
+
+    /// Sampled data, `e[k+1] = (I + T sum w_i w_j B_i F_j) e[k]`: with `P = X^-1` the
+    /// discrete Lyapunov inequality relaxed pairwise, and at the robust points with the
+    /// point's plant and the blended gains, so that the loop with the manipulator's own
+    /// `J(eta) + D_k` is stable at that rate too (docs/synthesis.md).
+    fn sampled_data(&mut self) {
+        let Some(period) = self.problem.sample_period else {
+            return;
+        };
+        let p = self.problem;
+        for j in 0..p.rules() {
+            for i in 0..=j {
+                let cone = self.phi_cone(period, [&p.b[i], &p.b[j]], [&self.m[i], &self.m[j]]);
+                self.model_cone(&cone);
+            }
+        }
+        for pt in &p.robust {
+            let mb = AffMat::blend(&self.m, &pt.w);
+            let cone = self.phi_cone(period, [&pt.b, &pt.b], [&mb, &mb]);
+            self.model_cone(&cone);
+        }
+    }
+
+    /// `[[X, 0, A'], [0, X, B'], [A, B, R]] >= 0` (the `X` blocks only for the present
+    /// blocks): `A X^-1 A' + B X^-1 B' <= R`, for `rows x 3` matrices `A`, `B`.
+    fn bound_cone(&mut self, a: &AffMat, b: &AffMat, rhs: &AffMat) {
+        let rows = a.rows();
+        let blocks = if self.coupled { 2 } else { 1 };
+        let dd = blocks * N + rows;
+        let mut s = AffMat::zeros(dd, dd);
+        for (blk, y) in [a, b].into_iter().enumerate().take(blocks) {
+            s.put(blk * N, blk * N, &self.x);
+            for r in 0..N {
+                for k in 0..rows {
+                    *s.at_mut(blk * N + r, blocks * N + k) = y.at(k, r).clone();
+                    *s.at_mut(blocks * N + k, blk * N + r) = y.at(k, r).clone();
+                }
+            }
+        }
+        s.put(blocks * N, blocks * N, rhs);
+        self.em.psd(&s);
+    }
+
+    /// Tendon-speed limit: `|u'_k| = |F_jk e| <= sqrt(s F_jk X F_jk') <= mu_k` on `E`, i.e.
+    /// `s M_jk X^-1 M_jk' <= mu_k^2`, rows scaled by `sqrt(s) / mu_k`; with `N_j`,
+    /// `(s + s_r) (M_jk X^-1 M_jk' + N_jk X^-1 N_jk') <= mu_k^2`.
+    fn tendon_rows(&mut self) {
+        let (Some(mu), Some(env)) = (self.problem.max_tendon_speed, &self.problem.envelope) else {
+            return;
+        };
+        let root_s = env.bound_level(self.coupled).sqrt();
+        let one = AffMat::from_fn(1, 1, |_, _| Affine::constant(1.0));
+        for j in 0..self.problem.rules() {
+            for (k, mu_k) in mu.iter().enumerate() {
+                let a = self.m[j].row(k).scaled(root_s / mu_k);
+                let b = self.n[j].row(k).scaled(root_s / mu_k);
+                self.bound_cone(&a, &b, &one);
+            }
+        }
+    }
+
+    /// min-gain: `c (M_j X^-1 M_j' + N_j X^-1 N_j') <= g I` (`c = s`, or `s + s_r` with
+    /// `N_j`), minimising `g = gamma^2`: every rule asks for at most `gamma` (2-norm over
+    /// the tendons) on `E`. Returns `g`'s variable.
+    fn gain_bound(&mut self) -> Option<usize> {
+        if self.certify || self.problem.objective != Objective::MinGain {
+            return None;
+        }
+        let g = self.new_var();
+        let coupled = self.coupled;
+        let root_s = self
+            .problem
+            .envelope
+            .as_ref()
+            .map_or(1.0, |e| e.bound_level(coupled).sqrt());
+        let rhs = AffMat::from_fn(N, N, |r, c| {
+            if r == c {
+                Affine::var(g)
+            } else {
+                Affine::default()
+            }
+        });
+        for j in 0..self.problem.rules() {
+            let (a, b) = (self.m[j].scaled(root_s), self.n[j].scaled(root_s));
+            self.bound_cone(&a, &b, &rhs);
+        }
+        Some(g)
+    }
+
+    /// The objective and Clarabel's data.
+    fn finish(self, gain_var: Option<usize>) -> Sdp {
+        let mut q = vec![0.0; self.n_vars];
+        if self.certify {
+            q[T_VAR] = -1.0; // maximise t
+        }
+        if let Some(g) = gain_var {
+            q[g] = 1.0; // minimise gamma^2
+        }
+        let em = self.em;
+        let a = CscMatrix::new_from_triplets(em.rows, self.n_vars, em.ii, em.jj, em.vv);
+        Sdp {
+            p: CscMatrix::zeros((self.n_vars, self.n_vars)),
+            q,
+            a,
+            b: em.b,
+            cones: em.cones,
+            layout: self.layout,
+            certify: self.certify,
+            gain_var,
+        }
+    }
+}
+
+/// Builds the SDP of `problem` in `mode`, one family of conditions after another.
+pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp {
+    let mut b = Builder::new(problem, mode, settings);
+    b.lyapunov_bounds();
+    b.pair_conditions();
+    b.robust_conditions();
+    b.sampled_data();
+    b.tendon_rows();
+    let gain_var = b.gain_bound();
+    b.finish(gain_var)
+}
