@@ -3,7 +3,10 @@
 
 use std::path::Path;
 
-use super::raw::{RawSigmoid, RawSpec, RawVariable, Robust};
+use super::raw::{
+    RawFuzzy, RawManipulator, RawReference, RawSigmoid, RawSimulation, RawSpec, RawSynthesis,
+    RawVariable, RawWorkspace, Robust,
+};
 use super::{DEFAULT_WIDTH_FRACTION, MAX_FIDELITY_GRID};
 use crate::lmi::Objective;
 
@@ -53,19 +56,83 @@ impl Problems {
 }
 
 pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems) -> Option<Spec> {
-    if !codegen::is_module_name(&raw.name) {
+    check_name(&raw.name, p);
+    let manipulator = manipulator(&raw.manipulator, p);
+    let workspace = workspace(&raw.workspace, p);
+    // The intervals are sound: points can be tested against the box.
+    let ws = p.is_empty().then_some(&workspace);
+    let f = &raw.fuzzy;
+    check_fuzzy_settings(f, p);
+    let vars = [&f.x, &f.y, &f.z];
+    check_fidelity_work(vars, f.fidelity_grid, p);
+    let partitions: Vec<Option<Partition>> = (0..3)
+        .map(|k| partition(VARIABLES[k], vars[k], ws.map(|w| w.axes()[k]), p))
+        .collect();
+    let r = &raw.reference;
+    let schedule = reference_schedule(r, ws, p);
+    let a_r_zero = r.a_r.as_ref().is_none_or(mat3::is_zero);
+    let synthesis = synthesis(&raw.synthesis, a_r_zero, p);
+    let simulation = simulation(&raw.simulation, r.initial, ws, p);
+
+    // Everything below needs the kinematics and the memberships.
+    let manipulator = manipulator?;
+    let [Some(px), Some(py), Some(pz)] = <[Option<Partition>; 3]>::try_from(partitions).ok()?
+    else {
+        return None;
+    };
+    if !p.is_empty() {
+        return None;
+    }
+    let rules = RuleBase { vars: [px, py, pz] };
+    let (fuzzy, model) = fuzzy_model(&manipulator, rules, &workspace, f, p)?;
+    check_tendons(
+        &manipulator,
+        &workspace,
+        TENDON_GRID,
+        &[("reference.initial", r.initial)],
+        p,
+    );
+    let reference = Reference {
+        a_r: r.a_r.unwrap_or(mat3::ZERO),
+        b_r: [r.b_r[0].clone(), r.b_r[1].clone(), r.b_r[2].clone()],
+        initial: r.initial,
+        schedule,
+    };
+    Some(Spec {
+        file: path.to_path_buf(),
+        source: source.to_string(),
+        name: raw.name,
+        description: raw.description,
+        manipulator,
+        workspace,
+        fuzzy,
+        model,
+        reference,
+        synthesis,
+        simulation,
+        output: raw.output,
+    })
+}
+
+/// `name`: a module name ([`codegen::is_module_name`]).
+fn check_name(name: &str, p: &mut Problems) {
+    if !codegen::is_module_name(name) {
         p.add(
             "name",
             format!(
                 "expected a snake_case Rust identifier of at most {} bytes that is not a keyword, `lib`, `core`, `std` or `alloc` (it names the generated module and its files), found {}",
                 codegen::MAX_NAME_LEN,
-                crate::diag::quoted(&raw.name)
+                crate::diag::quoted(name)
             ),
         );
     }
-    let angles = raw.manipulator.tendon_angles_deg;
+}
+
+/// `[manipulator]`: the tendon geometry.
+fn manipulator(raw: &RawManipulator, p: &mut Problems) -> Option<Manipulator> {
+    let angles = raw.tendon_angles_deg;
     check_angles(&angles, p);
-    let manipulator = match Manipulator::new(raw.manipulator.d, angles) {
+    match Manipulator::new(raw.d, angles) {
         Ok(m) => Some(m),
         Err(e) => {
             let field = match e {
@@ -75,11 +142,15 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             p.add(field, format!("expected a valid tendon geometry: {e}"));
             None
         }
-    };
+    }
+}
+
+/// `[workspace]`: non-empty intervals, the tip above the base plane.
+fn workspace(raw: &RawWorkspace, p: &mut Problems) -> Workspace {
     let workspace = Workspace {
-        x: raw.workspace.x,
-        y: raw.workspace.y,
-        z: raw.workspace.z,
+        x: raw.x,
+        y: raw.y,
+        z: raw.z,
     };
     for (v, [lo, hi]) in VARIABLES.iter().zip(workspace.axes()) {
         if lo >= hi {
@@ -95,10 +166,11 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             format!("expected z > 0 over the workspace (tip above the base plane), found lower bound {}", workspace.z[0]),
         );
     }
-    let ws_ok = p.is_empty();
+    workspace
+}
 
-    // Fuzzy terms, per variable.
-    let f = &raw.fuzzy;
+/// `[fuzzy]` besides the variables.
+fn check_fuzzy_settings(f: &RawFuzzy, p: &mut Problems) {
     if !(2..=MAX_FIDELITY_GRID).contains(&f.fidelity_grid) {
         p.add(
             "fuzzy.fidelity_grid",
@@ -117,25 +189,15 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             ),
         );
     }
-    let vars = [&f.x, &f.y, &f.z];
-    check_fidelity_work(vars, f.fidelity_grid, p);
-    let partitions: Vec<Option<Partition>> = (0..3)
-        .map(|k| {
-            partition(
-                VARIABLES[k],
-                vars[k],
-                if ws_ok {
-                    Some(workspace.axes()[k])
-                } else {
-                    None
-                },
-                p,
-            )
-        })
-        .collect();
+}
 
-    // Reference model.
-    let r = &raw.reference;
+/// `[reference]`: the shape of `B_r`, the schedule of `r(t)` and the start; returns the
+/// schedule.
+fn reference_schedule(
+    r: &RawReference,
+    ws: Option<&Workspace>,
+    p: &mut Problems,
+) -> Vec<(f64, Vec<f64>)> {
     let m = r.b_r.first().map_or(0, Vec::len);
     if r.b_r.len() != 3 {
         p.add(
@@ -193,7 +255,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             );
         }
     }
-    if ws_ok && !workspace.contains(&r.initial) {
+    if ws.is_some_and(|w| !w.contains(&r.initial)) {
         p.add(
             "reference.initial",
             format!(
@@ -203,8 +265,11 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         );
     }
 
-    // Synthesis and simulation.
-    let s = &raw.synthesis;
+    schedule
+}
+
+/// `[synthesis]`: levels, margins and the conditions added to Theorem 1's.
+fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
     p.positive("synthesis.sigma1", s.sigma1);
     p.positive("synthesis.sigma2", s.sigma2);
     p.positive("synthesis.eps1", s.eps1);
@@ -258,7 +323,6 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             );
         }
     }
-    let a_r_zero = r.a_r.as_ref().is_none_or(mat3::is_zero);
     if s.max_initial_error.is_some()
         && a_r_zero
         && objective != Objective::MaxDecay
@@ -304,7 +368,30 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         );
     }
     check_grid_work(s.certify_grid, s.model_error_vertices.len(), robust_grid, p);
-    let sim = &raw.simulation;
+    Synthesis {
+        sigma1: s.sigma1,
+        sigma2: s.sigma2,
+        eps1: s.eps1,
+        eps2: s.eps2,
+        certify_grid: s.certify_grid,
+        sample_rate_hz: s.sample_rate_hz,
+        robust_grid,
+        model_error_vertices: s.model_error_vertices.clone(),
+        objective,
+        decay_rate: s.decay_rate.unwrap_or(0.0),
+        max_initial_error: s.max_initial_error,
+        max_tendon_speed: s.max_tendon_speed,
+        model_error_bound: s.model_error_bound,
+    }
+}
+
+/// `[simulation]`: duration, tolerances, gains of the baseline, the start.
+fn simulation(
+    sim: &RawSimulation,
+    reference_initial: Vec3,
+    ws: Option<&Workspace>,
+    p: &mut Problems,
+) -> Simulation {
     p.positive("simulation.duration", sim.duration);
     check_tolerances(sim.rtol, sim.atol, p);
     for (i, k) in sim.jacobian_gain.iter().enumerate() {
@@ -315,31 +402,41 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             );
         }
     }
-    let sim_initial = sim.initial.unwrap_or(r.initial);
-    if ws_ok && sim.initial.is_some() && !workspace.contains(&sim_initial) {
+    let sim_initial = sim.initial.unwrap_or(reference_initial);
+    if sim.initial.is_some() && ws.is_some_and(|w| !w.contains(&sim_initial)) {
         p.add(
             "simulation.initial",
             format!("expected a point inside the workspace, found {sim_initial:?}"),
         );
     }
 
-    // Everything below needs the kinematics and the memberships.
-    let manipulator = manipulator?;
-    let [Some(px), Some(py), Some(pz)] = <[Option<Partition>; 3]>::try_from(partitions).ok()?
-    else {
-        return None;
-    };
-    if !p.is_empty() {
-        return None;
+    Simulation {
+        duration: sim.duration,
+        initial: sim_initial,
+        model_error: sim.model_error,
+        rtol: sim.rtol,
+        atol: sim.atol,
+        jacobian_gain: sim.jacobian_gain,
     }
-    let rules = RuleBase { vars: [px, py, pz] };
+}
+
+/// The fuzzy model: memberships checked on the grid, local models `B_i = J(eta_i)` at
+/// reachable, well-conditioned operating points.
+fn fuzzy_model(
+    manipulator: &Manipulator,
+    rules: RuleBase,
+    workspace: &Workspace,
+    f: &RawFuzzy,
+    p: &mut Problems,
+) -> Option<(FuzzySettings, FuzzyModel)> {
+    let vars = [&f.x, &f.y, &f.z];
     let fuzzy = FuzzySettings {
         fidelity_grid: f.fidelity_grid,
         max_condition: f.max_condition,
         allow_label_mismatch: f.allow_label_mismatch,
     };
-    check_memberships(&rules, &workspace, &fuzzy, vars, p);
-    let model = match FuzzyModel::new(&manipulator, rules) {
+    check_memberships(&rules, workspace, &fuzzy, vars, p);
+    let model = match FuzzyModel::new(manipulator, rules) {
         Ok(m) => m,
         Err(u) => {
             p.add(
@@ -354,55 +451,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         }
     };
     check_local_models(&model, &fuzzy, p);
-    check_tendons(
-        &manipulator,
-        &workspace,
-        TENDON_GRID,
-        &[("reference.initial", r.initial)],
-        p,
-    );
-
-    let reference = Reference {
-        a_r: r.a_r.unwrap_or(mat3::ZERO),
-        b_r: [r.b_r[0].clone(), r.b_r[1].clone(), r.b_r[2].clone()],
-        initial: r.initial,
-        schedule,
-    };
-    Some(Spec {
-        file: path.to_path_buf(),
-        source: source.to_string(),
-        name: raw.name,
-        description: raw.description,
-        manipulator,
-        workspace,
-        fuzzy,
-        model,
-        reference,
-        synthesis: Synthesis {
-            sigma1: s.sigma1,
-            sigma2: s.sigma2,
-            eps1: s.eps1,
-            eps2: s.eps2,
-            certify_grid: s.certify_grid,
-            sample_rate_hz: s.sample_rate_hz,
-            robust_grid,
-            model_error_vertices: s.model_error_vertices.clone(),
-            objective,
-            decay_rate: s.decay_rate.unwrap_or(0.0),
-            max_initial_error: s.max_initial_error,
-            max_tendon_speed: s.max_tendon_speed,
-            model_error_bound: s.model_error_bound,
-        },
-        simulation: Simulation {
-            duration: sim.duration,
-            initial: sim_initial,
-            model_error: sim.model_error,
-            rtol: sim.rtol,
-            atol: sim.atol,
-            jacobian_gain: sim.jacobian_gain,
-        },
-        output: raw.output,
-    })
+    Some((fuzzy, model))
 }
 
 /// Tendon angles within one turn either way (an angle of 1e300 degrees cannot be meant).
