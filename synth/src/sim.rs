@@ -400,7 +400,6 @@ pub fn simulate_with(
     controller: &dyn Controller,
     observers: Observers<'_>,
 ) -> Result<Outcome, RunRefused> {
-    let Observers { progress, mut sink } = observers;
     if !(setup.duration.is_finite() && setup.duration > 0.0) {
         return Err(RunRefused::Duration(setup.duration));
     }
@@ -408,154 +407,30 @@ pub fn simulate_with(
         Timing::Sampled { rate } => Some((ticks(setup.duration, rate)?, rate)),
         Timing::Continuous => None,
     };
-    let u0 = setup
-        .manipulator
-        .tendon_lengths(&setup.initial)
-        .ok_or(RunRefused::Unreachable(setup.initial))?;
-    let mut y0 = [0.0; N];
-    set_part(&mut y0, state::ETA, &setup.initial);
-    set_part(&mut y0, state::U, &u0);
-    set_part(&mut y0, state::ETA_R, &setup.reference.initial);
-
-    // Breakpoints: the schedule's switching times. In sampled-data mode the run is cut
-    // into one segment per tick, the command held over each.
-    let mut breaks: Vec<f64> = setup
-        .reference
-        .schedule
-        .iter()
-        .map(|(from, _)| *from)
-        .collect();
-    breaks.sort_by(f64::total_cmp);
-    breaks.dedup();
-    // Segment k is [t_k, t_k+1]: the whole run, or one controller tick.
+    let plant = Plant { setup, controller };
+    let y0 = plant.initial_state()?;
+    let mut rec = Recorder::new(setup, observers, y0);
+    // Segment k is [t_k, t_k+1]: the whole run, or one controller tick (the command held).
     let segments = tick_count.map_or(1, |(n, _)| n);
-    let tick_segment = |k: usize| match tick_count {
+    let segment = |k: usize| match tick_count {
         Some((_, rate)) => (
             (k as f64 / rate).min(setup.duration),
             ((k + 1) as f64 / rate).min(setup.duration),
         ),
         None => (0.0, setup.duration),
     };
-
-    let measure = |t: f64, y: &[f64; N]| {
-        let eta_r = part(y, state::ETA_R);
-        Measurement {
-            t,
-            eta: part(y, state::ETA),
-            u: part(y, state::U),
-            eta_r,
-            eta_r_dot: reference_rate(&setup.reference, t, &eta_r),
-        }
-    };
-    let command = |t: f64, y: &[f64; N], held: Option<Vec3>| -> Result<Vec3, String> {
-        match held {
-            Some(u) => Ok(u),
-            None => controller.control(&measure(t, y)),
-        }
-    };
-    let rhs = |t: f64, y: &[f64; N], held: Option<Vec3>| -> Result<[f64; N], String> {
-        let m = measure(t, y);
-        if m.u.iter().any(|l| *l <= 0.0) {
-            return Err(format!(
-                "a tendon length became non-positive: u = [{:.4e}, {:.4e}, {:.4e}] m",
-                m.u[0], m.u[1], m.u[2]
-            ));
-        }
-        let ud = command(t, y, held)?;
-        let j: Mat3 = mat3::add_scaled(
-            &setup.manipulator.jacobian_u(&m.u),
-            1.0,
-            &setup.model_error.at(t),
-        );
-        let eta_dot = mat3::mul_vec(&j, &ud);
-        let e = [
-            m.eta[0] - m.eta_r[0],
-            m.eta[1] - m.eta_r[1],
-            m.eta[2] - m.eta_r[2],
-        ];
-        let mut d = [0.0; N];
-        set_part(&mut d, state::ETA, &eta_dot);
-        set_part(&mut d, state::U, &ud);
-        set_part(&mut d, state::ETA_R, &m.eta_r_dot);
-        d[state::IAE] = l1(&e);
-        d[state::ITAE] = t * l1(&e);
-        d[state::IAV] = l1(&ud);
-        Ok(d)
-    };
-
-    let mut indices = Indices {
-        iae: 0.0,
-        itae: 0.0,
-        iav: 0.0,
-        final_error: f64::NAN,
-        max_error: 0.0,
-        max_tendon_speed: 0.0,
-        min_tendon_length: f64::INFINITY,
-    };
-    let mut flags = Flags {
-        left_workspace_at: None,
-    };
-    let mut trajectory = Vec::new();
-    let mut stride = 1usize;
-    let mut seen = 0usize;
-    let mut last = (0.0, y0);
+    let breaks = setup.reference.switching_times();
     let mut stats = ode::Stats::default();
     let mut stopped = None;
-    let mut observe = |t: f64, y: &[f64; N], ud: Vec3| -> Result<(), String> {
-        let m = measure(t, y);
-        let e = [
-            m.eta[0] - m.eta_r[0],
-            m.eta[1] - m.eta_r[1],
-            m.eta[2] - m.eta_r[2],
-        ];
-        indices.max_error = indices.max_error.max(norm2(&e));
-        indices.max_tendon_speed = indices
-            .max_tendon_speed
-            .max(ud.iter().fold(0.0, |a, v| a.max(v.abs())));
-        indices.min_tendon_length = indices
-            .min_tendon_length
-            .min(m.u.iter().copied().fold(f64::INFINITY, f64::min));
-        if flags.left_workspace_at.is_none() && !setup.workspace.contains(&m.eta) {
-            flags.left_workspace_at = Some(t);
-        }
-        let sample = Sample {
-            t,
-            eta: m.eta,
-            eta_r: m.eta_r,
-            u: m.u,
-            u_dot: ud,
-        };
-        if let Some(sink) = sink.as_mut() {
-            sink(&sample)?;
-        }
-        if setup.record {
-            if seen.is_multiple_of(stride) {
-                trajectory.push(sample);
-            }
-            seen += 1;
-            if trajectory.len() >= MAX_RECORDED {
-                // Keep every other sample and double the stride.
-                let mut k = 0;
-                trajectory.retain(|_| {
-                    k += 1;
-                    k % 2 == 1
-                });
-                stride *= 2;
-            }
-        }
-        last = (t, *y);
-        progress(t);
-        Ok(())
-    };
     let mut y = y0;
     for k in 0..segments {
-        let (t0, t1) = tick_segment(k);
+        let (t0, t1) = segment(k);
         if t1 <= t0 {
             continue;
         }
         let held = match setup.timing {
             Timing::Continuous => None,
-            Timing::Sampled { .. } => match controller.control(&measure(t0, &y)) {
+            Timing::Sampled { .. } => match controller.control(&plant.measure(t0, &y)) {
                 Ok(u) => Some(u),
                 Err(reason) => {
                     stopped = Some(format!("stopped at t = {t0:.6} s: {reason}"));
@@ -565,25 +440,22 @@ pub fn simulate_with(
         };
         let settings = Settings {
             max_step: setup.ode.max_step.min(t1 - t0),
+            max_steps: setup
+                .ode
+                .max_steps
+                .saturating_sub(stats.steps + stats.rejected),
             ..setup.ode
         };
-        let budget = setup
-            .ode
-            .max_steps
-            .saturating_sub(stats.steps + stats.rejected);
         let result = ode::integrate_counted(
-            |t, y| rhs(t, y, held),
+            |t, y| plant.rhs(t, y, held),
             t0,
             y,
             t1,
             &breaks,
-            &Settings {
-                max_steps: budget,
-                ..settings
-            },
+            &settings,
             |t, y| {
-                let ud = command(t, y, held)?;
-                observe(t, y, ud)
+                let ud = plant.command(t, y, held)?;
+                rec.observe(&plant.measure(t, y), y, ud)
             },
             &mut stats,
         );
@@ -595,20 +467,184 @@ pub fn simulate_with(
             }
         }
     }
-    let (t_end, y) = last;
-    let (eta, eta_r) = (part(&y, state::ETA), part(&y, state::ETA_R));
-    let e = [eta[0] - eta_r[0], eta[1] - eta_r[1], eta[2] - eta_r[2]];
-    indices.iae = y[state::IAE];
-    indices.itae = y[state::ITAE];
-    indices.iav = y[state::IAV];
-    indices.final_error = norm2(&e);
-    Ok(Outcome {
-        controller: controller.name(),
-        indices,
-        flags,
-        stopped,
-        t_end,
-        stats,
-        trajectory,
-    })
+    Ok(rec.outcome(controller.name(), stopped, stats))
+}
+
+/// The closed loop's right-hand side: the plant `eta' = (J(u) + dJ(t)) u'`, the tendon
+/// lengths, the reference, and the integrands of the indices.
+struct Plant<'a> {
+    setup: &'a Setup,
+    controller: &'a dyn Controller,
+}
+
+impl Plant<'_> {
+    /// The state at `t = 0`: `u(0) = g^-1(h^-1(eta(0)))`, integrals 0.
+    fn initial_state(&self) -> Result<[f64; N], RunRefused> {
+        let s = self.setup;
+        let u0 = s
+            .manipulator
+            .tendon_lengths(&s.initial)
+            .ok_or(RunRefused::Unreachable(s.initial))?;
+        let mut y0 = [0.0; N];
+        set_part(&mut y0, state::ETA, &s.initial);
+        set_part(&mut y0, state::U, &u0);
+        set_part(&mut y0, state::ETA_R, &s.reference.initial);
+        Ok(y0)
+    }
+
+    /// What the controller sees in state `y` at `t`.
+    fn measure(&self, t: f64, y: &[f64; N]) -> Measurement {
+        let eta_r = part(y, state::ETA_R);
+        Measurement {
+            t,
+            eta: part(y, state::ETA),
+            u: part(y, state::U),
+            eta_r,
+            eta_r_dot: reference_rate(&self.setup.reference, t, &eta_r),
+        }
+    }
+
+    /// The command in force: the held one of a tick, or the controller's now.
+    fn command(&self, t: f64, y: &[f64; N], held: Option<Vec3>) -> Result<Vec3, String> {
+        match held {
+            Some(u) => Ok(u),
+            None => self.controller.control(&self.measure(t, y)),
+        }
+    }
+
+    /// `y'`; an error where a tendon length is not positive or the controller fails.
+    fn rhs(&self, t: f64, y: &[f64; N], held: Option<Vec3>) -> Result<[f64; N], String> {
+        let m = self.measure(t, y);
+        if m.u.iter().any(|l| *l <= 0.0) {
+            return Err(format!(
+                "a tendon length became non-positive: u = [{:.4e}, {:.4e}, {:.4e}] m",
+                m.u[0], m.u[1], m.u[2]
+            ));
+        }
+        let ud = self.command(t, y, held)?;
+        let s = self.setup;
+        let j: Mat3 = mat3::add_scaled(&s.manipulator.jacobian_u(&m.u), 1.0, &s.model_error.at(t));
+        let e = error(&m);
+        let mut d = [0.0; N];
+        set_part(&mut d, state::ETA, &mat3::mul_vec(&j, &ud));
+        set_part(&mut d, state::U, &ud);
+        set_part(&mut d, state::ETA_R, &m.eta_r_dot);
+        d[state::IAE] = l1(&e);
+        d[state::ITAE] = t * l1(&e);
+        d[state::IAV] = l1(&ud);
+        Ok(d)
+    }
+}
+
+/// The tracking error `e = eta - eta_r`.
+fn error(m: &Measurement) -> Vec3 {
+    [0, 1, 2].map(|i| m.eta[i] - m.eta_r[i])
+}
+
+/// Watches the accepted steps (and the dense points inside them): the maxima, the flags,
+/// the bounded trajectory, the sample sink and the progress line.
+struct Recorder<'a, 'o> {
+    setup: &'a Setup,
+    observers: Observers<'o>,
+    indices: Indices,
+    flags: Flags,
+    trajectory: Vec<Sample>,
+    /// Every `stride`-th sample is kept; `seen` counts them.
+    stride: usize,
+    seen: usize,
+    /// The last observed time and state.
+    last: (f64, [f64; N]),
+}
+
+impl<'a, 'o> Recorder<'a, 'o> {
+    fn new(setup: &'a Setup, observers: Observers<'o>, y0: [f64; N]) -> Self {
+        Recorder {
+            setup,
+            observers,
+            indices: Indices {
+                iae: 0.0,
+                itae: 0.0,
+                iav: 0.0,
+                final_error: f64::NAN,
+                max_error: 0.0,
+                max_tendon_speed: 0.0,
+                min_tendon_length: f64::INFINITY,
+            },
+            flags: Flags {
+                left_workspace_at: None,
+            },
+            trajectory: Vec::new(),
+            stride: 1,
+            seen: 0,
+            last: (0.0, y0),
+        }
+    }
+
+    fn observe(&mut self, m: &Measurement, y: &[f64; N], ud: Vec3) -> Result<(), String> {
+        let i = &mut self.indices;
+        i.max_error = i.max_error.max(norm2(&error(m)));
+        i.max_tendon_speed = i
+            .max_tendon_speed
+            .max(ud.iter().fold(0.0, |a, v| a.max(v.abs())));
+        i.min_tendon_length = i
+            .min_tendon_length
+            .min(m.u.iter().copied().fold(f64::INFINITY, f64::min));
+        if self.flags.left_workspace_at.is_none() && !self.setup.workspace.contains(&m.eta) {
+            self.flags.left_workspace_at = Some(m.t);
+        }
+        let sample = Sample {
+            t: m.t,
+            eta: m.eta,
+            eta_r: m.eta_r,
+            u: m.u,
+            u_dot: ud,
+        };
+        if let Some(sink) = self.observers.sink.as_mut() {
+            sink(&sample)?;
+        }
+        if self.setup.record {
+            self.record(sample);
+        }
+        self.last = (m.t, *y);
+        (self.observers.progress)(m.t);
+        Ok(())
+    }
+
+    /// Keeps every `stride`-th sample; at [`MAX_RECORDED`] drops every other one and
+    /// doubles the stride.
+    fn record(&mut self, sample: Sample) {
+        if self.seen.is_multiple_of(self.stride) {
+            self.trajectory.push(sample);
+        }
+        self.seen += 1;
+        if self.trajectory.len() >= MAX_RECORDED {
+            let mut k = 0;
+            self.trajectory.retain(|_| {
+                k += 1;
+                k % 2 == 1
+            });
+            self.stride *= 2;
+        }
+    }
+
+    /// The indices from the integrals of the last state, and the run's outcome.
+    fn outcome(self, controller: String, stopped: Option<String>, stats: ode::Stats) -> Outcome {
+        let (t_end, y) = self.last;
+        let mut indices = self.indices;
+        let (eta, eta_r) = (part(&y, state::ETA), part(&y, state::ETA_R));
+        let e = [eta[0] - eta_r[0], eta[1] - eta_r[1], eta[2] - eta_r[2]];
+        indices.iae = y[state::IAE];
+        indices.itae = y[state::ITAE];
+        indices.iav = y[state::IAV];
+        indices.final_error = norm2(&e);
+        Outcome {
+            controller,
+            indices,
+            flags: self.flags,
+            stopped,
+            t_end,
+            stats,
+            trajectory: self.trajectory,
+        }
+    }
 }

@@ -79,6 +79,14 @@ impl Reference {
         &self.schedule[k].1
     }
 
+    /// The schedule's switching times, sorted, once each (breakpoints of the integrator).
+    pub fn switching_times(&self) -> Vec<f64> {
+        let mut t: Vec<f64> = self.schedule.iter().map(|(from, _)| *from).collect();
+        t.sort_by(f64::total_cmp);
+        t.dedup();
+        t
+    }
+
     /// Whether `A_r = 0` (then the synthesis drops `N_j`).
     pub fn a_r_is_zero(&self) -> bool {
         mat3::is_zero(&self.a_r)
