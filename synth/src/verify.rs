@@ -311,8 +311,7 @@ fn shifted(s: &[f64], d: usize, sign: f64, shift: f64) -> Vec<f64> {
 /// envelope).
 pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificate {
     let xs: Vec<f64> = x.iter().flatten().copied().collect();
-    let ex = eigenvalues(&xs, N);
-    let lambda_min_x = ex.first().copied().unwrap_or(f64::NAN);
+    let lambda_min_x = eigenvalues(&xs, N).first().copied().unwrap_or(f64::NAN);
     let scale_x = mat3::max_abs(x).max(1.0);
     let env = problem.envelope.as_ref();
     let x_lo = if env.is_some() {
@@ -325,6 +324,35 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
         best: (f64::INFINITY, Worst::X, 0.0),
     };
     tally.add(lambda_min_x - x_lo, Worst::X, TOLERANCE * scale_x);
+    let (lambda_max_xi, worst_pair) = check_pairs(problem, x, f, g, &mut tally);
+    check_sampled_pairs(problem, x, f, &mut tally);
+    check_robust_points(problem, x, f, g, &mut tally);
+    let bounds = check_envelope(problem, x, f, g, &mut tally);
+    let Tally { ok, best } = tally;
+    Certificate {
+        certified: ok && best.0.is_finite(),
+        margin: best.0,
+        worst: best.1,
+        lambda_min_x,
+        lambda_max_xi,
+        worst_pair,
+        tolerance: best.2,
+        decay_rate: problem.decay,
+        gain_bound: bounds.gain_bound,
+        tendon_bound: bounds.tendon_bound,
+        envelope_invariant: env.map(|_| !bounds.coupled),
+    }
+}
+
+/// Theorem 1's pairs `-(Xi_ij + Xi_ji) >= eps2 I`; returns the largest
+/// `lambda_max(Xi_ij + Xi_ji)` and its pair.
+fn check_pairs(
+    problem: &Problem,
+    x: &Mat3,
+    f: &[Mat3],
+    g: &[Mat3],
+    tally: &mut Tally,
+) -> (f64, (usize, usize)) {
     let mut worst_pair = (1, 1);
     let mut lambda_max_xi = f64::NEG_INFINITY;
     for j in 0..problem.rules() {
@@ -345,6 +373,11 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
             );
         }
     }
+    (lambda_max_xi, worst_pair)
+}
+
+/// The sampled-data condition for every pair, at the problem's period.
+fn check_sampled_pairs(problem: &Problem, x: &Mat3, f: &[Mat3], tally: &mut Tally) {
     if let Some(period) = problem.sample_period {
         for j in 0..problem.rules() {
             for i in 0..=j {
@@ -355,6 +388,11 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
             }
         }
     }
+}
+
+/// The condition (and the sampled-data one) at each robust point, with its plant and the
+/// gains blended by its weights.
+fn check_robust_points(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3], tally: &mut Tally) {
     let mut one = Problem {
         b: vec![mat3::ZERO],
         robust: Vec::new(),
@@ -379,7 +417,26 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
             tally.matrix(problem, &c, d, &q, Worst::RobustSampled(k + 1, pt.eta));
         }
     }
+}
 
+/// What the ellipsoid of initial errors bounds.
+struct EnvelopeBounds {
+    gain_bound: Option<f64>,
+    tendon_bound: Option<Vec3>,
+    /// Whether the `eta_r` channel is present (`A_r != 0` or some `G_j != 0`).
+    coupled: bool,
+}
+
+/// The ellipsoid's invariance and the tendon-speed rows, and the bounds on the gains.
+fn check_envelope(
+    problem: &Problem,
+    x: &Mat3,
+    f: &[Mat3],
+    g: &[Mat3],
+    tally: &mut Tally,
+) -> EnvelopeBounds {
+    let env = problem.envelope.as_ref();
+    let scale_x = mat3::max_abs(x).max(1.0);
     // The ellipsoid E = {e' X^-1 e <= s} and what is bounded on it: |F_jk e| <=
     // sqrt(s (F_j X F_j')_kk) there, and |G_jk eta_r| <= sqrt(s_r (G_j X G_j')_kk) for
     // eta_r in the workspace (eta_r' X^-1 eta_r <= R^2 / lambda_min(X) <= s_r).
@@ -449,19 +506,10 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
             }
         }
     }
-    let Tally { ok, best } = tally;
-    Certificate {
-        certified: ok && best.0.is_finite(),
-        margin: best.0,
-        worst: best.1,
-        lambda_min_x,
-        lambda_max_xi,
-        worst_pair,
-        tolerance: best.2,
-        decay_rate: problem.decay,
+    EnvelopeBounds {
         gain_bound,
         tendon_bound,
-        envelope_invariant: env.map(|_| !coupled),
+        coupled,
     }
 }
 
