@@ -24,6 +24,8 @@ mod layout;
 pub const MODULE_TEMPLATE: &str = include_str!("../../templates/controller.rs.j2");
 /// The crate-root template.
 pub const LIB_TEMPLATE: &str = include_str!("../../templates/lib.rs.j2");
+/// The template of `docs/reproduction.md` (prose around the tables synth computes).
+pub const REPRODUCTION_TEMPLATE: &str = include_str!("../../templates/reproduction.md.j2");
 
 /// A 3 x 3 matrix, row-major.
 pub type Mat3 = [[f64; 3]; 3];
@@ -273,6 +275,16 @@ pub fn render_lib(names: &[String], arcsynth_version: &str) -> Result<String, Re
         LIB_TEMPLATE,
         "lib.rs",
         context! { modules => names, version => arcsynth_version },
+    )
+}
+
+/// Renders `docs/reproduction.md` from its plain-data context (tables and numbers as text,
+/// made by synth's simulations).
+pub fn render_reproduction(ctx: &impl serde::Serialize) -> Result<String, RenderError> {
+    render(
+        REPRODUCTION_TEMPLATE,
+        "reproduction.md",
+        minijinja::Value::from(minijinja::value::Serde(ctx)),
     )
 }
 

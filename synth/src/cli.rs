@@ -748,9 +748,41 @@ fn certify(
         });
         return io.json(&v, code);
     }
+    let text = certify_text(gains_path, &spec, &report, &loops, grid.as_ref());
+    io.print(&text, code)
+}
+
+/// `--grid N`: 2 to 201 points per axis, within the grid budget.
+fn check_grid_arg(spec: &Spec, grid: Option<usize>) -> Result<(), String> {
+    let Some(n) = grid else {
+        return Ok(());
+    };
+    let vertices = spec.synthesis.model_error_vertices.len().max(1) as f64;
+    let points = (n as f64).powi(3) * vertices;
+    if (2..=crate::spec::MAX_FIDELITY_GRID).contains(&n) && points <= crate::budget::MAX_GRID_POINTS
+    {
+        return Ok(());
+    }
+    Err(format!(
+        "--grid: expected 2 to {} points per axis and at most {} grid checks, found {n} ({} checks)",
+        crate::spec::MAX_FIDELITY_GRID,
+        crate::diag::Num(crate::budget::MAX_GRID_POINTS),
+        crate::diag::Num(points)
+    ))
+}
+
+/// `synth certify`'s report.
+fn certify_text(
+    gains_path: &Path,
+    spec: &Spec,
+    report: &synthesis::CertifyReport,
+    loops: &[f64],
+    grid: Option<&crate::verify::GridReport>,
+) -> String {
+    let c = &report.certificate;
     let mut text = format!(
         "gains {} for spec `{}`: {}\n  best margin over eps1 I <= X <= {} I: t = {:.6e} (certified needs t >= eps2 = {})\n  independent check with that X: margin {:.4e} at {}, lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  local loops, max Re eig(B_j F_j):",
-        gains_path.display(),
+        crate::diag::shown(gains_path),
         spec.name,
         if c.certified {
             "certified"
@@ -773,29 +805,10 @@ fn certify(
         ));
     }
     text.push('\n');
-    if let Some(r) = &grid {
+    if let Some(r) = grid {
         text.push_str(&grid_text(r));
     }
-    io.print(&text, code)
-}
-
-/// `--grid N`: 2 to 201 points per axis, within the grid budget.
-fn check_grid_arg(spec: &Spec, grid: Option<usize>) -> Result<(), String> {
-    let Some(n) = grid else {
-        return Ok(());
-    };
-    let vertices = spec.synthesis.model_error_vertices.len().max(1) as f64;
-    let points = (n as f64).powi(3) * vertices;
-    if (2..=crate::spec::MAX_FIDELITY_GRID).contains(&n) && points <= crate::budget::MAX_GRID_POINTS
-    {
-        return Ok(());
-    }
-    Err(format!(
-        "--grid: expected 2 to {} points per axis and at most {} grid checks, found {n} ({} checks)",
-        crate::spec::MAX_FIDELITY_GRID,
-        crate::diag::Num(crate::budget::MAX_GRID_POINTS),
-        crate::diag::Num(points)
-    ))
+    text
 }
 
 fn grid_text(r: &crate::verify::GridReport) -> String {

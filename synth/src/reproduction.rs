@@ -1,57 +1,206 @@
 //! `docs/reproduction.md`: the paper's Tables I and II beside what arcsynth's simulator
 //! gives for every controller, from the shipped specs and gains files. Rendered by
-//! `synth reproduce` (run by `scripts/regenerate`); a test fails when the checked-in file
-//! is stale.
+//! `synth reproduce` (run by `scripts/regenerate`) through `templates/reproduction.md.j2`;
+//! a test fails when the checked-in file is stale.
+//!
+//! The rows are const tables ([`TABLE_I`], [`TABLE_II`], [`SAMPLED`]) and the paper's
+//! printed numbers are looked up by row label ([`PAPER`]), never by position.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::sim::{self, Controller, Fuzzy, Jacobian, Outcome, Setup, Timing};
+use serde::Serialize;
+
+use crate::sim::{self, Controller, Fuzzy, Jacobian, Setup, Timing};
 use crate::spec::Spec;
 
-/// One row: a label, the paper's printed indices (if it has the row), and the controller.
-struct Row {
-    setup: Setup,
+/// The paper's printed indices (IAE, ITAE, IAV), by row label of its Tables I and II.
+pub const PAPER: &[(&str, [f64; 3])] = &[
+    ("I-A", [0.3513, 11.4858, 0.1871]),
+    ("I-B", [0.4279, 14.3184, 0.1906]),
+    ("I-C", [0.9997, 45.9150, 0.1981]),
+    ("I-D", [4.6803, 282.7586, 0.2741]),
+    ("II-A", [0.0214, 0.6555, 0.8120]),
+    ("II-B", [0.7800, 25.5389, 0.3570]),
+    ("II-C", [0.6271, 24.8722, 0.4170]),
+    ("II-D", [2.0268, 85.0483, 0.3893]),
+];
+
+/// The paper's printed indices of row `label`.
+pub fn paper(label: &str) -> Option<[f64; 3]> {
+    PAPER.iter().find(|(l, _)| *l == label).map(|(_, v)| *v)
+}
+
+/// Which controller a row runs.
+#[derive(Debug, Clone, Copy)]
+enum Ctl {
+    /// The fuzzy controller of a gains file (path from the repository root).
+    Gains(&'static str),
+    /// The closed-loop Jacobian baseline.
+    JacobianClosed,
+    /// The open-loop Jacobian baseline.
+    JacobianOpen,
+}
+
+/// One row of a table: its label (the paper's, or empty), the spec it runs, what it is,
+/// the controller, and whether the paper has the row.
+#[derive(Debug, Clone, Copy)]
+struct RowDef {
     label: &'static str,
-    what: String,
-    paper: Option<[f64; 3]>,
-    controller: Box<dyn Controller>,
+    spec: &'static str,
+    what: &'static str,
+    ctl: Ctl,
 }
 
-/// Table II's printed rows II-C (closed-loop Jacobian) and II-D (open loop): IAE, ITAE,
-/// IAV.
-const ELLIPSE_JACOBIAN_ROWS: [[f64; 3]; 2] = [[0.6271, 24.8722, 0.4170], [2.0268, 85.0483, 0.3893]];
+const LINE: &str = "specs/paper_line.toml";
+const LINE_100: &str = "specs/paper_line_sigma100.toml";
+const ELLIPSE: &str = "specs/paper_ellipse.toml";
+const LINEAR: &str = "specs/paper_linear_ellipse.toml";
+const FIRMWARE: &str = "specs/firmware_line.toml";
 
-/// The largest relative deviation from `paper` (closed- then open-loop Jacobian) of the
-/// Jacobian runs of `spec` over `duration` seconds.
-fn jacobian_deviation_over(
-    spec: &Spec,
-    duration: f64,
-    paper: &[[f64; 3]; 2],
-) -> Result<f64, String> {
-    let mut setup = Setup::from_spec(spec);
-    setup.duration = duration;
-    setup.ode.max_step = 0.1 * duration;
-    let mut worst = 0.0f64;
-    for (c, p) in [Jacobian::closed(spec), Jacobian::open(spec)]
-        .iter()
-        .zip(paper)
-    {
-        let i = sim::simulate(&setup, c).map_err(|e| e.to_string())?.indices;
-        for (got, want) in [i.iae, i.itae, i.iav].iter().zip(p) {
-            worst = worst.max((got / want - 1.0).abs());
+const TABLE_I: &[RowDef] = &[
+    RowDef {
+        label: "I-A",
+        spec: LINE,
+        what: "arcsynth's design, sigma = 0.1 (`generated/gains/paper_line.gains.toml`)",
+        ctl: Ctl::Gains("generated/gains/paper_line.gains.toml"),
+    },
+    RowDef {
+        label: "I-A",
+        spec: LINE,
+        what: "the paper's printed gains, F6 sign corrected (`specs/gains/paper_printed_line_f6_fixed.gains.toml`)",
+        ctl: Ctl::Gains("specs/gains/paper_printed_line_f6_fixed.gains.toml"),
+    },
+    RowDef {
+        label: "I-A",
+        spec: LINE,
+        what: "the paper's printed gains as printed (`specs/gains/paper_printed_line.gains.toml`)",
+        ctl: Ctl::Gains("specs/gains/paper_printed_line.gains.toml"),
+    },
+    RowDef {
+        label: "I-B",
+        spec: LINE_100,
+        what: "arcsynth's design, sigma = 100 (`generated/gains/paper_line_sigma100.gains.toml`)",
+        ctl: Ctl::Gains("generated/gains/paper_line_sigma100.gains.toml"),
+    },
+    RowDef {
+        label: "I-C",
+        spec: LINE,
+        what: "closed-loop Jacobian, K = 0.1 I",
+        ctl: Ctl::JacobianClosed,
+    },
+    RowDef {
+        label: "I-D",
+        spec: LINE,
+        what: "open-loop Jacobian",
+        ctl: Ctl::JacobianOpen,
+    },
+];
+
+const TABLE_II: &[RowDef] = &[
+    RowDef {
+        label: "II-A",
+        spec: ELLIPSE,
+        what: "arcsynth's design, sigma = 1 (`generated/gains/paper_ellipse.gains.toml`)",
+        ctl: Ctl::Gains("generated/gains/paper_ellipse.gains.toml"),
+    },
+    RowDef {
+        label: "II-B",
+        spec: LINEAR,
+        what: "arcsynth's one-rule linear design at [0.04, 0, 0.075] (`generated/gains/paper_linear_ellipse.gains.toml`)",
+        ctl: Ctl::Gains("generated/gains/paper_linear_ellipse.gains.toml"),
+    },
+    RowDef {
+        label: "II-C",
+        spec: ELLIPSE,
+        what: "closed-loop Jacobian, K = 0.1 I",
+        ctl: Ctl::JacobianClosed,
+    },
+    RowDef {
+        label: "II-D",
+        spec: ELLIPSE,
+        what: "open-loop Jacobian",
+        ctl: Ctl::JacobianOpen,
+    },
+];
+
+/// Run at [`SAMPLED_RATE`]; the paper has no such rows.
+const SAMPLED: &[RowDef] = &[
+    RowDef {
+        label: "",
+        spec: FIRMWARE,
+        what: "arcsynth's firmware design: 40 Hz, robust on the true J for dJ in conv{0, 0.2 ones}, tendons certified within 0.3 m/s (`generated/gains/firmware_line.gains.toml`)",
+        ctl: Ctl::Gains("generated/gains/firmware_line.gains.toml"),
+    },
+    RowDef {
+        label: "",
+        spec: LINE,
+        what: "arcsynth's design (`generated/gains/paper_line.gains.toml`)",
+        ctl: Ctl::Gains("generated/gains/paper_line.gains.toml"),
+    },
+    RowDef {
+        label: "",
+        spec: LINE,
+        what: "the paper's printed gains, F6 corrected",
+        ctl: Ctl::Gains("specs/gains/paper_printed_line_f6_fixed.gains.toml"),
+    },
+    RowDef {
+        label: "",
+        spec: LINE,
+        what: "closed-loop Jacobian, K = 0.1 I",
+        ctl: Ctl::JacobianClosed,
+    },
+];
+
+/// The firmware's control rate (Hz), the prototype's.
+const SAMPLED_RATE: f64 = 40.0;
+
+/// The designs whose recorded true-Jacobian certificates are tabulated.
+const GRID_DESIGNS: &[(&str, &str)] = &[
+    (FIRMWARE, "generated/gains/firmware_line.gains.toml"),
+    (LINE, "generated/gains/paper_line.gains.toml"),
+];
+
+/// The page's context for the template.
+#[derive(Debug, Serialize)]
+struct Page {
+    table_i: String,
+    line_model_only: String,
+    table_ii: String,
+    ellipse_model_only: String,
+    ellipse_at_100: String,
+    table_sampled: String,
+    grid_rows: Vec<String>,
+}
+
+/// The specs the tables run, loaded once each.
+struct Specs<'a> {
+    root: &'a Path,
+    loaded: Vec<(&'static str, Spec)>,
+}
+
+impl Specs<'_> {
+    fn get(&mut self, file: &'static str) -> Result<&Spec, String> {
+        if !self.loaded.iter().any(|(f, _)| *f == file) {
+            let spec = Spec::load(&self.root.join(file)).map_err(|e| e.to_string())?;
+            self.loaded.push((file, spec));
         }
+        self.loaded
+            .iter()
+            .find(|(f, _)| *f == file)
+            .map(|(_, s)| s)
+            .ok_or_else(|| format!("{file} did not load"))
     }
-    Ok(worst)
 }
 
-fn fuzzy(root: &Path, spec: &Spec, gains: &str) -> Result<Box<dyn Controller>, String> {
-    let f = Fuzzy::load(spec, &root.join(gains), gains.to_string()).map_err(|e| e.to_string())?;
-    Ok(Box::new(f))
-}
-
-fn load(root: &Path, file: &str) -> Result<Spec, String> {
-    Spec::load(&root.join(file)).map_err(|e| e.to_string())
+fn controller(root: &Path, spec: &Spec, ctl: Ctl) -> Result<Box<dyn Controller>, String> {
+    Ok(match ctl {
+        Ctl::Gains(g) => {
+            Box::new(Fuzzy::load(spec, &root.join(g), g.to_string()).map_err(|e| e.to_string())?)
+        }
+        Ctl::JacobianClosed => Box::new(Jacobian::closed(spec)),
+        Ctl::JacobianOpen => Box::new(Jacobian::open(spec)),
+    })
 }
 
 fn cell(v: f64) -> String {
@@ -62,30 +211,49 @@ fn deviation(got: f64, paper: f64) -> String {
     format!("{:+.1} %", 100.0 * (got - paper) / paper)
 }
 
-/// Writes the table; returns the largest relative deviation from the paper (as a
-/// fraction) of each row.
-fn table(out: &mut String, rows: &[Row]) -> Result<Vec<f64>, String> {
+/// The largest relative deviation of `got` from `paper`, over the three indices.
+fn worst_deviation(got: [f64; 3], paper: [f64; 3]) -> f64 {
+    got.iter()
+        .zip(paper)
+        .map(|(g, p)| (g / p - 1.0).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Per row of a table: its label and its largest deviation from the paper (a fraction).
+type Deviations = Vec<(&'static str, f64)>;
+
+/// One table: its markdown, and the rows' deviations from the paper.
+fn table(
+    specs: &mut Specs<'_>,
+    rows: &[RowDef],
+    rate: Option<f64>,
+) -> Result<(String, Deviations), String> {
+    let mut out = String::from(
+        "| row | controller | paper IAE | ITAE | IAV | arcsynth IAE | ITAE | IAV | vs paper (IAE, ITAE, IAV) | final error (m) | largest tendon speed (m/s) |\n\
+| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
     let mut worst = Vec::new();
-    out.push_str("| row | controller | paper IAE | ITAE | IAV | arcsynth IAE | ITAE | IAV | vs paper (IAE, ITAE, IAV) | final error (m) | largest tendon speed (m/s) |\n");
-    out.push_str("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n");
     for r in rows {
-        let o: Outcome =
-            sim::simulate(&r.setup, r.controller.as_ref()).map_err(|e| e.to_string())?;
+        let root = specs.root;
+        let spec = specs.get(r.spec)?;
+        let mut setup = Setup::from_spec(spec);
+        if let Some(rate) = rate {
+            setup.timing = Timing::Sampled { rate };
+        }
+        let c = controller(root, spec, r.ctl)?;
+        let o = sim::simulate(&setup, c.as_ref()).map_err(|e| e.to_string())?;
         let i = &o.indices;
-        worst.push(r.paper.map_or(0.0, |p| {
-            [i.iae / p[0], i.itae / p[1], i.iav / p[2]]
-                .iter()
-                .map(|q| (q - 1.0).abs())
-                .fold(0.0, f64::max)
-        }));
-        let (p, dev) = match r.paper {
+        let got = [i.iae, i.itae, i.iav];
+        let printed = paper(r.label);
+        worst.push((r.label, printed.map_or(0.0, |p| worst_deviation(got, p))));
+        let (p, dev) = match printed {
             Some(p) => (
                 p.map(cell),
                 format!(
                     "{}, {}, {}",
-                    deviation(i.iae, p[0]),
-                    deviation(i.itae, p[1]),
-                    deviation(i.iav, p[2])
+                    deviation(got[0], p[0]),
+                    deviation(got[1], p[1]),
+                    deviation(got[2], p[2])
                 ),
             ),
             None => (["".into(), "".into(), "".into()], String::new()),
@@ -110,199 +278,43 @@ fn table(out: &mut String, rows: &[Row]) -> Result<Vec<f64>, String> {
             i.max_tendon_speed
         );
     }
+    Ok((out, worst))
+}
+
+/// The largest deviation among the rows labelled `labels`, in percent, one decimal.
+fn percent_of(worst: &[(&str, f64)], labels: &[&str], decimals: usize) -> String {
+    let w = worst
+        .iter()
+        .filter(|(l, _)| labels.contains(l))
+        .fold(0.0f64, |a, (_, d)| a.max(*d));
+    format!("{:.*}", decimals, 100.0 * w)
+}
+
+/// The largest relative deviation from the paper's rows II-C and II-D of the Jacobian runs
+/// of `spec` over `duration` seconds.
+fn jacobian_deviation_over(spec: &Spec, duration: f64) -> Result<f64, String> {
+    let mut setup = Setup::from_spec(spec);
+    setup.duration = duration;
+    setup.ode.max_step = 0.1 * duration;
+    let mut worst = 0.0f64;
+    let runs = [
+        (Jacobian::closed(spec), "II-C"),
+        (Jacobian::open(spec), "II-D"),
+    ];
+    for (c, label) in &runs {
+        let i = sim::simulate(&setup, c).map_err(|e| e.to_string())?.indices;
+        let p = paper(label).ok_or_else(|| format!("no printed row {label}"))?;
+        worst = worst.max(worst_deviation([i.iae, i.itae, i.iav], p));
+    }
     Ok(worst)
 }
 
-/// Renders `docs/reproduction.md` from the specs and gains files under `root`.
-pub fn render(root: &Path) -> Result<String, String> {
-    let line = load(root, "specs/paper_line.toml")?;
-    let line100 = load(root, "specs/paper_line_sigma100.toml")?;
-    let ellipse = load(root, "specs/paper_ellipse.toml")?;
-    let linear = load(root, "specs/paper_linear_ellipse.toml")?;
-    let mut out = String::from(
-        "# Reproduction of the paper's simulations\n\n\
-Generated by `synth reproduce` (run by `scripts/regenerate`) from the shipped specs and\n\
-gains files; do not edit. `tests/tests/reproduction.rs` fails when this file is stale.\n\n\
-Every run: the nonlinear plant `eta' = (J(u) + dJ) u'` with the paper's model error,\n\
-Bogacki-Shampine 3(2) with MATLAB ode23's control at its default tolerances (RelTol 1e-3,\n\
-AbsTol 1e-6), indices over the spec's duration: 100 s for the line, 60 s for the ellipse\n\
-(`synth simulate`, `synth compare`).\n\n",
-    );
-    out.push_str(
-        "## Table I: straight line (`specs/paper_line.toml`, dJ = 0.2 in every entry)\n\n",
-    );
-    let l = || Setup::from_spec(&line);
-    let line_rows = vec![
-        Row {
-            setup: l(),
-            label: "I-A",
-            what: "arcsynth's design, sigma = 0.1 (`generated/gains/paper_line.gains.toml`)".into(),
-            paper: Some([0.3513, 11.4858, 0.1871]),
-            controller: fuzzy(root, &line, "generated/gains/paper_line.gains.toml")?,
-        },
-        Row {
-            setup: l(),
-            label: "I-A",
-            what: "the paper's printed gains, F6 sign corrected (`specs/gains/paper_printed_line_f6_fixed.gains.toml`)".into(),
-            paper: Some([0.3513, 11.4858, 0.1871]),
-            controller: fuzzy(root, &line, "specs/gains/paper_printed_line_f6_fixed.gains.toml")?,
-        },
-        Row {
-            setup: l(),
-            label: "I-A",
-            what: "the paper's printed gains as printed (`specs/gains/paper_printed_line.gains.toml`)".into(),
-            paper: Some([0.3513, 11.4858, 0.1871]),
-            controller: fuzzy(root, &line, "specs/gains/paper_printed_line.gains.toml")?,
-        },
-        Row {
-            setup: l(),
-            label: "I-C",
-            what: "closed-loop Jacobian, K = 0.1 I".into(),
-            paper: Some([0.9997, 45.9150, 0.1981]),
-            controller: Box::new(Jacobian::closed(&line)),
-        },
-        Row {
-            setup: l(),
-            label: "I-D",
-            what: "open-loop Jacobian".into(),
-            paper: Some([4.6803, 282.7586, 0.2741]),
-            controller: Box::new(Jacobian::open(&line)),
-        },
-    ];
-    let b_row = Row {
-        setup: Setup::from_spec(&line100),
-        label: "I-B",
-        what: "arcsynth's design, sigma = 100 (`generated/gains/paper_line_sigma100.gains.toml`)"
-            .into(),
-        paper: Some([0.4279, 14.3184, 0.1906]),
-        controller: fuzzy(
-            root,
-            &line100,
-            "generated/gains/paper_line_sigma100.gains.toml",
-        )?,
-    };
-    let mut line_rows = line_rows;
-    line_rows.insert(3, b_row);
-    let worst = table(&mut out, &line_rows)?;
-    let model_only = worst[4].max(worst[5]);
-    let _ = write!(
-        out,
-        "\nRows I-C and I-D depend on the model only and are reproduced within {:.1} percent\n\
-(a test asserts 5 percent). They are reproduced with `B_r = [-0.0005, -0.002, 0.00175]`:\n\
-the printed `0.0018` is `0.00175` rounded, as Fig. 5's termination point\n\
-`[0.03, -0.06, 0.135]` shows (with `0.0018` the reference ends at z = 0.138 and the rows\n\
-are off by up to 5.5 percent). Rows I-A and I-B depend on gains: the paper's printed\n\
-gains (F6 corrected) are not certified by Theorem 1 (`synth certify`, README) and give a\n\
-larger IAE than the paper prints; as printed, the sixth local loop is unstable and the run\n\
-fails. arcsynth's own designs track better than the printed row I-A.\n\n",
-        100.0 * model_only
-    );
-
-    out.push_str("## Table II: ellipse (`specs/paper_ellipse.toml`, dJ = 0.1 sin(pi t / 30) in every entry, indices over 60 s)\n\n");
-    let e = || Setup::from_spec(&ellipse);
-    let ellipse_rows = vec![
-        Row {
-            setup: e(),
-            label: "II-A",
-            what: "arcsynth's design, sigma = 1 (`generated/gains/paper_ellipse.gains.toml`)"
-                .into(),
-            paper: Some([0.0214, 0.6555, 0.8120]),
-            controller: fuzzy(root, &ellipse, "generated/gains/paper_ellipse.gains.toml")?,
-        },
-        Row {
-            setup: e(),
-            label: "II-C",
-            what: "closed-loop Jacobian, K = 0.1 I".into(),
-            paper: Some(ELLIPSE_JACOBIAN_ROWS[0]),
-            controller: Box::new(Jacobian::closed(&ellipse)),
-        },
-        Row {
-            setup: e(),
-            label: "II-D",
-            what: "open-loop Jacobian".into(),
-            paper: Some(ELLIPSE_JACOBIAN_ROWS[1]),
-            controller: Box::new(Jacobian::open(&ellipse)),
-        },
-    ];
-    let linear_row = Row {
-        setup: Setup::from_spec(&linear),
-        label: "II-B",
-        what: "arcsynth's one-rule linear design at [0.04, 0, 0.075] (`generated/gains/paper_linear_ellipse.gains.toml`)".into(),
-        paper: Some([0.7800, 25.5389, 0.3570]),
-        controller: fuzzy(root, &linear, "generated/gains/paper_linear_ellipse.gains.toml")?,
-    };
-    let mut ellipse_rows = ellipse_rows;
-    ellipse_rows.insert(1, linear_row);
-    let worst_ellipse = table(&mut out, &ellipse_rows)?;
-    let jacobian_ellipse = worst_ellipse[2].max(worst_ellipse[3]);
-    let at_100 = jacobian_deviation_over(&ellipse, 100.0, &ELLIPSE_JACOBIAN_ROWS)?;
-    let _ = write!(
-        out,
-        "\nRows II-C and II-D depend on the model only and are reproduced within {:.1} percent\n\
-(a test asserts 5 percent) over 60 s, one period of the paper's dJ = 0.1 sin(pi t / 30),\n\
-with the reference model of eq. (30), the start `[0.065, 0, 0.1]` and dJ as printed. Over\n\
-the 100 s that Section IV states, the same runs are off by up to {:.0} percent: the printed\n\
-Table II agrees with indices over 60 s. Rows II-A and II-B depend on gains; here they are\n\
-arcsynth's own designs.\n\n",
-        100.0 * jacobian_ellipse,
-        100.0 * at_100
-    );
-
-    out.push_str("## Sampled-data control at 40 Hz (the prototype's rate), line task\n\n");
-    let sampled = || {
-        let mut s = Setup::from_spec(&line);
-        s.timing = Timing::Sampled { rate: 40.0 };
-        s
-    };
-    let firmware = load(root, "specs/firmware_line.toml")?;
-    let sampled_rows = vec![
-        Row {
-            setup: {
-                let mut s = Setup::from_spec(&firmware);
-                s.timing = Timing::Sampled { rate: 40.0 };
-                s
-            },
-            label: "",
-            what: "arcsynth's firmware design: 40 Hz, robust on the true J for dJ in conv{0, 0.2 ones}, tendons certified within 0.3 m/s (`generated/gains/firmware_line.gains.toml`)".into(),
-            paper: None,
-            controller: fuzzy(root, &firmware, "generated/gains/firmware_line.gains.toml")?,
-        },
-        Row {
-            setup: sampled(),
-            label: "",
-            what: "arcsynth's design (`generated/gains/paper_line.gains.toml`)".into(),
-            paper: None,
-            controller: fuzzy(root, &line, "generated/gains/paper_line.gains.toml")?,
-        },
-        Row {
-            setup: sampled(),
-            label: "",
-            what: "the paper's printed gains, F6 corrected".into(),
-            paper: None,
-            controller: fuzzy(root, &line, "specs/gains/paper_printed_line_f6_fixed.gains.toml")?,
-        },
-        Row {
-            setup: sampled(),
-            label: "",
-            what: "closed-loop Jacobian, K = 0.1 I".into(),
-            paper: None,
-            controller: Box::new(Jacobian::closed(&line)),
-        },
-    ];
-    table(&mut out, &sampled_rows)?;
-
-    out.push_str(
-        "\n## The line designs on the manipulator's own Jacobian\n\n\
-The certificates the gains files record (`synth solve`): Theorem 1's condition checked\n\
-with the true `J(eta)` (and every model-error vertex of the spec) on a workspace grid,\n\
-the validation grid of a robust design, and the tendon bound on the Lyapunov ellipsoid.\n\n\
-| design | true-J grid | holds | worst margin | validation grid | holds | tendon bound (m/s) |\n\
-| --- | --- | --- | --- | --- | --- | --- |\n",
-    );
-    for (spec, gains) in [
-        (&firmware, "generated/gains/firmware_line.gains.toml"),
-        (&line, "generated/gains/paper_line.gains.toml"),
-    ] {
+/// The recorded true-Jacobian certificates of [`GRID_DESIGNS`], one table row each.
+fn grid_rows(specs: &mut Specs<'_>) -> Result<Vec<String>, String> {
+    let mut rows = Vec::new();
+    for (spec_file, gains) in GRID_DESIGNS {
+        let root = specs.root;
+        let spec = specs.get(spec_file)?;
         let file = crate::gains::GainsFile::load_for(&root.join(gains), spec)
             .map_err(|e| e.to_string())?;
         let c = file
@@ -321,15 +333,31 @@ the validation grid of a robust design, and the tendon bound on the Lyapunov ell
         let bound = c.tendon_bound.map_or("none".into(), |b| {
             format!("[{:.3}, {:.3}, {:.3}]", b[0], b[1], b[2])
         });
-        let _ = writeln!(
-            out,
+        rows.push(format!(
             "| `{gains}` | {g} | {gh} | {gm} | {v} | {vh} | {bound} |"
-        );
+        ));
     }
-    out.push_str(
-        "\nThe paper-formulation design (`paper_line`) is certified on the fuzzy model only; the\n\
-row says how much of the robot's workspace its certificate reaches, and the 40 Hz table\n\
-above how it runs at the firmware's rate, for which it was not designed.\n",
-    );
-    Ok(out)
+    Ok(rows)
+}
+
+/// Renders `docs/reproduction.md` from the specs and gains files under `root`.
+pub fn render(root: &Path) -> Result<String, String> {
+    let mut specs = Specs {
+        root,
+        loaded: Vec::new(),
+    };
+    let (table_i, worst_i) = table(&mut specs, TABLE_I, None)?;
+    let (table_ii, worst_ii) = table(&mut specs, TABLE_II, None)?;
+    let at_100 = jacobian_deviation_over(specs.get(ELLIPSE)?, 100.0)?;
+    let (table_sampled, _) = table(&mut specs, SAMPLED, Some(SAMPLED_RATE))?;
+    let page = Page {
+        table_i,
+        line_model_only: percent_of(&worst_i, &["I-C", "I-D"], 1),
+        table_ii,
+        ellipse_model_only: percent_of(&worst_ii, &["II-C", "II-D"], 1),
+        ellipse_at_100: format!("{:.0}", 100.0 * at_100),
+        table_sampled,
+        grid_rows: grid_rows(&mut specs)?,
+    };
+    codegen::render_reproduction(&page).map_err(|e| e.to_string())
 }
