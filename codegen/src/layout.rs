@@ -166,7 +166,7 @@ fn exp_taylor(float: Float) -> Vec<String> {
     (0..terms)
         .map(|n| {
             if n > 0 {
-                fact *= n as f64;
+                fact *= f64::from(n);
             }
             float.literal(1.0 / fact)
         })
@@ -271,7 +271,10 @@ mod tests {
 
     #[test]
     fn arrays_follow_rustfmt_width() {
-        let short: Vec<String> = ["1.0 - s0", "s0"].iter().map(|s| s.to_string()).collect();
+        let short: Vec<String> = ["1.0 - s0", "s0"]
+            .iter()
+            .map(std::string::ToString::to_string)
+            .collect();
         assert_eq!(array(&short, 4), "[1.0 - s0, s0]");
         let long: Vec<String> = (0..8).map(|k| format!("s{k} - s{}", k + 1)).collect();
         let v = array(&long, 4);

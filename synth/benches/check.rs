@@ -18,14 +18,14 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let spec = Spec::parse(path, source.clone()).unwrap();
             std::hint::black_box(CheckReport::new(&spec))
-        })
+        });
     });
     c.bench_function("check/paper_line (load + validate)", |b| {
-        b.iter(|| std::hint::black_box(Spec::parse(path, source.clone()).unwrap()))
+        b.iter(|| std::hint::black_box(Spec::parse(path, source.clone()).unwrap()));
     });
     let m = synth::kinematics::Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
     c.bench_function("kinematics/jacobian(eta)", |b| {
-        b.iter(|| std::hint::black_box(m.jacobian(std::hint::black_box(&[0.04, 0.01, 0.08]))))
+        b.iter(|| std::hint::black_box(m.jacobian(std::hint::black_box(&[0.04, 0.01, 0.08]))));
     });
 }
 

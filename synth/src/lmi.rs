@@ -659,7 +659,7 @@ mod tests {
             if bit(5) {
                 prob.robust = (0..3)
                     .map(|k| RobustPoint {
-                        eta: [0.0, 0.0, 0.1 * k as f64],
+                        eta: [0.0, 0.0, 0.1 * f64::from(k)],
                         w: vec![1.0 / rules as f64; rules],
                         b: prob.b[0],
                     })

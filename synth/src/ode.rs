@@ -120,6 +120,38 @@ fn axpy<const N: usize>(y: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> [f6
     out
 }
 
+/// The first step, as ode23 chooses it: at most a tenth of the interval (`max_step`),
+/// and small enough that the first-order change is within the tolerance.
+fn initial_step<const N: usize>(
+    y: &[f64; N],
+    f1: &[f64; N],
+    span: f64,
+    settings: &Settings,
+) -> f64 {
+    let threshold = settings.atol / settings.rtol;
+    let absh = settings.max_step.min(span.abs());
+    let rh = y
+        .iter()
+        .zip(f1)
+        .map(|(yi, fi)| (fi / yi.abs().max(threshold)).abs())
+        .fold(0.0, f64::max)
+        / (0.8 * settings.rtol.powf(1.0 / 3.0));
+    if absh * rh > 1.0 { 1.0 / rh } else { absh }
+}
+
+/// The cubic Hermite interpolant at the fraction `s` of a step of length `h` from
+/// `y[0]` to `y[1]` with slopes `f[0]`, `f[1]`.
+fn hermite<const N: usize>(s: f64, h: f64, y: [&[f64; N]; 2], f: [&[f64; N]; 2]) -> [f64; N] {
+    let (s2, s3) = (s * s, s * s * s);
+    let (h00, h10, h01, h11) = (
+        2.0 * s3 - 3.0 * s2 + 1.0,
+        s3 - 2.0 * s2 + s,
+        -2.0 * s3 + 3.0 * s2,
+        s3 - s2,
+    );
+    std::array::from_fn(|i| h00 * y[0][i] + h10 * h * f[0][i] + h01 * y[1][i] + h11 * h * f[1][i])
+}
+
 /// Integrates `y' = f(t, y)` from `(t0, y0)` to `tf`, landing on every breakpoint in
 /// `breaks` (sorted; those outside `(t0, tf)` are ignored) and restarting there. Calls
 /// `observe(t, y)` at `t0` and after every accepted step; either closure may stop the run
@@ -167,17 +199,7 @@ pub fn integrate_counted<const N: usize, Er>(
         .filter(|b| *b > t0 && *b < tf)
         .peekable();
     let mut f1 = eval(t, &y, stats)?;
-    // Initial step, as ode23 chooses it.
-    let mut absh = settings.max_step.min((tf - t0).abs());
-    let rh = y
-        .iter()
-        .zip(&f1)
-        .map(|(yi, fi)| (fi / yi.abs().max(threshold)).abs())
-        .fold(0.0, f64::max)
-        / (0.8 * settings.rtol.powf(pow));
-    if absh * rh > 1.0 {
-        absh = 1.0 / rh;
-    }
+    let mut absh = initial_step(&y, &f1, tf - t0, settings);
     while t < tf {
         let hmin = 16.0 * f64::EPSILON * t.abs().max(1.0);
         let stop = breaks.peek().copied().unwrap_or(tf);
@@ -249,17 +271,7 @@ pub fn integrate_counted<const N: usize, Er>(
         let h = tnew - t;
         for k in 1..=settings.dense {
             let s = k as f64 / (settings.dense + 1) as f64;
-            let (s2, s3) = (s * s, s * s * s);
-            let (h00, h10, h01, h11) = (
-                2.0 * s3 - 3.0 * s2 + 1.0,
-                s3 - 2.0 * s2 + s,
-                -2.0 * s3 + 3.0 * s2,
-                s3 - s2,
-            );
-            let mut ym = [0.0; N];
-            for i in 0..N {
-                ym[i] = h00 * y[i] + h10 * h * f1[i] + h01 * ynew[i] + h11 * h * f4[i];
-            }
+            let ym = hermite(s, h, [&y, &ynew], [&f1, &f4]);
             let tm = t + s * h;
             observe(tm, &ym).map_err(|reason| OdeError::Stopped { t: tm, reason })?;
         }

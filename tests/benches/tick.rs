@@ -17,7 +17,7 @@ use synth::spec::Spec;
 fn points() -> Vec<[f64; 3]> {
     (0..64)
         .map(|k| {
-            let t = k as f64 / 64.0;
+            let t = f64::from(k) / 64.0;
             [
                 0.02 + 0.05 * t,
                 -0.07 + 0.14 * (t * 7.0).fract(),
@@ -39,19 +39,19 @@ fn ticks(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) & 63;
             generated::paper_line::control(black_box(&pts32[k]), black_box(&eta_r32))
-        })
+        });
     });
     g.bench_function("fuzzy paper_line_sigma100 f64 (6 rules)", |b| {
         b.iter(|| {
             k = (k + 1) & 63;
             generated::paper_line_sigma100::control(black_box(&pts[k]), black_box(&eta_r))
-        })
+        });
     });
     g.bench_function("fuzzy paper_ellipse f64 (6 rules, with G)", |b| {
         b.iter(|| {
             k = (k + 1) & 63;
             generated::paper_ellipse::control(black_box(&pts[k]), black_box(&eta_r))
-        })
+        });
     });
 
     let spec = Spec::load(&root().join("specs/paper_line.toml")).unwrap();
@@ -73,7 +73,7 @@ fn ticks(c: &mut Criterion) {
                 black_box(&eta_r),
                 black_box(&rate),
             )
-        })
+        });
     });
     g.finish();
 }

@@ -360,9 +360,9 @@ fn with_a_reference_state_the_feedforward_counts_in_the_tendon_limit() {
     let mut worst = 0.0f64;
     for k in 0..64 {
         let v = [
-            (k % 4) as f64 - 1.5,
-            ((k / 4) % 4) as f64 - 1.5,
-            (k / 16) as f64 - 1.5,
+            f64::from(k % 4) - 1.5,
+            f64::from((k / 4) % 4) - 1.5,
+            f64::from(k / 16) - 1.5,
         ];
         let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
         let e: Vec3 =

@@ -152,7 +152,7 @@ fn the_comparison_can_fail() {
             |v| v,
             1e-12,
             1e-12,
-        )
+        );
     });
     assert!(r.is_err());
 }
@@ -268,8 +268,8 @@ fn reference_model_matches_the_spec() {
 /// the type (`eps`): a dense sweep plus the end points and the neighbourhood of 0.
 fn exp_error(exp: impl Fn(f64) -> f64, libm: impl Fn(f64) -> f64, limit: f64, eps: f64) -> f64 {
     let n = 200_000;
-    let sweep = (0..=n).map(|i| -limit + 2.0 * limit * i as f64 / n as f64);
-    let near0 = (-1000..=1000).map(|i| i as f64 * 1e-4);
+    let sweep = (0..=n).map(|i| -limit + 2.0 * limit * f64::from(i) / f64::from(n));
+    let near0 = (-1000..=1000).map(|i| f64::from(i) * 1e-4);
     sweep
         .chain(near0)
         .map(|x| ((exp(x) - libm(x)) / libm(x)).abs() / eps)

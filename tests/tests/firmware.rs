@@ -26,7 +26,7 @@ type Tick = [[f32; 3]; 3];
 fn host_ticks() -> Vec<Tick> {
     let mut v = Vec::new();
     task::run(generated::paper_line::control, |_, eta, eta_r, u| {
-        v.push([*eta, *eta_r, *u])
+        v.push([*eta, *eta_r, *u]);
     });
     v
 }

@@ -144,7 +144,7 @@ fn one_case(seed: u64, base_specs: &[(String, String, Vec<String>)]) -> (&'stati
     let gains_text = if rng.below(2) == 0 {
         mutate(gains, &mut rng)
     } else {
-        gains.to_string()
+        gains.clone()
     };
     let gains_path = inputs.join("g.gains.toml");
     std::fs::write(&gains_path, &gains_text).unwrap();

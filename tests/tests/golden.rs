@@ -27,7 +27,7 @@ fn compare(
             let keys: std::collections::BTreeSet<_> = a.keys().chain(b.keys()).collect();
             for k in keys {
                 let p = if path.is_empty() {
-                    k.to_string()
+                    k.clone()
                 } else {
                     format!("{path}.{k}")
                 };

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use super::raw::{
     RawFuzzy, RawManipulator, RawReference, RawSigmoid, RawSimulation, RawSpec, RawSynthesis,
-    RawVariable, RawWorkspace, Robust,
+    RawTerm, RawVariable, RawWorkspace, Robust,
 };
 use super::{DEFAULT_WIDTH_FRACTION, MAX_FIDELITY_GRID};
 use crate::lmi::Objective;
@@ -552,20 +552,35 @@ fn partition(
     p: &mut Problems,
 ) -> Option<Partition> {
     let before = p.0.len();
-    let at = |f: &str| format!("fuzzy.{var}.{f}");
-    let v = &raw.values;
+    if !check_values(var, &raw.values, interval, p) {
+        return None;
+    }
+    // A sigmoid wider than the workspace barely varies over it: a width that cannot be
+    // meant (1e300, say) is refused.
+    let span = interval.map_or(f64::INFINITY, |[lo, hi]| hi - lo);
+    let result = match &raw.terms {
+        Some(terms) => explicit_terms(var, raw, terms, span, p),
+        None => break_terms(var, raw, span, before, p)?,
+    };
+    (p.0.len() == before).then_some(result)
+}
+
+/// `values`: 1 to [`MAX_TERMS`], strictly increasing, inside the workspace interval;
+/// false when their count is wrong (nothing else can be checked then).
+fn check_values(var: &str, v: &[f64], interval: Option<[f64; 2]>, p: &mut Problems) -> bool {
+    let field = format!("fuzzy.{var}.values");
     let n = v.len();
     if n == 0 || n > MAX_TERMS {
         p.add(
-            at("values"),
+            field,
             format!("expected 1 to {MAX_TERMS} operating values, found {n}"),
         );
-        return None;
+        return false;
     }
     for k in 1..n {
         if v[k] <= v[k - 1] {
             p.add(
-                format!("{}[{k}]", at("values")),
+                format!("{field}[{k}]"),
                 format!(
                     "expected strictly increasing operating values, found {} after {}",
                     Num(v[k]),
@@ -578,122 +593,148 @@ fn partition(
         for (k, x) in v.iter().enumerate() {
             if *x < lo || *x > hi {
                 p.add(
-                    format!("{}[{k}]", at("values")),
+                    format!("{field}[{k}]"),
                     format!("expected an operating value inside the workspace interval [{}, {}], found {}", Num(lo), Num(hi), Num(*x)),
                 );
             }
         }
     }
-    // A sigmoid wider than the workspace barely varies over it: a width that cannot be
-    // meant (1e300, say) is refused.
-    let span = interval.map_or(f64::INFINITY, |[lo, hi]| hi - lo);
-    let too_wide = |w: f64| {
-        format!(
-            "expected a sigmoid width of at most the workspace's {var} extent {} m, found {}",
-            Num(span),
-            Num(w)
-        )
-    };
+    true
+}
+
+/// A sigmoid width: positive, and at most the workspace interval's length `span`.
+fn check_width(var: &str, field: String, w: f64, span: f64, p: &mut Problems) {
+    if w <= 0.0 {
+        p.add(
+            field,
+            format!("expected a positive sigmoid width, found {}", Num(w)),
+        );
+    } else if w > span {
+        p.add(
+            field,
+            format!(
+                "expected a sigmoid width of at most the workspace's {var} extent {} m, found {}",
+                Num(span),
+                Num(w)
+            ),
+        );
+    }
+}
+
+/// `terms`: each written out as `{ rise, fall }`.
+fn explicit_terms(
+    var: &str,
+    raw: &RawVariable,
+    terms: &[RawTerm],
+    span: f64,
+    p: &mut Problems,
+) -> Partition {
+    let at = format!("fuzzy.{var}.terms");
+    let n = raw.values.len();
+    if raw.breaks.is_some() || raw.widths.is_some() {
+        p.add(
+            at.clone(),
+            "expected either `terms` or `breaks`/`widths`, not both",
+        );
+    }
+    if terms.len() != n {
+        p.add(
+            at.clone(),
+            format!(
+                "expected one term per operating value ({n}), found {}",
+                terms.len()
+            ),
+        );
+    }
     let sig = |field: String, s: RawSigmoid, p: &mut Problems| {
-        if s.width <= 0.0 {
-            p.add(
-                format!("{field}.width"),
-                format!("expected a positive sigmoid width, found {}", Num(s.width)),
-            );
-        } else if s.width > span {
-            p.add(format!("{field}.width"), too_wide(s.width));
-        }
+        check_width(var, format!("{field}.width"), s.width, span, p);
         Sigmoid {
             at: s.at,
             width: s.width,
         }
     };
-    let result = if let Some(terms) = &raw.terms {
-        if raw.breaks.is_some() || raw.widths.is_some() {
+    let terms: Vec<Term> = terms
+        .iter()
+        .enumerate()
+        .map(|(t, raw_t)| {
+            let base = format!("{at}[{t}]");
+            if n > 1 && raw_t.rise.is_none() && raw_t.fall.is_none() {
+                p.add(
+                    base.clone(),
+                    "expected a `rise` or a `fall` sigmoid (a term without either is constant 1)",
+                );
+            }
+            Term {
+                rise: raw_t.rise.map(|s| sig(format!("{base}.rise"), s, p)),
+                fall: raw_t.fall.map(|s| sig(format!("{base}.fall"), s, p)),
+            }
+        })
+        .collect();
+    Partition {
+        values: raw.values.clone(),
+        terms,
+    }
+}
+
+/// `breaks` and `widths` (defaults: the midpoints, a tenth of the spacing); `None` when
+/// their counts are wrong or the variable already has problems (more than `before`).
+fn break_terms(
+    var: &str,
+    raw: &RawVariable,
+    span: f64,
+    before: usize,
+    p: &mut Problems,
+) -> Option<Partition> {
+    let at = |f: &str| format!("fuzzy.{var}.{f}");
+    let v = &raw.values;
+    let n = v.len();
+    let breaks = raw
+        .breaks
+        .clone()
+        .unwrap_or_else(|| v.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect());
+    let widths = raw.widths.clone().unwrap_or_else(|| {
+        v.windows(2)
+            .map(|w| DEFAULT_WIDTH_FRACTION * (w[1] - w[0]))
+            .collect()
+    });
+    for (field, list) in [("breaks", &breaks), ("widths", &widths)] {
+        if list.len() != n - 1 {
             p.add(
-                at("terms"),
-                "expected either `terms` or `breaks`/`widths`, not both",
+                at(field),
+                format!("expected {} {field} (one between each pair of adjacent operating values), found {}", n - 1, list.len()),
             );
         }
-        if terms.len() != n {
+    }
+    if p.0.len() > before {
+        return None;
+    }
+    for (t, b) in breaks.iter().enumerate() {
+        if !(v[t] < *b && *b < v[t + 1]) {
             p.add(
-                at("terms"),
+                format!("{}[{t}]", at("breaks")),
                 format!(
-                    "expected one term per operating value ({n}), found {}",
-                    terms.len()
+                    "expected a break point strictly between operating values {} and {}, found {}",
+                    Num(v[t]),
+                    Num(v[t + 1]),
+                    Num(*b)
                 ),
             );
         }
-        let terms: Vec<Term> = terms
-            .iter()
-            .enumerate()
-            .map(|(t, raw_t)| {
-                let base = format!("{}[{t}]", at("terms"));
-                if n > 1 && raw_t.rise.is_none() && raw_t.fall.is_none() {
-                    p.add(base.clone(), "expected a `rise` or a `fall` sigmoid (a term without either is constant 1)");
-                }
-                Term {
-                    rise: raw_t.rise.map(|s| sig(format!("{base}.rise"), s, p)),
-                    fall: raw_t.fall.map(|s| sig(format!("{base}.fall"), s, p)),
-                }
-            })
-            .collect();
-        Partition {
-            values: v.clone(),
-            terms,
+        if t > 0 && *b <= breaks[t - 1] {
+            p.add(
+                format!("{}[{t}]", at("breaks")),
+                format!(
+                    "expected increasing break points, found {} after {}",
+                    Num(*b),
+                    Num(breaks[t - 1])
+                ),
+            );
         }
-    } else {
-        let breaks = raw
-            .breaks
-            .clone()
-            .unwrap_or_else(|| v.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect());
-        let widths = raw.widths.clone().unwrap_or_else(|| {
-            v.windows(2)
-                .map(|w| DEFAULT_WIDTH_FRACTION * (w[1] - w[0]))
-                .collect()
-        });
-        for (field, list) in [("breaks", &breaks), ("widths", &widths)] {
-            if list.len() != n - 1 {
-                p.add(
-                    at(field),
-                    format!("expected {} {field} (one between each pair of adjacent operating values), found {}", n - 1, list.len()),
-                );
-            }
-        }
-        if p.0.len() > before {
-            return None;
-        }
-        for (t, b) in breaks.iter().enumerate() {
-            if !(v[t] < *b && *b < v[t + 1]) {
-                p.add(
-                    format!("{}[{t}]", at("breaks")),
-                    format!("expected a break point strictly between operating values {} and {}, found {}", Num(v[t]), Num(v[t + 1]), Num(*b)),
-                );
-            }
-            if t > 0 && *b <= breaks[t - 1] {
-                p.add(
-                    format!("{}[{t}]", at("breaks")),
-                    format!(
-                        "expected increasing break points, found {} after {}",
-                        Num(*b),
-                        Num(breaks[t - 1])
-                    ),
-                );
-            }
-        }
-        for (t, w) in widths.iter().enumerate() {
-            if *w <= 0.0 {
-                p.add(
-                    format!("{}[{t}]", at("widths")),
-                    format!("expected a positive sigmoid width, found {}", Num(*w)),
-                );
-            } else if *w > span {
-                p.add(format!("{}[{t}]", at("widths")), too_wide(*w));
-            }
-        }
-        Partition::from_breaks(v.clone(), &breaks, &widths)
-    };
-    (p.0.len() == before).then_some(result)
+    }
+    for (t, w) in widths.iter().enumerate() {
+        check_width(var, format!("{}[{t}]", at("widths")), *w, span, p);
+    }
+    Some(Partition::from_breaks(v.clone(), &breaks, &widths))
 }
 
 /// Partition of unity and grades in [0, 1] on the grid, and the label lint: every term is
