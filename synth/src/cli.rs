@@ -477,7 +477,7 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
             "worst": c.worst.to_string(),
             "lambda_min_x": c.lambda_min_x,
             "lambda_max_xi": c.lambda_max_xi,
-            "solver": { "name": "clarabel", "version": gains::CLARABEL_VERSION, "status": design.solver.status,
+            "solver": { "name": "clarabel", "version": gains::CLARABEL_VERSION, "status": design.solver.status.to_string(),
                         "iterations": design.solver.iterations, "variables": design.solver.variables,
                         "cones": design.solver.cones },
             "solve_time_ms": elapsed_ms,
@@ -743,7 +743,7 @@ fn certify(
             "lambda_min_x": c.lambda_min_x,
             "lambda_max_xi": c.lambda_max_xi,
             "local_loop_abscissa": loops,
-            "solver": { "status": report.solver.status, "iterations": report.solver.iterations },
+            "solver": { "status": report.solver.status.to_string(), "iterations": report.solver.iterations },
             "true_jacobian": grid,
         });
         return io.json(&v, code);

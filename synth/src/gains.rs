@@ -236,7 +236,7 @@ impl GainsFile {
             solver: Some(SolverInfo {
                 name: "clarabel".into(),
                 version: CLARABEL_VERSION.into(),
-                status: d.solver.status.clone(),
+                status: d.solver.status.to_string(),
                 iterations: d.solver.iterations,
                 variables: d.solver.variables,
                 cones: d.solver.cones,

@@ -37,7 +37,57 @@ pub trait Controller {
     /// A short name for tables and plots.
     fn name(&self) -> String;
     /// Tendon speeds `u'`, or why there are none.
-    fn control(&self, m: &Measurement) -> Result<Vec3, String>;
+    fn control(&self, m: &Measurement) -> Result<Vec3, ControlFault>;
+}
+
+/// Why a controller gave no command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ControlFault {
+    /// The model `J(u)` a Jacobian controller inverts is singular at these tendon lengths.
+    SingularJacobian(Vec3),
+}
+
+impl fmt::Display for ControlFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ControlFault::SingularJacobian(u) => write!(f, "J(u) is singular at u = {u:?}"),
+        }
+    }
+}
+
+impl std::error::Error for ControlFault {}
+
+/// Why a run stopped at a step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepFault {
+    /// A tendon length reached zero or below.
+    Tendon(Vec3),
+    /// The controller gave no command.
+    Control(ControlFault),
+    /// The sample sink failed (a CSV write, say).
+    Sink(String),
+}
+
+impl fmt::Display for StepFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StepFault::Tendon(u) => write!(
+                f,
+                "a tendon length became non-positive: u = [{:.4e}, {:.4e}, {:.4e}] m",
+                u[0], u[1], u[2]
+            ),
+            StepFault::Control(c) => c.fmt(f),
+            StepFault::Sink(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for StepFault {}
+
+impl From<ControlFault> for StepFault {
+    fn from(c: ControlFault) -> Self {
+        StepFault::Control(c)
+    }
 }
 
 /// The fuzzy controller of eq. (29), from a gains file.
@@ -67,7 +117,7 @@ impl Controller for Fuzzy {
     fn name(&self) -> String {
         self.name.clone()
     }
-    fn control(&self, m: &Measurement) -> Result<Vec3, String> {
+    fn control(&self, m: &Measurement) -> Result<Vec3, ControlFault> {
         Ok(self.controller.control(&m.eta, &m.eta_r))
     }
 }
@@ -109,10 +159,10 @@ impl Controller for Jacobian {
     fn name(&self) -> String {
         self.name.clone()
     }
-    fn control(&self, m: &Measurement) -> Result<Vec3, String> {
+    fn control(&self, m: &Measurement) -> Result<Vec3, ControlFault> {
         self.controller
             .control(&m.u, &m.eta, &m.eta_r, &m.eta_r_dot)
-            .ok_or_else(|| format!("J(u) is singular at u = {:?}", m.u))
+            .ok_or(ControlFault::SingularJacobian(m.u))
     }
 }
 
@@ -505,21 +555,18 @@ impl Plant<'_> {
     }
 
     /// The command in force: the held one of a tick, or the controller's now.
-    fn command(&self, t: f64, y: &[f64; N], held: Option<Vec3>) -> Result<Vec3, String> {
+    fn command(&self, t: f64, y: &[f64; N], held: Option<Vec3>) -> Result<Vec3, StepFault> {
         match held {
             Some(u) => Ok(u),
-            None => self.controller.control(&self.measure(t, y)),
+            None => Ok(self.controller.control(&self.measure(t, y))?),
         }
     }
 
     /// `y'`; an error where a tendon length is not positive or the controller fails.
-    fn rhs(&self, t: f64, y: &[f64; N], held: Option<Vec3>) -> Result<[f64; N], String> {
+    fn rhs(&self, t: f64, y: &[f64; N], held: Option<Vec3>) -> Result<[f64; N], StepFault> {
         let m = self.measure(t, y);
         if m.u.iter().any(|l| *l <= 0.0) {
-            return Err(format!(
-                "a tendon length became non-positive: u = [{:.4e}, {:.4e}, {:.4e}] m",
-                m.u[0], m.u[1], m.u[2]
-            ));
+            return Err(StepFault::Tendon(m.u));
         }
         let ud = self.command(t, y, held)?;
         let s = self.setup;
@@ -580,7 +627,7 @@ impl<'a, 'o> Recorder<'a, 'o> {
         }
     }
 
-    fn observe(&mut self, m: &Measurement, y: &[f64; N], ud: Vec3) -> Result<(), String> {
+    fn observe(&mut self, m: &Measurement, y: &[f64; N], ud: Vec3) -> Result<(), StepFault> {
         let i = &mut self.indices;
         i.max_error = i.max_error.max(norm2(&error(m)));
         i.max_tendon_speed = i
@@ -600,7 +647,7 @@ impl<'a, 'o> Recorder<'a, 'o> {
             u_dot: ud,
         };
         if let Some(sink) = self.observers.sink.as_mut() {
-            sink(&sample)?;
+            sink(&sample).map_err(StepFault::Sink)?;
         }
         if self.setup.record {
             self.record(sample);

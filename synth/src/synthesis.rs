@@ -24,8 +24,9 @@ use crate::verify::{self, Certificate};
 /// How the solver run went.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolverRun {
-    /// Clarabel's status, e.g. `Solved`.
-    pub status: String,
+    /// Clarabel's status (`Solved`, `AlmostSolved`, ...; its `Display` is what gains files
+    /// record).
+    pub status: SolverStatus,
     /// Interior-point iterations.
     pub iterations: u32,
     /// Clarabel's solve time (s); not deterministic, never written to gains files.
@@ -403,7 +404,7 @@ pub fn right_divide(y: &Mat3, x: &Mat3) -> Option<Mat3> {
 
 fn run_of(sol: &lmi::Solution, sdp: &lmi::Sdp) -> SolverRun {
     SolverRun {
-        status: format!("{:?}", sol.status),
+        status: sol.status,
         iterations: sol.iterations,
         solve_time: sol.solve_time,
         variables: sdp.variables(),

@@ -144,7 +144,7 @@ fn bad_setups_are_errors_or_flagged() {
         fn name(&self) -> String {
             "runaway".into()
         }
-        fn control(&self, _: &sim::Measurement) -> Result<[f64; 3], String> {
+        fn control(&self, _: &sim::Measurement) -> Result<[f64; 3], sim::ControlFault> {
             Ok([-0.01, -0.01, -0.01])
         }
     }
