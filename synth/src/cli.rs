@@ -6,14 +6,14 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::{Parser, Subcommand};
-use serde_json::json;
 
 use crate::emit;
 
+mod json;
 mod simulate;
 use crate::gains::{self, GainsFile};
 use crate::lmi::SolveSettings;
-use crate::mat3::{self, Mat3, Vec3};
+use crate::mat3::{self, Vec3};
 use crate::report::CheckReport;
 use crate::spec::Spec;
 use crate::{exit, synthesis};
@@ -340,7 +340,7 @@ impl Io<'_> {
         code
     }
 
-    fn json(&mut self, value: &serde_json::Value, code: i32) -> i32 {
+    fn json(&mut self, value: &impl serde::Serialize, code: i32) -> i32 {
         match serde_json::to_string_pretty(value) {
             Ok(s) => self.print(&(s + "\n"), code),
             Err(e) => self.fail(&format!("cannot encode JSON: {e}"), exit::FAILURE),
@@ -374,21 +374,11 @@ fn check(path: &Path, json: bool, io: &mut Io<'_>) -> i32 {
     let estimate = crate::budget::solve_estimate(&size, solves);
     let refused = crate::budget::check_solve(&size, solves).err();
     if json {
-        match serde_json::to_value(&report) {
-            Ok(mut v) => {
-                v["lmi"] = json!({
-                    "variables": size.variables, "cones": size.cones, "rows": size.rows,
-                    "nonzeros_bound": size.nonzeros, "solves": solves,
-                    "estimated_seconds": estimate.seconds, "estimated_bytes": estimate.bytes,
-                    "refused": refused,
-                });
-                io.json(&v, exit::OK)
-            }
-            Err(e) => io.fail(
-                &format!("cannot encode the report as JSON: {e}"),
-                exit::FAILURE,
-            ),
-        }
+        let v = json::Check {
+            report: &report,
+            lmi: json::Lmi::new(&size, solves, &estimate, refused),
+        };
+        io.json(&v, exit::OK)
     } else {
         let mut text = report.to_text();
         text.push_str(&format!(
@@ -399,19 +389,14 @@ fn check(path: &Path, json: bool, io: &mut Io<'_>) -> i32 {
             size.nonzeros,
             estimate.seconds,
             estimate.bytes / 1e9,
-            if refused.is_some() { " (too large: synth solve refuses it)" } else { "" }
+            if refused.is_some() {
+                " (too large: synth solve refuses it)"
+            } else {
+                ""
+            }
         ));
         io.print(&text, exit::OK)
     }
-}
-
-fn gains_json(points: &[Vec3], f: &[Mat3], g: &[Mat3]) -> serde_json::Value {
-    let rules: Vec<_> = points
-        .iter()
-        .zip(f.iter().zip(g))
-        .map(|(p, (f, g))| json!({ "point": p, "F": f, "G": g }))
-        .collect();
-    json!(rules)
 }
 
 fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &mut Io<'_>) -> i32 {
@@ -448,7 +433,12 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
                 path.display()
             );
             if json {
-                return io.json(&json!({ "status": e.status(), "message": e.to_string(), "solve_time_ms": elapsed_ms }), code);
+                let v = json::Unsolved {
+                    status: e.status(),
+                    message: e.to_string(),
+                    solve_time_ms: elapsed_ms,
+                };
+                return io.json(&v, code);
             }
             return code;
         }
@@ -466,28 +456,13 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
     }
     let c = &design.certificate;
     if json {
-        let v = json!({
-            "status": "certified",
-            "spec": spec.name,
-            "rules": design.points.len(),
-            "n_j_dropped": design.reduced,
-            "gains": gains_json(&design.points, &design.f, &design.g),
-            "X": design.x,
-            "margin": c.margin,
-            "worst": c.worst.to_string(),
-            "lambda_min_x": c.lambda_min_x,
-            "lambda_max_xi": c.lambda_max_xi,
-            "solver": { "name": "clarabel", "version": gains::CLARABEL_VERSION, "status": design.solver.status.to_string(),
-                        "iterations": design.solver.iterations, "variables": design.solver.variables,
-                        "cones": design.solver.cones },
-            "solve_time_ms": elapsed_ms,
-            "gains_file": target.to_string_lossy(),
-            "module": module.as_ref().map(|m| m.to_string_lossy()),
-            "true_jacobian": grid,
-            "validation": validation,
-            "optimum": design.optimum,
-            "tendon_bound": c.tendon_bound,
-        });
+        let written = json::Written {
+            gains_file: target.to_string_lossy().into_owned(),
+            module: module.as_ref().map(|m| m.to_string_lossy().into_owned()),
+            true_jacobian: grid.as_ref(),
+            validation: validation.as_ref(),
+        };
+        let v = json::Solved::new(&spec.name, &design, elapsed_ms, written);
         return io.json(&v, exit::OK);
     }
     let reduced = if design.reduced {
@@ -517,11 +492,11 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
     );
     let text = text + &optimum_text(&spec, &design);
     let text = match &grid {
-        Some(r) => text + &grid_text(r),
+        Some(r) => text + &grid_text(r, ""),
         None => text,
     };
     let text = match &validation {
-        Some(r) => text + &grid_text(r).replacen("  with", "  validation, with", 1),
+        Some(r) => text + &grid_text(r, "validation, "),
         None => text,
     };
     io.print(&text, exit::OK)
@@ -730,22 +705,25 @@ fn certify(
         "not-certified"
     };
     if json {
-        let v = json!({
-            "status": status,
-            "spec": spec.name,
-            "gains_file": gains_path.display().to_string(),
-            "best_t": report.t,
-            "eps2": spec.synthesis.eps2,
-            "x_max": report.x_max,
-            "X": report.x,
-            "margin": c.margin,
-            "worst": c.worst.to_string(),
-            "lambda_min_x": c.lambda_min_x,
-            "lambda_max_xi": c.lambda_max_xi,
-            "local_loop_abscissa": loops,
-            "solver": { "status": report.solver.status.to_string(), "iterations": report.solver.iterations },
-            "true_jacobian": grid,
-        });
+        let v = json::Certified {
+            status,
+            spec: &spec.name,
+            gains_file: gains_path.to_string_lossy().into_owned(),
+            best_t: report.t,
+            eps2: spec.synthesis.eps2,
+            x_max: report.x_max,
+            x: report.x,
+            margin: c.margin,
+            worst: c.worst.to_string(),
+            lambda_min_x: c.lambda_min_x,
+            lambda_max_xi: c.lambda_max_xi,
+            local_loop_abscissa: &loops,
+            solver: json::CertifySolver {
+                status: report.solver.status.to_string(),
+                iterations: report.solver.iterations,
+            },
+            true_jacobian: grid.as_ref(),
+        };
         return io.json(&v, code);
     }
     let text = certify_text(gains_path, &spec, &report, &loops, grid.as_ref());
@@ -806,19 +784,21 @@ fn certify_text(
     }
     text.push('\n');
     if let Some(r) = grid {
-        text.push_str(&grid_text(r));
+        text.push_str(&grid_text(r, ""));
     }
     text
 }
 
-fn grid_text(r: &crate::verify::GridReport) -> String {
+/// One grid report's line, after `label` (`"validation, "` for a robust design's finer
+/// grid).
+fn grid_text(r: &crate::verify::GridReport, label: &str) -> String {
     // A grid with a failing point never reads "100.0 %".
     let mut percent = 100.0 * r.fraction;
     if r.holds < r.points {
         percent = percent.min(99.9);
     }
     format!(
-        "  with the true J(eta) on a {n}^3 grid of the workspace: holds at {} of {} points ({percent:.1} %); worst margin {:.4e} at [{:.4}, {:.4}, {:.4}]\n",
+        "  {label}with the true J(eta) on a {n}^3 grid of the workspace: holds at {} of {} points ({percent:.1} %); worst margin {:.4e} at [{:.4}, {:.4}, {:.4}]\n",
         r.holds,
         r.points,
         r.worst_margin,

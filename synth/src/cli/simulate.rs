@@ -4,8 +4,6 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use serde_json::json;
-
 use super::Io;
 use crate::exit;
 use crate::gains;
@@ -72,20 +70,6 @@ fn csv_row(p: &sim::Sample) -> String {
         .map(|v| format!("{v:e}"))
         .collect();
     row.join(",") + "\n"
-}
-
-fn outcome_json(o: &Outcome, rate: Option<f64>) -> serde_json::Value {
-    let i = &o.indices;
-    json!({
-        "controller": o.controller,
-        "timing": rate.map_or("continuous".to_string(), |r| format!("sampled at {r} Hz")),
-        "iae": i.iae, "itae": i.itae, "iav": i.iav,
-        "final_error": i.final_error, "max_error": i.max_error,
-        "max_tendon_speed": i.max_tendon_speed, "min_tendon_length": i.min_tendon_length,
-        "left_workspace_at": o.flags.left_workspace_at,
-        "stopped": o.stopped, "t_end": o.t_end,
-        "steps": o.stats.steps, "rejected": o.stats.rejected, "evaluations": o.stats.evaluations,
-    })
 }
 
 fn outcome_text(o: &Outcome) -> String {
@@ -216,9 +200,9 @@ pub fn simulate(
         exit::OK
     };
     if json {
-        let mut v = outcome_json(&o, rate);
-        v["spec"] = json!(spec.name);
-        v["run_time_ms"] = json!(elapsed_ms);
+        let mut v = super::json::Run::new(&o, rate);
+        v.spec = Some(&spec.name);
+        v.run_time_ms = Some(elapsed_ms);
         return io.json(&v, code);
     }
     let mut text = format!("spec `{}`, {} s, ", spec.name, spec.simulation.duration);
@@ -321,15 +305,19 @@ pub fn compare(
         }
     }
     if json {
-        let v: Vec<_> = rows
+        let controllers = rows
             .iter()
             .map(|(o, ns)| {
-                let mut v = outcome_json(o, rate);
-                v["tick_ns"] = json!(ns);
-                v
+                let mut run = super::json::Run::new(o, rate);
+                run.tick_ns = Some(*ns);
+                run
             })
             .collect();
-        return io.json(&json!({ "spec": spec.name, "controllers": v }), exit::OK);
+        let v = super::json::Compared {
+            spec: &spec.name,
+            controllers,
+        };
+        return io.json(&v, exit::OK);
     }
     let mut text = format!(
         "spec `{}`: {} s with the spec's dJ, {}\n\n",
