@@ -327,9 +327,16 @@ pub fn compare(
             "control sampled at {r} Hz"
         ))
     );
+    // The controller column is as wide as its longest name.
+    let w = rows
+        .iter()
+        .map(|(o, _)| o.controller.len())
+        .max()
+        .unwrap_or(0)
+        .max(10);
     let _ = writeln!(
         text,
-        "{:<50} {:>9} {:>10} {:>8} {:>11} {:>14}",
+        "{:<w$} {:>9} {:>10} {:>8} {:>11} {:>14}",
         "controller", "IAE", "ITAE", "IAV", "final (m)", "tick rate"
     );
     for (o, ns) in &rows {
@@ -341,7 +348,7 @@ pub fn compare(
         };
         let _ = writeln!(
             text,
-            "{:<50} {:>9.4} {:>10.4} {:>8.4} {:>11.3e} {:>10.2} MHz{flag}",
+            "{:<w$} {:>9.4} {:>10.4} {:>8.4} {:>11.3e} {:>10.2} MHz{flag}",
             o.controller,
             i.iae,
             i.itae,
