@@ -10,13 +10,16 @@ use clap::{Parser, Subcommand};
 use crate::emit;
 
 mod json;
+mod outcome;
 mod simulate;
+
 use crate::gains::{self, GainsFile};
 use crate::lmi::SolveSettings;
 use crate::mat3::{self, Vec3};
 use crate::report::CheckReport;
 use crate::spec::Spec;
 use crate::{exit, synthesis};
+pub use outcome::{CliError, Verdict};
 
 const ABOUT: &str =
     "Design fuzzy-model-based kinematic controllers for tendon-driven continuum robots";
@@ -236,7 +239,7 @@ where
         }
     };
     let mut io = Io { out, err };
-    match cli.command {
+    let result = match cli.command {
         Command::Check { spec, json } => check(&spec, json, &mut io),
         Command::Solve {
             spec,
@@ -289,36 +292,36 @@ where
             &mut io,
         ),
         Command::Reproduce { out } => reproduce(&out, &mut io),
+    };
+    match result {
+        Ok(verdict) => verdict.exit_code(),
+        Err(e) => {
+            e.report(io.err);
+            e.exit_code()
+        }
     }
 }
 
 /// `synth reproduce`: renders the reproduction page from the repository in the current
 /// folder, refusing to write over any file it reads.
-fn reproduce(out: &Path, io: &mut Io<'_>) -> i32 {
+fn reproduce(out: &Path, io: &mut Io<'_>) -> Result<Verdict, CliError> {
     let root = Path::new(".");
     if !root.join("specs/paper_line.toml").is_file() {
-        return io.fail(
-            "synth reproduce renders docs/reproduction.md from a checkout of arcsynth (its specs/, specs/gains/ and generated/gains/): run it from the repository root; there is no specs/paper_line.toml here",
-            exit::FAILURE,
-        );
+        return Err(CliError::Failure(
+            "synth reproduce renders docs/reproduction.md from a checkout of arcsynth (its specs/, specs/gains/ and generated/gains/): run it from the repository root; there is no specs/paper_line.toml here".into(),
+        ));
     }
-    let text = match crate::reproduction::render(root) {
-        Ok(text) => text,
-        Err(e) => {
-            let _ = writeln!(io.err, "{}", e.trim_end());
-            return exit::FAILURE;
-        }
-    };
+    let text = crate::reproduction::render(root)
+        .map_err(|e| CliError::Failure(e.trim_start_matches("error: ").trim_end().to_string()))?;
     let inputs: Vec<PathBuf> = ["specs", "specs/gains", "generated/gains"]
         .iter()
         .filter_map(|d| std::fs::read_dir(root.join(d)).ok())
         .flat_map(|entries| entries.flatten().map(|e| e.path()))
         .collect();
     let ins: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-    match crate::output::write_file(out, text, &ins) {
-        Ok(()) => io.print(&format!("wrote {}\n", crate::diag::shown(out)), exit::OK),
-        Err(e) => io.fail(&e.to_string(), write_error_code(&e)),
-    }
+    crate::output::write_file(out, text, &ins)?;
+    io.print(&format!("wrote {}\n", crate::diag::shown(out)))?;
+    Ok(Verdict::Success)
 }
 
 struct Io<'a> {
@@ -327,45 +330,30 @@ struct Io<'a> {
 }
 
 impl Io<'_> {
-    /// Prints `text` to stdout; I/O failure is exit 1.
-    fn print(&mut self, text: &str, code: i32) -> i32 {
-        match self.out.write_all(text.as_bytes()) {
-            Ok(()) => code,
-            Err(e) => self.fail(&format!("cannot write the output: {e}"), exit::FAILURE),
-        }
+    /// Prints `text` to stdout.
+    fn print(&mut self, text: &str) -> Result<(), CliError> {
+        self.out
+            .write_all(text.as_bytes())
+            .map_err(|e| CliError::Failure(format!("cannot write the output: {e}")))
     }
 
-    fn fail(&mut self, message: &str, code: i32) -> i32 {
-        let _ = writeln!(self.err, "error: {message}");
-        code
-    }
-
-    fn json(&mut self, value: &impl serde::Serialize, code: i32) -> i32 {
-        match serde_json::to_string_pretty(value) {
-            Ok(s) => self.print(&(s + "\n"), code),
-            Err(e) => self.fail(&format!("cannot encode JSON: {e}"), exit::FAILURE),
-        }
-    }
-
-    fn load(&mut self, path: &Path) -> Result<Spec, i32> {
-        Spec::load(path).map_err(|e| {
-            let _ = writeln!(self.err, "{e}");
-            e.exit_code()
-        })
+    /// Prints `value` as pretty JSON to stdout.
+    fn json(&mut self, value: &impl serde::Serialize) -> Result<(), CliError> {
+        let s = serde_json::to_string_pretty(value)
+            .map_err(|e| CliError::Failure(format!("cannot encode JSON: {e}")))?;
+        self.print(&(s + "\n"))
     }
 }
 
-fn check(path: &Path, json: bool, io: &mut Io<'_>) -> i32 {
+fn check(path: &Path, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> {
     let spec = match Spec::load(path) {
         Ok(s) => s,
         Err(e) => {
-            let _ = writeln!(io.err, "{e}");
             // With --json the errors are also the output, for tools that read stdout.
-            return if json {
-                io.json(&e.to_json(), e.exit_code())
-            } else {
-                e.exit_code()
-            };
+            if json {
+                io.json(&e.to_json())?;
+            }
+            return Err(CliError::Input(e));
         }
     };
     let report = CheckReport::new(&spec);
@@ -378,7 +366,7 @@ fn check(path: &Path, json: bool, io: &mut Io<'_>) -> i32 {
             report: &report,
             lmi: json::Lmi::new(&size, solves, &estimate, refused),
         };
-        io.json(&v, exit::OK)
+        io.json(&v)?;
     } else {
         let mut text = report.to_text();
         text.push_str(&format!(
@@ -395,27 +383,23 @@ fn check(path: &Path, json: bool, io: &mut Io<'_>) -> i32 {
                 ""
             }
         ));
-        io.print(&text, exit::OK)
+        io.print(&text)?;
     }
+    Ok(Verdict::Success)
 }
 
-fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &mut Io<'_>) -> i32 {
-    let spec = match io.load(path) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
-    if let Err(e) = check_solve_targets(path, &spec, out_dir, code_dir) {
-        return io.fail(&e.to_string(), write_error_code(&e));
-    }
+fn solve(
+    path: &Path,
+    out_dir: &Path,
+    code_dir: Option<&Path>,
+    json: bool,
+    io: &mut Io<'_>,
+) -> Result<Verdict, CliError> {
+    let spec = Spec::load(path)?;
+    check_solve_targets(path, &spec, out_dir, code_dir)?;
     let size = synthesis::dims_of_spec(&spec).size();
-    if let Err(e) =
-        crate::budget::check_solve(&size, crate::budget::solves_for(spec.synthesis.objective))
-    {
-        return io.fail(
-            &format!("{}: {e}", crate::diag::shown(path)),
-            exit::INVALID_SPEC,
-        );
-    }
+    crate::budget::check_solve(&size, crate::budget::solves_for(spec.synthesis.objective))
+        .map_err(|e| CliError::TooLarge(format!("{}: {e}", crate::diag::shown(path))))?;
     let started = Instant::now();
     let problem = synthesis::problem_of(&spec);
     let points: Vec<Vec3> = spec.model.local.iter().map(|m| m.point).collect();
@@ -424,23 +408,19 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
     let elapsed_ms = started.elapsed().as_secs_f64() * 1e3;
     let design = match outcome {
         Ok(d) => d,
-        Err(e) => {
-            let code = e.exit_code();
-            let _ = writeln!(
-                io.err,
-                "error: spec `{}` ({}): {e}",
-                spec.name,
-                path.display()
-            );
+        Err(error) => {
             if json {
                 let v = json::Unsolved {
-                    status: e.status(),
-                    message: e.to_string(),
+                    status: error.status(),
+                    message: error.to_string(),
                     solve_time_ms: elapsed_ms,
                 };
-                return io.json(&v, code);
+                io.json(&v)?;
             }
-            return code;
+            return Err(CliError::Synthesis {
+                context: format!("spec `{}` ({})", spec.name, crate::diag::shown(path)),
+                error,
+            });
         }
     };
     let file = GainsFile::from_design(&spec, &path.to_string_lossy(), &design);
@@ -451,9 +431,7 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
     let validation = file.certificate.as_ref().and_then(|c| c.validation.clone());
     let target = out_dir.join(GainsFile::file_name(&spec.name));
     let module = code_dir.map(|d| d.join(format!("{}.rs", spec.name)));
-    if let Err(code) = write_design(path, &spec, &file, &target, code_dir, io) {
-        return code;
-    }
+    write_design(path, &spec, &file, &target, code_dir)?;
     let c = &design.certificate;
     if json {
         let written = json::Written {
@@ -463,7 +441,8 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
             validation: validation.as_ref(),
         };
         let v = json::Solved::new(&spec.name, &design, elapsed_ms, written);
-        return io.json(&v, exit::OK);
+        io.json(&v)?;
+        return Ok(Verdict::Success);
     }
     let reduced = if design.reduced {
         "; A_r = 0, so N_j was dropped and every G_j is exactly 0"
@@ -499,7 +478,8 @@ fn solve(path: &Path, out_dir: &Path, code_dir: Option<&Path>, json: bool, io: &
         Some(r) => text + &grid_text(r, "validation, "),
         None => text,
     };
-    io.print(&text, exit::OK)
+    io.print(&text)?;
+    Ok(Verdict::Success)
 }
 
 /// `synth solve`'s output folders: `--out` (default `generated/gains`) and, unless
@@ -520,15 +500,6 @@ fn solve_dirs(
         out.unwrap_or_else(|| PathBuf::from("generated/gains")),
         code,
     )
-}
-
-/// The exit code of a failed write: 2 for a call that would write over its input or
-/// write one file twice, 1 for an I/O failure.
-fn write_error_code(e: &crate::output::WriteError) -> i32 {
-    match e {
-        crate::output::WriteError::Io { .. } => exit::FAILURE,
-        _ => exit::USAGE,
-    }
 }
 
 /// Fails early (before any solve) on a `synth solve` whose outputs would replace its spec
@@ -556,15 +527,11 @@ fn write_design(
     file: &GainsFile,
     target: &Path,
     code_dir: Option<&Path>,
-    io: &mut Io<'_>,
-) -> Result<(), i32> {
+) -> Result<(), CliError> {
     let command = format!("synth solve {}", path.to_string_lossy());
-    let text = file
-        .to_toml(&command)
-        .map_err(|e| io.fail(&e, exit::FAILURE))?;
+    let text = file.to_toml(&command).map_err(CliError::Failure)?;
     let dirs = std::iter::once(crate::output::parent_dir(target)).chain(code_dir);
-    let _locks = crate::output::DirLock::acquire_all(dirs)
-        .map_err(|e| io.fail(&e.to_string(), write_error_code(&e)))?;
+    let _locks = crate::output::DirLock::acquire_all(dirs)?;
     let mut set = crate::output::OutputSet::new();
     set.protect(path).add(target, text);
     if let Some(dir) = code_dir {
@@ -575,12 +542,11 @@ fn write_design(
             &target.to_string_lossy(),
             &command,
         );
-        let r = emit::render(&c, dir).map_err(|e| io.fail(&e, exit::FAILURE))?;
+        let r = emit::render(&c, dir).map_err(CliError::Failure)?;
         set.add(&dir.join(format!("{}.rs", spec.name)), r.module)
             .add(&dir.join("lib.rs"), r.lib);
     }
-    set.commit()
-        .map_err(|e| io.fail(&e.to_string(), write_error_code(&e)))
+    Ok(set.commit()?)
 }
 
 /// The objective's line of `synth solve`'s report, and the tendon bound when there is one.
@@ -638,53 +604,35 @@ fn certify(
     grid: Option<usize>,
     json: bool,
     io: &mut Io<'_>,
-) -> i32 {
-    let spec = match io.load(path) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+) -> Result<Verdict, CliError> {
+    let spec = Spec::load(path)?;
     let x_max = x_max.unwrap_or(if spec.synthesis.max_initial_error.is_some() {
         crate::synthesis::DEFAULT_X_MAX * crate::lmi::ENVELOPE_SCALE
     } else {
         crate::synthesis::DEFAULT_X_MAX
     });
     if !(x_max.is_finite() && x_max > spec.synthesis.eps1) {
-        return io.fail(
-            &format!(
-                "--x-max must be a finite number above eps1 = {}, found {x_max}",
-                spec.synthesis.eps1
-            ),
-            exit::USAGE,
-        );
+        return Err(CliError::Usage(format!(
+            "--x-max must be a finite number above eps1 = {}, found {}",
+            spec.synthesis.eps1,
+            crate::diag::Num(x_max)
+        )));
     }
-    let file = match GainsFile::load_for(gains_path, &spec) {
-        Ok(f) => f,
-        Err(e) => {
-            let _ = writeln!(io.err, "{e}");
-            return e.exit_code();
-        }
-    };
+    let file = GainsFile::load_for(gains_path, &spec)?;
     // Every level from the spec (a max-decay design's claimed rate is checked, not trusted).
     let claimed = file.certificate.as_ref().and_then(|c| c.decay_rate);
     let problem = synthesis::judged_problem(&spec, claimed);
     let grid_n = grid.or(spec.synthesis.certify_grid);
-    if let Err(e) = check_grid_arg(&spec, grid_n) {
-        return io.fail(&e, exit::USAGE);
-    }
-    if let Err(e) = crate::budget::check_solve(&synthesis::dims_of_spec(&spec).size(), 1) {
-        return io.fail(
-            &format!("{}: {e}", crate::diag::shown(path)),
-            exit::INVALID_SPEC,
-        );
-    }
+    check_grid_arg(&spec, grid_n).map_err(CliError::Usage)?;
+    crate::budget::check_solve(&synthesis::dims_of_spec(&spec).size(), 1)
+        .map_err(|e| CliError::TooLarge(format!("{}: {e}", crate::diag::shown(path))))?;
     let (f, g) = (file.f(), file.g());
-    let report = match synthesis::certify(&problem, &f, &g, x_max, &SolveSettings::default()) {
-        Ok(r) => r,
-        Err(e) => {
-            let _ = writeln!(io.err, "error: {e}");
-            return e.exit_code();
-        }
-    };
+    let report = synthesis::certify(&problem, &f, &g, x_max, &SolveSettings::default()).map_err(
+        |error| CliError::Synthesis {
+            context: format!("gains {}", crate::diag::shown(gains_path)),
+            error,
+        },
+    )?;
     let loops: Vec<f64> = problem
         .b
         .iter()
@@ -692,10 +640,10 @@ fn certify(
         .map(|(b, f)| mat3::spectral_abscissa(&mat3::mul(b, f)))
         .collect();
     let c = &report.certificate;
-    let code = if c.certified {
-        exit::OK
+    let verdict = if c.certified {
+        Verdict::Success
     } else {
-        exit::NOT_CERTIFIED
+        Verdict::NotCertified
     };
     let grid =
         grid_n.map(|n| crate::synthesis::true_jacobian(&spec, &problem, &report.x, &f, &g, n));
@@ -724,10 +672,12 @@ fn certify(
             },
             true_jacobian: grid.as_ref(),
         };
-        return io.json(&v, code);
+        io.json(&v)?;
+        return Ok(verdict);
     }
     let text = certify_text(gains_path, &spec, &report, &loops, grid.as_ref());
-    io.print(&text, code)
+    io.print(&text)?;
+    Ok(verdict)
 }
 
 /// `--grid N`: 2 to 201 points per axis, within the grid budget.

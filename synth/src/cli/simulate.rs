@@ -4,8 +4,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::Io;
-use crate::exit;
+use super::{CliError, Io, Verdict};
 use crate::gains;
 use crate::sim::{self, Controller, Fuzzy, Jacobian, Measurement, Outcome, Setup, Timing};
 use crate::spec::Spec;
@@ -30,12 +29,8 @@ pub fn default_gains(spec: &Spec) -> PathBuf {
 /// carry the certificate for this spec (checked with the file's `X` against the spec's
 /// levels, independently of the solver): simulating uncertified gains is allowed, but
 /// never silently.
-fn load_fuzzy(spec: &Spec, path: &Path, io: &mut Io<'_>) -> Result<Fuzzy, i32> {
-    let f =
-        Fuzzy::load(spec, path, format!("fuzzy ({})", crate::diag::shown(path))).map_err(|e| {
-            let _ = writeln!(io.err, "{e}");
-            e.exit_code()
-        })?;
+fn load_fuzzy(spec: &Spec, path: &Path, io: &mut Io<'_>) -> Result<Fuzzy, CliError> {
+    let f = Fuzzy::load(spec, path, format!("fuzzy ({})", crate::diag::shown(path)))?;
     if let Some(why) = crate::gains::not_certified_because(spec, &f.gains) {
         let _ = writeln!(
             io.err,
@@ -47,13 +42,11 @@ fn load_fuzzy(spec: &Spec, path: &Path, io: &mut Io<'_>) -> Result<Fuzzy, i32> {
     Ok(f)
 }
 
-fn setup(spec: &Spec, rate: Option<f64>, record: bool, io: &mut Io<'_>) -> Result<Setup, i32> {
+fn setup(spec: &Spec, rate: Option<f64>, record: bool) -> Result<Setup, CliError> {
     let mut s = Setup::from_spec(spec);
     s.record = record;
     if let Some(rate) = rate {
-        if let Err(e) = sim::ticks(s.duration, rate) {
-            return Err(io.fail(&format!("--rate: {e}"), exit::USAGE));
-        }
+        sim::ticks(s.duration, rate).map_err(|e| CliError::Usage(format!("--rate: {e}")))?;
         s.timing = Timing::Sampled { rate };
     }
     Ok(s)
@@ -106,41 +99,27 @@ pub fn simulate(
     json: bool,
     (csv_path, plot_path): (Option<&Path>, Option<&Path>),
     io: &mut Io<'_>,
-) -> i32 {
-    let spec = match io.load(path) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
-    let s = match setup(&spec, rate, plot_path.is_some(), io) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+) -> Result<Verdict, CliError> {
+    let spec = Spec::load(path)?;
+    let s = setup(&spec, rate, plot_path.is_some())?;
     let mut inputs = vec![path.to_path_buf()];
     let controller: Box<dyn Controller> = match which {
         Which::Fuzzy => {
             let g = gains_path.map_or_else(|| default_gains(&spec), Path::to_path_buf);
             inputs.push(g.clone());
-            match load_fuzzy(&spec, &g, io) {
-                Ok(f) => Box::new(f),
-                Err(code) => return code,
-            }
+            Box::new(load_fuzzy(&spec, &g, io)?)
         }
         Which::JacobianClosed => Box::new(Jacobian::closed(&spec)),
         Which::JacobianOpen => Box::new(Jacobian::open(&spec)),
     };
     let outputs = csv_path.iter().chain(plot_path.iter()).copied();
-    if let Err(e) = crate::output::check_targets(outputs, &inputs) {
-        return io.fail(&e.to_string(), super::write_error_code(&e));
-    }
+    crate::output::check_targets(outputs, &inputs)?;
     // The CSV is streamed to its temporary (or written in place to a FIFO) as the run goes.
-    let mut csv = match csv_path.map(crate::output::Pending::open).transpose() {
-        Ok(c) => c,
-        Err(e) => return io.fail(&e.to_string(), super::write_error_code(&e)),
-    };
-    if let Some(c) = csv.as_mut()
-        && let Err(e) = c.writer().write_all(CSV_HEADER.as_bytes())
-    {
-        return io.fail(&format!("cannot write the CSV: {e}"), exit::FAILURE);
+    let mut csv = csv_path.map(crate::output::Pending::open).transpose()?;
+    if let Some(c) = csv.as_mut() {
+        c.writer()
+            .write_all(CSV_HEADER.as_bytes())
+            .map_err(|e| CliError::Failure(format!("cannot write the CSV: {e}")))?;
     }
     let started = Instant::now();
     let mut last_report = 0.0;
@@ -173,37 +152,31 @@ pub fn simulate(
             .map(|_| &mut write_row as &mut dyn FnMut(&sim::Sample) -> Result<(), String>),
     };
     let result = sim::simulate_with(&s, controller.as_ref(), observers);
-    let o = match result {
-        Ok(o) => o,
-        Err(e) => return io.fail(&format!("{}: {e}", crate::diag::shown(path)), exit::USAGE),
-    };
+    let o = result.map_err(|e| CliError::Usage(format!("{}: {e}", crate::diag::shown(path))))?;
     if let Some(m) = csv_error {
-        return io.fail(&m, exit::FAILURE);
+        return Err(CliError::Failure(m));
     }
     let elapsed_ms = started.elapsed().as_secs_f64() * 1e3;
-    if let Some(c) = csv
-        && let Err(e) = c.commit()
-    {
-        return io.fail(&e.to_string(), super::write_error_code(&e));
+    if let Some(c) = csv {
+        c.commit()?;
     }
     if let Some(p) = plot_path {
         let title = format!("{}: {}", spec.name, o.controller);
         let svg = crate::plot::figure(&title, std::slice::from_ref(&o));
         let ins: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-        if let Err(e) = crate::output::write_file(p, svg, &ins) {
-            return io.fail(&e.to_string(), super::write_error_code(&e));
-        }
+        crate::output::write_file(p, svg, &ins)?;
     }
-    let code = if o.stopped.is_some() {
-        exit::SIM_STOPPED
+    let verdict = if o.stopped.is_some() {
+        Verdict::Stopped
     } else {
-        exit::OK
+        Verdict::Success
     };
     if json {
         let mut v = super::json::Run::new(&o, rate);
         v.spec = Some(&spec.name);
         v.run_time_ms = Some(elapsed_ms);
-        return io.json(&v, code);
+        io.json(&v)?;
+        return Ok(verdict);
     }
     let mut text = format!("spec `{}`, {} s, ", spec.name, spec.simulation.duration);
     text.push_str(&rate.map_or("continuous control\n".to_string(), |r| {
@@ -211,7 +184,8 @@ pub fn simulate(
     }));
     text.push_str(&outcome_text(&o));
     let _ = writeln!(text, "  ran in {elapsed_ms:.1} ms");
-    io.print(&text, code)
+    io.print(&text)?;
+    Ok(verdict)
 }
 
 /// Median time of one `control` call over the measurements of a recorded run, in ns.
@@ -256,29 +230,18 @@ pub fn compare(
     json: bool,
     plot: Option<&Path>,
     io: &mut Io<'_>,
-) -> i32 {
-    let spec = match io.load(path) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
-    let s = match setup(&spec, rate, true, io) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+) -> Result<Verdict, CliError> {
+    let spec = Spec::load(path)?;
+    let s = setup(&spec, rate, true)?;
     let mut controllers: Vec<Box<dyn Controller>> = Vec::new();
     let design = design.map_or_else(|| default_gains(&spec), Path::to_path_buf);
     let mut inputs = vec![path.to_path_buf()];
     inputs.extend(std::iter::once(design.clone()).chain(extra.iter().cloned()));
-    if let Some(p) = plot
-        && let Err(e) = crate::output::check_targets([p], &inputs)
-    {
-        return io.fail(&e.to_string(), super::write_error_code(&e));
+    if let Some(p) = plot {
+        crate::output::check_targets([p], &inputs)?;
     }
     for g in std::iter::once(design).chain(extra.iter().cloned()) {
-        match load_fuzzy(&spec, &g, io) {
-            Ok(f) => controllers.push(Box::new(f)),
-            Err(code) => return code,
-        }
+        controllers.push(Box::new(load_fuzzy(&spec, &g, io)?));
     }
     controllers.push(Box::new(Jacobian::closed(&spec)));
     controllers.push(Box::new(Jacobian::open(&spec)));
@@ -286,10 +249,8 @@ pub fn compare(
     let mut rows = Vec::new();
     let n = controllers.len();
     for (k, c) in controllers.iter().enumerate() {
-        let o = match sim::simulate(&s, c.as_ref()) {
-            Ok(o) => o,
-            Err(e) => return io.fail(&format!("{}: {e}", crate::diag::shown(path)), exit::USAGE),
-        };
+        let o = sim::simulate(&s, c.as_ref())
+            .map_err(|e| CliError::Usage(format!("{}: {e}", crate::diag::shown(path))))?;
         let ns = tick_ns(c.as_ref(), &o);
         if started.elapsed().as_secs_f64() > 1.0 {
             let _ = writeln!(io.err, "[{}/{n}] {} done", k + 1, o.controller);
@@ -300,9 +261,7 @@ pub fn compare(
         let runs: Vec<Outcome> = rows.iter().map(|(o, _)| o.clone()).collect();
         let title = format!("{}: controllers compared", spec.name);
         let ins: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-        if let Err(e) = crate::output::write_file(p, crate::plot::figure(&title, &runs), &ins) {
-            return io.fail(&e.to_string(), super::write_error_code(&e));
-        }
+        crate::output::write_file(p, crate::plot::figure(&title, &runs), &ins)?;
     }
     if json {
         let controllers = rows
@@ -317,7 +276,8 @@ pub fn compare(
             spec: &spec.name,
             controllers,
         };
-        return io.json(&v, exit::OK);
+        io.json(&v)?;
+        return Ok(Verdict::Success);
     }
     let mut text = format!(
         "spec `{}`: {} s with the spec's dJ, {}\n\n",
@@ -357,5 +317,6 @@ pub fn compare(
             1e3 / ns
         );
     }
-    io.print(&text, exit::OK)
+    io.print(&text)?;
+    Ok(Verdict::Success)
 }
