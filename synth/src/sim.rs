@@ -361,10 +361,11 @@ mod state {
     /// Its length.
     pub const LEN: usize = 12;
 }
-use state::LEN as N;
+/// The integrated state.
+type State = [f64; state::LEN];
 
 /// Writes `v` into the 3-slice of `y` at `k`.
-fn set_part(y: &mut [f64; N], k: usize, v: &Vec3) {
+fn set_part(y: &mut State, k: usize, v: &Vec3) {
     y[k..k + 3].copy_from_slice(v);
 }
 
@@ -380,7 +381,7 @@ fn norm2(v: &Vec3) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
-fn part(y: &[f64; N], k: usize) -> Vec3 {
+fn part(y: &State, k: usize) -> Vec3 {
     [y[k], y[k + 1], y[k + 2]]
 }
 
@@ -529,13 +530,13 @@ struct Plant<'a> {
 
 impl Plant<'_> {
     /// The state at `t = 0`: `u(0) = g^-1(h^-1(eta(0)))`, integrals 0.
-    fn initial_state(&self) -> Result<[f64; N], RunRefused> {
+    fn initial_state(&self) -> Result<State, RunRefused> {
         let s = self.setup;
         let u0 = s
             .manipulator
             .tendon_lengths(&s.initial)
             .ok_or(RunRefused::Unreachable(s.initial))?;
-        let mut y0 = [0.0; N];
+        let mut y0 = [0.0; state::LEN];
         set_part(&mut y0, state::ETA, &s.initial);
         set_part(&mut y0, state::U, &u0);
         set_part(&mut y0, state::ETA_R, &s.reference.initial);
@@ -543,7 +544,7 @@ impl Plant<'_> {
     }
 
     /// What the controller sees in state `y` at `t`.
-    fn measure(&self, t: f64, y: &[f64; N]) -> Measurement {
+    fn measure(&self, t: f64, y: &State) -> Measurement {
         let eta_r = part(y, state::ETA_R);
         Measurement {
             t,
@@ -555,7 +556,7 @@ impl Plant<'_> {
     }
 
     /// The command in force: the held one of a tick, or the controller's now.
-    fn command(&self, t: f64, y: &[f64; N], held: Option<Vec3>) -> Result<Vec3, StepFault> {
+    fn command(&self, t: f64, y: &State, held: Option<Vec3>) -> Result<Vec3, StepFault> {
         match held {
             Some(u) => Ok(u),
             None => Ok(self.controller.control(&self.measure(t, y))?),
@@ -563,7 +564,7 @@ impl Plant<'_> {
     }
 
     /// `y'`; an error where a tendon length is not positive or the controller fails.
-    fn rhs(&self, t: f64, y: &[f64; N], held: Option<Vec3>) -> Result<[f64; N], StepFault> {
+    fn rhs(&self, t: f64, y: &State, held: Option<Vec3>) -> Result<State, StepFault> {
         let m = self.measure(t, y);
         if m.u.iter().any(|l| *l <= 0.0) {
             return Err(StepFault::Tendon(m.u));
@@ -572,7 +573,7 @@ impl Plant<'_> {
         let s = self.setup;
         let j: Mat3 = mat3::add_scaled(&s.manipulator.jacobian_u(&m.u), 1.0, &s.model_error.at(t));
         let e = error(&m);
-        let mut d = [0.0; N];
+        let mut d = [0.0; state::LEN];
         set_part(&mut d, state::ETA, &mat3::mul_vec(&j, &ud));
         set_part(&mut d, state::U, &ud);
         set_part(&mut d, state::ETA_R, &m.eta_r_dot);
@@ -600,11 +601,11 @@ struct Recorder<'a, 'o> {
     stride: usize,
     seen: usize,
     /// The last observed time and state.
-    last: (f64, [f64; N]),
+    last: (f64, State),
 }
 
 impl<'a, 'o> Recorder<'a, 'o> {
-    fn new(setup: &'a Setup, observers: Observers<'o>, y0: [f64; N]) -> Self {
+    fn new(setup: &'a Setup, observers: Observers<'o>, y0: State) -> Self {
         Recorder {
             setup,
             observers,
@@ -627,7 +628,7 @@ impl<'a, 'o> Recorder<'a, 'o> {
         }
     }
 
-    fn observe(&mut self, m: &Measurement, y: &[f64; N], ud: Vec3) -> Result<(), StepFault> {
+    fn observe(&mut self, m: &Measurement, y: &State, ud: Vec3) -> Result<(), StepFault> {
         let i = &mut self.indices;
         i.max_error = i.max_error.max(norm2(&error(m)));
         i.max_tendon_speed = i

@@ -150,3 +150,64 @@ fn the_certification_page_quotes_the_gains_files() {
     }
     assert!(grouped(1234567) == "1,234,567" && grouped(125) == "125");
 }
+
+#[path = "../../firmware/src/task.rs"]
+#[allow(dead_code)]
+mod task;
+
+/// `docs/controller.md` shows the firmware's last tick: the host computes the same bits.
+#[test]
+fn the_controller_page_shows_the_last_tick() {
+    let mut last = String::new();
+    task::run(generated::paper_line::control, |k, eta, eta_r, u| {
+        let bits: Vec<String> = eta
+            .iter()
+            .chain(eta_r)
+            .chain(u)
+            .map(|v| format!("{:08x}", v.to_bits()))
+            .collect();
+        last = format!("tick {k} {}", bits.join(" "));
+    });
+    assert!(last.starts_with(&format!("tick {} ", task::TICKS - 1)));
+    let page = read("docs/controller.md");
+    assert!(
+        page.contains(&last),
+        "docs/controller.md does not show `{last}`: run scripts/firmware and update it"
+    );
+}
+
+/// `docs/simulation.md` shows `synth compare` on the line task: the same run gives the
+/// same indices.
+#[test]
+fn the_simulation_page_shows_the_comparison() {
+    let run = arcsynth_tests::synth(&[
+        "compare",
+        spec("paper_line.toml").to_str().unwrap(),
+        "--design",
+        root()
+            .join("generated/gains/paper_line.gains.toml")
+            .to_str()
+            .unwrap(),
+        "--gains",
+        root()
+            .join("specs/gains/paper_printed_line_f6_fixed.gains.toml")
+            .to_str()
+            .unwrap(),
+        "--json",
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    let page = read("docs/simulation.md");
+    let rows = v["controllers"].as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    for row in rows {
+        for (key, width) in [("iae", 4), ("itae", 4), ("iav", 4)] {
+            let quote = format!("{:.*}", width, row[key].as_f64().unwrap());
+            assert!(
+                page.contains(&quote),
+                "docs/simulation.md lacks {key} = {quote} of {}",
+                row["controller"]
+            );
+        }
+    }
+}
