@@ -104,6 +104,8 @@ impl<E: fmt::Display> fmt::Display for OdeError<E> {
     }
 }
 
+impl<E: fmt::Display + fmt::Debug> std::error::Error for OdeError<E> {}
+
 /// `ode23`'s Bogacki-Shampine tableau.
 const A: [f64; 3] = [0.5, 0.75, 1.0];
 const B: [f64; 3] = [2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0];
