@@ -154,3 +154,21 @@ pub fn number_spans(s: &str) -> Vec<(usize, usize)> {
     }
     spans
 }
+
+/// `synth compare specs/paper_line.toml` with the shipped design and the paper's printed
+/// gains (F6 corrected), as JSON; panics unless it exits 0.
+pub fn compare_line_json() -> serde_json::Value {
+    let design = root().join("generated/gains/paper_line.gains.toml");
+    let printed = root().join("specs/gains/paper_printed_line_f6_fixed.gains.toml");
+    let run = synth(&[
+        "compare",
+        spec("paper_line.toml").to_str().expect("utf-8 path"),
+        "--design",
+        design.to_str().expect("utf-8 path"),
+        "--gains",
+        printed.to_str().expect("utf-8 path"),
+        "--json",
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    serde_json::from_str(&run.stdout).expect("JSON")
+}

@@ -180,23 +180,7 @@ fn the_controller_page_shows_the_last_tick() {
 /// same indices.
 #[test]
 fn the_simulation_page_shows_the_comparison() {
-    let run = arcsynth_tests::synth(&[
-        "compare",
-        spec("paper_line.toml").to_str().unwrap(),
-        "--design",
-        root()
-            .join("generated/gains/paper_line.gains.toml")
-            .to_str()
-            .unwrap(),
-        "--gains",
-        root()
-            .join("specs/gains/paper_printed_line_f6_fixed.gains.toml")
-            .to_str()
-            .unwrap(),
-        "--json",
-    ]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
-    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    let v = arcsynth_tests::compare_line_json();
     let page = read("docs/simulation.md");
     let rows = v["controllers"].as_array().unwrap();
     assert_eq!(rows.len(), 4);

@@ -258,23 +258,7 @@ mod cli {
 
     #[test]
     fn compare_prints_every_controller() {
-        let run = synth(&[
-            "compare",
-            spec("paper_line.toml").to_str().unwrap(),
-            "--design",
-            root()
-                .join("generated/gains/paper_line.gains.toml")
-                .to_str()
-                .unwrap(),
-            "--gains",
-            root()
-                .join("specs/gains/paper_printed_line_f6_fixed.gains.toml")
-                .to_str()
-                .unwrap(),
-            "--json",
-        ]);
-        assert_eq!(run.code, 0, "{}", run.stderr);
-        let v: Value = serde_json::from_str(&run.stdout).unwrap();
+        let v: Value = arcsynth_tests::compare_line_json();
         let rows = v["controllers"].as_array().unwrap();
         assert_eq!(rows.len(), 4);
         let iae: Vec<f64> = rows.iter().map(|r| r["iae"].as_f64().unwrap()).collect();
