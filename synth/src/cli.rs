@@ -747,8 +747,13 @@ fn grid_text(r: &crate::verify::GridReport, label: &str) -> String {
     if r.holds < r.points {
         percent = percent.min(99.9);
     }
+    let checked = if r.conditions.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", r.conditions.join(", "))
+    };
     format!(
-        "  {label}with the true J(eta) on a {n}^3 grid of the workspace: holds at {} of {} points ({percent:.1} %); worst margin {:.4e} at [{:.4}, {:.4}, {:.4}]\n",
+        "  {label}with the true J(eta) on a {n}^3 grid of the workspace{checked}: holds at {} of {} points ({percent:.1} %); worst margin {:.4e} at [{:.4}, {:.4}, {:.4}]\n",
         r.holds,
         r.points,
         r.worst_margin,

@@ -187,10 +187,10 @@ impl GainsFile {
     pub fn from_design(spec: &Spec, spec_file: &str, d: &Design) -> Self {
         let c = &d.certificate;
         let s = &spec.synthesis;
-        // The grid reports check Theorem 1's condition itself (no decay term): what the true
-        // J(eta) keeps of the stability and H-infinity certificate between imposed points.
+        // The grid reports check every condition the design claims with the true J(eta):
+        // Theorem 1's with the decay rate reached, and the sampled-data one at its rate.
         let problem = crate::lmi::Problem {
-            decay: 0.0,
+            decay: d.optimum.decay_rate,
             ..crate::synthesis::problem_of(spec)
         };
         GainsFile {

@@ -529,8 +529,26 @@ pub struct GridReport {
     /// The point with the smallest margin.
     #[serde(deserialize_with = "crate::exact::de")]
     pub worst_point: [f64; 3],
-    /// Its margin `-eps2 - lambda_max(2 Xi(eta))` (negative where the condition fails).
+    /// Its margin (negative where a condition fails): `-eps2 - lambda_max(2 Xi(eta))`, or
+    /// `lambda_min(Phi(eta)) - eps2` for the sampled-data condition.
     pub worst_margin: f64,
+    /// The conditions checked at every point (Theorem 1's, with the decay rate claimed; the
+    /// sampled-data condition at the rate claimed).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub conditions: Vec<String>,
+}
+
+/// The names of the conditions [`grid_check`] checks for `problem`.
+pub fn grid_conditions(problem: &Problem) -> Vec<String> {
+    let mut c = vec![if problem.decay > 0.0 {
+        format!("Theorem 1 with decay rate {} 1/s", problem.decay)
+    } else {
+        "Theorem 1".to_string()
+    }];
+    if let Some(t) = problem.sample_period {
+        c.push(format!("sampled data at {} Hz", 1.0 / t));
+    }
+    c
 }
 
 /// Checks the Lyapunov and H-infinity condition of Theorem 1 at every point of an `n^3`
@@ -568,18 +586,31 @@ pub fn grid_check(
         let zero = [mat3::ZERO];
         let offsets: &[Mat3] = if vertices.is_empty() { &zero } else { vertices };
         for dj in offsets {
-            let entry = plant(&eta).map(|j| {
-                one.b[0] = mat3::add_scaled(&j, 1.0, dj);
-                let (s, d) = xi_pair(&one, x, &[fb], &[gb], 0, 0);
-                let tol = TOLERANCE * s.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-                let ok = definite(&s, d, problem.eps2 - tol);
-                (s, d, tol, ok)
-            });
-            matrices.push((eta, entry));
+            let Some(j) = plant(&eta) else {
+                matrices.push((eta, None));
+                continue;
+            };
+            one.b[0] = mat3::add_scaled(&j, 1.0, dj);
+            // Theorem 1's condition, with the decay rate the problem claims:
+            // -(2 Xi) - eps2 I > 0.
+            let (s, d) = xi_pair(&one, x, &[fb], &[gb], 0, 0);
+            matrices.push((eta, Some(condition(s, d, problem.eps2))));
+            // The sampled-data condition at the claimed rate: Phi - eps2 I > 0, written as
+            // -(-Phi) - eps2 I > 0.
+            if let Some(period) = problem.sample_period {
+                let (s, d) = phi_pair(&one, x, &[fb], period, 0, 0);
+                let neg: Vec<f64> = s.iter().map(|v| -v).collect();
+                matrices.push((eta, Some(condition(neg, d, problem.eps2))));
+            }
         }
     }
-    // A point holds when every vertex holds there.
-    let per_point = vertices.len().max(1);
+    // A point holds when every condition holds there at every vertex.
+    let per_point = vertices.len().max(1)
+        * if problem.sample_period.is_some() {
+            2
+        } else {
+            1
+        };
     let points = matrices.len() / per_point;
     let holds = matrices
         .chunks(per_point)
@@ -606,7 +637,16 @@ pub fn grid_check(
         fraction: holds as f64 / points.max(1) as f64,
         worst_point: worst.0,
         worst_margin: worst.1,
+        conditions: grid_conditions(problem),
     }
+}
+
+/// One grid condition `-s - eps2 I > 0`: the matrix, its size, the tolerance granted and
+/// whether it holds (by a Cholesky factorisation).
+fn condition(s: Vec<f64>, d: usize, eps2: f64) -> (Vec<f64>, usize, f64, bool) {
+    let tol = TOLERANCE * s.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+    let ok = definite(&s, d, eps2 - tol);
+    (s, d, tol, ok)
 }
 
 /// Whether `-s - shift I` is positive definite (`s` symmetric, `d x d`, row-major), by a

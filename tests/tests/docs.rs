@@ -137,10 +137,15 @@ fn the_certification_page_quotes_the_gains_files() {
     );
     let fw = load("firmware_line");
     let v = fw.validation.unwrap();
-    assert_eq!(v.holds, v.points);
     let b = fw.tendon_bound.unwrap();
     for quote in [
-        format!("all {} points", grouped(v.points)),
+        format!(
+            "{} of {} points ({:.1} %)",
+            grouped(v.holds),
+            grouped(v.points),
+            100.0 * v.fraction
+        ),
+        format!("fails at {}", v.points - v.holds),
         format!("[{:.3}, {:.3}, {:.3}] m/s", b[0], b[1], b[2]),
     ] {
         assert!(

@@ -22,10 +22,20 @@ fn certified_on_the_true_jacobian_grid_and_the_finer_validation_grid() {
     assert_eq!(c.sample_rate_hz, Some(40.0));
     let grid = c.true_jacobian.as_ref().expect("the grid report");
     assert_eq!(grid.n, s.synthesis.certify_grid.unwrap());
+    // The reports check every condition the design claims, not Theorem 1's alone.
+    let claimed = ["Theorem 1 with decay rate 0.1 1/s", "sampled data at 40 Hz"];
+    assert_eq!(grid.conditions, claimed, "{grid:?}");
+    // Imposed at these points, so they hold there.
     assert_eq!(grid.holds, grid.points, "{grid:?}");
     let v = c.validation.as_ref().expect("the validation report");
     assert!(v.n >= 3 * grid.n);
-    assert_eq!(v.holds, v.points, "{v:?}");
+    assert_eq!(v.conditions, claimed, "{v:?}");
+    // Between the imposed points the 40 Hz condition fails at a few (docs/certification.md):
+    // the validation says so rather than reading 100 %.
+    assert!(
+        v.holds < v.points && 100 * v.holds >= 99 * v.points,
+        "{v:?}"
+    );
     // Both vertices of the model-error polytope were imposed (0 and the paper's dJ).
     assert_eq!(s.synthesis.model_error_vertices.len(), 2);
     assert_eq!(s.synthesis.model_error_vertices[1], [[0.2; 3]; 3]);
