@@ -49,6 +49,14 @@ pub const MAX_FIDELITY_WORK: f64 = 2e9;
 /// design, times the model-error vertices).
 pub const MAX_GRID_POINTS: f64 = 2e7;
 
+/// The point checks of the grid reports for an `n^3` grid with `vertices` model-error
+/// vertices (at least one), with the `(3n)^3` validation grid of a robust design.
+pub fn grid_points(n: usize, vertices: usize, robust: bool) -> f64 {
+    let per_grid = vertices.max(1) as f64;
+    let grids = if robust { 1.0 + 27.0 } else { 1.0 };
+    (n as f64).powi(3) * per_grid * grids
+}
+
 /// What one SDP solve is estimated to cost.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolveEstimate {

@@ -440,7 +440,7 @@ fn solve(
             true_jacobian: grid.as_ref(),
             validation: validation.as_ref(),
         };
-        let v = json::Solved::new(&spec.name, &design, elapsed_ms, written);
+        let v = json::Solved::new(&spec.name, &design, &file.rule, elapsed_ms, written);
         io.json(&v)?;
         return Ok(Verdict::Success);
     }
@@ -685,8 +685,7 @@ fn check_grid_arg(spec: &Spec, grid: Option<usize>) -> Result<(), String> {
     let Some(n) = grid else {
         return Ok(());
     };
-    let vertices = spec.synthesis.model_error_vertices.len().max(1) as f64;
-    let points = (n as f64).powi(3) * vertices;
+    let points = crate::budget::grid_points(n, spec.synthesis.model_error_vertices.len(), false);
     if (2..=crate::spec::MAX_FIDELITY_GRID).contains(&n) && points <= crate::budget::MAX_GRID_POINTS
     {
         return Ok(());

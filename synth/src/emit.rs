@@ -110,7 +110,7 @@ pub fn generated_modules(dir: &Path) -> std::io::Result<Vec<String>> {
 pub fn render(c: &Controller, code_dir: &Path) -> Result<Rendered, String> {
     let module = codegen::render_module(c).map_err(|e: RenderError| e.to_string())?;
     let mut names = generated_modules(code_dir)
-        .map_err(|e| format!("cannot list {}: {e}", code_dir.display()))?;
+        .map_err(|e| format!("cannot list {}: {e}", crate::diag::shown(code_dir)))?;
     names.push(c.name.clone());
     let lib = codegen::render_lib(&names, gains::ARCSYNTH_VERSION).map_err(|e| e.to_string())?;
     Ok(Rendered { module, lib })

@@ -315,7 +315,7 @@ impl GainsFile {
                 "design.spec_sha256".into(),
                 format!(
                     "expected the SHA-256 of {} ({want}), found {h}: the gains were made for another version of the spec; regenerate them with `synth solve`",
-                    spec.file.display()
+                    crate::diag::shown(&spec.file)
                 ),
             ));
         }

@@ -115,17 +115,6 @@ pub enum Objective {
     MinGain,
 }
 
-impl Objective {
-    /// Its name in specs and gains files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Objective::Feasibility => "feasibility",
-            Objective::MaxDecay => "max-decay",
-            Objective::MinGain => "min-gain",
-        }
-    }
-}
-
 /// Scale of the Lyapunov matrix when an envelope is stated: `X >= ENVELOPE_SCALE I`.
 ///
 /// In the ellipsoid's physical shape `Y = s X` the ball, the tendon rows and the invariance
@@ -268,8 +257,11 @@ impl Dims {
             norm_bound: problem.model_error_bound.is_some_and(|d| d > 0.0),
             tendon_rows: problem.max_tendon_speed.is_some() && problem.envelope.is_some(),
             min_gain: problem.objective == Objective::MinGain,
+            // A max-decay problem is solved at positive decay rates, so with the cone.
             invariance: problem.envelope.as_ref().is_some_and(|e| {
-                problem.a_r_is_zero() && e.reference_input > 0.0 && problem.decay > 0.0
+                problem.a_r_is_zero()
+                    && e.reference_input > 0.0
+                    && (problem.decay > 0.0 || problem.objective == Objective::MaxDecay)
             }),
         }
     }

@@ -231,11 +231,6 @@ impl Pending {
         })
     }
 
-    /// Where the output lands.
-    pub fn target(&self) -> &Path {
-        &self.target
-    }
-
     /// The writer.
     pub fn writer(&mut self) -> &mut dyn Write {
         match self.file.as_mut() {

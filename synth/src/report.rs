@@ -122,7 +122,12 @@ impl CheckReport {
         } else {
             self.premise_variables.join(", ")
         };
-        let _ = writeln!(s, "spec `{}` ({}): ok", self.name, self.spec);
+        let _ = writeln!(
+            s,
+            "spec `{}` ({}): ok",
+            self.name,
+            codegen::escape_text(&self.spec)
+        );
         let _ = writeln!(s, "rules: {} (premise variables: {premises})", self.rules);
         for (k, v) in self.operating_values.iter().enumerate() {
             let _ = writeln!(s, "  {} operating values: {}", VARIABLES[k], fmt_list(v, 4));

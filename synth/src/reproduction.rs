@@ -293,9 +293,9 @@ fn percent_of(worst: &[(&str, f64)], labels: &[&str], decimals: usize) -> String
 /// The largest relative deviation from the paper's rows II-C and II-D of the Jacobian runs
 /// of `spec` over `duration` seconds.
 fn jacobian_deviation_over(spec: &Spec, duration: f64) -> Result<f64, String> {
-    let mut setup = Setup::from_spec(spec);
-    setup.duration = duration;
-    setup.ode.max_step = 0.1 * duration;
+    let mut longer = spec.clone();
+    longer.simulation.duration = duration;
+    let setup = Setup::from_spec(&longer);
     let mut worst = 0.0f64;
     let runs = [
         (Jacobian::closed(spec), "II-C"),

@@ -91,6 +91,14 @@ pub struct Optimum {
 /// plain data ([`Problem`] knows nothing of specs).
 pub fn problem_of(spec: &Spec) -> Problem {
     Problem {
+        robust: robust_points(spec),
+        ..base_problem(spec)
+    }
+}
+
+/// [`problem_of`] without the robust points (cheap: nothing is evaluated on the grid).
+fn base_problem(spec: &Spec) -> Problem {
+    Problem {
         b: spec.model.local.iter().map(|m| m.b).collect(),
         a_r: spec.reference.a_r,
         b_r: spec.reference.b_r.clone(),
@@ -99,7 +107,7 @@ pub fn problem_of(spec: &Spec) -> Problem {
         eps1: spec.synthesis.eps1,
         eps2: spec.synthesis.eps2,
         sample_period: spec.synthesis.sample_rate_hz.map(|r| 1.0 / r),
-        robust: robust_points(spec),
+        robust: Vec::new(),
         decay: spec.synthesis.decay_rate,
         envelope: spec.synthesis.max_initial_error.map(|r0| lmi::Envelope {
             initial_error: r0,
@@ -196,7 +204,7 @@ pub fn judged_problem(spec: &Spec, claimed_decay: Option<f64>) -> Problem {
 
 /// The shape of the design SDP a spec poses, counted without building it (the robust
 /// grid counted in full, an upper bound on its reachable points).
-pub fn dims_of_spec(spec: &crate::spec::Spec) -> lmi::Dims {
+pub fn dims_of_spec(spec: &Spec) -> lmi::Dims {
     let s = &spec.synthesis;
     let robust = match s.certify_grid.filter(|_| s.robust_grid) {
         Some(n) => n
@@ -205,17 +213,8 @@ pub fn dims_of_spec(spec: &crate::spec::Spec) -> lmi::Dims {
         None => 0,
     };
     lmi::Dims {
-        rules: spec.model.len(),
-        inputs: spec.reference.inputs(),
-        coupled: !spec.reference.a_r_is_zero(),
         robust,
-        sampled: s.sample_rate_hz.is_some(),
-        norm_bound: s.model_error_bound.is_some_and(|d| d > 0.0),
-        tendon_rows: s.max_tendon_speed.is_some() && s.max_initial_error.is_some(),
-        min_gain: s.objective == Objective::MinGain,
-        invariance: s.max_initial_error.is_some()
-            && spec.reference.a_r_is_zero()
-            && (s.decay_rate > 0.0 || s.objective == Objective::MaxDecay),
+        ..lmi::Dims::of(&base_problem(spec))
     }
 }
 

@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use crate::budget::SolveEstimate;
+use crate::gains::RuleGains;
 use crate::lmi::SdpSize;
 use crate::mat3::{Mat3, Vec3};
 use crate::sim::Outcome;
@@ -51,16 +52,6 @@ impl Lmi {
     }
 }
 
-/// One rule's gains.
-#[derive(Serialize)]
-struct Rule {
-    point: Vec3,
-    #[serde(rename = "F")]
-    f: Mat3,
-    #[serde(rename = "G")]
-    g: Mat3,
-}
-
 /// The solver run.
 #[derive(Serialize)]
 struct Solver {
@@ -79,7 +70,7 @@ pub(super) struct Solved<'a> {
     spec: &'a str,
     rules: usize,
     n_j_dropped: bool,
-    gains: Vec<Rule>,
+    gains: &'a [RuleGains],
     #[serde(rename = "X")]
     x: Mat3,
     margin: f64,
@@ -105,23 +96,20 @@ pub(super) struct Written<'a> {
 }
 
 impl<'a> Solved<'a> {
-    pub(super) fn new(spec: &'a str, d: &'a Design, solve_time_ms: f64, w: Written<'a>) -> Self {
+    pub(super) fn new(
+        spec: &'a str,
+        d: &'a Design,
+        gains: &'a [RuleGains],
+        solve_time_ms: f64,
+        w: Written<'a>,
+    ) -> Self {
         let c = &d.certificate;
         Solved {
             status: "certified",
             spec,
             rules: d.points.len(),
             n_j_dropped: d.reduced,
-            gains: d
-                .points
-                .iter()
-                .zip(d.f.iter().zip(&d.g))
-                .map(|(p, (f, g))| Rule {
-                    point: *p,
-                    f: *f,
-                    g: *g,
-                })
-                .collect(),
+            gains,
             x: d.x,
             margin: c.margin,
             worst: c.worst.to_string(),

@@ -504,8 +504,8 @@ fn check_grid_work(
     p: &mut Problems,
 ) {
     if let Some(n) = certify_grid {
-        let vertices = vertices.max(1) as f64;
-        let points = (n as f64).powi(3) * vertices * if robust_grid { 28.0 } else { 1.0 };
+        let points = crate::budget::grid_points(n, vertices, robust_grid);
+        let vertices = vertices.max(1);
         if points > crate::budget::MAX_GRID_POINTS {
             p.add(
                 "synthesis.certify_grid",
