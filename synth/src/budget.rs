@@ -49,6 +49,13 @@ pub const MAX_FIDELITY_WORK: f64 = 2e9;
 /// design, times the model-error vertices).
 pub const MAX_GRID_POINTS: f64 = 2e7;
 
+/// Largest box budget of one proof (`synth certify --prove-boxes`): each box costs one
+/// enclosure of every condition over it, about 0.1 ms on the reference machine, so this
+/// bounds a proof to minutes.
+pub const MAX_PROOF_BOXES: usize = 10_000_000;
+/// The box budget of a proof when none is given.
+pub const DEFAULT_PROOF_BOXES: usize = 200_000;
+
 /// The point checks of the grid reports for an `n^3` grid with `vertices` model-error
 /// vertices (at least one), with the `(3n)^3` validation grid of a robust design.
 pub fn grid_points(n: usize, vertices: usize, robust: bool) -> f64 {

@@ -137,6 +137,16 @@ fails. Also prints each local loop's spectral abscissa max Re eig(B_j F_j).")]
         /// workspace (default: the spec's synthesis.certify_grid, if any).
         #[arg(long, value_name = "N")]
         grid: Option<usize>,
+        /// Also prove every claimed condition with the true J(eta) and every model-error
+        /// vertex on the whole workspace box, by branch and bound over sub-boxes with
+        /// interval enclosures (docs/certification.md, "The prover"): reports the share of
+        /// the box's volume proved and any counterexamples; exit 6 unless all of it is.
+        #[arg(long)]
+        prove: bool,
+        /// The prover's box budget (boxes beyond it count as unproved) [default: 200000;
+        /// at most 10000000].
+        #[arg(long, value_name = "N", requires = "prove")]
+        prove_boxes: Option<usize>,
         /// Print the outcome as JSON.
         #[arg(long)]
         json: bool,
@@ -256,8 +266,19 @@ where
             gains,
             x_max,
             grid,
+            prove,
+            prove_boxes,
             json,
-        } => certify(&spec, &gains, x_max, grid, json, &mut io),
+        } => {
+            let proof = prove.then(|| prove_boxes.unwrap_or(crate::budget::DEFAULT_PROOF_BOXES));
+            certify(
+                &spec,
+                &gains,
+                CertifyArgs { x_max, grid, proof },
+                json,
+                &mut io,
+            )
+        }
         Command::Simulate {
             spec,
             gains,
@@ -597,14 +618,29 @@ fn optimum_text(spec: &Spec, design: &synthesis::Design) -> String {
     out
 }
 
+/// `synth certify`'s options.
+#[derive(Debug, Clone, Copy)]
+struct CertifyArgs {
+    x_max: Option<f64>,
+    grid: Option<usize>,
+    /// With `--prove`: the box budget.
+    proof: Option<usize>,
+}
+
 fn certify(
     path: &Path,
     gains_path: &Path,
-    x_max: Option<f64>,
-    grid: Option<usize>,
+    args: CertifyArgs,
     json: bool,
     io: &mut Io<'_>,
 ) -> Result<Verdict, CliError> {
+    let CertifyArgs { x_max, grid, proof } = args;
+    if let Some(n) = proof.filter(|n| !(1..=crate::budget::MAX_PROOF_BOXES).contains(n)) {
+        return Err(CliError::Usage(format!(
+            "--prove-boxes: expected 1 to {} boxes, found {n}",
+            crate::budget::MAX_PROOF_BOXES
+        )));
+    }
     let spec = Spec::load(path)?;
     let x_max = x_max.unwrap_or(if spec.synthesis.max_initial_error.is_some() {
         crate::synthesis::DEFAULT_X_MAX * crate::lmi::ENVELOPE_SCALE
@@ -640,13 +676,34 @@ fn certify(
         .map(|(b, f)| mat3::spectral_abscissa(&mat3::mul(b, f)))
         .collect();
     let c = &report.certificate;
-    let verdict = if c.certified {
+    let grid =
+        grid_n.map(|n| crate::synthesis::true_jacobian(&spec, &problem, &report.x, &f, &g, n));
+    // The proof, like the check and the grid above, uses the margin-maximising X.
+    let proved = match proof {
+        Some(boxes) => Some(run_proof(
+            &spec,
+            &problem,
+            &report.x,
+            (&f, &g),
+            boxes,
+            gains_path,
+        )?),
+        None => None,
+    };
+    let verdict = if c.certified
+        && proved
+            .as_ref()
+            .is_none_or(|(p, _)| p.proved_fraction == 1.0)
+    {
         Verdict::Success
     } else {
         Verdict::NotCertified
     };
-    let grid =
-        grid_n.map(|n| crate::synthesis::true_jacobian(&spec, &problem, &report.x, &f, &g, n));
+    let precision = match spec.output.float {
+        crate::spec::FloatType::F32 => "f32",
+        crate::spec::FloatType::F64 => "f64",
+    };
+
     let status = if c.certified {
         "certified"
     } else {
@@ -671,13 +728,77 @@ fn certify(
                 iterations: report.solver.iterations,
             },
             true_jacobian: grid.as_ref(),
+            proof: proved.as_ref().map(|(proof, time)| json::ProofJson {
+                proof,
+                precision,
+                time_ms: time.as_secs_f64() * 1e3,
+            }),
         };
         io.json(&v)?;
         return Ok(verdict);
     }
-    let text = certify_text(gains_path, &spec, &report, &loops, grid.as_ref());
+    let mut text = certify_text(gains_path, &spec, &report, &loops, grid.as_ref());
+    if let Some((p, time)) = &proved {
+        text.push_str(&proof_text(p, precision, *time));
+    }
     io.print(&text)?;
     Ok(verdict)
+}
+
+/// Runs the prover for `synth certify --prove` with a budget of `max_boxes`.
+fn run_proof(
+    spec: &Spec,
+    problem: &crate::lmi::Problem,
+    x: &crate::mat3::Mat3,
+    (f, g): (&[crate::mat3::Mat3], &[crate::mat3::Mat3]),
+    max_boxes: usize,
+    gains_path: &Path,
+) -> Result<(crate::prove::Proof, std::time::Duration), CliError> {
+    let settings = crate::prove::ProofSettings {
+        max_boxes,
+        ..crate::prove::ProofSettings::default()
+    };
+    synthesis::prove(spec, problem, x, f, g, &settings).map_err(|e| {
+        CliError::NotCertified(format!("gains {}: {e}", crate::diag::shown(gains_path)))
+    })
+}
+
+/// The prover's report, for `synth certify --prove`.
+fn proof_text(p: &crate::prove::Proof, precision: &str, time: std::time::Duration) -> String {
+    let mut percent = 100.0 * p.proved_fraction;
+    if p.proved_fraction < 1.0 {
+        percent = percent.min(99.99);
+    }
+    let mut text = format!(
+        "  proof on the whole workspace with the true J(eta) ({}, for the {precision} module's gains with a blended-gain error of {} and the X above): {percent:.2} % of the volume proved, {} boxes, {} failing at their centre, {} unproved{}, {:.0} ms\n",
+        p.conditions.join(", "),
+        p.gain_error,
+        p.boxes,
+        p.counterexample_boxes,
+        p.unproved_boxes,
+        if p.budget_exhausted {
+            " (box budget reached: --prove-boxes)"
+        } else {
+            ""
+        },
+        time.as_secs_f64() * 1e3
+    );
+    for c in &p.counterexamples {
+        text.push_str(&format!(
+            "    counterexample: {} fails at [{:.5}, {:.5}, {:.5}]{}, margin {:.4e}\n",
+            c.condition,
+            c.point[0],
+            c.point[1],
+            c.point[2],
+            if c.vertex > 0 {
+                format!(" with model-error vertex {}", c.vertex)
+            } else {
+                String::new()
+            },
+            c.margin
+        ));
+    }
+    text
 }
 
 /// `--grid N`: 2 to 201 points per axis, within the grid budget.

@@ -350,6 +350,22 @@ impl Manipulator {
         self.psi
     }
 
+    /// `T`, with `u = T (l, a, b)`: rows `(1, -d cos psi_i, -d sin psi_i)`.
+    pub fn t(&self) -> Mat3 {
+        self.t
+    }
+
+    /// `T^-1` as computed (the prover bounds its distance to the exact inverse).
+    pub fn t_inv(&self) -> Mat3 {
+        self.t_inv
+    }
+
+    /// `d eta / d (l, a, b)` at a tip position (so that `J = jacobian_bend * T^-1`);
+    /// `None` where no arc reaches `eta`.
+    pub fn jacobian_bend(eta: &Vec3) -> Option<Mat3> {
+        bend_of_eta(eta).map(eta_bend_jacobian)
+    }
+
     fn bend_of_u(&self, u: &Vec3) -> Bend {
         let [l, a, b] = mat3::mul_vec(&self.t_inv, u);
         Bend { l, a, b }

@@ -629,3 +629,50 @@ pub fn certify(
         solver,
     })
 }
+
+/// The gains as the generated module holds them: rounded to `f32` for an f32 module
+/// (`output.float`), as written otherwise; and the blended-gain error the proof covers for
+/// that module.
+pub fn module_gains(spec: &Spec, gains: &[Mat3]) -> (Vec<Mat3>, f64) {
+    match spec.output.float {
+        crate::spec::FloatType::F32 => (
+            gains
+                .iter()
+                .map(|m| m.map(|row| row.map(|v| f64::from(v as f32))))
+                .collect(),
+            crate::prove::GAIN_ERROR_F32,
+        ),
+        crate::spec::FloatType::F64 => (gains.to_vec(), crate::prove::GAIN_ERROR_F64),
+    }
+}
+
+/// Proves the design `(x, f, g)` on the spec's whole workspace with the manipulator's own
+/// `J(eta)` and every model-error vertex, for the gains as the spec's module holds them
+/// ([`module_gains`]); `problem` carries the levels (from [`judged_problem`]). Returns the
+/// report and the time it took.
+pub fn prove(
+    spec: &Spec,
+    problem: &Problem,
+    x: &Mat3,
+    f: &[Mat3],
+    g: &[Mat3],
+    settings: &crate::prove::ProofSettings,
+) -> Result<(crate::prove::Proof, std::time::Duration), crate::prove::ProofError> {
+    let started = std::time::Instant::now();
+    let (f, gain_error) = module_gains(spec, f);
+    let (g, _) = module_gains(spec, g);
+    let target = crate::prove::Target {
+        problem,
+        t: spec.manipulator.t(),
+        t_inv: spec.manipulator.t_inv(),
+        rules: &spec.model.rules,
+        workspace: spec.workspace.axes(),
+        vertices: &spec.synthesis.model_error_vertices,
+        x: *x,
+        f: &f,
+        g: &g,
+        gain_error,
+    };
+    let proof = crate::prove::prove(&target, settings)?;
+    Ok((proof, started.elapsed()))
+}

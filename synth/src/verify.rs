@@ -273,6 +273,30 @@ pub fn phi_pair_coupling(x: &Mat3, f: &[Mat3], period: f64, i: usize, j: usize) 
     q
 }
 
+/// The grid conditions' margins at one point with plant matrix `b` and the gains blended
+/// there (`fb`, `gb`): Theorem 1's `-eps2 - lambda_max(2 Xi)` and, with a sample rate, the
+/// sampled-data condition's `lambda_min(Phi) - eps2` (negative where they fail).
+pub fn point_margins(
+    problem: &Problem,
+    b: &Mat3,
+    x: &Mat3,
+    fb: &Mat3,
+    gb: &Mat3,
+) -> (f64, Option<f64>) {
+    let one = Problem {
+        b: vec![*b],
+        robust: Vec::new(),
+        ..problem.clone()
+    };
+    let (s, d) = xi_pair(&one, x, &[*fb], &[*gb], 0, 0);
+    let theorem1 = -problem.eps2 - eigenvalues(&s, d).last().copied().unwrap_or(f64::NAN);
+    let sampled = problem.sample_period.map(|t| {
+        let (s, d) = phi_pair(&one, x, &[*fb], t, 0, 0);
+        lambda_min(&s, d) - problem.eps2
+    });
+    (theorem1, sampled)
+}
+
 /// The tightest condition so far, and whether all hold.
 struct Tally {
     ok: bool,

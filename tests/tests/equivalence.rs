@@ -85,6 +85,88 @@ fn compare(
     );
 }
 
+/// The error bound the prover covers (`synth::prove::GAIN_ERROR_F32`, `GAIN_ERROR_F64`):
+/// the module's command is within `bound * s_k` of the exact eq. (29) with the gains as the
+/// module holds them (rounded to its type), at `PAIRS` random points: the module's
+/// memberships, own `exp` and arithmetic act as a blended-gain error of at most `bound`
+/// times `sum_j w_j |F_j|`.
+fn gain_error_within(
+    name: &str,
+    generated: impl Fn(&Vec3, &Vec3) -> Vec3,
+    round: impl Fn(f64) -> f64,
+    bound: f64,
+) {
+    let (spec, mut ctl) = load(name);
+    for m in ctl.f.iter_mut().chain(ctl.g.iter_mut()) {
+        *m = m.map(|row| row.map(&round));
+    }
+    let mut rng = Rng(0xe77 ^ name.len() as u64);
+    let axes = spec.workspace.axes();
+    let mut draw = || axes.map(|[lo, hi]| round(lo + (hi - lo) * rng.next_f64()));
+    let mut worst = 0.0f64;
+    for n in 0..PAIRS {
+        let (eta, eta_r) = (draw(), draw());
+        let (want, got) = (ctl.control(&eta, &eta_r), generated(&eta, &eta_r));
+        let s = term_scale(&ctl, &eta, &eta_r);
+        for k in 0..3 {
+            let err = (got[k] - want[k]).abs();
+            assert!(
+                err <= bound * s[k],
+                "{name}: pair {n}, eta = {eta:?}: u[{k}] error {err:e} > {bound:e} s = {:e}",
+                bound * s[k]
+            );
+            if s[k] > 0.0 {
+                worst = worst.max(err / s[k]);
+            }
+        }
+    }
+    println!("{name}: worst blended-gain error {worst:.2e} of the {bound:.0e} the prover covers");
+}
+
+#[test]
+fn the_prover_covers_every_modules_arithmetic() {
+    let to32 = |v: &Vec3| v.map(|x| x as f32);
+    let r32 = |v: f64| f64::from(v as f32);
+    let e32 = synth::prove::GAIN_ERROR_F32;
+    let e64 = synth::prove::GAIN_ERROR_F64;
+    gain_error_within(
+        "firmware_line",
+        |e, r| generated::firmware_line::control(&to32(e), &to32(r)).map(f64::from),
+        r32,
+        e32,
+    );
+    gain_error_within(
+        "paper_line",
+        |e, r| generated::paper_line::control(&to32(e), &to32(r)).map(f64::from),
+        r32,
+        e32,
+    );
+    gain_error_within(
+        "prototype_line",
+        |e, r| generated::prototype_line::control(&to32(e), &to32(r)).map(f64::from),
+        r32,
+        e32,
+    );
+    gain_error_within(
+        "paper_line_sigma100",
+        generated::paper_line_sigma100::control,
+        |v| v,
+        e64,
+    );
+    gain_error_within(
+        "paper_ellipse",
+        generated::paper_ellipse::control,
+        |v| v,
+        e64,
+    );
+    gain_error_within(
+        "paper_linear_ellipse",
+        generated::paper_linear_ellipse::control,
+        |v| v,
+        e64,
+    );
+}
+
 macro_rules! f64_module {
     ($test:ident, $m:ident) => {
         #[test]

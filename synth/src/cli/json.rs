@@ -167,6 +167,18 @@ pub(super) struct Certified<'a> {
     pub(super) local_loop_abscissa: &'a [f64],
     pub(super) solver: CertifySolver,
     pub(super) true_jacobian: Option<&'a GridReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) proof: Option<ProofJson<'a>>,
+}
+
+/// `synth certify --prove --json`'s `proof`.
+#[derive(Serialize)]
+pub(super) struct ProofJson<'a> {
+    #[serde(flatten)]
+    pub(super) proof: &'a crate::prove::Proof,
+    /// `"f32"` or `"f64"`: the precision of the module whose gains were proved.
+    pub(super) precision: &'static str,
+    pub(super) time_ms: f64,
 }
 
 /// One run of `synth simulate --json` or a row of `synth compare --json`.

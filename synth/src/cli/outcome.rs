@@ -49,6 +49,9 @@ pub enum CliError {
         /// What happened.
         error: SynthesisError,
     },
+    /// The prover cannot judge the design (it does not cover a condition, or the design's
+    /// constant part fails): exit 6.
+    NotCertified(String),
     /// An I/O or internal failure (exit 1).
     Failure(String),
 }
@@ -63,6 +66,7 @@ impl CliError {
             CliError::Write(WriteError::Io { .. }) | CliError::Failure(_) => exit::FAILURE,
             CliError::Write(_) => exit::USAGE,
             CliError::Synthesis { error, .. } => error.exit_code(),
+            CliError::NotCertified(_) => exit::NOT_CERTIFIED,
         }
     }
 
@@ -80,7 +84,10 @@ impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             CliError::Input(e) => e.fmt(f),
-            CliError::Usage(m) | CliError::TooLarge(m) | CliError::Failure(m) => f.write_str(m),
+            CliError::Usage(m)
+            | CliError::TooLarge(m)
+            | CliError::Failure(m)
+            | CliError::NotCertified(m) => f.write_str(m),
             CliError::Write(e) => e.fmt(f),
             CliError::Synthesis { context, error } => write!(f, "{context}: {error}"),
         }

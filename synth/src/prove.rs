@@ -1,0 +1,596 @@
+//! The prover: every condition a design claims, proved on the whole workspace box by
+//! branch and bound over sub-boxes, not sampled on a grid (docs/certification.md, "The
+//! prover").
+//!
+//! On a box, [`enclose`] encloses `J(eta)` and the rule weights, hence the blended gains
+//! (widened by the module's stated arithmetic error, [`Target::gain_error`]), and
+//! [`reduced`] the 3 x 3 matrix of each condition after its exact Schur reduction, all in
+//! interval arithmetic with outward rounding ([`crate::interval`]). A condition is proved
+//! on the box when [`imat::positive_definite`] says every matrix of the enclosure is
+//! (Weyl's inequality and Sylvester's criterion, rigorous). A box with conditions left is
+//! checked at its centre: where one fails there, the centre is a counterexample and the box
+//! is not split further; otherwise the box is split in two across its widest side
+//! (relative to the workspace) until [`ProofSettings::min_width`], below which it counts as
+//! unproved. Conditions proved on a box hold on its halves, so only the rest are carried
+//! down. Nothing here uses the solver or a grid.
+
+#![allow(clippy::neg_cmp_op_on_partial_ord)] // NaN-safe tests, see `crate::interval`
+#![allow(clippy::needless_range_loop)] // 3 x 3 matrix loops read as the math does
+
+pub mod enclose;
+pub mod imat;
+pub mod num;
+pub mod reduced;
+
+use serde::{Deserialize, Serialize};
+
+use crate::interval::{self, Interval};
+use crate::lmi::Problem;
+use crate::mat3::{self, Mat3};
+use crate::membership::RuleBase;
+use enclose::{Box3, Kinematics};
+use imat::{IMat3, M3};
+use num::{Num, Taylor};
+use reduced::Reduced;
+
+/// The blended-gain error a proof covers for an f32 module: every entry of the gains the
+/// module applies is within `GAIN_ERROR_F32 * sum_j w_j |F_j|` of the exact blend of its
+/// own gains (and the same for `G`). `tests/tests/equivalence.rs` measures the module
+/// against it at 10,000 points per shipped spec (sampled evidence, not a proof: the f32
+/// module's own `exp` and rounding are not modelled here).
+pub const GAIN_ERROR_F32: f64 = 4e-6;
+
+/// The same for an f64 module.
+pub const GAIN_ERROR_F64: f64 = 1e-14;
+
+/// What is proved: plain data, no spec.
+#[derive(Debug, Clone, Copy)]
+pub struct Target<'a> {
+    /// The levels, decay rate and sample period (its fuzzy local models are not used: the
+    /// plant here is the manipulator's own `J(eta)`).
+    pub problem: &'a Problem,
+    /// The manipulator's `T` and computed `T^-1` (`Manipulator::t`, `t_inv`).
+    pub t: Mat3,
+    /// See `t`.
+    pub t_inv: Mat3,
+    /// The memberships.
+    pub rules: &'a RuleBase,
+    /// The workspace box, `[lo, hi]` per axis.
+    pub workspace: [[f64; 2]; 3],
+    /// Model-error vertices `D_k` (the plant is `J(eta) + D_k`); empty for none.
+    pub vertices: &'a [Mat3],
+    /// The Lyapunov matrix.
+    pub x: Mat3,
+    /// `F_j`, as the module holds them.
+    pub f: &'a [Mat3],
+    /// `G_j`, as the module holds them.
+    pub g: &'a [Mat3],
+    /// The module's blended-gain error, relative ([`GAIN_ERROR_F32`]).
+    pub gain_error: f64,
+}
+
+/// How far the prover goes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProofSettings {
+    /// Boxes whose every side is at most this fraction of the workspace's are not split.
+    pub min_width: f64,
+    /// At most this many boxes are examined; the rest count as unproved.
+    pub max_boxes: usize,
+}
+
+impl Default for ProofSettings {
+    /// `min_width = 1/64`, `max_boxes = 2,000,000`.
+    fn default() -> Self {
+        ProofSettings {
+            min_width: 1.0 / 64.0,
+            max_boxes: 2_000_000,
+        }
+    }
+}
+
+/// A point where a condition fails.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Counterexample {
+    /// The tip position.
+    #[serde(deserialize_with = "crate::exact::de")]
+    pub point: [f64; 3],
+    /// The model-error vertex, numbered from 1 (0 without vertices).
+    pub vertex: usize,
+    /// The condition that fails there.
+    pub condition: String,
+    /// Its margin there, in the grid reports' units (negative): `-eps2 - lambda_max(2 Xi)`,
+    /// or `lambda_min(Phi) - eps2` for the sampled-data condition.
+    pub margin: f64,
+}
+
+/// The prover's report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Proof {
+    /// Share of the workspace's volume on which every condition is proved (1.0 exactly
+    /// when nothing is left).
+    pub proved_fraction: f64,
+    /// Boxes examined.
+    pub boxes: usize,
+    /// The conditions proved, each for every model-error vertex.
+    pub conditions: Vec<String>,
+    /// Boxes whose centre fails a condition.
+    pub counterexample_boxes: usize,
+    /// Boxes at the smallest width, or beyond the box budget, neither proved nor failing
+    /// at their centre.
+    pub unproved_boxes: usize,
+    /// The worst counterexamples (at most [`MAX_COUNTEREXAMPLES`], smallest margin first).
+    pub counterexamples: Vec<Counterexample>,
+    /// The relative blended-gain error covered.
+    pub gain_error: f64,
+    /// Whether the box budget ran out.
+    pub budget_exhausted: bool,
+}
+
+/// Counterexamples a report keeps.
+pub const MAX_COUNTEREXAMPLES: usize = 16;
+
+/// Why nothing could be proved.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ProofError {
+    /// A condition the prover does not cover.
+    Unsupported(String),
+    /// The design's constant part fails (`X` not positive definite, `T^-1` not enclosed).
+    Invalid(String),
+}
+
+impl std::fmt::Display for ProofError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ProofError::Unsupported(s) => write!(f, "the prover does not cover {s}"),
+            ProofError::Invalid(s) => write!(f, "nothing can be proved: {s}"),
+        }
+    }
+}
+
+impl std::error::Error for ProofError {}
+
+/// One condition at one vertex: bit `k * kinds + kind` of a box's pending mask.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Theorem1,
+    Sampled,
+}
+
+/// The names of the conditions a proof covers for `problem`, as the grid reports name them.
+pub fn condition_names(problem: &Problem) -> Vec<String> {
+    let mut names = crate::verify::grid_conditions(problem);
+    names.push(format!(
+        "X >= {} I",
+        if problem.envelope.is_some() {
+            problem.eps1.max(crate::lmi::ENVELOPE_SCALE)
+        } else {
+            problem.eps1
+        }
+    ));
+    names
+}
+
+/// What every box shares.
+struct Shared<'a> {
+    target: Target<'a>,
+    /// Whether `A_r != 0` or some `G_j != 0` (else `C = 0` exactly).
+    coupled: bool,
+    kin: Kinematics,
+    red: Reduced,
+    kinds: Vec<Kind>,
+    offsets: Vec<IMat3>,
+}
+
+/// Scratch space of one number type, allocated once per proof.
+struct Scratch<T> {
+    grades: [Vec<T>; 3],
+    w: Vec<T>,
+    /// One reduced matrix per condition (`None`: not pending, or not reducible).
+    out: Vec<Option<M3<T>>>,
+}
+
+impl<T: Num> Scratch<T> {
+    fn new(rules: &RuleBase, conditions: usize) -> Self {
+        Scratch {
+            grades: enclose::grade_space(rules),
+            w: vec![T::constant(Interval::ZERO); rules.len()],
+            out: vec![None; conditions],
+        }
+    }
+}
+
+impl Shared<'_> {
+    fn conditions(&self) -> usize {
+        self.kinds.len() * self.offsets.len()
+    }
+
+    /// The radii of the module's gain error over the box: `gain_error sum_j w_j |F_j|`
+    /// entrywise (and for `G`), with the weights enclosed over the box.
+    fn gain_radius(&self, s: &mut Scratch<Interval>, b: &Box3) -> [IMat3; 2] {
+        enclose::weights(self.target.rules, b, &mut s.grades, &mut s.w);
+        let radius = |gains: &[Mat3]| {
+            let mut out = imat::ZERO;
+            for (r, row) in out.iter_mut().enumerate() {
+                for (c, v) in row.iter_mut().enumerate() {
+                    let mag = s.w.iter().zip(gains).fold(Interval::ZERO, |acc, (wj, gj)| {
+                        acc + Interval::point(wj.mag()) * gj[r][c].abs()
+                    });
+                    *v = Interval::symmetric((mag * self.target.gain_error).hi);
+                }
+            }
+            out
+        };
+        [radius(self.target.f), radius(self.target.g)]
+    }
+
+    /// The reduced matrix of every pending condition over `b` into `s.out`, with the
+    /// gains `sum_j w_j F_j + D` for every `|D| <= radius` (a constant set, so that the
+    /// mean-value form holds for each of its members).
+    fn evaluate<T: Num>(&self, s: &mut Scratch<T>, b: &[T; 3], radius: &[IMat3; 2], pending: u64) {
+        enclose::weights(self.target.rules, b, &mut s.grades, &mut s.w);
+        let blend = |gains: &[Mat3], rad: &IMat3| -> M3<T> {
+            [0, 1, 2].map(|r| {
+                [0, 1, 2].map(|c| {
+                    s.w.iter()
+                        .zip(gains)
+                        .fold(T::constant(rad[r][c]), |acc, (wj, gj)| {
+                            acc + wj.scale(gj[r][c])
+                        })
+                })
+            })
+        };
+        let f = blend(self.target.f, &radius[0]).map(|row| row.map(Num::tighten));
+        // A_r = 0 designs have G = 0 exactly: no blend (and no coupling term) to enclose.
+        let g = if self.coupled {
+            blend(self.target.g, &radius[1])
+        } else {
+            [[T::constant(Interval::ZERO); 3]; 3]
+        };
+        let j = self.kin.jacobian(b);
+        let kinds = self.kinds.len();
+        for (k, d) in self.offsets.iter().enumerate() {
+            let first = k * kinds;
+            if pending >> first & ((1u64 << kinds) - 1) == 0 {
+                s.out[first..first + kinds].fill(None);
+                continue;
+            }
+            let plant = imat::add(&j, &imat::constant(d));
+            let a = self
+                .red
+                .scaled_loop(&imat::mul(&plant, &f).map(|row| row.map(Num::tighten)))
+                .map(|row| row.map(Num::tighten));
+            let bg = if self.coupled {
+                imat::mul(&plant, &g)
+            } else {
+                g
+            };
+            for (q, kind) in self.kinds.iter().enumerate() {
+                let c = first + q;
+                s.out[c] = if pending & (1u64 << c) == 0 {
+                    None
+                } else {
+                    match kind {
+                        Kind::Theorem1 => Some(self.red.theorem1(&a, &bg)),
+                        Kind::Sampled => self.red.sampled(&a),
+                    }
+                };
+            }
+        }
+    }
+}
+
+/// Everything a box evaluation needs, allocated once per proof.
+struct Prover<'a> {
+    shared: Shared<'a>,
+    /// Plain intervals: gain radii, and the centre checks.
+    plain: Scratch<Interval>,
+    /// Value and gradient at a box's centre, Hessian over the box.
+    taylor: Scratch<Taylor>,
+}
+
+impl Prover<'_> {
+    fn conditions(&self) -> usize {
+        self.shared.conditions()
+    }
+
+    /// Which of the `pending` conditions hold on the whole box (a bit mask), by Taylor's
+    /// theorem with its linear part taken exactly. Over the box every reduced matrix is
+    /// `P(eta) = C0 + sum_k D_k t_k + E`, `t = eta - c` (`c` the centre), with `C0`, `D_k`
+    /// the midpoints of the enclosures of `P(c)` and `dP/d eta_k (c)` and, entrywise,
+    /// `|E| <= rad P(c) + sum_k rad(dP/d eta_k (c)) |t_k| + 1/2 sum_kl |H_kl| |t_k| |t_l|`,
+    /// `H` the Hessian enclosed over the box (Lagrange's remainder). `C0 + sum_k D_k t_k`
+    /// is affine in `t`, so over the box it is a convex combination of its values at the 8
+    /// vertices; if at each vertex every symmetric matrix within `E`'s bound is positive
+    /// definite ([`imat::positive_definite`]), so is every convex combination, hence every
+    /// `P(eta)` on the box.
+    fn proved_on(&mut self, b: &Box3, centre: &[f64; 3], pending: u64) -> u64 {
+        let radius = self.shared.gain_radius(&mut self.plain, b);
+        let tb = [0, 1, 2].map(|k| Taylor::variable(b[k].lo, centre[k], b[k].hi, k));
+        self.shared
+            .evaluate(&mut self.taylor, &tb, &radius, pending);
+        let off = [0, 1, 2]
+            .map(|k| [b[k].lo, b[k].hi].map(|e| Interval::point(e) - Interval::point(centre[k])));
+        let reach = off.map(|[lo, hi]| Interval::point(lo.mag().max(hi.mag())));
+        let mut proved = 0u64;
+        for (i, p) in self.taylor.out.iter().enumerate() {
+            let Some(p) = p else { continue };
+            let c0 = imat::mid_symmetric(&p.map(|row| row.map(|v| v.cv)));
+            let dk: [Mat3; 3] =
+                [0, 1, 2].map(|k| imat::mid_symmetric(&p.map(|row| row.map(|v| v.cd[k]))));
+            let e = remainder(p, &c0, &dk, &reach);
+            let vertex_holds = |v: usize| {
+                let t = [0, 1, 2].map(|k| off[k][(v >> k) & 1]);
+                let mut p = imat::ZERO;
+                for r in 0..3 {
+                    for col in 0..3 {
+                        let lin = (0..3).fold(Interval::point(c0[r][col]), |acc, k| {
+                            acc + t[k] * dk[k][r][col]
+                        });
+                        p[r][col] = lin.widen(e[r][col]);
+                    }
+                }
+                imat::positive_definite(&p)
+            };
+            if (0..8).all(vertex_holds) {
+                proved |= 1u64 << i;
+            }
+        }
+        proved
+    }
+
+    /// The pending conditions that fail at the point `eta` with the module's nominal gains
+    /// (float eigenvalues of the reduced matrix there: a finding, not a proof), and the
+    /// smallest such eigenvalue relative to the matrix's scale.
+    fn failing_at(&mut self, eta: &[f64; 3], pending: u64) -> Option<(u64, f64)> {
+        let c = eta.map(Interval::point);
+        self.shared
+            .evaluate(&mut self.plain, &c, &[imat::ZERO; 2], pending);
+        let (mut failing, mut worst) = (0u64, f64::INFINITY);
+        for (i, p) in self.plain.out.iter().enumerate() {
+            let Some(p) = p else { continue };
+            let m = imat::mid_symmetric(p);
+            let lmin = imat::lambda_min_sym(&m) / mat3::max_abs(&m).max(1.0);
+            if !(lmin > -1e-9) {
+                failing |= 1u64 << i;
+                worst = worst.min(lmin);
+            }
+        }
+        (failing != 0).then_some((failing, worst))
+    }
+}
+
+/// The entrywise bound on `E` of [`Prover::proved_on`]: the centre's value and gradient
+/// enclosures' radii about `c0`, `dk`, and the Hessian's magnitude over the box, weighted by
+/// the reach `|t_k|` of the box about its centre.
+fn remainder(p: &M3<Taylor>, c0: &Mat3, dk: &[Mat3; 3], reach: &[Interval; 3]) -> Mat3 {
+    let mut e = [[0.0f64; 3]; 3];
+    for r in 0..3 {
+        for col in 0..3 {
+            let (a, b) = (p[r][col], p[col][r]);
+            let mut acc = Interval::point(symmetric_rad(a.cv, b.cv, c0[r][col]));
+            for k in 0..3 {
+                acc = acc + reach[k] * symmetric_rad(a.cd[k], b.cd[k], dk[k][r][col]);
+            }
+            let (ha, hb) = (a, b);
+            for k in 0..3 {
+                for l in k..3 {
+                    let q = num::hess(k, l);
+                    let mag = symmetric_rad(ha.h[q], hb.h[q], 0.0);
+                    // 1/2 sum over ordered pairs: 1/2 for k = l, 1 for each k < l.
+                    let w = if k == l { 0.5 } else { 1.0 };
+                    acc = acc + reach[k] * reach[l] * (mag * w);
+                }
+            }
+            e[r][col] = acc.hi;
+        }
+    }
+    e
+}
+
+/// An upper bound on `|v - m|` for every `v` in both `a` and `b` (the `(i, j)` and `(j, i)`
+/// enclosures of one symmetric entry); NaN when they do not meet.
+fn symmetric_rad(a: Interval, b: Interval, m: f64) -> f64 {
+    let (lo, hi) = (a.lo.max(b.lo), a.hi.min(b.hi));
+    if !(lo <= hi) {
+        return f64::NAN;
+    }
+    interval::up(hi - m).max(interval::up(m - lo))
+}
+
+/// A box on the stack: its sides, the conditions still to prove, its share of the volume.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    b: [[f64; 2]; 3],
+    mask: u64,
+}
+
+/// Proves every condition `target.problem` claims with the true `J(eta) + D_k` on the whole
+/// workspace box (see the module docs); `settings` bound the work.
+pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, ProofError> {
+    let mut prover = setup(target)?;
+    let conditions = prover.conditions();
+    let all = if conditions == 64 {
+        u64::MAX
+    } else {
+        (1u64 << conditions) - 1
+    };
+    let ws = target.workspace;
+    let extent = ws.map(|[lo, hi]| hi - lo);
+    let mut stack = Vec::with_capacity(256);
+    stack.push(Pending { b: ws, mask: all });
+    let (mut boxes, mut proved_volume) = (0usize, 0.0f64);
+    let (mut failing, mut unproved) = (0usize, 0usize);
+    let mut found: Vec<(f64, [f64; 3], u64)> = Vec::with_capacity(MAX_COUNTEREXAMPLES + 1);
+    while let Some(p) = stack.pop() {
+        if boxes >= settings.max_boxes {
+            unproved += 1 + stack.len();
+            break;
+        }
+        boxes += 1;
+        let b: Box3 = p.b.map(|[lo, hi]| Interval::new(lo, hi));
+        let centre = p.b.map(|[lo, hi]| 0.5 * lo + 0.5 * hi);
+        let mask = p.mask & !prover.proved_on(&b, &centre, p.mask);
+        let rel = [0, 1, 2].map(|a| (p.b[a][1] - p.b[a][0]) / extent[a].max(f64::MIN_POSITIVE));
+        if mask == 0 {
+            proved_volume += rel.iter().product::<f64>();
+            continue;
+        }
+        if let Some((bits, worst)) = prover.failing_at(&centre, mask) {
+            failing += 1;
+            keep_worst(&mut found, (worst, centre, bits));
+            continue;
+        }
+        let axis = (0..3).fold(0, |a, k| if rel[k] > rel[a] { k } else { a });
+        if rel[axis] <= settings.min_width {
+            unproved += 1;
+            continue;
+        }
+        let [lo, hi] = p.b[axis];
+        let mid = 0.5 * lo + 0.5 * hi;
+        let (mut left, mut right) = (p, p);
+        left.b[axis] = [lo, mid];
+        right.b[axis] = [mid, hi];
+        left.mask = mask;
+        right.mask = mask;
+        stack.push(right);
+        stack.push(left);
+    }
+    let exhausted = boxes >= settings.max_boxes && (unproved > 0);
+    let complete = failing == 0 && unproved == 0;
+    let proof = Proof {
+        proved_fraction: if complete {
+            1.0
+        } else {
+            proved_volume.min(1.0 - f64::EPSILON)
+        },
+        boxes,
+        conditions: condition_names(target.problem),
+        counterexample_boxes: failing,
+        unproved_boxes: unproved,
+        counterexamples: counterexamples(target, &prover, &found),
+        gain_error: target.gain_error,
+        budget_exhausted: exhausted,
+    };
+    Ok(proof)
+}
+
+/// Keeps the `MAX_COUNTEREXAMPLES` smallest margins, smallest first.
+fn keep_worst(found: &mut Vec<(f64, [f64; 3], u64)>, item: (f64, [f64; 3], u64)) {
+    let at = found.partition_point(|f| f.0 <= item.0);
+    if at < MAX_COUNTEREXAMPLES {
+        found.insert(at, item);
+        found.truncate(MAX_COUNTEREXAMPLES);
+    }
+}
+
+/// The prover for `target`: kinematics and constant blocks enclosed, `X` proved positive
+/// definite (at the level the problem asks) and, with a sample rate, `W`.
+fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
+    let problem = target.problem;
+    if problem.model_error_bound.is_some() {
+        return Err(ProofError::Unsupported(
+            "a norm-bound model error (synthesis.model_error_bound); use model_error_vertices"
+                .into(),
+        ));
+    }
+    let kin = Kinematics::new(&target.t, &target.t_inv)
+        .ok_or_else(|| ProofError::Invalid("T^-1 could not be enclosed".into()))?;
+    let coupled = !problem.a_r_is_zero() || target.g.iter().any(|g| !mat3::is_zero(g));
+    let red = Reduced::new(problem, &target.x, coupled)
+        .map_err(|e| ProofError::Invalid(e.0.to_string()))?;
+    let x_lo = if problem.envelope.is_some() {
+        problem.eps1.max(crate::lmi::ENVELOPE_SCALE)
+    } else {
+        problem.eps1
+    };
+    let mut shifted = *red.x();
+    for (k, row) in shifted.iter_mut().enumerate() {
+        row[k] = row[k] - Interval::point(x_lo);
+    }
+    if !imat::positive_definite(&shifted) {
+        return Err(ProofError::Invalid(format!("X >= {x_lo} I does not hold")));
+    }
+    if red.w().is_some_and(|w| !imat::positive_definite(w)) {
+        return Err(ProofError::Invalid(
+            "2X - eps2 I is not positive definite".into(),
+        ));
+    }
+    let mut kinds = vec![Kind::Theorem1];
+    if problem.sample_period.is_some() {
+        kinds.push(Kind::Sampled);
+    }
+    let offsets: Vec<IMat3> = if target.vertices.is_empty() {
+        vec![imat::ZERO]
+    } else {
+        target.vertices.iter().map(imat::point).collect()
+    };
+    if kinds.len() * offsets.len() > 64 {
+        return Err(ProofError::Unsupported(format!(
+            "more than 32 model-error vertices (found {})",
+            offsets.len()
+        )));
+    }
+    let conditions = kinds.len() * offsets.len();
+    Ok(Prover {
+        shared: Shared {
+            target: *target,
+            coupled,
+            kin,
+            red,
+            kinds,
+            offsets,
+        },
+        plain: Scratch::new(target.rules, conditions),
+        taylor: Scratch::new(target.rules, conditions),
+    })
+}
+
+/// The kept counterexamples, each condition that fails there with its margin recomputed
+/// on the full matrices by `synth::verify` (in the grid reports' units).
+fn counterexamples(
+    target: &Target<'_>,
+    prover: &Prover<'_>,
+    found: &[(f64, [f64; 3], u64)],
+) -> Vec<Counterexample> {
+    let names = crate::verify::grid_conditions(target.problem);
+    let kinds = prover.shared.kinds.len();
+    let mut out = Vec::new();
+    for (_, eta, bits) in found {
+        let w = target.rules.weights(eta);
+        let (fb, gb) = (
+            mat3::weighted_sum(&w, target.f),
+            mat3::weighted_sum(&w, target.g),
+        );
+        let Some(j) = kin_point(target, eta) else {
+            continue;
+        };
+        for c in 0..prover.conditions() {
+            if bits & (1u64 << c) == 0 {
+                continue;
+            }
+            let (k, q) = (c / kinds, c % kinds);
+            let d = target.vertices.get(k).copied().unwrap_or(mat3::ZERO);
+            let plant = mat3::add_scaled(&j, 1.0, &d);
+            let margins = crate::verify::point_margins(target.problem, &plant, &target.x, &fb, &gb);
+            let margin = if q == 0 {
+                margins.0
+            } else {
+                margins.1.unwrap_or(f64::NAN)
+            };
+            out.push(Counterexample {
+                point: *eta,
+                vertex: if target.vertices.is_empty() { 0 } else { k + 1 },
+                condition: names[q].clone(),
+                margin,
+            });
+        }
+    }
+    out
+}
+
+/// `J(eta)` in floats, from the same `T^-1`.
+fn kin_point(target: &Target<'_>, eta: &[f64; 3]) -> Option<Mat3> {
+    crate::kinematics::Manipulator::jacobian_bend(eta).map(|jb| mat3::mul(&jb, &target.t_inv))
+}

@@ -1,0 +1,121 @@
+//! Enclosures over a box of tip positions: the manipulator's own Jacobian `J(eta)` and the
+//! rule weights `w_j(eta)`, written once for any [`Num`]: with intervals they hold the
+//! exact values at every point of the box; with [`super::num::Dual`] their gradients too.
+//! Property tests in `synth::prove` check them against `synth::kinematics` and
+//! `synth::membership` at random points.
+
+use super::imat::{self, IMat3, M3};
+use super::num::Num;
+use crate::interval::{Interval, Series, down, up};
+use crate::mat3::Mat3;
+use crate::membership::{RuleBase, Term};
+
+/// A box of tip positions: one interval per axis x, y, z.
+pub type Box3 = [Interval; 3];
+
+/// What `J(eta)` is built from, enclosed once.
+#[derive(Debug, Clone)]
+pub struct Kinematics {
+    /// An enclosure of the exact `T^-1`.
+    t_inv: IMat3,
+    /// `f0` and its first three derivatives in `x = rho^2`; the same for `s0`.
+    f: [Series; 4],
+    s: [Series; 4],
+}
+
+impl Kinematics {
+    /// From the manipulator's `T` (the model: its float entries define the section) and the
+    /// computed `T^-1`. With `E = I - T T^-1_computed` and `e = ||E||_inf < 1`, the exact
+    /// inverse is `T^-1_computed (I - E)^-1`, so `||T^-1 - T^-1_computed||_inf <=
+    /// ||T^-1_computed||_inf e / (1 - e)`, which bounds every entry; `None` if `e >= 1/2`.
+    pub fn new(t: &Mat3, t_inv: &Mat3) -> Option<Self> {
+        let (ti, tii) = (imat::point(t), imat::point(t_inv));
+        let resid = imat::sub(&imat::point(&crate::mat3::IDENTITY), &imat::mul(&ti, &tii));
+        let norm_inf = |m: &IMat3| {
+            m.iter()
+                .map(|row| {
+                    row.iter()
+                        .fold(Interval::ZERO, |a, v| a + Interval::point(v.mag()))
+                        .hi
+                })
+                .fold(0.0f64, f64::max)
+        };
+        let e = norm_inf(&resid);
+        if !(e < 0.5) {
+            return None;
+        }
+        let bound = up(norm_inf(&tii) * up(e / down(1.0 - e)));
+        Some(Kinematics {
+            t_inv: tii.map(|row| row.map(|v| v.widen(bound))),
+            f: [0, 1, 2, 3].map(|k| Series::shape(2, k)),
+            s: [0, 1, 2, 3].map(|k| Series::shape(1, k)),
+        })
+    }
+
+    /// `J(eta)` over the box (`synth::kinematics::Manipulator::jacobian`: `d eta / d (l, a,
+    /// b)` times `T^-1`). NaN entries when the box reaches `z <= 0`, where the arc's
+    /// parametrisation used here does not apply.
+    pub fn jacobian<T: Num>(&self, b: &[T; 3]) -> M3<T> {
+        let [x, y, z] = *b;
+        if !(z.value().lo > 0.0) {
+            return [[T::constant(Interval::new(f64::NAN, f64::NAN)); 3]; 3];
+        }
+        // r = |(x, y)|, s = r / z; the half bending angle is atan(s) (docs/conventions.md),
+        // and t = atan2(r, z) / r = atanc(s) / z with atanc(s) = atan(s) / s.
+        let r2 = x.sqr() + y.sqr();
+        let zi = z.recip();
+        let s = r2.sqrt() * zi;
+        let t = s.atanc() * zi;
+        let l = (r2 + z.sqr()) * t;
+        let (a, bb) = ((t * x).scale(2.0), (t * y).scale(2.0));
+        // rho^2 = (2 atan(s))^2, the shape functions' argument; f1 = 2 f0'(x), s1 = 2 s0'(x).
+        let rho2 = s.atan().scale(2.0).sqr();
+        let f0 = rho2.series(&self.f[0..3]);
+        let f1 = rho2.series(&self.f[1..4]).scale(2.0);
+        let s0 = rho2.series(&self.s[0..3]);
+        let s1 = rho2.series(&self.s[1..4]).scale(2.0);
+        let (l, a, bb) = (l.tighten(), a.tighten(), bb.tighten());
+        let ab = (a * bb).tighten();
+        let jb = [
+            [a * f0, l * (f0 + a.sqr() * f1), l * ab * f1],
+            [bb * f0, l * ab * f1, l * (f0 + bb.sqr() * f1)],
+            [s0, l * a * s1, l * bb * s1],
+        ];
+        let jb = jb.map(|row| row.map(Num::tighten));
+        imat::mul_const_right(&jb, &self.t_inv).map(|row| row.map(Num::tighten))
+    }
+}
+
+/// A fuzzy term's grade over `v`: rise minus fall.
+fn grade<T: Num>(term: &Term, v: T) -> T {
+    let sig = |s: &crate::membership::Sigmoid| {
+        (v - T::constant(Interval::point(s.at)))
+            .mul_const(Interval::point(s.width).recip())
+            .logistic()
+    };
+    let rise = term
+        .rise
+        .as_ref()
+        .map_or(T::constant(Interval::point(1.0)), sig);
+    let fall = term.fall.as_ref().map_or(T::constant(Interval::ZERO), sig);
+    rise - fall
+}
+
+/// The rule weights over the box, eq. (25), into `out` (length `rules.len()`); `grades`
+/// is scratch space, one entry per term of each variable (nothing is allocated).
+pub fn weights<T: Num>(rules: &RuleBase, b: &[T; 3], grades: &mut [Vec<T>; 3], out: &mut [T]) {
+    for (v, g) in grades.iter_mut().enumerate() {
+        for (slot, term) in g.iter_mut().zip(&rules.vars[v].terms) {
+            *slot = grade(term, b[v]);
+        }
+    }
+    for (i, w) in out.iter_mut().enumerate() {
+        let [tx, ty, tz] = rules.terms_of(i);
+        *w = (grades[0][tx] * grades[1][ty] * grades[2][tz]).tighten();
+    }
+}
+
+/// Scratch space for [`weights`].
+pub fn grade_space<T: Num>(rules: &RuleBase) -> [Vec<T>; 3] {
+    [0, 1, 2].map(|v| vec![T::constant(Interval::ZERO); rules.vars[v].terms.len()])
+}

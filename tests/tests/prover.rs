@@ -1,0 +1,312 @@
+//! The prover (`synth::prove`): its enclosures hold the true values at random points of
+//! random boxes, it finds a failure that a grid misses, and the counterexamples it reports
+//! fail when checked independently with the true `J(eta)`.
+
+#![allow(clippy::needless_range_loop)] // 3 x 3 matrix loops read as the math does
+
+use arcsynth_tests::{root, synth};
+use proptest::prelude::*;
+use synth::interval::Interval;
+use synth::kinematics::{Manipulator, Workspace};
+use synth::lmi::Problem;
+use synth::mat3::{self, Mat3};
+use synth::membership::{Partition, RuleBase};
+use synth::prove::enclose::{self, Kinematics};
+use synth::prove::num::{Taylor, hess};
+use synth::prove::{ProofSettings, Target};
+
+fn paper() -> Manipulator {
+    Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap()
+}
+
+fn paper_rules() -> RuleBase {
+    RuleBase {
+        vars: [
+            Partition::from_breaks(vec![0.015, 0.075], &[0.045], &[0.0045]),
+            Partition::from_breaks(vec![-0.075, 0.0, 0.075], &[-0.03, 0.03], &[0.0075, 0.0075]),
+            Partition::from_breaks(vec![0.075], &[], &[]),
+        ],
+    }
+}
+
+/// A box `[c - h, c + h]` in the paper's workspace (x, z > 0) and points inside it.
+fn boxed() -> impl Strategy<Value = ([f64; 3], [f64; 3], Vec<[f64; 3]>)> {
+    (
+        (0.015..0.075f64, -0.075..0.075f64, 0.015..0.15f64),
+        (1e-6..0.004f64, 1e-6..0.004f64, 1e-6..0.004f64),
+        proptest::collection::vec((0.0..1.0f64, 0.0..1.0f64, 0.0..1.0f64), 6),
+    )
+        .prop_map(|((x, y, z), (hx, hy, hz), pts)| {
+            let c = [x, y, z];
+            let h = [hx, hy, hz];
+            let inside = pts
+                .into_iter()
+                .map(|(a, b, d)| [0, 1, 2].map(|k| c[k] - h[k] + 2.0 * h[k] * [a, b, d][k]))
+                .collect();
+            (c, h, inside)
+        })
+}
+
+/// Central differences of `f` at `p`: gradient and Hessian.
+fn differences(f: &dyn Fn(&[f64; 3]) -> f64, p: &[f64; 3], e: f64) -> ([f64; 3], [[f64; 3]; 3]) {
+    let at = |dk: [f64; 3]| f(&[p[0] + dk[0], p[1] + dk[1], p[2] + dk[2]]);
+    let unit = |k: usize, s: f64| {
+        let mut v = [0.0; 3];
+        v[k] = s;
+        v
+    };
+    let grad = [0, 1, 2].map(|k| (at(unit(k, e)) - at(unit(k, -e))) / (2.0 * e));
+    let hessian = [0, 1, 2].map(|k| {
+        [0, 1, 2].map(|l| {
+            let plus = |a: f64, b: f64| {
+                let mut v = unit(k, a);
+                v[l] += b;
+                at(v)
+            };
+            (plus(e, e) - plus(e, -e) - plus(-e, e) + plus(-e, -e)) / (4.0 * e * e)
+        })
+    });
+    (grad, hessian)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// `J(eta)` over a box holds `synth::kinematics`' `J` at every point inside, with
+    /// plain intervals and with the Taylor type (value, gradient and Hessian, the latter
+    /// two against central differences).
+    #[test]
+    fn jacobian_enclosure_holds_the_true_jacobian((c, h, inside) in boxed()) {
+        let m = paper();
+        let kin = Kinematics::new(&m.t(), &m.t_inv()).unwrap();
+        let plain = kin.jacobian(&[0, 1, 2].map(|k| Interval::new(c[k] - h[k], c[k] + h[k])));
+        let taylor = kin.jacobian(&[0, 1, 2].map(|k| Taylor::variable(c[k] - h[k], c[k], c[k] + h[k], k)));
+        let j0 = m.jacobian(&c).unwrap();
+        for r in 0..3 {
+            for col in 0..3 {
+                prop_assert!(taylor[r][col].cv.contains(j0[r][col]), "J({c:?})[{r}][{col}]");
+            }
+        }
+        for p in &inside {
+            let j = m.jacobian(p).unwrap();
+            for r in 0..3 {
+                for col in 0..3 {
+                    prop_assert!(plain[r][col].contains(j[r][col]), "J({p:?})[{r}][{col}] = {} not in {:?}", j[r][col], plain[r][col]);
+                    let t = taylor[r][col];
+                    prop_assert!(t.v.contains(j[r][col]));
+                    let entry = |q: &[f64; 3]| m.jacobian(q).unwrap()[r][col];
+                    let (g, hs) = differences(&entry, p, 1e-6);
+                    let scale = 1.0 + t.d.iter().map(|v| v.mag()).fold(0.0, f64::max);
+                    for k in 0..3 {
+                        prop_assert!(t.d[k].widen(1e-6 * scale).contains(g[k]), "dJ/d{k} at {p:?}: {} not in {:?}", g[k], t.d[k]);
+                        for l in 0..3 {
+                            let hk = t.h[hess(k, l)];
+                            prop_assert!(hk.widen(1e-3 * (1.0 + hk.mag())).contains(hs[k][l]), "d2J/d{k}d{l} at {p:?}: {} not in {hk:?}", hs[k][l]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The rule weights over a box hold `synth::membership`'s at every point inside.
+    #[test]
+    fn weight_enclosures_hold_the_weights((c, h, inside) in boxed()) {
+        let rules = paper_rules();
+        let b = [0, 1, 2].map(|k| Interval::new(c[k] - h[k], c[k] + h[k]));
+        let mut grades = enclose::grade_space::<Interval>(&rules);
+        let mut w = vec![Interval::ZERO; rules.len()];
+        enclose::weights(&rules, &b, &mut grades, &mut w);
+        for p in &inside {
+            for (i, wi) in rules.weights(p).iter().enumerate() {
+                prop_assert!(w[i].contains(*wi), "w_{i}({p:?}) = {wi} not in {:?}", w[i]);
+            }
+        }
+    }
+}
+
+/// A test design on a 6 mm cube about `[0.043, 0, 0.083]`: three x terms whose middle one is
+/// a plateau of half-width `half` about `x0`, with sigmoid edges `width` wide; every rule's
+/// gain is `F = -c J(centre)^-1`, except the middle rule's, which is `middle` times it.
+struct Bump {
+    rules: RuleBase,
+    workspace: Workspace,
+    f: Vec<Mat3>,
+    problem: Problem,
+}
+
+fn bump(x0: f64, half: f64, width: f64, middle: f64) -> Bump {
+    let workspace = Workspace {
+        x: [0.04, 0.046],
+        y: [-0.003, 0.003],
+        z: [0.08, 0.086],
+    };
+    let rules = RuleBase {
+        vars: [
+            Partition::from_breaks(
+                vec![0.04, x0, 0.046],
+                &[x0 - half, x0 + half],
+                &[width, width],
+            ),
+            Partition::from_breaks(vec![0.0], &[], &[]),
+            Partition::from_breaks(vec![0.083], &[], &[]),
+        ],
+    };
+    let j = paper().jacobian(&[0.043, 0.0, 0.083]).unwrap();
+    let inv = [0, 1, 2].map(|c| {
+        let mut e = [0.0; 3];
+        e[c] = 1.0;
+        mat3::solve(&j, &e).unwrap()
+    });
+    let j_inv = mat3::transpose(&inv);
+    let base = mat3::add_scaled(&mat3::ZERO, -5.0, &j_inv);
+    let f = vec![base, mat3::add_scaled(&mat3::ZERO, middle, &base), base];
+    let problem = Problem {
+        sigma1: 10.0,
+        sigma2: 10.0,
+        b_r: [vec![1e-3], vec![1e-3], vec![1e-3]],
+        ..Problem::default()
+    };
+    Bump {
+        rules,
+        workspace,
+        f,
+        problem,
+    }
+}
+
+fn target<'a>(b: &'a Bump, g: &'a [Mat3]) -> Target<'a> {
+    let m = paper();
+    Target {
+        problem: &b.problem,
+        t: m.t(),
+        t_inv: m.t_inv(),
+        rules: &b.rules,
+        workspace: b.workspace.axes(),
+        vertices: &[],
+        x: mat3::IDENTITY,
+        f: &b.f,
+        g,
+        gain_error: 0.0,
+    }
+}
+
+#[test]
+fn the_prover_proves_a_smooth_design_on_the_whole_box() {
+    // Smooth memberships (1 mm edges) and one gain everywhere: the condition holds with a
+    // wide margin, and the whole cube is proved.
+    let b = bump(0.043, 0.001, 0.001, 1.0);
+    let g = vec![mat3::ZERO; 3];
+    let proof = synth::prove::prove(&target(&b, &g), &ProofSettings::default()).unwrap();
+    assert_eq!(proof.proved_fraction, 1.0, "{proof:?}");
+    assert!(proof.counterexamples.is_empty());
+}
+
+#[test]
+fn the_prover_finds_a_failure_between_grid_points() {
+    // The 15^3 grid's x planes are 6/14 mm apart; the middle rule, destabilising (its gain
+    // flipped), is on only within 0.1 mm of x0, half-way between two planes, with 5 um
+    // edges: at every grid point its weight is below 1e-9, so the grid holds everywhere.
+    let spacing = 0.006 / 14.0;
+    let x0 = 0.04 + 6.5 * spacing;
+    let b = bump(x0, 1e-4, 5e-6, -1.0);
+    let g = vec![mat3::ZERO; 3];
+    let m = paper();
+    let grid = synth::verify::grid_check(
+        &b.problem,
+        &|eta| m.jacobian(eta),
+        &[],
+        &b.rules,
+        &b.workspace,
+        &mat3::IDENTITY,
+        &b.f,
+        &g,
+        15,
+    );
+    assert_eq!(
+        grid.holds, grid.points,
+        "the grid misses the bump: {grid:?}"
+    );
+    let proof = synth::prove::prove(&target(&b, &g), &ProofSettings::default()).unwrap();
+    assert!(proof.proved_fraction < 1.0);
+    assert!(!proof.counterexamples.is_empty(), "{proof:?}");
+    for c in &proof.counterexamples {
+        assert!(
+            (c.point[0] - x0).abs() < 1e-4,
+            "the failure is in the bump: {c:?}"
+        );
+        // Checked independently: the full matrices' eigenvalues at that point.
+        let w = b.rules.weights(&c.point);
+        let fb = mat3::weighted_sum(&w, &b.f);
+        let j = m.jacobian(&c.point).unwrap();
+        let (margin, _) =
+            synth::verify::point_margins(&b.problem, &j, &mat3::IDENTITY, &fb, &mat3::ZERO);
+        assert!(
+            margin < 0.0 && (margin - c.margin).abs() <= 1e-9 * margin.abs(),
+            "{c:?}: {margin}"
+        );
+    }
+}
+
+#[test]
+fn paper_line_counterexamples_fail_with_the_true_jacobian() {
+    let out = synth(&[
+        "certify",
+        root().join("specs/paper_line.toml").to_str().unwrap(),
+        "--gains",
+        root()
+            .join("generated/gains/paper_line.gains.toml")
+            .to_str()
+            .unwrap(),
+        "--prove",
+        "--prove-boxes",
+        "300",
+        "--json",
+    ]);
+    assert_eq!(out.code, 6, "not proved on the whole box: {}", out.stderr);
+    let v: serde_json::Value = serde_json::from_str(&out.stdout).unwrap();
+    let proof = &v["proof"];
+    let fraction = proof["proved_fraction"].as_f64().unwrap();
+    assert!((0.0..1.0).contains(&fraction), "{proof}");
+    assert_eq!(proof["boxes"].as_u64(), Some(300));
+    assert!(proof["time_ms"].as_f64().unwrap() > 0.0);
+    assert_eq!(proof["conditions"][0], "Theorem 1");
+    let examples = proof["counterexamples"].as_array().unwrap();
+    assert!(!examples.is_empty(), "{proof}");
+    // Each fails when checked with the true J at that point, with the X certify used.
+    let spec = synth::spec::Spec::load(&root().join("specs/paper_line.toml")).unwrap();
+    let file = synth::gains::GainsFile::load_for(
+        &root().join("generated/gains/paper_line.gains.toml"),
+        &spec,
+    )
+    .unwrap();
+    let x: Mat3 = serde_json::from_value(v["X"].clone()).unwrap();
+    let (f, _) = synth::synthesis::module_gains(&spec, &file.f());
+    let problem = synth::synthesis::judged_problem(&spec, None);
+    for c in examples {
+        let p: [f64; 3] = serde_json::from_value(c["point"].clone()).unwrap();
+        let w = spec.model.rules.weights(&p);
+        let fb = mat3::weighted_sum(&w, &f);
+        let j = spec.manipulator.jacobian(&p).unwrap();
+        let (margin, _) = synth::verify::point_margins(&problem, &j, &x, &fb, &mat3::ZERO);
+        let reported = c["margin"].as_f64().unwrap();
+        assert!(margin < 0.0, "{c}: margin {margin}");
+        assert!(
+            (margin - reported).abs() <= 1e-9 * margin.abs(),
+            "{c}: {margin} vs {reported}"
+        );
+    }
+}
+
+#[test]
+fn proof_reports_are_deterministic() {
+    let b = bump(0.043, 0.001, 0.001, 1.0);
+    let g = vec![mat3::ZERO; 3];
+    let settings = ProofSettings {
+        max_boxes: 50,
+        ..ProofSettings::default()
+    };
+    let a = synth::prove::prove(&target(&b, &g), &settings).unwrap();
+    let c = synth::prove::prove(&target(&b, &g), &settings).unwrap();
+    assert_eq!(a, c);
+}
