@@ -49,10 +49,11 @@ pub const MAX_FIDELITY_WORK: f64 = 2e9;
 /// design, times the model-error vertices).
 pub const MAX_GRID_POINTS: f64 = 2e7;
 
-/// Largest box budget of one proof (`synth certify --prove-boxes`): each box costs one
-/// enclosure of every condition over it, about 0.1 ms on the reference machine, so this
-/// bounds a proof to minutes.
-pub const MAX_PROOF_BOXES: usize = 10_000_000;
+/// Largest box budget of one proof (`synth certify --prove-boxes`, `synthesis.prove_boxes`):
+/// each box costs the enclosures of every condition over it, 0.3 ms for `paper_line`'s one
+/// condition and 0.7 ms for `firmware_line`'s four on the reference machine (`cargo bench
+/// -p synth --bench prove`), so this bounds a proof to about 5 minutes.
+pub const MAX_PROOF_BOXES: usize = 400_000;
 /// The box budget of a proof when none is given.
 pub const DEFAULT_PROOF_BOXES: usize = 200_000;
 

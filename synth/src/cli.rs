@@ -144,7 +144,7 @@ fails. Also prints each local loop's spectral abscissa max Re eig(B_j F_j).")]
         #[arg(long)]
         prove: bool,
         /// The prover's box budget (boxes beyond it count as unproved) [default: 200000;
-        /// at most 10000000].
+        /// at most 400000].
         #[arg(long, value_name = "N", requires = "prove")]
         prove_boxes: Option<usize>,
         /// Print the outcome as JSON.
@@ -444,7 +444,11 @@ fn solve(
             });
         }
     };
-    let file = GainsFile::from_design(&spec, &path.to_string_lossy(), &design);
+    let mut file = GainsFile::from_design(&spec, &path.to_string_lossy(), &design);
+    let proof = prove_design(&spec, path, &design)?;
+    if let (Some(c), Some((p, _))) = (file.certificate.as_mut(), &proof) {
+        c.proof = Some(p.clone());
+    }
     let grid = file
         .certificate
         .as_ref()
@@ -460,6 +464,10 @@ fn solve(
             module: module.as_ref().map(|m| m.to_string_lossy().into_owned()),
             true_jacobian: grid.as_ref(),
             validation: validation.as_ref(),
+            proof: proof.as_ref().map(|(proof, time)| json::ProofJson {
+                proof,
+                time_ms: time.as_secs_f64() * 1e3,
+            }),
         };
         let v = json::Solved::new(&spec.name, &design, &file.rule, elapsed_ms, written);
         io.json(&v)?;
@@ -499,6 +507,10 @@ fn solve(
         Some(r) => text + &grid_text(r, "validation, "),
         None => text,
     };
+    let text = match &proof {
+        Some((p, time)) => text + &proof_text(p, *time),
+        None => text,
+    };
     io.print(&text)?;
     Ok(Verdict::Success)
 }
@@ -521,6 +533,36 @@ fn solve_dirs(
         out.unwrap_or_else(|| PathBuf::from("generated/gains")),
         code,
     )
+}
+
+/// With `synthesis.prove = true`: the design proved on the whole workspace, or an error
+/// (exit 6, nothing written) when the proof does not cover all of it.
+fn prove_design(
+    spec: &Spec,
+    path: &Path,
+    design: &synthesis::Design,
+) -> Result<Option<(crate::prove::Proof, std::time::Duration)>, CliError> {
+    let Some(max_boxes) = spec.synthesis.prove else {
+        return Ok(None);
+    };
+    let problem = synthesis::judged_problem(spec, Some(design.certificate.decay_rate));
+    let (p, time) = run_proof(
+        spec,
+        &problem,
+        &design.x,
+        (&design.f, &design.g),
+        max_boxes,
+        path,
+    )?;
+    if p.proved_fraction < 1.0 {
+        return Err(CliError::NotCertified(format!(
+            "spec `{}` ({}): certified, but not proved on the whole workspace (synthesis.prove = true), so nothing was written:\n{}",
+            spec.name,
+            crate::diag::shown(path),
+            proof_text(&p, time).trim_end()
+        )));
+    }
+    Ok(Some((p, time)))
 }
 
 /// Fails early (before any solve) on a `synth solve` whose outputs would replace its spec
@@ -699,10 +741,6 @@ fn certify(
     } else {
         Verdict::NotCertified
     };
-    let precision = match spec.output.float {
-        crate::spec::FloatType::F32 => "f32",
-        crate::spec::FloatType::F64 => "f64",
-    };
 
     let status = if c.certified {
         "certified"
@@ -730,7 +768,6 @@ fn certify(
             true_jacobian: grid.as_ref(),
             proof: proved.as_ref().map(|(proof, time)| json::ProofJson {
                 proof,
-                precision,
                 time_ms: time.as_secs_f64() * 1e3,
             }),
         };
@@ -739,7 +776,7 @@ fn certify(
     }
     let mut text = certify_text(gains_path, &spec, &report, &loops, grid.as_ref());
     if let Some((p, time)) = &proved {
-        text.push_str(&proof_text(p, precision, *time));
+        text.push_str(&proof_text(p, *time));
     }
     io.print(&text)?;
     Ok(verdict)
@@ -764,16 +801,18 @@ fn run_proof(
 }
 
 /// The prover's report, for `synth certify --prove`.
-fn proof_text(p: &crate::prove::Proof, precision: &str, time: std::time::Duration) -> String {
+fn proof_text(p: &crate::prove::Proof, time: std::time::Duration) -> String {
     let mut percent = 100.0 * p.proved_fraction;
     if p.proved_fraction < 1.0 {
         percent = percent.min(99.99);
     }
     let mut text = format!(
-        "  proof on the whole workspace with the true J(eta) ({}, for the {precision} module's gains with a blended-gain error of {} and the X above): {percent:.2} % of the volume proved, {} boxes, {} failing at their centre, {} unproved{}, {:.0} ms\n",
+        "  proof on the whole workspace with the true J(eta) ({}, for the {} module's gains with a blended-gain error of {} and the X above): {percent:.2} % of the volume proved, {} box{}, {} failing at their centre, {} unproved{}, {:.0} ms\n",
         p.conditions.join(", "),
+        p.precision,
         p.gain_error,
         p.boxes,
+        if p.boxes == 1 { "" } else { "es" },
         p.counterexample_boxes,
         p.unproved_boxes,
         if p.budget_exhausted {

@@ -136,6 +136,11 @@ pub struct CertificateInfo {
     /// (`A_r = 0`, by the decay rate) or `"assumed"` (`A_r != 0`, docs/synthesis.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub envelope_invariance: Option<String>,
+    /// With `synthesis.prove = true`: the proof on the whole workspace (`synth::prove`),
+    /// for the gains as the module holds them; readers re-prove with `synth certify
+    /// --prove` rather than trust it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub proof: Option<crate::prove::Proof>,
 }
 
 /// `[solver]`.
@@ -231,6 +236,7 @@ impl GainsFile {
                 envelope_invariance: c
                     .envelope_invariant
                     .map(|p| if p { "proved" } else { "assumed" }.to_string()),
+                proof: None,
             }),
             optimum: Some(d.optimum.clone()),
             solver: Some(SolverInfo {

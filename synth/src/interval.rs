@@ -204,7 +204,11 @@ impl Mul<f64> for Interval {
         if (a + b).is_nan() {
             return Interval::new(f64::NAN, f64::NAN);
         }
-        Interval::new(down(a.min(b)), up(a.max(b)))
+        if a < b {
+            Interval::new(down(a), up(b))
+        } else {
+            Interval::new(down(b), up(a))
+        }
     }
 }
 

@@ -67,6 +67,8 @@ pub struct Target<'a> {
     pub g: &'a [Mat3],
     /// The module's blended-gain error, relative ([`GAIN_ERROR_F32`]).
     pub gain_error: f64,
+    /// The module's float type the gains were taken in (`"f32"`, `"f64"`), for the report.
+    pub precision: &'a str,
 }
 
 /// How far the prover goes.
@@ -124,6 +126,8 @@ pub struct Proof {
     pub counterexamples: Vec<Counterexample>,
     /// The relative blended-gain error covered.
     pub gain_error: f64,
+    /// The precision of the module whose gains were proved (`"f32"`: rounded to f32).
+    pub precision: String,
     /// Whether the box budget ran out.
     pub budget_exhausted: bool,
 }
@@ -181,6 +185,10 @@ struct Shared<'a> {
     red: Reduced,
     kinds: Vec<Kind>,
     offsets: Vec<IMat3>,
+    /// The offsets `D_k` as floats.
+    target_offsets: Vec<Mat3>,
+    /// `L`, `X`, `L'` ([`Reduced::congruence`]).
+    congruence: (Mat3, Mat3, Mat3),
 }
 
 /// Scratch space of one number type, allocated once per proof.
@@ -249,20 +257,26 @@ impl Shared<'_> {
             [[T::constant(Interval::ZERO); 3]; 3]
         };
         let j = self.kin.jacobian(b);
+        // A~ = L (J + D_k) F X L' = L J (F X L') + (L D_k) (F X L'): one product of two
+        // varying matrices for every vertex.
+        let (l, x, l_t) = &self.congruence;
+        let fx = imat::mul_point_right(&imat::mul_point_right(&f, x), l_t);
+        let a0 = imat::mul_point_left(l, &imat::mul(&j, &fx).map(|row| row.map(Num::tighten)));
         let kinds = self.kinds.len();
-        for (k, d) in self.offsets.iter().enumerate() {
+        for (k, (d, dp)) in self.offsets.iter().zip(&self.target_offsets).enumerate() {
             let first = k * kinds;
             if pending >> first & ((1u64 << kinds) - 1) == 0 {
                 s.out[first..first + kinds].fill(None);
                 continue;
             }
-            let plant = imat::add(&j, &imat::constant(d));
-            let a = self
-                .red
-                .scaled_loop(&imat::mul(&plant, &f).map(|row| row.map(Num::tighten)))
-                .map(|row| row.map(Num::tighten));
+            let a = if d.iter().flatten().all(|v| *v == Interval::ZERO) {
+                a0
+            } else {
+                let dfx = imat::mul_point_left(l, &imat::mul_point_left(dp, &fx));
+                imat::add(&a0, &dfx).map(|row| row.map(Num::tighten))
+            };
             let bg = if self.coupled {
-                imat::mul(&plant, &g)
+                imat::mul(&imat::add(&j, &imat::constant(d)), &g)
             } else {
                 g
             };
@@ -471,6 +485,7 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
         unproved_boxes: unproved,
         counterexamples: counterexamples(target, &prover, &found),
         gain_error: target.gain_error,
+        precision: target.precision.to_string(),
         budget_exhausted: exhausted,
     };
     Ok(proof)
@@ -533,6 +548,12 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
         )));
     }
     let conditions = kinds.len() * offsets.len();
+    let target_offsets = if target.vertices.is_empty() {
+        vec![mat3::ZERO]
+    } else {
+        target.vertices.to_vec()
+    };
+    let congruence = red.congruence();
     Ok(Prover {
         shared: Shared {
             target: *target,
@@ -541,6 +562,8 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
             red,
             kinds,
             offsets,
+            target_offsets,
+            congruence,
         },
         plain: Scratch::new(target.rules, conditions),
         taylor: Scratch::new(target.rules, conditions),

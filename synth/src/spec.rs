@@ -126,6 +126,10 @@ pub struct Synthesis {
     pub max_tendon_speed: Option<Vec3>,
     /// Norm bound `delta` on an additive model error `dJ` (`||dJ||_2 <= delta`).
     pub model_error_bound: Option<f64>,
+    /// `prove = true`: `synth solve` proves the design on the whole workspace
+    /// (`synth::prove`) with this box budget (`prove_boxes`), and writes it only if the
+    /// proof covers all of it; `None` for no proof.
+    pub prove: Option<usize>,
 }
 
 /// Additive model error of the simulated plant, `dJ(t) = D0 + D1 sin(omega t)`, eq. (31).

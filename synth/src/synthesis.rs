@@ -672,6 +672,10 @@ pub fn prove(
         f: &f,
         g: &g,
         gain_error,
+        precision: match spec.output.float {
+            crate::spec::FloatType::F32 => "f32",
+            crate::spec::FloatType::F64 => "f64",
+        },
     };
     let proof = crate::prove::prove(&target, settings)?;
     Ok((proof, started.elapsed()))

@@ -188,6 +188,7 @@ fn target<'a>(b: &'a Bump, g: &'a [Mat3]) -> Target<'a> {
         f: &b.f,
         g,
         gain_error: 0.0,
+        precision: "f64",
     }
 }
 
@@ -309,4 +310,150 @@ fn proof_reports_are_deterministic() {
     let a = synth::prove::prove(&target(&b, &g), &settings).unwrap();
     let c = synth::prove::prove(&target(&b, &g), &settings).unwrap();
     assert_eq!(a, c);
+}
+
+/// A one-rule spec on a 4 mm cube, with `prove = true` (and `extra` appended to
+/// `[synthesis]`).
+fn tiny_spec(extra: &str) -> String {
+    format!(
+        r#"name = "tiny_proved"
+description = "One rule on a 4 mm cube"
+
+[manipulator]
+d = 0.005
+tendon_angles_deg = [90.0, 210.0, 330.0]
+
+[workspace]
+x = [0.043, 0.047]
+y = [-0.002, 0.002]
+z = [0.078, 0.082]
+
+[fuzzy]
+fidelity_grid = 5
+
+[fuzzy.x]
+values = [0.045]
+
+[fuzzy.y]
+values = [0.0]
+
+[fuzzy.z]
+values = [0.08]
+
+[reference]
+b_r = [[-0.0005], [-0.002], [0.00175]]
+initial = [0.045, 0.0, 0.08]
+schedule = [{{ from = 0.0, r = [1.0] }}]
+
+[synthesis]
+sigma1 = 0.1
+sigma2 = 0.1
+{extra}
+
+[output]
+float = "f32"
+"#
+    )
+}
+
+#[test]
+fn solve_with_prove_records_the_proof_and_certify_agrees() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = arcsynth_tests::temp_spec(
+        &dir,
+        "tiny.toml",
+        &tiny_spec("prove = true\nprove_boxes = 1000"),
+    );
+    let out = dir.path().join("out");
+    let run = synth(&[
+        "solve",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-code",
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(
+        run.stdout.contains("100.00 % of the volume proved"),
+        "{}",
+        run.stdout
+    );
+    let gains = out.join("tiny_proved.gains.toml");
+    let text = std::fs::read_to_string(&gains).unwrap();
+    let v: toml::Value = toml::from_str(&text).unwrap();
+    let proof = &v["certificate"]["proof"];
+    assert_eq!(proof["proved_fraction"].as_float(), Some(1.0));
+    assert_eq!(proof["precision"].as_str(), Some("f32"));
+    assert_eq!(proof["counterexamples"].as_array().map(Vec::len), Some(0));
+    // Readers do not trust the record: certify proves again, from the spec's levels.
+    let again = synth(&[
+        "certify",
+        spec.to_str().unwrap(),
+        "--gains",
+        gains.to_str().unwrap(),
+        "--prove",
+        "--json",
+    ]);
+    assert_eq!(again.code, 0, "{}", again.stderr);
+    let j: serde_json::Value = serde_json::from_str(&again.stdout).unwrap();
+    assert_eq!(j["proof"]["proved_fraction"].as_f64(), Some(1.0));
+}
+
+#[test]
+fn solve_with_prove_writes_nothing_when_the_proof_falls_short() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("specs/paper_line.toml"))
+        .unwrap()
+        .replace(
+            "certify_grid = 21",
+            "certify_grid = 5\nprove = true\nprove_boxes = 100",
+        );
+    let spec = arcsynth_tests::temp_spec(&dir, "paper_line.toml", &text);
+    let out = dir.path().join("out");
+    let run = synth(&[
+        "solve",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-code",
+    ]);
+    assert_eq!(run.code, 6, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("not proved on the whole workspace"),
+        "{}",
+        run.stderr
+    );
+    assert!(run.stderr.contains("box budget reached"), "{}", run.stderr);
+    assert!(!out.join("paper_line.gains.toml").exists());
+}
+
+#[test]
+fn prove_fields_are_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    for (extra, field, says) in [
+        (
+            "prove_boxes = 10",
+            "synthesis.prove_boxes",
+            "needs prove = true",
+        ),
+        (
+            "prove = true\nprove_boxes = 0",
+            "synthesis.prove_boxes",
+            "expected 1 to 400000 boxes",
+        ),
+        (
+            "prove = true\nmodel_error_bound = 0.1",
+            "synthesis.prove",
+            "does not cover model_error_bound",
+        ),
+    ] {
+        let spec = arcsynth_tests::temp_spec(&dir, "tiny.toml", &tiny_spec(extra));
+        let run = synth(&["check", spec.to_str().unwrap()]);
+        assert_eq!(run.code, 3, "{extra}: {}", run.stderr);
+        assert!(
+            run.stderr.contains(field) && run.stderr.contains(says),
+            "{extra}: {}",
+            run.stderr
+        );
+    }
 }

@@ -85,6 +85,8 @@ pub(super) struct Solved<'a> {
     validation: Option<&'a GridReport>,
     optimum: &'a Optimum,
     tendon_bound: Option<Vec3>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    proof: Option<ProofJson<'a>>,
 }
 
 /// Where a design was written, and its grid reports.
@@ -93,6 +95,7 @@ pub(super) struct Written<'a> {
     pub(super) module: Option<String>,
     pub(super) true_jacobian: Option<&'a GridReport>,
     pub(super) validation: Option<&'a GridReport>,
+    pub(super) proof: Option<ProofJson<'a>>,
 }
 
 impl<'a> Solved<'a> {
@@ -130,6 +133,7 @@ impl<'a> Solved<'a> {
             validation: w.validation,
             optimum: &d.optimum,
             tendon_bound: c.tendon_bound,
+            proof: w.proof,
         }
     }
 }
@@ -176,8 +180,6 @@ pub(super) struct Certified<'a> {
 pub(super) struct ProofJson<'a> {
     #[serde(flatten)]
     pub(super) proof: &'a crate::prove::Proof,
-    /// `"f32"` or `"f64"`: the precision of the module whose gains were proved.
-    pub(super) precision: &'static str,
     pub(super) time_ms: f64,
 }
 

@@ -49,6 +49,20 @@ pub fn mul_const_right<T: Num>(a: &M3<T>, c: &IMat3) -> M3<T> {
     })
 }
 
+/// `c * a` for a float matrix `c`.
+pub fn mul_point_left<T: Num>(c: &Mat3, a: &M3<T>) -> M3<T> {
+    [0, 1, 2].map(|i| {
+        [0, 1, 2].map(|j| a[0][j].scale(c[i][0]) + a[1][j].scale(c[i][1]) + a[2][j].scale(c[i][2]))
+    })
+}
+
+/// `a * c` for a float matrix `c`.
+pub fn mul_point_right<T: Num>(a: &M3<T>, c: &Mat3) -> M3<T> {
+    [0, 1, 2].map(|i| {
+        [0, 1, 2].map(|j| a[i][0].scale(c[0][j]) + a[i][1].scale(c[1][j]) + a[i][2].scale(c[2][j]))
+    })
+}
+
 /// `a + b`.
 pub fn add<T: Num>(a: &M3<T>, b: &M3<T>) -> M3<T> {
     [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[i][j] + b[i][j]))

@@ -37,9 +37,7 @@ pub trait Num:
     }
 
     /// `self * s` for a float `s`.
-    fn scale(self, s: f64) -> Self {
-        self.mul_const(Interval::point(s))
-    }
+    fn scale(self, s: f64) -> Self;
     /// `self^2`.
     fn sqr(self) -> Self {
         self.apply(|u| [u.sqr(), u * 2.0, Interval::point(2.0)])
@@ -106,6 +104,9 @@ pub trait Num:
 
 impl Num for Interval {
     const ORDER: usize = 0;
+    fn scale(self, s: f64) -> Self {
+        self * s
+    }
     fn constant(v: Interval) -> Self {
         v
     }
@@ -301,6 +302,16 @@ impl Mul for Taylor {
 
 impl Num for Taylor {
     const ORDER: usize = 2;
+    fn scale(self, s: f64) -> Self {
+        Taylor {
+            cv: self.cv * s,
+            cd: self.cd.map(|x| x * s),
+            v: self.v * s,
+            d: self.d.map(|x| x * s),
+            h: self.h.map(|x| x * s),
+            t: self.t,
+        }
+    }
     fn constant(v: Interval) -> Self {
         Taylor {
             cv: v,

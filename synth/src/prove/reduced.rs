@@ -34,17 +34,30 @@ use crate::mat3::{self, Mat3};
 pub struct Reduced {
     x: IMat3,
     l: IMat3,
-    /// `X L'`.
-    x_lt: IMat3,
+    l_t: IMat3,
     /// `L X L'`.
-    x_s: IMat3,
+
     /// `L ((2 + eps2) I + 4 alpha X + 4 B_r B_r' / (2 sigma2^2 - eps2)) L'`.
     k0_s: IMat3,
     /// `1 / (2 sigma1^2 - eps2)`, when `C` is not identically 0.
     c_weight: Option<Interval>,
     a_r: IMat3,
-    /// `T`, `W~ = L W L'` and its inverse, with a sample rate.
-    sampled: Option<(Interval, IMat3, IMat3)>,
+    /// With a sample rate: `T` and `W~ = L W L'`, its inverse, `Z = W~^-1 X~` and `W~ - 4
+    /// X~ W~^-1 X~` ([`Sampled`]).
+    sampled: Option<Sampled>,
+}
+
+/// The constant parts of the sampled-data condition in `X`'s coordinates. With `A X =
+/// X~ + T A~` (after the congruence), `(A X)' W~^-1 (A X) = X~ W~^-1 X~ + T He(A~' Z) + T^2
+/// A~' W~^-1 A~` (`X~`, `W~` symmetric), so that only the last term multiplies two
+/// enclosures that vary over the box.
+#[derive(Debug, Clone)]
+struct Sampled {
+    t: Interval,
+    w: IMat3,
+    w_inv: IMat3,
+    z: IMat3,
+    r0: IMat3,
 }
 
 /// Why a design cannot be reduced: `X` is not positive definite (as far as a float
@@ -95,19 +108,27 @@ impl Reduced {
             &imat::scale_by(&br, sq(problem.sigma2).recip() * 4.0),
         );
         let congruent = |m: &IMat3| imat::mul(&imat::mul(&l, m), &l_t);
+        let x_s = congruent(&xi);
         let sampled = match problem.sample_period {
             Some(t) => {
                 let w = congruent(&imat::sub(&imat::scale(&xi, 2.0), &eye(eps2)));
                 let w_inv = imat::inverse(&w).ok_or(NotReducible("2X - eps2 I is singular"))?;
-                Some((Interval::point(t), w, w_inv))
+                let z = imat::mul(&w_inv, &x_s);
+                let r0 = imat::sub(&w, &imat::scale(&imat::mul(&x_s, &z), 4.0));
+                Some(Sampled {
+                    t: Interval::point(t),
+                    w,
+                    w_inv,
+                    z,
+                    r0,
+                })
             }
             None => None,
         };
         Ok(Reduced {
             x: xi,
             l,
-            x_lt: imat::mul(&xi, &l_t),
-            x_s: congruent(&xi),
+            l_t,
             k0_s: congruent(&k0),
             c_weight: coupled.then(|| sq(problem.sigma1).recip()),
             a_r: imat::point(&problem.a_r),
@@ -115,9 +136,12 @@ impl Reduced {
         })
     }
 
-    /// The closed loop in `X`'s coordinates, `A~ = L K X L'`.
-    pub fn scaled_loop<T: Num>(&self, k: &M3<T>) -> M3<T> {
-        imat::mul_const_right(&imat::mul_const_left(&self.l, k), &self.x_lt)
+    /// `L`, `X` and `L'` as floats (exact: `L` is a float matrix): the closed loop in
+    /// `X`'s coordinates is `A~ = L K X L' = L (J + D) (F X L')`, products by float
+    /// matrices, the cheapest kind.
+    pub fn congruence(&self) -> (Mat3, Mat3, Mat3) {
+        let f = |m: &IMat3| m.map(|row| row.map(|v| v.lo));
+        (f(&self.l), f(&self.x), f(&self.l_t))
     }
 
     /// Theorem 1's reduced matrix after the congruence, negated: positive definite
@@ -144,13 +168,16 @@ impl Reduced {
     /// exactly when the condition holds strictly (`W > 0` is proved once, by the caller).
     /// `a` is [`Reduced::scaled_loop`] of `B F`.
     pub fn sampled<T: Num>(&self, a: &M3<T>) -> Option<M3<T>> {
-        let (t, w, w_inv) = self.sampled.as_ref()?;
-        let ax = imat::add(
-            &imat::constant(&self.x_s),
-            &a.map(|row| row.map(|v| v.mul_const(*t))),
+        let s = self.sampled.as_ref()?;
+        // R~ = W~ - 4 X~ W~^-1 X~ - 4 T He(A~' Z) - 4 T^2 A~' (W~^-1 A~).
+        let a_t = imat::transpose(a);
+        let lin = imat::he(&imat::mul_const_right(&a_t, &s.z));
+        let quad = imat::mul(&a_t, &imat::mul_const_left(&s.w_inv, a));
+        let varying = imat::add(
+            &lin.map(|row| row.map(|v| v.mul_const(s.t * 4.0))),
+            &quad.map(|row| row.map(|v| v.mul_const(s.t.sqr() * 4.0))),
         );
-        let quad = imat::mul(&imat::mul_const_right(&imat::transpose(&ax), w_inv), &ax);
-        Some(imat::sub(&imat::constant(w), &imat::scale(&quad, 4.0)))
+        Some(imat::sub(&imat::constant(&s.r0), &varying))
     }
 
     /// `X`.
@@ -160,7 +187,7 @@ impl Reduced {
 
     /// `L W L'`, with a sample rate (positive definite exactly when `W` is).
     pub fn w(&self) -> Option<&IMat3> {
-        self.sampled.as_ref().map(|s| &s.1)
+        self.sampled.as_ref().map(|s| &s.w)
     }
 }
 

@@ -131,6 +131,8 @@ pub(super) struct RawSynthesis {
     #[serde(default, deserialize_with = "crate::exact::de")]
     pub(super) max_tendon_speed: Option<[f64; 3]>,
     pub(super) model_error_bound: Option<f64>,
+    pub(super) prove: Option<bool>,
+    pub(super) prove_boxes: Option<usize>,
 }
 
 /// `synthesis.robust`.

@@ -368,6 +368,7 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
         );
     }
     check_grid_work(s.certify_grid, s.model_error_vertices.len(), robust_grid, p);
+    let prove = prove_budget(s, p);
     Synthesis {
         sigma1: s.sigma1,
         sigma2: s.sigma2,
@@ -382,7 +383,36 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
         max_initial_error: s.max_initial_error,
         max_tendon_speed: s.max_tendon_speed,
         model_error_bound: s.model_error_bound,
+        prove,
     }
+}
+
+/// `synthesis.prove` and `synthesis.prove_boxes`: the prover's box budget, when it runs.
+fn prove_budget(s: &RawSynthesis, p: &mut Problems) -> Option<usize> {
+    let on = s.prove == Some(true);
+    if let Some(n) = s.prove_boxes {
+        if !on {
+            p.add(
+                "synthesis.prove_boxes",
+                "a box budget needs prove = true".to_string(),
+            );
+        } else if !(1..=crate::budget::MAX_PROOF_BOXES).contains(&n) {
+            p.add(
+                "synthesis.prove_boxes",
+                format!(
+                    "expected 1 to {} boxes, found {n}",
+                    crate::budget::MAX_PROOF_BOXES
+                ),
+            );
+        }
+    }
+    if on && s.model_error_bound.is_some() {
+        p.add(
+            "synthesis.prove",
+            "the prover does not cover model_error_bound yet: state the model error as model_error_vertices".to_string(),
+        );
+    }
+    on.then(|| s.prove_boxes.unwrap_or(crate::budget::DEFAULT_PROOF_BOXES))
 }
 
 /// `[simulation]`: duration, tolerances, gains of the baseline, the start.
