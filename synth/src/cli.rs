@@ -419,18 +419,36 @@ fn solve(
     let spec = Spec::load(path)?;
     check_solve_targets(path, &spec, out_dir, code_dir)?;
     let size = synthesis::dims_of_spec(&spec).size();
-    crate::budget::check_solve(&size, crate::budget::solves_for(spec.synthesis.objective))
-        .map_err(|e| CliError::TooLarge(format!("{}: {e}", crate::diag::shown(path))))?;
+    let rounds = if spec.synthesis.refine {
+        crate::refine::MAX_ROUNDS
+    } else {
+        1
+    };
+    crate::budget::check_solve(
+        &size,
+        rounds * crate::budget::solves_for(spec.synthesis.objective),
+    )
+    .map_err(|e| CliError::TooLarge(format!("{}: {e}", crate::diag::shown(path))))?;
     let started = Instant::now();
-    let problem = synthesis::problem_of(&spec);
-    let points: Vec<Vec3> = spec.model.local.iter().map(|m| m.point).collect();
     let settings = SolveSettings::default();
-    let outcome = synthesis::synthesize(&problem, &points, &settings);
+    let outcome = if spec.synthesis.refine {
+        refine_design(&spec, path, &settings)
+    } else {
+        let problem = synthesis::problem_of(&spec);
+        let points: Vec<Vec3> = spec.model.local.iter().map(|m| m.point).collect();
+        synthesis::synthesize(&problem, &points, &settings)
+            .map_err(|error| CliError::Synthesis {
+                context: format!("spec `{}` ({})", spec.name, crate::diag::shown(path)),
+                error,
+            })
+            .and_then(|d| Ok((prove_design(&spec, path, &d)?, d)))
+            .map(|(p, d)| (d, p))
+    };
     let elapsed_ms = started.elapsed().as_secs_f64() * 1e3;
-    let design = match outcome {
+    let (design, proof) = match outcome {
         Ok(d) => d,
         Err(error) => {
-            if json {
+            if let (true, CliError::Synthesis { error, .. }) = (json, &error) {
                 let v = json::Unsolved {
                     status: error.status(),
                     message: error.to_string(),
@@ -438,14 +456,10 @@ fn solve(
                 };
                 io.json(&v)?;
             }
-            return Err(CliError::Synthesis {
-                context: format!("spec `{}` ({})", spec.name, crate::diag::shown(path)),
-                error,
-            });
+            return Err(error);
         }
     };
     let mut file = GainsFile::from_design(&spec, &path.to_string_lossy(), &design);
-    let proof = prove_design(&spec, path, &design)?;
     if let (Some(c), Some((p, _))) = (file.certificate.as_mut(), &proof) {
         c.proof = Some(p.clone());
     }
@@ -533,6 +547,58 @@ fn solve_dirs(
         out.unwrap_or_else(|| PathBuf::from("generated/gains")),
         code,
     )
+}
+
+/// `robust = "proved"`: the counterexample-guided rounds of `synth::refine`, the design
+/// with its proof, or an error (exit 6, nothing written) saying which limit stopped them.
+fn refine_design(
+    spec: &Spec,
+    path: &Path,
+    settings: &SolveSettings,
+) -> Result<
+    (
+        synthesis::Design,
+        Option<(crate::prove::Proof, std::time::Duration)>,
+    ),
+    CliError,
+> {
+    let started = Instant::now();
+    let proof_settings = crate::prove::ProofSettings {
+        max_boxes: spec
+            .synthesis
+            .prove
+            .unwrap_or(crate::budget::DEFAULT_PROOF_BOXES),
+        ..crate::prove::ProofSettings::default()
+    };
+    let context = format!("spec `{}` ({})", spec.name, crate::diag::shown(path));
+    match crate::refine::synthesize_proved(spec, settings, &proof_settings) {
+        Ok((mut design, proof, refinement)) => {
+            design.optimum.refinement = Some(refinement);
+            Ok((design, Some(proof)))
+        }
+        Err(crate::refine::RefineError::Synthesis(error)) => {
+            Err(CliError::Synthesis { context, error })
+        }
+        Err(crate::refine::RefineError::Prover(e)) => {
+            Err(CliError::NotCertified(format!("{context}: {e}")))
+        }
+        Err(crate::refine::RefineError::NotProved {
+            refinement,
+            proof,
+            why,
+        }) => Err(CliError::NotCertified(format!(
+            "{context}: not proved on the whole workspace after {} round{} ({} counterexample point{} added; stopped by {why}), so nothing was written; the last proof:\n{}",
+            refinement.rounds,
+            if refinement.rounds == 1 { "" } else { "s" },
+            refinement.points_added,
+            if refinement.points_added == 1 {
+                ""
+            } else {
+                "s"
+            },
+            proof_text(&proof, started.elapsed()).trim_end()
+        ))),
+    }
 }
 
 /// With `synthesis.prove = true`: the design proved on the whole workspace, or an error
@@ -655,6 +721,24 @@ fn optimum_text(spec: &Spec, design: &synthesis::Design) -> String {
         out += &format!(
             "  tendon speeds within [{:.4}, {:.4}, {:.4}] m/s{limit} for every error in E, which holds every initial error up to {r0} m{invariance}\n",
             b[0], b[1], b[2]
+        );
+    }
+    if let Some(r) = &o.refinement {
+        out += &format!(
+            "  robust = \"proved\": {} round{} of solve and prove, {} counterexample point{} added to the synthesis{}\n",
+            r.rounds,
+            if r.rounds == 1 { "" } else { "s" },
+            r.points_added,
+            if r.points_added == 1 { "" } else { "s" },
+            if r.decay_backoff > 0.0 {
+                format!(
+                    "; solved for a decay rate {} times the claimed {} 1/s",
+                    1.0 + r.decay_backoff,
+                    o.decay_rate
+                )
+            } else {
+                String::new()
+            }
         );
     }
     out

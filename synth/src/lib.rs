@@ -27,6 +27,7 @@ pub mod ode;
 pub mod output;
 pub mod plot;
 pub mod prove;
+pub mod refine;
 pub mod report;
 pub mod reproduction;
 pub mod sim;

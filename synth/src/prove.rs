@@ -22,6 +22,8 @@ pub mod imat;
 pub mod num;
 pub mod reduced;
 
+use std::collections::BinaryHeap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::interval::{self, Interval};
@@ -432,14 +434,21 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
     };
     let ws = target.workspace;
     let extent = ws.map(|[lo, hi]| hi - lo);
-    let mut stack = Vec::with_capacity(256);
-    stack.push(Pending { b: ws, mask: all });
+    // Largest boxes first (then in order of creation): the budget is spread over the whole
+    // workspace, so counterexamples anywhere are found before it runs out.
+    let mut queue = BinaryHeap::with_capacity(settings.max_boxes.min(1 << 16));
+    let mut created = 0u64;
+    queue.push(Queued {
+        depth: 0,
+        seq: 0,
+        p: Pending { b: ws, mask: all },
+    });
     let (mut boxes, mut proved_volume) = (0usize, 0.0f64);
     let (mut failing, mut unproved) = (0usize, 0usize);
     let mut found: Vec<(f64, [f64; 3], u64)> = Vec::with_capacity(MAX_COUNTEREXAMPLES + 1);
-    while let Some(p) = stack.pop() {
+    while let Some(Queued { depth, p, .. }) = queue.pop() {
         if boxes >= settings.max_boxes {
-            unproved += 1 + stack.len();
+            unproved += 1 + queue.len();
             break;
         }
         boxes += 1;
@@ -468,8 +477,14 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
         right.b[axis] = [mid, hi];
         left.mask = mask;
         right.mask = mask;
-        stack.push(right);
-        stack.push(left);
+        for half in [left, right] {
+            created += 1;
+            queue.push(Queued {
+                depth: depth + 1,
+                seq: created,
+                p: half,
+            });
+        }
     }
     let exhausted = boxes >= settings.max_boxes && (unproved > 0);
     let complete = failing == 0 && unproved == 0;
@@ -489,6 +504,35 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
         budget_exhausted: exhausted,
     };
     Ok(proof)
+}
+
+/// A box in the queue: fewer splits (a larger box) first, then the older.
+#[derive(Debug, Clone, Copy)]
+struct Queued {
+    depth: u32,
+    seq: u64,
+    p: Pending,
+}
+
+impl PartialEq for Queued {
+    fn eq(&self, other: &Self) -> bool {
+        (self.depth, self.seq) == (other.depth, other.seq)
+    }
+}
+
+impl Eq for Queued {}
+
+impl PartialOrd for Queued {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Queued {
+    /// `BinaryHeap` pops the greatest: the smallest depth, then the smallest sequence number.
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        (other.depth, other.seq).cmp(&(self.depth, self.seq))
+    }
 }
 
 /// Keeps the `MAX_COUNTEREXAMPLES` smallest margins, smallest first.

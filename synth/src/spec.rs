@@ -126,6 +126,11 @@ pub struct Synthesis {
     pub max_tendon_speed: Option<Vec3>,
     /// Norm bound `delta` on an additive model error `dJ` (`||dJ||_2 <= delta`).
     pub model_error_bound: Option<f64>,
+    /// `robust = "proved"`: counterexample-guided synthesis (`synth::synthesis::
+    /// synthesize_proved`): every counterexample of the proof becomes a robust point, until
+    /// the proof covers the whole workspace. Implies `prove` and starts from the
+    /// `certify_grid` grid when there is one (`robust_grid`).
+    pub refine: bool,
     /// `prove = true`: `synth solve` proves the design on the whole workspace
     /// (`synth::prove`) with this box budget (`prove_boxes`), and writes it only if the
     /// proof covers all of it; `None` for no proof.

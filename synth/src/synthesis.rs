@@ -85,6 +85,9 @@ pub struct Optimum {
     pub gain_bound: Option<f64>,
     /// LMI solves it took.
     pub solves: usize,
+    /// `robust = "proved"`: the solve-and-prove rounds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refinement: Option<crate::refine::Refinement>,
 }
 
 /// The problem a validated spec poses: the glue from the input format to the solver's
@@ -203,7 +206,8 @@ pub fn judged_problem(spec: &Spec, claimed_decay: Option<f64>) -> Problem {
 }
 
 /// The shape of the design SDP a spec poses, counted without building it (the robust
-/// grid counted in full, an upper bound on its reachable points).
+/// grid counted in full, an upper bound on its reachable points; with `robust = "proved"`
+/// every point the rounds can add).
 pub fn dims_of_spec(spec: &Spec) -> lmi::Dims {
     let s = &spec.synthesis;
     let robust = match s.certify_grid.filter(|_| s.robust_grid) {
@@ -212,8 +216,16 @@ pub fn dims_of_spec(spec: &Spec) -> lmi::Dims {
             .saturating_mul(s.model_error_vertices.len().max(1)),
         None => 0,
     };
+    // robust = "proved" adds up to MAX_COUNTEREXAMPLES points a round, once per vertex.
+    let refined = if s.refine {
+        crate::refine::MAX_ROUNDS
+            * crate::prove::MAX_COUNTEREXAMPLES
+            * s.model_error_vertices.len().max(1)
+    } else {
+        0
+    };
     lmi::Dims {
-        robust,
+        robust: robust.saturating_add(refined),
         ..lmi::Dims::of(&base_problem(spec))
     }
 }
@@ -520,6 +532,7 @@ fn max_decay(
         solver_gamma: None,
         gain_bound: best.certificate.gain_bound,
         solves: solves.get(),
+        refinement: None,
     };
     Ok(best)
 }
@@ -573,6 +586,7 @@ fn synthesize_once(
         solver_gamma: None,
         gain_bound: certificate.gain_bound,
         solves: 1,
+        refinement: None,
     };
     Ok((
         Design {

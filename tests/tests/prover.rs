@@ -261,7 +261,7 @@ fn paper_line_counterexamples_fail_with_the_true_jacobian() {
             .unwrap(),
         "--prove",
         "--prove-boxes",
-        "300",
+        "4000",
         "--json",
     ]);
     assert_eq!(out.code, 6, "not proved on the whole box: {}", out.stderr);
@@ -269,7 +269,7 @@ fn paper_line_counterexamples_fail_with_the_true_jacobian() {
     let proof = &v["proof"];
     let fraction = proof["proved_fraction"].as_f64().unwrap();
     assert!((0.0..1.0).contains(&fraction), "{proof}");
-    assert_eq!(proof["boxes"].as_u64(), Some(300));
+    assert_eq!(proof["boxes"].as_u64(), Some(4000));
     assert!(proof["time_ms"].as_f64().unwrap() > 0.0);
     assert_eq!(proof["conditions"][0], "Theorem 1");
     let examples = proof["counterexamples"].as_array().unwrap();
@@ -446,6 +446,11 @@ fn prove_fields_are_checked() {
             "synthesis.prove",
             "does not cover model_error_bound",
         ),
+        (
+            "robust = \"proved\"\nobjective = \"max-decay\"\nsample_rate_hz = 40.0",
+            "synthesis.robust",
+            "with max-decay there is none yet",
+        ),
     ] {
         let spec = arcsynth_tests::temp_spec(&dir, "tiny.toml", &tiny_spec(extra));
         let run = synth(&["check", spec.to_str().unwrap()]);
@@ -456,4 +461,122 @@ fn prove_fields_are_checked() {
             run.stderr
         );
     }
+}
+
+#[test]
+fn counterexample_guided_synthesis_proves_what_one_solve_does_not() {
+    // One rule on a 3 x 4 x 3 cm box: the fuzzy model (J at the one operating point) is
+    // too far from J at the box's edges, so the first design fails there; with each
+    // counterexample added to the synthesis, a few rounds give a design proved on all of it.
+    let dir = tempfile::tempdir().unwrap();
+    let wide = |extra: &str| {
+        tiny_spec(extra)
+            .replace("x = [0.043, 0.047]", "x = [0.03, 0.06]")
+            .replace("y = [-0.002, 0.002]", "y = [-0.02, 0.02]")
+            .replace("z = [0.078, 0.082]", "z = [0.06, 0.09]")
+    };
+    let once = arcsynth_tests::temp_spec(
+        &dir,
+        "once.toml",
+        &wide("prove = true\nprove_boxes = 20000"),
+    );
+    let out = dir.path().join("out");
+    let run = synth(&[
+        "solve",
+        once.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-code",
+    ]);
+    assert_eq!(run.code, 6, "one solve is not proved: {}", run.stderr);
+    assert!(
+        run.stderr.contains("counterexample: Theorem 1 fails"),
+        "{}",
+        run.stderr
+    );
+    let refined = arcsynth_tests::temp_spec(
+        &dir,
+        "refined.toml",
+        &wide("robust = \"proved\"\nprove_boxes = 20000"),
+    );
+    let run = synth(&[
+        "solve",
+        refined.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-code",
+        "--json",
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    assert_eq!(v["proof"]["proved_fraction"].as_f64(), Some(1.0));
+    let text = std::fs::read_to_string(out.join("tiny_proved.gains.toml")).unwrap();
+    let g: toml::Value = toml::from_str(&text).unwrap();
+    let r = &g["optimum"]["refinement"];
+    let rounds = r["rounds"].as_integer().unwrap();
+    assert!(
+        (2..=synth::refine::MAX_ROUNDS as i64).contains(&rounds),
+        "{r}"
+    );
+    assert!(r["points_added"].as_integer().unwrap() > 0, "{r}");
+    assert_eq!(
+        g["certificate"]["proof"]["proved_fraction"].as_float(),
+        Some(1.0)
+    );
+    // Checked again from the spec's levels, without the added points.
+    let gains = out.join("tiny_proved.gains.toml");
+    let again = synth(&[
+        "certify",
+        refined.to_str().unwrap(),
+        "--gains",
+        gains.to_str().unwrap(),
+        "--prove",
+    ]);
+    assert_eq!(again.code, 0, "{}{}", again.stdout, again.stderr);
+}
+
+#[test]
+fn a_stated_decay_rate_is_backed_off_and_claimed_as_stated() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = arcsynth_tests::temp_spec(
+        &dir,
+        "tiny.toml",
+        &tiny_spec("robust = \"proved\"\ndecay_rate = 0.1\nprove_boxes = 2000"),
+    );
+    let out = dir.path().join("out");
+    let run = synth(&[
+        "solve",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-code",
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(
+        run.stdout
+            .contains("solved for a decay rate 1.1 times the claimed 0.1 1/s"),
+        "{}",
+        run.stdout
+    );
+    let gains = out.join("tiny_proved.gains.toml");
+    let g: toml::Value = toml::from_str(&std::fs::read_to_string(&gains).unwrap()).unwrap();
+    assert_eq!(
+        g["optimum"]["refinement"]["decay_backoff"].as_float(),
+        Some(0.1)
+    );
+    assert_eq!(g["certificate"]["decay_rate"].as_float(), Some(0.1));
+    assert_eq!(g["optimum"]["decay_rate"].as_float(), Some(0.1));
+    let again = synth(&[
+        "certify",
+        spec.to_str().unwrap(),
+        "--gains",
+        gains.to_str().unwrap(),
+        "--prove",
+    ]);
+    assert_eq!(again.code, 0, "{}{}", again.stdout, again.stderr);
+    assert!(
+        again.stdout.contains("Theorem 1 with decay rate 0.1 1/s"),
+        "{}",
+        again.stdout
+    );
 }

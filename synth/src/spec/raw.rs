@@ -143,6 +143,9 @@ pub(super) enum Robust {
     None,
     /// Also at every point of the `certify_grid` grid with the manipulator's own `J(eta)`.
     Grid,
+    /// From that grid (if any), add every counterexample the prover finds and solve again,
+    /// until the proof covers the whole workspace.
+    Proved,
 }
 
 fn default_eps() -> f64 {

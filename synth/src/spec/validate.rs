@@ -287,13 +287,7 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
             ),
         );
     }
-    let robust_grid = s.robust == Some(Robust::Grid);
-    if robust_grid && s.certify_grid.is_none() {
-        p.add(
-            "synthesis.robust",
-            "robust = \"grid\" imposes the conditions on the synthesis.certify_grid grid: set certify_grid too (5 to 9 points per axis keeps the solve short)",
-        );
-    }
+    let (refine, robust_grid) = robust_mode(s, p);
     let objective = s.objective.unwrap_or_default();
     if let Some(a) = s.decay_rate {
         if !(a >= 0.0 && a.is_finite()) {
@@ -383,13 +377,34 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
         max_initial_error: s.max_initial_error,
         max_tendon_speed: s.max_tendon_speed,
         model_error_bound: s.model_error_bound,
+        refine,
         prove,
     }
 }
 
+/// `synthesis.robust`: whether the synthesis is refined by the prover (`"proved"`) and
+/// whether it imposes the `certify_grid` grid (`"grid"`, and `"proved"` with a grid).
+fn robust_mode(s: &RawSynthesis, p: &mut Problems) -> (bool, bool) {
+    let refine = s.robust == Some(Robust::Proved);
+    let robust_grid = s.robust == Some(Robust::Grid) || (refine && s.certify_grid.is_some());
+    if s.robust == Some(Robust::Grid) && s.certify_grid.is_none() {
+        p.add(
+            "synthesis.robust",
+            "robust = \"grid\" imposes the conditions on the synthesis.certify_grid grid: set certify_grid too (5 to 9 points per axis keeps the solve short)",
+        );
+    }
+    if refine && s.objective == Some(crate::lmi::Objective::MaxDecay) {
+        p.add(
+            "synthesis.robust",
+            "robust = \"proved\" backs off a stated decay rate; with max-decay there is none yet: use min-gain or feasibility with decay_rate",
+        );
+    }
+    (refine, robust_grid)
+}
+
 /// `synthesis.prove` and `synthesis.prove_boxes`: the prover's box budget, when it runs.
 fn prove_budget(s: &RawSynthesis, p: &mut Problems) -> Option<usize> {
-    let on = s.prove == Some(true);
+    let on = s.prove == Some(true) || s.robust == Some(Robust::Proved);
     if let Some(n) = s.prove_boxes {
         if !on {
             p.add(
