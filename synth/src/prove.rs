@@ -5,14 +5,15 @@
 //! On a box, [`enclose`] encloses `J(eta)` and the rule weights, hence the blended gains
 //! (widened by the module's stated arithmetic error, [`Target::gain_error`]), and
 //! [`reduced`] the 3 x 3 matrix of each condition after its exact Schur reduction, all in
-//! interval arithmetic with outward rounding ([`crate::interval`]). A condition is proved
-//! on the box when [`imat::positive_definite`] says every matrix of the enclosure is
-//! (Weyl's inequality and Sylvester's criterion, rigorous). A box with conditions left is
-//! checked at its centre: where one fails there, the centre is a counterexample and the box
-//! is not split further; otherwise the box is split in two across its widest side
+//! interval arithmetic with outward rounding ([`crate::interval`]) and with derivatives
+//! ([`num::Taylor`]), for a second-order Taylor form (`Prover::proved_on`). A condition
+//! is proved on the box when [`imat::positive_definite`] says every matrix of the enclosure
+//! is (Weyl's inequality and Sylvester's criterion, rigorous). A box with conditions left
+//! is checked at its centre: where one fails there, the centre is a counterexample and the
+//! box is not split further; otherwise the box is split in two across its widest side
 //! (relative to the workspace) until [`ProofSettings::min_width`], below which it counts as
-//! unproved. Conditions proved on a box hold on its halves, so only the rest are carried
-//! down. Nothing here uses the solver or a grid.
+//! unproved. Larger boxes go first. Conditions proved on a box hold on its halves, so only
+//! the rest are carried down. Nothing here uses the solver or a grid.
 
 #![allow(clippy::neg_cmp_op_on_partial_ord)] // NaN-safe tests, see `crate::interval`
 #![allow(clippy::needless_range_loop)] // 3 x 3 matrix loops read as the math does
@@ -237,7 +238,7 @@ impl Shared<'_> {
 
     /// The reduced matrix of every pending condition over `b` into `s.out`, with the
     /// gains `sum_j w_j F_j + D` for every `|D| <= radius` (a constant set, so that the
-    /// mean-value form holds for each of its members).
+    /// Taylor form holds for each of its members).
     fn evaluate<T: Num>(&self, s: &mut Scratch<T>, b: &[T; 3], radius: &[IMat3; 2], pending: u64) {
         enclose::weights(self.target.rules, b, &mut s.grades, &mut s.w);
         let blend = |gains: &[Mat3], rad: &IMat3| -> M3<T> {

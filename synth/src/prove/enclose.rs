@@ -1,6 +1,7 @@
 //! Enclosures over a box of tip positions: the manipulator's own Jacobian `J(eta)` and the
 //! rule weights `w_j(eta)`, written once for any [`Num`]: with intervals they hold the
-//! exact values at every point of the box; with [`super::num::Dual`] their gradients too.
+//! exact values at every point of the box; with [`super::num::Taylor`] their gradients and
+//! Hessians too.
 //! Property tests in `synth::prove` check them against `synth::kinematics` and
 //! `synth::membership` at random points.
 

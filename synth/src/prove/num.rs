@@ -1,10 +1,10 @@
 //! The numbers the enclosures are written in: plain intervals, and intervals carrying
-//! enclosures of their first (and second) derivatives with respect to the tip position
+//! enclosures of their first and second derivatives with respect to the tip position
 //! (forward-mode automatic differentiation), for the Taylor form of `synth::prove`.
 //!
-//! A [`Dual`] computed from a box encloses, for every point `eta` of the box, the value
-//! `f(eta)` and the gradient; a [`Hyper`] the Hessian as well. Every rule below is the
-//! chain rule (or the product rule) with each factor enclosed over the box, so the
+//! A [`Taylor`] computed from a box encloses the value and gradient at the box's centre
+//! and, for every point `eta` of the box, the value, gradient and Hessian. Every rule below
+//! is the chain rule (or the product rule) with each factor enclosed over the box, so the
 //! enclosures hold wherever the function is twice differentiable (everywhere the
 //! enclosures are finite: a NaN end marks where they are not).
 

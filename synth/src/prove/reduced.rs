@@ -145,7 +145,7 @@ impl Reduced {
     }
 
     /// Theorem 1's reduced matrix after the congruence, negated: positive definite
-    /// exactly when the condition holds strictly. `a` is [`Reduced::scaled_loop`] of `B F`,
+    /// exactly when the condition holds strictly. `a` is the closed loop `L B F X L'`,
     /// `bg` is `B G`.
     pub fn theorem1<T: Num>(&self, a: &M3<T>, bg: &M3<T>) -> M3<T> {
         let mut r = imat::add(&imat::scale(&imat::he(a), 2.0), &imat::constant(&self.k0_s));
@@ -166,7 +166,7 @@ impl Reduced {
 
     /// The sampled-data condition's reduced matrix after the congruence: positive definite
     /// exactly when the condition holds strictly (`W > 0` is proved once, by the caller).
-    /// `a` is [`Reduced::scaled_loop`] of `B F`.
+    /// `a` is the closed loop `L B F X L'` ([`Reduced::congruence`]).
     pub fn sampled<T: Num>(&self, a: &M3<T>) -> Option<M3<T>> {
         let s = self.sampled.as_ref()?;
         // R~ = W~ - 4 X~ W~^-1 X~ - 4 T He(A~' Z) - 4 T^2 A~' (W~^-1 A~).
