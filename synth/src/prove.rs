@@ -125,7 +125,9 @@ pub struct Proof {
     /// Boxes at the smallest width, or beyond the box budget, neither proved nor failing
     /// at their centre.
     pub unproved_boxes: usize,
-    /// The worst counterexamples (at most [`MAX_COUNTEREXAMPLES`], smallest margin first).
+    /// The worst counterexamples: the [`MAX_COUNTEREXAMPLES`] centres with the smallest
+    /// eigenvalue relative to the matrix's scale, each failing condition listed, smallest
+    /// margin first.
     pub counterexamples: Vec<Counterexample>,
     /// The relative blended-gain error covered.
     pub gain_error: f64,
@@ -655,6 +657,7 @@ fn counterexamples(
             });
         }
     }
+    out.sort_by(|a, b| a.margin.total_cmp(&b.margin));
     out
 }
 

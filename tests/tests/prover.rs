@@ -580,3 +580,17 @@ fn a_stated_decay_rate_is_backed_off_and_claimed_as_stated() {
         again.stdout
     );
 }
+
+#[test]
+fn a_failing_constant_block_is_never_proved() {
+    // 2 sigma1^2 = 2e-4 < eps2 = 1e-3: Theorem 1's eta_r block is positive, the condition
+    // fails everywhere, whatever the e block does.
+    let mut b = bump(0.043, 0.001, 0.001, 1.0);
+    b.problem.sigma1 = 0.01;
+    let g = vec![mat3::ZERO; 3];
+    let r = synth::prove::prove(&target(&b, &g), &ProofSettings::default());
+    assert!(
+        matches!(&r, Err(synth::prove::ProofError::Invalid(m)) if m.contains("sigma1")),
+        "{r:?}"
+    );
+}

@@ -103,6 +103,12 @@ impl Reduced {
                     .fold(Interval::ZERO, |acc, (a, b)| acc + Interval::point(*a) * *b);
             }
         }
+        // Without C the eta_r block stands alone and must not be positive: 2 sigma1^2 >=
+        // eps2 (with C it is Schur-complemented, which needs the strict inequality, below).
+        let block = Interval::point(problem.sigma1).sqr() * 2.0 - eps2;
+        if !coupled && !(block.lo >= 0.0) {
+            return Err(NotReducible("2 sigma1^2 < eps2: the eta_r block fails"));
+        }
         let k0 = imat::add(
             &imat::add(&eye(eps2 + 2.0), &imat::scale(&xi, 4.0 * problem.decay)),
             &imat::scale_by(&br, sq(problem.sigma2).recip() * 4.0),
