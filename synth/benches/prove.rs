@@ -53,8 +53,7 @@ fn main() {
     let eta = [0.045, 0.0, 0.08];
     let target = Target {
         problem: &problem,
-        t: spec.manipulator.t(),
-        t_inv: spec.manipulator.t_inv(),
+        manipulator: &spec.manipulator,
         rules: &spec.model.rules,
         workspace: eta.map(|v| [v - 0.001, v + 0.001]),
         vertices: &[],

@@ -95,11 +95,6 @@ impl Interval {
         self.lo.abs().max(self.hi.abs())
     }
 
-    /// Whether both ends are finite numbers.
-    pub fn is_finite(self) -> bool {
-        self.lo.is_finite() && self.hi.is_finite()
-    }
-
     /// `v^2` for every member `v` (tighter than `self * self`, which forgets that both
     /// factors are the same number).
     pub fn sqr(self) -> Interval {

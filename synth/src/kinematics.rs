@@ -360,12 +360,6 @@ impl Manipulator {
         self.t_inv
     }
 
-    /// `d eta / d (l, a, b)` at a tip position (so that `J = jacobian_bend * T^-1`);
-    /// `None` where no arc reaches `eta`.
-    pub fn jacobian_bend(eta: &Vec3) -> Option<Mat3> {
-        bend_of_eta(eta).map(eta_bend_jacobian)
-    }
-
     fn bend_of_u(&self, u: &Vec3) -> Bend {
         let [l, a, b] = mat3::mul_vec(&self.t_inv, u);
         Bend { l, a, b }

@@ -194,6 +194,16 @@ impl Problem {
         })
     }
 
+    /// The floor `X` is held to: `eps1`, or `ENVELOPE_SCALE` (if larger) with an envelope,
+    /// whose ellipsoid must hold the ball of initial errors.
+    pub fn x_floor(&self) -> f64 {
+        if self.envelope.is_some() {
+            self.eps1.max(ENVELOPE_SCALE)
+        } else {
+            self.eps1
+        }
+    }
+
     /// Whether `A_r = 0`.
     pub fn a_r_is_zero(&self) -> bool {
         mat3::is_zero(&self.a_r)

@@ -52,10 +52,8 @@ pub struct Target<'a> {
     /// The levels, decay rate and sample period (its fuzzy local models are not used: the
     /// plant here is the manipulator's own `J(eta)`).
     pub problem: &'a Problem,
-    /// The manipulator's `T` and computed `T^-1` (`Manipulator::t`, `t_inv`).
-    pub t: Mat3,
-    /// See `t`.
-    pub t_inv: Mat3,
+    /// The manipulator, whose own `J(eta)` is the plant.
+    pub manipulator: &'a crate::kinematics::Manipulator,
     /// The memberships.
     pub rules: &'a RuleBase,
     /// The workspace box, `[lo, hi]` per axis.
@@ -170,14 +168,7 @@ enum Kind {
 /// The names of the conditions a proof covers for `problem`, as the grid reports name them.
 pub fn condition_names(problem: &Problem) -> Vec<String> {
     let mut names = crate::verify::grid_conditions(problem);
-    names.push(format!(
-        "X >= {} I",
-        if problem.envelope.is_some() {
-            problem.eps1.max(crate::lmi::ENVELOPE_SCALE)
-        } else {
-            problem.eps1
-        }
-    ));
+    names.push(format!("X >= {} I", problem.x_floor()));
     names
 }
 
@@ -189,9 +180,8 @@ struct Shared<'a> {
     kin: Kinematics,
     red: Reduced,
     kinds: Vec<Kind>,
-    offsets: Vec<IMat3>,
-    /// The offsets `D_k` as floats.
-    target_offsets: Vec<Mat3>,
+    /// The model-error vertices `D_k` (one zero offset without any).
+    offsets: Vec<Mat3>,
     /// `L`, `X`, `L'` ([`Reduced::congruence`]).
     congruence: (Mat3, Mat3, Mat3),
 }
@@ -268,20 +258,20 @@ impl Shared<'_> {
         let fx = imat::mul_point_right(&imat::mul_point_right(&f, x), l_t);
         let a0 = imat::mul_point_left(l, &imat::mul(&j, &fx).map(|row| row.map(Num::tighten)));
         let kinds = self.kinds.len();
-        for (k, (d, dp)) in self.offsets.iter().zip(&self.target_offsets).enumerate() {
+        for (k, d) in self.offsets.iter().enumerate() {
             let first = k * kinds;
             if pending >> first & ((1u64 << kinds) - 1) == 0 {
                 s.out[first..first + kinds].fill(None);
                 continue;
             }
-            let a = if d.iter().flatten().all(|v| *v == Interval::ZERO) {
+            let a = if mat3::is_zero(d) {
                 a0
             } else {
-                let dfx = imat::mul_point_left(l, &imat::mul_point_left(dp, &fx));
+                let dfx = imat::mul_point_left(l, &imat::mul_point_left(d, &fx));
                 imat::add(&a0, &dfx).map(|row| row.map(Num::tighten))
             };
             let bg = if self.coupled {
-                imat::mul(&imat::add(&j, &imat::constant(d)), &g)
+                imat::mul(&imat::add(&j, &imat::constant(&imat::point(d))), &g)
             } else {
                 g
             };
@@ -557,16 +547,12 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
                 .into(),
         ));
     }
-    let kin = Kinematics::new(&target.t, &target.t_inv)
+    let kin = Kinematics::new(&target.manipulator.t(), &target.manipulator.t_inv())
         .ok_or_else(|| ProofError::Invalid("T^-1 could not be enclosed".into()))?;
     let coupled = !problem.a_r_is_zero() || target.g.iter().any(|g| !mat3::is_zero(g));
     let red = Reduced::new(problem, &target.x, coupled)
         .map_err(|e| ProofError::Invalid(e.0.to_string()))?;
-    let x_lo = if problem.envelope.is_some() {
-        problem.eps1.max(crate::lmi::ENVELOPE_SCALE)
-    } else {
-        problem.eps1
-    };
+    let x_lo = problem.x_floor();
     let mut shifted = *red.x();
     for (k, row) in shifted.iter_mut().enumerate() {
         row[k] = row[k] - Interval::point(x_lo);
@@ -583,10 +569,10 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
     if problem.sample_period.is_some() {
         kinds.push(Kind::Sampled);
     }
-    let offsets: Vec<IMat3> = if target.vertices.is_empty() {
-        vec![imat::ZERO]
+    let offsets = if target.vertices.is_empty() {
+        vec![mat3::ZERO]
     } else {
-        target.vertices.iter().map(imat::point).collect()
+        target.vertices.to_vec()
     };
     if kinds.len() * offsets.len() > 64 {
         return Err(ProofError::Unsupported(format!(
@@ -595,11 +581,6 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
         )));
     }
     let conditions = kinds.len() * offsets.len();
-    let target_offsets = if target.vertices.is_empty() {
-        vec![mat3::ZERO]
-    } else {
-        target.vertices.to_vec()
-    };
     let congruence = red.congruence();
     Ok(Prover {
         shared: Shared {
@@ -609,7 +590,6 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
             red,
             kinds,
             offsets,
-            target_offsets,
             congruence,
         },
         plain: Scratch::new(target.rules, conditions),
@@ -633,7 +613,7 @@ fn counterexamples(
             mat3::weighted_sum(&w, target.f),
             mat3::weighted_sum(&w, target.g),
         );
-        let Some(j) = kin_point(target, eta) else {
+        let Some(j) = target.manipulator.jacobian(eta) else {
             continue;
         };
         for c in 0..prover.conditions() {
@@ -659,9 +639,4 @@ fn counterexamples(
     }
     out.sort_by(|a, b| a.margin.total_cmp(&b.margin));
     out
-}
-
-/// `J(eta)` in floats, from the same `T^-1`.
-fn kin_point(target: &Target<'_>, eta: &[f64; 3]) -> Option<Mat3> {
-    crate::kinematics::Manipulator::jacobian_bend(eta).map(|jb| mat3::mul(&jb, &target.t_inv))
 }

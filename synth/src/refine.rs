@@ -10,8 +10,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::lmi::{self, Problem, SolveSettings};
-use crate::mat3::{Mat3, Vec3, ZERO};
+use crate::lmi::{Problem, SolveSettings};
+use crate::mat3::Vec3;
 use crate::prove::{Proof, ProofError, ProofSettings};
 use crate::spec::Spec;
 use crate::synthesis::{self, Design, SynthesisError};
@@ -113,41 +113,21 @@ pub fn synthesize_proved(
                 why,
             });
         }
-        let added = counterexample_points(spec, &proof);
-        refinement.points_added += added.len() / vertices(spec).len();
-        problem.robust.extend(added);
+        let added = counterexample_points(&proof);
+        refinement.points_added += added.len();
+        problem
+            .robust
+            .extend(synthesis::robust_points_at(spec, added));
     }
 }
 
-/// The model-error vertices, or one zero offset.
-fn vertices(spec: &Spec) -> Vec<Mat3> {
-    if spec.synthesis.model_error_vertices.is_empty() {
-        vec![ZERO]
-    } else {
-        spec.synthesis.model_error_vertices.clone()
-    }
-}
-
-/// Every counterexample point of `proof` as robust points, one per vertex.
-fn counterexample_points(spec: &Spec, proof: &Proof) -> Vec<lmi::RobustPoint> {
-    let mut seen: Vec<Vec3> = Vec::new();
-    let mut out = Vec::new();
+/// The distinct counterexample points of `proof`.
+fn counterexample_points(proof: &Proof) -> Vec<Vec3> {
+    let mut points: Vec<Vec3> = Vec::new();
     for c in &proof.counterexamples {
-        if seen.contains(&c.point) {
-            continue;
-        }
-        seen.push(c.point);
-        let Some(j) = spec.manipulator.jacobian(&c.point) else {
-            continue;
-        };
-        let w = spec.model.rules.weights(&c.point);
-        for d in vertices(spec) {
-            out.push(lmi::RobustPoint {
-                eta: c.point,
-                w: w.clone(),
-                b: crate::mat3::add_scaled(&j, 1.0, &d),
-            });
+        if !points.contains(&c.point) {
+            points.push(c.point);
         }
     }
-    out
+    points
 }

@@ -142,6 +142,15 @@ pub fn robust_points(spec: &Spec) -> Vec<lmi::RobustPoint> {
     else {
         return Vec::new();
     };
+    robust_points_at(spec, spec.workspace.grid(n))
+}
+
+/// Robust points at `points`: each once per model-error vertex (once with `dJ = 0` when
+/// there is none), with the manipulator's own `J(eta)`; points no arc reaches are skipped.
+pub fn robust_points_at(
+    spec: &Spec,
+    points: impl IntoIterator<Item = Vec3>,
+) -> Vec<lmi::RobustPoint> {
     let zero = [ZERO];
     let vertices: &[Mat3] = if spec.synthesis.model_error_vertices.is_empty() {
         &zero
@@ -149,7 +158,7 @@ pub fn robust_points(spec: &Spec) -> Vec<lmi::RobustPoint> {
         &spec.synthesis.model_error_vertices
     };
     let mut out = Vec::new();
-    for eta in spec.workspace.grid(n) {
+    for eta in points {
         let Some(j) = spec.manipulator.jacobian(&eta) else {
             continue;
         };
@@ -677,8 +686,7 @@ pub fn prove(
     let (g, _) = module_gains(spec, g);
     let target = crate::prove::Target {
         problem,
-        t: spec.manipulator.t(),
-        t_inv: spec.manipulator.t_inv(),
+        manipulator: &spec.manipulator,
         rules: &spec.model.rules,
         workspace: spec.workspace.axes(),
         vertices: &spec.synthesis.model_error_vertices,

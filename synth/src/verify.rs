@@ -338,11 +338,7 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
     let lambda_min_x = eigenvalues(&xs, N).first().copied().unwrap_or(f64::NAN);
     let scale_x = mat3::max_abs(x).max(1.0);
     let env = problem.envelope.as_ref();
-    let x_lo = if env.is_some() {
-        problem.eps1.max(crate::lmi::ENVELOPE_SCALE)
-    } else {
-        problem.eps1
-    };
+    let x_lo = problem.x_floor();
     let mut tally = Tally {
         ok: true,
         best: (f64::INFINITY, Worst::X, 0.0),

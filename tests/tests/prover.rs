@@ -133,6 +133,7 @@ struct Bump {
     workspace: Workspace,
     f: Vec<Mat3>,
     problem: Problem,
+    manipulator: Manipulator,
 }
 
 fn bump(x0: f64, half: f64, width: f64, middle: f64) -> Bump {
@@ -172,15 +173,14 @@ fn bump(x0: f64, half: f64, width: f64, middle: f64) -> Bump {
         workspace,
         f,
         problem,
+        manipulator: paper(),
     }
 }
 
 fn target<'a>(b: &'a Bump, g: &'a [Mat3]) -> Target<'a> {
-    let m = paper();
     Target {
         problem: &b.problem,
-        t: m.t(),
-        t_inv: m.t_inv(),
+        manipulator: &b.manipulator,
         rules: &b.rules,
         workspace: b.workspace.axes(),
         vertices: &[],
@@ -312,6 +312,23 @@ fn proof_reports_are_deterministic() {
     assert_eq!(a, c);
 }
 
+/// `synth solve SPEC --out OUT --no-code EXTRA...`.
+fn solve_into(
+    spec: &std::path::Path,
+    out: &std::path::Path,
+    extra: &[&str],
+) -> arcsynth_tests::Run {
+    let mut args = vec![
+        "solve",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-code",
+    ];
+    args.extend_from_slice(extra);
+    synth(&args)
+}
+
 /// A one-rule spec on a 4 mm cube, with `prove = true` (and `extra` appended to
 /// `[synthesis]`).
 fn tiny_spec(extra: &str) -> String {
@@ -365,13 +382,7 @@ fn solve_with_prove_records_the_proof_and_certify_agrees() {
         &tiny_spec("prove = true\nprove_boxes = 1000"),
     );
     let out = dir.path().join("out");
-    let run = synth(&[
-        "solve",
-        spec.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--no-code",
-    ]);
+    let run = solve_into(&spec, &out, &[]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert!(
         run.stdout.contains("100.00 % of the volume proved"),
@@ -410,13 +421,7 @@ fn solve_with_prove_writes_nothing_when_the_proof_falls_short() {
         );
     let spec = arcsynth_tests::temp_spec(&dir, "paper_line.toml", &text);
     let out = dir.path().join("out");
-    let run = synth(&[
-        "solve",
-        spec.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--no-code",
-    ]);
+    let run = solve_into(&spec, &out, &[]);
     assert_eq!(run.code, 6, "{}", run.stderr);
     assert!(
         run.stderr.contains("not proved on the whole workspace"),
@@ -481,13 +486,7 @@ fn counterexample_guided_synthesis_proves_what_one_solve_does_not() {
         &wide("prove = true\nprove_boxes = 20000"),
     );
     let out = dir.path().join("out");
-    let run = synth(&[
-        "solve",
-        once.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--no-code",
-    ]);
+    let run = solve_into(&once, &out, &[]);
     assert_eq!(run.code, 6, "one solve is not proved: {}", run.stderr);
     assert!(
         run.stderr.contains("counterexample: Theorem 1 fails"),
@@ -499,14 +498,7 @@ fn counterexample_guided_synthesis_proves_what_one_solve_does_not() {
         "refined.toml",
         &wide("robust = \"proved\"\nprove_boxes = 20000"),
     );
-    let run = synth(&[
-        "solve",
-        refined.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--no-code",
-        "--json",
-    ]);
+    let run = solve_into(&refined, &out, &["--json"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     assert_eq!(v["proof"]["proved_fraction"].as_f64(), Some(1.0));
@@ -544,13 +536,7 @@ fn a_stated_decay_rate_is_backed_off_and_claimed_as_stated() {
         &tiny_spec("robust = \"proved\"\ndecay_rate = 0.1\nprove_boxes = 2000"),
     );
     let out = dir.path().join("out");
-    let run = synth(&[
-        "solve",
-        spec.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--no-code",
-    ]);
+    let run = solve_into(&spec, &out, &[]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert!(
         run.stdout

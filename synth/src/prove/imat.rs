@@ -78,11 +78,6 @@ pub fn scale<T: Num>(a: &M3<T>, s: f64) -> M3<T> {
     a.map(|row| row.map(|v| v.scale(s)))
 }
 
-/// `s a` for a number `s`.
-pub fn scale_by<T: Num>(a: &M3<T>, s: T) -> M3<T> {
-    a.map(|row| row.map(|v| v * s))
-}
-
 /// `a'`.
 pub fn transpose<T: Num>(a: &M3<T>) -> M3<T> {
     [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[j][i]))

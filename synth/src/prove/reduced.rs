@@ -111,7 +111,7 @@ impl Reduced {
         }
         let k0 = imat::add(
             &imat::add(&eye(eps2 + 2.0), &imat::scale(&xi, 4.0 * problem.decay)),
-            &imat::scale_by(&br, sq(problem.sigma2).recip() * 4.0),
+            &br.map(|row| row.map(|v| v * (sq(problem.sigma2).recip() * 4.0))),
         );
         let congruent = |m: &IMat3| imat::mul(&imat::mul(&l, m), &l_t);
         let x_s = congruent(&xi);
