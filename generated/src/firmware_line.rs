@@ -2,10 +2,10 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line.toml` from
 //!
-//! - the spec `specs/firmware_line.toml`, SHA-256 `ef0427a059f913f74d0b8fcabe7dbf6d22335893c9460d7048d2c37735290612`;
+//! - the spec `specs/firmware_line.toml`, SHA-256 `e15183badfd15d24ddc2e6e48e29825675f7b5d8617a9df85561a9bcc3b32cc5`;
 //! - the certified gains `generated/gains/firmware_line.gains.toml`.
 //!
-//! Straight-line tracking at 40 Hz, certified on the true Jacobian for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
+//! Straight-line tracking at 40 Hz, proved on the whole workspace with the true Jacobian for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
 //!
 //! # Control law
 //!
@@ -19,7 +19,7 @@
 //! tendon speeds (m/s). The gains are blended before they are applied, so a tick costs one
 //! 3 x 3 product per gain set. The design is certified (Theorem 1, checked independently of
 //! the solver) for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3, eps2 = 1e-3; worst
-//! margin 9.032e-5.
+//! margin 3.706e-3.
 //!
 //! # Faults
 //!
@@ -56,7 +56,7 @@ pub const RULES: usize = 6;
 pub const REFERENCE_INPUTS: usize = 1;
 
 /// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "ef0427a059f913f74d0b8fcabe7dbf6d22335893c9460d7048d2c37735290612";
+pub const SPEC_SHA256: &str = "e15183badfd15d24ddc2e6e48e29825675f7b5d8617a9df85561a9bcc3b32cc5";
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]
@@ -82,39 +82,39 @@ pub const OPERATING_POINTS: [[Real; 3]; RULES] = [
 pub const F: [Mat3; RULES] = [
     // Rule 1, eta_1 = [0.015, -0.075, 0.075].
     [
-        [-5.050091, 21.215239, 8.043368],
-        [-4.7749877, 15.420388, 4.967211],
-        [-4.612893, 18.990767, 6.398305],
+        [-5.204299, 22.355919, 7.477708],
+        [-4.580145, 16.314123, 4.639387],
+        [-4.783086, 20.097006, 6.008975],
     ],
     // Rule 2, eta_2 = [0.015, 0.0, 0.075].
     [
-        [-4.910043, -1.2079864, -6.519124],
-        [-5.458939, -6.9721923, -9.035521],
-        [-2.6979473, -8.034292, -9.812985],
+        [-4.0276566, -4.0090156, -5.6178617],
+        [-5.395538, -7.965017, -6.5246425],
+        [-1.1350157, -10.426637, -8.561796],
     ],
     // Rule 3, eta_3 = [0.015, 0.075, 0.075].
     [
-        [-3.156877, -14.113155, -11.07379],
-        [-3.5451474, -15.605888, -11.5116005],
-        [-1.2445874, -20.200191, -13.93641],
+        [-2.7574775, -12.190627, -8.176858],
+        [-3.2468088, -13.742307, -8.489175],
+        [-0.4775086, -18.524534, -10.935456],
     ],
     // Rule 4, eta_4 = [0.075, -0.075, 0.075].
     [
-        [-7.102397, 10.16902, 0.05337934],
-        [-7.4018745, 4.6113935, -2.7065365],
-        [-6.079219, 5.3146014, -2.907332],
+        [-7.6573296, 13.246351, 1.6793411],
+        [-8.028183, 7.998673, -0.40398875],
+        [-6.0776596, 8.417811, -1.0252223],
     ],
     // Rule 5, eta_5 = [0.075, 0.0, 0.075].
     [
-        [-7.077586, -0.04571925, -4.9279056],
-        [-6.8266106, -4.3336873, -6.180258],
-        [-5.6375375, -5.5057235, -7.788774],
+        [-7.321168, 1.7548934, -3.2841089],
+        [-7.3490925, -1.7975581, -3.8322518],
+        [-5.549624, -3.2386506, -5.724489],
     ],
     // Rule 6, eta_6 = [0.075, 0.075, 0.075].
     [
-        [-5.1691484, -9.994744, -8.284699],
-        [-4.8093386, -14.0973, -10.018699],
-        [-3.7037039, -16.609314, -11.539969],
+        [-5.446521, -8.028714, -5.5109615],
+        [-5.011337, -12.234025, -7.1040635],
+        [-3.8717663, -13.975412, -8.19545],
     ],
 ];
 

@@ -1,14 +1,14 @@
 //! Prover benchmarks (a bench binary: a proof takes seconds). Run: `cargo bench -p synth
 //! --bench prove`.
 //!
-//! - `paper_line`'s shipped design with the true `J(eta)` on its whole workspace, for a box
-//!   budget of 2,000 and of 20,000 boxes (5 runs each, in process): the time per box, and
-//!   the share of the volume proved;
-//! - the same design on one box of 2 mm about `[0.045, 0, 0.08]`, proved in one box: the
-//!   cost of one box's enclosures and decision (200 runs).
+//! - `firmware_line`'s and `paper_line`'s shipped designs with the true `J(eta)` on their
+//!   whole workspaces (5 runs each, in process): time, boxes, time per box, and the share of
+//!   the volume proved. The target: `firmware_line` proved on the whole box in
+//!   under 3 s;
+//! - `paper_line`'s design on one box of 2 mm about `[0.045, 0, 0.08]`, proved in one box:
+//!   the cost of one box's enclosures and decision (200 runs).
 //!
-//! Prints medians. The target (`firmware_line` proved on the whole box in under
-//! 3 s) needs a design that can be proved; see docs/certification.md.
+//! Prints medians.
 
 use std::path::Path;
 use std::time::Instant;
@@ -22,33 +22,45 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+fn load(root: &Path, name: &str) -> (Spec, GainsFile) {
+    let spec = Spec::load(&root.join(format!("specs/{name}.toml"))).unwrap();
+    let gains = root.join(format!("generated/gains/{name}.gains.toml"));
+    let file = GainsFile::load_for(&gains, &spec).unwrap();
+    (spec, file)
+}
+
+/// The whole-workspace proof of a shipped design, as `synth certify --prove` runs it.
+fn whole(root: &Path, name: &str) {
+    let (spec, file) = load(root, name);
+    let claimed = file.certificate.as_ref().and_then(|c| c.decay_rate);
+    let problem = synth::synthesis::judged_problem(&spec, claimed);
+    let x = file.certificate.as_ref().unwrap().x;
+    let (f, g) = (file.f(), file.g());
+    let settings = ProofSettings::default();
+    let (mut times, mut last) = (Vec::new(), None);
+    for _ in 0..5 {
+        let (p, t) = synth::synthesis::prove(&spec, &problem, &x, &f, &g, &settings).unwrap();
+        times.push(t.as_secs_f64() * 1e3);
+        last = Some(p);
+    }
+    let p = last.unwrap();
+    let ms = median(times);
+    println!(
+        "prove/{name} whole workspace: median {ms:.1} ms, {} boxes, {:.1} us per box, {:.2} % proved",
+        p.boxes,
+        1e3 * ms / p.boxes as f64,
+        100.0 * p.proved_fraction
+    );
+}
+
 fn main() {
     let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
-    let spec = Spec::load(&root.join("specs/paper_line.toml")).unwrap();
-    let file =
-        GainsFile::load_for(&root.join("generated/gains/paper_line.gains.toml"), &spec).unwrap();
+    whole(root, "firmware_line");
+    whole(root, "paper_line");
+    let (spec, file) = load(root, "paper_line");
     let problem = synth::synthesis::judged_problem(&spec, None);
     let x = file.certificate.as_ref().unwrap().x;
     let (f, g) = (file.f(), file.g());
-    for boxes in [2_000, 20_000] {
-        let settings = ProofSettings {
-            max_boxes: boxes,
-            ..ProofSettings::default()
-        };
-        let mut times = Vec::new();
-        let mut fraction = 0.0;
-        for _ in 0..5 {
-            let (p, t) = synth::synthesis::prove(&spec, &problem, &x, &f, &g, &settings).unwrap();
-            fraction = p.proved_fraction;
-            times.push(t.as_secs_f64() * 1e3);
-        }
-        let ms = median(times);
-        println!(
-            "prove/paper_line whole workspace, {boxes} boxes: median {ms:.1} ms, {:.1} us per box, {:.2} % proved",
-            1e3 * ms / boxes as f64,
-            100.0 * fraction
-        );
-    }
     let (f32g, gain_error) = synth::synthesis::module_gains(&spec, &f);
     let eta = [0.045, 0.0, 0.08];
     let target = Target {

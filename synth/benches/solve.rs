@@ -2,7 +2,8 @@
 //! criterion's sampling). Run: `cargo bench -p synth --bench solve`.
 //!
 //! - `synth solve specs/paper_line.toml` end to end, as a process (spawned 21 times), and
-//!   `synth solve specs/firmware_line.toml` (7 times; target under 2 s);
+//!   `synth solve specs/firmware_line.toml` (3 times: its counterexample-guided rounds of
+//!   solve and prove; target under 10 s);
 //! - the LMIs of Theorem 1 for x-by-y-by-z grids of 6, 12, 24, 48 and 96 rules over the
 //!   paper's workspace (build + Clarabel + independent check, in process).
 //!
@@ -88,11 +89,11 @@ fn main() {
         "synth solve specs/paper_line.toml (process, 21 runs): median {:.2} ms",
         process(&root, "specs/paper_line.toml", 21)
     );
-    // 40 Hz, robust on a 5^3 grid at 2 model-error vertices, tendon limit, min-gain, and the
-    // 15^3 validation: target under 2 s.
+    // 40 Hz, robust = "proved" from a 5^3 grid at 2 model-error vertices, tendon limit,
+    // min-gain, and the 15^3 validation: target under 10 s.
     println!(
-        "synth solve specs/firmware_line.toml (process, 7 runs): median {:.1} ms",
-        process(&root, "specs/firmware_line.toml", 7)
+        "synth solve specs/firmware_line.toml (process, 3 runs): median {:.1} ms (target 10 s)",
+        process(&root, "specs/firmware_line.toml", 3)
     );
 
     let grids = [(2, 3, 1), (2, 3, 2), (2, 4, 3), (4, 4, 3), (4, 6, 4)];

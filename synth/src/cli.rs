@@ -730,18 +730,33 @@ fn optimum_text(spec: &Spec, design: &synthesis::Design) -> String {
             if r.rounds == 1 { "" } else { "s" },
             r.points_added,
             if r.points_added == 1 { "" } else { "s" },
-            if r.decay_backoff > 0.0 {
-                format!(
-                    "; solved for a decay rate {} times the claimed {} 1/s",
-                    1.0 + r.decay_backoff,
-                    o.decay_rate
-                )
-            } else {
-                String::new()
-            }
+            backoffs(r, o.decay_rate)
         );
     }
     out
+}
+
+/// What a refined design was solved for beyond its claims: "; solved for a decay rate 1.1
+/// times the claimed 0.1 1/s and a sample period 1.1 times the claimed", or nothing.
+fn backoffs(r: &crate::refine::Refinement, decay: f64) -> String {
+    let mut parts = Vec::new();
+    if r.decay_backoff > 0.0 {
+        parts.push(format!(
+            "a decay rate {} times the claimed {decay} 1/s",
+            1.0 + r.decay_backoff
+        ));
+    }
+    if r.sample_backoff > 0.0 {
+        parts.push(format!(
+            "a sample period {} times the claimed",
+            1.0 + r.sample_backoff
+        ));
+    }
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!("; solved for {}", parts.join(" and "))
+    }
 }
 
 /// `synth certify`'s options.
@@ -804,12 +819,14 @@ fn certify(
     let c = &report.certificate;
     let grid =
         grid_n.map(|n| crate::synthesis::true_jacobian(&spec, &problem, &report.x, &f, &g, n));
-    // The proof, like the check and the grid above, uses the margin-maximising X.
+    // The proof uses the file's own X, the witness its certificate names (any X the prover
+    // accepts proves the conditions); a file without one, the margin-maximising X above.
+    let proof_x = file.certificate.as_ref().map_or(report.x, |c| c.x);
     let proved = match proof {
         Some(boxes) => Some(run_proof(
             &spec,
             &problem,
-            &report.x,
+            &proof_x,
             (&f, &g),
             boxes,
             gains_path,

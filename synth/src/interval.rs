@@ -92,12 +92,24 @@ impl Interval {
 
     /// The largest `|v|` over the members (rounded up).
     pub fn mag(self) -> f64 {
+        if self.is_nan() {
+            return f64::NAN;
+        }
         self.lo.abs().max(self.hi.abs())
+    }
+
+    /// Whether an end is NaN (`f64::min` and `max` would drop it: every operation that
+    /// uses them checks this first).
+    pub fn is_nan(self) -> bool {
+        self.lo.is_nan() || self.hi.is_nan()
     }
 
     /// `v^2` for every member `v` (tighter than `self * self`, which forgets that both
     /// factors are the same number).
     pub fn sqr(self) -> Interval {
+        if self.is_nan() {
+            return Interval::new(f64::NAN, f64::NAN);
+        }
         let (a, b) = (self.lo.abs(), self.hi.abs());
         let lo = if self.lo <= 0.0 && self.hi >= 0.0 {
             0.0
@@ -126,11 +138,17 @@ impl Interval {
 
     /// The smallest interval holding both.
     pub fn hull(self, b: Interval) -> Interval {
+        if self.is_nan() || b.is_nan() {
+            return Interval::new(f64::NAN, f64::NAN);
+        }
         Interval::new(self.lo.min(b.lo), self.hi.max(b.hi))
     }
 
     /// `self` widened by `r >= 0` on both sides.
     pub fn widen(self, r: f64) -> Interval {
+        if r == 0.0 {
+            return self; // exact
+        }
         Interval::new(down(self.lo - r), up(self.hi + r))
     }
 }
@@ -222,6 +240,9 @@ fn libm_bounds(v: f64) -> (f64, f64) {
 
 /// `exp(v)` over the interval (exp is increasing).
 pub fn exp(v: Interval) -> Interval {
+    if v.is_nan() {
+        return Interval::new(f64::NAN, f64::NAN);
+    }
     let lo = libm_bounds(libm::exp(v.lo)).0.max(0.0);
     Interval::new(lo, libm_bounds(libm::exp(v.hi)).1)
 }
@@ -259,19 +280,25 @@ pub fn logistic(s: Interval) -> Interval {
     Interval::new(a.lo.max(0.0), b.hi.min(1.0))
 }
 
-/// A power series `sum_n c_n x^n` with interval coefficients, truncated after
+/// A power series `sum_n c_n x^n` with interval coefficients, truncated after at most
 /// [`SERIES_TERMS`] terms with a bound on the rest.
 #[derive(Debug, Clone)]
 pub struct Series {
     /// Enclosures of the first coefficients.
     pub coeffs: Vec<Interval>,
-    /// Bound on the ratio `|c_{n+1} / c_n|` for every `n >= coeffs.len()` (the rest is a
-    /// geometric tail when `ratio * |x| < 1`).
-    pub ratio: f64,
+    /// `ratios[n]` bounds the ratio `|c_{m+1} / c_m|` for every `m >= n` (the rest after
+    /// `n` terms is a geometric tail when `ratios[n] * |x| < 1`); one more entry than
+    /// `coeffs`.
+    pub ratios: Vec<f64>,
 }
 
 /// Terms kept in a [`Series`].
 pub const SERIES_TERMS: usize = 24;
+
+/// The tail below which a [`Series`] stops adding terms: far below every float the
+/// shape functions take (they are at least about `1e-3` on any arc the prover sees), so
+/// the cut costs nothing in tightness.
+const SERIES_TAIL: f64 = 1e-19;
 
 impl Series {
     /// The `order`-th derivative in `x` of `sum_{m >= 0} (-1)^m x^m / (2m + off)!`: the
@@ -289,40 +316,52 @@ impl Series {
             falling / (fact(2 * m + off))
         };
         let coeffs = (0..SERIES_TERMS as u32).map(coeff).collect();
-        // |c_{n+1} / c_n| = (n + k + 1) / (n + 1) / ((2(n+k) + off + 1)(2(n+k) + off + 2)),
-        // needed for n >= SERIES_TERMS - 1 = K - 1: there (n + k + 1) / (n + 1) <= (K + k) / K
-        // and the second factor is largest at n = K - 1.
-        let k = f64::from(order);
-        let big_k = SERIES_TERMS as f64;
-        let m = big_k - 1.0 + k;
-        let first = up((big_k + k) / big_k);
-        let o = f64::from(off);
-        let ratio = up(first / down((2.0 * m + o + 1.0) * (2.0 * m + o + 2.0)));
-        Series { coeffs, ratio }
+        // |c_{m+1} / c_m| = (m + k + 1) / (m + 1) / ((2(m+k) + off + 1)(2(m+k) + off + 2)),
+        // which decreases with m: its value at m = n bounds every m >= n.
+        let (k, o) = (f64::from(order), f64::from(off));
+        let ratios = (0..=SERIES_TERMS)
+            .map(|n| {
+                let m = n as f64;
+                let first = up((m + k + 1.0) / (m + 1.0));
+                let mk = m + k;
+                up(first / down((2.0 * mk + o + 1.0) * (2.0 * mk + o + 2.0)))
+            })
+            .collect();
+        Series { coeffs, ratios }
     }
 
-    /// The series' value over `x`, by interval Horner plus a bound on the tail. NaN ends
-    /// when the tail bound does not apply (`ratio * |x| >= 1/2`: far beyond any bending
-    /// angle of a constant-curvature section).
+    /// The series' value over `x`, by interval Horner on the first `n` terms plus a bound
+    /// on the rest, `n` the fewest (at least 2) whose tail bound is below `SERIES_TAIL`
+    /// (all of them if none is). NaN ends when the tail bound does not apply
+    /// (`ratios[n] * |x| >= 1/2`: far beyond any bending angle of a constant-curvature
+    /// section).
     pub fn eval(&self, x: Interval) -> Interval {
         let xm = x.mag();
-        let q = up(self.ratio * xm);
-        if !(q < 0.5) {
-            return Interval::new(f64::NAN, f64::NAN);
+        // |sum_{m >= n} c_m x^m| <= |c_n| |x|^n (1 + q + q^2 + ...) <= 2 |c_n| |x|^n with
+        // q = ratios[n] |x| < 1/2, and |c_n| <= |c_{n-1}| ratios[n-1] beyond the table.
+        let (mut pow, mut cut) = (1.0f64, None);
+        for n in 0..=self.coeffs.len() {
+            let cn = match self.coeffs.get(n) {
+                Some(c) => c.mag(),
+                None => up(self.coeffs[n - 1].mag() * self.ratios[n - 1]),
+            };
+            let tail = up(up(2.0 * cn) * pow);
+            if n >= 2
+                && up(self.ratios[n] * xm) < 0.5
+                && (tail <= SERIES_TAIL || n == self.coeffs.len())
+            {
+                cut = Some((n, tail));
+                break;
+            }
+            pow = up(pow * xm);
         }
-        let head = self
-            .coeffs
+        let Some((n, tail)) = cut else {
+            return Interval::new(f64::NAN, f64::NAN);
+        };
+        let head = self.coeffs[..n]
             .iter()
             .rev()
             .fold(Interval::ZERO, |acc, c| acc * x + *c);
-        // |tail| <= |c_K| |x|^K (1 + q + q^2 + ...) <= 2 |c_K| |x|^K, with
-        // |c_K| <= |c_{K-1}| ratio.
-        let last = self.coeffs.last().map_or(0.0, |c| c.mag());
-        let mut pow = 1.0f64;
-        for _ in 0..self.coeffs.len() {
-            pow = up(pow * xm);
-        }
-        let tail = up(up(2.0 * up(last * self.ratio)) * pow);
         head.widen(tail)
     }
 }

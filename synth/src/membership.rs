@@ -87,6 +87,21 @@ impl Partition {
         Partition { values, terms }
     }
 
+    /// Whether the terms telescope to exactly 1 at every `v` (in exact arithmetic): the
+    /// first has no rise, the last no fall, and each term's fall is the next one's rise.
+    /// The partition form always does; explicit terms may not.
+    pub fn telescopes(&self) -> bool {
+        let (Some(first), Some(last)) = (self.terms.first(), self.terms.last()) else {
+            return false;
+        };
+        first.rise.is_none()
+            && last.fall.is_none()
+            && self.terms.windows(2).all(|p| match (p[0].fall, p[1].rise) {
+                (Some(a), Some(b)) => a == b,
+                _ => false,
+            })
+    }
+
     /// Whether the variable is a premise variable (has more than one term).
     pub fn is_premise(&self) -> bool {
         self.terms.len() > 1
@@ -117,6 +132,12 @@ impl RuleBase {
     /// Always false: every variable has at least one term.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// Whether the rule weights sum to exactly 1 at every point (in exact arithmetic):
+    /// every variable's terms telescope ([`Partition::telescopes`]).
+    pub fn is_partition_of_unity(&self) -> bool {
+        self.vars.iter().all(Partition::telescopes)
     }
 
     /// Term indices `(tx, ty, tz)` of rule `i` (x outermost, z innermost).
@@ -182,6 +203,30 @@ mod tests {
                 Partition::from_breaks(vec![0.075], &[], &[]),
             ],
         }
+    }
+
+    /// The partition form sums to one; terms whose edges do not meet, or a first term that
+    /// rises, do not.
+    #[test]
+    fn partitions_telescope_and_loose_terms_do_not() {
+        let rb = paper();
+        assert!(rb.is_partition_of_unity());
+        for eta in [[0.02, -0.05, 0.08], [0.045, 0.03, 0.1], [0.07, 0.074, 0.02]] {
+            let sum: f64 = rb.weights(&eta).iter().sum();
+            assert!((sum - 1.0).abs() < 1e-12, "{sum}");
+        }
+        let mut loose = paper();
+        loose.vars[0].terms[1].rise = Some(Sigmoid {
+            at: 0.046,
+            width: 0.0045,
+        });
+        assert!(!loose.is_partition_of_unity());
+        let mut rising = paper();
+        rising.vars[1].terms[0].rise = Some(Sigmoid {
+            at: -0.08,
+            width: 0.001,
+        });
+        assert!(!rising.is_partition_of_unity());
     }
 
     #[test]

@@ -2,24 +2,28 @@
 //! branch and bound over sub-boxes, not sampled on a grid (docs/certification.md, "The
 //! prover").
 //!
-//! On a box, [`enclose`] encloses `J(eta)` and the rule weights, hence the blended gains
+//! On a box, [`enclose`] computes `J(eta)` and the rule weights, hence the blended gains
 //! (widened by the module's stated arithmetic error, [`Target::gain_error`]), and
-//! [`reduced`] the 3 x 3 matrix of each condition after its exact Schur reduction, all in
-//! interval arithmetic with outward rounding ([`crate::interval`]) and with derivatives
-//! ([`num::Taylor`]), for a second-order Taylor form (`Prover::proved_on`). A condition
-//! is proved on the box when [`imat::positive_definite`] says every matrix of the enclosure
-//! is (Weyl's inequality and Sylvester's criterion, rigorous). A box with conditions left
-//! is checked at its centre: where one fails there, the centre is a counterexample and the
-//! box is not split further; otherwise the box is split in two across its widest side
-//! (relative to the workspace) until [`ProofSettings::min_width`], below which it counts as
-//! unproved. Larger boxes go first. Conditions proved on a box hold on its halves, so only
-//! the rest are carried down. Nothing here uses the solver or a grid.
+//! [`reduced`] the 3 x 3 matrix of each condition after its exact Schur reduction, all as
+//! third-order Taylor models in the offset from the box's centre ([`model::Model`]:
+//! polynomial coefficients carried exactly, so that the near-cancellation in the closed
+//! loop `J F` survives, and every rounding and truncation in a remainder). A condition is
+//! proved on the box when [`imat::positive_definite`] says every matrix of the resulting
+//! enclosure is, at each of the box's corners (`Prover::proved_on`: Weyl's inequality and
+//! Sylvester's criterion, rigorous). A box with conditions left is checked at its centre:
+//! where one fails there, the centre is a counterexample and the box is not split further;
+//! otherwise the box is halved across its longest side in metres (the memberships' widths
+//! and the arc's curvature are lengths) until every side is at most
+//! [`ProofSettings::min_width`] of the workspace's, below which it counts as unproved.
+//! Larger boxes go first. Conditions proved on a box hold on its halves, so only the rest
+//! are carried down. Nothing here uses the solver or a grid.
 
 #![allow(clippy::neg_cmp_op_on_partial_ord)] // NaN-safe tests, see `crate::interval`
 #![allow(clippy::needless_range_loop)] // 3 x 3 matrix loops read as the math does
 
 pub mod enclose;
 pub mod imat;
+pub mod model;
 pub mod num;
 pub mod reduced;
 
@@ -27,13 +31,14 @@ use std::collections::BinaryHeap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::interval::{self, Interval};
+use crate::interval::Interval;
 use crate::lmi::Problem;
 use crate::mat3::{self, Mat3};
 use crate::membership::RuleBase;
 use enclose::{Box3, Kinematics};
 use imat::{IMat3, M3};
-use num::{Num, Taylor};
+use model::Model;
+use num::Num;
 use reduced::Reduced;
 
 /// The blended-gain error a proof covers for an f32 module: every entry of the gains the
@@ -82,10 +87,10 @@ pub struct ProofSettings {
 }
 
 impl Default for ProofSettings {
-    /// `min_width = 1/64`, `max_boxes = 2,000,000`.
+    /// `min_width = 1/2048`, `max_boxes = 2,000,000`.
     fn default() -> Self {
         ProofSettings {
-            min_width: 1.0 / 64.0,
+            min_width: 1.0 / 2048.0,
             max_boxes: 2_000_000,
         }
     }
@@ -127,6 +132,12 @@ pub struct Proof {
     /// eigenvalue relative to the matrix's scale, each failing condition listed, smallest
     /// margin first.
     pub counterexamples: Vec<Counterexample>,
+    /// The centres of the unproved boxes (at the smallest width) where the smallest
+    /// eigenvalue relative to the matrix's scale is least: up to [`MAX_COUNTEREXAMPLES`],
+    /// least first. Every condition holds there, with the least margin: where a design is
+    /// weakest among the places not proved.
+    #[serde(default)]
+    pub unproved_points: Vec<[f64; 3]>,
     /// The relative blended-gain error covered.
     pub gain_error: f64,
     /// The precision of the module whose gains were proved (`"f32"`: rounded to f32).
@@ -177,6 +188,8 @@ struct Shared<'a> {
     target: Target<'a>,
     /// Whether `A_r != 0` or some `G_j != 0` (else `C = 0` exactly).
     coupled: bool,
+    /// Whether the weights sum to 1 exactly ([`RuleBase::is_partition_of_unity`]).
+    unity: bool,
     kin: Kinematics,
     red: Reduced,
     kinds: Vec<Kind>,
@@ -190,6 +203,8 @@ struct Shared<'a> {
 struct Scratch<T> {
     grades: [Vec<T>; 3],
     w: Vec<T>,
+    /// One blend coefficient per rule.
+    coef: Vec<Interval>,
     /// One reduced matrix per condition (`None`: not pending, or not reducible).
     out: Vec<Option<M3<T>>>,
 }
@@ -199,6 +214,7 @@ impl<T: Num> Scratch<T> {
         Scratch {
             grades: enclose::grade_space(rules),
             w: vec![T::constant(Interval::ZERO); rules.len()],
+            coef: vec![Interval::ZERO; rules.len()],
             out: vec![None; conditions],
         }
     }
@@ -229,22 +245,36 @@ impl Shared<'_> {
     }
 
     /// The reduced matrix of every pending condition over `b` into `s.out`, with the
-    /// gains `sum_j w_j F_j + D` for every `|D| <= radius` (a constant set, so that the
-    /// Taylor form holds for each of its members).
+    /// gains `sum_j w_j F_j + D` for every `|D| <= radius` (a constant set: each of its
+    /// members is within the models' remainders).
+    ///
+    /// When the weights sum to 1 exactly ([`RuleBase::is_partition_of_unity`]) the blend
+    /// is written `F~ + sum_j w_j (F_j - F~)`, `F~` the float blend at the box's centre:
+    /// the same function, but the weights' remainders (whose sum's is not that of the
+    /// constant 1) multiply the gains' differences, not the gains.
     fn evaluate<T: Num>(&self, s: &mut Scratch<T>, b: &[T; 3], radius: &[IMat3; 2], pending: u64) {
         enclose::weights(self.target.rules, b, &mut s.grades, &mut s.w);
-        let blend = |gains: &[Mat3], rad: &IMat3| -> M3<T> {
+        let unity = self.unity;
+        let (w, coef) = (&s.w, &mut s.coef);
+        let mut blend = |gains: &[Mat3], rad: &IMat3| -> M3<T> {
+            let centre = if unity {
+                w.iter().zip(gains).fold(mat3::ZERO, |acc, (wj, gj)| {
+                    mat3::add_scaled(&acc, wj.centre().mid(), gj)
+                })
+            } else {
+                mat3::ZERO
+            };
             [0, 1, 2].map(|r| {
                 [0, 1, 2].map(|c| {
-                    s.w.iter()
-                        .zip(gains)
-                        .fold(T::constant(rad[r][c]), |acc, (wj, gj)| {
-                            acc + wj.scale(gj[r][c])
-                        })
+                    let bar = Interval::point(centre[r][c]);
+                    for (k, gk) in coef.iter_mut().zip(gains) {
+                        *k = Interval::point(gk[r][c]) - bar;
+                    }
+                    T::lincomb(w, coef) + T::constant(rad[r][c] + bar)
                 })
             })
         };
-        let f = blend(self.target.f, &radius[0]).map(|row| row.map(Num::tighten));
+        let f = blend(self.target.f, &radius[0]);
         // A_r = 0 designs have G = 0 exactly: no blend (and no coupling term) to enclose.
         let g = if self.coupled {
             blend(self.target.g, &radius[1])
@@ -256,7 +286,7 @@ impl Shared<'_> {
         // varying matrices for every vertex.
         let (l, x, l_t) = &self.congruence;
         let fx = imat::mul_point_right(&imat::mul_point_right(&f, x), l_t);
-        let a0 = imat::mul_point_left(l, &imat::mul(&j, &fx).map(|row| row.map(Num::tighten)));
+        let a0 = imat::mul_point_left(l, &imat::mul(&j, &fx));
         let kinds = self.kinds.len();
         for (k, d) in self.offsets.iter().enumerate() {
             let first = k * kinds;
@@ -268,7 +298,7 @@ impl Shared<'_> {
                 a0
             } else {
                 let dfx = imat::mul_point_left(l, &imat::mul_point_left(d, &fx));
-                imat::add(&a0, &dfx).map(|row| row.map(Num::tighten))
+                imat::add(&a0, &dfx)
             };
             let bg = if self.coupled {
                 imat::mul(&imat::add(&j, &imat::constant(&imat::point(d))), &g)
@@ -295,8 +325,8 @@ struct Prover<'a> {
     shared: Shared<'a>,
     /// Plain intervals: gain radii, and the centre checks.
     plain: Scratch<Interval>,
-    /// Value and gradient at a box's centre, Hessian over the box.
-    taylor: Scratch<Taylor>,
+    /// Taylor models over a box.
+    model: Scratch<Model>,
 }
 
 impl Prover<'_> {
@@ -304,43 +334,42 @@ impl Prover<'_> {
         self.shared.conditions()
     }
 
-    /// Which of the `pending` conditions hold on the whole box (a bit mask), by Taylor's
-    /// theorem with its linear part taken exactly. Over the box every reduced matrix is
-    /// `P(eta) = C0 + sum_k D_k t_k + E`, `t = eta - c` (`c` the centre), with `C0`, `D_k`
-    /// the midpoints of the enclosures of `P(c)` and `dP/d eta_k (c)` and, entrywise,
-    /// `|E| <= rad P(c) + sum_k rad(dP/d eta_k (c)) |t_k| + 1/2 sum_kl |H_kl| |t_k| |t_l|`,
-    /// `H` the Hessian enclosed over the box (Lagrange's remainder). `C0 + sum_k D_k t_k`
-    /// is affine in `t`, so over the box it is a convex combination of its values at the 8
-    /// vertices; if at each vertex every symmetric matrix within `E`'s bound is positive
-    /// definite ([`imat::positive_definite`]), so is every convex combination, hence every
-    /// `P(eta)` on the box.
+    /// Which of the `pending` conditions hold on the whole box (a bit mask). Over the box
+    /// each reduced matrix is enclosed by a Taylor model ([`model::Model`]), entrywise
+    /// `P(eta) = C0 + sum_k D_k t_k + Q(t) + E`, `t = eta - c` (`c` the centre), with `Q`
+    /// the quadratic part and `|E| <= rem`. `Q(t) + E` lies in a constant interval matrix
+    /// over the box, and `C0 + sum_k D_k t_k` is affine in `t`, so over the box it is a
+    /// convex combination of its values at the 8 vertices: if at each vertex every
+    /// symmetric matrix within the constant part is positive definite
+    /// ([`imat::positive_definite`]), so is every convex combination, hence every `P(eta)`
+    /// on the box. (The upper triangle's models are used for both triangles: the true
+    /// matrix is symmetric.)
     fn proved_on(&mut self, b: &Box3, centre: &[f64; 3], pending: u64) -> u64 {
         let radius = self.shared.gain_radius(&mut self.plain, b);
-        let tb = [0, 1, 2].map(|k| Taylor::variable(b[k].lo, centre[k], b[k].hi, k));
-        self.shared
-            .evaluate(&mut self.taylor, &tb, &radius, pending);
+        let tb = Model::variables(b.map(|v| v.lo), *centre, b.map(|v| v.hi));
+        self.shared.evaluate(&mut self.model, &tb, &radius, pending);
         let off = [0, 1, 2]
             .map(|k| [b[k].lo, b[k].hi].map(|e| Interval::point(e) - Interval::point(centre[k])));
-        let reach = off.map(|[lo, hi]| Interval::point(lo.mag().max(hi.mag())));
         let mut proved = 0u64;
-        for (i, p) in self.taylor.out.iter().enumerate() {
+        for (i, p) in self.model.out.iter().enumerate() {
             let Some(p) = p else { continue };
-            let c0 = imat::mid_symmetric(&p.map(|row| row.map(|v| v.cv)));
-            let dk: [Mat3; 3] =
-                [0, 1, 2].map(|k| imat::mid_symmetric(&p.map(|row| row.map(|v| v.cd[k]))));
-            let e = remainder(p, &c0, &dk, &reach);
+            // Per entry (the upper triangle's): the constant and linear coefficients, and
+            // the range of the rest over the box.
+            let mut parts = [[(0.0, [0.0; 3], Interval::ZERO); 3]; 3];
+            for r in 0..3 {
+                for c in 0..3 {
+                    let e = if r <= c { &p[r][c] } else { &p[c][r] };
+                    parts[r][c] = (e.c[0], [e.c[1], e.c[2], e.c[3]], e.nonlinear());
+                }
+            }
             let vertex_holds = |v: usize| {
                 let t = [0, 1, 2].map(|k| off[k][(v >> k) & 1]);
-                let mut p = imat::ZERO;
-                for r in 0..3 {
-                    for col in 0..3 {
-                        let lin = (0..3).fold(Interval::point(c0[r][col]), |acc, k| {
-                            acc + t[k] * dk[k][r][col]
-                        });
-                        p[r][col] = lin.widen(e[r][col]);
-                    }
-                }
-                imat::positive_definite(&p)
+                let m = parts.map(|row| {
+                    row.map(|(c0, lin, rest)| {
+                        (0..3).fold(Interval::point(c0), |acc, k| acc + t[k] * lin[k]) + rest
+                    })
+                });
+                imat::positive_definite(&m)
             };
             if (0..8).all(vertex_holds) {
                 proved |= 1u64 << i;
@@ -351,8 +380,8 @@ impl Prover<'_> {
 
     /// The pending conditions that fail at the point `eta` with the module's nominal gains
     /// (float eigenvalues of the reduced matrix there: a finding, not a proof), and the
-    /// smallest such eigenvalue relative to the matrix's scale.
-    fn failing_at(&mut self, eta: &[f64; 3], pending: u64) -> Option<(u64, f64)> {
+    /// smallest eigenvalue of a pending condition relative to its matrix's scale.
+    fn check_at(&mut self, eta: &[f64; 3], pending: u64) -> (u64, f64) {
         let c = eta.map(Interval::point);
         self.shared
             .evaluate(&mut self.plain, &c, &[imat::ZERO; 2], pending);
@@ -363,49 +392,11 @@ impl Prover<'_> {
             let lmin = imat::lambda_min_sym(&m) / mat3::max_abs(&m).max(1.0);
             if !(lmin > -1e-9) {
                 failing |= 1u64 << i;
-                worst = worst.min(lmin);
             }
+            worst = if lmin.is_nan() { lmin } else { worst.min(lmin) };
         }
-        (failing != 0).then_some((failing, worst))
+        (failing, worst)
     }
-}
-
-/// The entrywise bound on `E` of [`Prover::proved_on`]: the centre's value and gradient
-/// enclosures' radii about `c0`, `dk`, and the Hessian's magnitude over the box, weighted by
-/// the reach `|t_k|` of the box about its centre.
-fn remainder(p: &M3<Taylor>, c0: &Mat3, dk: &[Mat3; 3], reach: &[Interval; 3]) -> Mat3 {
-    let mut e = [[0.0f64; 3]; 3];
-    for r in 0..3 {
-        for col in 0..3 {
-            let (a, b) = (p[r][col], p[col][r]);
-            let mut acc = Interval::point(symmetric_rad(a.cv, b.cv, c0[r][col]));
-            for k in 0..3 {
-                acc = acc + reach[k] * symmetric_rad(a.cd[k], b.cd[k], dk[k][r][col]);
-            }
-            let (ha, hb) = (a, b);
-            for k in 0..3 {
-                for l in k..3 {
-                    let q = num::hess(k, l);
-                    let mag = symmetric_rad(ha.h[q], hb.h[q], 0.0);
-                    // 1/2 sum over ordered pairs: 1/2 for k = l, 1 for each k < l.
-                    let w = if k == l { 0.5 } else { 1.0 };
-                    acc = acc + reach[k] * reach[l] * (mag * w);
-                }
-            }
-            e[r][col] = acc.hi;
-        }
-    }
-    e
-}
-
-/// An upper bound on `|v - m|` for every `v` in both `a` and `b` (the `(i, j)` and `(j, i)`
-/// enclosures of one symmetric entry); NaN when they do not meet.
-fn symmetric_rad(a: Interval, b: Interval, m: f64) -> f64 {
-    let (lo, hi) = (a.lo.max(b.lo), a.hi.min(b.hi));
-    if !(lo <= hi) {
-        return f64::NAN;
-    }
-    interval::up(hi - m).max(interval::up(m - lo))
 }
 
 /// A box on the stack: its sides, the conditions still to prove, its share of the volume.
@@ -439,6 +430,7 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
     let (mut boxes, mut proved_volume) = (0usize, 0.0f64);
     let (mut failing, mut unproved) = (0usize, 0usize);
     let mut found: Vec<(f64, [f64; 3], u64)> = Vec::with_capacity(MAX_COUNTEREXAMPLES + 1);
+    let mut weak = found.clone();
     while let Some(Queued { depth, p, .. }) = queue.pop() {
         if boxes >= settings.max_boxes {
             unproved += 1 + queue.len();
@@ -453,16 +445,17 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
             proved_volume += rel.iter().product::<f64>();
             continue;
         }
-        if let Some((bits, worst)) = prover.failing_at(&centre, mask) {
+        let (bits, worst) = prover.check_at(&centre, mask);
+        if bits != 0 {
             failing += 1;
             keep_worst(&mut found, (worst, centre, bits));
             continue;
         }
-        let axis = (0..3).fold(0, |a, k| if rel[k] > rel[a] { k } else { a });
-        if rel[axis] <= settings.min_width {
+        let Some(axis) = split_axis(&p.b, &rel, settings.min_width) else {
             unproved += 1;
+            keep_worst(&mut weak, (worst, centre, 0));
             continue;
-        }
+        };
         let [lo, hi] = p.b[axis];
         let mid = 0.5 * lo + 0.5 * hi;
         let (mut left, mut right) = (p, p);
@@ -492,11 +485,24 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
         counterexample_boxes: failing,
         unproved_boxes: unproved,
         counterexamples: counterexamples(target, &prover, &found),
+        unproved_points: weak.iter().map(|w| w.1).collect(),
         gain_error: target.gain_error,
         precision: target.precision.to_string(),
         budget_exhausted: exhausted,
     };
     Ok(proof)
+}
+
+/// The side to halve: the longest in metres among those still wider than `min_width` of
+/// the workspace's (`rel`); `None` when none is. (Metres, not shares of the workspace: the
+/// memberships' widths and the arc's curvature, which the enclosures must resolve, are
+/// lengths.)
+fn split_axis(b: &[[f64; 2]; 3], rel: &[f64; 3], min_width: f64) -> Option<usize> {
+    (0..3).filter(|&k| rel[k] > min_width).max_by(|&i, &k| {
+        (b[i][1] - b[i][0])
+            .total_cmp(&(b[k][1] - b[k][0]))
+            .then(k.cmp(&i))
+    })
 }
 
 /// A box in the queue: fewer splits (a larger box) first, then the older.
@@ -586,6 +592,7 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
         shared: Shared {
             target: *target,
             coupled,
+            unity: target.rules.is_partition_of_unity(),
             kin,
             red,
             kinds,
@@ -593,7 +600,7 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
             congruence,
         },
         plain: Scratch::new(target.rules, conditions),
-        taylor: Scratch::new(target.rules, conditions),
+        model: Scratch::new(target.rules, conditions),
     })
 }
 

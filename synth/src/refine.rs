@@ -2,11 +2,18 @@
 //! prove the design on the whole workspace (`synth::prove`), add every counterexample the
 //! proof reports to the synthesis as a robust point (once per model-error vertex), and
 //! solve again, until the proof covers the whole box or [`MAX_ROUNDS`] rounds have run.
+//! A proof without counterexamples that leaves boxes unproved at the smallest width adds
+//! their weakest centres instead ([`Proof::unproved_points`]): the condition holds there
+//! with too little margin for the enclosures.
 //!
 //! A design on the boundary of the feasible set cannot be proved with zero margin, so a
 //! stated decay rate `alpha` is backed off: the LMIs are solved for `(1 +`
 //! [`DECAY_BACKOFF`]`) alpha`, and the design claims (and is checked and proved for)
-//! `alpha`, which leaves `4 DECAY_BACKOFF alpha X` of slack in Theorem 1's `e` block.
+//! `alpha`, which leaves `4 DECAY_BACKOFF alpha X` of slack in Theorem 1's `e` block. In
+//! the same way a stated sample rate is solved for a period `(1 +` [`SAMPLE_BACKOFF`]`) T`
+//! and claimed for `T`: where the discrete Lyapunov condition holds at `T' > T`, `-He(A X)
+//! >= T' A X A'`, so at `T` it holds with the slack `T (T' - T) A X A'`, positive
+//! definite wherever the closed loop `A` is nonsingular (docs/synthesis.md).
 
 use serde::{Deserialize, Serialize};
 
@@ -22,17 +29,25 @@ pub const MAX_ROUNDS: usize = 8;
 /// The fraction by which a stated decay rate is raised for the synthesis.
 pub const DECAY_BACKOFF: f64 = 0.1;
 
+/// The fraction by which a stated sample period is lengthened for the synthesis.
+pub const SAMPLE_BACKOFF: f64 = 0.1;
+
 /// What the rounds did, recorded in the gains file (`[optimum.refinement]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Refinement {
     /// Solve-and-prove rounds run.
     pub rounds: usize,
-    /// Counterexample points added to the synthesis (each once per vertex).
+    /// Counterexample (or weakest unproved) points added to the synthesis, each once per
+    /// vertex.
     pub points_added: usize,
     /// The decay rate the LMIs were solved for, over the one claimed (`1 + backoff`); 0
     /// without a decay rate.
     pub decay_backoff: f64,
+    /// The sample period the LMIs were solved for, over the one claimed (`1 + backoff`); 0
+    /// without a sample rate.
+    #[serde(default)]
+    pub sample_backoff: f64,
 }
 
 /// Why no proved design came out.
@@ -67,20 +82,32 @@ pub fn synthesize_proved(
     } else {
         0.0
     };
+    let sample_backoff = if claimed.sample_period.is_some() {
+        SAMPLE_BACKOFF
+    } else {
+        0.0
+    };
     let mut problem = Problem {
         decay: claimed.decay * (1.0 + backoff),
+        sample_period: claimed.sample_period.map(|t| t * (1.0 + sample_backoff)),
         ..claimed.clone()
     };
+    // The ellipsoid's invariance asks X >= (r_max / alpha)^2 ...: with the raised rate, the
+    // input is raised alike, so that the claimed rate's floor is imposed.
+    if let Some(e) = problem.envelope.as_mut() {
+        e.reference_input *= 1.0 + backoff;
+    }
     let points: Vec<Vec3> = spec.model.local.iter().map(|m| m.point).collect();
     let mut refinement = Refinement {
         rounds: 0,
         points_added: 0,
         decay_backoff: backoff,
+        sample_backoff,
     };
     loop {
         refinement.rounds += 1;
-        let mut design =
-            synthesis::synthesize(&problem, &points, settings).map_err(RefineError::Synthesis)?;
+        let mut design = synthesis::synthesize(&problem, &points, settings)
+            .map_err(|e| RefineError::Synthesis(described(e, &claimed, &problem)))?;
         // The claim is the spec's rate: checked (it holds, the solve asked for more) and
         // recorded as such.
         design.certificate = crate::verify::verify(&claimed, &design.x, &design.f, &design.g);
@@ -97,10 +124,14 @@ pub fn synthesize_proved(
         if proof.proved_fraction == 1.0 && design.certificate.certified {
             return Ok((design, (proof, time), refinement));
         }
-        let why = if proof.counterexamples.is_empty() {
-            Some(
-                "the proof left boxes unproved without a counterexample (box budget or smallest width)",
-            )
+        // Points to add: the counterexamples, or else the weakest unproved places.
+        let added = if proof.counterexamples.is_empty() {
+            proof.unproved_points.clone()
+        } else {
+            counterexample_points(&proof)
+        };
+        let why = if added.is_empty() {
+            Some("the proof left boxes unproved without a counterexample (the box budget)")
         } else if refinement.rounds >= MAX_ROUNDS {
             Some("the round limit")
         } else {
@@ -113,11 +144,39 @@ pub fn synthesize_proved(
                 why,
             });
         }
-        let added = counterexample_points(&proof);
         refinement.points_added += added.len();
         problem
             .robust
             .extend(synthesis::robust_points_at(spec, added));
+    }
+}
+
+/// An infeasible solve described with the spec's claims (not the backed-off rates it was
+/// solved for, which it names in a note) and the robust points it had.
+fn described(e: SynthesisError, claimed: &Problem, solved: &Problem) -> SynthesisError {
+    let SynthesisError::Infeasible { solver, .. } = e else {
+        return e;
+    };
+    let mut levels = synthesis::Levels::of(&Problem {
+        robust: solved.robust.clone(),
+        ..claimed.clone()
+    });
+    let mut raised = Vec::new();
+    if solved.decay != claimed.decay {
+        raised.push(format!("the decay rate {} times", 1.0 + DECAY_BACKOFF));
+    }
+    if solved.sample_period != claimed.sample_period {
+        raised.push(format!("the sample period {} times", 1.0 + SAMPLE_BACKOFF));
+    }
+    if !raised.is_empty() {
+        levels.added.push(format!(
+            "with robust = \"proved\", solved for {} the claimed (synthesis.robust)",
+            raised.join(" and ")
+        ));
+    }
+    SynthesisError::Infeasible {
+        solver,
+        problem: levels,
     }
 }
 

@@ -129,7 +129,7 @@ const SAMPLED: &[RowDef] = &[
     RowDef {
         label: "",
         spec: FIRMWARE,
-        what: "arcsynth's firmware design: 40 Hz, robust on the true J for dJ in conv{0, 0.2 ones}, tendons certified within 0.3 m/s (`generated/gains/firmware_line.gains.toml`)",
+        what: "arcsynth's firmware design: 40 Hz, proved on the whole workspace with the true J for dJ in conv{0, 0.2 ones}, tendons certified within 0.3 m/s (`generated/gains/firmware_line.gains.toml`)",
         ctl: Ctl::Gains("generated/gains/firmware_line.gains.toml"),
     },
     RowDef {

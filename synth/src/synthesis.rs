@@ -286,7 +286,8 @@ pub struct Levels {
 }
 
 impl Levels {
-    fn of(p: &Problem) -> Self {
+    /// The levels and added conditions of `p`.
+    pub fn of(p: &Problem) -> Self {
         let mut added = Vec::new();
         if let Some(t) = p.sample_period {
             added.push(format!(

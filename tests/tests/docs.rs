@@ -138,6 +138,10 @@ fn the_certification_page_quotes_the_gains_files() {
     let fw = load("firmware_line");
     let v = fw.validation.unwrap();
     let b = fw.tendon_bound.unwrap();
+    let proof = fw
+        .proof
+        .expect("firmware_line's gains file records its proof");
+    assert_eq!(proof.proved_fraction, 1.0);
     for quote in [
         format!(
             "{} of {} points ({:.1} %)",
@@ -145,7 +149,7 @@ fn the_certification_page_quotes_the_gains_files() {
             grouped(v.points),
             100.0 * v.fraction
         ),
-        format!("fails at {}", v.points - v.holds),
+        format!("100 % of the box in {} boxes", grouped(proof.boxes)),
         format!("[{:.3}, {:.3}, {:.3}] m/s", b[0], b[1], b[2]),
     ] {
         assert!(

@@ -1,5 +1,6 @@
 //! `specs/firmware_line.toml`: the paper's line task designed for firmware (issue 6): 40 Hz,
-//! certified on the manipulator's own Jacobian with the paper's model error.
+//! proved on the whole workspace with the manipulator's own Jacobian and the paper's model
+//! error (issue 12).
 
 use arcsynth_tests::{root, spec};
 use synth::controller::FuzzyController;
@@ -15,7 +16,7 @@ fn load() -> (Spec, GainsFile) {
 }
 
 #[test]
-fn certified_on_the_true_jacobian_grid_and_the_finer_validation_grid() {
+fn proved_on_the_whole_workspace_and_certified_on_both_grids() {
     let (s, g) = load();
     let c = g.certificate.as_ref().expect("a certificate");
     assert_eq!(c.status, "certified");
@@ -30,12 +31,12 @@ fn certified_on_the_true_jacobian_grid_and_the_finer_validation_grid() {
     let v = c.validation.as_ref().expect("the validation report");
     assert!(v.n >= 3 * grid.n);
     assert_eq!(v.conditions, claimed, "{v:?}");
-    // Between the imposed points the 40 Hz condition fails at a few (docs/certification.md):
-    // the validation says so rather than reading 100 %.
-    assert!(
-        v.holds < v.points && 100 * v.holds >= 99 * v.points,
-        "{v:?}"
-    );
+    // Proved on the whole box (robust = "proved"), so the validation holds everywhere too.
+    assert_eq!(v.holds, v.points, "{v:?}");
+    let proof = c.proof.as_ref().expect("the proof");
+    assert_eq!(proof.proved_fraction, 1.0, "{proof:?}");
+    assert_eq!(proof.conditions[..2], claimed, "{proof:?}");
+    assert_eq!(proof.precision, "f32");
     // Both vertices of the model-error polytope were imposed (0 and the paper's dJ).
     assert_eq!(s.synthesis.model_error_vertices.len(), 2);
     assert_eq!(s.synthesis.model_error_vertices[1], [[0.2; 3]; 3]);

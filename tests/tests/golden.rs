@@ -66,20 +66,37 @@ fn compare(
     }
 }
 
+/// The gains file `synth solve` writes for `spec`: one solve, or with `robust = "proved"`
+/// the counterexample-guided rounds and their proof.
+fn fresh_gains(spec: &Spec, source: &str) -> GainsFile {
+    let settings = SolveSettings::default();
+    if spec.synthesis.refine {
+        let proof_settings = synth::prove::ProofSettings {
+            max_boxes: spec.synthesis.prove.unwrap(),
+            ..synth::prove::ProofSettings::default()
+        };
+        let (mut design, (proof, _), refinement) =
+            synth::refine::synthesize_proved(spec, &settings, &proof_settings)
+                .unwrap_or_else(|e| panic!("{source}: {e:?}"));
+        design.optimum.refinement = Some(refinement);
+        let mut file = GainsFile::from_design(spec, source, &design);
+        file.certificate.as_mut().unwrap().proof = Some(proof);
+        return file;
+    }
+    let points: Vec<_> = spec.model.local.iter().map(|m| m.point).collect();
+    let design =
+        synth::synthesis::synthesize(&synth::synthesis::problem_of(spec), &points, &settings)
+            .unwrap_or_else(|e| panic!("{source}: {e}"));
+    GainsFile::from_design(spec, source, &design)
+}
+
 #[test]
 fn checked_in_gains_match_a_fresh_solve() {
     let mut failures = Vec::new();
     for file in shipped_specs() {
         let rel = Path::new("specs").join(file.file_name().unwrap());
         let spec = Spec::load(&file).unwrap();
-        let points: Vec<_> = spec.model.local.iter().map(|m| m.point).collect();
-        let design = synth::synthesis::synthesize(
-            &synth::synthesis::problem_of(&spec),
-            &points,
-            &SolveSettings::default(),
-        )
-        .unwrap_or_else(|e| panic!("{}: {e}", rel.display()));
-        let fresh = GainsFile::from_design(&spec, &rel.display().to_string(), &design);
+        let fresh = fresh_gains(&spec, &rel.display().to_string());
         let fresh: Value = toml::from_str(&toml::to_string(&fresh).unwrap()).unwrap();
         let golden_path = root()
             .join("generated/gains")

@@ -12,7 +12,7 @@ use synth::lmi::Problem;
 use synth::mat3::{self, Mat3};
 use synth::membership::{Partition, RuleBase};
 use synth::prove::enclose::{self, Kinematics};
-use synth::prove::num::{Taylor, hess};
+use synth::prove::model::Model;
 use synth::prove::{ProofSettings, Target};
 
 fn paper() -> Manipulator {
@@ -47,69 +47,33 @@ fn boxed() -> impl Strategy<Value = ([f64; 3], [f64; 3], Vec<[f64; 3]>)> {
         })
 }
 
-/// Central differences of `f` at `p`: gradient and Hessian.
-fn differences(f: &dyn Fn(&[f64; 3]) -> f64, p: &[f64; 3], e: f64) -> ([f64; 3], [[f64; 3]; 3]) {
-    let at = |dk: [f64; 3]| f(&[p[0] + dk[0], p[1] + dk[1], p[2] + dk[2]]);
-    let unit = |k: usize, s: f64| {
-        let mut v = [0.0; 3];
-        v[k] = s;
-        v
-    };
-    let grad = [0, 1, 2].map(|k| (at(unit(k, e)) - at(unit(k, -e))) / (2.0 * e));
-    let hessian = [0, 1, 2].map(|k| {
-        [0, 1, 2].map(|l| {
-            let plus = |a: f64, b: f64| {
-                let mut v = unit(k, a);
-                v[l] += b;
-                at(v)
-            };
-            (plus(e, e) - plus(e, -e) - plus(-e, e) + plus(-e, -e)) / (4.0 * e * e)
-        })
-    });
-    (grad, hessian)
-}
-
 proptest! {
     #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
 
     /// `J(eta)` over a box holds `synth::kinematics`' `J` at every point inside, with
-    /// plain intervals and with the Taylor type (value, gradient and Hessian, the latter
-    /// two against central differences).
+    /// plain intervals and with Taylor models (polynomial and remainder).
     #[test]
     fn jacobian_enclosure_holds_the_true_jacobian((c, h, inside) in boxed()) {
         let m = paper();
         let kin = Kinematics::new(&m.t(), &m.t_inv()).unwrap();
         let plain = kin.jacobian(&[0, 1, 2].map(|k| Interval::new(c[k] - h[k], c[k] + h[k])));
-        let taylor = kin.jacobian(&[0, 1, 2].map(|k| Taylor::variable(c[k] - h[k], c[k], c[k] + h[k], k)));
-        let j0 = m.jacobian(&c).unwrap();
-        for r in 0..3 {
-            for col in 0..3 {
-                prop_assert!(taylor[r][col].cv.contains(j0[r][col]), "J({c:?})[{r}][{col}]");
-            }
-        }
+        let model = kin.jacobian(&Model::variables([0, 1, 2].map(|k| c[k] - h[k]), c, [0, 1, 2].map(|k| c[k] + h[k])));
         for p in &inside {
             let j = m.jacobian(p).unwrap();
+            let t = [0, 1, 2].map(|k| p[k] - c[k]);
             for r in 0..3 {
                 for col in 0..3 {
                     prop_assert!(plain[r][col].contains(j[r][col]), "J({p:?})[{r}][{col}] = {} not in {:?}", j[r][col], plain[r][col]);
-                    let t = taylor[r][col];
-                    prop_assert!(t.v.contains(j[r][col]));
-                    let entry = |q: &[f64; 3]| m.jacobian(q).unwrap()[r][col];
-                    let (g, hs) = differences(&entry, p, 1e-6);
-                    let scale = 1.0 + t.d.iter().map(|v| v.mag()).fold(0.0, f64::max);
-                    for k in 0..3 {
-                        prop_assert!(t.d[k].widen(1e-6 * scale).contains(g[k]), "dJ/d{k} at {p:?}: {} not in {:?}", g[k], t.d[k]);
-                        for l in 0..3 {
-                            let hk = t.h[hess(k, l)];
-                            prop_assert!(hk.widen(1e-3 * (1.0 + hk.mag())).contains(hs[k][l]), "d2J/d{k}d{l} at {p:?}: {} not in {hk:?}", hs[k][l]);
-                        }
-                    }
+                    // (t is rounded: allow for it at J's scale.)
+                    let at = model[r][col].at(t).widen(1e-12 * (1.0 + j[r][col].abs()));
+                    prop_assert!(at.contains(j[r][col]), "J({p:?})[{r}][{col}] = {} not in {at:?}", j[r][col]);
                 }
             }
         }
     }
 
-    /// The rule weights over a box hold `synth::membership`'s at every point inside.
+    /// The rule weights over a box hold `synth::membership`'s at every point inside, as
+    /// intervals and as Taylor models.
     #[test]
     fn weight_enclosures_hold_the_weights((c, h, inside) in boxed()) {
         let rules = paper_rules();
@@ -117,9 +81,16 @@ proptest! {
         let mut grades = enclose::grade_space::<Interval>(&rules);
         let mut w = vec![Interval::ZERO; rules.len()];
         enclose::weights(&rules, &b, &mut grades, &mut w);
+        let mb = Model::variables([0, 1, 2].map(|k| c[k] - h[k]), c, [0, 1, 2].map(|k| c[k] + h[k]));
+        let mut mgrades = enclose::grade_space::<Model>(&rules);
+        let mut mw = vec![mb[0]; rules.len()];
+        enclose::weights(&rules, &mb, &mut mgrades, &mut mw);
         for p in &inside {
+            let t = [0, 1, 2].map(|k| p[k] - c[k]);
             for (i, wi) in rules.weights(p).iter().enumerate() {
                 prop_assert!(w[i].contains(*wi), "w_{i}({p:?}) = {wi} not in {:?}", w[i]);
+                let at = mw[i].at(t).widen(1e-12);
+                prop_assert!(at.contains(*wi), "w_{i}({p:?}) = {wi} not in {at:?}");
             }
         }
     }
@@ -274,14 +245,15 @@ fn paper_line_counterexamples_fail_with_the_true_jacobian() {
     assert_eq!(proof["conditions"][0], "Theorem 1");
     let examples = proof["counterexamples"].as_array().unwrap();
     assert!(!examples.is_empty(), "{proof}");
-    // Each fails when checked with the true J at that point, with the X certify used.
+    // Each fails when checked with the true J at that point, with the X the proof used: the
+    // one the gains file's certificate names.
     let spec = synth::spec::Spec::load(&root().join("specs/paper_line.toml")).unwrap();
     let file = synth::gains::GainsFile::load_for(
         &root().join("generated/gains/paper_line.gains.toml"),
         &spec,
     )
     .unwrap();
-    let x: Mat3 = serde_json::from_value(v["X"].clone()).unwrap();
+    let x: Mat3 = file.certificate.as_ref().unwrap().x;
     let (f, _) = synth::synthesis::module_gains(&spec, &file.f());
     let problem = synth::synthesis::judged_problem(&spec, None);
     for c in examples {

@@ -1,7 +1,7 @@
 //! Enclosures over a box of tip positions: the manipulator's own Jacobian `J(eta)` and the
 //! rule weights `w_j(eta)`, written once for any [`Num`]: with intervals they hold the
-//! exact values at every point of the box; with [`super::num::Taylor`] their gradients and
-//! Hessians too.
+//! exact values at every point of the box; with [`super::model::Model`] as quadratic
+//! polynomials in the offset from the box's centre, within a remainder.
 //! Property tests in `synth::prove` check them against `synth::kinematics` and
 //! `synth::membership` at random points.
 
@@ -19,9 +19,9 @@ pub type Box3 = [Interval; 3];
 pub struct Kinematics {
     /// An enclosure of the exact `T^-1`.
     t_inv: IMat3,
-    /// `f0` and its first three derivatives in `x = rho^2`; the same for `s0`.
-    f: [Series; 4],
-    s: [Series; 4],
+    /// `f0` and its first four derivatives in `x = rho^2`; the same for `s0`.
+    f: [Series; 5],
+    s: [Series; 5],
 }
 
 impl Kinematics {
@@ -48,8 +48,8 @@ impl Kinematics {
         let bound = up(norm_inf(&tii) * up(e / down(1.0 - e)));
         Some(Kinematics {
             t_inv: tii.map(|row| row.map(|v| v.widen(bound))),
-            f: [0, 1, 2, 3].map(|k| Series::shape(2, k)),
-            s: [0, 1, 2, 3].map(|k| Series::shape(1, k)),
+            f: [0, 1, 2, 3, 4].map(|k| Series::shape(2, k)),
+            s: [0, 1, 2, 3, 4].map(|k| Series::shape(1, k)),
         })
     }
 
@@ -71,19 +71,17 @@ impl Kinematics {
         let (a, bb) = ((t * x).scale(2.0), (t * y).scale(2.0));
         // rho^2 = (2 atan(s))^2, the shape functions' argument; f1 = 2 f0'(x), s1 = 2 s0'(x).
         let rho2 = s.atan().scale(2.0).sqr();
-        let f0 = rho2.series(&self.f[0..3]);
-        let f1 = rho2.series(&self.f[1..4]).scale(2.0);
-        let s0 = rho2.series(&self.s[0..3]);
-        let s1 = rho2.series(&self.s[1..4]).scale(2.0);
-        let (l, a, bb) = (l.tighten(), a.tighten(), bb.tighten());
-        let ab = (a * bb).tighten();
+        let f0 = rho2.series(&self.f[0..4]);
+        let f1 = rho2.series(&self.f[1..5]).scale(2.0);
+        let s0 = rho2.series(&self.s[0..4]);
+        let s1 = rho2.series(&self.s[1..5]).scale(2.0);
+        let ab = a * bb;
         let jb = [
             [a * f0, l * (f0 + a.sqr() * f1), l * ab * f1],
             [bb * f0, l * ab * f1, l * (f0 + bb.sqr() * f1)],
             [s0, l * a * s1, l * bb * s1],
         ];
-        let jb = jb.map(|row| row.map(Num::tighten));
-        imat::mul_const_right(&jb, &self.t_inv).map(|row| row.map(Num::tighten))
+        imat::mul_const_right(&jb, &self.t_inv)
     }
 }
 
@@ -112,7 +110,7 @@ pub fn weights<T: Num>(rules: &RuleBase, b: &[T; 3], grades: &mut [Vec<T>; 3], o
     }
     for (i, w) in out.iter_mut().enumerate() {
         let [tx, ty, tz] = rules.terms_of(i);
-        *w = (grades[0][tx] * grades[1][ty] * grades[2][tz]).tighten();
+        *w = grades[0][tx] * grades[1][ty] * grades[2][tz];
     }
 }
 

@@ -26,41 +26,35 @@ pub fn constant<T: Num>(m: &IMat3) -> M3<T> {
     m.map(|row| row.map(T::constant))
 }
 
+/// Column `j` of `a`.
+fn col<T: Num>(a: &M3<T>, j: usize) -> [T; 3] {
+    [a[0][j], a[1][j], a[2][j]]
+}
+
 /// `a * b`.
 pub fn mul<T: Num>(a: &M3<T>, b: &M3<T>) -> M3<T> {
-    [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j]))
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| T::dot(a[i], col(b, j))))
 }
 
 /// `c * a` for a constant `c`.
 pub fn mul_const_left<T: Num>(c: &IMat3, a: &M3<T>) -> M3<T> {
-    [0, 1, 2].map(|i| {
-        [0, 1, 2].map(|j| {
-            a[0][j].mul_const(c[i][0]) + a[1][j].mul_const(c[i][1]) + a[2][j].mul_const(c[i][2])
-        })
-    })
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| T::lincomb(&col(a, j), &c[i])))
 }
 
 /// `a * c` for a constant `c`.
 pub fn mul_const_right<T: Num>(a: &M3<T>, c: &IMat3) -> M3<T> {
-    [0, 1, 2].map(|i| {
-        [0, 1, 2].map(|j| {
-            a[i][0].mul_const(c[0][j]) + a[i][1].mul_const(c[1][j]) + a[i][2].mul_const(c[2][j])
-        })
-    })
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| T::lincomb(&a[i], &col(c, j))))
 }
 
 /// `c * a` for a float matrix `c`.
 pub fn mul_point_left<T: Num>(c: &Mat3, a: &M3<T>) -> M3<T> {
-    [0, 1, 2].map(|i| {
-        [0, 1, 2].map(|j| a[0][j].scale(c[i][0]) + a[1][j].scale(c[i][1]) + a[2][j].scale(c[i][2]))
-    })
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| T::lincomb(&col(a, j), &c[i].map(Interval::point))))
 }
 
 /// `a * c` for a float matrix `c`.
 pub fn mul_point_right<T: Num>(a: &M3<T>, c: &Mat3) -> M3<T> {
-    [0, 1, 2].map(|i| {
-        [0, 1, 2].map(|j| a[i][0].scale(c[0][j]) + a[i][1].scale(c[1][j]) + a[i][2].scale(c[2][j]))
-    })
+    let p = |j: usize| [c[0][j], c[1][j], c[2][j]].map(Interval::point);
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| T::lincomb(&a[i], &p(j))))
 }
 
 /// `a + b`.
@@ -134,6 +128,9 @@ pub fn positive_definite(p: &IMat3) -> bool {
             }
             c[i][j] = both.mid();
             r[i][j] = both.rad();
+            if !(c[i][j].is_finite() && r[i][j].is_finite()) {
+                return false; // f64::max below would drop a NaN
+            }
         }
     }
     let row_sum = (0..3)
