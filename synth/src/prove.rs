@@ -406,54 +406,165 @@ struct Pending {
     mask: u64,
 }
 
+/// Parts the workspace is cut into for the prover's threads: a fixed number, so that the
+/// result does not depend on how many cores run it.
+pub const PARTS: usize = 8;
+
+/// What the branch and bound over one part of the workspace found.
+#[derive(Debug, Default)]
+struct Tally {
+    boxes: usize,
+    /// Share of the whole workspace's volume proved.
+    proved_volume: f64,
+    failing: usize,
+    unproved: usize,
+    /// Its budget ran out with boxes left.
+    exhausted: bool,
+    /// The worst failing centres: (relative eigenvalue, centre, failing conditions).
+    found: Vec<(f64, [f64; 3], u64)>,
+    /// The weakest unproved centres.
+    weak: Vec<(f64, [f64; 3], u64)>,
+}
+
 /// Proves every condition `target.problem` claims with the true `J(eta) + D_k` on the whole
-/// workspace box (see the module docs); `settings` bound the work.
+/// workspace box (see the module docs); `settings` bound the work. The workspace is cut
+/// into [`PARTS`] parts (halving its longest side in metres), each with an equal share of
+/// the box budget, proved on as many threads as the machine offers: the same result on any
+/// machine.
 pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, ProofError> {
-    let mut prover = setup(target)?;
+    let prover = setup(target)?;
+    let parts = partition(target.workspace);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(PARTS));
+    let worker = || -> Result<Vec<(usize, Tally)>, ProofError> {
+        let mut prover = setup(target)?;
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let Some(part) = parts.get(i) else {
+                return Ok(done);
+            };
+            // Equal shares of the budget, the remainder to the first parts.
+            let budget = settings.max_boxes / PARTS + usize::from(i < settings.max_boxes % PARTS);
+            done.push((i, prove_part(&mut prover, *part, target.workspace, budget, settings)));
+        }
+    };
+    let mut tallies: Vec<(usize, Tally)> = Vec::with_capacity(PARTS);
+    std::thread::scope(|s| -> Result<(), ProofError> {
+        let handles: Vec<_> = (0..threads).map(|_| s.spawn(worker)).collect();
+        for h in handles {
+            let done = h
+                .join()
+                .map_err(|_| ProofError::Invalid("a prover thread stopped".into()))??;
+            tallies.extend(done);
+        }
+        Ok(())
+    })?;
+    tallies.sort_by_key(|(i, _)| *i);
+    let mut all = Tally::default();
+    for (_, t) in tallies {
+        all.boxes += t.boxes;
+        all.proved_volume += t.proved_volume;
+        all.failing += t.failing;
+        all.unproved += t.unproved;
+        all.exhausted |= t.exhausted;
+        for f in t.found {
+            keep_worst(&mut all.found, f);
+        }
+        for w in t.weak {
+            keep_worst(&mut all.weak, w);
+        }
+    }
+    let complete = all.failing == 0 && all.unproved == 0;
+    Ok(Proof {
+        proved_fraction: if complete {
+            1.0
+        } else {
+            all.proved_volume.min(1.0 - f64::EPSILON)
+        },
+        boxes: all.boxes,
+        conditions: condition_names(target.problem),
+        counterexample_boxes: all.failing,
+        unproved_boxes: all.unproved,
+        counterexamples: counterexamples(target, &prover, &all.found),
+        unproved_points: all.weak.iter().map(|w| w.1).collect(),
+        gain_error: target.gain_error,
+        precision: target.precision.to_string(),
+        budget_exhausted: all.exhausted,
+    })
+}
+
+/// The workspace cut into [`PARTS`] boxes by halving, [`PARTS`]`.ilog2()` times, every
+/// box's longest side in metres.
+fn partition(ws: [[f64; 2]; 3]) -> Vec<[[f64; 2]; 3]> {
+    let mut parts = vec![ws];
+    while parts.len() < PARTS {
+        parts = parts
+            .into_iter()
+            .flat_map(|b| {
+                let axis = split_axis(&b, &[1.0; 3], 0.0).unwrap_or(0);
+                let [lo, hi] = b[axis];
+                let mid = 0.5 * lo + 0.5 * hi;
+                let (mut left, mut right) = (b, b);
+                left[axis] = [lo, mid];
+                right[axis] = [mid, hi];
+                [left, right]
+            })
+            .collect();
+    }
+    parts
+}
+
+/// Branch and bound over one part of the workspace `ws`, largest boxes first, within
+/// `budget` boxes.
+fn prove_part(
+    prover: &mut Prover<'_>,
+    part: [[f64; 2]; 3],
+    ws: [[f64; 2]; 3],
+    budget: usize,
+    settings: &ProofSettings,
+) -> Tally {
     let conditions = prover.conditions();
     let all = if conditions == 64 {
         u64::MAX
     } else {
         (1u64 << conditions) - 1
     };
-    let ws = target.workspace;
     let extent = ws.map(|[lo, hi]| hi - lo);
     // Largest boxes first (then in order of creation): the budget is spread over the whole
-    // workspace, so counterexamples anywhere are found before it runs out.
-    let mut queue = BinaryHeap::with_capacity(settings.max_boxes.min(1 << 16));
+    // part, so counterexamples anywhere are found before it runs out.
+    let mut queue = BinaryHeap::with_capacity(budget.min(1 << 14));
     let mut created = 0u64;
     queue.push(Queued {
         depth: 0,
         seq: 0,
-        p: Pending { b: ws, mask: all },
+        p: Pending { b: part, mask: all },
     });
-    let (mut boxes, mut proved_volume) = (0usize, 0.0f64);
-    let (mut failing, mut unproved) = (0usize, 0usize);
-    let mut found: Vec<(f64, [f64; 3], u64)> = Vec::with_capacity(MAX_COUNTEREXAMPLES + 1);
-    let mut weak = found.clone();
+    let mut t = Tally::default();
     while let Some(Queued { depth, p, .. }) = queue.pop() {
-        if boxes >= settings.max_boxes {
-            unproved += 1 + queue.len();
+        if t.boxes >= budget {
+            t.unproved += 1 + queue.len();
+            t.exhausted = true;
             break;
         }
-        boxes += 1;
+        t.boxes += 1;
         let b: Box3 = p.b.map(|[lo, hi]| Interval::new(lo, hi));
         let centre = p.b.map(|[lo, hi]| 0.5 * lo + 0.5 * hi);
         let mask = p.mask & !prover.proved_on(&b, &centre, p.mask);
         let rel = [0, 1, 2].map(|a| (p.b[a][1] - p.b[a][0]) / extent[a].max(f64::MIN_POSITIVE));
         if mask == 0 {
-            proved_volume += rel.iter().product::<f64>();
+            t.proved_volume += rel.iter().product::<f64>();
             continue;
         }
         let (bits, worst) = prover.check_at(&centre, mask);
         if bits != 0 {
-            failing += 1;
-            keep_worst(&mut found, (worst, centre, bits));
+            t.failing += 1;
+            keep_worst(&mut t.found, (worst, centre, bits));
             continue;
         }
         let Some(axis) = split_axis(&p.b, &rel, settings.min_width) else {
-            unproved += 1;
-            keep_worst(&mut weak, (worst, centre, 0));
+            t.unproved += 1;
+            keep_worst(&mut t.weak, (worst, centre, 0));
             continue;
         };
         let [lo, hi] = p.b[axis];
@@ -472,25 +583,7 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
             });
         }
     }
-    let exhausted = boxes >= settings.max_boxes && (unproved > 0);
-    let complete = failing == 0 && unproved == 0;
-    let proof = Proof {
-        proved_fraction: if complete {
-            1.0
-        } else {
-            proved_volume.min(1.0 - f64::EPSILON)
-        },
-        boxes,
-        conditions: condition_names(target.problem),
-        counterexample_boxes: failing,
-        unproved_boxes: unproved,
-        counterexamples: counterexamples(target, &prover, &found),
-        unproved_points: weak.iter().map(|w| w.1).collect(),
-        gain_error: target.gain_error,
-        precision: target.precision.to_string(),
-        budget_exhausted: exhausted,
-    };
-    Ok(proof)
+    t
 }
 
 /// The side to halve: the longest in metres among those still wider than `min_width` of

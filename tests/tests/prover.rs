@@ -240,7 +240,10 @@ fn paper_line_counterexamples_fail_with_the_true_jacobian() {
     let proof = &v["proof"];
     let fraction = proof["proved_fraction"].as_f64().unwrap();
     assert!((0.0..1.0).contains(&fraction), "{proof}");
-    assert_eq!(proof["boxes"].as_u64(), Some(4000));
+    // Within the budget (split in equal shares over the workspace's parts, some of which
+    // may finish early).
+    let boxes = proof["boxes"].as_u64().unwrap();
+    assert!((1000..=4000).contains(&boxes), "{proof}");
     assert!(proof["time_ms"].as_f64().unwrap() > 0.0);
     assert_eq!(proof["conditions"][0], "Theorem 1");
     let examples = proof["counterexamples"].as_array().unwrap();
@@ -551,4 +554,32 @@ fn a_failing_constant_block_is_never_proved() {
         matches!(&r, Err(synth::prove::ProofError::Invalid(m)) if m.contains("sigma1")),
         "{r:?}"
     );
+}
+
+/// The proof runs on several threads over fixed parts of the workspace: the same report
+/// every time, whatever the threads' timing.
+#[test]
+fn proofs_are_deterministic() {
+    let spec = synth::spec::Spec::load(&root().join("specs/paper_line.toml")).unwrap();
+    let file = synth::gains::GainsFile::load_for(
+        &root().join("generated/gains/paper_line.gains.toml"),
+        &spec,
+    )
+    .unwrap();
+    let problem = synth::synthesis::judged_problem(&spec, None);
+    let x = file.certificate.as_ref().unwrap().x;
+    let settings = ProofSettings {
+        max_boxes: 3000,
+        ..ProofSettings::default()
+    };
+    let run = || {
+        synth::synthesis::prove(&spec, &problem, &x, &file.f(), &file.g(), &settings)
+            .unwrap()
+            .0
+    };
+    let first = run();
+    assert!(first.boxes <= 3000 && !first.counterexamples.is_empty(), "{first:?}");
+    for _ in 0..3 {
+        assert_eq!(run(), first);
+    }
 }
