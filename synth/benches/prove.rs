@@ -6,7 +6,8 @@
 //!   the volume proved. The target: `firmware_line` proved on the whole box in
 //!   under 3 s;
 //! - `paper_line`'s design on one box of 2 mm about `[0.045, 0, 0.08]`, proved in one box:
-//!   the cost of one box's enclosures and decision (200 runs).
+//!   the cost of one call with one box's enclosures and decision, the threads included
+//!   (200 runs).
 //!
 //! Prints medians.
 

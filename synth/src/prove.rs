@@ -446,7 +446,10 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
             };
             // Equal shares of the budget, the remainder to the first parts.
             let budget = settings.max_boxes / PARTS + usize::from(i < settings.max_boxes % PARTS);
-            done.push((i, prove_part(&mut prover, *part, target.workspace, budget, settings)));
+            done.push((
+                i,
+                prove_part(&mut prover, *part, target.workspace, budget, settings),
+            ));
         }
     };
     let mut tallies: Vec<(usize, Tally)> = Vec::with_capacity(PARTS);

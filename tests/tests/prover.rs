@@ -578,7 +578,10 @@ fn proofs_are_deterministic() {
             .0
     };
     let first = run();
-    assert!(first.boxes <= 3000 && !first.counterexamples.is_empty(), "{first:?}");
+    assert!(
+        first.boxes <= 3000 && !first.counterexamples.is_empty(),
+        "{first:?}"
+    );
     for _ in 0..3 {
         assert_eq!(run(), first);
     }
