@@ -180,6 +180,11 @@ enum Kind {
 pub fn condition_names(problem: &Problem) -> Vec<String> {
     let mut names = crate::verify::grid_conditions(problem);
     names.push(format!("X >= {} I", problem.x_floor()));
+    if let Some(delta) = problem.model_error_bound.filter(|d| *d > 0.0) {
+        names.push(format!(
+            "the above for every model error ||dJ||_2 <= {delta} added to J(eta) + D_k"
+        ));
+    }
     names
 }
 
@@ -252,7 +257,18 @@ impl Shared<'_> {
     /// is written `F~ + sum_j w_j (F_j - F~)`, `F~` the float blend at the box's centre:
     /// the same function, but the weights' remainders (whose sum's is not that of the
     /// constant 1) multiply the gains' differences, not the gains.
-    fn evaluate<T: Num>(&self, s: &mut Scratch<T>, b: &[T; 3], radius: &[IMat3; 2], pending: u64) {
+    ///
+    /// With `ball`, and a norm-bound model error stated, each matrix is lowered by the most
+    /// any such error can take from it ([`Reduced::ball_losses`]); without, it is the one at
+    /// `dJ = 0`, a member of the ball (the centre checks: a failure there is real).
+    fn evaluate<T: Num>(
+        &self,
+        s: &mut Scratch<T>,
+        b: &[T; 3],
+        radius: &[IMat3; 2],
+        pending: u64,
+        ball: bool,
+    ) {
         enclose::weights(self.target.rules, b, &mut s.grades, &mut s.w);
         let unity = self.unity;
         let (w, coef) = (&s.w, &mut s.coef);
@@ -305,15 +321,37 @@ impl Shared<'_> {
             } else {
                 g
             };
+            let losses = match self.target.problem.model_error_bound {
+                Some(delta) if ball && delta > 0.0 => {
+                    let (g_norm, c0_norm) = if self.coupled {
+                        let a_r = imat::constant(&imat::point(&self.target.problem.a_r));
+                        (
+                            reduced::norm_bound(&g),
+                            reduced::norm_bound(&imat::sub(&bg, &a_r)),
+                        )
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    let (s1, s2) = self.red.ball_losses(delta, &fx, &a, g_norm, c0_norm);
+                    [s1, s2]
+                }
+                _ => [0.0; 2],
+            };
             for (q, kind) in self.kinds.iter().enumerate() {
                 let c = first + q;
                 s.out[c] = if pending & (1u64 << c) == 0 {
                     None
                 } else {
-                    match kind {
-                        Kind::Theorem1 => Some(self.red.theorem1(&a, &bg)),
-                        Kind::Sampled => self.red.sampled(&a),
-                    }
+                    let (m, loss) = match kind {
+                        Kind::Theorem1 => (Some(self.red.theorem1(&a, &bg)), losses[0]),
+                        Kind::Sampled => (self.red.sampled(&a), losses[1]),
+                    };
+                    m.map(|mut m| {
+                        for (k, row) in m.iter_mut().enumerate() {
+                            row[k] = row[k] - T::constant(Interval::point(loss));
+                        }
+                        m
+                    })
                 };
             }
         }
@@ -347,7 +385,8 @@ impl Prover<'_> {
     fn proved_on(&mut self, b: &Box3, centre: &[f64; 3], pending: u64) -> u64 {
         let radius = self.shared.gain_radius(&mut self.plain, b);
         let tb = Model::variables(b.map(|v| v.lo), *centre, b.map(|v| v.hi));
-        self.shared.evaluate(&mut self.model, &tb, &radius, pending);
+        self.shared
+            .evaluate(&mut self.model, &tb, &radius, pending, true);
         let off = [0, 1, 2]
             .map(|k| [b[k].lo, b[k].hi].map(|e| Interval::point(e) - Interval::point(centre[k])));
         let mut proved = 0u64;
@@ -384,7 +423,7 @@ impl Prover<'_> {
     fn check_at(&mut self, eta: &[f64; 3], pending: u64) -> (u64, f64) {
         let c = eta.map(Interval::point);
         self.shared
-            .evaluate(&mut self.plain, &c, &[imat::ZERO; 2], pending);
+            .evaluate(&mut self.plain, &c, &[imat::ZERO; 2], pending, false);
         let (mut failing, mut worst) = (0u64, f64::INFINITY);
         for (i, p) in self.plain.out.iter().enumerate() {
             let Some(p) = p else { continue };
@@ -643,12 +682,6 @@ fn keep_worst(found: &mut Vec<(f64, [f64; 3], u64)>, item: (f64, [f64; 3], u64))
 /// definite (at the level the problem asks) and, with a sample rate, `W`.
 fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
     let problem = target.problem;
-    if problem.model_error_bound.is_some() {
-        return Err(ProofError::Unsupported(
-            "a norm-bound model error (synthesis.model_error_bound); use model_error_vertices"
-                .into(),
-        ));
-    }
     let kin = Kinematics::new(&target.manipulator.t(), &target.manipulator.t_inv())
         .ok_or_else(|| ProofError::Invalid("T^-1 could not be enclosed".into()))?;
     let coupled = !problem.a_r_is_zero() || target.g.iter().any(|g| !mat3::is_zero(g));

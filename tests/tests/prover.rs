@@ -274,19 +274,6 @@ fn paper_line_counterexamples_fail_with_the_true_jacobian() {
     }
 }
 
-#[test]
-fn proof_reports_are_deterministic() {
-    let b = bump(0.043, 0.001, 0.001, 1.0);
-    let g = vec![mat3::ZERO; 3];
-    let settings = ProofSettings {
-        max_boxes: 50,
-        ..ProofSettings::default()
-    };
-    let a = synth::prove::prove(&target(&b, &g), &settings).unwrap();
-    let c = synth::prove::prove(&target(&b, &g), &settings).unwrap();
-    assert_eq!(a, c);
-}
-
 /// `synth solve SPEC --out OUT --no-code EXTRA...`.
 fn solve_into(
     spec: &std::path::Path,
@@ -422,11 +409,6 @@ fn prove_fields_are_checked() {
             "expected 1 to 400000 boxes",
         ),
         (
-            "prove = true\nmodel_error_bound = 0.1",
-            "synthesis.prove",
-            "does not cover model_error_bound",
-        ),
-        (
             "robust = \"proved\"\nobjective = \"max-decay\"\nsample_rate_hz = 40.0",
             "synthesis.robust",
             "with max-decay there is none yet",
@@ -559,7 +541,7 @@ fn a_failing_constant_block_is_never_proved() {
 /// The proof runs on several threads over fixed parts of the workspace: the same report
 /// every time, whatever the threads' timing.
 #[test]
-fn proofs_are_deterministic() {
+fn proof_reports_are_deterministic() {
     let spec = synth::spec::Spec::load(&root().join("specs/paper_line.toml")).unwrap();
     let file = synth::gains::GainsFile::load_for(
         &root().join("generated/gains/paper_line.gains.toml"),
@@ -585,4 +567,67 @@ fn proofs_are_deterministic() {
     for _ in 0..3 {
         assert_eq!(run(), first);
     }
+}
+
+/// A norm-bound model error `||dJ||_2 <= delta` is proved for: the solve proves the tiny
+/// design for delta = 0.1, the condition then holds with random such `dJ` at random points
+/// of the box, and a delta far beyond the design's is not proved (while the centres, where
+/// `dJ = 0` is checked, do not fail).
+#[test]
+fn a_norm_bound_model_error_is_proved_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec_path = arcsynth_tests::temp_spec(
+        &dir,
+        "tiny.toml",
+        &tiny_spec("prove = true\nprove_boxes = 4000\nmodel_error_bound = 0.1"),
+    );
+    let out = dir.path().join("out");
+    let run = solve_into(&spec_path, &out, &[]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(run.stdout.contains("||dJ||_2 <= 0.1"), "{}", run.stdout);
+    let spec = synth::spec::Spec::load(&spec_path).unwrap();
+    let file =
+        synth::gains::GainsFile::load_for(&out.join("tiny_proved.gains.toml"), &spec).unwrap();
+    let problem = synth::synthesis::judged_problem(&spec, None);
+    let x = file.certificate.as_ref().unwrap().x;
+    let (f, g) = (file.f(), file.g());
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut uniform = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let ws = spec.workspace.axes();
+    for _ in 0..200 {
+        let p = ws.map(|[lo, hi]| lo + (hi - lo) * uniform());
+        let mut d = [[0.0; 3]; 3];
+        for row in &mut d {
+            for v in row.iter_mut() {
+                *v = 2.0 * uniform() - 1.0;
+            }
+        }
+        // Scaled to the ball's surface (the Frobenius norm bounds the spectral one).
+        let norm = d.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
+        let d = d.map(|row| row.map(|v| 0.1 * v / norm));
+        let w = spec.model.rules.weights(&p);
+        let fb = mat3::weighted_sum(&w, &f);
+        let plant = mat3::add_scaled(&spec.manipulator.jacobian(&p).unwrap(), 1.0, &d);
+        let gb = mat3::weighted_sum(&w, &g);
+        let (margin, _) = synth::verify::point_margins(&problem, &plant, &x, &fb, &gb);
+        assert!(margin > 0.0, "at {p:?} with dJ {d:?}: {margin}");
+    }
+    let wide = Problem {
+        model_error_bound: Some(50.0),
+        ..problem.clone()
+    };
+    let settings = ProofSettings {
+        max_boxes: 2000,
+        ..ProofSettings::default()
+    };
+    let (p, _) = synth::synthesis::prove(&spec, &wide, &x, &f, &g, &settings).unwrap();
+    assert!(
+        p.proved_fraction < 1.0 && p.counterexample_boxes == 0,
+        "{p:?}"
+    );
 }

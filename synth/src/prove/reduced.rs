@@ -45,6 +45,21 @@ pub struct Reduced {
     /// With a sample rate: `T` and `W~ = L W L'`, its inverse, `Z = W~^-1 X~` and `W~ - 4
     /// X~ W~^-1 X~` ([`Sampled`]).
     sampled: Option<Sampled>,
+    /// Upper bounds on the spectral norms of `L`, `X`, `X~` and (with a sample rate)
+    /// `W~^-1`, for a norm-bound model error ([`Reduced::ball_losses`]).
+    norms: [f64; 4],
+}
+
+/// An upper bound on the Frobenius norm (hence the spectral norm) of every matrix of an
+/// enclosure.
+pub fn norm_bound<T: Num>(m: &M3<T>) -> f64 {
+    m.iter()
+        .flatten()
+        .fold(Interval::ZERO, |acc, v| {
+            acc + Interval::point(v.value().mag()).sqr()
+        })
+        .sqrt()
+        .hi
 }
 
 /// The constant parts of the sampled-data condition in `X`'s coordinates. With `A X =
@@ -131,7 +146,14 @@ impl Reduced {
             }
             None => None,
         };
+        let norms = [
+            norm_bound(&l),
+            norm_bound(&xi),
+            norm_bound(&x_s),
+            sampled.as_ref().map_or(0.0, |s| norm_bound(&s.w_inv)),
+        ];
         Ok(Reduced {
+            norms,
             x: xi,
             l,
             l_t,
@@ -184,6 +206,46 @@ impl Reduced {
             &quad.map(|row| row.map(|v| v.mul_const(s.t.sqr() * 4.0))),
         );
         Some(imat::sub(&imat::constant(&s.r0), &varying))
+    }
+
+    /// For a norm-bound model error `||dJ||_2 <= delta` added to the plant: scalars `s1`,
+    /// `s2` such that Theorem 1's and the sampled-data condition's reduced matrices with any
+    /// such `dJ` are at least the ones without it minus `s1 I` and `s2 I`. With `E = L dJ (F X
+    /// L')`, `||E|| <= rho = ||L|| delta ||F X L'||`, and the closed loop `A~ + E`:
+    ///
+    /// - Theorem 1: `-2 He(E) >= -4 rho I`; the coupling `L C = L C0 + 2 L dJ G X` adds at
+    ///   most `w (2 ||L C0|| k + k^2)`, `k = 2 ||L|| delta ||G|| ||X||`, `||L C0|| <= 2 ||L||
+    ///   ||B G - A_r|| ||X||`, `w = 1 / (2 sigma1^2 - eps2)`;
+    /// - sampled data: with `Y = X~ + T A~`, `(Y + T E)' W~^-1 (Y + T E) <= Y' W~^-1 Y + (2
+    ///   ||W~^-1|| ||Y|| T rho + ||W~^-1|| T^2 rho^2) I`, times 4.
+    ///
+    /// `fx` is `F X L'`, `a` the closed loop `A~`, `g_norm` a bound on `||G||` and `c0_norm`
+    /// on `||B G - A_r||` (both 0 without coupling). Rounded up.
+    pub fn ball_losses<T: Num>(
+        &self,
+        delta: f64,
+        fx: &M3<T>,
+        a: &M3<T>,
+        g_norm: f64,
+        c0_norm: f64,
+    ) -> (f64, f64) {
+        let [l, x, x_s, w_inv] = self.norms.map(Interval::point);
+        let d = Interval::point(delta);
+        let rho = l * d * norm_bound(fx);
+        let mut s1 = rho * 4.0;
+        if let Some(w) = self.c_weight {
+            let k = l * d * g_norm * x * 2.0;
+            let lc0 = l * c0_norm * x * 2.0;
+            s1 = s1 + w * (lc0 * k * 2.0 + k.sqr());
+        }
+        let s2 = match &self.sampled {
+            Some(s) => {
+                let y = x_s + s.t * norm_bound(a);
+                (w_inv * y * s.t * rho * 2.0 + w_inv * s.t.sqr() * rho.sqr()) * 4.0
+            }
+            None => Interval::ZERO,
+        };
+        (s1.hi, s2.hi)
     }
 
     /// `X`.

@@ -421,12 +421,6 @@ fn prove_budget(s: &RawSynthesis, p: &mut Problems) -> Option<usize> {
             );
         }
     }
-    if on && s.model_error_bound.is_some() {
-        p.add(
-            "synthesis.prove",
-            "the prover does not cover model_error_bound yet: state the model error as model_error_vertices".to_string(),
-        );
-    }
     on.then(|| s.prove_boxes.unwrap_or(crate::budget::DEFAULT_PROOF_BOXES))
 }
 
