@@ -1,7 +1,7 @@
-//! The numbers the enclosures are written in: plain intervals, and the second-order
-//! Taylor models of [`super::model`]. The elementary functions are written once, as
-//! enclosures of `g`, `g'` and `g''` over an interval; a NaN end marks where they do not
-//! exist, and proves nothing.
+//! The numbers the enclosures are written in: plain intervals, and the third-order Taylor
+//! models of [`super::model`]. The elementary functions are written once, as enclosures of
+//! `g`, `g'`, `g''` and `g'''` over an interval; a NaN end marks where they do not exist,
+//! and proves nothing.
 
 use std::ops::{Add, Mul, Neg, Sub};
 
@@ -26,8 +26,9 @@ impl Wanted {
 }
 
 /// What the generic enclosures need of a number type. The elementary functions are
-/// provided once, through [`Num::apply`]: each says how to enclose `g`, `g'`, `g''` over
-/// an interval, and the type applies the chain rule.
+/// provided once, through [`Num::apply`]: each says how to enclose `g` and its first three
+/// derivatives over an interval, and the type composes (a Taylor model by Taylor's theorem
+/// about its constant term).
 pub trait Num:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
 {
