@@ -347,8 +347,10 @@ impl Shared<'_> {
                         Kind::Sampled => (self.red.sampled(&a), losses[1]),
                     };
                     m.map(|mut m| {
-                        for (k, row) in m.iter_mut().enumerate() {
-                            row[k] = row[k] - T::constant(Interval::point(loss));
+                        if loss > 0.0 {
+                            for (k, row) in m.iter_mut().enumerate() {
+                                row[k] = row[k] - T::constant(Interval::point(loss));
+                            }
                         }
                         m
                     })
@@ -375,7 +377,7 @@ impl Prover<'_> {
     /// Which of the `pending` conditions hold on the whole box (a bit mask). Over the box
     /// each reduced matrix is enclosed by a Taylor model ([`model::Model`]), entrywise
     /// `P(eta) = C0 + sum_k D_k t_k + Q(t) + E`, `t = eta - c` (`c` the centre), with `Q`
-    /// the quadratic part and `|E| <= rem`. `Q(t) + E` lies in a constant interval matrix
+    /// the terms of degree 2 and 3 and `|E| <= rem`. `Q(t) + E` lies in a constant interval matrix
     /// over the box, and `C0 + sum_k D_k t_k` is affine in `t`, so over the box it is a
     /// convex combination of its values at the 8 vertices: if at each vertex every
     /// symmetric matrix within the constant part is positive definite

@@ -11,9 +11,10 @@
 //! [`DECAY_BACKOFF`]`) alpha`, and the design claims (and is checked and proved for)
 //! `alpha`, which leaves `4 DECAY_BACKOFF alpha X` of slack in Theorem 1's `e` block. In
 //! the same way a stated sample rate is solved for a period `(1 +` [`SAMPLE_BACKOFF`]`) T`
-//! and claimed for `T`: where the discrete Lyapunov condition holds at `T' > T`, `-He(A X)
-//! >= T' A X A'`, so at `T` it holds with the slack `T (T' - T) A X A'`, positive
-//! definite wherever the closed loop `A` is nonsingular (docs/synthesis.md).
+//! and claimed for `T`: where the discrete Lyapunov condition holds at `T' > T`,
+//! `-He(A X) >= T' A X A'`, so at `T` it holds with the slack `T (T' - T) A X A'`,
+//! positive definite wherever the closed loop `A` is nonsingular (docs/certification.md,
+//! "The prover").
 
 use serde::{Deserialize, Serialize};
 

@@ -291,6 +291,24 @@ fn solve_into(
     synth(&args)
 }
 
+/// The tiny spec with `extra`, solved into `OUT` (`--no-code`) and asserted to succeed:
+/// the directory (kept for the files' lifetime), the spec, `OUT` and the run.
+fn solved_tiny(
+    extra: &str,
+) -> (
+    tempfile::TempDir,
+    std::path::PathBuf,
+    std::path::PathBuf,
+    arcsynth_tests::Run,
+) {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = arcsynth_tests::temp_spec(&dir, "tiny.toml", &tiny_spec(extra));
+    let out = dir.path().join("out");
+    let run = solve_into(&spec, &out, &[]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    (dir, spec, out, run)
+}
+
 /// A one-rule spec on a 4 mm cube, with `prove = true` (and `extra` appended to
 /// `[synthesis]`).
 fn tiny_spec(extra: &str) -> String {
@@ -337,15 +355,7 @@ float = "f32"
 
 #[test]
 fn solve_with_prove_records_the_proof_and_certify_agrees() {
-    let dir = tempfile::tempdir().unwrap();
-    let spec = arcsynth_tests::temp_spec(
-        &dir,
-        "tiny.toml",
-        &tiny_spec("prove = true\nprove_boxes = 1000"),
-    );
-    let out = dir.path().join("out");
-    let run = solve_into(&spec, &out, &[]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
+    let (_dir, spec, out, run) = solved_tiny("prove = true\nprove_boxes = 1000");
     assert!(
         run.stdout.contains("100.00 % of the volume proved"),
         "{}",
@@ -486,15 +496,8 @@ fn counterexample_guided_synthesis_proves_what_one_solve_does_not() {
 
 #[test]
 fn a_stated_decay_rate_is_backed_off_and_claimed_as_stated() {
-    let dir = tempfile::tempdir().unwrap();
-    let spec = arcsynth_tests::temp_spec(
-        &dir,
-        "tiny.toml",
-        &tiny_spec("robust = \"proved\"\ndecay_rate = 0.1\nprove_boxes = 2000"),
-    );
-    let out = dir.path().join("out");
-    let run = solve_into(&spec, &out, &[]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
+    let (_dir, spec, out, run) =
+        solved_tiny("robust = \"proved\"\ndecay_rate = 0.1\nprove_boxes = 2000");
     assert!(
         run.stdout
             .contains("solved for a decay rate 1.1 times the claimed 0.1 1/s"),
@@ -575,15 +578,8 @@ fn proof_reports_are_deterministic() {
 /// `dJ = 0` is checked, do not fail).
 #[test]
 fn a_norm_bound_model_error_is_proved_for() {
-    let dir = tempfile::tempdir().unwrap();
-    let spec_path = arcsynth_tests::temp_spec(
-        &dir,
-        "tiny.toml",
-        &tiny_spec("prove = true\nprove_boxes = 4000\nmodel_error_bound = 0.1"),
-    );
-    let out = dir.path().join("out");
-    let run = solve_into(&spec_path, &out, &[]);
-    assert_eq!(run.code, 0, "{}", run.stderr);
+    let (_dir, spec_path, out, run) =
+        solved_tiny("prove = true\nprove_boxes = 4000\nmodel_error_bound = 0.1");
     assert!(run.stdout.contains("||dJ||_2 <= 0.1"), "{}", run.stdout);
     let spec = synth::spec::Spec::load(&spec_path).unwrap();
     let file =
