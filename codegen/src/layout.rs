@@ -66,48 +66,40 @@ fn matrices(c: &Controller, ms: &[Mat3]) -> Vec<RuleMatrix> {
 
 /// One premise variable's grades.
 #[derive(Serialize)]
-struct Premise {
+pub(crate) struct Premise {
     /// `x`, `y` or `z`.
-    name: &'static str,
+    pub(crate) name: &'static str,
     /// Operating values, for the comment.
-    values: String,
-    /// `let gx = [...];`, laid out at indent 4.
-    grades: String,
+    pub(crate) values: String,
+    /// The grades' declaration, e.g. `let gx = [...];`.
+    pub(crate) grades: String,
+    /// Number of terms.
+    pub(crate) count: usize,
 }
 
-/// The premise variables (those with more than one term) and the logistic call that
-/// evaluates every distinct sigmoid of theirs at once: `let s = logistic([...]);`, its
-/// lanes padded with `0.0` to a multiple of [`LANES`] so that the compiler can evaluate
-/// them as vectors.
-struct Memberships {
-    premises: Vec<Premise>,
-    logistic: String,
-    lanes: usize,
+/// The names of the task variables in generated code.
+pub(crate) const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// A term's grade as indices into the distinct sigmoids: `(rise, fall)`.
+pub(crate) type Grade = (Option<usize>, Option<usize>);
+
+/// The membership functions as every output language needs them: the distinct sigmoids
+/// of the premise variables (those with more than one term), in order of first use
+/// (partition-form neighbours share one), and each premise's grades.
+pub(crate) struct Edges {
+    /// `(axis, sigmoid)`.
+    pub(crate) sigmoids: Vec<(usize, Sigmoid)>,
+    /// `(axis, operating values, grades)` per premise variable.
+    pub(crate) premises: Vec<(usize, Vec<f64>, Vec<Grade>)>,
 }
 
-/// `(v - at) / width`, written `(v + |at|)` for a negative break point and with the
-/// reciprocal of the width (a product is cheaper than a quotient; they differ by an ulp).
-fn scaled(float: Float, v: &str, s: &Sigmoid) -> String {
-    let shift = if s.at < 0.0 || (s.at == 0.0 && s.at.is_sign_negative()) {
-        format!("{v} + {}", float.literal(-s.at))
-    } else {
-        format!("{v} - {}", float.literal(s.at))
-    };
-    format!("({shift}) * {}", float.literal(1.0 / s.width))
-}
-
-/// Sigmoid lanes are padded to a multiple of this (four f32 or two f64 to a 128-bit vector).
-const LANES: usize = 4;
-
-fn memberships(float: Float, variables: &[crate::Variable; 3]) -> Memberships {
+pub(crate) fn edges(variables: &[crate::Variable; 3]) -> Edges {
     let mut sigmoids: Vec<(usize, Sigmoid)> = Vec::new();
     let mut premises = Vec::new();
     for (axis, v) in variables.iter().enumerate() {
         if v.terms.len() < 2 {
             continue;
         }
-        let name = ["x", "y", "z"][axis];
-        // Distinct sigmoids, in order of first use: partition-form neighbours share one.
         let mut index = |s: Sigmoid| {
             let same = |(a, t): &(usize, Sigmoid)| {
                 *a == axis
@@ -122,29 +114,83 @@ fn memberships(float: Float, variables: &[crate::Variable; 3]) -> Memberships {
                 }
             }
         };
-        let grades: Vec<String> = v
+        let grades: Vec<Grade> = v
             .terms
             .iter()
             .map(|t: &Term| {
                 let rise = t.rise.map(&mut index);
-                let fall = t.fall.map(&mut index);
-                match (rise, fall) {
-                    (Some(r), Some(f)) => format!("s[{r}] - s[{f}]"),
-                    (Some(r), None) => format!("s[{r}]"),
-                    (None, Some(f)) => format!("1.0 - s[{f}]"),
-                    (None, None) => "1.0".to_string(),
-                }
+                (rise, t.fall.map(&mut index))
             })
             .collect();
-        premises.push(Premise {
-            name,
-            values: vec3(Float::F64, &v.values),
-            grades: format!("let g{name} = {};", array(&grades, 4)),
-        });
+        premises.push((axis, v.values.clone(), grades));
     }
-    let mut args: Vec<String> = sigmoids
+    Edges { sigmoids, premises }
+}
+
+/// A grade as an expression over `s[k]`, with `one` the literal 1.
+pub(crate) fn grade_expr(g: Grade, one: &str) -> String {
+    match g {
+        (Some(r), Some(f)) => format!("s[{r}] - s[{f}]"),
+        (Some(r), None) => format!("s[{r}]"),
+        (None, Some(f)) => format!("{one} - s[{f}]"),
+        (None, None) => one.to_string(),
+    }
+}
+
+/// `v = (x, y, z)` as a pattern binding only the premise variables, e.g. `[x, y, _]`.
+pub(crate) fn eta_pattern(e: &Edges) -> String {
+    let names: Vec<&str> = (0..3)
+        .map(|axis| match e.premises.iter().find(|p| p.0 == axis) {
+            Some(_) => AXES[axis],
+            None => "_",
+        })
+        .collect();
+    format!("[{}]", names.join(", "))
+}
+
+/// The premise variables and the logistic call that evaluates every distinct sigmoid of
+/// theirs at once: `let s = logistic([...]);`, its lanes padded with `0.0` to a multiple of
+/// [`LANES`] so that the compiler can evaluate them as vectors.
+struct Memberships {
+    premises: Vec<Premise>,
+    logistic: String,
+    lanes: usize,
+}
+
+/// `(v - at) / width`, written `(v + |at|)` for a negative break point and with the
+/// reciprocal of the width (a product is cheaper than a quotient; they differ by an ulp).
+/// `literal` prints a number in the output's language.
+pub(crate) fn scaled(literal: impl Fn(f64) -> String, v: &str, s: &Sigmoid) -> String {
+    let shift = if s.at < 0.0 || (s.at == 0.0 && s.at.is_sign_negative()) {
+        format!("{v} + {}", literal(-s.at))
+    } else {
+        format!("{v} - {}", literal(s.at))
+    };
+    format!("({shift}) * {}", literal(1.0 / s.width))
+}
+
+/// Sigmoid lanes are padded to a multiple of this (four f32 or two f64 to a 128-bit vector).
+const LANES: usize = 4;
+
+fn memberships(float: Float, e: &Edges) -> Memberships {
+    let premises = e
+        .premises
         .iter()
-        .map(|(axis, s)| scaled(float, ["x", "y", "z"][*axis], s))
+        .map(|(axis, values, grades)| {
+            let name = AXES[*axis];
+            let g: Vec<String> = grades.iter().map(|g| grade_expr(*g, "1.0")).collect();
+            Premise {
+                name,
+                values: vec3(Float::F64, values),
+                grades: format!("let g{name} = {};", array(&g, 4)),
+                count: grades.len(),
+            }
+        })
+        .collect();
+    let mut args: Vec<String> = e
+        .sigmoids
+        .iter()
+        .map(|(axis, s)| scaled(|v| float.literal(v), AXES[*axis], s))
         .collect();
     let lanes = args.len().div_ceil(LANES) * LANES;
     args.resize(lanes, "0.0".to_string());
@@ -157,10 +203,10 @@ fn memberships(float: Float, variables: &[crate::Variable; 3]) -> Memberships {
 
 /// `1/n!` for the Taylor polynomial of `e^r` on `|r| <= ln(2)/2`: through `r^7` for f32
 /// (truncation `0.347^8/8! < 5e-9`, below an f32 ulp) and `r^13` for f64 (`< 5e-18`).
-fn exp_taylor(float: Float) -> Vec<String> {
+fn exp_taylor(float: Float) -> Vec<f64> {
     let terms = match float {
         Float::F32 => 8,
-        Float::F64 => 14,
+        Float::F64 | Float::Fixed => 14,
     };
     let mut fact = 1.0f64;
     (0..terms)
@@ -168,7 +214,7 @@ fn exp_taylor(float: Float) -> Vec<String> {
             if n > 0 {
                 fact *= f64::from(n);
             }
-            float.literal(1.0 / fact)
+            1.0 / fact
         })
         .collect()
 }
@@ -205,64 +251,84 @@ fn estrin(n: usize) -> (Vec<String>, String) {
     (lines, terms.pop().unwrap_or_else(|| "0.0".to_string()))
 }
 
-pub(crate) fn module_context(c: &Controller) -> Value {
-    let float = c.float;
-    let m = memberships(float, &c.variables);
-    let pattern: Vec<&str> = (0..3)
-        .map(|axis| {
-            let name = ["x", "y", "z"][axis];
-            match m.premises.iter().find(|p| p.name == name) {
-                Some(p) => p.name,
-                None => "_",
-            }
-        })
-        .collect();
-    let has_g = c.g.iter().flatten().flatten().any(|v| *v != 0.0);
-    let rules = c.points.len();
+/// What every output's header says: provenance, description and the certified levels.
+pub(crate) fn provenance(c: &Controller) -> Value {
     let sci = |v: f64| format!("{v:e}");
     context! {
         name => c.name.clone(),
+        upper => c.name.to_uppercase(),
         description => crate::escape_text(&one_line(&c.description)),
         spec_file => crate::escape_text(&c.spec_file),
         spec_sha256 => c.spec_sha256.clone(),
         gains_file => crate::escape_text(&c.gains_file),
         command => crate::escape_text(&c.command),
         version => c.arcsynth_version.clone(),
-        real => float.name(),
-        exp_terms => exp_taylor(float),
-        exp_estrin => estrin(exp_taylor(float).len()).0,
-        exp_result => estrin(exp_taylor(float).len()).1,
-        exp_truncation => match float { Float::F32 => "5e-9", Float::F64 => "5e-18" },
-        // e^87 < f32::MAX and e^700 < f64::MAX, and 2^k stays a normal number.
-        exp_limit => match float { Float::F32 => "87.0", Float::F64 => "700.0" },
-        exp_ulps => match float { Float::F32 => "2", Float::F64 => "2" },
-        libm_exp => match float { Float::F32 => "expf", Float::F64 => "exp" },
-        ln2_hi => match float { Float::F32 => "0.693_145_75", Float::F64 => "6.931_471_803_691_238e-1" },
-        ln2_lo => match float { Float::F32 => "1.428_606_8e-6", Float::F64 => "1.908_214_929_270_587_7e-10" },
-        round_magic => match float { Float::F32 => "12_582_912.0", Float::F64 => "6_755_399_441_055_744.0" },
-        mantissa_bits => match float { Float::F32 => 23, Float::F64 => 52 },
-        exp_bias => match float { Float::F32 => 127, Float::F64 => 1023 },
-        rules => rules,
+        rules => c.points.len(),
         inputs => c.b_r[0].len(),
         sigma1 => sci(c.sigma[0]),
         sigma2 => sci(c.sigma[1]),
         eps1 => sci(c.eps[0]),
         eps2 => sci(c.eps[1]),
         margin => format!("{:.3e}", c.margin),
-        workspace => c.workspace.iter().map(|r| vec3(float, r)).collect::<Vec<_>>(),
-        points => c.points.iter().map(|p| vec3(float, p)).collect::<Vec<_>>(),
-        f => ser(matrices(c, &c.f)),
-        g => ser(matrices(c, &c.g)),
-        has_g => has_g,
-        local_models => ser(matrices(c, &c.local_models)),
-        a_r => rows(float, &c.a_r),
-        b_r => c.b_r.iter().map(|r| vec3(float, r)).collect::<Vec<_>>(),
-        premises => ser(&m.premises),
-        logistic_call => m.logistic,
-        lanes => m.lanes,
-        eta_pattern => format!("[{}]", pattern.join(", ")),
-        example_eta => vec3(float, &c.points[0]),
+        rendered_check => crate::escape_text(&one_line(&c.rendered_check)),
+        has_g => c.g.iter().flatten().flatten().any(|v| *v != 0.0),
     }
+}
+
+/// The exponential's constants for a float type: its Taylor coefficients, Estrin's scheme
+/// with `decl` before each intermediate (`let` in Rust), and the reduction's constants
+/// printed by `literal`.
+pub(crate) fn exp_context(float: Float, decl: &str, literal: impl Fn(f64) -> String) -> Value {
+    let terms = exp_taylor(float);
+    let (lines, result) = estrin(terms.len());
+    let f32 = float == Float::F32;
+    let pick = |a: f64, b: f64| if f32 { literal(a) } else { literal(b) };
+    context! {
+        exp_terms => terms.iter().map(|t| literal(*t)).collect::<Vec<_>>(),
+        exp_estrin => lines.iter().map(|l| l.replacen("let ", decl, 1)).collect::<Vec<_>>(),
+        exp_result => result,
+        exp_truncation => if f32 { "5e-9" } else { "5e-18" },
+        // e^87 < f32::MAX and e^700 < f64::MAX, and 2^k stays a normal number.
+        exp_limit => pick(87.0, 700.0),
+        exp_limit_plain => if f32 { "87.0" } else { "700.0" },
+        exp_ulps => "2",
+        libm_exp => if f32 { "expf" } else { "exp" },
+        log2_e => pick(f64::from(std::f32::consts::LOG2_E), std::f64::consts::LOG2_E),
+        ln2_hi_c => pick(f64::from(0.693_145_75f32), 6.931_471_803_691_238e-1),
+        ln2_lo_c => pick(f64::from(1.428_606_8e-6f32), 1.908_214_929_270_587_7e-10),
+        round_magic_c => pick(12_582_912.0, 6_755_399_441_055_744.0),
+        ln2_hi => if f32 { "0.693_145_75" } else { "6.931_471_803_691_238e-1" },
+        ln2_lo => if f32 { "1.428_606_8e-6" } else { "1.908_214_929_270_587_7e-10" },
+        round_magic => if f32 { "12_582_912.0" } else { "6_755_399_441_055_744.0" },
+        mantissa_bits => if f32 { 23 } else { 52 },
+        exp_bias => if f32 { 127 } else { 1023 },
+        bits_type => if f32 { "uint32_t" } else { "uint64_t" },
+    }
+}
+
+pub(crate) fn module_context(c: &Controller) -> Value {
+    let float = c.float;
+    let e = edges(&c.variables);
+    let m = memberships(float, &e);
+    minijinja::value::merge_maps([
+        context! {
+            real => float.name(),
+            workspace => c.workspace.iter().map(|r| vec3(float, r)).collect::<Vec<_>>(),
+            points => c.points.iter().map(|p| vec3(float, p)).collect::<Vec<_>>(),
+            f => ser(matrices(c, &c.f)),
+            g => ser(matrices(c, &c.g)),
+            local_models => ser(matrices(c, &c.local_models)),
+            a_r => rows(float, &c.a_r),
+            b_r => c.b_r.iter().map(|r| vec3(float, r)).collect::<Vec<_>>(),
+            premises => ser(&m.premises),
+            logistic_call => m.logistic,
+            lanes => m.lanes,
+            eta_pattern => eta_pattern(&e),
+            example_eta => vec3(float, &c.points[0]),
+        },
+        provenance(c),
+        exp_context(float, "let ", |v| float.literal(v)),
+    ])
 }
 
 #[cfg(test)]
@@ -306,7 +372,7 @@ mod tests {
             width: 0.0075,
         };
         assert_eq!(
-            scaled(Float::F64, "y", &s),
+            scaled(|v| Float::F64.literal(v), "y", &s),
             "(y + 0.03) * 133.33333333333334"
         );
     }

@@ -18,10 +18,23 @@ use std::fmt;
 
 use minijinja::{Environment, context};
 
+pub mod fixed;
 mod layout;
+mod layout_c;
+mod layout_fixed;
 
 /// The module template.
 pub const MODULE_TEMPLATE: &str = include_str!("../../templates/controller.rs.j2");
+/// The integer-only module template.
+pub const FIXED_MODULE_TEMPLATE: &str = include_str!("../../templates/controller_fixed.rs.j2");
+/// The C header template.
+pub const C_HEADER_TEMPLATE: &str = include_str!("../../templates/controller.h.j2");
+/// The C source template.
+pub const C_SOURCE_TEMPLATE: &str = include_str!("../../templates/controller.c.j2");
+/// The integer-only C header template.
+pub const FIXED_C_HEADER_TEMPLATE: &str = include_str!("../../templates/controller_fixed.h.j2");
+/// The integer-only C source template.
+pub const FIXED_C_SOURCE_TEMPLATE: &str = include_str!("../../templates/controller_fixed.c.j2");
 /// The crate-root template.
 pub const LIB_TEMPLATE: &str = include_str!("../../templates/lib.rs.j2");
 /// The template of `docs/reproduction.md` (prose around the tables synth computes).
@@ -37,6 +50,8 @@ pub enum Float {
     F32,
     /// `f64`.
     F64,
+    /// Integers only (`control_fixed`), for MCUs without an FPU: [`fixed`].
+    Fixed,
 }
 
 impl Float {
@@ -45,15 +60,33 @@ impl Float {
         match self {
             Float::F32 => "f32",
             Float::F64 => "f64",
+            Float::Fixed => "fixed",
         }
     }
 
-    /// A Rust literal that parses back to `v` in this type (rounded once for `f32`).
+    /// The C type name.
+    pub fn c_name(self) -> &'static str {
+        match self {
+            Float::F32 => "float",
+            Float::F64 | Float::Fixed => "double",
+        }
+    }
+
+    /// A Rust literal that parses back to `v` in this type (rounded once for `f32`; an
+    /// `f64` literal for the fixed-point type, whose reals are documentation only).
     pub fn literal(self, v: f64) -> String {
         // `{:?}` is the shortest round-trip form, `1e-7` or `0.5`: both float literals.
         match self {
             Float::F32 => format!("{:?}", v as f32),
-            Float::F64 => format!("{v:?}"),
+            Float::F64 | Float::Fixed => format!("{v:?}"),
+        }
+    }
+
+    /// A C literal of this type that reads back as `v` (`f` suffix for `float`).
+    pub fn c_literal(self, v: f64) -> String {
+        match self {
+            Float::F32 => format!("{:?}f", v as f32),
+            Float::F64 | Float::Fixed => format!("{v:?}"),
         }
     }
 }
@@ -126,6 +159,9 @@ pub struct Controller {
     pub eps: [f64; 2],
     /// Worst slack of the independent check.
     pub margin: f64,
+    /// What the independent check found for the gains as this module holds them (rounded
+    /// to its precision), one line for the header.
+    pub rendered_check: String,
 }
 
 /// Why a controller could not be rendered.
@@ -255,11 +291,58 @@ fn check(c: &Controller) -> Result<(), RenderError> {
     Ok(())
 }
 
-/// Renders the controller module `generated/src/<name>.rs`.
+/// Renders the controller module `generated/src/<name>.rs`: floating point, or the
+/// integer-only controller for [`Float::Fixed`].
 pub fn render_module(c: &Controller) -> Result<String, RenderError> {
     check(c)?;
-    let ctx = layout::module_context(c);
-    render(MODULE_TEMPLATE, "controller.rs", ctx)
+    match c.float {
+        Float::Fixed => {
+            let d = fixed::design(c)?;
+            render(
+                FIXED_MODULE_TEMPLATE,
+                "controller_fixed.rs",
+                layout_fixed::module_context(c, &d),
+            )
+        }
+        _ => render(MODULE_TEMPLATE, "controller.rs", layout::module_context(c)),
+    }
+}
+
+/// A C module: `<name>.h` and `<name>.c`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CModule {
+    /// The header.
+    pub header: String,
+    /// The source.
+    pub source: String,
+}
+
+/// Renders the C99 module `<name>.h`, `<name>.c` (floating point or integer-only).
+pub fn render_c(c: &Controller) -> Result<CModule, RenderError> {
+    check(c)?;
+    if c.name.starts_with('_') {
+        // Identifiers that begin with `_` are reserved at file scope in C.
+        return Err(RenderError::Invalid(format!(
+            "`{}` cannot name a C module: C reserves names beginning with `_`",
+            c.name
+        )));
+    }
+    let (h, s, ctx) = match c.float {
+        Float::Fixed => {
+            let d = fixed::design(c)?;
+            let ctx = layout_c::fixed_context(c, &d);
+            (FIXED_C_HEADER_TEMPLATE, FIXED_C_SOURCE_TEMPLATE, ctx)
+        }
+        _ => (
+            C_HEADER_TEMPLATE,
+            C_SOURCE_TEMPLATE,
+            layout_c::float_context(c),
+        ),
+    };
+    Ok(CModule {
+        header: render(h, "controller.h", ctx.clone())?,
+        source: render(s, "controller.c", ctx)?,
+    })
 }
 
 /// Renders `generated/src/lib.rs`, declaring the modules `names` (sorted, duplicates
@@ -316,6 +399,90 @@ pub fn is_generated(text: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A two-by-three-rule design on the paper's workspace with made-up gains.
+    pub(crate) fn tiny() -> Controller {
+        let edge = |at: f64, width: f64| Some(Sigmoid { at, width });
+        let x = Variable {
+            values: vec![0.015, 0.075],
+            terms: vec![
+                Term {
+                    rise: None,
+                    fall: edge(0.045, 0.0045),
+                },
+                Term {
+                    rise: edge(0.045, 0.0045),
+                    fall: None,
+                },
+            ],
+        };
+        let y = Variable {
+            values: vec![-0.075, 0.0, 0.075],
+            terms: vec![
+                Term {
+                    rise: None,
+                    fall: edge(-0.03, 0.0075),
+                },
+                Term {
+                    rise: edge(-0.03, 0.0075),
+                    fall: edge(0.03, 0.0075),
+                },
+                Term {
+                    rise: edge(0.03, 0.0075),
+                    fall: None,
+                },
+            ],
+        };
+        let z = Variable {
+            values: vec![0.075],
+            terms: vec![Term {
+                rise: None,
+                fall: None,
+            }],
+        };
+        let gain = |j: usize| {
+            let s = j as f64;
+            [
+                [-5.0 - s, 20.0 - 7.0 * s, 7.0],
+                [-4.5, 16.0, 4.6 - s],
+                [-4.8, 20.0, 6.0],
+            ]
+        };
+        Controller {
+            name: "tiny".into(),
+            description: "A test design".into(),
+            spec_file: "specs/tiny.toml".into(),
+            spec_sha256: "0".repeat(64),
+            gains_file: "tiny.gains.toml".into(),
+            command: "synth solve specs/tiny.toml".into(),
+            arcsynth_version: "0.1.0".into(),
+            float: Float::Fixed,
+            workspace: [[0.015, 0.075], [-0.075, 0.075], [0.015, 0.15]],
+            variables: [x, y, z],
+            points: (0..6u8)
+                .map(|j| [0.015, -0.075 + 0.075 * f64::from(j % 3), 0.075])
+                .collect(),
+            f: (0..6).map(gain).collect(),
+            g: vec![[[0.0; 3]; 3]; 6],
+            local_models: vec![[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]; 6],
+            a_r: [[0.0; 3]; 3],
+            b_r: [vec![-0.0005], vec![-0.002], vec![0.00175]],
+            sigma: [0.1, 0.1],
+            eps: [1e-3, 1e-3],
+            margin: 3.7e-3,
+            rendered_check: "The gains as rendered: checked.".into(),
+        }
+    }
+
+    #[test]
+    fn every_output_renders() {
+        let mut c = tiny();
+        for float in [Float::Fixed, Float::F32, Float::F64] {
+            c.float = float;
+            render_module(&c).unwrap();
+            render_c(&c).unwrap();
+        }
+    }
 
     #[test]
     fn literals_round_trip() {

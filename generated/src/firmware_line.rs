@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line.toml` from
 //!
-//! - the spec `specs/firmware_line.toml`, SHA-256 `e15183badfd15d24ddc2e6e48e29825675f7b5d8617a9df85561a9bcc3b32cc5`;
+//! - the spec `specs/firmware_line.toml`, SHA-256 `90ec4d657e00624ff152af15a3f9772d880817710fbc18dd92ce7a9db5b096e8`;
 //! - the certified gains `generated/gains/firmware_line.gains.toml`.
 //!
 //! Straight-line tracking at 40 Hz, proved on the whole workspace with the true Jacobian for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
@@ -20,6 +20,7 @@
 //! 3 x 3 product per gain set. The design is certified (Theorem 1, checked independently of
 //! the solver) for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3, eps2 = 1e-3; worst
 //! margin 3.706e-3.
+//! The gains as this module holds them (rounded to f32) were checked again, independently of the solver: certified, worst margin 3.706e-3.
 //!
 //! # Faults
 //!
@@ -56,7 +57,7 @@ pub const RULES: usize = 6;
 pub const REFERENCE_INPUTS: usize = 1;
 
 /// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "e15183badfd15d24ddc2e6e48e29825675f7b5d8617a9df85561a9bcc3b32cc5";
+pub const SPEC_SHA256: &str = "90ec4d657e00624ff152af15a3f9772d880817710fbc18dd92ce7a9db5b096e8";
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]

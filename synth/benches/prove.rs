@@ -62,7 +62,7 @@ fn main() {
     let problem = synth::synthesis::judged_problem(&spec, None);
     let x = file.certificate.as_ref().unwrap().x;
     let (f, g) = (file.f(), file.g());
-    let (f32g, gain_error) = synth::synthesis::module_gains(&spec, &f);
+    let held = synth::synthesis::module_gains(&spec, &f, &g).unwrap();
     let eta = [0.045, 0.0, 0.08];
     let target = Target {
         problem: &problem,
@@ -71,9 +71,10 @@ fn main() {
         workspace: eta.map(|v| [v - 0.001, v + 0.001]),
         vertices: &[],
         x,
-        f: &f32g,
-        g: &g,
-        gain_error,
+        f: &held.f,
+        g: &held.g,
+        gain_error: held.relative,
+        gain_error_abs: held.absolute,
         precision: "f32",
     };
     let one = ProofSettings {

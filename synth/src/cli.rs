@@ -109,6 +109,11 @@ relax), solver trouble (5), not certified (6), too large or invalid (3).")]
         /// Write the gains file only; render no code.
         #[arg(long)]
         no_code: bool,
+        /// Also write the C99 module <name>.h and <name>.c to this folder [default, when
+        /// the spec sets output.c = true: the --out folder when --out is given, else
+        /// generated/c].
+        #[arg(long, value_name = "DIR", conflicts_with = "no_code")]
+        c: Option<PathBuf>,
         /// Print the outcome as JSON (status, gains, X, margin, solve_time_ms, ...).
         #[arg(long)]
         json: bool,
@@ -256,10 +261,11 @@ where
             out,
             code,
             no_code,
+            c,
             json,
         } => {
-            let (out, code) = solve_dirs(out, code, no_code);
-            solve(&spec, &out, code.as_deref(), json, &mut io)
+            let dirs = SolveDirs::new(out, code, c, no_code);
+            solve(&spec, &dirs, json, &mut io)
         }
         Command::Certify {
             spec,
@@ -409,15 +415,12 @@ fn check(path: &Path, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> 
     Ok(Verdict::Success)
 }
 
-fn solve(
-    path: &Path,
-    out_dir: &Path,
-    code_dir: Option<&Path>,
-    json: bool,
-    io: &mut Io<'_>,
-) -> Result<Verdict, CliError> {
+fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> {
     let spec = Spec::load(path)?;
-    check_solve_targets(path, &spec, out_dir, code_dir)?;
+    let out_dir = dirs.out.as_path();
+    let (code_dir, c_dir) = (dirs.code.as_deref(), dirs.c_for(&spec));
+    let c_dir = c_dir.as_deref();
+    check_solve_targets(path, &spec, out_dir, code_dir, c_dir)?;
     let size = synthesis::dims_of_spec(&spec).size();
     let rounds = if spec.synthesis.refine {
         crate::refine::MAX_ROUNDS
@@ -470,12 +473,14 @@ fn solve(
     let validation = file.certificate.as_ref().and_then(|c| c.validation.clone());
     let target = out_dir.join(GainsFile::file_name(&spec.name));
     let module = code_dir.map(|d| d.join(format!("{}.rs", spec.name)));
-    write_design(path, &spec, &file, &target, code_dir)?;
-    let c = &design.certificate;
+    let c_files = c_dir.map(|d| c_files(d, &spec.name));
+    write_design(path, &spec, &file, &target, code_dir, c_dir)?;
     if json {
+        let shown = |p: &Path| p.to_string_lossy().into_owned();
         let written = json::Written {
-            gains_file: target.to_string_lossy().into_owned(),
-            module: module.as_ref().map(|m| m.to_string_lossy().into_owned()),
+            gains_file: shown(&target),
+            module: module.as_deref().map(shown),
+            c_module: c_files.as_ref().map(|[h, c]| [shown(h), shown(c)]),
             true_jacobian: grid.as_ref(),
             validation: validation.as_ref(),
             proof: proof.as_ref().map(|(proof, time)| json::ProofJson {
@@ -487,13 +492,43 @@ fn solve(
         io.json(&v)?;
         return Ok(Verdict::Success);
     }
+    let written: Vec<String> = std::iter::once(target)
+        .chain(module)
+        .chain(c_files.into_iter().flatten())
+        .map(|p| crate::diag::shown(&p).clone())
+        .collect();
+    let text = solved_text(&spec, &design, &written.join(", "), elapsed_ms)
+        + &optimum_text(&spec, &design);
+    let text = match &grid {
+        Some(r) => text + &grid_text(r, ""),
+        None => text,
+    };
+    let text = match &validation {
+        Some(r) => text + &grid_text(r, "validation, "),
+        None => text,
+    };
+    let text = match &proof {
+        Some((p, time)) => text + &proof_text(p, *time),
+        None => text,
+    };
+    let text = match file.certificate.as_ref().and_then(|c| c.rendered.as_ref()) {
+        Some(r) => text + &format!("  {}\n", r.sentence()),
+        None => text,
+    };
+    io.print(&text)?;
+    Ok(Verdict::Success)
+}
+
+/// The first lines of `synth solve`'s report: the certificate, the solver, what was written.
+fn solved_text(spec: &Spec, design: &synthesis::Design, written: &str, elapsed_ms: f64) -> String {
+    let c = &design.certificate;
     let reduced = if design.reduced {
         "; A_r = 0, so N_j was dropped and every G_j is exactly 0"
     } else {
         ""
     };
-    let text = format!(
-        "spec `{}`: certified ({} rule{}{reduced})\n  margin {:.4e} at {}; lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  Clarabel {}: {} after {} iterations ({} variables, {} PSD cones), {:.1} ms in all\n  wrote {}{}\n",
+    format!(
+        "spec `{}`: certified ({} rule{}{reduced})\n  margin {:.4e} at {}; lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  Clarabel {}: {} after {} iterations ({} variables, {} PSD cones), {:.1} ms in all\n  wrote {written}\n",
         spec.name,
         design.points.len(),
         if design.points.len() == 1 { "" } else { "s" },
@@ -507,46 +542,53 @@ fn solve(
         design.solver.variables,
         design.solver.cones,
         elapsed_ms,
-        crate::diag::shown(&target),
-        module
-            .map(|m| format!(" and {}", crate::diag::shown(&m)))
-            .unwrap_or_default()
-    );
-    let text = text + &optimum_text(&spec, &design);
-    let text = match &grid {
-        Some(r) => text + &grid_text(r, ""),
-        None => text,
-    };
-    let text = match &validation {
-        Some(r) => text + &grid_text(r, "validation, "),
-        None => text,
-    };
-    let text = match &proof {
-        Some((p, time)) => text + &proof_text(p, *time),
-        None => text,
-    };
-    io.print(&text)?;
-    Ok(Verdict::Success)
+    )
 }
 
-/// `synth solve`'s output folders: `--out` (default `generated/gains`) and, unless
-/// `--no-code`, `--code`, which defaults to the `--out` folder when that is given (so that
-/// a solve into another folder never touches `generated/src`), else to `generated/src`.
-fn solve_dirs(
-    out: Option<PathBuf>,
+/// `synth solve`'s output folders: `--out` (default `generated/gains`); unless `--no-code`,
+/// `--code`, which defaults to the `--out` folder when that is given (so that a solve into
+/// another folder never touches `generated/`), else to `generated/src`; and the C module's,
+/// `--c`, or with `output.c = true` the `--out` folder or `generated/c` by the same rule.
+#[derive(Debug, Clone)]
+struct SolveDirs {
+    out: PathBuf,
     code: Option<PathBuf>,
+    c: Option<PathBuf>,
+    out_given: bool,
     no_code: bool,
-) -> (PathBuf, Option<PathBuf>) {
-    let code = match (&out, code) {
-        _ if no_code => None,
-        (_, Some(c)) => Some(c),
-        (Some(o), None) => Some(o.clone()),
-        (None, None) => Some(PathBuf::from("generated/src")),
-    };
-    (
-        out.unwrap_or_else(|| PathBuf::from("generated/gains")),
-        code,
-    )
+}
+
+impl SolveDirs {
+    fn new(out: Option<PathBuf>, code: Option<PathBuf>, c: Option<PathBuf>, no_code: bool) -> Self {
+        let code = match (&out, code) {
+            _ if no_code => None,
+            (_, Some(c)) => Some(c),
+            (Some(o), None) => Some(o.clone()),
+            (None, None) => Some(PathBuf::from("generated/src")),
+        };
+        SolveDirs {
+            out_given: out.is_some(),
+            out: out.unwrap_or_else(|| PathBuf::from("generated/gains")),
+            code,
+            c,
+            no_code,
+        }
+    }
+
+    /// The C module's folder for `spec`, if any.
+    fn c_for(&self, spec: &Spec) -> Option<PathBuf> {
+        match &self.c {
+            Some(c) => Some(c.clone()),
+            None if self.no_code || !spec.output.c => None,
+            None if self.out_given => Some(self.out.clone()),
+            None => Some(PathBuf::from("generated/c")),
+        }
+    }
+}
+
+/// `<dir>/<name>.h` and `<dir>/<name>.c`.
+fn c_files(dir: &Path, name: &str) -> [PathBuf; 2] {
+    [dir.join(format!("{name}.h")), dir.join(format!("{name}.c"))]
 }
 
 /// `robust = "proved"`: the counterexample-guided rounds of `synth::refine`, the design
@@ -638,11 +680,15 @@ fn check_solve_targets(
     spec: &Spec,
     out_dir: &Path,
     code_dir: Option<&Path>,
+    c_dir: Option<&Path>,
 ) -> Result<(), crate::output::WriteError> {
     let mut targets = vec![out_dir.join(GainsFile::file_name(&spec.name))];
     if let Some(d) = code_dir {
         targets.push(d.join(format!("{}.rs", spec.name)));
         targets.push(d.join("lib.rs"));
+    }
+    if let Some(d) = c_dir {
+        targets.extend(c_files(d, &spec.name));
     }
     crate::output::check_targets(targets.iter().map(PathBuf::as_path), &[path.to_path_buf()])
 }
@@ -656,24 +702,32 @@ fn write_design(
     file: &GainsFile,
     target: &Path,
     code_dir: Option<&Path>,
+    c_dir: Option<&Path>,
 ) -> Result<(), CliError> {
     let command = format!("synth solve {}", path.to_string_lossy());
     let text = file.to_toml(&command).map_err(CliError::Failure)?;
-    let dirs = std::iter::once(crate::output::parent_dir(target)).chain(code_dir);
+    let dirs = std::iter::once(crate::output::parent_dir(target))
+        .chain(code_dir)
+        .chain(c_dir);
     let _locks = crate::output::DirLock::acquire_all(dirs)?;
     let mut set = crate::output::OutputSet::new();
     set.protect(path).add(target, text);
+    let c = emit::controller(
+        spec,
+        &path.to_string_lossy(),
+        file,
+        &target.to_string_lossy(),
+        &command,
+    );
     if let Some(dir) = code_dir {
-        let c = emit::controller(
-            spec,
-            &path.to_string_lossy(),
-            file,
-            &target.to_string_lossy(),
-            &command,
-        );
         let r = emit::render(&c, dir).map_err(CliError::Failure)?;
         set.add(&dir.join(format!("{}.rs", spec.name)), r.module)
             .add(&dir.join("lib.rs"), r.lib);
+    }
+    if let Some(dir) = c_dir {
+        let m = codegen::render_c(&c).map_err(|e| CliError::Failure(e.to_string()))?;
+        let [h, src] = c_files(dir, &spec.name);
+        set.add(&h, m.header).add(&src, m.source);
     }
     Ok(set.commit()?)
 }
@@ -911,7 +965,11 @@ fn proof_text(p: &crate::prove::Proof, time: std::time::Duration) -> String {
         "  proof on the whole workspace with the true J(eta) ({}, for the {} module's gains with a blended-gain error of {} and the X above): {percent:.2} % of the volume proved, {} box{}, {} failing at their centre, {} unproved{}, {:.0} ms\n",
         p.conditions.join(", "),
         p.precision,
-        p.gain_error,
+        if p.gain_error_abs > 0.0 {
+            format!("up to {:.2e} per entry (absolute)", p.gain_error_abs)
+        } else {
+            format!("{} (relative)", p.gain_error)
+        },
         p.boxes,
         if p.boxes == 1 { "" } else { "es" },
         p.counterexample_boxes,

@@ -24,6 +24,29 @@ pub fn controller(
     gains_file: &str,
     command: &str,
 ) -> Controller {
+    let base = bare(spec);
+    let (sigma, eps, margin) = match &file.certificate {
+        Some(c) => ([c.sigma1, c.sigma2], [c.eps1, c.eps2], c.margin),
+        None => (base.sigma, base.eps, f64::NAN),
+    };
+    Controller {
+        spec_file: spec_file.to_string(),
+        gains_file: gains_file.to_string(),
+        command: command.to_string(),
+        points: file.rule.iter().map(|r| r.point).collect(),
+        f: file.f(),
+        g: file.g(),
+        sigma,
+        eps,
+        margin,
+        rendered_check: rendered_check(file),
+        ..base
+    }
+}
+
+/// What the renderer's input takes from the spec alone: no gains (empty `f`, `g`), the
+/// spec's operating points, its levels, no provenance beyond its name and hash.
+fn bare(spec: &Spec) -> Controller {
     let term = |t: &membership::Term| Term {
         rise: t.rise.map(|s| Sigmoid {
             at: s.at,
@@ -38,37 +61,65 @@ pub fn controller(
         terms: p.terms.iter().map(term).collect(),
         values: p.values,
     });
-    let (sigma, eps, margin) = match &file.certificate {
-        Some(c) => ([c.sigma1, c.sigma2], [c.eps1, c.eps2], c.margin),
-        None => {
-            let s = &spec.synthesis;
-            ([s.sigma1, s.sigma2], [s.eps1, s.eps2], f64::NAN)
-        }
-    };
+    let s = &spec.synthesis;
     Controller {
         name: spec.name.clone(),
         description: spec.description.clone(),
-        spec_file: spec_file.to_string(),
+        spec_file: String::new(),
         spec_sha256: gains::sha256_hex(spec.source.as_bytes()),
-        gains_file: gains_file.to_string(),
-        command: command.to_string(),
+        gains_file: String::new(),
+        command: String::new(),
         arcsynth_version: gains::ARCSYNTH_VERSION.to_string(),
-        float: match spec.output.float {
-            FloatType::F32 => Float::F32,
-            FloatType::F64 => Float::F64,
-        },
+        float: float_of(spec.output.float),
         workspace: spec.workspace.axes(),
         variables,
-        points: file.rule.iter().map(|r| r.point).collect(),
-        f: file.f(),
-        g: file.g(),
+        points: spec.model.local.iter().map(|m| m.point).collect(),
+        f: Vec::new(),
+        g: Vec::new(),
         local_models: spec.model.local.iter().map(|m| m.b).collect(),
         a_r: spec.reference.a_r,
         b_r: spec.reference.b_r.clone(),
-        sigma,
-        eps,
-        margin,
+        sigma: [s.sigma1, s.sigma2],
+        eps: [s.eps1, s.eps2],
+        margin: f64::NAN,
+        rendered_check: String::new(),
     }
+}
+
+fn float_of(t: FloatType) -> Float {
+    match t {
+        FloatType::F32 => Float::F32,
+        FloatType::F64 => Float::F64,
+        FloatType::Fixed => Float::Fixed,
+    }
+}
+
+/// The header's line on the independent check of the gains as the module holds them.
+fn rendered_check(file: &GainsFile) -> String {
+    match file.certificate.as_ref().and_then(|c| c.rendered.as_ref()) {
+        Some(r) => r.sentence(),
+        None => {
+            "The gains as rendered were not checked again (the gains file records no such check)."
+                .into()
+        }
+    }
+}
+
+/// The fixed-point design the generator makes for `spec` with gains `f`, `g` (the
+/// integer gains, formats and error bound of its `control_fixed`).
+pub fn fixed_design(
+    spec: &Spec,
+    f: &[codegen::Mat3],
+    g: &[codegen::Mat3],
+) -> Result<codegen::fixed::FixedDesign, String> {
+    let c = Controller {
+        f: f.to_vec(),
+        g: g.to_vec(),
+        points: spec.model.local.iter().map(|m| m.point).collect(),
+        float: Float::Fixed,
+        ..bare(spec)
+    };
+    codegen::fixed::design(&c).map_err(|e| e.to_string())
 }
 
 /// The rendered files of one controller.

@@ -141,6 +141,87 @@ pub struct CertificateInfo {
     /// --prove` rather than trust it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub proof: Option<crate::prove::Proof>,
+    /// The independent check again, for the gains as the generated module holds them
+    /// (rounded to its precision).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rendered: Option<RenderedCheck>,
+}
+
+/// `[certificate.rendered]`: Theorem 1's conditions checked again (`verify`, independent of
+/// the solver) for the gains as the module holds them, with the same `X` and levels.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderedCheck {
+    /// `"f32"`, `"f64"` or `"fixed"`.
+    pub precision: String,
+    /// Whether every condition holds.
+    pub certified: bool,
+    /// Smallest slack.
+    pub margin: f64,
+    /// Where it is.
+    pub worst: String,
+    /// Fixed point: the generator's proven bound (m/s) on `|control_fixed - eq. (29)|`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error_bound: Option<f64>,
+    /// Fixed point: the largest bound on a blended gain's error (absolute), which the proof
+    /// covers entry by entry.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gain_error: Option<f64>,
+}
+
+impl RenderedCheck {
+    /// Checks the gains `spec`'s module holds for the design `(x, f, g)` against
+    /// `problem` (the spec's levels).
+    pub fn of(
+        spec: &Spec,
+        problem: &crate::lmi::Problem,
+        x: &Mat3,
+        f: &[Mat3],
+        g: &[Mat3],
+    ) -> Result<RenderedCheck, String> {
+        let held = crate::synthesis::module_gains(spec, f, g)?;
+        let c = crate::verify::verify(problem, x, &held.f, &held.g);
+        let fixed = spec.output.float == crate::spec::FloatType::Fixed;
+        let bound = if fixed {
+            Some(crate::emit::fixed_design(spec, f, g)?.error_bound)
+        } else {
+            None
+        };
+        Ok(RenderedCheck {
+            precision: spec.output.float.name().into(),
+            certified: c.certified,
+            margin: c.margin,
+            worst: c.worst.to_string(),
+            error_bound: bound,
+            gain_error: fixed.then(|| {
+                held.absolute
+                    .iter()
+                    .flatten()
+                    .flatten()
+                    .fold(0.0, |m: f64, v| m.max(*v))
+            }),
+        })
+    }
+
+    /// One sentence for a module's header.
+    pub fn sentence(&self) -> String {
+        let held = match self.precision.as_str() {
+            "f32" => "rounded to f32",
+            "fixed" => "rounded to integers",
+            _ => "as computed, in f64",
+        };
+        let verdict = if self.certified {
+            format!("certified, worst margin {:.3e}", self.margin)
+        } else {
+            format!(
+                "NOT certified, worst margin {:.3e} at {}",
+                self.margin, self.worst
+            )
+        };
+        format!(
+            "The gains as this module holds them ({held}) were checked again, independently of the solver: {verdict}."
+        )
+    }
 }
 
 /// `[solver]`.
@@ -237,6 +318,7 @@ impl GainsFile {
                     .envelope_invariant
                     .map(|p| if p { "proved" } else { "assumed" }.to_string()),
                 proof: None,
+                rendered: RenderedCheck::of(spec, &problem, &d.x, &d.f, &d.g).ok(),
             }),
             optimum: Some(d.optimum.clone()),
             solver: Some(SolverInfo {

@@ -73,6 +73,9 @@ pub struct Target<'a> {
     pub g: &'a [Mat3],
     /// The module's blended-gain error, relative ([`GAIN_ERROR_F32`]).
     pub gain_error: f64,
+    /// The module's blended-gain errors, absolute, entry by entry for `F` and `G` (a
+    /// fixed-point module's weights and roundings).
+    pub gain_error_abs: [Mat3; 2],
     /// The module's float type the gains were taken in (`"f32"`, `"f64"`), for the report.
     pub precision: &'a str,
 }
@@ -140,10 +143,18 @@ pub struct Proof {
     pub unproved_points: Vec<[f64; 3]>,
     /// The relative blended-gain error covered.
     pub gain_error: f64,
+    /// The largest absolute blended-gain error covered (fixed point; the proof covers
+    /// each entry's own).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub gain_error_abs: f64,
     /// The precision of the module whose gains were proved (`"f32"`: rounded to f32).
     pub precision: String,
     /// Whether the box budget ran out.
     pub budget_exhausted: bool,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// Counterexamples a report keeps.
@@ -154,6 +165,9 @@ pub const MAX_COUNTEREXAMPLES: usize = 16;
 pub enum ProofError {
     /// A condition the prover does not cover.
     Unsupported(String),
+    /// The generated module's gains could not be made (a fixed-point design the
+    /// generator refused).
+    Module(String),
     /// The design's constant part fails (`X` not positive definite, `T^-1` not enclosed).
     Invalid(String),
 }
@@ -163,6 +177,7 @@ impl std::fmt::Display for ProofError {
         match self {
             ProofError::Unsupported(s) => write!(f, "the prover does not cover {s}"),
             ProofError::Invalid(s) => write!(f, "nothing can be proved: {s}"),
+            ProofError::Module(s) => write!(f, "the module's gains cannot be made: {s}"),
         }
     }
 }
@@ -234,19 +249,21 @@ impl Shared<'_> {
     /// entrywise (and for `G`), with the weights enclosed over the box.
     fn gain_radius(&self, s: &mut Scratch<Interval>, b: &Box3) -> [IMat3; 2] {
         enclose::weights(self.target.rules, b, &mut s.grades, &mut s.w);
-        let radius = |gains: &[Mat3]| {
+        let radius = |gains: &[Mat3], abs: &Mat3| {
             let mut out = imat::ZERO;
             for (r, row) in out.iter_mut().enumerate() {
                 for (c, v) in row.iter_mut().enumerate() {
                     let mag = s.w.iter().zip(gains).fold(Interval::ZERO, |acc, (wj, gj)| {
                         acc + Interval::point(wj.mag()) * gj[r][c].abs()
                     });
-                    *v = Interval::symmetric((mag * self.target.gain_error).hi);
+                    let rel = mag * self.target.gain_error;
+                    *v = Interval::symmetric((rel + Interval::point(abs[r][c])).hi);
                 }
             }
             out
         };
-        [radius(self.target.f), radius(self.target.g)]
+        let [abs_f, abs_g] = &self.target.gain_error_abs;
+        [radius(self.target.f, abs_f), radius(self.target.g, abs_g)]
     }
 
     /// The reduced matrix of every pending condition over `b` into `s.out`, with the
@@ -533,6 +550,12 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
         counterexamples: counterexamples(target, &prover, &all.found),
         unproved_points: all.weak.iter().map(|w| w.1).collect(),
         gain_error: target.gain_error,
+        gain_error_abs: target
+            .gain_error_abs
+            .iter()
+            .flatten()
+            .flatten()
+            .fold(0.0, |m: f64, v| m.max(*v)),
         precision: target.precision.to_string(),
         budget_exhausted: all.exhausted,
     })

@@ -185,7 +185,7 @@ pub struct Simulation {
     pub jacobian_gain: Vec3,
 }
 
-/// Float type of the generated code.
+/// Number type of the generated code.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FloatType {
@@ -194,15 +194,31 @@ pub enum FloatType {
     /// `f64`.
     #[default]
     F64,
+    /// Integers only, for MCUs without an FPU (docs/fixed-point.md).
+    Fixed,
+}
+
+impl FloatType {
+    /// The name the spec and the reports use.
+    pub fn name(self) -> &'static str {
+        match self {
+            FloatType::F32 => "f32",
+            FloatType::F64 => "f64",
+            FloatType::Fixed => "fixed",
+        }
+    }
 }
 
 /// Output options.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Output {
-    /// Float type of the generated controller.
+    /// Number type of the generated controller.
     #[serde(default)]
     pub float: FloatType,
+    /// Whether `synth solve` also writes the C module (`<name>.h`, `<name>.c`).
+    #[serde(default)]
+    pub c: bool,
 }
 
 /// A validated task spec.

@@ -654,20 +654,54 @@ pub fn certify(
     })
 }
 
-/// The gains as the generated module holds them: rounded to `f32` for an f32 module
-/// (`output.float`), as written otherwise; and the blended-gain error the proof covers for
-/// that module.
-pub fn module_gains(spec: &Spec, gains: &[Mat3]) -> (Vec<Mat3>, f64) {
-    match spec.output.float {
-        crate::spec::FloatType::F32 => (
-            gains
-                .iter()
-                .map(|m| m.map(|row| row.map(|v| f64::from(v as f32))))
-                .collect(),
-            crate::prove::GAIN_ERROR_F32,
-        ),
-        crate::spec::FloatType::F64 => (gains.to_vec(), crate::prove::GAIN_ERROR_F64),
-    }
+/// The gains as the generated module holds them, and the blended-gain error the module's
+/// arithmetic adds (which the proof covers).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModuleGains {
+    /// `F_j` as held: rounded to `f32` for an f32 module, to the gain unit for a
+    /// fixed-point one, as written for f64.
+    pub f: Vec<Mat3>,
+    /// `G_j` as held.
+    pub g: Vec<Mat3>,
+    /// Relative blended-gain error (of `sum_j w_j |F_j|`).
+    pub relative: f64,
+    /// Absolute blended-gain errors entry by entry, for `F` and `G` (fixed point: the
+    /// weights' table error and the roundings).
+    pub absolute: [Mat3; 2],
+}
+
+/// [`ModuleGains`] for the spec's `output.float`; a fixed-point design the generator
+/// cannot build is an error (its message names what failed).
+pub fn module_gains(spec: &Spec, f: &[Mat3], g: &[Mat3]) -> Result<ModuleGains, String> {
+    let f32 = |ms: &[Mat3]| -> Vec<Mat3> {
+        ms.iter()
+            .map(|m| m.map(|row| row.map(|v| f64::from(v as f32))))
+            .collect()
+    };
+    Ok(match spec.output.float {
+        crate::spec::FloatType::F32 => ModuleGains {
+            f: f32(f),
+            g: f32(g),
+            relative: crate::prove::GAIN_ERROR_F32,
+            absolute: [[[0.0; 3]; 3]; 2],
+        },
+        crate::spec::FloatType::F64 => ModuleGains {
+            f: f.to_vec(),
+            g: g.to_vec(),
+            relative: crate::prove::GAIN_ERROR_F64,
+            absolute: [[[0.0; 3]; 3]; 2],
+        },
+        crate::spec::FloatType::Fixed => {
+            let d = crate::emit::fixed_design(spec, f, g)?;
+            let (f, g) = d.real_gains();
+            ModuleGains {
+                f,
+                g,
+                relative: 0.0,
+                absolute: d.gain_error,
+            }
+        }
+    })
 }
 
 /// Proves the design `(x, f, g)` on the spec's whole workspace with the manipulator's own
@@ -683,8 +717,7 @@ pub fn prove(
     settings: &crate::prove::ProofSettings,
 ) -> Result<(crate::prove::Proof, std::time::Duration), crate::prove::ProofError> {
     let started = std::time::Instant::now();
-    let (f, gain_error) = module_gains(spec, f);
-    let (g, _) = module_gains(spec, g);
+    let held = module_gains(spec, f, g).map_err(crate::prove::ProofError::Module)?;
     let target = crate::prove::Target {
         problem,
         manipulator: &spec.manipulator,
@@ -692,13 +725,11 @@ pub fn prove(
         workspace: spec.workspace.axes(),
         vertices: &spec.synthesis.model_error_vertices,
         x: *x,
-        f: &f,
-        g: &g,
-        gain_error,
-        precision: match spec.output.float {
-            crate::spec::FloatType::F32 => "f32",
-            crate::spec::FloatType::F64 => "f64",
-        },
+        f: &held.f,
+        g: &held.g,
+        gain_error: held.relative,
+        gain_error_abs: held.absolute,
+        precision: spec.output.float.name(),
     };
     let proof = crate::prove::prove(&target, settings)?;
     Ok((proof, started.elapsed()))

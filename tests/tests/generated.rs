@@ -18,8 +18,9 @@ use synth::spec::Spec;
 
 const REGENERATE: &str = "scripts/regenerate";
 
-/// What `synth solve specs/<file>` renders for a shipped spec, from the checked-in gains.
-fn render_shipped(file: &Path) -> (String, String) {
+/// The renderer's input for a shipped spec, from the checked-in gains, as `synth solve
+/// specs/<file>` makes it.
+fn controller_shipped(file: &Path) -> (Spec, Controller) {
     let rel = format!("specs/{}", file.file_name().unwrap().to_str().unwrap());
     let spec = Spec::load(file).unwrap();
     let gains_rel = format!("generated/gains/{}.gains.toml", spec.name);
@@ -37,7 +38,53 @@ fn render_shipped(file: &Path) -> (String, String) {
         &gains_rel,
         &format!("synth solve {rel}"),
     );
+    (spec, c)
+}
+
+/// What `synth solve specs/<file>` renders for a shipped spec, from the checked-in gains.
+fn render_shipped(file: &Path) -> (String, String) {
+    let (spec, c) = controller_shipped(file);
     (spec.name, codegen::render_module(&c).unwrap())
+}
+
+#[test]
+fn generated_c_is_fresh() {
+    let dir = root().join("generated/c");
+    let mut stale = Vec::new();
+    let mut expected = Vec::new();
+    for file in shipped_specs() {
+        let (spec, c) = controller_shipped(&file);
+        if !spec.output.c {
+            continue;
+        }
+        let m = codegen::render_c(&c).unwrap();
+        for (ext, text) in [("h", m.header), ("c", m.source)] {
+            let name = format!("{}.{ext}", spec.name);
+            let path = dir.join(&name);
+            if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+                stale.push(path.display().to_string());
+            }
+            expected.push(name);
+        }
+    }
+    assert!(
+        !expected.is_empty(),
+        "some shipped spec sets output.c = true"
+    );
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        if !expected.contains(&name) && !name.starts_with('.') {
+            stale.push(format!(
+                "{}/{name} (no shipped spec renders it)",
+                dir.display()
+            ));
+        }
+    }
+    assert!(
+        stale.is_empty(),
+        "generated/c is stale:\n  {}\nregenerate with `{REGENERATE}` and review the diff",
+        stale.join("\n  ")
+    );
 }
 
 #[test]
@@ -182,10 +229,22 @@ fn variable(n: usize, lo: f64, hi: f64, width: f64) -> Variable {
     Variable { values, terms }
 }
 
-fn random_controller(terms: [usize; 3], scale: f64, f32: bool, with_g: bool) -> Controller {
+fn random_controller(terms: [usize; 3], scale: f64, float: Float, with_g: bool) -> Controller {
     let vars = [
         variable(terms[0], 0.015, 0.075, 0.0045),
-        variable(terms[1], -0.075, 0.075, 0.0075 * scale.min(1.0)),
+        // Narrow sigmoids only for floats: the integer generator refuses widths its
+        // position unit cannot resolve.
+        variable(
+            terms[1],
+            -0.075,
+            0.075,
+            0.0075
+                * if float == Float::Fixed {
+                    1.0
+                } else {
+                    scale.min(1.0)
+                },
+        ),
         variable(terms[2], -1e-3, 0.15, 0.01),
     ];
     let rules = terms.iter().product::<usize>();
@@ -220,7 +279,7 @@ fn random_controller(terms: [usize; 3], scale: f64, f32: bool, with_g: bool) -> 
         gains_file: "generated/gains/random_design.gains.toml".into(),
         command: "synth solve specs/random_design.toml".into(),
         arcsynth_version: "0.1.0".into(),
-        float: if f32 { Float::F32 } else { Float::F64 },
+        float,
         workspace: [[0.015, 0.075], [-0.075, 0.075], [0.015, 0.15]],
         points: (0..rules).map(|j| [0.01 * j as f64, -0.02, 0.1]).collect(),
         variables: vars,
@@ -236,6 +295,7 @@ fn random_controller(terms: [usize; 3], scale: f64, f32: bool, with_g: bool) -> 
         sigma: [0.1, 0.1],
         eps: [1e-3, 1e-3],
         margin: 0.0189,
+        rendered_check: "The gains as rendered */ were checked.".into(),
     }
 }
 
@@ -243,14 +303,15 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
     /// Any number of terms per variable (so short and long arrays), any magnitude of
-    /// numbers, both float types, with and without feedforward: rustfmt leaves the output
+    /// numbers, every number type, with and without feedforward: rustfmt leaves the output
     /// as it is.
     #[test]
     fn rendered_modules_are_rustfmt_clean(
         tx in 1usize..7, ty in 1usize..13, tz in 1usize..4,
-        exp in -12i32..7, f32 in any::<bool>(), with_g in any::<bool>(),
+        exp in -12i32..7, float in 0usize..3, with_g in any::<bool>(),
     ) {
-        let c = random_controller([tx, ty, tz], 10f64.powi(exp), f32, with_g);
+        let float = [Float::F32, Float::F64, Float::Fixed][float];
+        let c = random_controller([tx, ty, tz], 10f64.powi(exp), float, with_g);
         let text = codegen::render_module(&c).unwrap();
         prop_assert!(rustfmt_clean(&text).is_ok(), "{:?}\n{}", rustfmt_clean(&text), text);
         prop_assert_eq!(codegen::render_module(&c).unwrap(), text, "deterministic");
@@ -259,16 +320,66 @@ proptest! {
 
 #[test]
 fn the_renderer_refuses_inconsistent_data() {
-    let mut c = random_controller([2, 3, 1], 1.0, false, false);
+    let mut c = random_controller([2, 3, 1], 1.0, Float::F64, false);
     c.f.pop();
     assert!(codegen::render_module(&c).is_err());
-    let mut c = random_controller([2, 3, 1], 1.0, true, false);
+    let mut c = random_controller([2, 3, 1], 1.0, Float::F32, false);
     c.f[0][0][0] = 1e300; // not an f32
     assert!(codegen::render_module(&c).is_err());
-    let mut c = random_controller([2, 3, 1], 1.0, false, false);
+    let mut c = random_controller([2, 3, 1], 1.0, Float::F64, false);
     c.f[0][0][0] = f64::NAN;
     assert!(codegen::render_module(&c).is_err());
-    let mut c = random_controller([2, 3, 1], 1.0, false, false);
+    let mut c = random_controller([2, 3, 1], 1.0, Float::F64, false);
     c.name = "Not-A-Module".into();
     assert!(codegen::render_module(&c).is_err());
+}
+
+fn c_compiles(c: &Controller) -> Result<(), String> {
+    let dir = tempfile::tempdir().unwrap();
+    let m = codegen::render_c(c).map_err(|e| e.to_string())?;
+    std::fs::write(dir.path().join(format!("{}.h", c.name)), m.header).unwrap();
+    let src = dir.path().join(format!("{}.c", c.name));
+    std::fs::write(&src, m.source).unwrap();
+    let mut cmd = Command::new("gcc");
+    cmd.args([
+        "-std=c99",
+        "-Wall",
+        "-Wextra",
+        "-Werror",
+        "-pedantic",
+        "-ffreestanding",
+        "-c",
+    ]);
+    if c.float != Float::F64 {
+        cmd.args(["-Wconversion", "-Wdouble-promotion"]);
+    }
+    let out = cmd
+        .arg(&src)
+        .arg("-o")
+        .arg(dir.path().join("m.o"))
+        .output()
+        .map_err(|e| e.to_string())?;
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(String::from_utf8_lossy(&out.stderr).into_owned())
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// The C rendering of any such design compiles with every warning an error; a
+    /// description or path that tries to close the comment stays inside it.
+    #[test]
+    fn rendered_c_compiles_cleanly(
+        tx in 1usize..5, ty in 1usize..6, tz in 1usize..4,
+        exp in -6i32..3, float in 0usize..3, with_g in any::<bool>(),
+    ) {
+        let float = [Float::F32, Float::F64, Float::Fixed][float];
+        let mut c = random_controller([tx, ty, tz], 10f64.powi(exp), float, with_g);
+        c.description = "ends a comment */ int evil; /* and a trigraph ??/".into();
+        c.spec_file = "specs/a*/b.toml".into();
+        prop_assert!(c_compiles(&c).is_ok(), "{:?}", c_compiles(&c));
+    }
 }

@@ -159,6 +159,7 @@ fn target<'a>(b: &'a Bump, g: &'a [Mat3]) -> Target<'a> {
         f: &b.f,
         g,
         gain_error: 0.0,
+        gain_error_abs: [[[0.0; 3]; 3]; 2],
         precision: "f64",
     }
 }
@@ -257,7 +258,9 @@ fn paper_line_counterexamples_fail_with_the_true_jacobian() {
     )
     .unwrap();
     let x: Mat3 = file.certificate.as_ref().unwrap().x;
-    let (f, _) = synth::synthesis::module_gains(&spec, &file.f());
+    let f = synth::synthesis::module_gains(&spec, &file.f(), &file.g())
+        .unwrap()
+        .f;
     let problem = synth::synthesis::judged_problem(&spec, None);
     for c in examples {
         let p: [f64; 3] = serde_json::from_value(c["point"].clone()).unwrap();

@@ -81,6 +81,9 @@ pub(super) struct Solved<'a> {
     solve_time_ms: f64,
     gains_file: String,
     module: Option<String>,
+    /// The C module's header and source, when written.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    c_module: Option<[String; 2]>,
     true_jacobian: Option<&'a GridReport>,
     validation: Option<&'a GridReport>,
     optimum: &'a Optimum,
@@ -93,6 +96,7 @@ pub(super) struct Solved<'a> {
 pub(super) struct Written<'a> {
     pub(super) gains_file: String,
     pub(super) module: Option<String>,
+    pub(super) c_module: Option<[String; 2]>,
     pub(super) true_jacobian: Option<&'a GridReport>,
     pub(super) validation: Option<&'a GridReport>,
     pub(super) proof: Option<ProofJson<'a>>,
@@ -129,6 +133,7 @@ impl<'a> Solved<'a> {
             solve_time_ms,
             gains_file: w.gains_file,
             module: w.module,
+            c_module: w.c_module,
             true_jacobian: w.true_jacobian,
             validation: w.validation,
             optimum: &d.optimum,
