@@ -370,7 +370,7 @@ fn c_faults_give_codes_and_zero_speeds() {
     for spec in c_specs() {
         let text = match spec.output.float {
             FloatType::Fixed => {
-                let lim = generated::firmware_line_fixed::INPUT_LIMIT as i64;
+                let lim = i64::from(generated::firmware_line_fixed::INPUT_LIMIT);
                 let mut t = String::new();
                 // Out of range: a fault; the extremes within range: no overflow (UBSan).
                 for bad in [i64::from(i32::MIN), i64::from(i32::MAX), lim + 1, -lim - 1] {
@@ -413,7 +413,7 @@ fn c_faults_give_codes_and_zero_speeds() {
                 FloatType::Fixed => {
                     let huge = input.split(' ').any(|w| {
                         w.parse::<i64>().unwrap().abs()
-                            > generated::firmware_line_fixed::INPUT_LIMIT as i64
+                            > i64::from(generated::firmware_line_fixed::INPUT_LIMIT)
                     });
                     if huge {
                         assert_eq!(line[0], "3", "{input}: {line:?}");
