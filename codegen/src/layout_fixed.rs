@@ -48,6 +48,7 @@ pub(crate) fn numbers(d: &FixedDesign) -> Value {
         sub_bits => crate::fixed::SUB_BITS,
         intervals => d.intervals(),
         table_span => format!("{TABLE_SPAN:?}"),
+        table_last => d.table[d.intervals()],
     }
 }
 

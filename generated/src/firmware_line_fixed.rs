@@ -53,6 +53,12 @@
 //! assert_eq!(fault, Err(ctl::Fault::OutOfRange));
 //! ```
 
+/// A position unit is `2^-POSITION_SHIFT` m.
+pub const POSITION_SHIFT: i32 = 28;
+
+/// A tendon-speed unit is `2^-SPEED_SHIFT` m/s.
+pub const SPEED_SHIFT: i32 = 22;
+
 /// A position unit (m): documentation only, the controller uses no floating point.
 pub const POSITION_LSB: f64 = 3.725290298461914e-9;
 
@@ -147,12 +153,12 @@ const OUTPUT_SHIFT: u32 = 29;
 /// Fraction bits of the table position.
 const FRAC_BITS: u32 = 24;
 
-/// `sigma(16.0)`, beyond the table.
-const LAST: i32 = TABLE[512];
+/// `sigma(16.0)`, beyond the table: `TABLE[512]`.
+const LAST: i32 = 1073741703;
 
 /// `sigma(i * 16.0 / 512)` in Q30 for `i = 0..=513`, `sigma(s) = 1 / (1 + e^-s)`.
 #[rustfmt::skip]
-const TABLE: [i32; 514] = [
+static TABLE: [i32; 514] = [
     536870912, 545258837, 553642669, 562018320, 570381721, 578728826, 587055621, 595358128,
     603632421, 611874625, 620080927, 628247581, 636370916, 644447344, 652473360, 660445556,
     668360618, 676215336, 684006607, 691731441, 699386960, 706970408, 714479147, 721910665,

@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/paper_line.toml` from
 //!
-//! - the spec `specs/paper_line.toml`, SHA-256 `3d593c75a74f58698738811e59d2e89e297d015d0ccbd845602b8761991f3dbd`;
+//! - the spec `specs/paper_line.toml`, SHA-256 `1c9c870644841242a6328c8a824c5e26483b23a04dbf21834b805836e66c52d5`;
 //! - the certified gains `generated/gains/paper_line.gains.toml`.
 //!
 //! Straight-line tracking, paper Section III.D: six rules over x and y, sigma1 = sigma2 = 0.1
@@ -57,7 +57,7 @@ pub const RULES: usize = 6;
 pub const REFERENCE_INPUTS: usize = 1;
 
 /// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "3d593c75a74f58698738811e59d2e89e297d015d0ccbd845602b8761991f3dbd";
+pub const SPEC_SHA256: &str = "1c9c870644841242a6328c8a824c5e26483b23a04dbf21834b805836e66c52d5";
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]

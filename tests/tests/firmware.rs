@@ -1,14 +1,23 @@
-//! Firmware proof: the example firmware (`firmware/`, the paper's line controller in f32)
-//! runs on QEMU's Cortex-M4F board, and every tick it prints matches the same task run
-//! here on the host with the same generated module, within the f32 tolerance.
+//! Firmware proof on emulated hardware, three firmwares against the host:
 //!
-//! Needs the `thumbv7em-none-eabihf` target and `qemu-system-arm`, which `scripts/setup`
-//! installs. Where they cannot be had, `scripts/test` says so and sets
-//! `ARCSYNTH_NO_FIRMWARE=1`, and this test says on stderr that it did not run; without that
-//! variable a missing tool is a failure, and so is the variable where both tools are
-//! installed (a skip that CI would not notice).
+//! - the Rust example firmware (`firmware/`, the paper's line controller in f32) on QEMU's
+//!   Cortex-M4F board: every tick matches the same task run here on the host with the same
+//!   generated module, within the f32 tolerance;
+//! - the C example firmware (`firmware-c/`, the same controller rendered as C, the same
+//!   task) on the same board: every tick matches the host bit for bit;
+//! - the integer-only firmware (`firmware/src/fixed.rs`, `firmware_line_fixed`) on QEMU's
+//!   Cortex-M3 board (no FPU): every tick matches the host bit for bit, every command is
+//!   within `ERROR_BOUND` of eq. (29), and the binary holds no floating-point instruction
+//!   and no soft-float call.
+//!
+//! Needs the `thumbv7em-none-eabihf` and `thumbv7m-none-eabi` targets, llvm-tools,
+//! `qemu-system-arm` and `arm-none-eabi-gcc`, which `scripts/setup` installs. Where they
+//! cannot be had, `scripts/test` says so and sets `ARCSYNTH_NO_FIRMWARE=1`, and these tests
+//! say on stderr that they did not run; without that variable a missing tool is a failure,
+//! and so is the variable where every tool is installed (a skip that CI would not notice).
 
 use std::io::Read;
+use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -17,6 +26,10 @@ use arcsynth_tests::root;
 #[path = "../../firmware/src/task.rs"]
 #[allow(dead_code)]
 mod task;
+
+#[path = "../../firmware/src/task_fixed.rs"]
+#[allow(dead_code)]
+mod task_fixed;
 
 const TIMEOUT: Duration = Duration::from_secs(300);
 
@@ -48,18 +61,27 @@ fn parse(stdout: &str) -> Result<Vec<Tick>, String> {
     Ok(ticks)
 }
 
-fn run_on_qemu() -> Result<String, String> {
+/// `cargo run --release ARGS` in `firmware/` (its runner is QEMU).
+fn run_on_qemu(args: &[&str]) -> Result<String, String> {
     let dir = root().join("firmware");
     let mut cmd = Command::new(env!("CARGO"));
     cmd.args(["run", "--release", "--locked", "--quiet"])
+        .args(args)
         .current_dir(&dir)
         .env("CARGO_TARGET_DIR", dir.join("target"))
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
-        .env_remove("CARGO_BUILD_TARGET")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let mut child = cmd.spawn().map_err(|e| format!("cannot run cargo: {e}"))?;
+        .env_remove("CARGO_BUILD_TARGET");
+    run_with_timeout(cmd)
+}
+
+/// Runs `cmd`, killing it after [`TIMEOUT`]; its standard output, or why it failed.
+fn run_with_timeout(mut cmd: Command) -> Result<String, String> {
+    cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
+    let shown = format!("{cmd:?}");
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| format!("cannot run {shown}: {e}"))?;
     let started = Instant::now();
     let status = loop {
         if let Some(s) = child.try_wait().map_err(|e| e.to_string())? {
@@ -86,47 +108,82 @@ fn run_on_qemu() -> Result<String, String> {
         .read_to_string(&mut err)
         .unwrap();
     if !status.success() {
-        return Err(format!(
-            "`cargo run --release` in firmware/ failed ({status}):\n{err}\n{out}"
-        ));
+        return Err(format!("{shown} failed ({status}):\n{err}\n{out}"));
     }
     Ok(out)
 }
 
-/// Whether rustup lists the firmware target as installed.
-fn target_installed() -> bool {
+/// Whether rustup lists both firmware targets as installed.
+fn targets_installed() -> bool {
     Command::new("rustup")
         .args(["target", "list", "--installed"])
         .output()
         .is_ok_and(|o| {
-            String::from_utf8_lossy(&o.stdout)
-                .lines()
-                .any(|l| l.trim() == "thumbv7em-none-eabihf")
+            let text = String::from_utf8_lossy(&o.stdout);
+            ["thumbv7em-none-eabihf", "thumbv7m-none-eabi"]
+                .iter()
+                .all(|t| text.lines().any(|l| l.trim() == *t))
         })
 }
 
-/// Whether `qemu-system-arm` runs.
-fn qemu_installed() -> bool {
-    Command::new("qemu-system-arm")
+/// Whether `program --version` runs.
+fn runs(program: &str) -> bool {
+    Command::new(program)
         .arg("--version")
         .output()
         .is_ok_and(|o| o.status.success())
 }
 
+/// The LLVM tools' folder (rustup's llvm-tools component).
+fn llvm_bin() -> PathBuf {
+    let sysroot = Command::new("rustc")
+        .args(["--print", "sysroot"])
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default();
+    let host = Command::new("rustc")
+        .arg("-vV")
+        .output()
+        .map(|o| {
+            String::from_utf8_lossy(&o.stdout)
+                .lines()
+                .find_map(|l| l.strip_prefix("host: ").map(str::to_string))
+                .unwrap_or_default()
+        })
+        .unwrap_or_default();
+    PathBuf::from(sysroot).join(format!("lib/rustlib/{host}/bin"))
+}
+
+/// Whether every tool the firmware tests need is installed.
+fn tools_installed() -> bool {
+    targets_installed()
+        && runs("qemu-system-arm")
+        && runs("arm-none-eabi-gcc")
+        && llvm_bin().join("llvm-objdump").exists()
+}
+
+/// Whether the firmware tests should be skipped (see the module doc); panics on a skip
+/// where every tool is installed.
+fn skipped(what: &str) -> bool {
+    if std::env::var_os("ARCSYNTH_NO_FIRMWARE").is_none() {
+        return false;
+    }
+    assert!(
+        !tools_installed(),
+        "ARCSYNTH_NO_FIRMWARE is set, but the firmware targets, llvm-tools, qemu-system-arm and arm-none-eabi-gcc are installed: the firmware tests must run"
+    );
+    eprintln!(
+        "SKIPPED: {what} did not run: ARCSYNTH_NO_FIRMWARE is set (a firmware target, llvm-tools, qemu-system-arm or arm-none-eabi-gcc is missing on this machine)"
+    );
+    true
+}
+
 #[test]
 fn qemu_run_matches_the_host() {
-    if std::env::var_os("ARCSYNTH_NO_FIRMWARE").is_some() {
-        // The skip is for machines without the tools; where they are there it is a failure.
-        assert!(
-            !(target_installed() && qemu_installed()),
-            "ARCSYNTH_NO_FIRMWARE is set, but the thumbv7em-none-eabihf target and qemu-system-arm are installed: the firmware test must run"
-        );
-        eprintln!(
-            "SKIPPED: the QEMU firmware test did not run: ARCSYNTH_NO_FIRMWARE is set (no thumbv7em-none-eabihf target or no qemu-system-arm on this machine)"
-        );
+    if skipped("the QEMU firmware test") {
         return;
     }
-    let stdout = run_on_qemu().unwrap();
+    let stdout = run_on_qemu(&[]).unwrap();
     assert!(
         stdout.contains(&format!("done {}", task::TICKS)),
         "the firmware did not finish:\n{stdout}"
@@ -167,4 +224,154 @@ fn the_parser_rejects_garbage() {
         parse("tick 0 3f800000 0 0 0 0 0 0 0 0").unwrap()[0][0][0],
         1.0
     );
+}
+
+#[test]
+fn c_firmware_on_qemu_matches_the_host_bit_for_bit() {
+    if skipped("the C firmware test") {
+        return;
+    }
+    let mut make = Command::new("make");
+    make.args(["-s", "-C"])
+        .arg(root().join("firmware-c"))
+        .arg("run");
+    let stdout = run_with_timeout(make).unwrap();
+    assert!(
+        stdout.contains(&format!("done {}", task::TICKS)),
+        "the C firmware did not finish:\n{stdout}"
+    );
+    let target = parse(&stdout).unwrap();
+    let host = host_ticks();
+    assert_eq!(target.len(), task::TICKS);
+    for (k, (t, h)) in target.iter().zip(&host).enumerate() {
+        let bits = |x: &Tick| x.map(|v| v.map(f32::to_bits));
+        assert_eq!(
+            bits(t),
+            bits(h),
+            "tick {k}: Cortex-M4F (C) {t:?}, host (Rust) {h:?}"
+        );
+    }
+    println!(
+        "{} ticks of the C firmware on QEMU mps2-an386 (Cortex-M4F) match the Rust module on the host bit for bit",
+        task::TICKS
+    );
+}
+
+/// One printed tick of the integer firmware: `eta`, `eta_r`, `u'`.
+type FixedTick = [[i32; 3]; 3];
+
+fn parse_fixed(stdout: &str) -> Result<Vec<FixedTick>, String> {
+    let mut ticks = Vec::new();
+    for line in stdout.lines().filter(|l| l.starts_with("tick ")) {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        if words.len() != 11 || words[1] != ticks.len().to_string() {
+            return Err(format!("unexpected line `{line}`"));
+        }
+        let mut t = [[0i32; 3]; 3];
+        for (i, w) in words[2..].iter().enumerate() {
+            t[i / 3][i % 3] = w.parse().map_err(|e| format!("`{line}`: {e}"))?;
+        }
+        ticks.push(t);
+    }
+    Ok(ticks)
+}
+
+#[test]
+fn fixed_point_firmware_on_a_cortex_m3_matches_the_host_and_eq_29() {
+    if skipped("the fixed-point firmware test") {
+        return;
+    }
+    use generated::firmware_line_fixed as fx;
+    let args = [
+        "--bin",
+        "arcsynth-firmware-fixed",
+        "--target",
+        "thumbv7m-none-eabi",
+    ];
+    let stdout = run_on_qemu(&args).unwrap();
+    assert!(
+        stdout.contains(&format!("done {}", task_fixed::TICKS)),
+        "{stdout}"
+    );
+    let target = parse_fixed(&stdout).unwrap();
+    let mut host = Vec::new();
+    task_fixed::run(fx::control_fixed, |_, e, r, u| host.push([*e, *r, *u]));
+    assert_eq!(target, host, "the Cortex-M3 and the host differ");
+    // Every command against eq. (29) in f64, with synth's own evaluation.
+    let spec = synth::spec::Spec::load(&root().join("specs/firmware_line_fixed.toml")).unwrap();
+    let gains = synth::gains::GainsFile::load_for(
+        &root().join("generated/gains/firmware_line_fixed.gains.toml"),
+        &spec,
+    )
+    .unwrap();
+    let ctl = synth::controller::FuzzyController::new(spec.model.rules.clone(), &gains);
+    let m = |v: [i32; 3]| v.map(|x| f64::from(x) * fx::POSITION_LSB);
+    let mut worst: f64 = 0.0;
+    for [e, r, u] in &target {
+        let exact = ctl.control(&m(*e), &m(*r));
+        for k in 0..3 {
+            worst = worst.max((f64::from(u[k]) * fx::SPEED_LSB - exact[k]).abs());
+        }
+    }
+    assert!(worst <= fx::ERROR_BOUND, "{worst} > {}", fx::ERROR_BOUND);
+    // The plant's Jacobian is the manipulator's at its start, in units of 2^-16.
+    let start = task_fixed::PLANT_START_NM.map(|v| v as f64 * 1e-9);
+    let j = spec.manipulator.jacobian(&start).unwrap();
+    for (row, q) in j.iter().zip(&task_fixed::PLANT_JACOBIAN_Q16) {
+        for (v, q) in row.iter().zip(q) {
+            assert!((v * 65536.0 - *q as f64).abs() <= 0.5, "{v} vs {q}");
+        }
+    }
+    // The task tracks: the plant ends closer to the reference than it started.
+    let gap = |t: &FixedTick| (0..3).map(|i| (t[0][i] - t[1][i]).abs()).max().unwrap();
+    assert!(gap(&target[task_fixed::TICKS - 1]) < gap(&target[0]) / 5);
+    let elf = root().join("firmware/target/thumbv7m-none-eabi/release/arcsynth-firmware-fixed");
+    let floats = float_code(&elf);
+    assert!(
+        floats.is_empty(),
+        "floating point in the integer firmware: {floats:?}"
+    );
+    // The check sees floating point where there is some: the C firmware's f32 controller.
+    let mut make = Command::new("make");
+    make.args(["-s", "-C"]).arg(root().join("firmware-c"));
+    run_with_timeout(make).unwrap();
+    assert!(!float_code(&root().join("firmware-c/build/firmware.elf")).is_empty());
+    println!(
+        "{} ticks of the integer firmware on QEMU mps2-an385 (Cortex-M3) match the host bit for bit; worst |u - eq. (29)| {worst:.3e} m/s (ERROR_BOUND {:.3e}); no floating-point instruction or soft-float call in the binary",
+        task_fixed::TICKS,
+        fx::ERROR_BOUND
+    );
+}
+
+/// The floating-point instructions (VFP/NEON mnemonics begin with `v`) and soft-float
+/// routines (`__aeabi_f*`, `__aeabi_d*`, libgcc's `__*sf*`/`__*df*`) in an ELF.
+fn float_code(elf: &std::path::Path) -> Vec<String> {
+    let bin = llvm_bin();
+    let nm = Command::new(bin.join("llvm-nm")).arg(elf).output().unwrap();
+    let mut found: Vec<String> = String::from_utf8_lossy(&nm.stdout)
+        .lines()
+        .filter_map(|l| l.split_whitespace().last())
+        .filter(|s| {
+            s.starts_with("__aeabi_f")
+                || s.starts_with("__aeabi_d")
+                || ["sf2", "sf3", "df2", "df3", "sfsi", "dfsi", "sisf", "sidf"]
+                    .iter()
+                    .any(|p| s.starts_with("__") && s.contains(p))
+        })
+        .map(str::to_string)
+        .collect();
+    let dump = Command::new(bin.join("llvm-objdump"))
+        .args(["-d", "--no-show-raw-insn"])
+        .arg(elf)
+        .output()
+        .unwrap();
+    assert!(dump.status.success());
+    found.extend(
+        String::from_utf8_lossy(&dump.stdout)
+            .lines()
+            .filter_map(|l| l.split('\t').nth(1))
+            .filter(|m| m.starts_with('v'))
+            .map(str::to_string),
+    );
+    found
 }
