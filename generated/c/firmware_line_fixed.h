@@ -18,7 +18,7 @@
  * logistic sigmoid (512 intervals, quadratic interpolation). The design is certified
  * (Theorem 1, checked independently of the solver) for sigma1 = 1e-1, sigma2 = 1e-1,
  * eps1 = 1e-3, eps2 = 1e-3; worst margin 3.706e-3.
- * The gains as this module holds them (rounded to integers) were checked again, independently of the solver: certified, worst margin 3.706e-3.
+ * The gains as the generated module holds them (rounded to integers) were checked again, independently of the solver: certified, worst margin 3.706e-3.
  *
  * Accuracy: for eta and eta_r in the workspace, every component of firmware_line_fixed_control is
  * within FIRMWARE_LINE_FIXED_ERROR_BOUND m/s (1.773e-5) of the exact eq. (29) with the

@@ -383,6 +383,7 @@ fn check(path: &Path, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> 
             return Err(CliError::Input(e));
         }
     };
+    check_fixed_point(path, &spec)?;
     let report = CheckReport::new(&spec);
     let size = synthesis::dims_of_spec(&spec).size();
     let solves = crate::budget::solves_for(spec.synthesis.objective);
@@ -417,6 +418,7 @@ fn check(path: &Path, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> 
 
 fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> {
     let spec = Spec::load(path)?;
+    check_fixed_point(path, &spec)?;
     let out_dir = dirs.out.as_path();
     let (code_dir, c_dir) = (dirs.code.as_deref(), dirs.c_for(&spec));
     let c_dir = c_dir.as_deref();
@@ -584,6 +586,27 @@ impl SolveDirs {
             None => Some(PathBuf::from("generated/c")),
         }
     }
+}
+
+/// For `output.float = "fixed"`: whether the generator can render the spec's memberships
+/// in integers (a sigmoid too narrow or too wide for its units is refused before any
+/// solve, exit 3, pointing at `output.float`; gains too large are refused after it).
+fn check_fixed_point(path: &Path, spec: &Spec) -> Result<(), CliError> {
+    if spec.output.float != crate::spec::FloatType::Fixed {
+        return Ok(());
+    }
+    let zero = vec![mat3::ZERO; spec.model.local.len()];
+    emit::fixed_design(spec, &zero, &zero)
+        .map(|_| ())
+        .map_err(|e| {
+            let message =
+                format!("expected memberships an integer-only controller can evaluate: {e}");
+            CliError::Input(crate::diag::InputError::at_fields(
+                path,
+                &spec.source,
+                vec![("output.float".into(), message)],
+            ))
+        })
 }
 
 /// `<dir>/<name>.h` and `<dir>/<name>.c`.
@@ -887,7 +910,11 @@ fn certify(
         )?),
         None => None,
     };
+    // The gains as the spec's module would hold them (rounded to f32 or to integers).
+    let rendered = crate::gains::RenderedCheck::of(&spec, &problem, &report.x, &f, &g)
+        .map_err(|e| CliError::Failure(format!("{}: {e}", crate::diag::shown(path))))?;
     let verdict = if c.certified
+        && rendered.certified
         && proved
             .as_ref()
             .is_none_or(|(p, _)| p.proved_fraction == 1.0)
@@ -925,11 +952,13 @@ fn certify(
                 proof,
                 time_ms: time.as_secs_f64() * 1e3,
             }),
+            rendered: &rendered,
         };
         io.json(&v)?;
         return Ok(verdict);
     }
     let mut text = certify_text(gains_path, &spec, &report, &loops, grid.as_ref());
+    text.push_str(&format!("  {}\n", rendered.sentence()));
     if let Some((p, time)) = &proved {
         text.push_str(&proof_text(p, *time));
     }

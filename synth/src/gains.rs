@@ -182,17 +182,12 @@ impl RenderedCheck {
         let held = crate::synthesis::module_gains(spec, f, g)?;
         let c = crate::verify::verify(problem, x, &held.f, &held.g);
         let fixed = spec.output.float == crate::spec::FloatType::Fixed;
-        let bound = if fixed {
-            Some(crate::emit::fixed_design(spec, f, g)?.error_bound)
-        } else {
-            None
-        };
         Ok(RenderedCheck {
             precision: spec.output.float.name().into(),
             certified: c.certified,
             margin: c.margin,
             worst: c.worst.to_string(),
-            error_bound: bound,
+            error_bound: held.command_error,
             gain_error: fixed.then(|| {
                 held.absolute
                     .iter()
@@ -219,7 +214,7 @@ impl RenderedCheck {
             )
         };
         format!(
-            "The gains as this module holds them ({held}) were checked again, independently of the solver: {verdict}."
+            "The gains as the generated module holds them ({held}) were checked again, independently of the solver: {verdict}."
         )
     }
 }

@@ -668,6 +668,9 @@ pub struct ModuleGains {
     /// Absolute blended-gain errors entry by entry, for `F` and `G` (fixed point: the
     /// weights' table error and the roundings).
     pub absolute: [Mat3; 2],
+    /// Fixed point: the generator's proven bound (m/s) on the command's error,
+    /// `ERROR_BOUND`.
+    pub command_error: Option<f64>,
 }
 
 /// [`ModuleGains`] for the spec's `output.float`; a fixed-point design the generator
@@ -684,12 +687,14 @@ pub fn module_gains(spec: &Spec, f: &[Mat3], g: &[Mat3]) -> Result<ModuleGains, 
             g: f32(g),
             relative: crate::prove::GAIN_ERROR_F32,
             absolute: [[[0.0; 3]; 3]; 2],
+            command_error: None,
         },
         crate::spec::FloatType::F64 => ModuleGains {
             f: f.to_vec(),
             g: g.to_vec(),
             relative: crate::prove::GAIN_ERROR_F64,
             absolute: [[[0.0; 3]; 3]; 2],
+            command_error: None,
         },
         crate::spec::FloatType::Fixed => {
             let d = crate::emit::fixed_design(spec, f, g)?;
@@ -699,6 +704,7 @@ pub fn module_gains(spec: &Spec, f: &[Mat3], g: &[Mat3]) -> Result<ModuleGains, 
                 g,
                 relative: 0.0,
                 absolute: d.gain_error,
+                command_error: Some(d.error_bound),
             }
         }
     })

@@ -4,7 +4,8 @@
 //!
 //! `cargo bench -p arcsynth-tests --bench tick`. The paper's 6-rule line design is
 //! `paper_line` (rendered in f32); `paper_line_sigma100` has the same six rules in f64, and
-//! `paper_ellipse` six rules with feedforward `G_j` (f64).
+//! `paper_ellipse` six rules with feedforward `G_j` (f64); the firmware design is
+//! `firmware_line` (f32) and `firmware_line_fixed` (integers only, the same gains).
 
 use std::hint::black_box;
 
@@ -39,6 +40,27 @@ fn ticks(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) & 63;
             generated::paper_line::control(black_box(&pts32[k]), black_box(&eta_r32))
+        });
+    });
+    // The firmware design in f32 and in integers (the same gains; fixed point on the host
+    // runs 64-bit integer arithmetic, where an MCU without an FPU would run soft float).
+    let fw32: Vec<[f32; 3]> = pts
+        .iter()
+        .map(|p| [p[0].clamp(0.015, 0.075) as f32, p[1] as f32, p[2] as f32])
+        .collect();
+    g.bench_function("fuzzy firmware_line f32 (6 rules)", |b| {
+        b.iter(|| {
+            k = (k + 1) & 63;
+            generated::firmware_line::control(black_box(&fw32[k]), black_box(&eta_r32))
+        });
+    });
+    let units = |v: f32| (f64::from(v) / generated::firmware_line_fixed::POSITION_LSB) as i32;
+    let fwq: Vec<[i32; 3]> = fw32.iter().map(|p| p.map(units)).collect();
+    let eta_rq = eta_r32.map(units);
+    g.bench_function("fuzzy firmware_line_fixed integers (6 rules)", |b| {
+        b.iter(|| {
+            k = (k + 1) & 63;
+            generated::firmware_line_fixed::control_fixed(black_box(&fwq[k]), black_box(&eta_rq))
         });
     });
     g.bench_function("fuzzy paper_line_sigma100 f64 (6 rules)", |b| {

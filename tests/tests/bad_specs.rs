@@ -420,3 +420,17 @@ fn synthesis_options_of_issue_6() {
     let run = synth(&["check", path.to_str().unwrap()]);
     assert_eq!(run.code, 0, "{}", run.stderr);
 }
+
+#[test]
+fn a_sigmoid_the_integer_controller_cannot_resolve() {
+    // 1e-12 m is a valid width, but a fixed-point controller's position unit cannot
+    // resolve it: refused before any solve, pointing at output.float.
+    let t = paper_line_with("widths = [0.0045]", "widths = [1e-12]")
+        .replace("float = \"f32\"", "float = \"fixed\"");
+    rejects(
+        &t,
+        "float = \"fixed\"",
+        "output.float",
+        "cannot be evaluated at the fixed-point resolution",
+    );
+}

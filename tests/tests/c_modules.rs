@@ -231,25 +231,33 @@ fn pairs(spec: &Spec, seed: u64) -> Vec<[f64; 6]> {
 /// The Rust module of the same name: `(code, u, w, in_workspace)` for one input line.
 type Outputs = (i32, Vec<String>, bool);
 
+/// The Rust f32 module `$m` on one input: `(code, u and w as bits, in_workspace)`.
+macro_rules! rust_f32_module {
+    ($m:ident, $v:expr) => {{
+        use generated::$m as m;
+        let v: &[f32; 6] = $v;
+        let (eta, eta_r) = ([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
+        let (code, u) = match m::try_control(&eta, &eta_r) {
+            Ok(u) => (0, u),
+            Err(m::Fault::NonFiniteInput) => (1, [0.0; 3]),
+            Err(m::Fault::Overflow) => (2, [0.0; 3]),
+        };
+        let mut words: Vec<String> = u.iter().map(|x| format!("{:x}", x.to_bits())).collect();
+        words.extend(
+            m::memberships(&eta)
+                .iter()
+                .map(|x| format!("{:x}", x.to_bits())),
+        );
+        (code, words, m::in_workspace(&eta))
+    }};
+}
+
 fn rust_f32(name: &str, v: &[f32; 6]) -> Outputs {
-    assert_eq!(
-        name, "firmware_line",
-        "a new f32 C spec: add its Rust module here"
-    );
-    use generated::firmware_line as m;
-    let (eta, eta_r) = ([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
-    let (code, u) = match m::try_control(&eta, &eta_r) {
-        Ok(u) => (0, u),
-        Err(m::Fault::NonFiniteInput) => (1, [0.0; 3]),
-        Err(m::Fault::Overflow) => (2, [0.0; 3]),
-    };
-    let mut words: Vec<String> = u.iter().map(|x| format!("{:x}", x.to_bits())).collect();
-    words.extend(
-        m::memberships(&eta)
-            .iter()
-            .map(|x| format!("{:x}", x.to_bits())),
-    );
-    (code, words, m::in_workspace(&eta))
+    match name {
+        "firmware_line" => rust_f32_module!(firmware_line, v),
+        "paper_line" => rust_f32_module!(paper_line, v),
+        _ => panic!("a new f32 spec with C output, `{name}`: add its Rust module here"),
+    }
 }
 
 fn rust_fixed(name: &str, v: &[i32; 6]) -> Outputs {

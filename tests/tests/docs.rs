@@ -204,3 +204,21 @@ fn the_simulation_page_shows_the_comparison() {
         }
     }
 }
+
+/// `docs/fixed-point.md` quotes the integer module's bound and units.
+#[test]
+fn the_fixed_point_page_quotes_the_module() {
+    use generated::firmware_line_fixed as fx;
+    let page = read("docs/fixed-point.md").replace('\n', " ");
+    for quote in [
+        format!("`ERROR_BOUND` = {:.3e} m/s", fx::ERROR_BOUND),
+        format!("positions in `2^-{}` m", fx::POSITION_SHIFT),
+        format!("speeds in `2^-{}` m/s", fx::SPEED_SHIFT),
+        format!("gains in `2^-{}`", fx::GAIN_SHIFT),
+    ] {
+        assert!(
+            page.contains(&quote),
+            "docs/fixed-point.md does not say {quote}: update it from generated/src/firmware_line_fixed.rs"
+        );
+    }
+}

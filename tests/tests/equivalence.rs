@@ -209,8 +209,10 @@ f32_module!(prototype_line_agrees, prototype_line);
 
 #[test]
 fn every_shipped_spec_is_compared() {
+    // firmware_line_fixed, the integer-only module: tests/tests/fixed_point.rs.
     let tested = [
         "firmware_line",
+        "firmware_line_fixed",
         "paper_ellipse",
         "paper_line",
         "paper_line_sigma100",

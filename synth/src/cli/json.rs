@@ -178,6 +178,8 @@ pub(super) struct Certified<'a> {
     pub(super) true_jacobian: Option<&'a GridReport>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) proof: Option<ProofJson<'a>>,
+    /// The independent check of the gains as the spec's module holds them.
+    pub(super) rendered: &'a crate::gains::RenderedCheck,
 }
 
 /// `synth certify --prove --json`'s `proof`.
