@@ -383,3 +383,114 @@ proptest! {
         prop_assert!(c_compiles(&c).is_ok(), "{:?}", c_compiles(&c));
     }
 }
+
+/// Each gains file's `[certificate.rendered]` (which the module headers repeat) is what the
+/// independent check finds again for the gains as the module holds them, with the file's
+/// `X` and the spec's levels: the record cannot claim more than is checked.
+#[test]
+fn the_rendered_checks_the_headers_state_are_true() {
+    for file in shipped_specs() {
+        let spec = Spec::load(&file).unwrap();
+        let path = root().join(format!("generated/gains/{}.gains.toml", spec.name));
+        let gains = GainsFile::load_for(&path, &spec).unwrap();
+        let cert = gains.certificate.as_ref().unwrap();
+        let problem = synth::synthesis::judged_problem(&spec, cert.decay_rate);
+        let again =
+            synth::gains::RenderedCheck::of(&spec, &problem, &cert.x, &gains.f(), &gains.g())
+                .unwrap();
+        let recorded = cert
+            .rendered
+            .as_ref()
+            .expect("a [certificate.rendered] record");
+        assert_eq!(
+            recorded.precision,
+            spec.output.float.name(),
+            "{}",
+            spec.name
+        );
+        assert_eq!(recorded.certified, again.certified, "{}", spec.name);
+        assert!(
+            (recorded.margin - again.margin).abs() <= 1e-12 * again.margin.abs().max(1.0),
+            "{}: recorded {} vs {}",
+            spec.name,
+            recorded.margin,
+            again.margin
+        );
+        assert_eq!(recorded.error_bound, again.error_bound, "{}", spec.name);
+        assert!(
+            recorded.certified,
+            "{}: the module's gains must be certified",
+            spec.name
+        );
+    }
+}
+
+#[test]
+fn solve_writes_the_c_module_where_asked() {
+    // paper_line sets output.c = true: with --out, the C module lands beside the gains.
+    let spec = root().join("specs/paper_line.toml");
+    let spec_arg = spec.to_str().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let run = synth(&["solve", spec_arg, "--out", out.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    for f in [
+        "paper_line.gains.toml",
+        "paper_line.rs",
+        "paper_line.h",
+        "paper_line.c",
+    ] {
+        assert!(out.join(f).exists(), "{f} in {}", run.stdout);
+    }
+    // What it wrote is what its gains file renders.
+    let s = Spec::load(&spec).unwrap();
+    let gains_path = out.join("paper_line.gains.toml");
+    let gains = GainsFile::load_for(&gains_path, &s).unwrap();
+    let c = emit::controller(
+        &s,
+        spec_arg,
+        &gains,
+        gains_path.to_str().unwrap(),
+        &format!("synth solve {spec_arg}"),
+    );
+    let m = codegen::render_c(&c).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(out.join("paper_line.h")).unwrap(),
+        m.header
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("paper_line.c")).unwrap(),
+        m.source
+    );
+    // --c chooses the folder, for any spec; --no-code writes no code at all.
+    let cdir = dir.path().join("c");
+    let other = root().join("specs/paper_ellipse.toml");
+    let run = synth(&[
+        "solve",
+        other.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--c",
+        cdir.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(cdir.join("paper_ellipse.h").exists() && cdir.join("paper_ellipse.c").exists());
+    let bare = dir.path().join("bare");
+    let run = synth(&[
+        "solve",
+        spec_arg,
+        "--out",
+        bare.to_str().unwrap(),
+        "--no-code",
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(!bare.join("paper_line.h").exists() && !bare.join("paper_line.rs").exists());
+    let both = synth(&[
+        "solve",
+        spec_arg,
+        "--no-code",
+        "--c",
+        cdir.to_str().unwrap(),
+    ]);
+    assert_eq!(both.code, synth::exit::USAGE, "{}", both.stderr);
+}
