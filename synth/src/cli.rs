@@ -175,10 +175,9 @@ shortest tendon length, and flags a tip that leaves the workspace. A run that ca
         /// Which controller to run.
         #[arg(long, value_enum, default_value = "fuzzy")]
         controller: simulate::Which,
-        /// Run the controller at this rate (Hz) with zero-order hold, as firmware would;
-        /// continuous when absent.
-        #[arg(long)]
-        rate: Option<f64>,
+        /// The controller rate and the real loop's imperfections.
+        #[command(flatten)]
+        run: simulate::LoopArgs,
         /// Print the outcome as JSON (iae, itae, iav, final_error, ...).
         #[arg(long)]
         json: bool,
@@ -217,9 +216,9 @@ IAV, the final error, and the host's rate of each controller's tick.")]
         /// More gains files to compare (repeatable).
         #[arg(long)]
         gains: Vec<PathBuf>,
-        /// Run every controller at this rate (Hz) with zero-order hold.
-        #[arg(long)]
-        rate: Option<f64>,
+        /// The rate and the imperfections, the same for every controller.
+        #[command(flatten)]
+        run: simulate::LoopArgs,
         /// Print the results as JSON.
         #[arg(long)]
         json: bool,
@@ -289,7 +288,7 @@ where
             spec,
             gains,
             controller,
-            rate,
+            run,
             json,
             csv,
             plot,
@@ -297,7 +296,7 @@ where
             &spec,
             gains.as_deref(),
             controller,
-            rate,
+            &run,
             json,
             (csv.as_deref(), plot.as_deref()),
             &mut io,
@@ -306,14 +305,14 @@ where
             spec,
             design,
             gains,
-            rate,
+            run,
             json,
             plot,
         } => simulate::compare(
             &spec,
             design.as_deref(),
             &gains,
-            rate,
+            &run,
             json,
             plot.as_deref(),
             &mut io,

@@ -17,6 +17,10 @@ use crate::mat3::{self, Mat3, Vec3};
 use crate::ode::{self, Settings};
 use crate::spec::{ModelError, Reference, Spec, Workspace};
 
+mod real_loop;
+
+pub use real_loop::{Gaussian, History, Imperfections, Play};
+
 /// What a controller sees at one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Measurement {
@@ -199,6 +203,8 @@ pub struct Setup {
     pub timing: Timing,
     /// Record the trajectory (every accepted step) for plots and CSV.
     pub record: bool,
+    /// The real loop's imperfections (sampled runs only; none by default).
+    pub imperfections: Imperfections,
 }
 
 impl Setup {
@@ -218,6 +224,7 @@ impl Setup {
             },
             timing: Timing::Continuous,
             record: false,
+            imperfections: s.imperfections,
         }
     }
 }
@@ -297,6 +304,8 @@ pub enum RunRefused {
         /// `ceil(duration * rate)`.
         ticks: f64,
     },
+    /// Imperfections asked for a continuous run (they need a controller rate).
+    ContinuousImperfections,
     /// The rate is so low that the controller never ticks after its start.
     NoTick {
         /// Seconds.
@@ -335,6 +344,9 @@ impl fmt::Display for RunRefused {
                 Num(1.0 / duration)
             ),
             RunRefused::Duration(d) => write!(f, "expected a duration > 0 s, found {}", Num(d)),
+            RunRefused::ContinuousImperfections => f.write_str(
+                "sensor and actuator imperfections need a sampled-data run: give a controller rate (--rate, or synthesis.sample_rate_hz)",
+            ),
             RunRefused::Unreachable(eta) => {
                 write!(f, "no arc reaches the initial tip position {eta:?}")
             }
@@ -456,6 +468,9 @@ pub fn simulate_with(
     }
     let tick_count = match setup.timing {
         Timing::Sampled { rate } => Some((ticks(setup.duration, rate)?, rate)),
+        Timing::Continuous if !setup.imperfections.is_none() => {
+            return Err(RunRefused::ContinuousImperfections);
+        }
         Timing::Continuous => None,
     };
     let plant = Plant { setup, controller };
@@ -474,51 +489,139 @@ pub fn simulate_with(
     let mut stats = ode::Stats::default();
     let mut stopped = None;
     let mut y = y0;
-    for k in 0..segments {
+    let mut real = RealLoop::new(&setup.imperfections);
+    'ticks: for k in 0..segments {
         let (t0, t1) = segment(k);
         if t1 <= t0 {
             continue;
         }
-        let held = match setup.timing {
-            Timing::Continuous => None,
-            Timing::Sampled { .. } => match controller.control(&plant.measure(t0, &y)) {
-                Ok(u) => Some(u),
+        // The pieces of the segment with the tendon speeds and the motor command in force.
+        let pieces = match setup.timing {
+            Timing::Continuous => vec![(t0, t1, None)],
+            Timing::Sampled { .. } => match real.command(controller, &plant.measure(t0, &y)) {
+                Ok(c) => real.pieces(t0, t1, &c),
                 Err(reason) => {
                     stopped = Some(format!("stopped at t = {t0:.6} s: {reason}"));
                     break;
                 }
             },
         };
-        let settings = Settings {
-            max_step: setup.ode.max_step.min(t1 - t0),
-            max_steps: setup
-                .ode
-                .max_steps
-                .saturating_sub(stats.steps + stats.rejected),
-            ..setup.ode
-        };
-        let result = ode::integrate_counted(
-            |t, y| plant.rhs(t, y, held),
-            t0,
-            y,
-            t1,
-            &breaks,
-            &settings,
-            |t, y| {
-                let ud = plant.command(t, y, held)?;
-                rec.observe(&plant.measure(t, y), y, ud)
-            },
-            &mut stats,
-        );
-        match result {
-            Ok(yn) => y = yn,
-            Err(e) => {
-                stopped = Some(e.to_string());
-                break;
+        for (a, b, held) in pieces {
+            let settings = Settings {
+                max_step: setup.ode.max_step.min(b - a),
+                max_steps: setup
+                    .ode
+                    .max_steps
+                    .saturating_sub(stats.steps + stats.rejected),
+                ..setup.ode
+            };
+            let result = ode::integrate_counted(
+                |t, y| plant.rhs(t, y, held),
+                a,
+                y,
+                b,
+                &breaks,
+                &settings,
+                |t, y| {
+                    let ud = plant.command(t, y, held)?;
+                    rec.observe(&plant.measure(t, y), y, ud.motor)
+                },
+                &mut stats,
+            );
+            match result {
+                Ok(yn) => y = yn,
+                Err(e) => {
+                    stopped = Some(e.to_string());
+                    break 'ticks;
+                }
             }
         }
+        real.finish_tick(t1 - t0);
     }
     Ok(rec.outcome(controller.name(), stopped, stats))
+}
+
+/// The speeds in force over a piece of a tick: the tendons' (after the play) and the
+/// motors' (the command).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Held {
+    tendon: Vec3,
+    motor: Vec3,
+}
+
+/// The state of the real loop between ticks: the noise generator, the plays, the
+/// measured history and the command in force.
+struct RealLoop<'a> {
+    imp: &'a Imperfections,
+    noise: Gaussian,
+    play: Play,
+    history: History,
+    command: Vec3,
+}
+
+impl<'a> RealLoop<'a> {
+    fn new(imp: &'a Imperfections) -> Self {
+        RealLoop {
+            imp,
+            noise: Gaussian::new(imp.seed),
+            play: Play::new(imp.backlash),
+            history: History::default(),
+            command: [0.0; 3],
+        }
+    }
+
+    /// The tick's command for the true state `m`: what the controller sees (the motor
+    /// positions `u + gap`, `eta` delayed and noisy), zero before the start-up delay,
+    /// clamped to the motors' speed.
+    fn command(
+        &mut self,
+        controller: &dyn Controller,
+        m: &Measurement,
+    ) -> Result<Vec3, ControlFault> {
+        let imp = self.imp;
+        let mut seen = *m;
+        if imp.backlash != 0.0 {
+            seen.u = [0, 1, 2].map(|i| m.u[i] + self.play.gap[i]);
+        }
+        if imp.latency != 0.0 {
+            self.history.push(m.t, m.eta);
+            seen.eta = self.history.at(m.t - imp.latency);
+        }
+        for (v, sigma) in seen.eta.iter_mut().zip(imp.noise) {
+            if sigma != 0.0 {
+                *v += sigma * self.noise.sample();
+            }
+        }
+        let mut c = if m.t < imp.start_delay {
+            [0.0; 3]
+        } else {
+            controller.control(&seen)?
+        };
+        if let Some(limit) = imp.max_speed {
+            c = [0, 1, 2].map(|i| c[i].clamp(-limit[i], limit[i]));
+        }
+        self.command = c;
+        Ok(c)
+    }
+
+    /// The tick `[t0, t1]` cut where a tendon takes up its play.
+    fn pieces(&self, t0: f64, t1: f64, c: &Vec3) -> Vec<(f64, f64, Option<Held>)> {
+        let held = |tendon| Some(Held { tendon, motor: *c });
+        if self.imp.backlash == 0.0 {
+            return vec![(t0, t1, held(*c))];
+        }
+        self.play
+            .pieces(c, t1 - t0)
+            .into_iter()
+            .map(|(a, b, tendon)| (t0 + a, if b == t1 - t0 { t1 } else { t0 + b }, held(tendon)))
+            .collect()
+    }
+
+    fn finish_tick(&mut self, dt: f64) {
+        if self.imp.backlash != 0.0 {
+            self.play.advance(&self.command, dt);
+        }
+    }
 }
 
 /// The closed loop's right-hand side: the plant `eta' = (J(u) + dJ(t)) u'`, the tendon
@@ -555,31 +658,38 @@ impl Plant<'_> {
         }
     }
 
-    /// The command in force: the held one of a tick, or the controller's now.
-    fn command(&self, t: f64, y: &State, held: Option<Vec3>) -> Result<Vec3, StepFault> {
+    /// The speeds in force: the held ones of a tick, or the controller's now.
+    fn command(&self, t: f64, y: &State, held: Option<Held>) -> Result<Held, StepFault> {
         match held {
-            Some(u) => Ok(u),
-            None => Ok(self.controller.control(&self.measure(t, y))?),
+            Some(h) => Ok(h),
+            None => {
+                let u = self.controller.control(&self.measure(t, y))?;
+                Ok(Held {
+                    tendon: u,
+                    motor: u,
+                })
+            }
         }
     }
 
     /// `y'`; an error where a tendon length is not positive or the controller fails.
-    fn rhs(&self, t: f64, y: &State, held: Option<Vec3>) -> Result<State, StepFault> {
+    fn rhs(&self, t: f64, y: &State, held: Option<Held>) -> Result<State, StepFault> {
         let m = self.measure(t, y);
         if m.u.iter().any(|l| *l <= 0.0) {
             return Err(StepFault::Tendon(m.u));
         }
-        let ud = self.command(t, y, held)?;
+        let Held { tendon, motor } = self.command(t, y, held)?;
         let s = self.setup;
         let j: Mat3 = mat3::add_scaled(&s.manipulator.jacobian_u(&m.u), 1.0, &s.model_error.at(t));
         let e = error(&m);
         let mut d = [0.0; state::LEN];
-        set_part(&mut d, state::ETA, &mat3::mul_vec(&j, &ud));
-        set_part(&mut d, state::U, &ud);
+        set_part(&mut d, state::ETA, &mat3::mul_vec(&j, &tendon));
+        set_part(&mut d, state::U, &tendon);
         set_part(&mut d, state::ETA_R, &m.eta_r_dot);
         d[state::IAE] = l1(&e);
         d[state::ITAE] = t * l1(&e);
-        d[state::IAV] = l1(&ud);
+        // The control effort is the command's, what the motors are asked for.
+        d[state::IAV] = l1(&motor);
         Ok(d)
     }
 }

@@ -13,6 +13,8 @@ use std::path::{Path, PathBuf};
 mod raw;
 mod validate;
 
+pub use validate::imperfection_problems;
+
 use serde::Deserialize;
 
 use crate::diag::{self, InputError};
@@ -183,6 +185,9 @@ pub struct Simulation {
     pub atol: f64,
     /// Diagonal of the Jacobian closed-loop controller's gain `K`.
     pub jacobian_gain: Vec3,
+    /// The real loop's imperfections (`[simulation.sensor]`, `[simulation.actuator]`,
+    /// `seed`; docs/simulation.md, "The real loop").
+    pub imperfections: crate::sim::Imperfections,
 }
 
 /// Number type of the generated code.

@@ -434,3 +434,27 @@ fn a_sigmoid_the_integer_controller_cannot_resolve() {
         "cannot be evaluated at the fixed-point resolution",
     );
 }
+
+#[test]
+fn imperfections_beyond_what_a_real_loop_can_mean() {
+    let t = paper_line_with(
+        "[simulation]\n",
+        "[simulation.sensor]\nnoise = [0.5, 0.0, 0.0]\n\n[simulation]\n",
+    );
+    rejects(
+        &t,
+        "noise = [0.5",
+        "simulation.sensor.noise[0]",
+        "expected a standard deviation (m) from 0 to 0.1, found 0.5",
+    );
+    let t = paper_line_with(
+        "[simulation]\n",
+        "[simulation.actuator]\nbacklash = -1e-4\n\n[simulation]\n",
+    );
+    rejects(
+        &t,
+        "backlash",
+        "simulation.actuator.backlash",
+        "expected a play width (m)",
+    );
+}

@@ -210,8 +210,9 @@ pub(super) struct Run<'a> {
     evaluations: usize,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) spec: Option<&'a str>,
+    /// The real loop's imperfections, when there are any.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub(super) run_time_ms: Option<f64>,
+    pub(super) imperfections: Option<crate::sim::Imperfections>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) tick_ns: Option<f64>,
 }
@@ -236,7 +237,7 @@ impl<'a> Run<'a> {
             rejected: o.stats.rejected,
             evaluations: o.stats.evaluations,
             spec: None,
-            run_time_ms: None,
+            imperfections: None,
             tick_ns: None,
         }
     }

@@ -42,14 +42,92 @@ fn load_fuzzy(spec: &Spec, path: &Path, io: &mut Io<'_>) -> Result<Fuzzy, CliErr
     Ok(f)
 }
 
-fn setup(spec: &Spec, rate: Option<f64>, record: bool) -> Result<Setup, CliError> {
+/// The run's flags, shared by `synth simulate` and `synth compare`: the controller rate and
+/// the real loop's imperfections (docs/simulation.md, "The real loop"), each overriding the
+/// spec's `[simulation.sensor]`, `[simulation.actuator]` or `seed`.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct LoopArgs {
+    /// Run the controller at this rate (Hz) with zero-order hold, as firmware would;
+    /// continuous when absent, unless an imperfection is set: then the spec's
+    /// synthesis.sample_rate_hz.
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Gaussian measurement noise on eta: its standard deviation (m), one for every axis or
+    /// three, comma-separated.
+    #[arg(long, value_delimiter = ',', value_name = "SIGMA")]
+    pub noise: Option<Vec<f64>>,
+    /// Measurement latency (s): the controller sees eta(t - L).
+    #[arg(long, value_name = "S")]
+    pub latency: Option<f64>,
+    /// Tendon backlash: the width of each tendon's play (m).
+    #[arg(long, value_name = "M")]
+    pub backlash: Option<f64>,
+    /// Tendon-speed saturation (m/s): one for every tendon or three, comma-separated.
+    #[arg(long, value_delimiter = ',', value_name = "V")]
+    pub max_speed: Option<Vec<f64>>,
+    /// Zero commands before this time (s): a start-up delay.
+    #[arg(long, value_name = "S")]
+    pub start_delay: Option<f64>,
+    /// Seed of the noise generator (the same seed gives the same run).
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+/// One value for every axis, or three.
+fn per_axis(flag: &str, v: &[f64]) -> Result<[f64; 3], CliError> {
+    match *v {
+        [a] => Ok([a; 3]),
+        [a, b, c] => Ok([a, b, c]),
+        _ => Err(CliError::Usage(format!(
+            "{flag}: expected one value or three, comma-separated, found {}",
+            v.len()
+        ))),
+    }
+}
+
+/// The spec's imperfections with the flags' overrides, checked.
+fn imperfections(spec: &Spec, args: &LoopArgs) -> Result<sim::Imperfections, CliError> {
+    let mut i = spec.simulation.imperfections;
+    if let Some(v) = &args.noise {
+        i.noise = per_axis("--noise", v)?;
+    }
+    if let Some(v) = &args.max_speed {
+        i.max_speed = Some(per_axis("--max-speed", v)?);
+    }
+    i.latency = args.latency.unwrap_or(i.latency);
+    i.backlash = args.backlash.unwrap_or(i.backlash);
+    i.start_delay = args.start_delay.unwrap_or(i.start_delay);
+    i.seed = args.seed.unwrap_or(i.seed);
+    let problems = crate::spec::imperfection_problems(&i, spec.simulation.duration);
+    if let Some((field, message)) = problems.first() {
+        let name = field.rsplit('.').next().unwrap_or(field);
+        let flag = name.split('[').next().unwrap_or(name).replace('_', "-");
+        return Err(CliError::Usage(format!(
+            "--{flag} (or simulation.{field}): {message}"
+        )));
+    }
+    Ok(i)
+}
+
+/// The run's set-up and the controller rate in force (none: continuous).
+fn setup(spec: &Spec, args: &LoopArgs, record: bool) -> Result<(Setup, Option<f64>), CliError> {
     let mut s = Setup::from_spec(spec);
     s.record = record;
+    s.imperfections = imperfections(spec, args)?;
+    let rate = args.rate.or_else(|| {
+        (!s.imperfections.is_none())
+            .then_some(spec.synthesis.sample_rate_hz)
+            .flatten()
+    });
     if let Some(rate) = rate {
         sim::ticks(s.duration, rate).map_err(|e| CliError::Usage(format!("--rate: {e}")))?;
         s.timing = Timing::Sampled { rate };
+    } else if !s.imperfections.is_none() {
+        return Err(CliError::Usage(
+            "sensor and actuator imperfections need a sampled-data run: give --rate HZ (the spec sets no synthesis.sample_rate_hz)".into(),
+        ));
     }
-    Ok(s)
+    Ok((s, rate))
 }
 
 const CSV_HEADER: &str = "t,x,y,z,x_r,y_r,z_r,u1,u2,u3,du1,du2,du3\n";
@@ -95,13 +173,13 @@ pub fn simulate(
     path: &Path,
     gains_path: Option<&Path>,
     which: Which,
-    rate: Option<f64>,
+    args: &LoopArgs,
     json: bool,
     (csv_path, plot_path): (Option<&Path>, Option<&Path>),
     io: &mut Io<'_>,
 ) -> Result<Verdict, CliError> {
     let spec = Spec::load(path)?;
-    let s = setup(&spec, rate, plot_path.is_some())?;
+    let (s, rate) = setup(&spec, args, plot_path.is_some())?;
     let mut inputs = vec![path.to_path_buf()];
     let controller: Box<dyn Controller> = match which {
         Which::Fuzzy => {
@@ -174,7 +252,8 @@ pub fn simulate(
     if json {
         let mut v = super::json::Run::new(&o, rate);
         v.spec = Some(&spec.name);
-        v.run_time_ms = Some(elapsed_ms);
+        // No run time: the same run gives byte-identical JSON (timings are benchmarks').
+        v.imperfections = (!s.imperfections.is_none()).then_some(s.imperfections);
         io.json(&v)?;
         return Ok(verdict);
     }
@@ -226,13 +305,13 @@ pub fn compare(
     path: &Path,
     design: Option<&Path>,
     extra: &[PathBuf],
-    rate: Option<f64>,
+    args: &LoopArgs,
     json: bool,
     plot: Option<&Path>,
     io: &mut Io<'_>,
 ) -> Result<Verdict, CliError> {
     let spec = Spec::load(path)?;
-    let s = setup(&spec, rate, true)?;
+    let (s, rate) = setup(&spec, args, true)?;
     let mut controllers: Vec<Box<dyn Controller>> = Vec::new();
     let design = design.map_or_else(|| default_gains(&spec), Path::to_path_buf);
     let mut inputs = vec![path.to_path_buf()];
@@ -269,6 +348,7 @@ pub fn compare(
             .map(|(o, ns)| {
                 let mut run = super::json::Run::new(o, rate);
                 run.tick_ns = Some(*ns);
+                run.imperfections = (!s.imperfections.is_none()).then_some(s.imperfections);
                 run
             })
             .collect();

@@ -163,6 +163,9 @@ pub(super) struct RawSimulation {
     pub(super) atol: f64,
     #[serde(deserialize_with = "crate::exact::de")]
     pub(super) jacobian_gain: Vec3,
+    pub(super) sensor: RawSensor,
+    pub(super) actuator: RawActuator,
+    pub(super) seed: u64,
 }
 
 impl Default for RawSimulation {
@@ -174,6 +177,28 @@ impl Default for RawSimulation {
             rtol: 1e-3,
             atol: 1e-6,
             jacobian_gain: [0.1; 3],
+            sensor: RawSensor::default(),
+            actuator: RawActuator::default(),
+            seed: 0,
         }
     }
+}
+
+/// `[simulation.sensor]`: the measurement's imperfections.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(super) struct RawSensor {
+    #[serde(deserialize_with = "crate::exact::de")]
+    pub(super) noise: Vec3,
+    pub(super) latency: f64,
+}
+
+/// `[simulation.actuator]`: the tendons' imperfections.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(super) struct RawActuator {
+    pub(super) backlash: f64,
+    #[serde(deserialize_with = "crate::exact::de")]
+    pub(super) max_speed: Option<Vec3>,
+    pub(super) start_delay: f64,
 }

@@ -456,8 +456,97 @@ fn simulation(
         rtol: sim.rtol,
         atol: sim.atol,
         jacobian_gain: sim.jacobian_gain,
+        imperfections: imperfections(sim, p),
     }
 }
+
+/// `[simulation.sensor]`, `[simulation.actuator]` and `seed`, each within what a real loop
+/// can mean (`imperfection_problem`).
+fn imperfections(sim: &RawSimulation, p: &mut Problems) -> crate::sim::Imperfections {
+    let (s, a) = (&sim.sensor, &sim.actuator);
+    let i = crate::sim::Imperfections {
+        noise: s.noise,
+        latency: s.latency,
+        backlash: a.backlash,
+        max_speed: a.max_speed,
+        start_delay: a.start_delay,
+        seed: sim.seed,
+    };
+    for (field, message) in imperfection_problems(&i, sim.duration) {
+        p.add(format!("simulation.{field}"), message);
+    }
+    i
+}
+
+/// What is wrong with imperfections for a run of `duration` s, field by field (the names
+/// under `simulation.`; the same checks serve the command-line flags).
+pub fn imperfection_problems(
+    i: &crate::sim::Imperfections,
+    duration: f64,
+) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let mut within = |field: String, v: f64, lo: f64, hi: f64, what: &str| {
+        if !(v >= lo && v <= hi) {
+            out.push((
+                field,
+                format!(
+                    "expected {what} from {} to {}, found {}",
+                    Num(lo),
+                    Num(hi),
+                    Num(v)
+                ),
+            ));
+        }
+    };
+    for (k, v) in i.noise.iter().enumerate() {
+        within(
+            format!("sensor.noise[{k}]"),
+            *v,
+            0.0,
+            MAX_NOISE,
+            "a standard deviation (m)",
+        );
+    }
+    within(
+        "sensor.latency".into(),
+        i.latency,
+        0.0,
+        duration,
+        "a latency (s)",
+    );
+    within(
+        "actuator.backlash".into(),
+        i.backlash,
+        0.0,
+        MAX_BACKLASH,
+        "a play width (m)",
+    );
+    within(
+        "actuator.start_delay".into(),
+        i.start_delay,
+        0.0,
+        duration,
+        "a delay (s)",
+    );
+    for (k, v) in i.max_speed.iter().flatten().enumerate() {
+        within(
+            format!("actuator.max_speed[{k}]"),
+            *v,
+            f64::MIN_POSITIVE,
+            MAX_SPEED,
+            "a tendon speed (m/s)",
+        );
+    }
+    out
+}
+
+/// Largest measurement noise accepted (m): ten times a tracker's worst, far beyond any
+/// workspace of these arms.
+const MAX_NOISE: f64 = 0.1;
+/// Largest backlash accepted (m).
+const MAX_BACKLASH: f64 = 0.01;
+/// Largest motor speed accepted (m/s).
+const MAX_SPEED: f64 = 100.0;
 
 /// The fuzzy model: memberships checked on the grid, local models `B_i = J(eta_i)` at
 /// reachable, well-conditioned operating points.
