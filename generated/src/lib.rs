@@ -28,3 +28,4 @@ pub mod paper_line;
 pub mod paper_line_sigma100;
 pub mod paper_linear_ellipse;
 pub mod prototype_line;
+pub mod prototype_realistic;

@@ -2,7 +2,9 @@
 //!
 //! - one 100-s simulation of the paper's line task with arcsynth's fuzzy design, at
 //!   rtol 1e-6 (atol 1e-9) and at the paper's ode23 defaults, in process;
-//! - `synth simulate specs/paper_line.toml` end to end, as a process (21 spawns).
+//! - `synth simulate specs/paper_line.toml` end to end, as a process (21 spawns);
+//! - the real-loop scenario of docs/reproduction.md: `specs/prototype_realistic.toml`'s
+//!   20 seeds for its three controllers (target: under 5 s in all).
 //!
 //! Prints medians, with the right-hand-side evaluations of each run.
 
@@ -12,7 +14,7 @@ use std::time::Instant;
 
 use synth::controller::FuzzyController;
 use synth::gains::GainsFile;
-use synth::sim::{self, Fuzzy, Setup};
+use synth::sim::{self, Controller, Fuzzy, Jacobian, Setup};
 use synth::spec::Spec;
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -62,6 +64,28 @@ fn main() {
     }
     println!(
         "synth simulate specs/paper_line.toml (process, 21 runs): median {:.2} ms",
+        median(times)
+    );
+    scenario(root);
+}
+
+/// The 20-seed real-loop scenario, all three controllers, 5 times.
+fn scenario(root: &Path) {
+    let spec = Spec::load(&root.join("specs/prototype_realistic.toml")).unwrap();
+    let path = root.join("generated/gains/prototype_realistic.gains.toml");
+    let fuzzy = Fuzzy::load(&spec, &path, "fuzzy".into()).unwrap();
+    let (closed, open) = (Jacobian::closed(&spec), Jacobian::open(&spec));
+    let controllers: [&dyn Controller; 3] = [&fuzzy, &closed, &open];
+    let mut times = Vec::new();
+    for _ in 0..5 {
+        let t = Instant::now();
+        let rows = synth::scenario::run(&spec, &controllers, synth::scenario::SEEDS).unwrap();
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        assert_eq!(rows.len(), 3);
+    }
+    println!(
+        "prototype_realistic scenario ({} seeds x 3 controllers, 70 s at 40 Hz each): median {:.1} ms over 5 runs (target 5 s)",
+        synth::scenario::SEEDS,
         median(times)
     );
 }

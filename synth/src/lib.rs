@@ -30,6 +30,7 @@ pub mod prove;
 pub mod refine;
 pub mod report;
 pub mod reproduction;
+pub mod scenario;
 pub mod sim;
 pub mod spec;
 pub mod synthesis;

@@ -57,6 +57,22 @@ const LINE_100: &str = "specs/paper_line_sigma100.toml";
 const ELLIPSE: &str = "specs/paper_ellipse.toml";
 const LINEAR: &str = "specs/paper_linear_ellipse.toml";
 const FIRMWARE: &str = "specs/firmware_line.toml";
+const REALISTIC: &str = "specs/prototype_realistic.toml";
+
+/// Table III (the prototype's experiments): targeting precision (m), IAE, ITAE, IAV.
+const TABLE_III: &[(&str, &str, [f64; 4])] = &[
+    ("IV-A", "fuzzy", [7.165e-4, 0.2446, 6.5240, 48.0182]),
+    (
+        "IV-B",
+        "Jacobian closed loop",
+        [3.1e-3, 0.2968, 11.8942, 35.7483],
+    ),
+    (
+        "IV-C",
+        "Jacobian open loop",
+        [5.2e-3, 0.4311, 18.2555, 29.3033],
+    ),
+];
 
 const TABLE_I: &[RowDef] = &[
     RowDef {
@@ -171,6 +187,8 @@ struct Page {
     ellipse_at_100: String,
     table_sampled: String,
     grid_rows: Vec<String>,
+    table_realistic: String,
+    seeds: u64,
 }
 
 /// The specs the tables run, loaded once each.
@@ -340,6 +358,45 @@ fn grid_rows(specs: &mut Specs<'_>) -> Result<Vec<String>, String> {
     Ok(rows)
 }
 
+/// The real-loop scenario table: every controller of `specs/prototype_realistic.toml` over
+/// [`crate::scenario::SEEDS`] seeds, mean and spread, beside the paper's Table III.
+fn realistic(specs: &mut Specs<'_>) -> Result<String, String> {
+    let root = specs.root;
+    let spec = specs.get(REALISTIC)?;
+    let gains = "generated/gains/prototype_realistic.gains.toml";
+    let fuzzy = controller(root, spec, Ctl::Gains(gains))?;
+    let closed = controller(root, spec, Ctl::JacobianClosed)?;
+    let open = controller(root, spec, Ctl::JacobianOpen)?;
+    let runs = [fuzzy.as_ref(), closed.as_ref(), open.as_ref()];
+    let rows = crate::scenario::run(spec, &runs, crate::scenario::SEEDS)?;
+    let mut out = String::from(
+        "| row | controller | paper precision (mm) | IAE | ITAE | IAV | arcsynth final error (mm) | IAE | ITAE | IAV | largest tendon speed (mm/s) |\n\
+| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    let pm = |s: crate::scenario::Spread, scale: f64, d: usize| {
+        format!("{:.d$} ± {:.d$}", s.mean * scale, s.std * scale)
+    };
+    for ((label, what, p), r) in TABLE_III.iter().zip(&rows) {
+        let note = r.stopped.as_ref().map_or(String::new(), |(n, why)| {
+            format!(" **{n} runs stopped: {why}**")
+        });
+        let _ = writeln!(
+            out,
+            "| {label} | {what}{note} | {:.4} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            p[0] * 1e3,
+            cell(p[1]),
+            cell(p[2]),
+            cell(p[3]),
+            pm(r.final_error, 1e3, 3),
+            pm(r.indices[0], 1.0, 4),
+            pm(r.indices[1], 1.0, 3),
+            pm(r.indices[2], 1.0, 3),
+            pm(r.max_tendon_speed, 1e3, 2),
+        );
+    }
+    Ok(out)
+}
+
 /// Renders `docs/reproduction.md` from the specs and gains files under `root`.
 pub fn render(root: &Path) -> Result<String, String> {
     let mut specs = Specs {
@@ -358,6 +415,8 @@ pub fn render(root: &Path) -> Result<String, String> {
         ellipse_at_100: format!("{:.0}", 100.0 * at_100),
         table_sampled,
         grid_rows: grid_rows(&mut specs)?,
+        table_realistic: realistic(&mut specs)?,
+        seeds: crate::scenario::SEEDS,
     };
     codegen::render_reproduction(&page).map_err(|e| e.to_string())
 }

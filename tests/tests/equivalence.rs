@@ -206,6 +206,7 @@ f64_module!(paper_line_sigma100_agrees, paper_line_sigma100);
 f64_module!(paper_ellipse_agrees, paper_ellipse);
 f64_module!(paper_linear_ellipse_agrees, paper_linear_ellipse);
 f32_module!(prototype_line_agrees, prototype_line);
+f32_module!(prototype_realistic_agrees, prototype_realistic);
 
 #[test]
 fn every_shipped_spec_is_compared() {
@@ -218,6 +219,7 @@ fn every_shipped_spec_is_compared() {
         "paper_line_sigma100",
         "paper_linear_ellipse",
         "prototype_line",
+        "prototype_realistic",
     ];
     let shipped: Vec<String> = shipped_specs()
         .iter()
