@@ -382,7 +382,12 @@ fn check(path: &Path, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> 
             return Err(CliError::Input(e));
         }
     };
-    check_fixed_point(path, &spec)?;
+    if let Err(e) = check_outputs(path, &spec, spec.output.c) {
+        if let (true, CliError::Input(input)) = (json, &e) {
+            io.json(&input.to_json())?;
+        }
+        return Err(e);
+    }
     let report = CheckReport::new(&spec);
     let size = synthesis::dims_of_spec(&spec).size();
     let solves = crate::budget::solves_for(spec.synthesis.objective);
@@ -417,10 +422,10 @@ fn check(path: &Path, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> 
 
 fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> {
     let spec = Spec::load(path)?;
-    check_fixed_point(path, &spec)?;
     let out_dir = dirs.out.as_path();
     let (code_dir, c_dir) = (dirs.code.as_deref(), dirs.c_for(&spec));
     let c_dir = c_dir.as_deref();
+    check_outputs(path, &spec, c_dir.is_some())?;
     check_solve_targets(path, &spec, out_dir, code_dir, c_dir)?;
     let size = synthesis::dims_of_spec(&spec).size();
     let rounds = if spec.synthesis.refine {
@@ -587,10 +592,27 @@ impl SolveDirs {
     }
 }
 
-/// For `output.float = "fixed"`: whether the generator can render the spec's memberships
-/// in integers (a sigmoid too narrow or too wide for its units is refused before any
-/// solve, exit 3, pointing at `output.float`; gains too large are refused after it).
-fn check_fixed_point(path: &Path, spec: &Spec) -> Result<(), CliError> {
+/// Whether the spec's outputs can be rendered, before any solve (exit 3, pointing at the
+/// field): for `output.float = "fixed"`, memberships the integer controller can evaluate (a
+/// sigmoid too narrow or too wide for its units is refused; gains too large are refused
+/// after the solve); for a C module, a name C does not reserve.
+fn check_outputs(path: &Path, spec: &Spec, c: bool) -> Result<(), CliError> {
+    let at = |field: &str, message: String| {
+        CliError::Input(crate::diag::InputError::at_fields(
+            path,
+            &spec.source,
+            vec![(field.into(), message)],
+        ))
+    };
+    if c && spec.name.starts_with('_') {
+        return Err(at(
+            "name",
+            format!(
+                "expected a name for a C module, found `{}`: C reserves names beginning with `_`",
+                spec.name
+            ),
+        ));
+    }
     if spec.output.float != crate::spec::FloatType::Fixed {
         return Ok(());
     }
@@ -598,13 +620,10 @@ fn check_fixed_point(path: &Path, spec: &Spec) -> Result<(), CliError> {
     emit::fixed_design(spec, &zero, &zero)
         .map(|_| ())
         .map_err(|e| {
-            let message =
-                format!("expected memberships an integer-only controller can evaluate: {e}");
-            CliError::Input(crate::diag::InputError::at_fields(
-                path,
-                &spec.source,
-                vec![("output.float".into(), message)],
-            ))
+            at(
+                "output.float",
+                format!("expected memberships an integer-only controller can evaluate: {e}"),
+            )
         })
 }
 

@@ -458,3 +458,10 @@ fn imperfections_beyond_what_a_real_loop_can_mean() {
         "expected a play width (m)",
     );
 }
+
+#[test]
+fn a_c_module_needs_a_name_c_does_not_reserve() {
+    let t = paper_line_with("name = \"paper_line\"", "name = \"_line\"");
+    assert!(t.contains("c = true"), "paper_line ships C");
+    rejects(&t, "name = ", "name", "C reserves names beginning with `_`");
+}
