@@ -539,3 +539,79 @@ fn c_fixed_point_with_feedforward_stays_within_its_error_bound() {
     assert!(worst <= d.error_bound, "{worst} > {}", d.error_bound);
     assert!(worst > 0.0);
 }
+
+/// The line task with three premise variables (z gets two terms too: 12 rules), solved into
+/// `dir` with its C module, as `float`.
+fn three_premises(dir: &Path, float: &str) -> Spec {
+    let text = arcsynth_tests::paper_line_with(
+        "[fuzzy.z]\nvalues = [0.075]\n",
+        "[fuzzy.z]\nvalues = [0.05, 0.12]\nbreaks = [0.085]\nwidths = [0.01]\n",
+    )
+    .replace("float = \"f32\"", &format!("float = \"{float}\""))
+    .replace("name = \"paper_line\"", "name = \"three_premises\"");
+    let path = dir.join("three_premises.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = dir.to_str().unwrap();
+    let run = arcsynth_tests::synth(&["solve", path.to_str().unwrap(), "--out", out, "--c", out]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    Spec::load(&path).unwrap()
+}
+
+#[test]
+fn three_premise_designs_match_synth_in_every_number_type() {
+    for float in ["f32", "fixed"] {
+        let dir = tempfile::tempdir().unwrap();
+        let spec = three_premises(dir.path(), float);
+        let gains =
+            GainsFile::load_for(&dir.path().join("three_premises.gains.toml"), &spec).unwrap();
+        assert_eq!(gains.rule.len(), 12);
+        let ctl = FuzzyController::new(spec.model.rules.clone(), &gains);
+        let inputs = pairs(&spec, 0x3333);
+        let (text, bound, unit, speed) = if float == "fixed" {
+            let d = synth::emit::fixed_design(&spec, &gains.f(), &gains.g()).unwrap();
+            let lsb = 2f64.powi(-d.position_shift);
+            let t: String = inputs
+                .iter()
+                .map(|v| v.map(|x| ((x / lsb).round() as i32).to_string()).join(" ") + "\n")
+                .collect();
+            (t, d.error_bound, lsb, 2f64.powi(-d.speed_shift))
+        } else {
+            let t: String = inputs
+                .iter()
+                .map(|v| v.map(|x| format!("{:x}", (x as f32).to_bits())).join(" ") + "\n")
+                .collect();
+            (t, 0.0, 0.0, 0.0)
+        };
+        let ubsan = ["-fsanitize=undefined", "-fno-sanitize-recover=all"];
+        let lines = run_harness_in(dir.path(), &spec, dir.path(), &ubsan, &text);
+        let mut worst: f64 = 0.0;
+        for (v, line) in inputs.iter().zip(&lines) {
+            let (eta, eta_r, u): ([f64; 3], [f64; 3], [f64; 3]) = if float == "fixed" {
+                let m = |k: usize| (v[k] / unit).round() * unit;
+                let u = [1, 2, 3].map(|k| line[k].parse::<f64>().unwrap() * speed);
+                ([m(0), m(1), m(2)], [m(3), m(4), m(5)], u)
+            } else {
+                let m = |k: usize| f64::from(v[k] as f32);
+                let u = [1, 2, 3]
+                    .map(|k| f64::from(f32::from_bits(u32::from_str_radix(&line[k], 16).unwrap())));
+                ([m(0), m(1), m(2)], [m(3), m(4), m(5)], u)
+            };
+            let exact = ctl.control(&eta, &eta_r);
+            let scale = term_scale(&ctl, &eta, &eta_r);
+            for k in 0..3 {
+                let err = (u[k] - exact[k]).abs();
+                worst = worst.max(if float == "fixed" {
+                    err
+                } else {
+                    err / scale[k]
+                });
+            }
+        }
+        println!("three premises, {float}: worst {worst:.3e} (bound {bound:.3e})");
+        if float == "fixed" {
+            assert!(worst <= bound && worst > 0.0, "{worst} vs {bound}");
+        } else {
+            assert!(worst <= 1e-6, "{worst}");
+        }
+    }
+}
