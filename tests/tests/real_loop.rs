@@ -226,3 +226,33 @@ fn bad_imperfections_are_refused() {
         run.stderr
     );
 }
+
+#[test]
+fn compare_runs_every_controller_under_the_same_imperfections() {
+    let spec_path = spec("prototype_realistic.toml");
+    let design = root().join("generated/gains/prototype_realistic.gains.toml");
+    let run = synth(&[
+        "compare",
+        spec_path.to_str().unwrap(),
+        "--design",
+        design.to_str().unwrap(),
+        "--seed",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    let rows = v["controllers"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    for r in rows {
+        // The spec's imperfections, at its 40 Hz, the flag's seed.
+        assert_eq!(r["timing"], "sampled at 40 Hz", "{r}");
+        assert_eq!(r["imperfections"]["seed"], 3, "{r}");
+        assert_eq!(r["imperfections"]["backlash"], 0.0002, "{r}");
+        // The saturation holds for every controller.
+        assert!(
+            r["max_tendon_speed"].as_f64().unwrap() <= 0.02 + 1e-15,
+            "{r}"
+        );
+    }
+}
