@@ -192,7 +192,7 @@ fn design_with(c: &Controller, n: usize, largest: f64) -> Result<FixedDesign, Re
     let (gain_shift, f, g) = gains(c)?;
     let (output_shift, speed_shift) = output_format(&f, &g, gain_shift, p)?;
     let gain_error = [&f, &g].map(|m| entry_errors(m, gain_shift, weight_error));
-    let error_bound = error_bound(c, &gain_error, speed_shift);
+    let error_bound = error_bound(c, &gain_error, speed_shift, 2f64.powi(-p));
     Ok(FixedDesign {
         position_shift: p,
         speed_shift,
@@ -376,13 +376,20 @@ fn entry_errors(ms: &Gains, q: u32, weight_error: f64) -> [[f64; 3]; 3] {
 
 /// ERROR_BOUND: per tendon `i`, half a speed unit, plus, for every column `k`, the blended
 /// `F` entry's error times the largest `|e_k|` (the workspace's width) and the blended `G`
-/// entry's times the largest `|eta_r,k|`.
-fn error_bound(c: &Controller, gain_error: &[[[f64; 3]; 3]; 2], speed_shift: i32) -> f64 {
+/// entry's times the largest `|eta_r,k|`, each widened by a position unit so that inputs
+/// rounded to the units from points of the workspace are covered too.
+fn error_bound(
+    c: &Controller,
+    gain_error: &[[[f64; 3]; 3]; 2],
+    speed_shift: i32,
+    position_unit: f64,
+) -> f64 {
     let mut worst: f64 = 0.0;
     for (ef, eg) in gain_error[0].iter().zip(&gain_error[1]) {
         let mut b = 0.5 * 2f64.powi(-speed_shift);
         for (k, [lo, hi]) in c.workspace.iter().enumerate() {
-            b += ef[k] * (hi - lo) + eg[k] * lo.abs().max(hi.abs());
+            b += ef[k] * (hi - lo + position_unit)
+                + eg[k] * (lo.abs().max(hi.abs()) + position_unit);
         }
         worst = worst.max(b);
     }
