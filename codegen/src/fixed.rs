@@ -31,6 +31,9 @@ pub const SUB_BITS: u32 = 4;
 pub const TABLE_SPAN: f64 = 16.0;
 /// Magnitude bits of an input: positions within `+-2^INPUT_BITS` units are accepted.
 pub const INPUT_BITS: u32 = 28;
+/// The furthest workspace coordinate the position format serves (m).
+const MIN_REACH: f64 = 1e-6;
+const MAX_REACH: f64 = 1e3;
 /// Table sizes tried (intervals `2^k`), smallest first.
 const TABLE_BITS: std::ops::RangeInclusive<u32> = 5..=12;
 /// The table is the smallest one whose error bound is at most this fraction of the
@@ -131,6 +134,16 @@ fn logistic(s: f64) -> f64 {
 
 /// The design for `c` (whose numbers [`crate::check`] accepted), or why none exists.
 pub fn design(c: &Controller) -> Result<FixedDesign, RenderError> {
+    let reach = c
+        .workspace
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    if !(MIN_REACH..=MAX_REACH).contains(&reach) {
+        return invalid(format!(
+            "a workspace reaching {reach} m from the base cannot be given fixed-point units (expected {MIN_REACH} to {MAX_REACH} m)"
+        ));
+    }
     let largest = largest_command(c);
     let mut last = None;
     for bits in TABLE_BITS {
@@ -470,6 +483,15 @@ mod tests {
         assert_eq!(d.table[0], 1 << 29);
         assert!(d.table.windows(2).all(|p| p[0] <= p[1]));
         assert!(*d.table.last().unwrap() < 1 << 30);
+    }
+
+    #[test]
+    fn degenerate_workspaces_are_refused() {
+        for scale in [0.0, 1e-9, 1e6] {
+            let mut c = crate::tests::tiny();
+            c.workspace = c.workspace.map(|r| r.map(|v| v * scale));
+            assert!(design(&c).is_err(), "{scale}");
+        }
     }
 
     #[test]

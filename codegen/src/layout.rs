@@ -45,36 +45,45 @@ fn rows(float: Float, m: &Mat3) -> Vec<String> {
     m.iter().map(|r| vec3(float, r)).collect()
 }
 
+/// One rule's matrix for a template: its number, its operating point (a comment) and its
+/// rows, each printed by the output's language.
 #[derive(Serialize)]
-struct RuleMatrix {
+pub(crate) struct RuleMatrix {
     rule: usize,
     point: String,
     rows: Vec<String>,
 }
 
-fn matrices(c: &Controller, ms: &[Mat3]) -> Vec<RuleMatrix> {
+/// The rule matrices `ms` of `c`, each row printed by `row`.
+pub(crate) fn rule_matrices<T>(
+    c: &Controller,
+    ms: &[[[T; 3]; 3]],
+    row: impl Fn(&[T; 3]) -> String,
+) -> Vec<RuleMatrix> {
     ms.iter()
         .zip(&c.points)
         .enumerate()
         .map(|(j, (m, p))| RuleMatrix {
             rule: j + 1,
             point: vec3(Float::F64, p),
-            rows: rows(c.float, m),
+            rows: m.iter().map(&row).collect(),
         })
         .collect()
 }
 
+fn matrices(c: &Controller, ms: &[Mat3]) -> Vec<RuleMatrix> {
+    rule_matrices(c, ms, |r| vec3(c.float, r))
+}
+
 /// One premise variable's grades.
 #[derive(Serialize)]
-pub(crate) struct Premise {
+struct Premise {
     /// `x`, `y` or `z`.
-    pub(crate) name: &'static str,
+    name: &'static str,
     /// Operating values, for the comment.
-    pub(crate) values: String,
-    /// The grades' declaration, e.g. `let gx = [...];`.
-    pub(crate) grades: String,
-    /// Number of terms.
-    pub(crate) count: usize,
+    values: String,
+    /// `let gx = [...];`, laid out at indent 4.
+    grades: String,
 }
 
 /// The names of the task variables in generated code.
@@ -183,7 +192,6 @@ fn memberships(float: Float, e: &Edges) -> Memberships {
                 name,
                 values: vec3(Float::F64, values),
                 grades: format!("let g{name} = {};", array(&g, 4)),
-                count: grades.len(),
             }
         })
         .collect();
@@ -290,16 +298,12 @@ pub(crate) fn exp_context(float: Float, decl: &str, literal: impl Fn(f64) -> Str
         exp_truncation => if f32 { "5e-9" } else { "5e-18" },
         // e^87 < f32::MAX and e^700 < f64::MAX, and 2^k stays a normal number.
         exp_limit => pick(87.0, 700.0),
-        exp_limit_plain => if f32 { "87.0" } else { "700.0" },
         exp_ulps => "2",
         libm_exp => if f32 { "expf" } else { "exp" },
         log2_e => pick(f64::from(std::f32::consts::LOG2_E), std::f64::consts::LOG2_E),
-        ln2_hi_c => pick(f64::from(0.693_145_75f32), 6.931_471_803_691_238e-1),
-        ln2_lo_c => pick(f64::from(1.428_606_8e-6f32), 1.908_214_929_270_587_7e-10),
-        round_magic_c => pick(12_582_912.0, 6_755_399_441_055_744.0),
-        ln2_hi => if f32 { "0.693_145_75" } else { "6.931_471_803_691_238e-1" },
-        ln2_lo => if f32 { "1.428_606_8e-6" } else { "1.908_214_929_270_587_7e-10" },
-        round_magic => if f32 { "12_582_912.0" } else { "6_755_399_441_055_744.0" },
+        ln2_hi => pick(f64::from(0.693_145_75f32), 6.931_471_803_691_238e-1),
+        ln2_lo => pick(f64::from(1.428_606_8e-6f32), 1.908_214_929_270_587_7e-10),
+        round_magic => pick(12_582_912.0, 6_755_399_441_055_744.0),
         mantissa_bits => if f32 { 23 } else { 52 },
         exp_bias => if f32 { 127 } else { 1023 },
         bits_type => if f32 { "uint32_t" } else { "uint64_t" },

@@ -37,30 +37,13 @@ fn braces(items: impl IntoIterator<Item = String>) -> String {
     format!("{{{}}}", items.into_iter().collect::<Vec<_>>().join(", "))
 }
 
-#[derive(Serialize)]
-struct RuleMatrix {
-    rule: usize,
-    point: String,
-    rows: Vec<String>,
-}
-
+/// The rule matrices `ms` of `c`, each row `{a, b, c}` of `literal`s.
 fn matrices<T: Copy>(
     c: &Controller,
     ms: &[[[T; 3]; 3]],
     literal: impl Fn(T) -> String,
-) -> Vec<RuleMatrix> {
-    ms.iter()
-        .zip(&c.points)
-        .enumerate()
-        .map(|(j, (m, p))| RuleMatrix {
-            rule: j + 1,
-            point: format!("{p:?}"),
-            rows: m
-                .iter()
-                .map(|r| braces(r.iter().map(|v| literal(*v))))
-                .collect(),
-        })
-        .collect()
+) -> Vec<layout::RuleMatrix> {
+    layout::rule_matrices(c, ms, |r| braces(r.iter().map(|v| literal(*v))))
 }
 
 #[derive(Serialize)]

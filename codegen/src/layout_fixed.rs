@@ -53,13 +53,6 @@ pub(crate) fn numbers(d: &FixedDesign) -> Value {
 }
 
 #[derive(Serialize)]
-struct RuleMatrix {
-    rule: usize,
-    point: String,
-    rows: Vec<String>,
-}
-
-#[derive(Serialize)]
 struct Premise {
     name: &'static str,
     values: String,
@@ -86,17 +79,7 @@ pub(crate) fn offset(v: &str, at: i64) -> String {
 pub(crate) fn module_context(c: &Controller, d: &FixedDesign) -> Value {
     let e = layout::edges(&c.variables);
     let units = |v: f64| (v * 2f64.powi(d.position_shift)).round() as i32;
-    let matrices = |ms: &[[[i32; 3]; 3]]| -> Vec<RuleMatrix> {
-        ms.iter()
-            .zip(&c.points)
-            .enumerate()
-            .map(|(j, (m, p))| RuleMatrix {
-                rule: j + 1,
-                point: format!("{p:?}"),
-                rows: m.iter().map(|r| brackets(r)).collect(),
-            })
-            .collect()
-    };
+    let matrices = |ms: &[[[i32; 3]; 3]]| layout::rule_matrices(c, ms, |r| brackets(r));
     let calls: Vec<String> = d
         .sigmoids
         .iter()

@@ -364,9 +364,9 @@ const EXP_TAYLOR: [Real; 14] = [
 /// exponent bits. Within 2 ulp of libm's `exp` over the whole range
 /// (`tests/tests/equivalence.rs`).
 pub fn exp(x: Real) -> Real {
-    const LN2_HI: Real = 6.931_471_803_691_238e-1;
-    const LN2_LO: Real = 1.908_214_929_270_587_7e-10;
-    const ROUND: Real = 6_755_399_441_055_744.0; // 1.5 * 2^52: adding it rounds to an integer
+    const LN2_HI: Real = 0.6931471803691238;
+    const LN2_LO: Real = 1.9082149292705877e-10;
+    const ROUND: Real = 6755399441055744.0; // 1.5 * 2^52: adding it rounds to an integer
     let x = x.clamp(-700.0, 700.0);
     let t = x * core::f64::consts::LOG2_E + ROUND;
     let k = t - ROUND;

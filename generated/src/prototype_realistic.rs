@@ -353,9 +353,9 @@ const EXP_TAYLOR: [Real; 8] = [
 /// exponent bits. Within 2 ulp of libm's `expf` over the whole range
 /// (`tests/tests/equivalence.rs`).
 pub fn exp(x: Real) -> Real {
-    const LN2_HI: Real = 0.693_145_75;
-    const LN2_LO: Real = 1.428_606_8e-6;
-    const ROUND: Real = 12_582_912.0; // 1.5 * 2^23: adding it rounds to an integer
+    const LN2_HI: Real = 0.69314575;
+    const LN2_LO: Real = 1.4286068e-6;
+    const ROUND: Real = 12582912.0; // 1.5 * 2^23: adding it rounds to an integer
     let x = x.clamp(-87.0, 87.0);
     let t = x * core::f32::consts::LOG2_E + ROUND;
     let k = t - ROUND;

@@ -115,7 +115,6 @@ pub fn fixed_design(
     let c = Controller {
         f: f.to_vec(),
         g: g.to_vec(),
-        points: spec.model.local.iter().map(|m| m.point).collect(),
         float: Float::Fixed,
         ..bare(spec)
     };

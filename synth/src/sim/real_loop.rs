@@ -125,7 +125,7 @@ impl Play {
             if c[i] == 0.0 {
                 f64::INFINITY
             } else {
-                (room.max(0.0) / c[i].abs()).min(f64::INFINITY)
+                room.max(0.0) / c[i].abs()
             }
         });
         let mut cuts: Vec<f64> = takeup
