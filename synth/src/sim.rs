@@ -586,6 +586,7 @@ impl<'a> RealLoop<'a> {
         if imp.latency != 0.0 {
             self.history.push(m.t, m.eta);
             seen.eta = self.history.at(m.t - imp.latency);
+            self.history.forget_before(m.t - imp.latency);
         }
         for (v, sigma) in seen.eta.iter_mut().zip(imp.noise) {
             if sigma != 0.0 {

@@ -156,21 +156,29 @@ impl Play {
 
 /// The tip positions at the ticks so far, for the latency: `eta(t - L)`, interpolated
 /// linearly between ticks when `L` is not a whole number of ticks (exact when it is), and
-/// `eta(0)` before the start.
+/// `eta(0)` before the start (the first tick kept stands for every earlier time).
 #[derive(Debug, Clone, Default)]
 pub struct History {
-    ticks: Vec<(f64, Vec3)>,
+    ticks: std::collections::VecDeque<(f64, Vec3)>,
 }
 
 impl History {
     /// Records `eta` at tick time `t` (times increasing).
     pub fn push(&mut self, t: f64, eta: Vec3) {
-        self.ticks.push((t, eta));
+        self.ticks.push_back((t, eta));
+    }
+
+    /// Drops the ticks no query at `t` or later needs (all but the last at or before `t`),
+    /// so that a long run keeps only its latency's worth.
+    pub fn forget_before(&mut self, t: f64) {
+        while self.ticks.get(1).is_some_and(|(t1, _)| *t1 <= t) {
+            self.ticks.pop_front();
+        }
     }
 
     /// `eta(t)` from the recorded ticks.
     pub fn at(&self, t: f64) -> Vec3 {
-        let Some(&(t0, first)) = self.ticks.first() else {
+        let Some(&(t0, first)) = self.ticks.front() else {
             return [f64::NAN; 3];
         };
         if t <= t0 {
@@ -238,6 +246,11 @@ mod tests {
         assert_eq!(h.at(0.3), [3.0, 0.0, 0.0]);
         assert_eq!(h.at(-0.1), [0.0, 0.0, 0.0]);
         assert!((h.at(0.25)[0] - 2.5).abs() < 1e-12);
+        // Forgetting keeps what later queries read.
+        h.forget_before(0.25);
+        assert_eq!(h.ticks.len(), 3);
+        assert!((h.at(0.25)[0] - 2.5).abs() < 1e-12);
+        assert_eq!(h.at(0.4), [4.0, 0.0, 0.0]);
     }
 
     #[test]
