@@ -162,6 +162,21 @@ pub struct Controller {
     /// What the independent check found for the gains as this module holds them (rounded
     /// to its precision), one line for the header.
     pub rendered_check: String,
+    /// Integral action (a PI design); `None` for eq. (29)'s P law.
+    pub integral: Option<Integral>,
+}
+
+/// A PI design's additions (docs/synthesis.md, "Integral action"): the law
+/// `u' = sum_j w_j (F_j e + K_j z + G_j eta_r)` with the integrator `z[k+1] = z[k] + T e[k]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Integral {
+    /// `K_j`, one per rule.
+    pub k: Vec<Mat3>,
+    /// The control period `T` (s) the integrator steps by.
+    pub period: f64,
+    /// The tendon-speed limit (m/s) the command is clamped to, with anti-windup; `None`
+    /// for no clamp.
+    pub limit: Option<[f64; 3]>,
 }
 
 /// Why a controller could not be rendered.
@@ -252,6 +267,20 @@ fn check(c: &Controller) -> Result<(), RenderError> {
             c.local_models.len()
         ));
     }
+    if let Some(i) = &c.integral {
+        if i.k.len() != rules {
+            return bad(format!("{rules} rules, but {} K", i.k.len()));
+        }
+        if !(i.period > 0.0 && i.period.is_finite()) {
+            return bad(format!("the control period must be finite and > 0, found {}", i.period));
+        }
+        if i.limit.is_some_and(|l| l.iter().any(|v| !(*v > 0.0 && v.is_finite()))) {
+            return bad("every tendon-speed limit must be finite and > 0".into());
+        }
+        if c.float == Float::Fixed {
+            return bad("the integer controller has no integral action yet".into());
+        }
+    }
     let m = c.b_r[0].len();
     if m == 0 || c.b_r.iter().any(|row| row.len() != m) {
         return bad("B_r needs 3 rows of equal, non-zero length".into());
@@ -274,6 +303,7 @@ fn check(c: &Controller) -> Result<(), RenderError> {
         .flatten()
         .chain(c.f.iter().flatten().flatten())
         .chain(c.g.iter().flatten().flatten())
+        .chain(c.integral.iter().flat_map(|i| i.k.iter().flatten().flatten()))
         .chain(c.local_models.iter().flatten().flatten())
         .chain(c.a_r.iter().flatten())
         .chain(c.b_r.iter().flatten())
@@ -326,6 +356,11 @@ pub fn render_c(c: &Controller) -> Result<CModule, RenderError> {
             "`{}` cannot name a C module: C reserves names beginning with `_`",
             c.name
         )));
+    }
+    if c.integral.is_some() {
+        return Err(RenderError::Invalid(
+            "the C templates have no integral action yet: render the Rust module".into(),
+        ));
     }
     let (h, s, ctx) = match c.float {
         Float::Fixed => {
@@ -468,6 +503,7 @@ mod tests {
             a_r: [[0.0; 3]; 3],
             b_r: [vec![-0.0005], vec![-0.002], vec![0.00175]],
             sigma: [0.1, 0.1],
+            integral: None,
             eps: [1e-3, 1e-3],
             margin: 3.7e-3,
             rendered_check: "The gains as rendered: checked.".into(),

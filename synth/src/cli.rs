@@ -613,6 +613,12 @@ fn check_outputs(path: &Path, spec: &Spec, c: bool) -> Result<(), CliError> {
             ),
         ));
     }
+    if c && spec.synthesis.integral {
+        return Err(at(
+            "synthesis.integral",
+            "the C templates have no integral action yet: with synthesis.integral = true write the Rust module only (no output.c, no --c)".into(),
+        ));
+    }
     if spec.output.float != crate::spec::FloatType::Fixed {
         return Ok(());
     }
@@ -898,25 +904,22 @@ fn certify(
     check_grid_arg(&spec, grid_n).map_err(CliError::Usage)?;
     crate::budget::check_solve(&synthesis::dims_of_spec(&spec).size(), 1)
         .map_err(|e| CliError::TooLarge(format!("{}: {e}", crate::diag::shown(path))))?;
-    let (f, g) = (file.f(), file.g());
-    let report = synthesis::certify(&problem, &f, &g, x_max, &SolveSettings::default()).map_err(
-        |error| CliError::Synthesis {
+    let (f, k, g) = (file.f(), file.k(), file.g());
+    let report = synthesis::certify(&problem, (&f, &k, &g), x_max, &SolveSettings::default())
+        .map_err(|error| CliError::Synthesis {
             context: format!("gains {}", crate::diag::shown(gains_path)),
             error,
-        },
-    )?;
-    let loops: Vec<f64> = problem
-        .b
-        .iter()
-        .zip(&f)
-        .map(|(b, f)| mat3::spectral_abscissa(&mat3::mul(b, f)))
-        .collect();
+        })?;
+    let gains = crate::verify::Loop::new(&report.x, &f, &k, &g);
+    let loops = crate::verify::local_loop_abscissa(&problem, &gains);
     let c = &report.certificate;
-    let grid =
-        grid_n.map(|n| crate::synthesis::true_jacobian(&spec, &problem, &report.x, &f, &g, n));
+    let grid = grid_n.map(|n| crate::synthesis::true_jacobian(&spec, &problem, &gains, n));
     // The proof uses the file's own X, the witness its certificate names (any X the prover
     // accepts proves the conditions); a file without one, the margin-maximising X above.
-    let proof_x = file.certificate.as_ref().map_or(report.x, |c| c.x);
+    let proof_x = file
+        .certificate
+        .as_ref()
+        .map_or_else(|| report.x.clone(), |c| c.x.clone());
     let proved = match proof {
         Some(boxes) => Some(run_proof(
             &spec,
@@ -929,7 +932,7 @@ fn certify(
         None => None,
     };
     // The gains as the spec's module would hold them (rounded to f32 or to integers).
-    let rendered = crate::gains::RenderedCheck::of(&spec, &problem, &report.x, &f, &g)
+    let rendered = crate::gains::RenderedCheck::of(&spec, &problem, &report.x, (&f, &k, &g))
         .map_err(|e| CliError::Failure(format!("{}: {e}", crate::diag::shown(path))))?;
     let verdict = if c.certified
         && rendered.certified
@@ -955,7 +958,7 @@ fn certify(
             best_t: report.t,
             eps2: spec.synthesis.eps2,
             x_max: report.x_max,
-            x: report.x,
+            x: report.x.clone(),
             margin: c.margin,
             worst: c.worst.to_string(),
             lambda_min_x: c.lambda_min_x,
@@ -988,7 +991,7 @@ fn certify(
 fn run_proof(
     spec: &Spec,
     problem: &crate::lmi::Problem,
-    x: &crate::mat3::Mat3,
+    x: &crate::dense::Dense,
     (f, g): (&[crate::mat3::Mat3], &[crate::mat3::Mat3]),
     max_boxes: usize,
     gains_path: &Path,

@@ -7,6 +7,10 @@
 //!
 //! Evaluated rule by rule, as the equation reads (the generated code blends the gain
 //! matrices first; the two agree to rounding).
+//!
+//! With integral action ([`FuzzyController::tick`], docs/synthesis.md) the law is
+//! `u' = sum_j w_j (F_j e + K_j z + G_j eta_r)` with the integrator `z[k+1] = z[k] + T e[k]`,
+//! the command clamped to the tendon-speed limit, and anti-windup ([`AntiWindup`]).
 
 use crate::gains::GainsFile;
 use crate::mat3::{self, Mat3, Vec3};
@@ -19,8 +23,21 @@ pub struct FuzzyController {
     pub rules: RuleBase,
     /// `F_j`, in rule order.
     pub f: Vec<Mat3>,
+    /// `K_j`, in rule order (integral designs; empty for a P design).
+    pub k: Vec<Mat3>,
     /// `G_j`, in rule order.
     pub g: Vec<Mat3>,
+}
+
+/// What the integral law does at the tendon-speed limit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AntiWindup {
+    /// Conditional integration: the integrator holds for a tick when its step would push a
+    /// tendon whose command is past the limit further past it (`|u_k| > mu_k` and
+    /// `(K(eta) T e)_k` of the same sign as `u_k`); otherwise it integrates.
+    Conditional,
+    /// No anti-windup: the integrator always integrates (for comparisons).
+    Off,
 }
 
 impl FuzzyController {
@@ -30,8 +47,58 @@ impl FuzzyController {
         FuzzyController {
             rules,
             f: gains.f(),
+            k: gains.k(),
             g: gains.g(),
         }
+    }
+
+    /// Whether the law has integral action.
+    pub fn integral(&self) -> bool {
+        !self.k.is_empty()
+    }
+
+    /// One control tick of the PI law with the integrator state `z` (docs/synthesis.md,
+    /// "Integral action"): the command `u = sum_j w_j (F_j e + K_j z + G_j eta_r)`, clamped
+    /// to `limit` when there is one, then `z += T e` unless [`AntiWindup::Conditional`]
+    /// holds it. Returns the clamped command.
+    pub fn tick(
+        &self,
+        (eta, eta_r): (&Vec3, &Vec3),
+        z: &mut Vec3,
+        period: f64,
+        limit: Option<&Vec3>,
+        anti_windup: AntiWindup,
+    ) -> Vec3 {
+        let e = [eta[0] - eta_r[0], eta[1] - eta_r[1], eta[2] - eta_r[2]];
+        let mut u = [0.0; 3];
+        let mut kb = mat3::ZERO; // K(eta) = sum_j w_j K_j
+        self.rules.for_each_weight(eta, |j, wj| {
+            if let (Some(f), Some(k), Some(g)) = (self.f.get(j), self.k.get(j), self.g.get(j)) {
+                let (fe, kz, ge) = (
+                    mat3::mul_vec(f, &e),
+                    mat3::mul_vec(k, z),
+                    mat3::mul_vec(g, eta_r),
+                );
+                for i in 0..3 {
+                    u[i] += wj * (fe[i] + kz[i] + ge[i]);
+                }
+                kb = mat3::add_scaled(&kb, wj, k);
+            }
+        });
+        let dz = e.map(|v| period * v);
+        let du = mat3::mul_vec(&kb, &dz);
+        let mut winds = false;
+        if let Some(mu) = limit {
+            for i in 0..3 {
+                let past = u[i].abs() > mu[i];
+                winds |= past && du[i] != 0.0 && du[i].signum() == u[i].signum();
+                u[i] = u[i].clamp(-mu[i], mu[i]);
+            }
+        }
+        if !(winds && anti_windup == AntiWindup::Conditional) {
+            *z = [0, 1, 2].map(|i| z[i] + dz[i]);
+        }
+        u
     }
 
     /// `u'`, eq. (29).

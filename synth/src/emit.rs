@@ -40,6 +40,11 @@ pub fn controller(
         eps,
         margin,
         rendered_check: rendered_check(file),
+        integral: spec.synthesis.integral.then(|| codegen::Integral {
+            k: file.k(),
+            period: spec.synthesis.sample_rate_hz.map_or(f64::NAN, |r| 1.0 / r),
+            limit: spec.synthesis.max_tendon_speed,
+        }),
         ..base
     }
 }
@@ -83,6 +88,7 @@ fn bare(spec: &Spec) -> Controller {
         eps: [s.eps1, s.eps2],
         margin: f64::NAN,
         rendered_check: String::new(),
+        integral: None,
     }
 }
 

@@ -13,6 +13,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
+use crate::dense::Dense;
 use crate::diag::{self, InputError};
 use crate::lmi::SolveSettings;
 use crate::mat3::{Mat3, Vec3};
@@ -94,9 +95,10 @@ pub struct CertificateInfo {
     pub lambda_max_xi: f64,
     /// Tolerance granted to the tightest condition.
     pub tolerance: f64,
-    /// The Lyapunov matrix `X` (`V = e' X^-1 e`).
-    #[serde(rename = "X", deserialize_with = "crate::exact::de")]
-    pub x: Mat3,
+    /// The Lyapunov matrix `X` (`V = e' X^-1 e`; with integral action 6 x 6, `V = xi'
+    /// X^-1 xi` for `xi = [e; z]`).
+    #[serde(rename = "X")]
+    pub x: Dense,
     /// The control rate (Hz) the sampled-data condition was imposed for, if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sample_rate_hz: Option<f64>,
@@ -175,12 +177,11 @@ impl RenderedCheck {
     pub fn of(
         spec: &Spec,
         problem: &crate::lmi::Problem,
-        x: &Mat3,
-        f: &[Mat3],
-        g: &[Mat3],
+        x: &Dense,
+        (f, k, g): (&[Mat3], &[Mat3], &[Mat3]),
     ) -> Result<RenderedCheck, String> {
-        let held = crate::synthesis::module_gains(spec, f, g)?;
-        let c = crate::verify::verify(problem, x, &held.f, &held.g);
+        let held = crate::synthesis::module_gains(spec, f, k, g)?;
+        let c = crate::verify::verify(problem, x, &held.f, &held.k, &held.g);
         let fixed = spec.output.float == crate::spec::FloatType::Fixed;
         Ok(RenderedCheck {
             precision: spec.output.float.name().into(),
@@ -249,6 +250,14 @@ pub struct RuleGains {
     /// `F_j`.
     #[serde(rename = "F", deserialize_with = "crate::exact::de")]
     pub f: Mat3,
+    /// `K_j`, the integral gain (integral designs only).
+    #[serde(
+        rename = "K",
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::exact::de"
+    )]
+    pub k: Option<Mat3>,
     /// `G_j`.
     #[serde(rename = "G", deserialize_with = "crate::exact::de")]
     pub g: Mat3,
@@ -296,13 +305,13 @@ impl GainsFile {
                 lambda_min_x: c.lambda_min_x,
                 lambda_max_xi: c.lambda_max_xi,
                 tolerance: c.tolerance,
-                x: d.x,
+                x: d.x.clone(),
                 sample_rate_hz: s.sample_rate_hz,
                 true_jacobian: s
                     .certify_grid
-                    .map(|n| crate::synthesis::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, n)),
+                    .map(|n| crate::synthesis::true_jacobian(spec, &problem, &d.gains(), n)),
                 validation: s.certify_grid.filter(|_| s.robust_grid).map(|n| {
-                    crate::synthesis::true_jacobian(spec, &problem, &d.x, &d.f, &d.g, 3 * n)
+                    crate::synthesis::true_jacobian(spec, &problem, &d.gains(), 3 * n)
                 }),
                 decay_rate: (d.optimum.decay_rate > 0.0).then_some(d.optimum.decay_rate),
                 model_error_bound: s.model_error_bound,
@@ -313,7 +322,7 @@ impl GainsFile {
                     .envelope_invariant
                     .map(|p| if p { "proved" } else { "assumed" }.to_string()),
                 proof: None,
-                rendered: RenderedCheck::of(spec, &problem, &d.x, &d.f, &d.g).ok(),
+                rendered: RenderedCheck::of(spec, &problem, &d.x, (&d.f, &d.k, &d.g)).ok(),
             }),
             optimum: Some(d.optimum.clone()),
             solver: Some(SolverInfo {
@@ -329,9 +338,11 @@ impl GainsFile {
                 .points
                 .iter()
                 .zip(d.f.iter().zip(&d.g))
-                .map(|(p, (f, g))| RuleGains {
+                .enumerate()
+                .map(|(j, (p, (f, g)))| RuleGains {
                     point: *p,
                     f: *f,
+                    k: d.k.get(j).copied(),
                     g: *g,
                 })
                 .collect(),
@@ -368,6 +379,11 @@ impl GainsFile {
     /// `F_j`, in rule order.
     pub fn f(&self) -> Vec<Mat3> {
         self.rule.iter().map(|r| r.f).collect()
+    }
+
+    /// `K_j`, in rule order; empty when no rule has one (a P design).
+    pub fn k(&self) -> Vec<Mat3> {
+        self.rule.iter().filter_map(|r| r.k).collect()
     }
 
     /// `G_j`, in rule order.
@@ -414,6 +430,7 @@ impl GainsFile {
             ));
         }
         p.extend(level_mismatches(&file, spec));
+        p.extend(shape_mismatches(&file, spec));
         for (j, (r, lm)) in file.rule.iter().zip(&spec.model.local).enumerate() {
             if r.point
                 .iter()
@@ -437,6 +454,40 @@ impl GainsFile {
             Err(InputError::at_fields(path, &source, p))
         }
     }
+}
+
+/// Where the file's design has another shape than the spec's: a `K` per rule exactly when
+/// the spec asks for integral action, and an `X` of the state's size (3 x 3, or 6 x 6 with
+/// integral action), as `(field, message)`.
+pub fn shape_mismatches(file: &GainsFile, spec: &Spec) -> Vec<(String, String)> {
+    let integral = spec.synthesis.integral;
+    let mut out = Vec::new();
+    for (j, r) in file.rule.iter().enumerate() {
+        if r.k.is_some() != integral {
+            out.push((
+                format!("rule[{j}].K"),
+                if integral {
+                    format!("the spec asks for integral action (synthesis.integral = true): expected rule {}'s K", j + 1)
+                } else {
+                    format!("the spec's design has no integral action: expected no K in rule {}", j + 1)
+                },
+            ));
+        }
+    }
+    if let Some(c) = &file.certificate {
+        let n = crate::lmi::state_dim(integral);
+        if c.x.rows() != n || c.x.cols() != n {
+            out.push((
+                "certificate.X".into(),
+                format!(
+                    "expected a {n} x {n} Lyapunov matrix (the state's size), found {} x {}",
+                    c.x.rows(),
+                    c.x.cols()
+                ),
+            ));
+        }
+    }
+    out
 }
 
 /// Every level a gains file records that differs from the spec's, as `(field, message)`.
@@ -532,7 +583,7 @@ pub fn not_certified_because(spec: &Spec, file: &GainsFile) -> Option<String> {
         return Some("the gains file records no Lyapunov matrix X".into());
     };
     let problem = crate::synthesis::judged_problem(spec, c.decay_rate);
-    let cert = crate::verify::verify(&problem, &c.x, &file.f(), &file.g());
+    let cert = crate::verify::verify(&problem, &c.x, &file.f(), &file.k(), &file.g());
     (!cert.certified).then(|| {
         format!(
             "with the file's X the independent check fails at {} (margin {:.3e})",

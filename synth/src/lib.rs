@@ -13,6 +13,7 @@ mod blas;
 pub mod budget;
 pub mod cli;
 pub mod controller;
+pub mod dense;
 pub mod diag;
 pub mod emit;
 pub mod exact;

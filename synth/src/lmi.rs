@@ -23,6 +23,12 @@
 //! - [`Mode::Certify`]: `F_j`, `G_j` fixed, so `M_j = F_j X` and `N_j = G_j X` are linear in
 //!   `X`; maximise the margin `t` in `-(Xi_ij + Xi_ji) >= t I` over
 //!   `eps1 I <= X <= x_max I`.
+//!
+//! With integral action (`Problem::integral`) the state is `xi = [e; z]`, `z' = e`, and the
+//! same conditions are imposed for the augmented loop `A_ij = [[B_i F_j, B_i K_j], [I, 0]]`
+//! with a 6 x 6 `X` and `M_j = [F_j K_j] X` (3 x 6); the `eta_r` channel is scaled by `X`'s
+//! error block `X_e` (`N_j = G_j X_e`). docs/synthesis.md derives it; with no integrator
+//! every formula reduces to the one above.
 
 mod affine;
 mod builder;
@@ -35,10 +41,16 @@ use clarabel::solver::{
 };
 use serde::{Deserialize, Serialize};
 
+use crate::dense::Dense;
 use crate::mat3::{self, Mat3, Vec3, ZERO};
 
-/// Number of task-space states, `n`.
+/// Number of task-space states (and tendons).
 pub const N: usize = 3;
+
+/// The state dimension `n` of a loop: 3 for `e`, 6 for `[e; z]` with integral action.
+pub fn state_dim(integral: bool) -> usize {
+    if integral { 2 * N } else { N }
+}
 
 /// The data of Theorem 1 for one fuzzy model and reference model.
 #[derive(Debug, Clone, PartialEq)]
@@ -77,6 +89,10 @@ pub struct Problem {
     pub model_error_bound: Option<f64>,
     /// What the synthesis optimises.
     pub objective: Objective,
+    /// Integral action: the state is `[e; z]` with `z' = e` (`z[k+1] = z[k] + T e[k]` at a
+    /// sample rate) and the law `u' = sum_j w_j (F_j e + K_j z + G_j eta_r)`
+    /// (`synthesis.integral`, docs/synthesis.md).
+    pub integral: bool,
 }
 
 impl Default for Problem {
@@ -97,6 +113,7 @@ impl Default for Problem {
             max_tendon_speed: None,
             model_error_bound: None,
             objective: Objective::Feasibility,
+            integral: false,
         }
     }
 }
@@ -181,6 +198,11 @@ impl Problem {
         self.b_r[0].len()
     }
 
+    /// The state dimension `n`: 3, or 6 with integral action.
+    pub fn state_dim(&self) -> usize {
+        state_dim(self.integral)
+    }
+
     /// `B_r B_r'` (3 x 3).
     pub fn b_r_outer(&self) -> Mat3 {
         [0, 1, 2].map(|r| {
@@ -202,6 +224,23 @@ impl Problem {
         } else {
             self.eps1
         }
+    }
+
+    /// The floor `D` of `X >= D`, diagonal: [`Problem::x_floor`] on the error block and
+    /// `eps1` on the integrator's (the ball of initial errors has `z(0) = 0`, so only the
+    /// error block must hold it: `E = {xi' X^-1 xi <= s}` contains every `[e; 0]` with
+    /// `|e| <= r0` exactly when `X >= ENVELOPE_SCALE E'E`, docs/synthesis.md). Each entry is
+    /// scaled by `factor` (the solver's margin factor; 1 for the check).
+    pub fn x_floor_diag(&self, factor: f64) -> Vec<f64> {
+        let (eps1, scale) = (self.eps1 * factor, ENVELOPE_SCALE * factor);
+        let e = if self.envelope.is_some() {
+            eps1.max(scale)
+        } else {
+            eps1
+        };
+        (0..self.state_dim())
+            .map(|k| if k < N { e } else { eps1 })
+            .collect()
     }
 
     /// Whether `A_r = 0`.
@@ -233,6 +272,8 @@ pub struct Dims {
     pub min_gain: bool,
     /// Whether the ellipsoid's invariance cone is imposed.
     pub invariance: bool,
+    /// Whether the state carries the integrator (`n = 6`).
+    pub integral: bool,
 }
 
 /// The size of an SDP: what Clarabel is handed.
@@ -273,6 +314,7 @@ impl Dims {
                     && e.reference_input > 0.0
                     && (problem.decay > 0.0 || problem.objective == Objective::MaxDecay)
             }),
+            integral: problem.integral,
         }
     }
 
@@ -280,20 +322,23 @@ impl Dims {
     /// them (saturating, so that absurd dimensions give a huge count, not an overflow).
     pub fn size(&self) -> SdpSize {
         let (p, c) = (self.rules, usize::from(self.coupled));
+        let n = state_dim(self.integral);
+        // Entries per gain block grow with n: every count below is for n = 3 times this.
+        let wide = n / N;
         let pairs = p.saturating_mul(p.saturating_add(1)) / 2;
         let extra = if self.norm_bound { N } else { 0 };
-        let d = (1 + c) * N + self.inputs + extra;
+        let d = n + c * N + self.inputs + extra;
         let model = pairs.saturating_add(self.robust);
         let sampled_cones = if self.sampled { model } else { 0 };
         let tendon = if self.tendon_rows { 3 * p } else { 0 };
         let gain = if self.min_gain { p } else { 0 };
-        let bound_d = (1 + c) * N;
+        let bound_d = n + c * N;
         let invariance = usize::from(self.invariance);
         let rows = [
-            svec(N) * (1 + invariance),
+            svec(n) * (1 + invariance),
             pairs.saturating_mul(svec(d)),
             self.robust.saturating_mul(svec(d)),
-            sampled_cones.saturating_mul(svec(2 * N + extra)),
+            sampled_cones.saturating_mul(svec(2 * n + extra)),
             tendon.saturating_mul(svec(bound_d + 1)),
             gain.saturating_mul(svec(bound_d + N)),
         ]
@@ -301,12 +346,13 @@ impl Dims {
         .fold(0usize, |a, b| a.saturating_add(*b));
         // Terms per cone: a pair cone's entries name two rules' gains; a robust cone's name
         // every rule's (the blended gains), so its count grows with p.
-        let per_pair = 100 + 100 * c + 50 * usize::from(self.norm_bound);
-        let per_robust = (72 + 54 * c + 18 * usize::from(self.norm_bound)) * p.max(1) + 100;
+        let sq = wide * wide;
+        let per_pair = (100 + 100 * c + 50 * usize::from(self.norm_bound)) * sq;
+        let per_robust = ((72 + 54 * c + 18 * usize::from(self.norm_bound)) * p.max(1) + 100) * sq;
         let sampled_terms = if self.sampled {
             pairs
-                .saturating_mul(100)
-                .saturating_add(self.robust.saturating_mul(54 * p.max(1) + 20))
+                .saturating_mul(100 * sq)
+                .saturating_add(self.robust.saturating_mul((54 * p.max(1) + 20) * sq))
         } else {
             0
         };
@@ -314,9 +360,9 @@ impl Dims {
             pairs.saturating_mul(per_pair),
             self.robust.saturating_mul(per_robust),
             sampled_terms,
-            tendon.saturating_mul(30),
-            gain.saturating_mul(60),
-            12,
+            tendon.saturating_mul(30 * sq),
+            gain.saturating_mul(60 * sq),
+            12 * sq,
         ]
         .iter()
         .fold(0usize, |a, b| a.saturating_add(*b));
@@ -325,17 +371,22 @@ impl Dims {
         } else {
             0
         };
-        let variables = (6 + 9 * p * (1 + c))
+        let per_rule = 3 * n + 9 * c;
+        let variables = svec(n)
+            .saturating_add(p.saturating_mul(per_rule))
             .saturating_add(multipliers)
             .saturating_add(usize::from(self.min_gain));
         let block =
             |count: usize, s: usize, v: usize| count as f64 * s as f64 * v as f64 * (s + v) as f64;
-        let (v_pair, v_all) = (6 + 18 * (1 + c), 6 + 9 * p * (1 + c));
+        let (v_pair, v_all) = (
+            svec(n) + 2 * per_rule,
+            svec(n).saturating_add(p.saturating_mul(per_rule)),
+        );
         let cone_work = block(pairs, svec(d), v_pair)
             + block(self.robust, svec(d), v_all)
             + if self.sampled {
-                block(pairs, svec(2 * N + extra), v_pair)
-                    + block(self.robust, svec(2 * N + extra), v_all)
+                block(pairs, svec(2 * n + extra), v_pair)
+                    + block(self.robust, svec(2 * n + extra), v_all)
             } else {
                 0.0
             };
@@ -362,6 +413,8 @@ pub enum Mode<'a> {
     Certify {
         /// `F_j`, one per rule.
         f: &'a [Mat3],
+        /// `K_j`, one per rule with integral action; empty without.
+        k: &'a [Mat3],
         /// `G_j`, one per rule.
         g: &'a [Mat3],
         /// Upper bound on `X` (normalises the margin, which otherwise grows with `X`).
@@ -450,31 +503,39 @@ impl SolveSettings {
     }
 }
 
-/// Where each unknown lives in Clarabel's `x`.
+/// Where each unknown lives in Clarabel's `x`: `X` (its upper triangle by columns), then
+/// every `M_j` (3 x n, row-major), then every `N_j` (3 x 3).
 #[derive(Debug, Clone, Copy)]
 struct Layout {
     rules: usize,
     /// Whether the `eta_r` block (and, in design mode, `N_j`) is present.
     coupled: bool,
+    /// The state dimension `n`.
+    n: usize,
 }
 
 impl Layout {
-    /// `X` entry `(r, c)`: 6 variables, the upper triangle by columns.
+    /// `X` entry `(r, c)`.
     fn x(r: usize, c: usize) -> usize {
         let (r, c) = if r <= c { (r, c) } else { (c, r) };
         c * (c + 1) / 2 + r
     }
 
+    /// `X`'s variables; the margin `t` of certify mode comes next.
+    fn x_vars(&self) -> usize {
+        svec(self.n)
+    }
+
     fn m(&self, j: usize, r: usize, c: usize) -> usize {
-        6 + 9 * j + 3 * r + c
+        self.x_vars() + N * self.n * j + self.n * r + c
     }
 
     fn n(&self, j: usize, r: usize, c: usize) -> usize {
-        6 + 9 * self.rules + 9 * j + 3 * r + c
+        self.x_vars() + N * self.n * self.rules + 9 * j + 3 * r + c
     }
 
     fn design_vars(&self) -> usize {
-        6 + 9 * self.rules * if self.coupled { 2 } else { 1 }
+        self.x_vars() + self.rules * (N * self.n + if self.coupled { 9 } else { 0 })
     }
 }
 
@@ -527,10 +588,10 @@ pub struct Solution {
     pub iterations: u32,
     /// Clarabel's own solve time (s).
     pub solve_time: f64,
-    /// `X`.
-    pub x: Mat3,
-    /// `M_j` (design mode; empty when certifying).
-    pub m: Vec<Mat3>,
+    /// `X` (`n x n`).
+    pub x: Dense,
+    /// `M_j` (`3 x n`; design mode; empty when certifying).
+    pub m: Vec<Dense>,
     /// `N_j` (design mode; zero when dropped).
     pub n: Vec<Mat3>,
     /// The margin `t` (certify mode).
@@ -567,26 +628,18 @@ pub fn solve(sdp: &Sdp, settings: &SolveSettings) -> Result<Solution, SolverReje
     solver.solve();
     let sol = &solver.solution;
     let v = &sol.x;
-    let mut x = ZERO;
-    for (r, row) in x.iter_mut().enumerate() {
-        for (c, xrc) in row.iter_mut().enumerate() {
-            *xrc = v[Layout::x(r, c)];
-        }
-    }
     let lay = sdp.layout;
-    let read = |f: &dyn Fn(usize, usize, usize) -> usize, j: usize| -> Mat3 {
-        [0, 1, 2].map(|r| [0, 1, 2].map(|c| v[f(j, r, c)]))
-    };
+    let x = Dense::from_fn(lay.n, lay.n, |r, c| v[Layout::x(r, c)]);
     let (m, n, t) = if sdp.certify {
-        (Vec::new(), Vec::new(), Some(v[6]))
+        (Vec::new(), Vec::new(), Some(v[lay.x_vars()]))
     } else {
         let m = (0..lay.rules)
-            .map(|j| read(&|j, r, c| lay.m(j, r, c), j))
+            .map(|j| Dense::from_fn(N, lay.n, |r, c| v[lay.m(j, r, c)]))
             .collect();
         let n = (0..lay.rules)
             .map(|j| {
                 if lay.coupled {
-                    read(&|j, r, c| lay.n(j, r, c), j)
+                    [0, 1, 2].map(|r| [0, 1, 2].map(|c| v[lay.n(j, r, c)]))
                 } else {
                     ZERO
                 }

@@ -784,7 +784,13 @@ fn counterexamples(
             let (k, q) = (c / kinds, c % kinds);
             let d = target.vertices.get(k).copied().unwrap_or(mat3::ZERO);
             let plant = mat3::add_scaled(&j, 1.0, &d);
-            let margins = crate::verify::point_margins(target.problem, &plant, &target.x, &fb, &gb);
+            let one_rule = crate::verify::Loop::new(
+                &crate::dense::Dense::from_mat3(&target.x),
+                &[fb],
+                &[],
+                &[gb],
+            );
+            let margins = crate::verify::point_margins(target.problem, &plant, &one_rule);
             let margin = if q == 0 {
                 margins.0
             } else {

@@ -111,7 +111,8 @@ pub fn synthesize_proved(
             .map_err(|e| RefineError::Synthesis(described(e, &claimed, &problem)))?;
         // The claim is the spec's rate: checked (it holds, the solve asked for more) and
         // recorded as such.
-        design.certificate = crate::verify::verify(&claimed, &design.x, &design.f, &design.g);
+        design.certificate =
+            crate::verify::verify(&claimed, &design.x, &design.f, &design.k, &design.g);
         design.optimum.decay_rate = claimed.decay;
         let (proof, time) = synthesis::prove(
             spec,

@@ -9,7 +9,7 @@
 
 use std::fmt;
 
-use crate::controller::{FuzzyController, JacobianController};
+use crate::controller::{AntiWindup, FuzzyController, JacobianController};
 use crate::diag::InputError;
 use crate::gains::GainsFile;
 use crate::kinematics::Manipulator;
@@ -42,6 +42,17 @@ pub trait Controller {
     fn name(&self) -> String;
     /// Tendon speeds `u'`, or why there are none.
     fn control(&self, m: &Measurement) -> Result<Vec3, ControlFault>;
+    /// Whether the controller has a state of its own (integral action): it then runs
+    /// sampled only, one [`Controller::tick`] per period.
+    fn stateful(&self) -> bool {
+        false
+    }
+    /// One tick of `period` s with the controller's state `z`, which the run owns (zero at
+    /// its start): the command, with `z` advanced. A stateless controller's is `control`.
+    fn tick(&self, m: &Measurement, z: &mut Vec3, period: f64) -> Result<Vec3, ControlFault> {
+        let _ = (z, period);
+        self.control(m)
+    }
 }
 
 /// Why a controller gave no command.
@@ -102,18 +113,31 @@ pub struct Fuzzy {
     pub controller: FuzzyController,
     /// The gains file they came from.
     pub gains: GainsFile,
+    /// Integral designs: the tendon-speed limit the command is clamped to (the spec's
+    /// `synthesis.max_tendon_speed`, as the generated module has it).
+    pub limit: Option<Vec3>,
+    /// Integral designs: the anti-windup rule (conditional integration by default).
+    pub anti_windup: AntiWindup,
 }
 
 impl Fuzzy {
     /// The fuzzy controller of the gains file at `path`, checked against `spec`
     /// ([`GainsFile::load_for`]: name, hash, rules, operating points).
     pub fn load(spec: &Spec, path: &std::path::Path, name: String) -> Result<Self, InputError> {
-        let gains = GainsFile::load_for(path, spec)?;
-        Ok(Fuzzy {
+        Ok(Fuzzy::new(spec, GainsFile::load_for(path, spec)?, name))
+    }
+
+    /// The fuzzy controller of `gains` (already checked against `spec`) on the spec's rule
+    /// base; with integral action, clamped to the spec's tendon-speed limit with
+    /// conditional integration.
+    pub fn new(spec: &Spec, gains: GainsFile, name: String) -> Self {
+        Fuzzy {
             name,
             controller: FuzzyController::new(spec.model.rules.clone(), &gains),
             gains,
-        })
+            limit: spec.synthesis.max_tendon_speed,
+            anti_windup: AntiWindup::Conditional,
+        }
     }
 }
 
@@ -123,6 +147,21 @@ impl Controller for Fuzzy {
     }
     fn control(&self, m: &Measurement) -> Result<Vec3, ControlFault> {
         Ok(self.controller.control(&m.eta, &m.eta_r))
+    }
+    fn stateful(&self) -> bool {
+        self.controller.integral()
+    }
+    fn tick(&self, m: &Measurement, z: &mut Vec3, period: f64) -> Result<Vec3, ControlFault> {
+        if !self.controller.integral() {
+            return self.control(m);
+        }
+        Ok(self.controller.tick(
+            (&m.eta, &m.eta_r),
+            z,
+            period,
+            self.limit.as_ref(),
+            self.anti_windup,
+        ))
     }
 }
 
@@ -306,6 +345,9 @@ pub enum RunRefused {
     },
     /// Imperfections asked for a continuous run (they need a controller rate).
     ContinuousImperfections,
+    /// A controller with integral action asked for a continuous run (its integrator
+    /// ticks at a rate).
+    ContinuousIntegral,
     /// The rate is so low that the controller never ticks after its start.
     NoTick {
         /// Seconds.
@@ -346,6 +388,9 @@ impl fmt::Display for RunRefused {
             RunRefused::Duration(d) => write!(f, "expected a duration > 0 s, found {}", Num(d)),
             RunRefused::ContinuousImperfections => f.write_str(
                 "sensor and actuator imperfections need a sampled-data run: give a controller rate (--rate, or synthesis.sample_rate_hz)",
+            ),
+            RunRefused::ContinuousIntegral => f.write_str(
+                "a controller with integral action runs sampled, as firmware runs it: give a controller rate (--rate, or synthesis.sample_rate_hz)",
             ),
             RunRefused::Unreachable(eta) => {
                 write!(f, "no arc reaches the initial tip position {eta:?}")
@@ -471,6 +516,9 @@ pub fn simulate_with(
         Timing::Continuous if !setup.imperfections.is_none() => {
             return Err(RunRefused::ContinuousImperfections);
         }
+        Timing::Continuous if controller.stateful() => {
+            return Err(RunRefused::ContinuousIntegral);
+        }
         Timing::Continuous => None,
     };
     let plant = Plant { setup, controller };
@@ -489,7 +537,8 @@ pub fn simulate_with(
     let mut stats = ode::Stats::default();
     let mut stopped = None;
     let mut y = y0;
-    let mut real = RealLoop::new(&setup.imperfections);
+    let period = tick_count.map_or(0.0, |(_, rate)| 1.0 / rate);
+    let mut real = RealLoop::new(&setup.imperfections, period);
     'ticks: for k in 0..segments {
         let (t0, t1) = segment(k);
         if t1 <= t0 {
@@ -557,16 +606,21 @@ struct RealLoop<'a> {
     play: Play,
     history: History,
     command: Vec3,
+    /// The controller's own state (the integrator of a PI law), and its tick period.
+    z: Vec3,
+    period: f64,
 }
 
 impl<'a> RealLoop<'a> {
-    fn new(imp: &'a Imperfections) -> Self {
+    fn new(imp: &'a Imperfections, period: f64) -> Self {
         RealLoop {
             imp,
             noise: Gaussian::new(imp.seed),
             play: Play::new(imp.backlash),
             history: History::default(),
             command: [0.0; 3],
+            z: [0.0; 3],
+            period,
         }
     }
 
@@ -593,10 +647,11 @@ impl<'a> RealLoop<'a> {
                 *v += sigma * self.noise.sample();
             }
         }
+        // Before the start-up delay the controller does not run (nor does its integrator).
         let mut c = if m.t < imp.start_delay {
             [0.0; 3]
         } else {
-            controller.control(&seen)?
+            controller.tick(&seen, &mut self.z, self.period)?
         };
         if let Some(limit) = imp.max_speed {
             c = [0, 1, 2].map(|i| c[i].clamp(-limit[i], limit[i]));

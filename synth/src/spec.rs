@@ -137,6 +137,9 @@ pub struct Synthesis {
     /// (`synth::prove`) with this box budget (`prove_boxes`), and writes it only if the
     /// proof covers all of it; `None` for no proof.
     pub prove: Option<usize>,
+    /// `integral = true`: integral action, the state `[e; z]` with `z' = e` and a gain
+    /// `K_j` per rule (docs/synthesis.md, "Integral action").
+    pub integral: bool,
 }
 
 /// Additive model error of the simulated plant, `dJ(t) = D0 + D1 sin(omega t)`, eq. (31).

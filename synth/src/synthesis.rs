@@ -15,6 +15,7 @@ use faer::Mat;
 use faer::Side;
 use faer::linalg::solvers::Solve;
 
+use crate::dense::Dense;
 use crate::exit;
 use crate::lmi::{self, Mode, Objective, Problem, SolveSettings};
 use crate::mat3::{Mat3, Vec3, ZERO};
@@ -42,10 +43,12 @@ pub struct SolverRun {
 pub struct Design {
     /// Operating points, one per rule.
     pub points: Vec<Vec3>,
-    /// Lyapunov matrix `X`.
-    pub x: Mat3,
+    /// Lyapunov matrix `X` (`n x n`: 3 x 3, or 6 x 6 with integral action).
+    pub x: Dense,
     /// `F_j`.
     pub f: Vec<Mat3>,
+    /// `K_j`, the integral gains (integral action; empty without).
+    pub k: Vec<Mat3>,
     /// `G_j` (exactly 0 when `N_j` was dropped).
     pub g: Vec<Mat3>,
     /// Whether `N_j` and the `eta_r` block were dropped (`A_r = 0`).
@@ -58,6 +61,18 @@ pub struct Design {
     pub settings: SolveSettings,
     /// What the objective reached.
     pub optimum: Optimum,
+}
+
+impl Design {
+    /// The loop the checks read.
+    pub fn gains(&self) -> verify::Loop {
+        verify::Loop::new(&self.x, &self.f, &self.k, &self.g)
+    }
+
+    /// `X` as a 3 x 3 matrix, for a P design (`None` with integral action).
+    pub fn x3(&self) -> Option<Mat3> {
+        (self.x.rows() == 3).then(|| self.x.block3(0, 0))
+    }
 }
 
 /// What the objective reached, recorded in the gains file (`[optimum]`).
@@ -129,6 +144,7 @@ fn base_problem(spec: &Spec) -> Problem {
         max_tendon_speed: spec.synthesis.max_tendon_speed,
         model_error_bound: spec.synthesis.model_error_bound,
         objective: spec.synthesis.objective,
+        integral: spec.synthesis.integral,
     }
 }
 
@@ -179,9 +195,7 @@ pub fn robust_points_at(
 pub fn true_jacobian(
     spec: &Spec,
     problem: &Problem,
-    x: &Mat3,
-    f: &[Mat3],
-    g: &[Mat3],
+    design: &verify::Loop,
     n: usize,
 ) -> verify::GridReport {
     verify::grid_check(
@@ -190,9 +204,7 @@ pub fn true_jacobian(
         &spec.synthesis.model_error_vertices,
         &spec.model.rules,
         &spec.workspace,
-        x,
-        f,
-        g,
+        design,
         n,
     )
 }
@@ -556,32 +568,17 @@ fn synthesize_once(
 ) -> Result<(Design, Option<f64>), SynthesisError> {
     let sdp = lmi::build(problem, Mode::Design, settings);
     let (sol, solver) = solved(problem, &sdp, settings)?;
-    let gains = |ys: &[Mat3]| {
-        ys.iter()
-            .map(|y| right_divide(y, &sol.x))
-            .collect::<Option<Vec<Mat3>>>()
-    };
-    let (Some(f), Some(g)) = (
-        gains(&sol.m),
-        if sdp.coupled() {
-            gains(&sol.n)
-        } else {
-            Some(vec![ZERO; problem.rules()])
-        },
-    ) else {
+    let Some((f, k, g)) = gains_of(problem, &sol, sdp.coupled()) else {
         // X is not positive definite: the check below would say so too.
-        let certificate = verify::verify(
-            problem,
-            &sol.x,
-            &vec![ZERO; problem.rules()],
-            &vec![ZERO; problem.rules()],
-        );
+        let zeros = vec![ZERO; problem.rules()];
+        let k = if problem.integral { zeros.clone() } else { Vec::new() };
+        let certificate = verify::verify(problem, &sol.x, &zeros, &k, &zeros);
         return Err(SynthesisError::NotCertified {
             solver,
             certificate: Box::new(certificate),
         });
     };
-    let certificate = verify::verify(problem, &sol.x, &f, &g);
+    let certificate = verify::verify(problem, &sol.x, &f, &k, &g);
     if !certificate.certified {
         return Err(SynthesisError::NotCertified {
             solver,
@@ -603,6 +600,7 @@ fn synthesize_once(
             points: points.to_vec(),
             x: sol.x,
             f,
+            k,
             g,
             reduced: !sdp.coupled(),
             certificate,
@@ -614,13 +612,42 @@ fn synthesize_once(
     ))
 }
 
+/// The gains of a solution: `[F_j K_j] = M_j X^-1` (split after the third column with
+/// integral action, `K_j` empty without) and `G_j = N_j X_e^-1` (0 when `N_j` was dropped);
+/// `None` unless `X` is positive definite.
+fn gains_of(
+    problem: &Problem,
+    sol: &lmi::Solution,
+    coupled: bool,
+) -> Option<(Vec<Mat3>, Vec<Mat3>, Vec<Mat3>)> {
+    let mut f = Vec::with_capacity(problem.rules());
+    let mut k = Vec::new();
+    for m in &sol.m {
+        let fbar = m.right_divide(&sol.x)?;
+        f.push(fbar.block3(0, 0));
+        if problem.integral {
+            k.push(fbar.block3(0, 3));
+        }
+    }
+    let g = if coupled {
+        let xe = sol.x.block3(0, 0);
+        sol.n
+            .iter()
+            .map(|n| right_divide(n, &xe))
+            .collect::<Option<Vec<Mat3>>>()?
+    } else {
+        vec![ZERO; problem.rules()]
+    };
+    Some((f, k, g))
+}
+
 /// What [`certify`] found for given gains.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CertifyReport {
     /// The independent check of the gains with the best `X` found.
     pub certificate: Certificate,
     /// The best `X` found.
-    pub x: Mat3,
+    pub x: Dense,
     /// The solver's best margin `t` in `-(Xi_ij + Xi_ji) >= t I` (certified needs `t >= eps2`).
     pub t: f64,
     /// The bound `X <= x_max I` the margin was maximised under.
@@ -632,19 +659,18 @@ pub struct CertifyReport {
 /// Default bound on `X` when certifying given gains.
 pub const DEFAULT_X_MAX: f64 = 1e3;
 
-/// Decides whether gains `F_j`, `G_j` carry Theorem 1's certificate: with `M_j = F_j X`,
-/// `N_j = G_j X` the LMIs are linear in `X`; maximise the margin over `eps1 I <= X <=
-/// x_max I` and check the best `X` independently.
+/// Decides whether gains `F_j`, `K_j` (empty for a P design), `G_j` carry Theorem 1's
+/// certificate: with `M_j = [F_j K_j] X`, `N_j = G_j X_e` the LMIs are linear in `X`;
+/// maximise the margin over `eps1 I <= X <= x_max I` and check the best `X` independently.
 pub fn certify(
     problem: &Problem,
-    f: &[Mat3],
-    g: &[Mat3],
+    (f, k, g): (&[Mat3], &[Mat3], &[Mat3]),
     x_max: f64,
     settings: &SolveSettings,
 ) -> Result<CertifyReport, SynthesisError> {
-    let sdp = lmi::build(problem, Mode::Certify { f, g, x_max }, settings);
+    let sdp = lmi::build(problem, Mode::Certify { f, k, g, x_max }, settings);
     let (sol, solver) = solved(problem, &sdp, settings)?;
-    let certificate = verify::verify(problem, &sol.x, f, g);
+    let certificate = verify::verify(problem, &sol.x, f, k, g);
     Ok(CertifyReport {
         certificate,
         x: sol.x,
@@ -661,6 +687,8 @@ pub struct ModuleGains {
     /// `F_j` as held: rounded to `f32` for an f32 module, to the gain unit for a
     /// fixed-point one, as written for f64.
     pub f: Vec<Mat3>,
+    /// `K_j` as held (integral designs; empty without).
+    pub k: Vec<Mat3>,
     /// `G_j` as held.
     pub g: Vec<Mat3>,
     /// Relative blended-gain error (of `sum_j w_j |F_j|`).
@@ -675,7 +703,12 @@ pub struct ModuleGains {
 
 /// [`ModuleGains`] for the spec's `output.float`; a fixed-point design the generator
 /// cannot build is an error (its message names what failed).
-pub fn module_gains(spec: &Spec, f: &[Mat3], g: &[Mat3]) -> Result<ModuleGains, String> {
+pub fn module_gains(
+    spec: &Spec,
+    f: &[Mat3],
+    k: &[Mat3],
+    g: &[Mat3],
+) -> Result<ModuleGains, String> {
     let f32 = |ms: &[Mat3]| -> Vec<Mat3> {
         ms.iter()
             .map(|m| m.map(|row| row.map(|v| f64::from(v as f32))))
@@ -684,6 +717,7 @@ pub fn module_gains(spec: &Spec, f: &[Mat3], g: &[Mat3]) -> Result<ModuleGains, 
     Ok(match spec.output.float {
         crate::spec::FloatType::F32 => ModuleGains {
             f: f32(f),
+            k: f32(k),
             g: f32(g),
             relative: crate::prove::GAIN_ERROR_F32,
             absolute: [[[0.0; 3]; 3]; 2],
@@ -691,16 +725,21 @@ pub fn module_gains(spec: &Spec, f: &[Mat3], g: &[Mat3]) -> Result<ModuleGains, 
         },
         crate::spec::FloatType::F64 => ModuleGains {
             f: f.to_vec(),
+            k: k.to_vec(),
             g: g.to_vec(),
             relative: crate::prove::GAIN_ERROR_F64,
             absolute: [[[0.0; 3]; 3]; 2],
             command_error: None,
         },
         crate::spec::FloatType::Fixed => {
+            if !k.is_empty() {
+                return Err("the integer controller has no integral action yet".into());
+            }
             let d = crate::emit::fixed_design(spec, f, g)?;
             let (f, g) = d.real_gains();
             ModuleGains {
                 f,
+                k: Vec::new(),
                 g,
                 relative: 0.0,
                 absolute: d.gain_error,
@@ -717,20 +756,25 @@ pub fn module_gains(spec: &Spec, f: &[Mat3], g: &[Mat3]) -> Result<ModuleGains, 
 pub fn prove(
     spec: &Spec,
     problem: &Problem,
-    x: &Mat3,
+    x: &Dense,
     f: &[Mat3],
     g: &[Mat3],
     settings: &crate::prove::ProofSettings,
 ) -> Result<(crate::prove::Proof, std::time::Duration), crate::prove::ProofError> {
     let started = std::time::Instant::now();
-    let held = module_gains(spec, f, g).map_err(crate::prove::ProofError::Module)?;
+    if problem.integral || x.rows() != 3 || x.cols() != 3 {
+        return Err(crate::prove::ProofError::Module(
+            "the whole-workspace prover covers P designs (a 3 x 3 X) only so far".into(),
+        ));
+    }
+    let held = module_gains(spec, f, &[], g).map_err(crate::prove::ProofError::Module)?;
     let target = crate::prove::Target {
         problem,
         manipulator: &spec.manipulator,
         rules: &spec.model.rules,
         workspace: spec.workspace.axes(),
         vertices: &spec.synthesis.model_error_vertices,
-        x: *x,
+        x: x.block3(0, 0),
         f: &held.f,
         g: &held.g,
         gain_error: held.relative,

@@ -20,6 +20,7 @@ use faer::Mat;
 use faer::Side;
 use serde::Serialize;
 
+use crate::dense::Dense;
 use crate::lmi::{N, Problem};
 use crate::mat3::{self, Mat3, Vec3};
 
@@ -157,141 +158,216 @@ pub fn worst_case_slack(c: &[f64], d: usize, q: &[f64], delta: f64) -> f64 {
     f1.max(f2)
 }
 
-/// `Xi_ij + Xi_ji` in full (size `2n + m`), for gains `F`, `G` and `X`, with the decay term
-/// `4 alpha X` in the `e` block.
-pub fn xi_pair(
-    problem: &Problem,
-    x: &Mat3,
-    f: &[Mat3],
-    g: &[Mat3],
-    i: usize,
-    j: usize,
-) -> (Vec<f64>, usize) {
-    let m = problem.inputs();
-    let d = 2 * N + m;
+/// A design as the checks read it: `X` (`n x n`), the state feedback `[F_j K_j]` (`3 x n`,
+/// `F_j` alone without integral action) and the feedforward `G_j`, one per rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Loop {
+    /// `X`.
+    pub x: Dense,
+    /// `[F_j K_j]`.
+    pub fbar: Vec<Dense>,
+    /// `G_j`.
+    pub g: Vec<Mat3>,
+}
+
+impl Loop {
+    /// The loop of gains `F_j`, `K_j` (empty for a P design) and `G_j` with `X`.
+    pub fn new(x: &Dense, f: &[Mat3], k: &[Mat3], g: &[Mat3]) -> Self {
+        Loop {
+            x: x.clone(),
+            fbar: f
+                .iter()
+                .enumerate()
+                .map(|(j, fj)| Dense::feedback(fj, k.get(j)))
+                .collect(),
+            g: g.to_vec(),
+        }
+    }
+
+    /// The loop of a P design: `X` 3 x 3, gains `F_j`, `G_j`.
+    pub fn p(x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Self {
+        Loop::new(&Dense::from_mat3(x), f, &[], g)
+    }
+
+    /// The state dimension `n`.
+    pub fn dim(&self) -> usize {
+        self.x.rows()
+    }
+
+    /// `X_e`, the error block of `X` (all of it without integral action).
+    pub fn xe(&self) -> Dense {
+        Dense::from_mat3(&self.x.block3(0, 0))
+    }
+
+    /// The one-rule loop of the gains blended by `w`: `sum_j w_j [F_j K_j]`, `sum_j w_j G_j`.
+    pub fn blended(&self, w: &[f64]) -> Loop {
+        let n = self.dim();
+        let fb = w
+            .iter()
+            .zip(&self.fbar)
+            .fold(Dense::zeros(N, n), |acc, (wj, fj)| acc.add_scaled(*wj, fj));
+        Loop {
+            x: self.x.clone(),
+            fbar: vec![fb],
+            g: vec![mat3::weighted_sum(w, &self.g)],
+        }
+    }
+
+    /// `M_j = [F_j K_j] X` (3 x n).
+    fn m(&self, j: usize) -> Dense {
+        self.fbar[j].mul(&self.x)
+    }
+
+    /// `N_j = G_j X_e` (3 x 3).
+    fn n(&self, j: usize) -> Dense {
+        Dense::from_mat3(&self.g[j]).mul(&self.xe())
+    }
+
+    /// `A_ij X + A_ji X` (`n x n`) for plants `b_i`, `b_j`: `B_i M_j + B_j M_i` in the `e`
+    /// rows, and with the integrator `2 [I 0] X` (from `z' = e`) below.
+    fn closed_pair(&self, bi: &Mat3, bj: &Mat3, i: usize, j: usize) -> Dense {
+        let (bi, bj) = (Dense::from_mat3(bi), Dense::from_mat3(bj));
+        let top = bi.mul(&self.m(j)).add_scaled(1.0, &bj.mul(&self.m(i)));
+        Dense::from_fn(self.dim(), self.dim(), |r, c| {
+            if r < N {
+                top.at(r, c)
+            } else {
+                2.0 * self.x.at(r - N, c)
+            }
+        })
+    }
+}
+
+/// The spectral abscissa (largest real part of an eigenvalue, faer's eigensolver) of each
+/// rule's local loop `A_jj` with the plant `B_j`: `B_j F_j` for a P design, `[[B_j F_j,
+/// B_j K_j], [I, 0]]` with integral action. Negative exactly when the local loop is
+/// Hurwitz; NaN where the eigensolver fails.
+pub fn local_loop_abscissa(problem: &Problem, lp: &Loop) -> Vec<f64> {
+    let n = lp.dim();
+    (0..problem.rules())
+        .map(|j| {
+            let bf = Dense::from_mat3(&problem.b[j]).mul(&lp.fbar[j]);
+            let a = Dense::from_fn(n, n, |r, c| match (r < N, c < N) {
+                (true, _) => bf.at(r, c),
+                (false, true) => f64::from(u8::from(r - N == c)),
+                (false, false) => 0.0,
+            });
+            match a.to_faer().eigenvalues() {
+                Ok(ev) => ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max),
+                Err(_) => f64::NAN,
+            }
+        })
+        .collect()
+}
+
+/// `Xi_ij + Xi_ji` in full (size `n + 3 + m`; docs/lmi.md, and docs/synthesis.md for the
+/// augmented loop) with the decay term `4 alpha X` in the state block.
+pub fn xi_pair(problem: &Problem, lp: &Loop, i: usize, j: usize) -> (Vec<f64>, usize) {
+    let (n, m) = (lp.dim(), problem.inputs());
+    let d = n + N + m;
     let mut s = vec![0.0; d * d];
-    let mi = mat3::mul(&f[i], x);
-    let mj = mat3::mul(&f[j], x);
-    let ni = mat3::mul(&g[i], x);
-    let nj = mat3::mul(&g[j], x);
     let (bi, bj) = (&problem.b[i], &problem.b[j]);
-    let e = mat3::add_scaled(&mat3::mul(bi, &mj), 1.0, &mat3::mul(bj, &mi));
-    let arx = mat3::mul(&problem.a_r, x);
-    let c = mat3::add_scaled(
-        &mat3::add_scaled(&mat3::mul(bi, &nj), 1.0, &mat3::mul(bj, &ni)),
-        -2.0,
-        &arx,
-    );
+    let ax = lp.closed_pair(bi, bj, i, j);
+    let (b3i, b3j) = (Dense::from_mat3(bi), Dense::from_mat3(bj));
+    let c = b3i
+        .mul(&lp.n(j))
+        .add_scaled(1.0, &b3j.mul(&lp.n(i)))
+        .add_scaled(-2.0, &Dense::from_mat3(&problem.a_r).mul(&lp.xe()));
     let mut put = |r: usize, col: usize, v: f64| {
         s[r * d + col] = v;
         s[col * d + r] = v;
     };
+    for r in 0..n {
+        for k in 0..n {
+            let eye = if r == k { 2.0 } else { 0.0 };
+            put(r, k, ax.at(r, k) + ax.at(k, r) + eye + 4.0 * problem.decay * lp.x.at(r, k));
+        }
+    }
     for r in 0..N {
         for k in 0..N {
-            let he =
-                e[r][k] + e[k][r] + if r == k { 2.0 } else { 0.0 } + 4.0 * problem.decay * x[r][k];
-            put(r, k, he);
-            put(r, N + k, c[r][k]);
+            put(r, n + k, c.at(r, k));
         }
         for k in 0..m {
-            put(r, 2 * N + k, -2.0 * problem.b_r[r][k]);
+            put(r, n + N + k, -2.0 * problem.b_r[r][k]);
         }
     }
     for k in 0..N {
-        put(N + k, N + k, -2.0 * problem.sigma1 * problem.sigma1);
+        put(n + k, n + k, -2.0 * problem.sigma1 * problem.sigma1);
     }
     for k in 0..m {
-        put(2 * N + k, 2 * N + k, -2.0 * problem.sigma2 * problem.sigma2);
+        put(n + N + k, n + N + k, -2.0 * problem.sigma2 * problem.sigma2);
     }
     (s, d)
 }
 
-/// The `3 x (2n + m)` matrix `Q = [(F_i + F_j) X, (G_i + G_j) X, 0]` through which a model
+/// The `3 x (n + 3 + m)` matrix `Q = [M_i + M_j, N_i + N_j, 0]` through which a model
 /// error enters [`xi_pair`]: `Xi_ij + Xi_ji` becomes `... + He(E' dJ Q)`.
-pub fn xi_pair_coupling(
-    problem: &Problem,
-    x: &Mat3,
-    f: &[Mat3],
-    g: &[Mat3],
-    i: usize,
-    j: usize,
-) -> Vec<f64> {
-    let d = 2 * N + problem.inputs();
-    let sm = mat3::mul(&mat3::add_scaled(&f[i], 1.0, &f[j]), x);
-    let sn = mat3::mul(&mat3::add_scaled(&g[i], 1.0, &g[j]), x);
+pub fn xi_pair_coupling(problem: &Problem, lp: &Loop, i: usize, j: usize) -> Vec<f64> {
+    let n = lp.dim();
+    let d = n + N + problem.inputs();
+    let sm = lp.m(i).add_scaled(1.0, &lp.m(j));
+    let sn = lp.n(i).add_scaled(1.0, &lp.n(j));
     let mut q = vec![0.0; N * d];
     for r in 0..N {
+        for c in 0..n {
+            q[r * d + c] = sm.at(r, c);
+        }
         for c in 0..N {
-            q[r * d + c] = sm[r][c];
-            q[r * d + N + c] = sn[r][c];
+            q[r * d + n + c] = sn.at(r, c);
         }
     }
     q
 }
 
-/// `Phi_ij + Phi_ji = [[2X, 2X + T (B_i M_j + B_j M_i)], [*, 2X]]` (size `2n`), the
+/// `Phi_ij + Phi_ji = [[2X, 2X + T (A_ij X + A_ji X)], [*, 2X]]` (size `2n`), the
 /// discrete Lyapunov condition of the Euler-discretised loop with period `T`.
-pub fn phi_pair(
-    problem: &Problem,
-    x: &Mat3,
-    f: &[Mat3],
-    period: f64,
-    i: usize,
-    j: usize,
-) -> (Vec<f64>, usize) {
-    let d = 2 * N;
+pub fn phi_pair(problem: &Problem, lp: &Loop, period: f64, i: usize, j: usize) -> (Vec<f64>, usize) {
+    let n = lp.dim();
+    let d = 2 * n;
     let mut s = vec![0.0; d * d];
-    let (mi, mj) = (mat3::mul(&f[i], x), mat3::mul(&f[j], x));
-    let bm = mat3::add_scaled(
-        &mat3::mul(&problem.b[i], &mj),
-        1.0,
-        &mat3::mul(&problem.b[j], &mi),
-    );
-    for r in 0..N {
-        for c in 0..N {
-            s[r * d + c] = 2.0 * x[r][c];
-            s[(N + r) * d + N + c] = 2.0 * x[r][c];
-            let off = 2.0 * x[r][c] + period * bm[r][c];
-            s[r * d + N + c] = off;
-            s[(N + c) * d + r] = off;
+    let ax = lp.closed_pair(&problem.b[i], &problem.b[j], i, j);
+    for r in 0..n {
+        for c in 0..n {
+            let x = lp.x.at(r, c);
+            s[r * d + c] = 2.0 * x;
+            s[(n + r) * d + n + c] = 2.0 * x;
+            let off = 2.0 * x + period * ax.at(r, c);
+            s[r * d + n + c] = off;
+            s[(n + c) * d + r] = off;
         }
     }
     (s, d)
 }
 
-/// The `3 x 2n` matrix `Q = [0, T (F_i + F_j) X]` through which a model error enters
+/// The `3 x 2n` matrix `Q = [0, T (M_i + M_j)]` through which a model error enters
 /// [`phi_pair`]: `Phi_ij + Phi_ji` becomes `... + He(E' dJ Q)`.
-pub fn phi_pair_coupling(x: &Mat3, f: &[Mat3], period: f64, i: usize, j: usize) -> Vec<f64> {
-    let d = 2 * N;
-    let sm = mat3::mul(&mat3::add_scaled(&f[i], 1.0, &f[j]), x);
+pub fn phi_pair_coupling(lp: &Loop, period: f64, i: usize, j: usize) -> Vec<f64> {
+    let n = lp.dim();
+    let d = 2 * n;
+    let sm = lp.m(i).add_scaled(1.0, &lp.m(j));
     let mut q = vec![0.0; N * d];
     for r in 0..N {
-        for c in 0..N {
-            q[r * d + N + c] = period * sm[r][c];
+        for c in 0..n {
+            q[r * d + n + c] = period * sm.at(r, c);
         }
     }
     q
 }
 
-/// The grid conditions' margins at one point with plant matrix `b` and the gains blended
-/// there (`fb`, `gb`): Theorem 1's `-eps2 - lambda_max(2 Xi)` and, with a sample rate, the
-/// sampled-data condition's `lambda_min(Phi) - eps2` (negative where they fail).
-pub fn point_margins(
-    problem: &Problem,
-    b: &Mat3,
-    x: &Mat3,
-    fb: &Mat3,
-    gb: &Mat3,
-) -> (f64, Option<f64>) {
+/// The grid conditions' margins at one point with plant matrix `b` and the one-rule loop
+/// of the gains blended there (`Loop::blended`): Theorem 1's `-eps2 - lambda_max(2 Xi)`
+/// and, with a sample rate, the sampled-data condition's `lambda_min(Phi) - eps2`
+/// (negative where they fail).
+pub fn point_margins(problem: &Problem, b: &Mat3, one_rule: &Loop) -> (f64, Option<f64>) {
     let one = Problem {
         b: vec![*b],
         robust: Vec::new(),
         ..problem.clone()
     };
-    let (s, d) = xi_pair(&one, x, &[*fb], &[*gb], 0, 0);
+    let (s, d) = xi_pair(&one, one_rule, 0, 0);
     let theorem1 = -problem.eps2 - eigenvalues(&s, d).last().copied().unwrap_or(f64::NAN);
     let sampled = problem.sample_period.map(|t| {
-        let (s, d) = phi_pair(&one, x, &[*fb], t, 0, 0);
+        let (s, d) = phi_pair(&one, one_rule, t, 0, 0);
         lambda_min(&s, d) - problem.eps2
     });
     (theorem1, sampled)
@@ -330,24 +406,45 @@ fn shifted(s: &[f64], d: usize, sign: f64, shift: f64) -> Vec<f64> {
     c
 }
 
-/// Checks `X`, `F_j`, `G_j` against Theorem 1 for `problem` and every condition the
-/// problem adds (sampled data, robust points, decay rate, model-error bound, tendon-speed
-/// envelope).
-pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificate {
-    let xs: Vec<f64> = x.iter().flatten().copied().collect();
-    let lambda_min_x = eigenvalues(&xs, N).first().copied().unwrap_or(f64::NAN);
-    let scale_x = mat3::max_abs(x).max(1.0);
+/// Checks `X`, `F_j`, `K_j` (empty for a P design), `G_j` against Theorem 1 for `problem`
+/// and every condition the problem adds (sampled data, robust points, decay rate,
+/// model-error bound, tendon-speed envelope).
+pub fn verify(problem: &Problem, x: &Dense, f: &[Mat3], k: &[Mat3], g: &[Mat3]) -> Certificate {
+    let lp = Loop::new(x, f, k, g);
+    let shape_ok = x.rows() == problem.state_dim()
+        && x.cols() == x.rows()
+        && f.len() == problem.rules()
+        && g.len() == problem.rules()
+        && (k.is_empty() != problem.integral)
+        && (k.is_empty() || k.len() == problem.rules());
+    let lambda_min_x = if shape_ok {
+        eigenvalues(x.as_slice(), x.rows()).first().copied().unwrap_or(f64::NAN)
+    } else {
+        f64::NAN // a design of another shape than the problem's proves nothing
+    };
+    let scale_x = x.max_abs().max(1.0);
     let env = problem.envelope.as_ref();
-    let x_lo = problem.x_floor();
     let mut tally = Tally {
         ok: true,
         best: (f64::INFINITY, Worst::X, 0.0),
     };
-    tally.add(lambda_min_x - x_lo, Worst::X, TOLERANCE * scale_x);
-    let (lambda_max_xi, worst_pair) = check_pairs(problem, x, f, g, &mut tally);
-    check_sampled_pairs(problem, x, f, &mut tally);
-    check_robust_points(problem, x, f, g, &mut tally);
-    let bounds = check_envelope(problem, x, f, g, &mut tally);
+    tally.add(floor_slack(problem, x, lambda_min_x), Worst::X, TOLERANCE * scale_x);
+    let (lambda_max_xi, worst_pair) = if shape_ok {
+        check_pairs(problem, &lp, &mut tally)
+    } else {
+        (f64::NAN, (1, 1))
+    };
+    let bounds = if shape_ok {
+        check_sampled_pairs(problem, &lp, &mut tally);
+        check_robust_points(problem, &lp, &mut tally);
+        check_envelope(problem, &lp, &mut tally)
+    } else {
+        EnvelopeBounds {
+            gain_bound: None,
+            tendon_bound: None,
+            coupled: true,
+        }
+    };
     let Tally { ok, best } = tally;
     Certificate {
         certified: ok && best.0.is_finite(),
@@ -364,26 +461,37 @@ pub fn verify(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> Certificat
     }
 }
 
+/// `lambda_min(X - D)` for the floor `D` of `X >= D` (`Problem::x_floor_diag`): with a
+/// scalar floor `d`, `lambda_min(X) - d`.
+fn floor_slack(problem: &Problem, x: &Dense, lambda_min_x: f64) -> f64 {
+    let floor = problem.x_floor_diag(1.0);
+    match floor.first() {
+        Some(d) if floor.iter().all(|v| v == d) => lambda_min_x - d,
+        _ if x.rows() != floor.len() => f64::NAN,
+        _ => {
+            let n = floor.len();
+            let shifted = Dense::from_fn(n, n, |r, c| {
+                x.at(r, c) - if r == c { floor[r] } else { 0.0 }
+            });
+            lambda_min(shifted.as_slice(), n)
+        }
+    }
+}
+
 /// Theorem 1's pairs `-(Xi_ij + Xi_ji) >= eps2 I`; returns the largest
 /// `lambda_max(Xi_ij + Xi_ji)` and its pair.
-fn check_pairs(
-    problem: &Problem,
-    x: &Mat3,
-    f: &[Mat3],
-    g: &[Mat3],
-    tally: &mut Tally,
-) -> (f64, (usize, usize)) {
+fn check_pairs(problem: &Problem, lp: &Loop, tally: &mut Tally) -> (f64, (usize, usize)) {
     let mut worst_pair = (1, 1);
     let mut lambda_max_xi = f64::NEG_INFINITY;
     for j in 0..problem.rules() {
         for i in 0..=j {
-            let (s, d) = xi_pair(problem, x, f, g, i, j);
+            let (s, d) = xi_pair(problem, lp, i, j);
             let lmax = eigenvalues(&s, d).last().copied().unwrap_or(f64::NAN);
             if lmax.is_nan() || lmax > lambda_max_xi {
                 lambda_max_xi = lmax;
                 worst_pair = (i + 1, j + 1);
             }
-            let q = xi_pair_coupling(problem, x, f, g, i, j);
+            let q = xi_pair_coupling(problem, lp, i, j);
             tally.matrix(
                 problem,
                 &shifted(&s, d, -1.0, problem.eps2),
@@ -397,12 +505,12 @@ fn check_pairs(
 }
 
 /// The sampled-data condition for every pair, at the problem's period.
-fn check_sampled_pairs(problem: &Problem, x: &Mat3, f: &[Mat3], tally: &mut Tally) {
+fn check_sampled_pairs(problem: &Problem, lp: &Loop, tally: &mut Tally) {
     if let Some(period) = problem.sample_period {
         for j in 0..problem.rules() {
             for i in 0..=j {
-                let (s, d) = phi_pair(problem, x, f, period, i, j);
-                let q = phi_pair_coupling(x, f, period, i, j);
+                let (s, d) = phi_pair(problem, lp, period, i, j);
+                let q = phi_pair_coupling(lp, period, i, j);
                 let c = shifted(&s, d, 1.0, problem.eps2);
                 tally.matrix(problem, &c, d, &q, Worst::Sampled(i + 1, j + 1));
             }
@@ -412,7 +520,7 @@ fn check_sampled_pairs(problem: &Problem, x: &Mat3, f: &[Mat3], tally: &mut Tall
 
 /// The condition (and the sampled-data one) at each robust point, with its plant and the
 /// gains blended by its weights.
-fn check_robust_points(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3], tally: &mut Tally) {
+fn check_robust_points(problem: &Problem, lp: &Loop, tally: &mut Tally) {
     let mut one = Problem {
         b: vec![mat3::ZERO],
         robust: Vec::new(),
@@ -420,9 +528,9 @@ fn check_robust_points(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3], tall
     };
     for (k, pt) in problem.robust.iter().enumerate() {
         one.b[0] = pt.b;
-        let (fb, gb) = (mat3::weighted_sum(&pt.w, f), mat3::weighted_sum(&pt.w, g));
-        let (s, d) = xi_pair(&one, x, &[fb], &[gb], 0, 0);
-        let q = xi_pair_coupling(&one, x, &[fb], &[gb], 0, 0);
+        let blended = lp.blended(&pt.w);
+        let (s, d) = xi_pair(&one, &blended, 0, 0);
+        let q = xi_pair_coupling(&one, &blended, 0, 0);
         tally.matrix(
             problem,
             &shifted(&s, d, -1.0, problem.eps2),
@@ -431,8 +539,8 @@ fn check_robust_points(problem: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3], tall
             Worst::Robust(k + 1, pt.eta),
         );
         if let Some(period) = problem.sample_period {
-            let (s, d) = phi_pair(&one, x, &[fb], period, 0, 0);
-            let q = phi_pair_coupling(x, &[fb], period, 0, 0);
+            let (s, d) = phi_pair(&one, &blended, period, 0, 0);
+            let q = phi_pair_coupling(&blended, period, 0, 0);
             let c = shifted(&s, d, 1.0, problem.eps2);
             tally.matrix(problem, &c, d, &q, Worst::RobustSampled(k + 1, pt.eta));
         }
@@ -447,80 +555,81 @@ struct EnvelopeBounds {
     coupled: bool,
 }
 
+/// `A X A'` for `A` (`rows x n`) and `X` (`n x n`).
+fn quad(a: &Dense, x: &Dense) -> Dense {
+    a.mul(x).mul(&a.transpose())
+}
+
+/// `max(a, b)`, NaN if either is.
+fn max_nan(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
 /// The ellipsoid's invariance and the tendon-speed rows, and the bounds on the gains.
-fn check_envelope(
-    problem: &Problem,
-    x: &Mat3,
-    f: &[Mat3],
-    g: &[Mat3],
-    tally: &mut Tally,
-) -> EnvelopeBounds {
+fn check_envelope(problem: &Problem, lp: &Loop, tally: &mut Tally) -> EnvelopeBounds {
     let env = problem.envelope.as_ref();
-    let scale_x = mat3::max_abs(x).max(1.0);
-    // The ellipsoid E = {e' X^-1 e <= s} and what is bounded on it: |F_jk e| <=
-    // sqrt(s (F_j X F_j')_kk) there, and |G_jk eta_r| <= sqrt(s_r (G_j X G_j')_kk) for
-    // eta_r in the workspace (eta_r' X^-1 eta_r <= R^2 / lambda_min(X) <= s_r).
-    let coupled = !problem.a_r_is_zero() || g.iter().any(|gj| mat3::max_abs(gj) != 0.0);
-    let quad = |a: &Mat3| mat3::mul(&mat3::mul(a, x), &mat3::transpose(a)); // A X A'
-    let largest = |m: &Mat3| {
-        let v: Vec<f64> = m.iter().flatten().copied().collect();
-        eigenvalues(&v, N)
+    let (x, xe) = (&lp.x, lp.xe());
+    let scale_x = x.max_abs().max(1.0);
+    // The ellipsoid E = {xi' X^-1 xi <= s} and what is bounded on it: |Fbar_jk xi| <=
+    // sqrt(s (Fbar_j X Fbar_j')_kk) there, and |G_jk eta_r| <= sqrt(s_r (G_j X_e G_j')_kk)
+    // for eta_r in the workspace (eta_r' X_e^-1 eta_r <= R^2 / lambda_min(X) <= s_r).
+    let coupled = !problem.a_r_is_zero() || lp.g.iter().any(|gj| mat3::max_abs(gj) != 0.0);
+    let largest = |m: &Dense| {
+        eigenvalues(m.as_slice(), m.rows())
             .last()
             .copied()
             .unwrap_or(f64::NAN)
             .max(0.0)
     };
-    let max_nan = |a: f64, b: f64| {
-        if a.is_nan() || b.is_nan() {
-            f64::NAN
-        } else {
-            a.max(b)
-        }
-    };
+    let quads: Vec<(Dense, Dense)> = lp
+        .fbar
+        .iter()
+        .zip(&lp.g)
+        .map(|(fj, gj)| (quad(fj, x), quad(&Dense::from_mat3(gj), &xe)))
+        .collect();
     let levels = env.map(|e| (e.level(), if coupled { e.reach_level() } else { 0.0 }));
     let gain_bound = levels.map(|(s, sr)| {
-        f.iter().zip(g).fold(0.0, |acc, (fj, gj)| {
-            max_nan(
-                acc,
-                (s * largest(&quad(fj))).sqrt() + (sr * largest(&quad(gj))).sqrt(),
-            )
+        quads.iter().fold(0.0, |acc, (qf, qg)| {
+            max_nan(acc, (s * largest(qf)).sqrt() + (sr * largest(qg)).sqrt())
         })
     });
-    let speed = |fj: &Mat3, gj: &Mat3, k: usize, (s, sr): (f64, f64)| {
-        (s * quad(fj)[k][k]).max(0.0).sqrt() + (sr * quad(gj)[k][k]).max(0.0).sqrt()
+    let speed = |(qf, qg): &(Dense, Dense), k: usize, (s, sr): (f64, f64)| {
+        (s * qf.at(k, k)).max(0.0).sqrt() + (sr * qg.at(k, k)).max(0.0).sqrt()
     };
     let tendon_bound = levels.map(|lv| {
-        [0, 1, 2].map(|k| {
-            f.iter()
-                .zip(g)
-                .fold(0.0, |acc, (fj, gj)| max_nan(acc, speed(fj, gj, k, lv)))
-        })
+        [0, 1, 2].map(|k| quads.iter().fold(0.0, |acc, q| max_nan(acc, speed(q, k, lv))))
     });
     if let (Some(e), Some(lv)) = (env, levels) {
         let s = lv.0;
-        // eta_r in the workspace lies in {eta' X^-1 eta <= s_r}: lambda_min(X) >= S (above).
-        // E invariant under |r| <= r_max (A_r = 0, G_j = 0): s X >= (r_max / alpha)^2 B_r
-        // B_r'. With A_r != 0 the invariance is an assumption (docs/synthesis.md).
+        // eta_r in the workspace lies in {eta' X_e^-1 eta <= s_r}: lambda_min(X) >= S
+        // (above). E invariant under |r| <= r_max (A_r = 0, G_j = 0): s X >= (r_max /
+        // alpha)^2 E' B_r B_r' E. With A_r != 0 the invariance is an assumption
+        // (docs/synthesis.md).
         if !coupled {
             let slack = if e.reference_input == 0.0 {
                 0.0
             } else if problem.decay > 0.0 {
                 let k = (e.reference_input / problem.decay).powi(2);
-                let v = mat3::add_scaled(
-                    &mat3::add_scaled(&mat3::ZERO, s, x),
-                    -k,
-                    &problem.b_r_outer(),
-                );
-                lambda_min(&v.iter().flatten().copied().collect::<Vec<_>>(), N) / s
+                let brr = problem.b_r_outer();
+                let n = lp.dim();
+                let v = Dense::from_fn(n, n, |r, c| {
+                    let b = if r < N && c < N { brr[r][c] } else { 0.0 };
+                    (0.0 + s * x.at(r, c)) + -k * b
+                });
+                lambda_min(v.as_slice(), n) / s
             } else {
                 f64::NEG_INFINITY // no decay rate: nothing keeps E invariant
             };
             tally.add(slack, Worst::Invariance, TOLERANCE * scale_x);
         }
         if let Some(mu) = problem.max_tendon_speed {
-            for (j, (fj, gj)) in f.iter().zip(g).enumerate() {
+            for (j, q) in quads.iter().enumerate() {
                 for (k, mu_k) in mu.iter().enumerate() {
-                    let v = speed(fj, gj, k, lv);
+                    let v = speed(q, k, lv);
                     tally.add(mu_k - v, Worst::Tendon(j + 1, k + 1), TOLERANCE * mu_k);
                 }
             }
@@ -581,16 +690,13 @@ pub fn grid_conditions(problem: &Problem) -> Vec<String> {
 /// fuzzy model `B~(eta)` it equals `sum_ij w_i w_j Xi_ij`, which the relaxation bounds by
 /// `-eps2/2 I`. The same bound is asked with `plant(eta)`: `lambda_max(2 Xi(eta)) <= -eps2`,
 /// within [`TOLERANCE`]. A point where the plant cannot be evaluated fails.
-#[allow(clippy::too_many_arguments)]
 pub fn grid_check(
     problem: &Problem,
     plant: &dyn Fn(&[f64; 3]) -> Option<Mat3>,
     vertices: &[Mat3],
     rules: &crate::membership::RuleBase,
     workspace: &crate::kinematics::Workspace,
-    x: &Mat3,
-    f: &[Mat3],
-    g: &[Mat3],
+    design: &Loop,
     n: usize,
 ) -> GridReport {
     // Pass/fail at every point by a Cholesky factorisation of -(2 Xi) - eps2 I (cheap);
@@ -601,8 +707,7 @@ pub fn grid_check(
     };
     let mut matrices = Vec::new();
     for eta in workspace.grid(n) {
-        let w = rules.weights(&eta);
-        let (fb, gb) = (mat3::weighted_sum(&w, f), mat3::weighted_sum(&w, g));
+        let blended = design.blended(&rules.weights(&eta));
         let zero = [mat3::ZERO];
         let offsets: &[Mat3] = if vertices.is_empty() { &zero } else { vertices };
         for dj in offsets {
@@ -613,12 +718,12 @@ pub fn grid_check(
             one.b[0] = mat3::add_scaled(&j, 1.0, dj);
             // Theorem 1's condition, with the decay rate the problem claims:
             // -(2 Xi) - eps2 I > 0.
-            let (s, d) = xi_pair(&one, x, &[fb], &[gb], 0, 0);
+            let (s, d) = xi_pair(&one, &blended, 0, 0);
             matrices.push((eta, Some(condition(s, d, problem.eps2))));
             // The sampled-data condition at the claimed rate: Phi - eps2 I > 0, written as
             // -(-Phi) - eps2 I > 0.
             if let Some(period) = problem.sample_period {
-                let (s, d) = phi_pair(&one, x, &[fb], period, 0, 0);
+                let (s, d) = phi_pair(&one, &blended, period, 0, 0);
                 let neg: Vec<f64> = s.iter().map(|v| -v).collect();
                 matrices.push((eta, Some(condition(neg, d, problem.eps2))));
             }

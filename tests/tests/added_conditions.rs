@@ -67,7 +67,7 @@ fn holds_for_sampled_model_errors(p: &Problem, d: &Design, delta: f64, draws: &[
         };
         for j in 0..p.rules() {
             for i in 0..=j {
-                let (s, n) = verify::xi_pair(&perturbed, &d.x, &d.f, &d.g, i, j);
+                let (s, n) = verify::xi_pair(&perturbed, &d.gains(), i, j);
                 if !negative_definite(&s, n, p.eps2) {
                     return false;
                 }
@@ -156,7 +156,7 @@ fn designs_with_a_tendon_limit_keep_it_on_the_ellipsoid() {
             };
             match synthesize(&p, &points, &SolveSettings::default()) {
                 Ok(d) => {
-                    let xm = Mat::from_fn(3, 3, |r, c| d.x[r][c]);
+                    let xm = Mat::from_fn(3, 3, |r, c| d.x.at(r, c));
                     let l = xm.llt(Side::Lower).unwrap();
                     let lf = l.L();
                     for k in 0..draws.len() / 3 {
@@ -174,7 +174,7 @@ fn designs_with_a_tendon_limit_keep_it_on_the_ellipsoid() {
                         }
                         // The ball of initial errors lies inside E: e' X^-1 e <= s at |e| = r0.
                         let ball: Vec3 = [0, 1, 2].map(|c| v[c] * r0 / n);
-                        let xe = mat3::solve(&d.x, &ball).unwrap();
+                        let xe = mat3::solve(&d.x3().unwrap(), &ball).unwrap();
                         let q: f64 = ball.iter().zip(&xe).map(|(a, b)| a * b).sum();
                         prop_assert!(q <= s * (1.0 + 1e-6), "{q} > {s}");
                     }
@@ -274,6 +274,7 @@ fn max_decay_brackets_the_optimum() {
         },
         &d.x,
         &d.f,
+        &d.k,
         &d.g,
     );
     assert!(again.certified, "{again:?}");
@@ -353,7 +354,7 @@ fn with_a_reference_state_the_feedforward_counts_in_the_tendon_limit() {
     let d = synthesize(&p, &points, &SolveSettings::default()).unwrap();
     assert_eq!(d.certificate.envelope_invariant, Some(false));
     assert!(!d.reduced && d.g.iter().any(|g| mat3::max_abs(g) > 0.0));
-    let xm = Mat::from_fn(3, 3, |r, c| d.x[r][c]);
+    let xm = Mat::from_fn(3, 3, |r, c| d.x.at(r, c));
     let l = xm.llt(Side::Lower).unwrap();
     let lf = l.L();
     let c = reach / 3f64.sqrt();

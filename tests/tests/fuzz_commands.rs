@@ -117,12 +117,12 @@ fn independently_certified(spec: &Path, gains: &Path, x: &serde_json::Value) -> 
     let Ok(file) = synth::gains::GainsFile::load_for(gains, &spec) else {
         return false;
     };
-    let Ok(x) = serde_json::from_value::<synth::mat3::Mat3>(x.clone()) else {
+    let Ok(x) = serde_json::from_value::<synth::dense::Dense>(x.clone()) else {
         return false;
     };
     let claimed = file.certificate.as_ref().and_then(|c| c.decay_rate);
     let problem = synth::synthesis::judged_problem(&spec, claimed);
-    synth::verify::verify(&problem, &x, &file.f(), &file.g()).certified
+    synth::verify::verify(&problem, &x, &file.f(), &file.k(), &file.g()).certified
 }
 
 /// Runs one case; returns the command and its exit code.

@@ -296,6 +296,7 @@ fn random_controller(terms: [usize; 3], scale: f64, float: Float, with_g: bool) 
         eps: [1e-3, 1e-3],
         margin: 0.0189,
         rendered_check: "The gains as rendered */ were checked.".into(),
+        integral: None,
     }
 }
 
@@ -396,8 +397,13 @@ fn the_rendered_checks_the_headers_state_are_true() {
         let cert = gains.certificate.as_ref().unwrap();
         let problem = synth::synthesis::judged_problem(&spec, cert.decay_rate);
         let again =
-            synth::gains::RenderedCheck::of(&spec, &problem, &cert.x, &gains.f(), &gains.g())
-                .unwrap();
+            synth::gains::RenderedCheck::of(
+                &spec,
+                &problem,
+                &cert.x,
+                (&gains.f(), &gains.k(), &gains.g()),
+            )
+            .unwrap();
         let recorded = cert
             .rendered
             .as_ref()

@@ -25,7 +25,7 @@ fn problem(b: Vec<Mat3>, a_r: Mat3, sigma: f64) -> Problem {
 
 /// `-(Xi_ij + Xi_ji) - eps2 I` and `X - eps1 I` are positive semidefinite: Cholesky of each
 /// shifted by a relative tolerance succeeds.
-fn cholesky_check(p: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> bool {
+fn cholesky_check(p: &Problem, lp: &verify::Loop) -> bool {
     let pd = |m: &[f64], d: usize, shift: f64| {
         let scale = m.iter().fold(1.0f64, |a, v| a.max(v.abs()));
         Mat::from_fn(d, d, |r, c| {
@@ -34,13 +34,12 @@ fn cholesky_check(p: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> bool {
         .llt(Side::Lower)
         .is_ok()
     };
-    let xs: Vec<f64> = x.iter().flatten().copied().collect();
-    if !pd(&xs, 3, -p.eps1) {
+    if !pd(lp.x.as_slice(), lp.x.rows(), -p.eps1) {
         return false;
     }
     for j in 0..p.rules() {
         for i in 0..=j {
-            let (s, d) = verify::xi_pair(p, x, f, g, i, j);
+            let (s, d) = verify::xi_pair(p, lp, i, j);
             let neg: Vec<f64> = s.iter().map(|v| -v).collect();
             if !pd(&neg, d, -p.eps2) {
                 return false;
@@ -48,6 +47,27 @@ fn cholesky_check(p: &Problem, x: &Mat3, f: &[Mat3], g: &[Mat3]) -> bool {
         }
     }
     true
+}
+
+/// The largest real part of an eigenvalue of the local loop `B F`, or with an integral gain
+/// of `[[B F, B K], [I, 0]]` (built here, not by `synth`).
+fn abscissa(b: &Mat3, f: &Mat3, k: Option<&Mat3>) -> f64 {
+    let bf = synth::mat3::mul(b, f);
+    let a = match k {
+        None => Mat::from_fn(3, 3, |r, c| bf[r][c]),
+        Some(k) => {
+            let bk = synth::mat3::mul(b, k);
+            Mat::from_fn(6, 6, |r, c| match (r < 3, c < 3) {
+                (true, true) => bf[r][c],
+                (true, false) => bk[r][c - 3],
+                (false, true) => f64::from(u8::from(r - 3 == c)),
+                (false, false) => 0.0,
+            })
+        }
+    };
+    a.eigenvalues()
+        .map(|ev| ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max))
+        .unwrap_or(f64::NAN)
 }
 
 fn point() -> impl Strategy<Value = Vec3> {
@@ -67,25 +87,34 @@ fn random_models_that_solve_pass_the_check() {
         },
         TestRng::deterministic_rng(RngAlgorithm::ChaCha),
     );
-    let strategy = (prop::collection::vec(point(), 2..=12), any::<bool>());
+    let strategy = (
+        prop::collection::vec(point(), 2..=12),
+        any::<bool>(),
+        any::<bool>(),
+    );
     runner
-        .run(&strategy, |(points, ellipse)| {
+        .run(&strategy, |(points, ellipse, integral)| {
             let b: Vec<Mat3> = points.iter().map(|p| m.jacobian(p).unwrap()).collect();
             let a_r = if ellipse {
                 [[0.0, -0.1, 0.0], [0.1, 0.0, 0.0], [0.2, 0.0, -0.1]]
             } else {
                 [[0.0; 3]; 3]
             };
-            let prob = problem(b, a_r, if ellipse { 1.0 } else { 0.1 });
+            let prob = Problem {
+                integral,
+                ..problem(b, a_r, if ellipse { 1.0 } else { 0.1 })
+            };
             match synthesize(&prob, &points, &SolveSettings::default()) {
                 Ok(d) => {
                     // `synthesize` returns only what `verify` passed; check consequences
                     // by other means: a Cholesky factorisation of every condition, and
                     // the Lyapunov consequence that every local loop B_j F_j is Hurwitz
                     // (nonsymmetric eigenvalues, not the LMIs).
-                    prop_assert!(cholesky_check(&prob, &d.x, &d.f, &d.g));
-                    for (b, f) in prob.b.iter().zip(&d.f) {
-                        let a = synth::mat3::spectral_abscissa(&synth::mat3::mul(b, f));
+                    prop_assert!(cholesky_check(&prob, &d.gains()));
+                    prop_assert_eq!(d.x.rows(), if integral { 6 } else { 3 });
+                    prop_assert_eq!(d.k.len(), if integral { prob.rules() } else { 0 });
+                    for (j, b) in prob.b.iter().enumerate() {
+                        let a = abscissa(b, &d.f[j], d.k.get(j));
                         prop_assert!(a < 0.0, "local loop with max Re eig {a}");
                     }
                     if !ellipse {

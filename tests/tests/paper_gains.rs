@@ -77,7 +77,7 @@ fn with_the_printed_local_models_every_corrected_loop_is_stable_yet_uncertified(
         assert!(a < 0.0, "printed B{} F{} abscissa {a}", j + 1, j + 1);
     }
     let r =
-        synth::synthesis::certify(&prob, &f, &gains.g(), 1e3, &SolveSettings::default()).unwrap();
+        synth::synthesis::certify(&prob, (&f, &[], &gains.g()), 1e3, &SolveSettings::default()).unwrap();
     assert!(!r.certificate.certified);
     assert!(r.t < -1.9, "best margin t = {}", r.t);
 }

@@ -191,9 +191,7 @@ fn the_prover_finds_a_failure_between_grid_points() {
         &[],
         &b.rules,
         &b.workspace,
-        &mat3::IDENTITY,
-        &b.f,
-        &g,
+        &synth::verify::Loop::p(&mat3::IDENTITY, &b.f, &g),
         15,
     );
     assert_eq!(
@@ -213,7 +211,11 @@ fn the_prover_finds_a_failure_between_grid_points() {
         let fb = mat3::weighted_sum(&w, &b.f);
         let j = m.jacobian(&c.point).unwrap();
         let (margin, _) =
-            synth::verify::point_margins(&b.problem, &j, &mat3::IDENTITY, &fb, &mat3::ZERO);
+            synth::verify::point_margins(
+                &b.problem,
+                &j,
+                &synth::verify::Loop::p(&mat3::IDENTITY, &[fb], &[mat3::ZERO]),
+            );
         assert!(
             margin < 0.0 && (margin - c.margin).abs() <= 1e-9 * margin.abs(),
             "{c:?}: {margin}"
@@ -257,8 +259,8 @@ fn paper_line_counterexamples_fail_with_the_true_jacobian() {
         &spec,
     )
     .unwrap();
-    let x: Mat3 = file.certificate.as_ref().unwrap().x;
-    let f = synth::synthesis::module_gains(&spec, &file.f(), &file.g())
+    let x: Mat3 = file.certificate.as_ref().unwrap().x.block3(0, 0);
+    let f = synth::synthesis::module_gains(&spec, &file.f(), &[], &file.g())
         .unwrap()
         .f;
     let problem = synth::synthesis::judged_problem(&spec, None);
@@ -267,7 +269,8 @@ fn paper_line_counterexamples_fail_with_the_true_jacobian() {
         let w = spec.model.rules.weights(&p);
         let fb = mat3::weighted_sum(&w, &f);
         let j = spec.manipulator.jacobian(&p).unwrap();
-        let (margin, _) = synth::verify::point_margins(&problem, &j, &x, &fb, &mat3::ZERO);
+        let one = synth::verify::Loop::p(&x, &[fb], &[mat3::ZERO]);
+        let (margin, _) = synth::verify::point_margins(&problem, &j, &one);
         let reported = c["margin"].as_f64().unwrap();
         assert!(margin < 0.0, "{c}: margin {margin}");
         assert!(
@@ -555,7 +558,7 @@ fn proof_reports_are_deterministic() {
     )
     .unwrap();
     let problem = synth::synthesis::judged_problem(&spec, None);
-    let x = file.certificate.as_ref().unwrap().x;
+    let x = file.certificate.as_ref().unwrap().x.clone();
     let settings = ProofSettings {
         max_boxes: 3000,
         ..ProofSettings::default()
@@ -588,7 +591,7 @@ fn a_norm_bound_model_error_is_proved_for() {
     let file =
         synth::gains::GainsFile::load_for(&out.join("tiny_proved.gains.toml"), &spec).unwrap();
     let problem = synth::synthesis::judged_problem(&spec, None);
-    let x = file.certificate.as_ref().unwrap().x;
+    let x = file.certificate.as_ref().unwrap().x.clone();
     let (f, g) = (file.f(), file.g());
     let mut rng = 0x2545_f491_4f6c_dd1du64;
     let mut uniform = || {
@@ -613,7 +616,8 @@ fn a_norm_bound_model_error_is_proved_for() {
         let fb = mat3::weighted_sum(&w, &f);
         let plant = mat3::add_scaled(&spec.manipulator.jacobian(&p).unwrap(), 1.0, &d);
         let gb = mat3::weighted_sum(&w, &g);
-        let (margin, _) = synth::verify::point_margins(&problem, &plant, &x, &fb, &gb);
+        let one = synth::verify::Loop::new(&x, &[fb], &[], &[gb]);
+        let (margin, _) = synth::verify::point_margins(&problem, &plant, &one);
         assert!(margin > 0.0, "at {p:?} with dJ {d:?}: {margin}");
     }
     let wide = Problem {

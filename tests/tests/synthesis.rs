@@ -195,9 +195,7 @@ fn grid_check_holds_everywhere_on_the_fuzzy_model_and_is_reported_on_the_true_ja
         &[],
         &spec.model.rules,
         &spec.workspace,
-        &d.x,
-        &d.f,
-        &d.g,
+        &d.gains(),
         11,
     );
     assert_eq!(r.holds, r.points, "{r:?}");
@@ -209,9 +207,7 @@ fn grid_check_holds_everywhere_on_the_fuzzy_model_and_is_reported_on_the_true_ja
         &[],
         &spec.model.rules,
         &spec.workspace,
-        &d.x,
-        &d.f,
-        &d.g,
+        &d.gains(),
         11,
     );
     assert_eq!(r.points, 1331);
@@ -230,7 +226,6 @@ fn grid_check_holds_everywhere_on_the_fuzzy_model_and_is_reported_on_the_true_ja
 /// loop, imposed in the synthesis and checked independently, holds on the plant too.
 #[test]
 fn sample_rate_condition_is_imposed_checked_and_holds_in_sampled_simulation() {
-    use synth::controller::FuzzyController;
     use synth::lmi::SolveSettings;
     use synth::sim::{self, Fuzzy, Setup, Timing};
     use synth::spec::Spec;
@@ -254,7 +249,7 @@ fn sample_rate_condition_is_imposed_checked_and_holds_in_sampled_simulation() {
         &SolveSettings::default(),
     )
     .unwrap();
-    let c = verify::verify(&problem, &paper.x, &paper.f, &paper.g);
+    let c = verify::verify(&problem, &paper.x, &paper.f, &paper.k, &paper.g);
     assert!(!c.certified);
     assert!(matches!(c.worst, Worst::Sampled(..)), "{:?}", c.worst);
     // On the plant at 2 Hz with the paper's dJ: the rate-aware design tracks, the
@@ -270,11 +265,7 @@ fn sample_rate_condition_is_imposed_checked_and_holds_in_sampled_simulation() {
                 ..design.clone()
             },
         );
-        let c = Fuzzy {
-            name: "fuzzy".into(),
-            controller: FuzzyController::new(s.model.rules.clone(), &gains),
-            gains,
-        };
+        let c = Fuzzy::new(&s, gains, "fuzzy".into());
         sim::simulate(&setup, &c).unwrap()
     };
     let good = run(&design.f, &sampled);

@@ -6,7 +6,7 @@ use serde::Serialize;
 use crate::budget::SolveEstimate;
 use crate::gains::RuleGains;
 use crate::lmi::SdpSize;
-use crate::mat3::{Mat3, Vec3};
+use crate::mat3::Vec3;
 use crate::sim::Outcome;
 use crate::synthesis::{Design, Optimum};
 use crate::verify::GridReport;
@@ -72,7 +72,7 @@ pub(super) struct Solved<'a> {
     n_j_dropped: bool,
     gains: &'a [RuleGains],
     #[serde(rename = "X")]
-    x: Mat3,
+    x: crate::dense::Dense,
     margin: f64,
     worst: String,
     lambda_min_x: f64,
@@ -117,7 +117,7 @@ impl<'a> Solved<'a> {
             rules: d.points.len(),
             n_j_dropped: d.reduced,
             gains,
-            x: d.x,
+            x: d.x.clone(),
             margin: c.margin,
             worst: c.worst.to_string(),
             lambda_min_x: c.lambda_min_x,
@@ -168,7 +168,7 @@ pub(super) struct Certified<'a> {
     pub(super) eps2: f64,
     pub(super) x_max: f64,
     #[serde(rename = "X")]
-    pub(super) x: Mat3,
+    pub(super) x: crate::dense::Dense,
     pub(super) margin: f64,
     pub(super) worst: String,
     pub(super) lambda_min_x: f64,

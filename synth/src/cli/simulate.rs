@@ -48,8 +48,8 @@ fn load_fuzzy(spec: &Spec, path: &Path, io: &mut Io<'_>) -> Result<Fuzzy, CliErr
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct LoopArgs {
     /// Run the controller at this rate (Hz) with zero-order hold, as firmware would;
-    /// continuous when absent, unless an imperfection is set: then the spec's
-    /// synthesis.sample_rate_hz.
+    /// continuous when absent, unless an imperfection is set or the design has integral
+    /// action: then the spec's synthesis.sample_rate_hz.
     #[arg(long)]
     pub rate: Option<f64>,
     /// Gaussian measurement noise on eta: its standard deviation (m), one for every axis or
@@ -114,8 +114,9 @@ fn setup(spec: &Spec, args: &LoopArgs, record: bool) -> Result<(Setup, Option<f6
     let mut s = Setup::from_spec(spec);
     s.record = record;
     s.imperfections = imperfections(spec, args)?;
+    // Imperfections and integral action need ticks: the spec's rate unless --rate.
     let rate = args.rate.or_else(|| {
-        (!s.imperfections.is_none())
+        (!s.imperfections.is_none() || spec.synthesis.integral)
             .then_some(spec.synthesis.sample_rate_hz)
             .flatten()
     });
@@ -125,6 +126,10 @@ fn setup(spec: &Spec, args: &LoopArgs, record: bool) -> Result<(Setup, Option<f6
     } else if !s.imperfections.is_none() {
         return Err(CliError::Usage(
             "sensor and actuator imperfections need a sampled-data run: give --rate HZ (the spec sets no synthesis.sample_rate_hz)".into(),
+        ));
+    } else if spec.synthesis.integral {
+        return Err(CliError::Usage(
+            "a controller with integral action runs sampled: give --rate HZ (the spec sets no synthesis.sample_rate_hz)".into(),
         ));
     }
     Ok((s, rate))

@@ -2,6 +2,7 @@
 //! writes every condition as such a matrix, and the emitter turns it into rows of
 //! Clarabel's `A x + s = b`.
 
+use crate::dense::Dense;
 use crate::mat3::Mat3;
 
 /// An affine expression `c + sum coeff_k x_k` (terms in the order they were added, which
@@ -130,14 +131,28 @@ impl AffMat {
         })
     }
 
-    /// Entry `(r, c)` of the constant matrix `b` times `self` (3 x 3): `sum_k b[r][k]
-    /// self[k][c]`.
+    /// Entry `(r, c)` of the constant matrix `b` (3 x 3) times `self` (3 rows): `sum_k
+    /// b[r][k] self[k][c]`.
     pub(super) fn left_mul_at(&self, b: &Mat3, r: usize, c: usize) -> Affine {
         let mut e = Affine::default();
         for (k, bk) in b[r].iter().enumerate() {
             e.add_scaled(*bk, self.at(k, c));
         }
         e
+    }
+
+    /// Entry `(r, c)` of the constant matrix `b` (`rows x k`) times `self` (`k x cols`).
+    pub(super) fn left_mul_dense_at(&self, b: &Dense, r: usize, c: usize) -> Affine {
+        let mut e = Affine::default();
+        for k in 0..b.cols() {
+            e.add_scaled(b.at(r, k), self.at(k, c));
+        }
+        e
+    }
+
+    /// The `rows x cols` block at `(r0, c0)`.
+    pub(super) fn block(&self, r0: usize, c0: usize, rows: usize, cols: usize) -> AffMat {
+        AffMat::from_fn(rows, cols, |r, c| self.at(r0 + r, c0 + c).clone())
     }
 
     /// `sum_j w_j ys[j]`, entry by entry.

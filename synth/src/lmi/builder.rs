@@ -15,8 +15,9 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 
 use super::affine::{AffMat, Affine};
-use super::{ENVELOPE_SCALE, Layout, Mode, N, Objective, Problem, Sdp, SolveSettings};
-use crate::mat3::{self, Mat3, ZERO};
+use super::{Layout, Mode, N, Objective, Problem, Sdp, SolveSettings};
+use crate::dense::Dense;
+use crate::mat3::{self, Mat3};
 
 /// Emits rows for `S >= 0` (`S` dense symmetric of affine expressions).
 #[derive(Default)]
@@ -93,31 +94,36 @@ struct Builder<'a> {
     coupled: bool,
     certify: bool,
     layout: Layout,
-    /// `X`, `M_j`, `N_j` as affine expressions (in certify mode `M_j = F_j X`).
+    /// The state dimension `n` (3, or 6 with integral action).
+    dim: usize,
+    /// `X` (`n x n`), its error block `X_e` (3 x 3), `M_j` (3 x n) and `N_j` (3 x 3) as
+    /// affine expressions (in certify mode `M_j = [F_j K_j] X`, `N_j = G_j X_e`).
     x: AffMat,
+    xe: AffMat,
     m: Vec<AffMat>,
     n: Vec<AffMat>,
 }
 
-/// `t`, the margin maximised in certify mode: `x = [X (6), t, ...]`.
-const T_VAR: usize = 6;
-
 impl<'a> Builder<'a> {
     fn new(problem: &'a Problem, mode: Mode<'a>, settings: &'a SolveSettings) -> Self {
         let p = problem.rules();
+        let dim = problem.state_dim();
         let a_r_zero = problem.a_r_is_zero();
         let (coupled, certify) = match mode {
             Mode::Design => (!a_r_zero, false),
             Mode::Certify { g, .. } => (!a_r_zero || g.iter().any(|gj| !mat3::is_zero(gj)), true),
         };
-        let layout = Layout { rules: p, coupled };
-        let x = AffMat::from_fn(N, N, |r, c| Affine::var(Layout::x(r, c)));
-        // M_j = F_j X and N_j = G_j X when the gains are fixed.
-        let times_x = |gain: &Mat3| AffMat::from_fn(N, N, |r, c| x.left_mul_at(gain, r, c));
+        let layout = Layout {
+            rules: p,
+            coupled,
+            n: dim,
+        };
+        let x = AffMat::from_fn(dim, dim, |r, c| Affine::var(Layout::x(r, c)));
+        let xe = x.block(0, 0, N, N);
         let (m, n): (Vec<AffMat>, Vec<AffMat>) = match mode {
             Mode::Design => (
                 (0..p)
-                    .map(|j| AffMat::from_fn(N, N, |r, c| Affine::var(layout.m(j, r, c))))
+                    .map(|j| AffMat::from_fn(N, dim, |r, c| Affine::var(layout.m(j, r, c))))
                     .collect(),
                 (0..p)
                     .map(|j| {
@@ -131,9 +137,18 @@ impl<'a> Builder<'a> {
                     })
                     .collect(),
             ),
-            Mode::Certify { f, g, .. } => (
-                f.iter().map(times_x).collect(),
-                g.iter().map(times_x).collect(),
+            // M_j = [F_j K_j] X and N_j = G_j X_e when the gains are fixed.
+            Mode::Certify { f, k, g, .. } => (
+                f.iter()
+                    .enumerate()
+                    .map(|(j, fj)| {
+                        let fb = Dense::feedback(fj, k.get(j));
+                        AffMat::from_fn(N, dim, |r, c| x.left_mul_dense_at(&fb, r, c))
+                    })
+                    .collect(),
+                g.iter()
+                    .map(|gj| AffMat::from_fn(N, N, |r, c| xe.left_mul_at(gj, r, c)))
+                    .collect(),
             ),
         };
         Builder {
@@ -141,14 +156,25 @@ impl<'a> Builder<'a> {
             settings,
             mode,
             em: Emitter::default(),
-            n_vars: if certify { 7 } else { layout.design_vars() },
+            n_vars: if certify {
+                layout.x_vars() + 1
+            } else {
+                layout.design_vars()
+            },
             coupled,
             certify,
             layout,
+            dim,
             x,
+            xe,
             m,
             n,
         }
+    }
+
+    /// `t`, the margin maximised in certify mode: the variable after `X`'s.
+    fn t_var(&self) -> usize {
+        self.layout.x_vars()
     }
 
     /// A new decision variable (multipliers, `gamma^2`).
@@ -160,16 +186,16 @@ impl<'a> Builder<'a> {
     /// The margin of the strict inequalities: `eps2`, or the variable `t` when certifying.
     fn margin(&self) -> Affine {
         if self.certify {
-            Affine::var(T_VAR)
+            Affine::var(self.t_var())
         } else {
             Affine::constant(self.problem.eps2 * self.settings.margin_factor)
         }
     }
 
-    /// `c0 + c1 X` (`c0` a constant matrix).
-    fn x_cone(&self, c0: &Mat3, c1: f64) -> AffMat {
-        AffMat::from_fn(N, N, |r, c| {
-            let mut e = Affine::constant(c0[r][c]);
+    /// `c0 + c1 X` (`c0` a constant `n x n` matrix).
+    fn x_cone(&self, c0: &Dense, c1: f64) -> AffMat {
+        AffMat::from_fn(self.dim, self.dim, |r, c| {
+            let mut e = Affine::constant(c0.at(r, c));
             e.add_scaled(c1, self.x.at(r, c));
             e
         })
@@ -192,18 +218,16 @@ impl<'a> Builder<'a> {
     /// `X >= (r_max / alpha)^2 / s B_r B_r'`.
     fn lyapunov_bounds(&mut self) {
         let f = self.settings.margin_factor;
-        let eps1 = self.problem.eps1 * f;
         let envelope = self.problem.envelope.as_ref();
-        let x_lo = if envelope.is_some() {
-            eps1.max(ENVELOPE_SCALE * f)
-        } else {
-            eps1
-        };
-        let eye = |v: f64| [0, 1, 2].map(|r| [0, 1, 2].map(|c| if r == c { v } else { 0.0 }));
-        let lower = self.x_cone(&eye(-x_lo), 1.0);
+        let n = self.dim;
+        let floor = self.problem.x_floor_diag(f);
+        let lower = self.x_cone(
+            &Dense::from_fn(n, n, |r, c| if r == c { -floor[r] } else { 0.0 }),
+            1.0,
+        );
         self.em.psd(&lower);
         if let Mode::Certify { x_max, .. } = self.mode {
-            let upper = self.x_cone(&eye(x_max), -1.0);
+            let upper = self.x_cone(&Dense::scaled_identity(n, x_max), -1.0);
             self.em.psd(&upper);
         }
         let decay = self.problem.decay;
@@ -211,34 +235,51 @@ impl<'a> Builder<'a> {
             envelope.filter(|e| !self.coupled && e.reference_input > 0.0 && decay > 0.0)
         {
             let k = (env.reference_input / decay).powi(2) / env.level() * f;
-            let cone = self.x_cone(&mat3::add_scaled(&ZERO, -k, &self.problem.b_r_outer()), 1.0);
+            // X >= k E' B_r B_r' E: the reference input drives the e rows only.
+            let brr = self.problem.b_r_outer();
+            let c0 = Dense::from_fn(n, n, |r, c| if r < N && c < N { 0.0 - k * brr[r][c] } else { 0.0 });
+            let cone = self.x_cone(&c0, 1.0);
             self.em.psd(&cone);
         }
     }
 
+    /// `A_ij X` (`n x n`) for plant `b` and `M_j` (3 x n): `B_i M_j`, and with the
+    /// integrator the rows `[I 0] X` of `z' = e` below it.
+    fn closed(&self, b: &Mat3, m: &AffMat) -> AffMat {
+        AffMat::from_fn(self.dim, self.dim, |r, c| {
+            if r < N {
+                m.left_mul_at(b, r, c)
+            } else {
+                self.x.at(r - N, c).clone()
+            }
+        })
+    }
+
+    /// `A_ij X + A_ji X` (`n x n`).
+    fn closed_pair(&self, b: [&Mat3; 2], m: [&AffMat; 2]) -> AffMat {
+        let ([bi, bj], [mi, mj]) = (b, m);
+        self.closed(bi, mj).sum_scaled(&self.closed(bj, mi), 1.0)
+    }
+
     /// `-(Xi_ij + Xi_ji) - margin I` for plants `B_i`, `B_j` and gains `M_i`, `M_j`, `N_i`,
-    /// `N_j` (rows and columns: `e`, `eta_r`, `r`), and `Q = [M_i + M_j, N_i + N_j, 0]`,
-    /// through which a model error enters as `-He(E' dJ Q)`.
+    /// `N_j` (rows and columns: the state `n`, `eta_r` (3, when coupled), `r`), and
+    /// `Q = [M_i + M_j, N_i + N_j, 0]`, through which a model error enters as
+    /// `-He(E' dJ Q)` (`E` picks the `e` rows, the first three).
     fn xi_cone(&self, b: [&Mat3; 2], m: [&AffMat; 2], n: [&AffMat; 2]) -> ModelCone {
         let p = self.problem;
-        let inputs = p.inputs();
-        let d = if self.coupled {
-            2 * N + inputs
-        } else {
-            N + inputs
-        };
+        let (dim, inputs) = (self.dim, p.inputs());
         // First index of the eta_r and r blocks.
-        let (er, rr) = (N, if self.coupled { 2 * N } else { N });
+        let (er, rr) = (dim, if self.coupled { dim + N } else { dim });
+        let d = rr + inputs;
         let ([bi, bj], [mi, mj], [ni, nj]) = (b, m, n);
+        let ax = self.closed_pair(b, m);
         let mut s = AffMat::zeros(d, d);
-        // e block: -(He(B_i M_j + B_j M_i) + 2 I + 4 alpha X) - margin I
-        for r in 0..N {
-            for c in r..N {
+        // state block: -(He(A_ij X + A_ji X) + 2 I + 4 alpha X) - margin I
+        for r in 0..dim {
+            for c in r..dim {
                 let mut e = Affine::default();
-                e.add_scaled(-1.0, &mj.left_mul_at(bi, r, c));
-                e.add_scaled(-1.0, &mi.left_mul_at(bj, r, c));
-                e.add_scaled(-1.0, &mj.left_mul_at(bi, c, r));
-                e.add_scaled(-1.0, &mi.left_mul_at(bj, c, r));
+                e.add_scaled(-1.0, ax.at(r, c));
+                e.add_scaled(-1.0, ax.at(c, r));
                 e.add_scaled(-4.0 * p.decay, self.x.at(r, c));
                 if r == c {
                     e.c -= 2.0;
@@ -261,13 +302,13 @@ impl<'a> Builder<'a> {
         let mut q = AffMat::zeros(N, d);
         q.put(0, 0, &mi.sum_scaled(mj, 1.0));
         if self.coupled {
-            // (e, eta_r) block: -(B_i N_j + B_j N_i - 2 A_r X); eta_r block: 2 sigma1^2 I - margin I
+            // (e, eta_r) block: -(B_i N_j + B_j N_i - 2 A_r X_e); eta_r block: 2 sigma1^2 I - margin I
             for r in 0..N {
                 for c in 0..N {
                     let mut e = Affine::default();
                     e.add_scaled(-1.0, &nj.left_mul_at(bi, r, c));
                     e.add_scaled(-1.0, &ni.left_mul_at(bj, r, c));
-                    e.add_scaled(2.0, &self.x.left_mul_at(&p.a_r, r, c));
+                    e.add_scaled(2.0, &self.xe.left_mul_at(&p.a_r, r, c));
                     s.set_sym(r, er + c, e);
                 }
             }
@@ -307,29 +348,30 @@ impl<'a> Builder<'a> {
         }
     }
 
-    /// `[[2X, 2X + T (B_i M_j + B_j M_i)], [*, 2X]] - margin I` and `Q = [0, T (M_i + M_j)]`.
+    /// `[[2X, 2X + T (A_ij X + A_ji X)], [*, 2X]] - margin I` and `Q = [0, T (M_i + M_j)]`.
     fn phi_cone(&self, period: f64, b: [&Mat3; 2], m: [&AffMat; 2]) -> ModelCone {
-        let ([bi, bj], [mi, mj]) = (b, m);
-        let mut s = AffMat::zeros(2 * N, 2 * N);
-        for r in 0..N {
-            for c in 0..N {
+        let n = self.dim;
+        let [mi, mj] = m;
+        let ax = self.closed_pair(b, m);
+        let mut s = AffMat::zeros(2 * n, 2 * n);
+        for r in 0..n {
+            for c in 0..n {
                 let mut diag = Affine::default();
                 diag.add_scaled(2.0, self.x.at(r, c));
                 let mut off = diag.clone();
-                off.add_scaled(period, &mj.left_mul_at(bi, r, c));
-                off.add_scaled(period, &mi.left_mul_at(bj, r, c));
+                off.add_scaled(period, ax.at(r, c));
                 if r == c {
                     diag.add_scaled(-1.0, &self.margin());
                 }
                 if r <= c {
                     s.set_sym(r, c, diag.clone());
-                    s.set_sym(N + r, N + c, diag);
+                    s.set_sym(n + r, n + c, diag);
                 }
-                s.set_sym(r, N + c, off);
+                s.set_sym(r, n + c, off);
             }
         }
-        let mut q = AffMat::zeros(N, 2 * N);
-        q.put(0, N, &mi.sum_scaled(mj, period));
+        let mut q = AffMat::zeros(N, 2 * n);
+        q.put(0, n, &mi.sum_scaled(mj, period));
         ModelCone { s, q }
     }
 
@@ -355,27 +397,34 @@ impl<'a> Builder<'a> {
         }
     }
 
-    /// `[[X, 0, A'], [0, X, B'], [A, B, R]] >= 0` (the `X` blocks only for the present
-    /// blocks): `A X^-1 A' + B X^-1 B' <= R`, for `rows x 3` matrices `A`, `B`.
+    /// `[[X, 0, A'], [0, X_e, B'], [A, B, R]] >= 0` (the `X_e` block only when coupled):
+    /// `A X^-1 A' + B X_e^-1 B' <= R`, for `rows x n` `A` and `rows x 3` `B`.
     fn bound_cone(&mut self, a: &AffMat, b: &AffMat, rhs: &AffMat) {
         let rows = a.rows();
-        let blocks = if self.coupled { 2 } else { 1 };
-        let dd = blocks * N + rows;
-        let mut s = AffMat::zeros(dd, dd);
-        for (blk, y) in [a, b].into_iter().enumerate().take(blocks) {
-            s.put(blk * N, blk * N, &self.x);
-            for r in 0..N {
+        let blocks: Vec<(&AffMat, &AffMat)> = if self.coupled {
+            vec![(&self.x, a), (&self.xe, b)]
+        } else {
+            vec![(&self.x, a)]
+        };
+        let top: usize = blocks.iter().map(|(x, _)| x.rows()).sum();
+        let mut s = AffMat::zeros(top + rows, top + rows);
+        let mut at = 0;
+        for (x, y) in blocks {
+            s.put(at, at, x);
+            for r in 0..x.rows() {
                 for k in 0..rows {
-                    *s.at_mut(blk * N + r, blocks * N + k) = y.at(k, r).clone();
-                    *s.at_mut(blocks * N + k, blk * N + r) = y.at(k, r).clone();
+                    *s.at_mut(at + r, top + k) = y.at(k, r).clone();
+                    *s.at_mut(top + k, at + r) = y.at(k, r).clone();
                 }
             }
+            at += x.rows();
         }
-        s.put(blocks * N, blocks * N, rhs);
+        s.put(top, top, rhs);
         self.em.psd(&s);
     }
 
-    /// Tendon-speed limit: `|u'_k| = |F_jk e| <= sqrt(s F_jk X F_jk') <= mu_k` on `E`, i.e.
+    /// Tendon-speed limit: `|u'_k| = |F_jk e| <= sqrt(s F_jk X F_jk') <= mu_k` on `E` (with
+    /// the integrator `[F_jk K_jk]` and the augmented state), i.e.
     /// `s M_jk X^-1 M_jk' <= mu_k^2`, rows scaled by `sqrt(s) / mu_k`; with `N_j`,
     /// `(s + s_r) (M_jk X^-1 M_jk' + N_jk X^-1 N_jk') <= mu_k^2`.
     fn tendon_rows(&mut self) {
@@ -425,7 +474,7 @@ impl<'a> Builder<'a> {
     fn finish(self, gain_var: Option<usize>) -> Sdp {
         let mut q = vec![0.0; self.n_vars];
         if self.certify {
-            q[T_VAR] = -1.0; // maximise t
+            q[self.t_var()] = -1.0; // maximise t
         }
         if let Some(g) = gain_var {
             q[g] = 1.0; // minimise gamma^2

@@ -133,6 +133,7 @@ pub(super) struct RawSynthesis {
     pub(super) model_error_bound: Option<f64>,
     pub(super) prove: Option<bool>,
     pub(super) prove_boxes: Option<usize>,
+    pub(super) integral: Option<bool>,
 }
 
 /// `synthesis.robust`.

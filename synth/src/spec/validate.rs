@@ -72,6 +72,12 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
     let schedule = reference_schedule(r, ws, p);
     let a_r_zero = r.a_r.as_ref().is_none_or(mat3::is_zero);
     let synthesis = synthesis(&raw.synthesis, a_r_zero, p);
+    if synthesis.integral && raw.output.float == crate::spec::FloatType::Fixed {
+        p.add(
+            "output.float",
+            "the integer controller has no integral action yet: with synthesis.integral = true choose float = \"f32\" or \"f64\"",
+        );
+    }
     let simulation = simulation(&raw.simulation, r.initial, ws, p);
 
     // Everything below needs the kinematics and the memberships.
@@ -363,6 +369,19 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
     }
     check_grid_work(s.certify_grid, s.model_error_vertices.len(), robust_grid, p);
     let prove = prove_budget(s, p);
+    let integral = s.integral.unwrap_or(false);
+    if integral && s.sample_rate_hz.is_none() {
+        p.add(
+            "synthesis.integral",
+            "the integrator steps at the control rate (z[k+1] = z[k] + T e[k]): set synthesis.sample_rate_hz too",
+        );
+    }
+    if integral && prove.is_some() {
+        p.add(
+            "synthesis.integral",
+            "the whole-workspace prover covers P designs only so far: for integral action use robust = \"grid\" (with certify_grid) instead of prove or robust = \"proved\"",
+        );
+    }
     Synthesis {
         sigma1: s.sigma1,
         sigma2: s.sigma2,
@@ -379,6 +398,7 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
         model_error_bound: s.model_error_bound,
         refine,
         prove,
+        integral,
     }
 }
 

@@ -1,0 +1,183 @@
+//! Dense matrices of explicit dimensions, for what is not 3 x 3: the Lyapunov matrix `X` of
+//! a design (3 x 3 for a P design, 6 x 6 with integral action, docs/synthesis.md) and the
+//! state-feedback row `[F_j K_j]` (3 x n). Stored row-major; factorisations go through faer.
+//! A gains file writes one as an array of rows, the same TOML a `[[f64; 3]; 3]` gives.
+
+use faer::Side;
+use faer::linalg::solvers::Solve;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+use crate::mat3::Mat3;
+
+/// A `rows x cols` matrix, row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dense {
+    rows: usize,
+    cols: usize,
+    v: Vec<f64>,
+}
+
+impl Dense {
+    /// The zero matrix.
+    pub fn zeros(rows: usize, cols: usize) -> Self {
+        Dense {
+            rows,
+            cols,
+            v: vec![0.0; rows * cols],
+        }
+    }
+
+    /// Entry `(r, c)` from `f(r, c)`.
+    pub fn from_fn(rows: usize, cols: usize, mut f: impl FnMut(usize, usize) -> f64) -> Self {
+        let mut v = Vec::with_capacity(rows * cols);
+        for r in 0..rows {
+            for c in 0..cols {
+                v.push(f(r, c));
+            }
+        }
+        Dense { rows, cols, v }
+    }
+
+    /// `s I_n`.
+    pub fn scaled_identity(n: usize, s: f64) -> Self {
+        Dense::from_fn(n, n, |r, c| if r == c { s } else { 0.0 })
+    }
+
+    /// A 3 x 3 matrix.
+    pub fn from_mat3(m: &Mat3) -> Self {
+        Dense::from_fn(3, 3, |r, c| m[r][c])
+    }
+
+    /// `[F K]` (3 x 6), or `F` (3 x 3) when there is no `K`.
+    pub fn feedback(f: &Mat3, k: Option<&Mat3>) -> Self {
+        match k {
+            Some(k) => Dense::from_fn(3, 6, |r, c| if c < 3 { f[r][c] } else { k[r][c - 3] }),
+            None => Dense::from_mat3(f),
+        }
+    }
+
+    /// Rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Columns.
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// Entry `(r, c)`.
+    pub fn at(&self, r: usize, c: usize) -> f64 {
+        self.v[r * self.cols + c]
+    }
+
+    /// The entries, row-major.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.v
+    }
+
+    /// The 3 x 3 block at `(r0, c0)`.
+    pub fn block3(&self, r0: usize, c0: usize) -> Mat3 {
+        [0, 1, 2].map(|r| [0, 1, 2].map(|c| self.at(r0 + r, c0 + c)))
+    }
+
+    /// `self * other`.
+    pub fn mul(&self, other: &Dense) -> Dense {
+        Dense::from_fn(self.rows, other.cols, |r, c| {
+            (0..self.cols).map(|k| self.at(r, k) * other.at(k, c)).sum()
+        })
+    }
+
+    /// `self'`.
+    pub fn transpose(&self) -> Dense {
+        Dense::from_fn(self.cols, self.rows, |r, c| self.at(c, r))
+    }
+
+    /// `self + s other`.
+    pub fn add_scaled(&self, s: f64, other: &Dense) -> Dense {
+        Dense::from_fn(self.rows, self.cols, |r, c| self.at(r, c) + s * other.at(r, c))
+    }
+
+    /// Largest `|entry|`.
+    pub fn max_abs(&self) -> f64 {
+        self.v.iter().fold(0.0, |a, v| a.max(v.abs()))
+    }
+
+    /// Whether every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.v.iter().all(|v| v.is_finite())
+    }
+
+    /// faer's copy, for factorisations.
+    pub fn to_faer(&self) -> faer::Mat<f64> {
+        faer::Mat::from_fn(self.rows, self.cols, |r, c| self.at(r, c))
+    }
+
+    /// `Y X^-1` for `Y = self` and a symmetric positive definite `X` (Cholesky), `None` if
+    /// `X` is not positive definite or the result is not finite.
+    pub fn right_divide(&self, x: &Dense) -> Option<Dense> {
+        let llt = x.to_faer().llt(Side::Lower).ok()?;
+        // F = Y X^-1  <=>  X F' = Y' (X symmetric).
+        let ft = llt.solve(self.transpose().to_faer());
+        let f = Dense::from_fn(self.rows, x.cols, |r, c| ft[(c, r)]);
+        f.is_finite().then_some(f)
+    }
+
+    /// The rows as vectors (for serialisation).
+    pub fn to_rows(&self) -> Vec<Vec<f64>> {
+        self.v.chunks(self.cols.max(1)).map(<[f64]>::to_vec).collect()
+    }
+}
+
+impl Serialize for Dense {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.to_rows().serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Dense {
+    /// An array of rows of equal length (a ragged array is an error).
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let rows = Vec::<Vec<f64>>::deserialize(d)?;
+        let cols = rows.first().map_or(0, Vec::len);
+        if let Some(bad) = rows.iter().position(|r| r.len() != cols) {
+            return Err(serde::de::Error::custom(format!(
+                "every row must have {cols} entries, as the first has; row {} has {}",
+                bad + 1,
+                rows[bad].len()
+            )));
+        }
+        Ok(Dense {
+            rows: rows.len(),
+            cols,
+            v: rows.into_iter().flatten().collect(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn right_divide_inverts() {
+        let x = Dense::from_fn(6, 6, |r, c| if r == c { 2.0 + r as f64 } else { 0.1 });
+        let y = Dense::from_fn(3, 6, |r, c| (r * 6 + c) as f64 - 7.0);
+        let f = y.right_divide(&x).unwrap();
+        let back = f.mul(&x);
+        assert!(back.add_scaled(-1.0, &y).max_abs() < 1e-12);
+        assert!(y.right_divide(&Dense::scaled_identity(6, -1.0)).is_none());
+    }
+
+    #[test]
+    fn reads_back_and_refuses_ragged_rows() {
+        let m = Dense::from_fn(2, 3, |r, c| (r + c) as f64);
+        #[derive(Serialize, Deserialize)]
+        struct W {
+            m: Dense,
+        }
+        let text = toml::to_string(&W { m: m.clone() }).unwrap();
+        assert_eq!(toml::from_str::<W>(&text).unwrap().m, m);
+        assert!(toml::from_str::<W>("m = [[1.0, 2.0], [3.0]]").is_err());
+    }
+}
