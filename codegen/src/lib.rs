@@ -272,9 +272,14 @@ fn check(c: &Controller) -> Result<(), RenderError> {
             return bad(format!("{rules} rules, but {} K", i.k.len()));
         }
         if !(i.period > 0.0 && i.period.is_finite()) {
-            return bad(format!("the control period must be finite and > 0, found {}", i.period));
+            return bad(format!(
+                "the control period must be finite and > 0, found {}",
+                i.period
+            ));
         }
-        if i.limit.is_some_and(|l| l.iter().any(|v| !(*v > 0.0 && v.is_finite()))) {
+        if i.limit
+            .is_some_and(|l| l.iter().any(|v| !(*v > 0.0 && v.is_finite())))
+        {
             return bad("every tendon-speed limit must be finite and > 0".into());
         }
         if c.float == Float::Fixed {
@@ -303,7 +308,11 @@ fn check(c: &Controller) -> Result<(), RenderError> {
         .flatten()
         .chain(c.f.iter().flatten().flatten())
         .chain(c.g.iter().flatten().flatten())
-        .chain(c.integral.iter().flat_map(|i| i.k.iter().flatten().flatten()))
+        .chain(
+            c.integral
+                .iter()
+                .flat_map(|i| i.k.iter().flatten().flatten()),
+        )
         .chain(c.local_models.iter().flatten().flatten())
         .chain(c.a_r.iter().flatten())
         .chain(c.b_r.iter().flatten())

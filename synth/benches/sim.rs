@@ -12,7 +12,6 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use synth::controller::FuzzyController;
 use synth::gains::GainsFile;
 use synth::sim::{self, Controller, Fuzzy, Jacobian, Setup};
 use synth::spec::Spec;
@@ -27,11 +26,7 @@ fn main() {
     let spec = Spec::load(&root.join("specs/paper_line.toml")).unwrap();
     let gains =
         GainsFile::load_for(&root.join("generated/gains/paper_line.gains.toml"), &spec).unwrap();
-    let c = Fuzzy {
-        name: "fuzzy".into(),
-        controller: FuzzyController::new(spec.model.rules.clone(), &gains),
-        gains: gains.clone(),
-    };
+    let c = Fuzzy::new(&spec, gains.clone(), "fuzzy".into());
     for (label, rtol, atol) in [("rtol 1e-6", 1e-6, 1e-9), ("ode23 defaults", 1e-3, 1e-6)] {
         let mut setup = Setup::from_spec(&spec);
         setup.ode.rtol = rtol;

@@ -95,7 +95,9 @@ impl Dense {
 
     /// `self + s other`.
     pub fn add_scaled(&self, s: f64, other: &Dense) -> Dense {
-        Dense::from_fn(self.rows, self.cols, |r, c| self.at(r, c) + s * other.at(r, c))
+        Dense::from_fn(self.rows, self.cols, |r, c| {
+            self.at(r, c) + s * other.at(r, c)
+        })
     }
 
     /// Largest `|entry|`.
@@ -125,7 +127,10 @@ impl Dense {
 
     /// The rows as vectors (for serialisation).
     pub fn to_rows(&self) -> Vec<Vec<f64>> {
-        self.v.chunks(self.cols.max(1)).map(<[f64]>::to_vec).collect()
+        self.v
+            .chunks(self.cols.max(1))
+            .map(<[f64]>::to_vec)
+            .collect()
     }
 }
 

@@ -310,9 +310,10 @@ impl GainsFile {
                 true_jacobian: s
                     .certify_grid
                     .map(|n| crate::synthesis::true_jacobian(spec, &problem, &d.gains(), n)),
-                validation: s.certify_grid.filter(|_| s.robust_grid).map(|n| {
-                    crate::synthesis::true_jacobian(spec, &problem, &d.gains(), 3 * n)
-                }),
+                validation: s
+                    .certify_grid
+                    .filter(|_| s.robust_grid)
+                    .map(|n| crate::synthesis::true_jacobian(spec, &problem, &d.gains(), 3 * n)),
                 decay_rate: (d.optimum.decay_rate > 0.0).then_some(d.optimum.decay_rate),
                 model_error_bound: s.model_error_bound,
                 max_initial_error: s.max_initial_error,

@@ -571,7 +571,11 @@ fn synthesize_once(
     let Some((f, k, g)) = gains_of(problem, &sol, sdp.coupled()) else {
         // X is not positive definite: the check below would say so too.
         let zeros = vec![ZERO; problem.rules()];
-        let k = if problem.integral { zeros.clone() } else { Vec::new() };
+        let k = if problem.integral {
+            zeros.clone()
+        } else {
+            Vec::new()
+        };
         let certificate = verify::verify(problem, &sol.x, &zeros, &k, &zeros);
         return Err(SynthesisError::NotCertified {
             solver,

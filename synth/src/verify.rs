@@ -280,7 +280,11 @@ pub fn xi_pair(problem: &Problem, lp: &Loop, i: usize, j: usize) -> (Vec<f64>, u
     for r in 0..n {
         for k in 0..n {
             let eye = if r == k { 2.0 } else { 0.0 };
-            put(r, k, ax.at(r, k) + ax.at(k, r) + eye + 4.0 * problem.decay * lp.x.at(r, k));
+            put(
+                r,
+                k,
+                ax.at(r, k) + ax.at(k, r) + eye + 4.0 * problem.decay * lp.x.at(r, k),
+            );
         }
     }
     for r in 0..N {
@@ -321,7 +325,13 @@ pub fn xi_pair_coupling(problem: &Problem, lp: &Loop, i: usize, j: usize) -> Vec
 
 /// `Phi_ij + Phi_ji = [[2X, 2X + T (A_ij X + A_ji X)], [*, 2X]]` (size `2n`), the
 /// discrete Lyapunov condition of the Euler-discretised loop with period `T`.
-pub fn phi_pair(problem: &Problem, lp: &Loop, period: f64, i: usize, j: usize) -> (Vec<f64>, usize) {
+pub fn phi_pair(
+    problem: &Problem,
+    lp: &Loop,
+    period: f64,
+    i: usize,
+    j: usize,
+) -> (Vec<f64>, usize) {
     let n = lp.dim();
     let d = 2 * n;
     let mut s = vec![0.0; d * d];
@@ -418,7 +428,10 @@ pub fn verify(problem: &Problem, x: &Dense, f: &[Mat3], k: &[Mat3], g: &[Mat3]) 
         && (k.is_empty() != problem.integral)
         && (k.is_empty() || k.len() == problem.rules());
     let lambda_min_x = if shape_ok {
-        eigenvalues(x.as_slice(), x.rows()).first().copied().unwrap_or(f64::NAN)
+        eigenvalues(x.as_slice(), x.rows())
+            .first()
+            .copied()
+            .unwrap_or(f64::NAN)
     } else {
         f64::NAN // a design of another shape than the problem's proves nothing
     };
@@ -428,7 +441,11 @@ pub fn verify(problem: &Problem, x: &Dense, f: &[Mat3], k: &[Mat3], g: &[Mat3]) 
         ok: true,
         best: (f64::INFINITY, Worst::X, 0.0),
     };
-    tally.add(floor_slack(problem, x, lambda_min_x), Worst::X, TOLERANCE * scale_x);
+    tally.add(
+        floor_slack(problem, x, lambda_min_x),
+        Worst::X,
+        TOLERANCE * scale_x,
+    );
     let (lambda_max_xi, worst_pair) = if shape_ok {
         check_pairs(problem, &lp, &mut tally)
     } else {
@@ -601,7 +618,11 @@ fn check_envelope(problem: &Problem, lp: &Loop, tally: &mut Tally) -> EnvelopeBo
         (s * qf.at(k, k)).max(0.0).sqrt() + (sr * qg.at(k, k)).max(0.0).sqrt()
     };
     let tendon_bound = levels.map(|lv| {
-        [0, 1, 2].map(|k| quads.iter().fold(0.0, |acc, q| max_nan(acc, speed(q, k, lv))))
+        [0, 1, 2].map(|k| {
+            quads
+                .iter()
+                .fold(0.0, |acc, q| max_nan(acc, speed(q, k, lv)))
+        })
     });
     if let (Some(e), Some(lv)) = (env, levels) {
         let s = lv.0;

@@ -210,10 +210,12 @@ f32_module!(prototype_realistic_agrees, prototype_realistic);
 
 #[test]
 fn every_shipped_spec_is_compared() {
-    // firmware_line_fixed, the integer-only module: tests/tests/fixed_point.rs.
+    // firmware_line_fixed, the integer-only module: tests/tests/fixed_point.rs;
+    // firmware_line_pi, the PI module with its State: tests/tests/integral.rs.
     let tested = [
         "firmware_line",
         "firmware_line_fixed",
+        "firmware_line_pi",
         "paper_ellipse",
         "paper_line",
         "paper_line_sigma100",

@@ -396,14 +396,13 @@ fn the_rendered_checks_the_headers_state_are_true() {
         let gains = GainsFile::load_for(&path, &spec).unwrap();
         let cert = gains.certificate.as_ref().unwrap();
         let problem = synth::synthesis::judged_problem(&spec, cert.decay_rate);
-        let again =
-            synth::gains::RenderedCheck::of(
-                &spec,
-                &problem,
-                &cert.x,
-                (&gains.f(), &gains.k(), &gains.g()),
-            )
-            .unwrap();
+        let again = synth::gains::RenderedCheck::of(
+            &spec,
+            &problem,
+            &cert.x,
+            (&gains.f(), &gains.k(), &gains.g()),
+        )
+        .unwrap();
         let recorded = cert
             .rendered
             .as_ref()

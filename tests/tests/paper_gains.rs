@@ -76,8 +76,8 @@ fn with_the_printed_local_models_every_corrected_loop_is_stable_yet_uncertified(
         let a = synth::mat3::spectral_abscissa(&synth::mat3::mul(b, fj));
         assert!(a < 0.0, "printed B{} F{} abscissa {a}", j + 1, j + 1);
     }
-    let r =
-        synth::synthesis::certify(&prob, (&f, &[], &gains.g()), 1e3, &SolveSettings::default()).unwrap();
+    let r = synth::synthesis::certify(&prob, (&f, &[], &gains.g()), 1e3, &SolveSettings::default())
+        .unwrap();
     assert!(!r.certificate.certified);
     assert!(r.t < -1.9, "best margin t = {}", r.t);
 }

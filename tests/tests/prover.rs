@@ -210,12 +210,11 @@ fn the_prover_finds_a_failure_between_grid_points() {
         let w = b.rules.weights(&c.point);
         let fb = mat3::weighted_sum(&w, &b.f);
         let j = m.jacobian(&c.point).unwrap();
-        let (margin, _) =
-            synth::verify::point_margins(
-                &b.problem,
-                &j,
-                &synth::verify::Loop::p(&mat3::IDENTITY, &[fb], &[mat3::ZERO]),
-            );
+        let (margin, _) = synth::verify::point_margins(
+            &b.problem,
+            &j,
+            &synth::verify::Loop::p(&mat3::IDENTITY, &[fb], &[mat3::ZERO]),
+        );
         assert!(
             margin < 0.0 && (margin - c.margin).abs() <= 1e-9 * margin.abs(),
             "{c:?}: {margin}"

@@ -30,12 +30,18 @@ fn every_shipped_spec_solves_and_certifies() {
         let rules = v["rules"].as_u64().unwrap() as usize;
         let gains = v["gains"].as_array().unwrap();
         assert_eq!(gains.len(), rules);
+        let integral = synth::spec::Spec::load(&file).unwrap().synthesis.integral;
         for g in gains {
             assert_eq!(g["point"].as_array().unwrap().len(), 3);
             assert_eq!(g["F"].as_array().unwrap().len(), 3);
             assert_eq!(g["G"].as_array().unwrap().len(), 3);
+            assert_eq!(g.get("K").is_some(), integral, "{}", file.display());
         }
-        assert_eq!(v["X"].as_array().unwrap().len(), 3);
+        // X is n x n: 3 x 3, or 6 x 6 with integral action.
+        let n = if integral { 6 } else { 3 };
+        let x = v["X"].as_array().unwrap();
+        assert_eq!(x.len(), n);
+        assert!(x.iter().all(|r| r.as_array().unwrap().len() == n));
         let name = v["spec"].as_str().unwrap();
         assert!(dir.path().join(format!("{name}.gains.toml")).is_file());
     }
@@ -265,7 +271,7 @@ fn sample_rate_condition_is_imposed_checked_and_holds_in_sampled_simulation() {
                 ..design.clone()
             },
         );
-        let c = Fuzzy::new(&s, gains, "fuzzy".into());
+        let c = Fuzzy::new(s, gains, "fuzzy".into());
         sim::simulate(&setup, &c).unwrap()
     };
     let good = run(&design.f, &sampled);

@@ -237,7 +237,13 @@ impl<'a> Builder<'a> {
             let k = (env.reference_input / decay).powi(2) / env.level() * f;
             // X >= k E' B_r B_r' E: the reference input drives the e rows only.
             let brr = self.problem.b_r_outer();
-            let c0 = Dense::from_fn(n, n, |r, c| if r < N && c < N { 0.0 - k * brr[r][c] } else { 0.0 });
+            let c0 = Dense::from_fn(n, n, |r, c| {
+                if r < N && c < N {
+                    0.0 - k * brr[r][c]
+                } else {
+                    0.0
+                }
+            });
             let cone = self.x_cone(&c0, 1.0);
             self.em.psd(&cone);
         }

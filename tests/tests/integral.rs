@@ -1,0 +1,239 @@
+//! Integral action (docs/synthesis.md, "Integral action"): the shipped PI design's
+//! certificate checked here without the solver or `synth::verify` (its local augmented loops
+//! are Hurwitz, its `X` is a common Lyapunov matrix of every rule pair), its ramp tracking
+//! against `firmware_line` on the plant, and the anti-windup rule against no anti-windup.
+
+use arcsynth_tests::root;
+use faer::Mat;
+use synth::controller::AntiWindup;
+use synth::gains::GainsFile;
+use synth::mat3::{self, Mat3};
+use synth::sim::{self, Fuzzy, Outcome, Setup, Timing};
+use synth::spec::Spec;
+
+fn load(name: &str) -> (Spec, GainsFile) {
+    let spec = Spec::load(&root().join(format!("specs/{name}.toml"))).unwrap();
+    let path = root().join(format!("generated/gains/{name}.gains.toml"));
+    let gains = GainsFile::load_for(&path, &spec).unwrap();
+    (spec, gains)
+}
+
+/// `[[B F, B K], [I, 0]]`, the augmented loop of plant `b` and gains `f`, `k`.
+fn augmented(b: &Mat3, f: &Mat3, k: &Mat3) -> Mat<f64> {
+    let (bf, bk) = (mat3::mul(b, f), mat3::mul(b, k));
+    Mat::from_fn(6, 6, |r, c| match (r < 3, c < 3) {
+        (true, true) => bf[r][c],
+        (true, false) => bk[r][c - 3],
+        (false, true) => f64::from(u8::from(r - 3 == c)),
+        (false, false) => 0.0,
+    })
+}
+
+fn largest_real_part(a: &Mat<f64>) -> f64 {
+    a.eigenvalues()
+        .unwrap()
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn symmetric_eigenvalues(a: &Mat<f64>) -> Vec<f64> {
+    a.self_adjoint_eigenvalues(faer::Side::Lower).unwrap()
+}
+
+#[test]
+fn the_pi_design_has_hurwitz_local_loops_and_a_common_lyapunov_matrix() {
+    let (spec, gains) = load("firmware_line_pi");
+    let c = gains.certificate.as_ref().unwrap();
+    assert_eq!((c.x.rows(), c.x.cols()), (6, 6), "X is 6 x 6");
+    let (f, k) = (gains.f(), gains.k());
+    assert_eq!(k.len(), spec.model.len(), "a K per rule");
+    let x = c.x.to_faer();
+    let x_eigs = symmetric_eigenvalues(&x);
+    assert!(x_eigs[0] > 0.0, "X > 0: {x_eigs:?}");
+    let b: Vec<Mat3> = spec.model.local.iter().map(|m| m.b).collect();
+    for j in 0..b.len() {
+        let a = largest_real_part(&augmented(&b[j], &f[j], &k[j]));
+        assert!(
+            a < 0.0,
+            "rule {}: local augmented loop has Re eig {a}",
+            j + 1
+        );
+    }
+    // V = xi' X^-1 xi decreases along every pair's blended loop: with P = X^-1,
+    // (A_ij + A_ji)' P + P (A_ij + A_ji) < 0, i.e. (A_ij + A_ji) X + X (A_ij + A_ji)' < 0.
+    let mut worst = f64::NEG_INFINITY;
+    for j in 0..b.len() {
+        for i in 0..=j {
+            let a = &augmented(&b[i], &f[j], &k[j]) + &augmented(&b[j], &f[i], &k[i]);
+            let ax = &a * &x;
+            let lyap = &ax + ax.transpose();
+            worst = worst.max(*symmetric_eigenvalues(&lyap).last().unwrap());
+        }
+    }
+    assert!(
+        worst < 0.0,
+        "largest eigenvalue of a pair's Lyapunov derivative: {worst}"
+    );
+    // The decay rate it claims, alpha = 0.1 1/s: (A_ij + A_ji) X + X (...)' + 4 alpha X < 0.
+    let alpha = c.decay_rate.unwrap();
+    for j in 0..b.len() {
+        for i in 0..=j {
+            let a = &augmented(&b[i], &f[j], &k[j]) + &augmented(&b[j], &f[i], &k[i]);
+            let ax = &a * &x;
+            let lyap = &(&ax + ax.transpose()) + &(&x * faer::Scale(4.0 * alpha));
+            let top = *symmetric_eigenvalues(&lyap).last().unwrap();
+            assert!(top < 0.0, "pair ({}, {}): {top}", i + 1, j + 1);
+        }
+    }
+}
+
+/// A sampled run of `fuzzy` on `spec`'s plant (the spec's `dJ`) at 40 Hz for `duration` s.
+fn run(spec: &Spec, fuzzy: &Fuzzy, duration: f64, record: bool) -> Outcome {
+    let mut setup = Setup::from_spec(spec);
+    setup.timing = Timing::Sampled { rate: 40.0 };
+    setup.duration = duration;
+    setup.record = record;
+    let o = sim::simulate(&setup, fuzzy).unwrap();
+    assert!(o.stopped.is_none(), "{:?}", o.stopped);
+    o
+}
+
+#[test]
+fn integral_action_removes_the_ramp_lag_within_the_tendon_limit() {
+    let (p_spec, p_gains) = load("firmware_line");
+    let (pi_spec, pi_gains) = load("firmware_line_pi");
+    assert_eq!(
+        p_spec.simulation.model_error,
+        pi_spec.simulation.model_error
+    );
+    assert_eq!(
+        pi_spec.simulation.model_error.d0, [[0.2; 3]; 3],
+        "the paper's dJ"
+    );
+    // The error at t = 59 s, just before the line's reference stops.
+    let p = run(
+        &p_spec,
+        &Fuzzy::new(&p_spec, p_gains, "P".into()),
+        59.0,
+        false,
+    );
+    let pi_ctl = Fuzzy::new(&pi_spec, pi_gains, "PI".into());
+    let pi = run(&pi_spec, &pi_ctl, 59.0, false);
+    let (ep, epi) = (p.indices.final_error, pi.indices.final_error);
+    eprintln!(
+        "error at t = 59 s: P {ep:.4e} m, PI {epi:.4e} m (ratio {:.1})",
+        ep / epi
+    );
+    assert!(
+        epi * 10.0 <= ep,
+        "PI {epi:e} m is not 10 times below P {ep:e} m"
+    );
+    let limit = pi_spec.synthesis.max_tendon_speed.unwrap();
+    let whole = run(&pi_spec, &pi_ctl, pi_spec.simulation.duration, false);
+    assert!(
+        whole.indices.max_tendon_speed <= limit.iter().copied().fold(f64::INFINITY, f64::min),
+        "largest tendon speed {} m/s",
+        whole.indices.max_tendon_speed
+    );
+}
+
+/// The largest excursion past the reference against the initial error's direction, and
+/// the IAE, of a run starting `offset` away from the reference.
+fn overshoot_and_iae(spec: &Spec, fuzzy: &Fuzzy) -> (f64, f64) {
+    let mut setup = Setup::from_spec(spec);
+    setup.timing = Timing::Sampled { rate: 40.0 };
+    setup.duration = 30.0;
+    setup.record = true;
+    let offset = [0.01, 0.0, 0.0];
+    setup.initial = [0, 1, 2].map(|i| spec.reference.initial[i] + offset[i]);
+    let o = sim::simulate(&setup, fuzzy).unwrap();
+    assert!(o.stopped.is_none(), "{:?}", o.stopped);
+    let past = o
+        .trajectory
+        .iter()
+        .map(|s| -(s.eta[0] - s.eta_r[0]))
+        .fold(0.0, f64::max);
+    (past, o.indices.iae)
+}
+
+#[test]
+fn anti_windup_lowers_the_overshoot_and_the_iae_of_a_saturated_start() {
+    let (spec, gains) = load("firmware_line_pi");
+    // A 1-cm initial error with the command clamped at 2 mm/s: the tendons saturate for
+    // seconds (checked below), long enough for an unchecked integrator to wind up.
+    let mut with = Fuzzy::new(&spec, gains, "PI with anti-windup".into());
+    with.limit = Some([0.002; 3]);
+    let mut without = Fuzzy {
+        name: "PI without anti-windup".into(),
+        anti_windup: AntiWindup::Off,
+        ..Fuzzy::new(&spec, with.gains.clone(), String::new())
+    };
+    without.limit = with.limit;
+    let mut setup = Setup::from_spec(&spec);
+    setup.timing = Timing::Sampled { rate: 40.0 };
+    setup.duration = 30.0;
+    setup.record = true;
+    setup.initial = [0, 1, 2].map(|i| spec.reference.initial[i] + [0.01, 0.0, 0.0][i]);
+    let o = sim::simulate(&setup, &with).unwrap();
+    let saturated = o
+        .trajectory
+        .iter()
+        .filter(|s| s.u_dot.iter().any(|v| v.abs() >= 0.002 * (1.0 - 1e-12)))
+        .map(|s| s.t)
+        .fold(0.0, f64::max);
+    assert!(saturated >= 2.0, "saturated only until t = {saturated} s");
+    let (os_with, iae_with) = overshoot_and_iae(&spec, &with);
+    let (os_without, iae_without) = overshoot_and_iae(&spec, &without);
+    eprintln!(
+        "saturated until {saturated:.2} s; overshoot {os_with:.3e} m with anti-windup, \
+         {os_without:.3e} m without; IAE {iae_with:.4e} with, {iae_without:.4e} without"
+    );
+    assert!(os_with < os_without, "{os_with} vs {os_without}");
+    assert!(iae_with < iae_without, "{iae_with} vs {iae_without}");
+}
+
+#[test]
+fn the_generated_pi_module_follows_the_simulators_law() {
+    use generated::firmware_line_pi as ctl;
+    let (spec, gains) = load("firmware_line_pi");
+    let law = synth::controller::FuzzyController::new(spec.model.rules.clone(), &gains);
+    let limit = spec.synthesis.max_tendon_speed.unwrap();
+    let mut state = ctl::State::new();
+    let mut z = [0.0; 3];
+    // A walk through the workspace with errors of up to 5 cm, so that some commands pass
+    // the limit and the anti-windup rule acts.
+    let mut seed = 11u64;
+    let mut next = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let axes = spec.workspace.axes();
+    let (mut held, mut worst, mut worst_z) = (0, 0.0f64, 0.0f64);
+    for _ in 0..2000 {
+        let eta = axes.map(|[lo, hi]| lo + (hi - lo) * next());
+        let eta_r = eta.map(|v| v + 0.05 * (next() - 0.5));
+        let before = z;
+        let want = law.tick(
+            (&eta, &eta_r),
+            &mut z,
+            f64::from(ctl::PERIOD),
+            Some(&limit),
+            AntiWindup::Conditional,
+        );
+        held += usize::from(z == before);
+        let got = state.control(&eta.map(|v| v as f32), &eta_r.map(|v| v as f32));
+        for i in 0..3 {
+            worst = worst.max((f64::from(got[i]) - want[i]).abs() / limit[i]);
+            worst_z = worst_z.max((f64::from(state.integral()[i]) - z[i]).abs());
+        }
+    }
+    eprintln!(
+        "{held} of 2000 ticks held; worst command difference {worst:.2e} of the limit, worst integrator difference {worst_z:.2e} m s"
+    );
+    assert!(held > 0, "the anti-windup rule never acted");
+    assert!(worst < 1e-4, "worst difference {worst} of the limit");
+    assert!(worst_z < 1e-6, "worst integrator difference {worst_z} m s");
+}
