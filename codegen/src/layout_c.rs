@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::fixed::FixedDesign;
 use crate::layout::{self, AXES, Edges, ser};
-use crate::{Controller, Mat3};
+use crate::{Controller, Float, Mat3};
 
 /// `text` safe inside a C block comment: no `*/` or `/*` (which `-Wcomment` rejects), no
 /// trigraph `??` (which could splice lines).
@@ -115,6 +115,11 @@ pub(crate) fn float_context(c: &Controller) -> Value {
             input_lines => input_lines(&e, "real"),
             sigmoid_count => e.sigmoids.len(),
             sigmoid_lines => sigmoid_lines,
+            integral => c.integral.is_some(),
+            k => ser(c.integral.as_ref().map(|i| matrices(c, &i.k, lit))),
+            period => c.integral.as_ref().map(|i| lit(i.period)),
+            rate => c.integral.as_ref().map(|i| Float::F64.literal(1.0 / i.period)),
+            limit => c.integral.as_ref().and_then(|i| i.limit).map(|l| vec(&l)),
         },
         c_provenance(c),
         layout::exp_context(float, "const real ", lit),

@@ -366,11 +366,6 @@ pub fn render_c(c: &Controller) -> Result<CModule, RenderError> {
             c.name
         )));
     }
-    if c.integral.is_some() {
-        return Err(RenderError::Invalid(
-            "the C templates have no integral action yet: render the Rust module".into(),
-        ));
-    }
     let (h, s, ctx) = match c.float {
         Float::Fixed => {
             let d = fixed::design(c)?;

@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line_pi.toml` from
 //!
-//! - the spec `specs/firmware_line_pi.toml`, SHA-256 `a554f7b28aeecbbb26fdc4c10f9fb9cb499ce13628b2a25a99557f83d20a0ac4`;
+//! - the spec `specs/firmware_line_pi.toml`, SHA-256 `4ea8f8c33479e1589fd8fe6e86e41c8181db6aaab446c1d1407b61ec00a3fa55`;
 //! - the certified gains `generated/gains/firmware_line_pi.gains.toml`.
 //!
 //! Straight-line tracking with integral action at 40 Hz, certified with the true Jacobian on a 5^3 grid for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
@@ -67,7 +67,7 @@ pub const RULES: usize = 6;
 pub const REFERENCE_INPUTS: usize = 1;
 
 /// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "a554f7b28aeecbbb26fdc4c10f9fb9cb499ce13628b2a25a99557f83d20a0ac4";
+pub const SPEC_SHA256: &str = "4ea8f8c33479e1589fd8fe6e86e41c8181db6aaab446c1d1407b61ec00a3fa55";
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]

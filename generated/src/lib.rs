@@ -30,3 +30,4 @@ pub mod paper_line_sigma100;
 pub mod paper_linear_ellipse;
 pub mod prototype_line;
 pub mod prototype_realistic;
+pub mod prototype_realistic_pi;

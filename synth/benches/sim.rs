@@ -4,7 +4,8 @@
 //!   rtol 1e-6 (atol 1e-9) and at the paper's ode23 defaults, in process;
 //! - `synth simulate specs/paper_line.toml` end to end, as a process (21 spawns);
 //! - the real-loop scenario of docs/reproduction.md: `specs/prototype_realistic.toml`'s
-//!   20 seeds for its three controllers (target: under 5 s in all).
+//!   20 seeds for its three controllers and `prototype_realistic_pi`'s fuzzy PI design
+//!   (target: under 5 s in all).
 //!
 //! Prints medians, with the right-hand-side evaluations of each run.
 
@@ -64,22 +65,27 @@ fn main() {
     scenario(root);
 }
 
-/// The 20-seed real-loop scenario, all three controllers, 5 times.
+/// The 20-seed real-loop scenario, all four controllers (the fuzzy PI design on its own
+/// spec, which simulates identically), 5 times.
 fn scenario(root: &Path) {
     let spec = Spec::load(&root.join("specs/prototype_realistic.toml")).unwrap();
+    let pi_spec = Spec::load(&root.join("specs/prototype_realistic_pi.toml")).unwrap();
     let path = root.join("generated/gains/prototype_realistic.gains.toml");
     let fuzzy = Fuzzy::load(&spec, &path, "fuzzy".into()).unwrap();
+    let pi_path = root.join("generated/gains/prototype_realistic_pi.gains.toml");
+    let pi = Fuzzy::load(&pi_spec, &pi_path, "fuzzy PI".into()).unwrap();
     let (closed, open) = (Jacobian::closed(&spec), Jacobian::open(&spec));
     let controllers: [&dyn Controller; 3] = [&fuzzy, &closed, &open];
     let mut times = Vec::new();
     for _ in 0..5 {
         let t = Instant::now();
         let rows = synth::scenario::run(&spec, &controllers, synth::scenario::SEEDS).unwrap();
+        let pi_rows = synth::scenario::run(&pi_spec, &[&pi], synth::scenario::SEEDS).unwrap();
         times.push(t.elapsed().as_secs_f64() * 1e3);
-        assert_eq!(rows.len(), 3);
+        assert_eq!(rows.len() + pi_rows.len(), 4);
     }
     println!(
-        "prototype_realistic scenario ({} seeds x 3 controllers, 70 s at 40 Hz each): median {:.1} ms over 5 runs (target 5 s)",
+        "prototype_realistic scenario ({} seeds x 4 controllers, 70 s at 40 Hz each): median {:.1} ms over 5 runs (target 5 s)",
         synth::scenario::SEEDS,
         median(times)
     );

@@ -613,12 +613,6 @@ fn check_outputs(path: &Path, spec: &Spec, c: bool) -> Result<(), CliError> {
             ),
         ));
     }
-    if c && spec.synthesis.integral {
-        return Err(at(
-            "synthesis.integral",
-            "the C templates have no integral action yet: with synthesis.integral = true write the Rust module only (no output.c, no --c)".into(),
-        ));
-    }
     if spec.output.float != crate::spec::FloatType::Fixed {
         return Ok(());
     }
@@ -1077,7 +1071,7 @@ fn certify_text(
 ) -> String {
     let c = &report.certificate;
     let mut text = format!(
-        "gains {} for spec `{}`: {}\n  best margin over eps1 I <= X <= {} I: t = {:.6e} (certified needs t >= eps2 = {})\n  independent check with that X: margin {:.4e} at {}, lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  local loops, max Re eig(B_j F_j):",
+        "gains {} for spec `{}`: {}\n  best margin over eps1 I <= X <= {} I: t = {:.6e} (certified needs t >= eps2 = {})\n  independent check with that X: margin {:.4e} at {}, lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  local loops, max Re eig({}):",
         crate::diag::shown(gains_path),
         spec.name,
         if c.certified {
@@ -1091,7 +1085,12 @@ fn certify_text(
         c.margin,
         c.worst,
         c.lambda_min_x,
-        c.lambda_max_xi
+        c.lambda_max_xi,
+        if spec.synthesis.integral {
+            "[[B_j F_j, B_j K_j], [I, 0]]"
+        } else {
+            "B_j F_j"
+        }
     );
     for (j, a) in loops.iter().enumerate() {
         text.push_str(&format!(

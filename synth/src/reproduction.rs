@@ -58,6 +58,8 @@ const ELLIPSE: &str = "specs/paper_ellipse.toml";
 const LINEAR: &str = "specs/paper_linear_ellipse.toml";
 const FIRMWARE: &str = "specs/firmware_line.toml";
 const REALISTIC: &str = "specs/prototype_realistic.toml";
+/// The same scenario's fuzzy PI design.
+const REALISTIC_PI: &str = "specs/prototype_realistic_pi.toml";
 
 /// Table III (the prototype's experiments): targeting precision (m), IAE, ITAE, IAV.
 const TABLE_III: &[(&str, &str, [f64; 4])] = &[
@@ -362,39 +364,85 @@ fn grid_rows(specs: &mut Specs<'_>) -> Result<Vec<String>, String> {
 /// [`crate::scenario::SEEDS`] seeds, mean and spread, beside the paper's Table III.
 fn realistic(specs: &mut Specs<'_>) -> Result<String, String> {
     let root = specs.root;
-    let spec = specs.get(REALISTIC)?;
-    let gains = "generated/gains/prototype_realistic.gains.toml";
-    let fuzzy = controller(root, spec, Ctl::Gains(gains))?;
-    let closed = controller(root, spec, Ctl::JacobianClosed)?;
-    let open = controller(root, spec, Ctl::JacobianOpen)?;
+    let spec = specs.get(REALISTIC)?.clone();
+    let pi_spec = specs.get(REALISTIC_PI)?;
+    // The PI design has a spec of its own (its gains file is checked against it); its runs
+    // are the same runs only if every field of the set-up agrees, seed by seed.
+    for seed in 1..=crate::scenario::SEEDS {
+        let (a, b) = (
+            crate::scenario::setup(&spec, seed)?,
+            crate::scenario::setup(pi_spec, seed)?,
+        );
+        if format!("{a:?}") != format!("{b:?}") {
+            return Err(format!(
+                "{REALISTIC_PI} must simulate exactly as {REALISTIC} does (same plant, reference, imperfections)"
+            ));
+        }
+    }
+    let pi = controller(
+        root,
+        pi_spec,
+        Ctl::Gains("generated/gains/prototype_realistic_pi.gains.toml"),
+    )?;
+    let pi_rows = crate::scenario::run(pi_spec, &[pi.as_ref()], crate::scenario::SEEDS)?;
+    let fuzzy = controller(
+        root,
+        &spec,
+        Ctl::Gains("generated/gains/prototype_realistic.gains.toml"),
+    )?;
+    let closed = controller(root, &spec, Ctl::JacobianClosed)?;
+    let open = controller(root, &spec, Ctl::JacobianOpen)?;
     let runs = [fuzzy.as_ref(), closed.as_ref(), open.as_ref()];
-    let rows = crate::scenario::run(spec, &runs, crate::scenario::SEEDS)?;
+    let mut rows = crate::scenario::run(&spec, &runs, crate::scenario::SEEDS)?;
+    // Table III's rows, with the fuzzy PI design (which the paper did not build) second.
+    let mut labels: Vec<(&str, &str, Option<&[f64; 4]>)> = TABLE_III
+        .iter()
+        .map(|(l, w, p)| (*l, *w, Some(p)))
+        .collect();
+    labels.insert(1, ("", "fuzzy PI", None));
+    rows.splice(1..1, pi_rows);
     let mut out = String::from(
         "| row | controller | paper precision (mm) | IAE | ITAE | IAV | arcsynth final error (mm) | IAE | ITAE | IAV | largest tendon speed (mm/s) |\n\
 | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
+    for (label, r) in labels.into_iter().zip(&rows) {
+        let _ = writeln!(out, "{}", realistic_row(label, r));
+    }
+    Ok(out)
+}
+
+/// One row of the scenario table: the paper's Table III entry (none for the fuzzy PI
+/// design, which the paper did not build) and arcsynth's means ± spreads.
+fn realistic_row(
+    (label, what, paper): (&str, &str, Option<&[f64; 4]>),
+    r: &crate::scenario::Row,
+) -> String {
     let pm = |s: crate::scenario::Spread, scale: f64, d: usize| {
         format!("{:.d$} ± {:.d$}", s.mean * scale, s.std * scale)
     };
-    for ((label, what, p), r) in TABLE_III.iter().zip(&rows) {
-        let note = r.stopped.as_ref().map_or(String::new(), |(n, why)| {
-            format!(" **{n} runs stopped: {why}**")
-        });
-        let _ = writeln!(
-            out,
-            "| {label} | {what}{note} | {:.4} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            p[0] * 1e3,
-            cell(p[1]),
-            cell(p[2]),
-            cell(p[3]),
-            pm(r.final_error, 1e3, 3),
-            pm(r.indices[0], 1.0, 4),
-            pm(r.indices[1], 1.0, 3),
-            pm(r.indices[2], 1.0, 3),
-            pm(r.max_tendon_speed, 1e3, 2),
-        );
-    }
-    Ok(out)
+    let note = r.stopped.as_ref().map_or(String::new(), |(n, why)| {
+        format!(" **{n} runs stopped: {why}**")
+    });
+    let paper = paper.map_or_else(
+        || "— | — | — | —".to_string(),
+        |p| {
+            format!(
+                "{:.4} | {} | {} | {}",
+                p[0] * 1e3,
+                cell(p[1]),
+                cell(p[2]),
+                cell(p[3])
+            )
+        },
+    );
+    format!(
+        "| {label} | {what}{note} | {paper} | {} | {} | {} | {} | {} |",
+        pm(r.final_error, 1e3, 3),
+        pm(r.indices[0], 1.0, 4),
+        pm(r.indices[1], 1.0, 3),
+        pm(r.indices[2], 1.0, 3),
+        pm(r.max_tendon_speed, 1e3, 2),
+    )
 }
 
 /// Renders `docs/reproduction.md` from the specs and gains files under `root`.

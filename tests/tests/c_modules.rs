@@ -117,11 +117,26 @@ fn harness(spec: &Spec) -> String {
     } else {
         format!("{bits} t; memcpy(&t, &v, sizeof t); printf(\" %llx\", (unsigned long long)t);")
     };
+    // A PI module keeps its integrator from line to line, and prints it after the weights.
+    let (state, call, z) = if spec.synthesis.integral {
+        (
+            format!("static {n}_state st;"),
+            format!("{n}_control(&st, in, in + 3, u)"),
+            "for (i = 0; i < 3; i++) put(st.z[i]);".to_string(),
+        )
+    } else {
+        (
+            String::new(),
+            format!("{n}_control(in, in + 3, u)"),
+            String::new(),
+        )
+    };
     format!(
         r#"#include <stdio.h>
 #include <string.h>
 #include "{n}.h"
 static void put({real} v) {{ {emit} }}
+{state}
 int main(void) {{
     char line[512];
     while (fgets(line, sizeof line, stdin)) {{
@@ -130,11 +145,12 @@ int main(void) {{
         int i, code;
         if (sscanf(line, "{read} {read} {read} {read} {read} {read}", &b[0], &b[1], &b[2], &b[3], &b[4], &b[5]) != 6) return 2;
         for (i = 0; i < 6; i++) {{ {convert} }}
-        code = {n}_control(in, in + 3, u);
+        code = {call};
         printf("%d", code);
         for (i = 0; i < 3; i++) put(u[i]);
         {n}_memberships(in, w);
         for (i = 0; i < {upper}_RULES; i++) put(w[i]);
+        {z}
         printf(" %d\n", (int){n}_in_workspace(in));
     }}
     return 0;
@@ -260,6 +276,34 @@ fn rust_f32(name: &str, v: &[f32; 6]) -> Outputs {
     }
 }
 
+/// The Rust PI module `firmware_line_pi` on a sequence of inputs, its `State` carried from
+/// one to the next as the harness carries the C one: per input `(code, u, w and z as bits,
+/// in_workspace)`.
+fn rust_f32_pi(name: &str, inputs: &[[f32; 6]]) -> Vec<Outputs> {
+    assert_eq!(
+        name, "firmware_line_pi",
+        "a new PI spec with C output: add it here"
+    );
+    use generated::firmware_line_pi as m;
+    let mut state = m::State::new();
+    let bits = |x: &f32| format!("{:x}", x.to_bits());
+    inputs
+        .iter()
+        .map(|v| {
+            let (eta, eta_r) = ([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
+            let (code, u) = match state.try_control(&eta, &eta_r) {
+                Ok(u) => (0, u),
+                Err(m::Fault::NonFiniteInput) => (1, [0.0; 3]),
+                Err(m::Fault::Overflow) => (2, [0.0; 3]),
+            };
+            let mut words: Vec<String> = u.iter().map(bits).collect();
+            words.extend(m::memberships(&eta).iter().map(bits));
+            words.extend(state.integral().iter().map(bits));
+            (code, words, m::in_workspace(&eta))
+        })
+        .collect()
+}
+
 fn rust_fixed(name: &str, v: &[i32; 6]) -> Outputs {
     assert_eq!(
         name, "firmware_line_fixed",
@@ -308,6 +352,19 @@ fn c_f32_matches_synth_and_the_rust_module() {
             .collect();
         let lines = run_harness(spec, dir.path(), &[], &text);
         assert_eq!(lines.len(), PAIRS);
+        if spec.synthesis.integral {
+            // Bit for bit the Rust module, integrator included; the Rust module against the
+            // simulator's f64 law: tests/tests/integral.rs.
+            let rust = rust_f32_pi(&spec.name, &inputs);
+            for ((line, r), input) in lines.iter().zip(&rust).zip(text.lines()) {
+                same_as_rust(line, r, input);
+            }
+            println!(
+                "{} (C, f32, PI): {PAIRS} ticks, bit for bit the Rust module and its State",
+                spec.name
+            );
+            continue;
+        }
         let mut worst: f64 = 0.0;
         for ((v, line), input) in inputs.iter().zip(&lines).zip(text.lines()) {
             same_as_rust(line, &rust_f32(&spec.name, v), input);

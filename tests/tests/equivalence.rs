@@ -211,7 +211,8 @@ f32_module!(prototype_realistic_agrees, prototype_realistic);
 #[test]
 fn every_shipped_spec_is_compared() {
     // firmware_line_fixed, the integer-only module: tests/tests/fixed_point.rs;
-    // firmware_line_pi, the PI module with its State: tests/tests/integral.rs.
+    // firmware_line_pi and prototype_realistic_pi, the PI modules with their State:
+    // tests/tests/integral.rs.
     let tested = [
         "firmware_line",
         "firmware_line_fixed",
@@ -222,6 +223,7 @@ fn every_shipped_spec_is_compared() {
         "paper_linear_ellipse",
         "prototype_line",
         "prototype_realistic",
+        "prototype_realistic_pi",
     ];
     let shipped: Vec<String> = shipped_specs()
         .iter()

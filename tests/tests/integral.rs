@@ -193,16 +193,20 @@ fn anti_windup_lowers_the_overshoot_and_the_iae_of_a_saturated_start() {
     assert!(iae_with < iae_without, "{iae_with} vs {iae_without}");
 }
 
-#[test]
-fn the_generated_pi_module_follows_the_simulators_law() {
-    use generated::firmware_line_pi as ctl;
-    let (spec, gains) = load("firmware_line_pi");
+/// Runs a generated PI module (`tick`: one `State::control` call, returning the command and
+/// the integrator after it) against the simulator's f64 law on a 2000-tick walk through the
+/// workspace with errors of up to `error` m, so that some commands pass the limit and the
+/// anti-windup rule acts.
+fn follows_the_law(
+    name: &str,
+    error: f64,
+    mut tick: impl FnMut(&[f32; 3], &[f32; 3]) -> ([f32; 3], [f32; 3]),
+) {
+    let (spec, gains) = load(name);
     let law = synth::controller::FuzzyController::new(spec.model.rules.clone(), &gains);
     let limit = spec.synthesis.max_tendon_speed.unwrap();
-    let mut state = ctl::State::new();
+    let period = 1.0 / spec.synthesis.sample_rate_hz.unwrap();
     let mut z = [0.0; 3];
-    // A walk through the workspace with errors of up to 5 cm, so that some commands pass
-    // the limit and the anti-windup rule acts.
     let mut seed = 11u64;
     let mut next = || {
         seed = seed
@@ -214,26 +218,47 @@ fn the_generated_pi_module_follows_the_simulators_law() {
     let (mut held, mut worst, mut worst_z) = (0, 0.0f64, 0.0f64);
     for _ in 0..2000 {
         let eta = axes.map(|[lo, hi]| lo + (hi - lo) * next());
-        let eta_r = eta.map(|v| v + 0.05 * (next() - 0.5));
+        let eta_r = eta.map(|v| v + error * (next() - 0.5));
         let before = z;
         let want = law.tick(
             (&eta, &eta_r),
             &mut z,
-            f64::from(ctl::PERIOD),
+            period,
             Some(&limit),
             AntiWindup::Conditional,
         );
         held += usize::from(z == before);
-        let got = state.control(&eta.map(|v| v as f32), &eta_r.map(|v| v as f32));
+        let (got, got_z) = tick(&eta.map(|v| v as f32), &eta_r.map(|v| v as f32));
         for i in 0..3 {
             worst = worst.max((f64::from(got[i]) - want[i]).abs() / limit[i]);
-            worst_z = worst_z.max((f64::from(state.integral()[i]) - z[i]).abs());
+            worst_z = worst_z.max((f64::from(got_z[i]) - z[i]).abs());
         }
     }
     eprintln!(
-        "{held} of 2000 ticks held; worst command difference {worst:.2e} of the limit, worst integrator difference {worst_z:.2e} m s"
+        "{name}: {held} of 2000 ticks held; worst command difference {worst:.2e} of the limit, worst integrator difference {worst_z:.2e} m s"
     );
-    assert!(held > 0, "the anti-windup rule never acted");
-    assert!(worst < 1e-4, "worst difference {worst} of the limit");
-    assert!(worst_z < 1e-6, "worst integrator difference {worst_z} m s");
+    assert!(held > 0, "{name}: the anti-windup rule never acted");
+    assert!(
+        worst < 1e-4,
+        "{name}: worst difference {worst} of the limit"
+    );
+    assert!(
+        worst_z < 1e-6,
+        "{name}: worst integrator difference {worst_z} m s"
+    );
+}
+
+#[test]
+fn the_generated_pi_modules_follow_the_simulators_law() {
+    use generated::{firmware_line_pi, prototype_realistic_pi};
+    let mut a = firmware_line_pi::State::new();
+    follows_the_law("firmware_line_pi", 0.05, |e, r| {
+        (a.control(e, r), a.integral())
+    });
+    let mut b = prototype_realistic_pi::State::new();
+    follows_the_law("prototype_realistic_pi", 0.01, |e, r| {
+        (b.control(e, r), b.integral())
+    });
+    assert_eq!(firmware_line_pi::PERIOD, 0.025);
+    assert_eq!(firmware_line_pi::MAX_TENDON_SPEED, [1.0; 3]);
 }
