@@ -95,3 +95,63 @@ fn malformed_gains_are_rejected() {
     assert_eq!(code, synth::exit::INVALID_SPEC);
     assert!(err.contains("rule[0].F"), "{err}");
 }
+
+/// `synth certify` of `spec_file` with the gains `text`: exit code and stderr.
+fn certify_for(spec_file: &str, text: &str) -> (i32, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = temp_spec(&dir, "gains.toml", text);
+    let s = spec(spec_file);
+    let run = synth(&[
+        "certify",
+        s.to_str().unwrap(),
+        "--gains",
+        path.to_str().unwrap(),
+    ]);
+    (run.code, run.stderr)
+}
+
+#[test]
+fn gains_of_the_wrong_shape_for_integral_action_are_rejected() {
+    let pi = std::fs::read_to_string(root().join("generated/gains/firmware_line_pi.gains.toml"))
+        .unwrap();
+    // A rule without its K.
+    let k_line = pi.lines().find(|l| l.starts_with("K = ")).unwrap();
+    let (code, err) = certify_for(
+        "firmware_line_pi.toml",
+        &pi.replacen(&format!("{k_line}\n"), "", 1),
+    );
+    assert_eq!(code, synth::exit::INVALID_SPEC, "{err}");
+    assert!(
+        err.contains("field `rule[0].K`") && err.contains("expected rule 1's K"),
+        "{err}"
+    );
+    // X of a P design's size.
+    let x_line = pi.lines().find(|l| l.starts_with("X = ")).unwrap();
+    let (code, err) = certify_for(
+        "firmware_line_pi.toml",
+        &pi.replacen(
+            x_line,
+            "X = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]",
+            1,
+        ),
+    );
+    assert_eq!(code, synth::exit::INVALID_SPEC, "{err}");
+    assert!(
+        err.contains("field `certificate.X`") && err.contains("expected a 6 x 6 Lyapunov matrix"),
+        "{err}"
+    );
+    // A K in a P design's gains.
+    let p = own_gains();
+    let f_line = p.lines().find(|l| l.starts_with("F = ")).unwrap();
+    let with_k = p.replacen(
+        f_line,
+        &format!("{f_line}\nK = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]"),
+        1,
+    );
+    let (code, err) = certify_for("paper_line.toml", &with_k);
+    assert_eq!(code, synth::exit::INVALID_SPEC, "{err}");
+    assert!(
+        err.contains("field `rule[0].K`") && err.contains("no integral action"),
+        "{err}"
+    );
+}

@@ -262,3 +262,25 @@ fn the_generated_pi_modules_follow_the_simulators_law() {
     assert_eq!(firmware_line_pi::PERIOD, 0.025);
     assert_eq!(firmware_line_pi::MAX_TENDON_SPEED, [1.0; 3]);
 }
+
+#[test]
+fn synth_simulate_runs_a_pi_design_at_the_spec_rate() {
+    let spec = root().join("specs/firmware_line_pi.toml");
+    let gains = root().join("generated/gains/firmware_line_pi.gains.toml");
+    let (spec, gains) = (spec.to_str().unwrap(), gains.to_str().unwrap());
+    let run = arcsynth_tests::synth(&["simulate", spec, "--gains", gains, "--json"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    assert_eq!(
+        v["timing"], "sampled at 40 Hz",
+        "the spec's rate, without --rate"
+    );
+    assert!(v["final_error"].as_f64().unwrap() < 1e-5, "{v}");
+    // The same seed twice under noise: byte-identical, the integrator included.
+    let noisy = [
+        "simulate", spec, "--gains", gains, "--json", "--noise", "0.0005", "--seed", "4",
+    ];
+    let (a, b) = (arcsynth_tests::synth(&noisy), arcsynth_tests::synth(&noisy));
+    assert_eq!(a.code, 0, "{}", a.stderr);
+    assert_eq!(a.stdout, b.stdout);
+}

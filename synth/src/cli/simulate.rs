@@ -292,9 +292,11 @@ fn tick_ns(c: &dyn Controller, o: &Outcome) -> f64 {
     for _ in 0..15 {
         let t = Instant::now();
         let mut sink = 0.0;
+        // A whole tick, the integrator's step included for a PI controller.
+        let mut z = [0.0; 3];
         for _ in 0..(2000 / ms.len()).max(1) {
             for m in &ms {
-                sink += c.control(m).map_or(0.0, |u| u[0]);
+                sink += c.tick(m, &mut z, 0.025).map_or(0.0, |u| u[0]);
             }
         }
         std::hint::black_box(sink);
