@@ -693,7 +693,7 @@ mod tests {
     #[test]
     fn counted_size_is_built_size() {
         let settings = SolveSettings::default();
-        for mask in 0u32..128 {
+        for mask in 0u32..256 {
             let mut prob = tiny();
             let rules = 1 + (mask % 3) as usize;
             for k in 1..rules {
@@ -730,6 +730,7 @@ mod tests {
                 prob.max_tendon_speed = Some([0.3; 3]);
                 prob.objective = Objective::MinGain;
             }
+            prob.integral = bit(7);
             let sdp = build(&prob, Mode::Design, &settings);
             let size = Dims::of(&prob).size();
             assert_eq!(size.variables, sdp.variables(), "mask {mask}");

@@ -1,7 +1,9 @@
 //! Independent check of a design, not through the solver: rebuild every condition of the
 //! synthesis (Theorem 1's `Xi_ij + Xi_ji` of docs/lmi.md, and whatever the spec adds) densely
 //! from `X`, `F_j`, `G_j` (with `M_j = F_j X`, `N_j = G_j X`, the gains as they will be
-//! written), and decide it with faer's eigenvalues.
+//! written), and decide it with faer's eigenvalues. With integral action ([`Loop`]) the
+//! same conditions for the augmented loop: `X` 6 x 6, `M_j = [F_j K_j] X`, `N_j = G_j X_e`
+//! (docs/synthesis.md, "Integral action").
 //!
 //! Certified when every condition holds, each within [`TOLERANCE`] times the size of the
 //! matrix's entries (the rounding of a dense eigensolver; the solver itself works with

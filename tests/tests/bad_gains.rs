@@ -4,16 +4,7 @@
 use arcsynth_tests::{root, spec, synth, temp_spec};
 
 fn certify_text(text: &str) -> (i32, String) {
-    let dir = tempfile::tempdir().unwrap();
-    let path = temp_spec(&dir, "gains.toml", text);
-    let s = spec("paper_line.toml");
-    let run = synth(&[
-        "certify",
-        s.to_str().unwrap(),
-        "--gains",
-        path.to_str().unwrap(),
-    ]);
-    (run.code, run.stderr)
+    certify_for("paper_line.toml", text)
 }
 
 fn own_gains() -> String {

@@ -284,3 +284,91 @@ fn synth_simulate_runs_a_pi_design_at_the_spec_rate() {
     assert_eq!(a.code, 0, "{}", a.stderr);
     assert_eq!(a.stdout, b.stdout);
 }
+
+#[test]
+fn an_integral_design_with_a_norm_bound_holds_for_every_sampled_model_error() {
+    use synth::lmi::{Problem, SolveSettings};
+    let m = synth::kinematics::Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
+    let point = [0.045, 0.0, 0.075];
+    let b = m.jacobian(&point).unwrap();
+    let problem = Problem {
+        b: vec![b],
+        b_r: [vec![-0.0005], vec![-0.002], vec![0.00175]],
+        sigma1: 0.1,
+        sigma2: 0.1,
+        sample_period: Some(0.025),
+        decay: 0.1,
+        model_error_bound: Some(0.1),
+        integral: true,
+        ..Problem::default()
+    };
+    let d = synth::synthesis::synthesize(&problem, &[point], &SolveSettings::default()).unwrap();
+    assert_eq!((d.x.rows(), d.k.len()), (6, 1));
+    let nominal = Problem {
+        model_error_bound: None,
+        ..problem.clone()
+    };
+    let mut seed = 5u64;
+    let mut uniform = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut worst = f64::INFINITY;
+    for _ in 0..200 {
+        let raw: Mat3 = [[0.0; 3]; 3].map(|r| r.map(|_: f64| 2.0 * uniform() - 1.0));
+        // On the ball's surface (the Frobenius norm bounds the spectral one).
+        let norm = raw.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
+        let dj = raw.map(|row| row.map(|v| 0.1 * v / norm));
+        let plant = mat3::add_scaled(&b, 1.0, &dj);
+        let (theorem1, sampled) = synth::verify::point_margins(&nominal, &plant, &d.gains());
+        worst = worst.min(theorem1).min(sampled.unwrap());
+        let a = largest_real_part(&augmented(&plant, &d.f[0], &d.k[0]));
+        assert!(a < -0.1, "with dJ {dj:?} the augmented loop has Re eig {a}");
+    }
+    eprintln!("norm bound 0.1: smallest margin over 200 model errors {worst:.3e}");
+    assert!(worst > 0.0, "{worst}");
+}
+
+#[test]
+fn max_decay_and_min_gain_work_on_the_augmented_loop() {
+    use synth::lmi::{Envelope, Objective, Problem, SolveSettings};
+    let m = synth::kinematics::Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
+    let points = [[0.03, -0.03, 0.075], [0.06, 0.03, 0.075]];
+    let base = Problem {
+        b: points.iter().map(|p| m.jacobian(p).unwrap()).collect(),
+        b_r: [vec![-0.0005], vec![-0.002], vec![0.00175]],
+        sigma1: 0.1,
+        sigma2: 0.1,
+        sample_period: Some(0.025),
+        integral: true,
+        ..Problem::default()
+    };
+    let fastest = Problem {
+        objective: Objective::MaxDecay,
+        ..base.clone()
+    };
+    let d = synth::synthesis::synthesize(&fastest, &points, &SolveSettings::default()).unwrap();
+    let rate = d.optimum.decay_rate;
+    assert!(rate > 0.1, "{:?}", d.optimum);
+    assert!(d.certificate.certified && d.certificate.decay_rate == rate);
+    let smallest = Problem {
+        objective: Objective::MinGain,
+        decay: 0.1,
+        envelope: Some(Envelope {
+            initial_error: 0.005,
+            reference_input: 1.0,
+            reference_reach: 0.2,
+        }),
+        max_tendon_speed: Some([1.0; 3]),
+        ..base
+    };
+    let d = synth::synthesis::synthesize(&smallest, &points, &SolveSettings::default()).unwrap();
+    let bound = d.certificate.tendon_bound.unwrap();
+    assert!(bound.iter().all(|v| *v <= 1.0), "{bound:?}");
+    eprintln!(
+        "max-decay: {rate:.3} 1/s; min-gain: gamma {:.3} m/s, tendons within {bound:.3?} m/s",
+        d.optimum.gain_bound.unwrap()
+    );
+}

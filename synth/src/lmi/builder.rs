@@ -381,7 +381,8 @@ impl<'a> Builder<'a> {
         ModelCone { s, q }
     }
 
-    /// Sampled data, `e[k+1] = (I + T sum w_i w_j B_i F_j) e[k]`: with `P = X^-1` the
+    /// Sampled data, `xi[k+1] = (I + T sum w_i w_j A_ij) xi[k]` (`A_ij = B_i F_j`, or the
+    /// augmented loop with the integrator `z[k+1] = z[k] + T e[k]`): with `P = X^-1` the
     /// discrete Lyapunov inequality relaxed pairwise, and at the robust points with the
     /// point's plant and the blended gains, so that the loop with the manipulator's own
     /// `J(eta) + D_k` is stable at that rate too (docs/synthesis.md).
