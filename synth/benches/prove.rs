@@ -35,7 +35,7 @@ fn whole(root: &Path, name: &str) {
     let (spec, file) = load(root, name);
     let claimed = file.certificate.as_ref().and_then(|c| c.decay_rate);
     let problem = synth::synthesis::judged_problem(&spec, claimed);
-    let x = file.certificate.as_ref().unwrap().x.clone();
+    let x = file.certificate.as_ref().unwrap().x;
     let (f, g) = (file.f(), file.g());
     let settings = ProofSettings::default();
     let (mut times, mut last) = (Vec::new(), None);

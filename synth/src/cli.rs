@@ -910,10 +910,7 @@ fn certify(
     let grid = grid_n.map(|n| crate::synthesis::true_jacobian(&spec, &problem, &gains, n));
     // The proof uses the file's own X, the witness its certificate names (any X the prover
     // accepts proves the conditions); a file without one, the margin-maximising X above.
-    let proof_x = file
-        .certificate
-        .as_ref()
-        .map_or_else(|| report.x.clone(), |c| c.x.clone());
+    let proof_x = file.certificate.as_ref().map_or_else(|| report.x, |c| c.x);
     let proved = match proof {
         Some(boxes) => Some(run_proof(
             &spec,
@@ -952,7 +949,7 @@ fn certify(
             best_t: report.t,
             eps2: spec.synthesis.eps2,
             x_max: report.x_max,
-            x: report.x.clone(),
+            x: report.x,
             margin: c.margin,
             worst: c.worst.to_string(),
             lambda_min_x: c.lambda_min_x,

@@ -1,7 +1,9 @@
 //! Dense matrices of explicit dimensions, for what is not 3 x 3: the Lyapunov matrix `X` of
 //! a design (3 x 3 for a P design, 6 x 6 with integral action, docs/synthesis.md) and the
-//! state-feedback row `[F_j K_j]` (3 x n). Stored row-major; factorisations go through faer.
-//! A gains file writes one as an array of rows, the same TOML a `[[f64; 3]; 3]` gives.
+//! state-feedback row `[F_j K_j]` (3 x n). Stored row-major in place (at most [`MAX`]
+//! entries, so the checks' loops over grid points allocate nothing); factorisations go
+//! through faer. A gains file writes one as an array of rows, the same TOML a
+//! `[[f64; 3]; 3]` gives; a larger array is an error there.
 
 use faer::Side;
 use faer::linalg::solvers::Solve;
@@ -9,30 +11,41 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::mat3::Mat3;
 
-/// A `rows x cols` matrix, row-major.
-#[derive(Debug, Clone, PartialEq)]
+/// The most entries a [`Dense`] holds: 6 x 6.
+pub const MAX: usize = 36;
+
+/// Longest side a [`Dense`] read from a file may have.
+pub const MAX_SIDE: usize = 6;
+
+/// A `rows x cols` matrix, row-major, `rows * cols <= MAX`.
+#[derive(Debug, Clone, Copy)]
 pub struct Dense {
     rows: usize,
     cols: usize,
-    v: Vec<f64>,
+    v: [f64; MAX],
+}
+
+impl PartialEq for Dense {
+    fn eq(&self, other: &Self) -> bool {
+        (self.rows, self.cols) == (other.rows, other.cols) && self.as_slice() == other.as_slice()
+    }
 }
 
 impl Dense {
-    /// The zero matrix.
+    /// The zero matrix (clipped to [`MAX`] entries: callers use 3 and 6).
     pub fn zeros(rows: usize, cols: usize) -> Self {
-        Dense {
-            rows,
-            cols,
-            v: vec![0.0; rows * cols],
-        }
+        Dense::from_fn(rows, cols, |_, _| 0.0)
     }
 
-    /// Entry `(r, c)` from `f(r, c)`.
+    /// Entry `(r, c)` from `f(r, c)`. Shapes beyond [`MAX`] entries are clipped to fit (no
+    /// caller asks for one; a file's array larger than [`MAX_SIDE`] is refused on reading).
     pub fn from_fn(rows: usize, cols: usize, mut f: impl FnMut(usize, usize) -> f64) -> Self {
-        let mut v = Vec::with_capacity(rows * cols);
+        let cols = cols.min(MAX);
+        let rows = rows.min(MAX.checked_div(cols).unwrap_or(MAX));
+        let mut v = [0.0; MAX];
         for r in 0..rows {
             for c in 0..cols {
-                v.push(f(r, c));
+                v[r * cols + c] = f(r, c);
             }
         }
         Dense { rows, cols, v }
@@ -73,7 +86,7 @@ impl Dense {
 
     /// The entries, row-major.
     pub fn as_slice(&self) -> &[f64] {
-        &self.v
+        &self.v[..self.rows * self.cols]
     }
 
     /// The 3 x 3 block at `(r0, c0)`.
@@ -102,12 +115,12 @@ impl Dense {
 
     /// Largest `|entry|`.
     pub fn max_abs(&self) -> f64 {
-        self.v.iter().fold(0.0, |a, v| a.max(v.abs()))
+        self.as_slice().iter().fold(0.0, |a, v| a.max(v.abs()))
     }
 
     /// Whether every entry is finite.
     pub fn is_finite(&self) -> bool {
-        self.v.iter().all(|v| v.is_finite())
+        self.as_slice().iter().all(|v| v.is_finite())
     }
 
     /// faer's copy, for factorisations.
@@ -127,9 +140,8 @@ impl Dense {
 
     /// The rows as vectors (for serialisation).
     pub fn to_rows(&self) -> Vec<Vec<f64>> {
-        self.v
-            .chunks(self.cols.max(1))
-            .map(<[f64]>::to_vec)
+        (0..self.rows)
+            .map(|r| (0..self.cols).map(|c| self.at(r, c)).collect())
             .collect()
     }
 }
@@ -152,11 +164,13 @@ impl<'de> Deserialize<'de> for Dense {
                 rows[bad].len()
             )));
         }
-        Ok(Dense {
-            rows: rows.len(),
-            cols,
-            v: rows.into_iter().flatten().collect(),
-        })
+        if rows.len() > MAX_SIDE || cols > MAX_SIDE {
+            return Err(serde::de::Error::custom(format!(
+                "expected at most {MAX_SIDE} x {MAX_SIDE} (a design's X is 3 x 3, or 6 x 6 with integral action), found {} x {cols}",
+                rows.len()
+            )));
+        }
+        Ok(Dense::from_fn(rows.len(), cols, |r, c| rows[r][c]))
     }
 }
 
@@ -181,8 +195,10 @@ mod tests {
         struct W {
             m: Dense,
         }
-        let text = toml::to_string(&W { m: m.clone() }).unwrap();
+        let text = toml::to_string(&W { m }).unwrap();
         assert_eq!(toml::from_str::<W>(&text).unwrap().m, m);
         assert!(toml::from_str::<W>("m = [[1.0, 2.0], [3.0]]").is_err());
+        let seven = format!("m = [{}]", ["[0.0]"; 7].join(", "));
+        assert!(toml::from_str::<W>(&seven).is_err());
     }
 }

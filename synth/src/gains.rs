@@ -305,7 +305,7 @@ impl GainsFile {
                 lambda_min_x: c.lambda_min_x,
                 lambda_max_xi: c.lambda_max_xi,
                 tolerance: c.tolerance,
-                x: d.x.clone(),
+                x: d.x,
                 sample_rate_hz: s.sample_rate_hz,
                 true_jacobian: s
                     .certify_grid

@@ -176,7 +176,7 @@ impl Loop {
     /// The loop of gains `F_j`, `K_j` (empty for a P design) and `G_j` with `X`.
     pub fn new(x: &Dense, f: &[Mat3], k: &[Mat3], g: &[Mat3]) -> Self {
         Loop {
-            x: x.clone(),
+            x: *x,
             fbar: f
                 .iter()
                 .enumerate()
@@ -209,7 +209,7 @@ impl Loop {
             .zip(&self.fbar)
             .fold(Dense::zeros(N, n), |acc, (wj, fj)| acc.add_scaled(*wj, fj));
         Loop {
-            x: self.x.clone(),
+            x: self.x,
             fbar: vec![fb],
             g: vec![mat3::weighted_sum(w, &self.g)],
         }

@@ -557,7 +557,7 @@ fn proof_reports_are_deterministic() {
     )
     .unwrap();
     let problem = synth::synthesis::judged_problem(&spec, None);
-    let x = file.certificate.as_ref().unwrap().x.clone();
+    let x = file.certificate.as_ref().unwrap().x;
     let settings = ProofSettings {
         max_boxes: 3000,
         ..ProofSettings::default()
@@ -590,7 +590,7 @@ fn a_norm_bound_model_error_is_proved_for() {
     let file =
         synth::gains::GainsFile::load_for(&out.join("tiny_proved.gains.toml"), &spec).unwrap();
     let problem = synth::synthesis::judged_problem(&spec, None);
-    let x = file.certificate.as_ref().unwrap().x.clone();
+    let x = file.certificate.as_ref().unwrap().x;
     let (f, g) = (file.f(), file.g());
     let mut rng = 0x2545_f491_4f6c_dd1du64;
     let mut uniform = || {

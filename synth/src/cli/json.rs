@@ -117,7 +117,7 @@ impl<'a> Solved<'a> {
             rules: d.points.len(),
             n_j_dropped: d.reduced,
             gains,
-            x: d.x.clone(),
+            x: d.x,
             margin: c.margin,
             worst: c.worst.to_string(),
             lambda_min_x: c.lambda_min_x,
