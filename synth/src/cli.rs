@@ -472,6 +472,7 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
     if let (Some(c), Some((p, _))) = (file.certificate.as_mut(), &proof) {
         c.proof = Some(p.clone());
     }
+    rendered_certified(&spec, path, &file)?;
     let grid = file
         .certificate
         .as_ref()
@@ -523,6 +524,30 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
     };
     io.print(&text)?;
     Ok(Verdict::Success)
+}
+
+/// A design is written only if its gains, as the spec's module holds them (rounded to its
+/// precision), pass the independent check too (`[certificate.rendered]`); otherwise exit 6
+/// and nothing is written.
+fn rendered_certified(spec: &Spec, path: &Path, file: &GainsFile) -> Result<(), CliError> {
+    let rendered = file.certificate.as_ref().and_then(|c| c.rendered.as_ref());
+    match rendered {
+        Some(r) if r.certified => Ok(()),
+        Some(r) => Err(CliError::NotCertified(format!(
+            "spec `{}` ({}): certified, but not for the gains as the {} module holds them (worst margin {:.3e} at {}), so nothing was written: the design sits too close to its margins for that precision; choose another objective (feasibility lands inside the feasible set), larger margins, or output.float = \"f64\"",
+            spec.name,
+            crate::diag::shown(path),
+            r.precision,
+            r.margin,
+            r.worst
+        ))),
+        None => Err(CliError::NotCertified(format!(
+            "spec `{}` ({}): certified, but the gains as the {} module would hold them could not be checked, so nothing was written",
+            spec.name,
+            crate::diag::shown(path),
+            spec.output.float.name()
+        ))),
+    }
 }
 
 /// The first lines of `synth solve`'s report: the certificate, the solver, what was written.
@@ -1126,4 +1151,38 @@ fn grid_text(r: &crate::verify::GridReport, label: &str) -> String {
         r.worst_point[2],
         n = r.n
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_design_whose_rendered_gains_fail_is_not_written() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let spec = Spec::load(&root.join("specs/paper_line.toml")).unwrap();
+        let gains = root.join("generated/gains/paper_line.gains.toml");
+        let mut file = GainsFile::load_for(&gains, &spec).unwrap();
+        assert!(rendered_certified(&spec, &gains, &file).is_ok());
+        let rendered = file
+            .certificate
+            .as_mut()
+            .unwrap()
+            .rendered
+            .as_mut()
+            .unwrap();
+        rendered.certified = false;
+        rendered.margin = -3.5e-4;
+        let err = rendered_certified(&spec, &gains, &file).unwrap_err();
+        assert_eq!(err.exit_code(), crate::exit::NOT_CERTIFIED);
+        let text = err.to_string();
+        assert!(
+            text.contains("not for the gains as the f32 module holds them")
+                && text.contains("-3.500e-4")
+                && text.contains("nothing was written"),
+            "{text}"
+        );
+        file.certificate.as_mut().unwrap().rendered = None;
+        assert!(rendered_certified(&spec, &gains, &file).is_err());
+    }
 }
