@@ -5,7 +5,8 @@
 //! `cargo bench -p arcsynth-tests --bench tick`. The paper's 6-rule line design is
 //! `paper_line` (rendered in f32); `paper_line_sigma100` has the same six rules in f64, and
 //! `paper_ellipse` six rules with feedforward `G_j` (f64); the firmware design is
-//! `firmware_line` (f32) and `firmware_line_fixed` (integers only, the same gains).
+//! `firmware_line` (f32) and `firmware_line_fixed` (integers only, the same gains), and
+//! `firmware_line_pi` its PI counterpart (f32, with its integrator state).
 
 use std::hint::black_box;
 
@@ -52,6 +53,15 @@ fn ticks(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) & 63;
             generated::firmware_line::control(black_box(&fw32[k]), black_box(&eta_r32))
+        });
+    });
+    // The same task with integral action: the State's tick (blended F and K, the clamp,
+    // the anti-windup test and the integrator's step).
+    let mut state = generated::firmware_line_pi::State::new();
+    g.bench_function("fuzzy PI firmware_line_pi f32 (6 rules)", |b| {
+        b.iter(|| {
+            k = (k + 1) & 63;
+            state.control(black_box(&fw32[k]), black_box(&eta_r32))
         });
     });
     let units = |v: f32| (f64::from(v) / generated::firmware_line_fixed::POSITION_LSB) as i32;
