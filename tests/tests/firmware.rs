@@ -1,4 +1,4 @@
-//! Firmware proof on emulated hardware, three firmwares against the host:
+//! Firmware proof on emulated hardware, four firmwares against the host:
 //!
 //! - the Rust example firmware (`firmware/`, the paper's line controller in f32) on QEMU's
 //!   Cortex-M4F board: every tick matches the same task run here on the host with the same
@@ -8,7 +8,9 @@
 //! - the integer-only firmware (`firmware/src/fixed.rs`, `firmware_line_fixed`) on QEMU's
 //!   Cortex-M3 board (no FPU): every tick matches the host bit for bit, every command is
 //!   within `ERROR_BOUND` of eq. (29), and the binary holds no floating-point instruction
-//!   and no soft-float call.
+//!   and no soft-float call;
+//! - the PI firmware (`firmware/src/pi.rs`, `firmware_line_pi` with its `State`) on the
+//!   Cortex-M4F board: every tick, the integrator included, matches the host bit for bit.
 //!
 //! Needs the `thumbv7em-none-eabihf` and `thumbv7m-none-eabi` targets, llvm-tools,
 //! `qemu-system-arm` and `arm-none-eabi-gcc`, which `scripts/setup` installs. Where they
@@ -30,6 +32,10 @@ mod task;
 #[path = "../../firmware/src/task_fixed.rs"]
 #[allow(dead_code)]
 mod task_fixed;
+
+#[path = "../../firmware/src/task_pi.rs"]
+#[allow(dead_code)]
+mod task_pi;
 
 const TIMEOUT: Duration = Duration::from_secs(300);
 
@@ -75,13 +81,36 @@ fn run_on_qemu(args: &[&str]) -> Result<String, String> {
     run_with_timeout(cmd)
 }
 
-/// Runs `cmd`, killing it after [`TIMEOUT`]; its standard output, or why it failed.
+/// Runs `cmd`, killing it after [`TIMEOUT`]; its standard output, or why it failed. The
+/// pipes are drained while it runs (a firmware printing more than a pipe holds would
+/// otherwise block on its output forever).
 fn run_with_timeout(mut cmd: Command) -> Result<String, String> {
     cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
     let shown = format!("{cmd:?}");
     let mut child = cmd
         .spawn()
         .map_err(|e| format!("cannot run {shown}: {e}"))?;
+    let drain = |pipe: Option<Box<dyn Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut text = String::new();
+            if let Some(mut p) = pipe {
+                let _ = p.read_to_string(&mut text);
+            }
+            text
+        })
+    };
+    let out = drain(
+        child
+            .stdout
+            .take()
+            .map(|p| Box::new(p) as Box<dyn Read + Send>),
+    );
+    let err = drain(
+        child
+            .stderr
+            .take()
+            .map(|p| Box::new(p) as Box<dyn Read + Send>),
+    );
     let started = Instant::now();
     let status = loop {
         if let Some(s) = child.try_wait().map_err(|e| e.to_string())? {
@@ -89,24 +118,13 @@ fn run_with_timeout(mut cmd: Command) -> Result<String, String> {
         }
         if started.elapsed() > TIMEOUT {
             let _ = child.kill();
+            let _ = child.wait();
             return Err(format!("the firmware did not finish in {TIMEOUT:?}"));
         }
         std::thread::sleep(Duration::from_millis(50));
     };
-    let mut out = String::new();
-    let mut err = String::new();
-    child
-        .stdout
-        .take()
-        .unwrap()
-        .read_to_string(&mut out)
-        .unwrap();
-    child
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut err)
-        .unwrap();
+    let out = out.join().unwrap_or_default();
+    let err = err.join().unwrap_or_default();
     if !status.success() {
         return Err(format!("{shown} failed ({status}):\n{err}\n{out}"));
     }
@@ -374,4 +392,56 @@ fn float_code(elf: &std::path::Path) -> Vec<String> {
             .map(str::to_string),
     );
     found
+}
+
+#[test]
+fn pi_firmware_on_qemu_matches_the_host_bit_for_bit() {
+    if skipped("the PI firmware test") {
+        return;
+    }
+    let stdout = run_on_qemu(&["--bin", "arcsynth-firmware-pi"]).unwrap();
+    assert!(
+        stdout.contains(&format!("done {}", task_pi::TICKS)),
+        "the firmware did not finish:\n{stdout}"
+    );
+    // Each tick: eta, eta_r, u', z, as f32 bit patterns.
+    let target: Vec<Vec<u32>> = stdout
+        .lines()
+        .filter(|l| l.starts_with("tick "))
+        .map(|l| {
+            l.split_whitespace()
+                .skip(2)
+                .map(|w| u32::from_str_radix(w, 16).unwrap())
+                .collect()
+        })
+        .collect();
+    let mut host: Vec<Vec<u32>> = Vec::new();
+    task_pi::run(
+        |state, eta, eta_r| state.control(eta, eta_r),
+        |_, eta, eta_r, u, z| {
+            host.push(
+                [eta, eta_r, u, z]
+                    .iter()
+                    .flat_map(|v| v.iter().map(|x| x.to_bits()))
+                    .collect(),
+            );
+        },
+    );
+    assert_eq!(target.len(), task_pi::TICKS);
+    assert_eq!(
+        target, host,
+        "the Cortex-M4F's ticks differ from the host's"
+    );
+    // The integrator takes the lag out: the last tick's error is far below the first's.
+    let gap = |t: &[u32]| {
+        (0..3)
+            .map(|i| (f32::from_bits(t[i]) - f32::from_bits(t[3 + i])).abs())
+            .fold(0.0, f32::max)
+    };
+    let (first, last) = (gap(&host[0]), gap(&host[task_pi::TICKS - 1]));
+    println!(
+        "{} PI ticks on QEMU mps2-an386 (Cortex-M4F) equal the host's bit for bit, integrator included; error {first:.3e} m at the start, {last:.3e} m after 30 s",
+        task_pi::TICKS
+    );
+    assert!(last < first / 100.0, "{first} -> {last}");
 }

@@ -1,0 +1,66 @@
+//! Example firmware with integral action: the PI design `generated::firmware_line_pi`
+//! (f32) running [`task_pi::TICKS`] control ticks at its 40 Hz on a Cortex-M4F, its
+//! integrator in a `State` the firmware owns, printing every tick over semihosting as the
+//! bit patterns of `eta`, `eta_r`, `u'` and `z`.
+//!
+//! ```sh
+//! cd firmware && cargo run --release --bin arcsynth-firmware-pi
+//! ```
+
+#![no_std]
+#![no_main]
+#![forbid(unsafe_code)]
+
+mod task_pi;
+
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hprintln};
+use generated::firmware_line_pi as ctl;
+
+/// One control tick, kept out of line so that its code size can be read off the binary.
+#[inline(never)]
+fn tick(state: &mut ctl::State, eta: &[ctl::Real; 3], eta_r: &[ctl::Real; 3]) -> [ctl::Real; 3] {
+    state.control(eta, eta_r)
+}
+
+#[entry]
+fn main() -> ! {
+    hprintln!(
+        "arcsynth firmware: {} ({} rules, PI)",
+        "firmware_line_pi",
+        ctl::RULES
+    );
+    task_pi::run(tick, |k, eta, eta_r, u, z| {
+        let b = |v: &[f32; 3]| [v[0].to_bits(), v[1].to_bits(), v[2].to_bits()];
+        let (e, r, u, z) = (b(eta), b(eta_r), b(u), b(z));
+        hprintln!(
+            "tick {} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x}",
+            k,
+            e[0],
+            e[1],
+            e[2],
+            r[0],
+            r[1],
+            r[2],
+            u[0],
+            u[1],
+            u[2],
+            z[0],
+            z[1],
+            z[2]
+        );
+    });
+    hprintln!("done {}", task_pi::TICKS);
+    debug::exit(debug::EXIT_SUCCESS);
+    loop {
+        cortex_m::asm::nop();
+    }
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::nop();
+    }
+}
