@@ -417,7 +417,7 @@ fn pi_firmware_on_qemu_matches_the_host_bit_for_bit() {
         .collect();
     let mut host: Vec<Vec<u32>> = Vec::new();
     task_pi::run(
-        |state, eta, eta_r| state.control(eta, eta_r),
+        generated::firmware_line_pi::State::control,
         |_, eta, eta_r, u, z| {
             host.push(
                 [eta, eta_r, u, z]
