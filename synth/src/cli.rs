@@ -216,6 +216,14 @@ IAV, the final error, and the host's rate of each controller's tick.")]
         /// More gains files to compare (repeatable).
         #[arg(long)]
         gains: Vec<PathBuf>,
+        /// Also run another spec's design whose simulation is the same (plant, reference,
+        /// model error, imperfections: checked), such as the task's PI design beside its P
+        /// design (repeatable).
+        #[arg(long, value_name = "SPEC")]
+        with: Vec<PathBuf>,
+        /// The gains file of the n-th --with spec (default generated/gains/<name>.gains.toml).
+        #[arg(long, value_name = "GAINS")]
+        with_gains: Vec<PathBuf>,
         /// The rate and the imperfections, the same for every controller.
         #[command(flatten)]
         run: simulate::LoopArgs,
@@ -305,13 +313,19 @@ where
             spec,
             design,
             gains,
+            with,
+            with_gains,
             run,
             json,
             plot,
         } => simulate::compare(
             &spec,
-            design.as_deref(),
-            &gains,
+            &simulate::Designs {
+                design: design.as_deref(),
+                extra: &gains,
+                with: &with,
+                with_gains: &with_gains,
+            },
             &run,
             json,
             plot.as_deref(),

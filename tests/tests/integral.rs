@@ -372,3 +372,61 @@ fn max_decay_and_min_gain_work_on_the_augmented_loop() {
         d.optimum.gain_bound.unwrap()
     );
 }
+
+#[test]
+fn synth_compare_runs_the_p_and_the_pi_design_under_the_same_imperfections() {
+    let path = |rel: &str| root().join(rel).to_str().unwrap().to_string();
+    let (p_spec, p_gains) = (
+        path("specs/firmware_line.toml"),
+        path("generated/gains/firmware_line.gains.toml"),
+    );
+    let (pi_spec, pi_gains) = (
+        path("specs/firmware_line_pi.toml"),
+        path("generated/gains/firmware_line_pi.gains.toml"),
+    );
+    let run = arcsynth_tests::synth(&[
+        "compare",
+        &p_spec,
+        "--design",
+        &p_gains,
+        "--with",
+        &pi_spec,
+        "--with-gains",
+        &pi_gains,
+        "--rate",
+        "40",
+        "--noise",
+        "0.0005",
+        "--seed",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    let runs = v["controllers"].as_array().unwrap();
+    assert_eq!(runs.len(), 4, "P, PI and both Jacobian controllers");
+    assert!(
+        runs[1]["controller"]
+            .as_str()
+            .unwrap()
+            .contains("firmware_line_pi")
+    );
+    for r in runs {
+        assert_eq!(
+            r["imperfections"], runs[0]["imperfections"],
+            "the same imperfections"
+        );
+        assert_eq!(r["timing"], "sampled at 40 Hz");
+    }
+    // A spec whose simulation differs is refused, naming the flag.
+    let other = path("specs/paper_ellipse.toml");
+    let bad = arcsynth_tests::synth(&[
+        "compare", &p_spec, "--design", &p_gains, "--with", &other, "--rate", "40",
+    ]);
+    assert_eq!(bad.code, synth::exit::USAGE, "{}", bad.stderr);
+    assert!(
+        bad.stderr.contains("--with") && bad.stderr.contains("its simulation differs"),
+        "{}",
+        bad.stderr
+    );
+}

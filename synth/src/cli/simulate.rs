@@ -307,11 +307,58 @@ fn tick_ns(c: &dyn Controller, o: &Outcome) -> f64 {
     times[times.len() / 2]
 }
 
+/// The fuzzy designs `synth compare` runs.
+pub struct Designs<'a> {
+    /// The spec's design (default `generated/gains/<name>.gains.toml`).
+    pub design: Option<&'a Path>,
+    /// More gains files for the spec.
+    pub extra: &'a [PathBuf],
+    /// Other specs whose designs run too (their simulation must be the spec's).
+    pub with: &'a [PathBuf],
+    /// Their gains files, by position (default each one's `generated/gains/<name>.gains.toml`).
+    pub with_gains: &'a [PathBuf],
+}
+
+/// The `--with` specs' designs, each checked to simulate exactly as `s` (its set-up with
+/// the same flags equal field by field), with the files they read.
+fn sibling_designs(
+    s: &Setup,
+    d: &Designs<'_>,
+    args: &LoopArgs,
+    io: &mut Io<'_>,
+) -> Result<(Vec<Fuzzy>, Vec<PathBuf>), CliError> {
+    if d.with_gains.len() > d.with.len() {
+        return Err(CliError::Usage(format!(
+            "--with-gains: {} gains files for {} --with specs (the n-th belongs to the n-th spec)",
+            d.with_gains.len(),
+            d.with.len()
+        )));
+    }
+    let (mut designs, mut inputs) = (Vec::new(), Vec::new());
+    for (k, other) in d.with.iter().enumerate() {
+        let o = Spec::load(other)?;
+        let (os, _) = setup(&o, args, true)?;
+        if format!("{os:?}") != format!("{s:?}") {
+            return Err(CliError::Usage(format!(
+                "--with {}: its simulation differs from the compared spec's (manipulator, workspace, reference, model error, initial state, duration, tolerances, rate or imperfections), so its runs would not be comparable",
+                crate::diag::shown(other)
+            )));
+        }
+        let g = d
+            .with_gains
+            .get(k)
+            .cloned()
+            .unwrap_or_else(|| default_gains(&o));
+        designs.push(load_fuzzy(&o, &g, io)?);
+        inputs.extend([other.clone(), g]);
+    }
+    Ok((designs, inputs))
+}
+
 /// `synth compare`.
 pub fn compare(
     path: &Path,
-    design: Option<&Path>,
-    extra: &[PathBuf],
+    designs: &Designs<'_>,
     args: &LoopArgs,
     json: bool,
     plot: Option<&Path>,
@@ -320,14 +367,22 @@ pub fn compare(
     let spec = Spec::load(path)?;
     let (s, rate) = setup(&spec, args, true)?;
     let mut controllers: Vec<Box<dyn Controller>> = Vec::new();
-    let design = design.map_or_else(|| default_gains(&spec), Path::to_path_buf);
+    let design = designs
+        .design
+        .map_or_else(|| default_gains(&spec), Path::to_path_buf);
+    let extra = designs.extra;
+    let (siblings, sibling_inputs) = sibling_designs(&s, designs, args, io)?;
     let mut inputs = vec![path.to_path_buf()];
     inputs.extend(std::iter::once(design.clone()).chain(extra.iter().cloned()));
+    inputs.extend(sibling_inputs);
     if let Some(p) = plot {
         crate::output::check_targets([p], &inputs)?;
     }
     for g in std::iter::once(design).chain(extra.iter().cloned()) {
         controllers.push(Box::new(load_fuzzy(&spec, &g, io)?));
+    }
+    for f in siblings {
+        controllers.push(Box::new(f));
     }
     controllers.push(Box::new(Jacobian::closed(&spec)));
     controllers.push(Box::new(Jacobian::open(&spec)));
