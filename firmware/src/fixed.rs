@@ -13,10 +13,11 @@
 #![no_main]
 #![forbid(unsafe_code)]
 
+mod semihost;
 mod task_fixed;
 
 use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hprintln};
+use cortex_m_semihosting::hprintln;
 use generated::firmware_line_fixed as ctl;
 
 /// One control tick, kept out of line so that its code size can be read off the binary.
@@ -47,17 +48,5 @@ fn main() -> ! {
             u[2]
         );
     });
-    hprintln!("done {}", task_fixed::TICKS);
-    debug::exit(debug::EXIT_SUCCESS);
-    loop {
-        cortex_m::asm::nop();
-    }
-}
-
-#[panic_handler]
-fn panic(_: &core::panic::PanicInfo) -> ! {
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::nop();
-    }
+    semihost::finish(task_fixed::TICKS)
 }

@@ -12,10 +12,11 @@
 #![no_main]
 #![forbid(unsafe_code)]
 
+mod semihost;
 mod task;
 
 use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hprintln};
+use cortex_m_semihosting::hprintln;
 use generated::paper_line as ctl;
 
 /// One control tick, kept out of line so that its code size can be read off the binary.
@@ -44,17 +45,5 @@ fn main() -> ! {
             u[2]
         );
     });
-    hprintln!("done {}", task::TICKS);
-    debug::exit(debug::EXIT_SUCCESS);
-    loop {
-        cortex_m::asm::nop();
-    }
-}
-
-#[panic_handler]
-fn panic(_: &core::panic::PanicInfo) -> ! {
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::nop();
-    }
+    semihost::finish(task::TICKS)
 }

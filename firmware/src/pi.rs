@@ -11,10 +11,11 @@
 #![no_main]
 #![forbid(unsafe_code)]
 
+mod semihost;
 mod task_pi;
 
 use cortex_m_rt::entry;
-use cortex_m_semihosting::{debug, hprintln};
+use cortex_m_semihosting::hprintln;
 use generated::firmware_line_pi as ctl;
 
 /// One control tick, kept out of line so that its code size can be read off the binary.
@@ -50,17 +51,5 @@ fn main() -> ! {
             z[2]
         );
     });
-    hprintln!("done {}", task_pi::TICKS);
-    debug::exit(debug::EXIT_SUCCESS);
-    loop {
-        cortex_m::asm::nop();
-    }
-}
-
-#[panic_handler]
-fn panic(_: &core::panic::PanicInfo) -> ! {
-    debug::exit(debug::EXIT_FAILURE);
-    loop {
-        cortex_m::asm::nop();
-    }
+    semihost::finish(task_pi::TICKS)
 }

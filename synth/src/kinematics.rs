@@ -310,7 +310,7 @@ impl std::error::Error for GeometryError {}
 
 /// A three-tendon continuum section: tendons at distance `d` from the backbone, at angles
 /// `psi_i` around it.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Manipulator {
     d: f64,
     psi: [f64; 3],

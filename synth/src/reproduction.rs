@@ -373,7 +373,7 @@ fn realistic(specs: &mut Specs<'_>) -> Result<String, String> {
             crate::scenario::setup(&spec, seed)?,
             crate::scenario::setup(pi_spec, seed)?,
         );
-        if format!("{a:?}") != format!("{b:?}") {
+        if a != b {
             return Err(format!(
                 "{REALISTIC_PI} must simulate exactly as {REALISTIC} does (same plant, reference, imperfections)"
             ));

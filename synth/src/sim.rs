@@ -222,7 +222,7 @@ pub enum Timing {
 }
 
 /// A simulation set-up.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Setup {
     /// The manipulator.
     pub manipulator: Manipulator,

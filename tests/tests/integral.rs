@@ -138,9 +138,8 @@ fn integral_action_removes_the_ramp_lag_within_the_tendon_limit() {
     );
 }
 
-/// The largest excursion past the reference against the initial error's direction, and
-/// the IAE, of a run starting `offset` away from the reference.
-fn overshoot_and_iae(spec: &Spec, fuzzy: &Fuzzy) -> (f64, f64) {
+/// A run of `fuzzy` at 40 Hz for 30 s, started 1 cm off the reference in x, recorded.
+fn saturated_start(spec: &Spec, fuzzy: &Fuzzy) -> Outcome {
     let mut setup = Setup::from_spec(spec);
     setup.timing = Timing::Sampled { rate: 40.0 };
     setup.duration = 30.0;
@@ -149,12 +148,15 @@ fn overshoot_and_iae(spec: &Spec, fuzzy: &Fuzzy) -> (f64, f64) {
     setup.initial = [0, 1, 2].map(|i| spec.reference.initial[i] + offset[i]);
     let o = sim::simulate(&setup, fuzzy).unwrap();
     assert!(o.stopped.is_none(), "{:?}", o.stopped);
-    let past = o
-        .trajectory
+    o
+}
+
+/// The largest excursion past the reference against the initial error's direction (+x).
+fn overshoot(o: &Outcome) -> f64 {
+    o.trajectory
         .iter()
         .map(|s| -(s.eta[0] - s.eta_r[0]))
-        .fold(0.0, f64::max);
-    (past, o.indices.iae)
+        .fold(0.0, f64::max)
 }
 
 #[test]
@@ -164,27 +166,25 @@ fn anti_windup_lowers_the_overshoot_and_the_iae_of_a_saturated_start() {
     // seconds (checked below), long enough for an unchecked integrator to wind up.
     let mut with = Fuzzy::new(&spec, gains, "PI with anti-windup".into());
     with.limit = Some([0.002; 3]);
-    let mut without = Fuzzy {
+    let without = Fuzzy {
         name: "PI without anti-windup".into(),
         anti_windup: AntiWindup::Off,
+        limit: with.limit,
         ..Fuzzy::new(&spec, with.gains.clone(), String::new())
     };
-    without.limit = with.limit;
-    let mut setup = Setup::from_spec(&spec);
-    setup.timing = Timing::Sampled { rate: 40.0 };
-    setup.duration = 30.0;
-    setup.record = true;
-    setup.initial = [0, 1, 2].map(|i| spec.reference.initial[i] + [0.01, 0.0, 0.0][i]);
-    let o = sim::simulate(&setup, &with).unwrap();
-    let saturated = o
+    let (o_with, o_without) = (
+        saturated_start(&spec, &with),
+        saturated_start(&spec, &without),
+    );
+    let saturated = o_with
         .trajectory
         .iter()
         .filter(|s| s.u_dot.iter().any(|v| v.abs() >= 0.002 * (1.0 - 1e-12)))
         .map(|s| s.t)
         .fold(0.0, f64::max);
     assert!(saturated >= 2.0, "saturated only until t = {saturated} s");
-    let (os_with, iae_with) = overshoot_and_iae(&spec, &with);
-    let (os_without, iae_without) = overshoot_and_iae(&spec, &without);
+    let (os_with, iae_with) = (overshoot(&o_with), o_with.indices.iae);
+    let (os_without, iae_without) = (overshoot(&o_without), o_without.indices.iae);
     eprintln!(
         "saturated until {saturated:.2} s; overshoot {os_with:.3e} m with anti-windup, \
          {os_without:.3e} m without; IAE {iae_with:.4e} with, {iae_without:.4e} without"
@@ -207,13 +207,8 @@ fn follows_the_law(
     let limit = spec.synthesis.max_tendon_speed.unwrap();
     let period = 1.0 / spec.synthesis.sample_rate_hz.unwrap();
     let mut z = [0.0; 3];
-    let mut seed = 11u64;
-    let mut next = || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = arcsynth_tests::SplitMix(11);
+    let mut next = || rng.next_f64();
     let axes = spec.workspace.axes();
     let (mut held, mut worst, mut worst_z) = (0, 0.0f64, 0.0f64);
     for _ in 0..2000 {
@@ -308,13 +303,8 @@ fn an_integral_design_with_a_norm_bound_holds_for_every_sampled_model_error() {
         model_error_bound: None,
         ..problem.clone()
     };
-    let mut seed = 5u64;
-    let mut uniform = || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = arcsynth_tests::SplitMix(5);
+    let mut uniform = || rng.next_f64();
     let mut worst = f64::INFINITY;
     for _ in 0..200 {
         let raw: Mat3 = [[0.0; 3]; 3].map(|r| r.map(|_: f64| 2.0 * uniform() - 1.0));

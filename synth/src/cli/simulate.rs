@@ -338,7 +338,7 @@ fn sibling_designs(
     for (k, other) in d.with.iter().enumerate() {
         let o = Spec::load(other)?;
         let (os, _) = setup(&o, args, true)?;
-        if format!("{os:?}") != format!("{s:?}") {
+        if os != *s {
             return Err(CliError::Usage(format!(
                 "--with {}: its simulation differs from the compared spec's (manipulator, workspace, reference, model error, initial state, duration, tolerances, rate or imperfections), so its runs would not be comparable",
                 crate::diag::shown(other)
