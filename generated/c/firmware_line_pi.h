@@ -2,10 +2,10 @@
  *
  * Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line_pi.toml` from
  *
- * - the spec `specs/firmware_line_pi.toml`, SHA-256 `4ea8f8c33479e1589fd8fe6e86e41c8181db6aaab446c1d1407b61ec00a3fa55`;
+ * - the spec `specs/firmware_line_pi.toml`, SHA-256 `0441fab1ccece5c5eea2bdd05a4513aaa2f59d5cd24cc2121668a526d901cf4b`;
  * - the certified gains `generated/gains/firmware_line_pi.gains.toml`.
  *
- * Straight-line tracking with integral action at 40 Hz, certified with the true Jacobian on a 5^3 grid for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
+ * Straight-line tracking with integral action at 40 Hz, certified with the true Jacobian on a 5^3 grid for dJ in conv{0, 0.2 ones}, tendons within 1 m/s
  *
  * Control law: eq. (29) of Qi et al. (2016) with integral action (arcsynth's
  * docs/synthesis.md, "Integral action"), with the rule weights w_j of eq. (25),
@@ -46,7 +46,7 @@ typedef float firmware_line_pi_real;
 /* Number of reference inputs r (columns of firmware_line_pi_b_r). */
 #define FIRMWARE_LINE_PI_REFERENCE_INPUTS 1
 /* SHA-256 of the spec file the controller was made from. */
-#define FIRMWARE_LINE_PI_SPEC_SHA256 "4ea8f8c33479e1589fd8fe6e86e41c8181db6aaab446c1d1407b61ec00a3fa55"
+#define FIRMWARE_LINE_PI_SPEC_SHA256 "0441fab1ccece5c5eea2bdd05a4513aaa2f59d5cd24cc2121668a526d901cf4b"
 
 /* firmware_line_pi_control's results: 0, or a fault (zero speeds written). */
 #define FIRMWARE_LINE_PI_OK 0

@@ -2,10 +2,10 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line_pi.toml` from
 //!
-//! - the spec `specs/firmware_line_pi.toml`, SHA-256 `4ea8f8c33479e1589fd8fe6e86e41c8181db6aaab446c1d1407b61ec00a3fa55`;
+//! - the spec `specs/firmware_line_pi.toml`, SHA-256 `0441fab1ccece5c5eea2bdd05a4513aaa2f59d5cd24cc2121668a526d901cf4b`;
 //! - the certified gains `generated/gains/firmware_line_pi.gains.toml`.
 //!
-//! Straight-line tracking with integral action at 40 Hz, certified with the true Jacobian on a 5^3 grid for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
+//! Straight-line tracking with integral action at 40 Hz, certified with the true Jacobian on a 5^3 grid for dJ in conv{0, 0.2 ones}, tendons within 1 m/s
 //!
 //! # Control law
 //!
@@ -67,7 +67,7 @@ pub const RULES: usize = 6;
 pub const REFERENCE_INPUTS: usize = 1;
 
 /// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "4ea8f8c33479e1589fd8fe6e86e41c8181db6aaab446c1d1407b61ec00a3fa55";
+pub const SPEC_SHA256: &str = "0441fab1ccece5c5eea2bdd05a4513aaa2f59d5cd24cc2121668a526d901cf4b";
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]

@@ -40,7 +40,8 @@ fn whole(root: &Path, name: &str) {
     let settings = ProofSettings::default();
     let (mut times, mut last) = (Vec::new(), None);
     for _ in 0..5 {
-        let (p, t) = synth::synthesis::prove(&spec, &problem, &x, &f, &g, &settings).unwrap();
+        let (p, t) =
+            synth::synthesis::prove(&spec, &problem, &x, (&f, &[], &g), &settings).unwrap();
         times.push(t.as_secs_f64() * 1e3);
         last = Some(p);
     }
@@ -60,7 +61,7 @@ fn main() {
     whole(root, "paper_line");
     let (spec, file) = load(root, "paper_line");
     let problem = synth::synthesis::judged_problem(&spec, None);
-    let x = file.certificate.as_ref().unwrap().x.block3(0, 0);
+    let x = file.certificate.as_ref().unwrap().x;
     let (f, g) = (file.f(), file.g());
     let held = synth::synthesis::module_gains(&spec, &f, &[], &g).unwrap();
     let eta = [0.045, 0.0, 0.08];
@@ -72,6 +73,7 @@ fn main() {
         vertices: &[],
         x,
         f: &held.f,
+        k: &held.k,
         g: &held.g,
         gain_error: held.relative,
         gain_error_abs: held.absolute,

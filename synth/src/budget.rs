@@ -19,9 +19,14 @@
 //! | 256 rules | 35.8 s | 63.4 s | 0.688 GB | 0.720 GB |
 //! | `firmware_line`, 5^3 robust grid | 1.34 s | 2.03 s | 0.036 GB | 0.065 GB |
 //! | `firmware_line`, 9^3 robust grid | 10.8 s | 11.7 s | 0.160 GB | 0.276 GB |
+//! | `firmware_line_pi`, 3^3 robust grid | 1.74 s | 8.30 s | 0.045 GB | 0.062 GB |
+//! | `firmware_line_pi`, 5^3 robust grid | 9.68 s | 35.5 s | 0.142 GB | 0.199 GB |
+//! | `firmware_line_pi`, 7^3 robust grid | 34.7 s | 95.8 s | 0.359 GB | 0.505 GB |
 //!
-//! It errs on the high side (by up to a factor of 2.3); 512 rules are estimated at 440 s
-//! and refused.
+//! It errs on the high side: by up to a factor of 2.3 for P designs, and by 2.8 to 4.8 for
+//! integral action (`firmware_line_pi` rows, measured 2026-12-16), whose 12 x 12
+//! sampled-data cones are counted as if every entry named every gain (the integrator's rows
+//! name only `X`). 512 rules are estimated at 440 s and refused.
 
 use crate::diag::Num;
 use crate::lmi::SdpSize;
@@ -90,7 +95,16 @@ pub fn solve_estimate(size: &SdpSize, solves: usize) -> SolveEstimate {
 /// Refuses an SDP whose estimate exceeds the limits; the message names the size, the
 /// estimate and what to change.
 pub fn check_solve(size: &SdpSize, solves: usize) -> Result<SolveEstimate, String> {
-    let e = solve_estimate(size, solves);
+    check_planned(size, solves, solve_estimate(size, solves))
+}
+
+/// Refuses `solves` SDPs of at most `size`, estimated at `e` in all, when `e` exceeds the
+/// limits ([`check_solve`] for one size).
+pub fn check_planned(
+    size: &SdpSize,
+    solves: usize,
+    e: SolveEstimate,
+) -> Result<SolveEstimate, String> {
     if e.seconds <= MAX_SOLVE_SECONDS && e.bytes <= MAX_SOLVE_BYTES {
         return Ok(e);
     }

@@ -403,10 +403,8 @@ fn check(path: &Path, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> 
         return Err(e);
     }
     let report = CheckReport::new(&spec);
-    let size = synthesis::dims_of_spec(&spec).size();
-    let solves = crate::budget::solves_for(spec.synthesis.objective);
-    let estimate = crate::budget::solve_estimate(&size, solves);
-    let refused = crate::budget::check_solve(&size, solves).err();
+    let (size, solves, estimate) = synthesis::solve_plan(&spec);
+    let refused = crate::budget::check_planned(&size, solves, estimate).err();
     if json {
         let v = json::Check {
             report: &report,
@@ -441,17 +439,9 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
     let c_dir = c_dir.as_deref();
     check_outputs(path, &spec, c_dir.is_some())?;
     check_solve_targets(path, &spec, out_dir, code_dir, c_dir)?;
-    let size = synthesis::dims_of_spec(&spec).size();
-    let rounds = if spec.synthesis.refine {
-        crate::refine::MAX_ROUNDS
-    } else {
-        1
-    };
-    crate::budget::check_solve(
-        &size,
-        rounds * crate::budget::solves_for(spec.synthesis.objective),
-    )
-    .map_err(|e| CliError::TooLarge(format!("{}: {e}", crate::diag::shown(path))))?;
+    let (size, solves, estimate) = synthesis::solve_plan(&spec);
+    crate::budget::check_planned(&size, solves, estimate)
+        .map_err(|e| CliError::TooLarge(format!("{}: {e}", crate::diag::shown(path))))?;
     let started = Instant::now();
     let settings = SolveSettings::default();
     let outcome = if spec.synthesis.refine {
@@ -709,16 +699,17 @@ fn refine_design(
             proof,
             why,
         }) => Err(CliError::NotCertified(format!(
-            "{context}: not proved on the whole workspace after {} round{} ({} counterexample point{} added; stopped by {why}), so nothing was written; the last proof:\n{}",
+            "{context}: not proved on the whole workspace after {} round{} in {:.1} s ({} counterexample point{} added; stopped by {why}), so nothing was written; the last proof:\n{}",
             refinement.rounds,
             if refinement.rounds == 1 { "" } else { "s" },
+            started.elapsed().as_secs_f64(),
             refinement.points_added,
             if refinement.points_added == 1 {
                 ""
             } else {
                 "s"
             },
-            proof_text(&proof, started.elapsed()).trim_end()
+            proof_text(&proof.0, proof.1).trim_end()
         ))),
     }
 }
@@ -738,7 +729,7 @@ fn prove_design(
         spec,
         &problem,
         &design.x,
-        (&design.f, &design.g),
+        (&design.f, &design.k, &design.g),
         max_boxes,
         path,
     )?;
@@ -955,7 +946,7 @@ fn certify(
             &spec,
             &problem,
             &proof_x,
-            (&f, &g),
+            (&f, &k, &g),
             boxes,
             gains_path,
         )?),
@@ -1022,7 +1013,11 @@ fn run_proof(
     spec: &Spec,
     problem: &crate::lmi::Problem,
     x: &crate::dense::Dense,
-    (f, g): (&[crate::mat3::Mat3], &[crate::mat3::Mat3]),
+    gains: (
+        &[crate::mat3::Mat3],
+        &[crate::mat3::Mat3],
+        &[crate::mat3::Mat3],
+    ),
     max_boxes: usize,
     gains_path: &Path,
 ) -> Result<(crate::prove::Proof, std::time::Duration), CliError> {
@@ -1030,7 +1025,7 @@ fn run_proof(
         max_boxes,
         ..crate::prove::ProofSettings::default()
     };
-    synthesis::prove(spec, problem, x, f, g, &settings).map_err(|e| {
+    synthesis::prove(spec, problem, x, gains, &settings).map_err(|e| {
         CliError::NotCertified(format!("gains {}: {e}", crate::diag::shown(gains_path)))
     })
 }
@@ -1075,6 +1070,14 @@ fn proof_text(p: &crate::prove::Proof, time: std::time::Duration) -> String {
             },
             c.margin
         ));
+    }
+    if p.counterexamples.is_empty() {
+        for u in &p.unproved_points {
+            text.push_str(&format!(
+                "    unproved (every condition holds at the box's centre, too narrowly for the enclosures): [{:.5}, {:.5}, {:.5}]\n",
+                u[0], u[1], u[2]
+            ));
+        }
     }
     text
 }

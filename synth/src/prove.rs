@@ -21,6 +21,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)] // NaN-safe tests, see `crate::interval`
 #![allow(clippy::needless_range_loop)] // 3 x 3 matrix loops read as the math does
 
+pub mod augmented;
 pub mod enclose;
 pub mod imat;
 pub mod model;
@@ -31,6 +32,7 @@ use std::collections::BinaryHeap;
 
 use serde::{Deserialize, Serialize};
 
+use crate::dense::Dense;
 use crate::interval::Interval;
 use crate::lmi::Problem;
 use crate::mat3::{self, Mat3};
@@ -65,16 +67,18 @@ pub struct Target<'a> {
     pub workspace: [[f64; 2]; 3],
     /// Model-error vertices `D_k` (the plant is `J(eta) + D_k`); empty for none.
     pub vertices: &'a [Mat3],
-    /// The Lyapunov matrix.
-    pub x: Mat3,
+    /// The Lyapunov matrix: 3 x 3, or 6 x 6 with integral action.
+    pub x: Dense,
     /// `F_j`, as the module holds them.
     pub f: &'a [Mat3],
+    /// `K_j`, as the module holds them, with integral action (empty without).
+    pub k: &'a [Mat3],
     /// `G_j`, as the module holds them.
     pub g: &'a [Mat3],
     /// The module's blended-gain error, relative ([`GAIN_ERROR_F32`]).
     pub gain_error: f64,
     /// The module's blended-gain errors, absolute, entry by entry for `F` and `G` (a
-    /// fixed-point module's weights and roundings).
+    /// fixed-point module's weights and roundings; an integer module has no `K`).
     pub gain_error_abs: [Mat3; 2],
     /// The module's float type the gains were taken in (`"f32"`, `"f64"`), for the report.
     pub precision: &'a str,
@@ -194,13 +198,22 @@ enum Kind {
 /// The names of the conditions a proof covers for `problem`, as the grid reports name them.
 pub fn condition_names(problem: &Problem) -> Vec<String> {
     let mut names = crate::verify::grid_conditions(problem);
-    names.push(format!("X >= {} I", problem.x_floor()));
+    names.push(floor_name(problem));
     if let Some(delta) = problem.model_error_bound.filter(|d| *d > 0.0) {
         names.push(format!(
             "the above for every model error ||dJ||_2 <= {delta} added to J(eta) + D_k"
         ));
     }
     names
+}
+
+/// The floor condition's name: `X >= x I`, or `X >= diag(x I, eps1 I)` with integral
+/// action ([`Problem::x_floor_diag`]).
+fn floor_name(problem: &Problem) -> String {
+    match problem.x_floor_diag(1.0).get(crate::lmi::N) {
+        Some(z) => format!("X >= diag({} I, {z} I)", problem.x_floor()),
+        None => format!("X >= {} I", problem.x_floor()),
+    }
 }
 
 /// What every box shares.
@@ -215,8 +228,10 @@ struct Shared<'a> {
     kinds: Vec<Kind>,
     /// The model-error vertices `D_k` (one zero offset without any).
     offsets: Vec<Mat3>,
-    /// `L`, `X`, `L'` ([`Reduced::congruence`]).
+    /// `L`, `X` (`X11` with integral action), `L'` ([`Reduced::congruence`]).
     congruence: (Mat3, Mat3, Mat3),
+    /// Whether the design has integral action (gains `K_j`).
+    integral: bool,
 }
 
 /// Scratch space of one number type, allocated once per proof.
@@ -246,8 +261,8 @@ impl Shared<'_> {
     }
 
     /// The radii of the module's gain error over the box: `gain_error sum_j w_j |F_j|`
-    /// entrywise (and for `G`), with the weights enclosed over the box.
-    fn gain_radius(&self, s: &mut Scratch<Interval>, b: &Box3) -> [IMat3; 2] {
+    /// entrywise (and for `G`, `K`), with the weights enclosed over the box.
+    fn gain_radius(&self, s: &mut Scratch<Interval>, b: &Box3) -> [IMat3; 3] {
         enclose::weights(self.target.rules, b, &mut s.grades, &mut s.w);
         let radius = |gains: &[Mat3], abs: &Mat3| {
             let mut out = imat::ZERO;
@@ -263,7 +278,11 @@ impl Shared<'_> {
             out
         };
         let [abs_f, abs_g] = &self.target.gain_error_abs;
-        [radius(self.target.f, abs_f), radius(self.target.g, abs_g)]
+        [
+            radius(self.target.f, abs_f),
+            radius(self.target.g, abs_g),
+            radius(self.target.k, &mat3::ZERO),
+        ]
     }
 
     /// The reduced matrix of every pending condition over `b` into `s.out`, with the
@@ -282,7 +301,7 @@ impl Shared<'_> {
         &self,
         s: &mut Scratch<T>,
         b: &[T; 3],
-        radius: &[IMat3; 2],
+        radius: &[IMat3; 3],
         pending: u64,
         ball: bool,
     ) {
@@ -308,6 +327,11 @@ impl Shared<'_> {
             })
         };
         let f = blend(self.target.f, &radius[0]);
+        let k = if self.integral {
+            blend(self.target.k, &radius[2])
+        } else {
+            [[T::constant(Interval::ZERO); 3]; 3]
+        };
         // A_r = 0 designs have G = 0 exactly: no blend (and no coupling term) to enclose.
         let g = if self.coupled {
             blend(self.target.g, &radius[1])
@@ -316,10 +340,13 @@ impl Shared<'_> {
         };
         let j = self.kin.jacobian(b);
         // A~ = L (J + D_k) F X L' = L J (F X L') + (L D_k) (F X L'): one product of two
-        // varying matrices for every vertex.
-        let (l, x, l_t) = &self.congruence;
-        let fx = imat::mul_point_right(&imat::mul_point_right(&f, x), l_t);
-        let a0 = imat::mul_point_left(l, &imat::mul(&j, &fx));
+        // varying matrices for all vertices; the same for each right factor P_i.
+        let l = &self.congruence.0;
+        let p = self.red.factors(&f, &k);
+        let mut lj = p;
+        for (out, pi) in lj.m.iter_mut().zip(p.as_slice()) {
+            *out = imat::mul_point_left(l, &imat::mul(&j, pi));
+        }
         let kinds = self.kinds.len();
         for (k, d) in self.offsets.iter().enumerate() {
             let first = k * kinds;
@@ -327,12 +354,14 @@ impl Shared<'_> {
                 s.out[first..first + kinds].fill(None);
                 continue;
             }
-            let a = if mat3::is_zero(d) {
-                a0
-            } else {
-                let dfx = imat::mul_point_left(l, &imat::mul_point_left(d, &fx));
-                imat::add(&a0, &dfx)
-            };
+            let mut lb = lj;
+            if !mat3::is_zero(d) {
+                for (out, pi) in lb.m.iter_mut().zip(p.as_slice()) {
+                    let dp = imat::mul_point_left(l, &imat::mul_point_left(d, pi));
+                    *out = imat::add(out, &dp);
+                }
+            }
+            let lb = lb.as_slice();
             let bg = if self.coupled {
                 imat::mul(&imat::add(&j, &imat::constant(&imat::point(d))), &g)
             } else {
@@ -349,7 +378,9 @@ impl Shared<'_> {
                     } else {
                         (0.0, 0.0)
                     };
-                    let (s1, s2) = self.red.ball_losses(delta, &fx, &a, g_norm, c0_norm);
+                    let (s1, s2) = self
+                        .red
+                        .ball_losses(delta, p.as_slice(), lb, g_norm, c0_norm);
                     [s1, s2]
                 }
                 _ => [0.0; 2],
@@ -360,8 +391,8 @@ impl Shared<'_> {
                     None
                 } else {
                     let (m, loss) = match kind {
-                        Kind::Theorem1 => (Some(self.red.theorem1(&a, &bg)), losses[0]),
-                        Kind::Sampled => (self.red.sampled(&a), losses[1]),
+                        Kind::Theorem1 => (Some(self.red.theorem1(lb, &bg)), losses[0]),
+                        Kind::Sampled => (self.red.sampled(lb), losses[1]),
                     };
                     m.map(|mut m| {
                         if loss > 0.0 {
@@ -442,7 +473,7 @@ impl Prover<'_> {
     fn check_at(&mut self, eta: &[f64; 3], pending: u64) -> (u64, f64) {
         let c = eta.map(Interval::point);
         self.shared
-            .evaluate(&mut self.plain, &c, &[imat::ZERO; 2], pending, false);
+            .evaluate(&mut self.plain, &c, &[imat::ZERO; 3], pending, false);
         let (mut failing, mut worst) = (0u64, f64::INFINITY);
         for (i, p) in self.plain.out.iter().enumerate() {
             let Some(p) = p else { continue };
@@ -559,6 +590,19 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
         precision: target.precision.to_string(),
         budget_exhausted: all.exhausted,
     })
+}
+
+/// Which conditions fail at the point `eta` by the prover's own reduced matrices, with the
+/// module's nominal gains and `dJ = 0` (float eigenvalues, the check the prover makes at a
+/// box's centre: a finding, not a proof). One entry per model-error vertex and condition of
+/// [`crate::verify::grid_conditions`], vertex by vertex. For comparing the exact reduction
+/// with `synth::verify`'s full matrices (`tests/tests/prover.rs`).
+pub fn failing_at(target: &Target<'_>, eta: &[f64; 3]) -> Result<Vec<bool>, ProofError> {
+    let mut prover = setup(target)?;
+    let n = prover.conditions();
+    let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+    let (bits, _) = prover.check_at(eta, all);
+    Ok((0..n).map(|c| bits >> c & 1 == 1).collect())
 }
 
 /// The workspace cut into [`PARTS`] boxes by halving, [`PARTS`]`.ilog2()` times, every
@@ -712,13 +756,29 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
     let coupled = !problem.a_r_is_zero() || target.g.iter().any(|g| !mat3::is_zero(g));
     let red = Reduced::new(problem, &target.x, coupled)
         .map_err(|e| ProofError::Invalid(e.0.to_string()))?;
-    let x_lo = problem.x_floor();
-    let mut shifted = *red.x();
-    for (k, row) in shifted.iter_mut().enumerate() {
-        row[k] = row[k] - Interval::point(x_lo);
+    let integral = target.x.rows() == 6;
+    if integral == target.k.is_empty() || (integral && target.k.len() != target.f.len()) {
+        return Err(ProofError::Invalid(
+            "a 6 x 6 X needs a K per rule, a 3 x 3 X none".into(),
+        ));
     }
-    if !imat::positive_definite(&shifted) {
-        return Err(ProofError::Invalid(format!("X >= {x_lo} I does not hold")));
+    let floor = problem.x_floor_diag(1.0);
+    if integral {
+        if !augmented::at_least(&target.x, &floor) {
+            return Err(ProofError::Invalid(format!(
+                "{} does not hold",
+                floor_name(problem)
+            )));
+        }
+    } else {
+        let x_lo = problem.x_floor();
+        let mut shifted = *red.x();
+        for (k, row) in shifted.iter_mut().enumerate() {
+            row[k] = row[k] - Interval::point(x_lo);
+        }
+        if !imat::positive_definite(&shifted) {
+            return Err(ProofError::Invalid(format!("X >= {x_lo} I does not hold")));
+        }
     }
     if red.w().is_some_and(|w| !imat::positive_definite(w)) {
         return Err(ProofError::Invalid(
@@ -752,6 +812,7 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
             kinds,
             offsets,
             congruence,
+            integral,
         },
         plain: Scratch::new(target.rules, conditions),
         model: Scratch::new(target.rules, conditions),
@@ -774,6 +835,11 @@ fn counterexamples(
             mat3::weighted_sum(&w, target.f),
             mat3::weighted_sum(&w, target.g),
         );
+        let kb: Vec<Mat3> = if target.k.is_empty() {
+            Vec::new()
+        } else {
+            vec![mat3::weighted_sum(&w, target.k)]
+        };
         let Some(j) = target.manipulator.jacobian(eta) else {
             continue;
         };
@@ -784,12 +850,7 @@ fn counterexamples(
             let (k, q) = (c / kinds, c % kinds);
             let d = target.vertices.get(k).copied().unwrap_or(mat3::ZERO);
             let plant = mat3::add_scaled(&j, 1.0, &d);
-            let one_rule = crate::verify::Loop::new(
-                &crate::dense::Dense::from_mat3(&target.x),
-                &[fb],
-                &[],
-                &[gb],
-            );
+            let one_rule = crate::verify::Loop::new(&target.x, &[fb], &kb, &[gb]);
             let margins = crate::verify::point_margins(target.problem, &plant, &one_rule);
             let margin = if q == 0 {
                 margins.0

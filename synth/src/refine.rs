@@ -62,8 +62,8 @@ pub enum RefineError {
     NotProved {
         /// What the rounds did.
         refinement: Refinement,
-        /// The last proof.
-        proof: Box<Proof>,
+        /// The last proof, and the time it took.
+        proof: Box<(Proof, std::time::Duration)>,
         /// Which limit stopped the rounds.
         why: &'static str,
     },
@@ -118,8 +118,7 @@ pub fn synthesize_proved(
             spec,
             &claimed,
             &design.x,
-            &design.f,
-            &design.g,
+            (&design.f, &design.k, &design.g),
             proof_settings,
         )
         .map_err(RefineError::Prover)?;
@@ -142,7 +141,7 @@ pub fn synthesize_proved(
         if let Some(why) = why {
             return Err(RefineError::NotProved {
                 refinement,
-                proof: Box::new(proof),
+                proof: Box::new((proof, time)),
                 why,
             });
         }

@@ -230,6 +230,17 @@ pub fn judged_problem(spec: &Spec, claimed_decay: Option<f64>) -> Problem {
 /// grid counted in full, an upper bound on its reachable points; with `robust = "proved"`
 /// every point the rounds can add).
 pub fn dims_of_spec(spec: &Spec) -> lmi::Dims {
+    let rounds = if spec.synthesis.refine {
+        crate::refine::MAX_ROUNDS
+    } else {
+        1
+    };
+    dims_of_round(spec, rounds - 1)
+}
+
+/// The SDP of round `round` (from 0) of a spec's solve: `robust = "proved"` adds up to
+/// [`crate::prove::MAX_COUNTEREXAMPLES`] points a round, once per model-error vertex.
+fn dims_of_round(spec: &Spec, round: usize) -> lmi::Dims {
     let s = &spec.synthesis;
     let robust = match s.certify_grid.filter(|_| s.robust_grid) {
         Some(n) => n
@@ -237,11 +248,8 @@ pub fn dims_of_spec(spec: &Spec) -> lmi::Dims {
             .saturating_mul(s.model_error_vertices.len().max(1)),
         None => 0,
     };
-    // robust = "proved" adds up to MAX_COUNTEREXAMPLES points a round, once per vertex.
     let refined = if s.refine {
-        crate::refine::MAX_ROUNDS
-            * crate::prove::MAX_COUNTEREXAMPLES
-            * s.model_error_vertices.len().max(1)
+        round * crate::prove::MAX_COUNTEREXAMPLES * s.model_error_vertices.len().max(1)
     } else {
         0
     };
@@ -249,6 +257,30 @@ pub fn dims_of_spec(spec: &Spec) -> lmi::Dims {
         robust: robust.saturating_add(refined),
         ..lmi::Dims::of(&base_problem(spec))
     }
+}
+
+/// What `synth solve` will ask of the solver for `spec`: the largest SDP's size (the last
+/// round's with `robust = "proved"`), the number of solves, and the estimate of them all
+/// (each refinement round at its own size, at most [`crate::refine::MAX_ROUNDS`] rounds;
+/// the peak memory is the largest one's). The proofs between rounds are bounded by the box
+/// budget, not here.
+pub fn solve_plan(spec: &Spec) -> (lmi::SdpSize, usize, crate::budget::SolveEstimate) {
+    let per_round = crate::budget::solves_for(spec.synthesis.objective);
+    let rounds = if spec.synthesis.refine {
+        crate::refine::MAX_ROUNDS
+    } else {
+        1
+    };
+    let mut total = crate::budget::SolveEstimate {
+        seconds: 0.0,
+        bytes: 0.0,
+    };
+    for round in 0..rounds {
+        let e = crate::budget::solve_estimate(&dims_of_round(spec, round).size(), per_round);
+        total.seconds += e.seconds;
+        total.bytes = total.bytes.max(e.bytes);
+    }
+    (dims_of_spec(spec).size(), rounds * per_round, total)
 }
 
 /// Largest decay rate (1/s) the max-decay bisection tries.
@@ -753,7 +785,7 @@ pub fn module_gains(
     })
 }
 
-/// Proves the design `(x, f, g)` on the spec's whole workspace with the manipulator's own
+/// Proves the design `(x, (f, k, g))` (`k` empty for a P design) on the spec's whole workspace with the manipulator's own
 /// `J(eta)` and every model-error vertex, for the gains as the spec's module holds them
 /// ([`module_gains`]); `problem` carries the levels (from [`judged_problem`]). Returns the
 /// report and the time it took.
@@ -761,25 +793,20 @@ pub fn prove(
     spec: &Spec,
     problem: &Problem,
     x: &Dense,
-    f: &[Mat3],
-    g: &[Mat3],
+    (f, k, g): (&[Mat3], &[Mat3], &[Mat3]),
     settings: &crate::prove::ProofSettings,
 ) -> Result<(crate::prove::Proof, std::time::Duration), crate::prove::ProofError> {
     let started = std::time::Instant::now();
-    if problem.integral || x.rows() != 3 || x.cols() != 3 {
-        return Err(crate::prove::ProofError::Module(
-            "the whole-workspace prover covers P designs (a 3 x 3 X) only so far".into(),
-        ));
-    }
-    let held = module_gains(spec, f, &[], g).map_err(crate::prove::ProofError::Module)?;
+    let held = module_gains(spec, f, k, g).map_err(crate::prove::ProofError::Module)?;
     let target = crate::prove::Target {
         problem,
         manipulator: &spec.manipulator,
         rules: &spec.model.rules,
         workspace: spec.workspace.axes(),
         vertices: &spec.synthesis.model_error_vertices,
-        x: x.block3(0, 0),
+        x: *x,
         f: &held.f,
+        k: &held.k,
         g: &held.g,
         gain_error: held.relative,
         gain_error_abs: held.absolute,

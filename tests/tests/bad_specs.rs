@@ -467,7 +467,7 @@ fn a_c_module_needs_a_name_c_does_not_reserve() {
 }
 
 #[test]
-fn integral_action_needs_a_rate_and_neither_the_prover_nor_integers_yet() {
+fn integral_action_needs_a_rate_and_no_integers_yet() {
     let with =
         |extra: &str| paper_line_with("certify_grid = 21", &format!("certify_grid = 21\n{extra}"));
     rejects(
@@ -475,12 +475,6 @@ fn integral_action_needs_a_rate_and_neither_the_prover_nor_integers_yet() {
         "integral",
         "synthesis.integral",
         "set synthesis.sample_rate_hz too",
-    );
-    rejects(
-        &with("integral = true\nsample_rate_hz = 40.0\nprove = true"),
-        "integral",
-        "synthesis.integral",
-        "the whole-workspace prover covers P designs only so far",
     );
     let fixed = with("integral = true\nsample_rate_hz = 40.0").replacen(
         "float = \"f32\"",

@@ -551,3 +551,43 @@ fn every_limit_has_its_message() {
     assert_eq!(run.code, exit::USAGE, "{}", run.stderr);
     assert!(run.stderr.contains("--grid"), "{}", run.stderr);
 }
+
+/// `synth check` reports the plan `synth solve` is judged by: with `robust = "proved"`
+/// every refinement round counted at its own size (each adds at most 16 points per
+/// model-error vertex), and a plan over the limit refused by both with one message.
+#[test]
+fn check_and_solve_judge_the_same_plan() {
+    let check = |path: &std::path::Path| -> serde_json::Value {
+        let run = synth(&["check", s(path), "--json"]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        serde_json::from_str(&run.stdout).unwrap()
+    };
+    let fw = synth::spec::Spec::load(&spec("firmware_line.toml")).unwrap();
+    let (size, solves, plan) = synth::synthesis::solve_plan(&fw);
+    assert_eq!(solves, synth::refine::MAX_ROUNDS);
+    let last = synth::budget::solve_estimate(&size, 1).seconds;
+    assert!(
+        plan.seconds > last && plan.seconds < solves as f64 * last,
+        "{} s against {last} s for the last round",
+        plan.seconds
+    );
+    let j = check(&spec("firmware_line.toml"));
+    assert_eq!(j["lmi"]["solves"].as_u64(), Some(solves as u64));
+    assert_eq!(j["lmi"]["estimated_seconds"].as_f64(), Some(plan.seconds));
+    assert!(j["lmi"]["refused"].is_null());
+    // Integral action with robust = "proved" on firmware_line_pi's 5^3 grid: over the limit.
+    let dir = tempfile::tempdir().unwrap();
+    let pi = std::fs::read_to_string(spec("firmware_line_pi.toml"))
+        .unwrap()
+        .replacen("robust = \"grid\"", "robust = \"proved\"", 1);
+    let path = temp_spec(&dir, "pi.toml", &pi);
+    let refused = check(&path)["lmi"]["refused"]
+        .as_str()
+        .expect("refused")
+        .to_string();
+    assert!(refused.contains("8 solve(s)"), "{refused}");
+    let run = synth(&["solve", s(&path), "--out", s(&dir.path().join("out"))]);
+    assert_eq!(run.code, exit::INVALID_SPEC, "{}", run.stderr);
+    assert!(run.stderr.contains(&refused), "{}", run.stderr);
+    assert!(!dir.path().join("out").exists());
+}

@@ -155,8 +155,9 @@ fn target<'a>(b: &'a Bump, g: &'a [Mat3]) -> Target<'a> {
         rules: &b.rules,
         workspace: b.workspace.axes(),
         vertices: &[],
-        x: mat3::IDENTITY,
+        x: synth::dense::Dense::from_mat3(&mat3::IDENTITY),
         f: &b.f,
+        k: &[],
         g,
         gain_error: 0.0,
         gain_error_abs: [[[0.0; 3]; 3]; 2],
@@ -563,7 +564,7 @@ fn proof_reports_are_deterministic() {
         ..ProofSettings::default()
     };
     let run = || {
-        synth::synthesis::prove(&spec, &problem, &x, &file.f(), &file.g(), &settings)
+        synth::synthesis::prove(&spec, &problem, &x, (&file.f(), &[], &file.g()), &settings)
             .unwrap()
             .0
     };
@@ -578,20 +579,39 @@ fn proof_reports_are_deterministic() {
 }
 
 /// A norm-bound model error `||dJ||_2 <= delta` is proved for: the solve proves the tiny
-/// design for delta = 0.1, the condition then holds with random such `dJ` at random points
+/// designs (P, and PI at 40 Hz) for their delta, the conditions then hold with random such
+/// `dJ` at random points
 /// of the box, and a delta far beyond the design's is not proved (while the centres, where
 /// `dJ = 0` is checked, do not fail).
 #[test]
 fn a_norm_bound_model_error_is_proved_for() {
-    let (_dir, spec_path, out, run) =
-        solved_tiny("prove = true\nprove_boxes = 4000\nmodel_error_bound = 0.1");
-    assert!(run.stdout.contains("||dJ||_2 <= 0.1"), "{}", run.stdout);
+    // A P design, and one with integral action sampled at 40 Hz (the sampled-data
+    // condition's loss too, whose bound is looser: 0.1 is not proved there, for P designs
+    // either, docs/certification.md).
+    for (extra, delta) in [
+        ("", 0.1),
+        ("\nintegral = true\nsample_rate_hz = 40.0", 0.01),
+    ] {
+        norm_bound_case(extra, delta);
+    }
+}
+
+fn norm_bound_case(extra: &str, delta: f64) {
+    let (_dir, spec_path, out, run) = solved_tiny(&format!(
+        "prove = true\nprove_boxes = 4000\nmodel_error_bound = {delta}{extra}"
+    ));
+    assert!(
+        run.stdout.contains(&format!("||dJ||_2 <= {delta}")),
+        "{}",
+        run.stdout
+    );
     let spec = synth::spec::Spec::load(&spec_path).unwrap();
     let file =
         synth::gains::GainsFile::load_for(&out.join("tiny_proved.gains.toml"), &spec).unwrap();
     let problem = synth::synthesis::judged_problem(&spec, None);
     let x = file.certificate.as_ref().unwrap().x;
-    let (f, g) = (file.f(), file.g());
+    let (f, k, g) = (file.f(), file.k(), file.g());
+    let gains = synth::verify::Loop::new(&x, &f, &k, &g);
     let mut rng = 0x2545_f491_4f6c_dd1du64;
     let mut uniform = || {
         rng ^= rng << 13;
@@ -610,14 +630,14 @@ fn a_norm_bound_model_error_is_proved_for() {
         }
         // Scaled to the ball's surface (the Frobenius norm bounds the spectral one).
         let norm = d.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
-        let d = d.map(|row| row.map(|v| 0.1 * v / norm));
-        let w = spec.model.rules.weights(&p);
-        let fb = mat3::weighted_sum(&w, &f);
+        let d = d.map(|row| row.map(|v| delta * v / norm));
+        let one = gains.blended(&spec.model.rules.weights(&p));
         let plant = mat3::add_scaled(&spec.manipulator.jacobian(&p).unwrap(), 1.0, &d);
-        let gb = mat3::weighted_sum(&w, &g);
-        let one = synth::verify::Loop::new(&x, &[fb], &[], &[gb]);
-        let (margin, _) = synth::verify::point_margins(&problem, &plant, &one);
-        assert!(margin > 0.0, "at {p:?} with dJ {d:?}: {margin}");
+        let (margin, sampled) = synth::verify::point_margins(&problem, &plant, &one);
+        assert!(
+            margin > 0.0 && sampled.is_none_or(|m| m > 0.0),
+            "{extra}: at {p:?} with dJ {d:?}: {margin} {sampled:?}"
+        );
     }
     let wide = Problem {
         model_error_bound: Some(50.0),
@@ -627,9 +647,180 @@ fn a_norm_bound_model_error_is_proved_for() {
         max_boxes: 2000,
         ..ProofSettings::default()
     };
-    let (p, _) = synth::synthesis::prove(&spec, &wide, &x, &f, &g, &settings).unwrap();
+    let (p, _) = synth::synthesis::prove(&spec, &wide, &x, (&f, &k, &g), &settings).unwrap();
     assert!(
         p.proved_fraction < 1.0 && p.counterexample_boxes == 0,
         "{p:?}"
     );
+}
+
+/// The prover's exact reductions to 3 x 3 matrices in `e` (Schur complements on the
+/// conditions' constant blocks: the reference channels, and with integral action the
+/// integrator's rows too) decide every condition as `synth::verify`'s full matrices do: at
+/// random points of the workspace, for both model-error vertices, the prover's centre check
+/// fails exactly where the full matrix's margin is negative. Each design is judged at its
+/// spec's levels and at harder ones (half the rate), under
+/// which both outcomes occur often.
+#[test]
+fn the_reductions_decide_as_the_full_matrices_do() {
+    for (name, harder) in [
+        ("firmware_line_pi", false),
+        ("firmware_line_pi", true),
+        ("firmware_line", false),
+        ("firmware_line", true),
+    ] {
+        let spec = synth::spec::Spec::load(&root().join(format!("specs/{name}.toml"))).unwrap();
+        let file = synth::gains::GainsFile::load_for(
+            &root().join(format!("generated/gains/{name}.gains.toml")),
+            &spec,
+        )
+        .unwrap();
+        let mut problem = synth::synthesis::judged_problem(&spec, None);
+        if harder {
+            problem.sample_period = problem.sample_period.map(|t| 2.0 * t);
+        }
+        let x = file.certificate.as_ref().unwrap().x;
+        let held = synth::synthesis::module_gains(&spec, &file.f(), &file.k(), &file.g()).unwrap();
+        let target = Target {
+            problem: &problem,
+            manipulator: &spec.manipulator,
+            rules: &spec.model.rules,
+            workspace: spec.workspace.axes(),
+            vertices: &spec.synthesis.model_error_vertices,
+            x,
+            f: &held.f,
+            k: &held.k,
+            g: &held.g,
+            gain_error: 0.0,
+            gain_error_abs: [[[0.0; 3]; 3]; 2],
+            precision: "f32",
+        };
+        let gains = synth::verify::Loop::new(&x, &held.f, &held.k, &held.g);
+        let mut rng = arcsynth_tests::SplitMix(20261216);
+        let ws = spec.workspace.axes();
+        let (mut compared, mut failing, mut skipped) = (0, 0, 0);
+        for _ in 0..300 {
+            let eta = ws.map(|[lo, hi]| lo + (hi - lo) * rng.next_f64());
+            let reduced = synth::prove::failing_at(&target, &eta).unwrap();
+            let one = gains.blended(&spec.model.rules.weights(&eta));
+            let j = spec.manipulator.jacobian(&eta).unwrap();
+            for (v, d) in spec.synthesis.model_error_vertices.iter().enumerate() {
+                let (t1, sampled) =
+                    synth::verify::point_margins(&problem, &mat3::add_scaled(&j, 1.0, d), &one);
+                for (q, margin) in [t1, sampled.unwrap()].into_iter().enumerate() {
+                    // Too close to 0 for float eigenvalues to decide.
+                    if margin.abs() < 1e-3 {
+                        skipped += 1;
+                        continue;
+                    }
+                    compared += 1;
+                    failing += usize::from(margin < 0.0);
+                    assert_eq!(
+                        reduced[2 * v + q],
+                        margin < 0.0,
+                        "{name}: condition {q} at {eta:?}, vertex {v}: full-matrix margin {margin:e}"
+                    );
+                }
+            }
+        }
+        println!(
+            "{name} (harder: {harder}): {compared} decisions agree ({failing} failing), {skipped} too close to 0"
+        );
+        assert!(compared >= 1150, "{name}: {compared}");
+        if harder {
+            assert!(
+                (100..compared - 100).contains(&failing),
+                "{name}: {failing} failing"
+            );
+        }
+    }
+}
+
+/// Integral action (`integral = true`, a 6 x 6 `X`): `synth solve` with `prove = true`
+/// proves the design on the whole box at 40 Hz with a decay rate, `synth certify --prove`
+/// proves it again from the spec's levels, the full matrices hold at random points of the
+/// box, and the same gains judged at a rate slow enough to fail at the box's centre are not
+/// proved: the prover reports counterexamples, each failing on `synth::verify`'s full
+/// matrices.
+#[test]
+fn an_integral_design_is_proved_on_the_whole_box() {
+    let (_dir, spec_path, out, run) = solved_tiny(
+        "integral = true\nsample_rate_hz = 40.0\ndecay_rate = 0.05\nprove = true\nprove_boxes = 4000",
+    );
+    assert!(
+        run.stdout.contains("100.00 % of the volume proved"),
+        "{}",
+        run.stdout
+    );
+    let gains = out.join("tiny_proved.gains.toml");
+    let certify = |spec: &std::path::Path| {
+        synth(&[
+            "certify",
+            spec.to_str().unwrap(),
+            "--gains",
+            gains.to_str().unwrap(),
+            "--prove",
+            "--json",
+        ])
+    };
+    let again = certify(&spec_path);
+    assert_eq!(again.code, 0, "{}{}", again.stdout, again.stderr);
+    let j: serde_json::Value = serde_json::from_str(&again.stdout).unwrap();
+    assert_eq!(j["proof"]["proved_fraction"].as_f64(), Some(1.0));
+    let conditions = j["proof"]["conditions"].to_string();
+    assert!(
+        conditions.contains("X >= diag(") && conditions.contains("sampled data at 40 Hz"),
+        "{conditions}"
+    );
+    // The full matrices at random points.
+    let spec = synth::spec::Spec::load(&spec_path).unwrap();
+    let file = synth::gains::GainsFile::load_for(&gains, &spec).unwrap();
+    let problem = synth::synthesis::judged_problem(&spec, None);
+    let x = file.certificate.as_ref().unwrap().x;
+    assert_eq!((x.rows(), x.cols()), (6, 6));
+    let (f, k, g) = (file.f(), file.k(), file.g());
+    let gains_loop = synth::verify::Loop::new(&x, &f, &k, &g);
+    let mut rng = arcsynth_tests::SplitMix(14);
+    let ws = spec.workspace.axes();
+    for _ in 0..200 {
+        let p = ws.map(|[lo, hi]| lo + (hi - lo) * rng.next_f64());
+        let one = gains_loop.blended(&spec.model.rules.weights(&p));
+        let j = spec.manipulator.jacobian(&p).unwrap();
+        let (t1, sampled) = synth::verify::point_margins(&problem, &j, &one);
+        assert!(
+            t1 > 0.0 && sampled.unwrap() > 0.0,
+            "at {p:?}: {t1} {sampled:?}"
+        );
+    }
+    // The same gains at the first of a few slower rates where the full matrix fails at the
+    // box's centre (gains files are bound to their spec: through the library).
+    let centre = ws.map(|[lo, hi]| 0.5 * (lo + hi));
+    let one = gains_loop.blended(&spec.model.rules.weights(&centre));
+    let j = spec.manipulator.jacobian(&centre).unwrap();
+    let slow = [0.1, 0.3, 1.0, 3.0, 10.0]
+        .into_iter()
+        .map(|t| Problem {
+            sample_period: Some(t),
+            ..problem.clone()
+        })
+        .find(|p| synth::verify::point_margins(p, &j, &one).1.unwrap() < 0.0)
+        .expect("a rate slow enough to fail");
+    let (p, _) = synth::synthesis::prove(
+        &spec,
+        &slow,
+        &x,
+        (&f, &k, &g),
+        &ProofSettings {
+            max_boxes: 4000,
+            ..ProofSettings::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        p.proved_fraction < 1.0 && !p.counterexamples.is_empty(),
+        "{p:?}"
+    );
+    for c in &p.counterexamples {
+        assert!(c.margin < 0.0, "{c:?}");
+    }
 }

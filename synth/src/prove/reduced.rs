@@ -22,11 +22,13 @@
 //! (X~ + T A~)` with `W~ = L W L'`. So no interval is multiplied by `X` and then by `X^-1`,
 //! which would lose the cancellation between them.
 
+use super::augmented::{Augmented, Factors};
 use super::imat::{self, IMat3, M3};
 use super::num::Num;
+use crate::dense::Dense;
 use crate::interval::Interval;
 use crate::lmi::Problem;
-use crate::mat3::{self, Mat3};
+use crate::mat3::Mat3;
 
 /// What every box shares: the congruence and the constant blocks in `X`'s coordinates,
 /// enclosed once.
@@ -48,6 +50,9 @@ pub struct Reduced {
     /// Upper bounds on the spectral norms of `L`, `X`, `X~` and (with a sample rate)
     /// `W~^-1`, for a norm-bound model error ([`Reduced::ball_losses`]).
     norms: [f64; 4],
+    /// With integral action: the integrator's part ([`Augmented`]); `X` above is then
+    /// `X11`, and the sampled-data condition is the augmented one.
+    augmented: Option<Augmented>,
 }
 
 /// An upper bound on the Frobenius norm (hence the spectral norm) of every matrix of an
@@ -81,7 +86,7 @@ struct Sampled {
 pub struct NotReducible(pub &'static str);
 
 /// `s I`.
-fn eye(s: Interval) -> IMat3 {
+pub(super) fn eye(s: Interval) -> IMat3 {
     let mut m = imat::ZERO;
     for (k, row) in m.iter_mut().enumerate() {
         row[k] = s;
@@ -90,9 +95,16 @@ fn eye(s: Interval) -> IMat3 {
 }
 
 impl Reduced {
-    /// The shared part for `problem` and the Lyapunov matrix `x`; `coupled` when some
-    /// `G_j` is nonzero or `A_r != 0` (else `C = 0` exactly).
-    pub fn new(problem: &Problem, x: &Mat3, coupled: bool) -> Result<Self, NotReducible> {
+    /// The shared part for `problem` and the Lyapunov matrix `x` (3 x 3, or 6 x 6 with
+    /// integral action); `coupled` when some `G_j` is nonzero or `A_r != 0` (else `C = 0`
+    /// exactly).
+    pub fn new(problem: &Problem, x_full: &Dense, coupled: bool) -> Result<Self, NotReducible> {
+        let integral = match (x_full.rows(), x_full.cols()) {
+            (3, 3) => false,
+            (6, 6) => true,
+            _ => return Err(NotReducible("X is neither 3 x 3 nor 6 x 6")),
+        };
+        let x = &x_full.block3(0, 0);
         let chol = cholesky(x).ok_or(NotReducible("X is not positive definite"))?;
         let l =
             imat::point(&lower_inverse(&chol).ok_or(NotReducible("X is not positive definite"))?);
@@ -130,8 +142,17 @@ impl Reduced {
         );
         let congruent = |m: &IMat3| imat::mul(&imat::mul(&l, m), &l_t);
         let x_s = congruent(&xi);
+        let augmented = if integral {
+            Some(Augmented::new(
+                problem,
+                x_full,
+                &l.map(|row| row.map(|v| v.lo)),
+            )?)
+        } else {
+            None
+        };
         let sampled = match problem.sample_period {
-            Some(t) => {
+            Some(t) if !integral => {
                 let w = congruent(&imat::sub(&imat::scale(&xi, 2.0), &eye(eps2)));
                 let w_inv = imat::inverse(&w).ok_or(NotReducible("2X - eps2 I is singular"))?;
                 let z = imat::mul(&w_inv, &x_s);
@@ -144,7 +165,7 @@ impl Reduced {
                     r0,
                 })
             }
-            None => None,
+            _ => None,
         };
         let norms = [
             norm_bound(&l),
@@ -161,7 +182,18 @@ impl Reduced {
             c_weight: coupled.then(|| sq(problem.sigma1).recip()),
             a_r: imat::point(&problem.a_r),
             sampled,
+            augmented,
         })
+    }
+
+    /// The right factors `P_i` for the blended gains `f` (and `k` with integral action)
+    /// whose products `L B P_i` the conditions take ([`Factors`]): `F X L'` for a P design.
+    pub fn factors<T: Num>(&self, f: &M3<T>, k: &M3<T>) -> Factors<T> {
+        let (_, x, l_t) = self.congruence();
+        match &self.augmented {
+            Some(aug) => aug.factors(f, k, &l_t),
+            None => Factors::one(imat::mul_point_right(&imat::mul_point_right(f, &x), &l_t)),
+        }
     }
 
     /// `L`, `X` and `L'` as floats (exact: `L` is a float matrix): the closed loop in
@@ -173,9 +205,11 @@ impl Reduced {
     }
 
     /// Theorem 1's reduced matrix after the congruence, negated: positive definite
-    /// exactly when the condition holds strictly. `a` is the closed loop `L B F X L'`,
-    /// `bg` is `B G`.
-    pub fn theorem1<T: Num>(&self, a: &M3<T>, bg: &M3<T>) -> M3<T> {
+    /// exactly when the condition holds strictly (with integral action: when it does, see
+    /// [`Augmented`]). `lb` are the products `L B P_i` of [`Reduced::factors`], the first
+    /// the closed loop `L B F X L'`; `bg` is `B G`.
+    pub fn theorem1<T: Num>(&self, lb: &[M3<T>], bg: &M3<T>) -> M3<T> {
+        let a = &lb[0];
         let mut r = imat::add(&imat::scale(&imat::he(a), 2.0), &imat::constant(&self.k0_s));
         if let Some(wc) = self.c_weight {
             // L C = 2 L (B G - A_r) X.
@@ -189,13 +223,21 @@ impl Reduced {
             let cc = imat::mul(&lc, &imat::transpose(&lc));
             r = imat::add(&r, &cc.map(|row| row.map(|v| v.mul_const(wc))));
         }
-        imat::scale(&r, -1.0)
+        let t1 = imat::scale(&r, -1.0);
+        match &self.augmented {
+            Some(aug) => aug.theorem1(&t1, lb),
+            None => t1,
+        }
     }
 
     /// The sampled-data condition's reduced matrix after the congruence: positive definite
     /// exactly when the condition holds strictly (`W > 0` is proved once, by the caller).
-    /// `a` is the closed loop `L B F X L'` ([`Reduced::congruence`]).
-    pub fn sampled<T: Num>(&self, a: &M3<T>) -> Option<M3<T>> {
+    /// `lb` are the products of [`Reduced::factors`], the first the closed loop `L B F X L'`.
+    pub fn sampled<T: Num>(&self, lb: &[M3<T>]) -> Option<M3<T>> {
+        if let Some(aug) = &self.augmented {
+            return aug.sampled(lb);
+        }
+        let a = &lb[0];
         let s = self.sampled.as_ref()?;
         // R~ = W~ - 4 X~ W~^-1 X~ - 4 T He(A~' Z) - 4 T^2 A~' (W~^-1 A~).
         let a_t = imat::transpose(a);
@@ -219,16 +261,19 @@ impl Reduced {
     /// - sampled data: with `Y = X~ + T A~`, `(Y + T E)' W~^-1 (Y + T E) <= Y' W~^-1 Y + (2
     ///   ||W~^-1|| ||Y|| T rho + ||W~^-1|| T^2 rho^2) I`, times 4.
     ///
-    /// `fx` is `F X L'`, `a` the closed loop `A~`, `g_norm` a bound on `||G||` and `c0_norm`
-    /// on `||B G - A_r||` (both 0 without coupling). Rounded up.
+    /// `p` are the right factors of [`Reduced::factors`] and `lb` their products (`p[0] = F X
+    /// L'`, `lb[0]` the closed loop `A~`), `g_norm` a bound on `||G||` and `c0_norm` on `||B
+    /// G - A_r||` (both 0 without coupling). With integral action the integrator's part adds
+    /// its own ([`Augmented::ball_losses`]). Rounded up.
     pub fn ball_losses<T: Num>(
         &self,
         delta: f64,
-        fx: &M3<T>,
-        a: &M3<T>,
+        p: &[M3<T>],
+        lb: &[M3<T>],
         g_norm: f64,
         c0_norm: f64,
     ) -> (f64, f64) {
+        let (fx, a) = (&p[0], &lb[0]);
         let [l, x, x_s, w_inv] = self.norms.map(Interval::point);
         let d = Interval::point(delta);
         let rho = l * d * norm_bound(fx);
@@ -245,7 +290,13 @@ impl Reduced {
             }
             None => Interval::ZERO,
         };
-        (s1.hi, s2.hi)
+        match &self.augmented {
+            Some(aug) => {
+                let (a1, a2) = aug.ball_losses(d, l, p, lb);
+                ((s1 + a1).hi, (s2 + a2).hi)
+            }
+            None => (s1.hi, s2.hi),
+        }
     }
 
     /// `X`.
@@ -262,8 +313,29 @@ impl Reduced {
 /// The lower Cholesky factor of a symmetric 3 x 3 matrix, or `None` if it is not
 /// (numerically) positive definite.
 pub fn cholesky(a: &Mat3) -> Option<Mat3> {
-    let mut l = mat3::ZERO;
-    for i in 0..3 {
+    cholesky_n(&rows(a)).map(|l| to_mat3(&l))
+}
+
+/// The inverse of a lower-triangular 3 x 3 matrix with a nonzero diagonal
+/// ([`lower_inverse_n`]).
+fn lower_inverse(c: &Mat3) -> Option<Mat3> {
+    lower_inverse_n(&rows(c)).map(|l| to_mat3(&l))
+}
+
+fn rows(a: &Mat3) -> Vec<Vec<f64>> {
+    a.iter().map(|r| r.to_vec()).collect()
+}
+
+fn to_mat3(a: &[Vec<f64>]) -> Mat3 {
+    [0, 1, 2].map(|r| [0, 1, 2].map(|c| a[r][c]))
+}
+
+/// The lower Cholesky factor of a symmetric `n x n` matrix (as rows), or `None` if it is
+/// not (numerically) positive definite.
+pub fn cholesky_n(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+    let n = a.len();
+    let mut l = vec![vec![0.0; n]; n];
+    for i in 0..n {
         for j in 0..=i {
             let s = a[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
             if i == j {
@@ -282,16 +354,17 @@ pub fn cholesky(a: &Mat3) -> Option<Mat3> {
 /// The inverse of a lower-triangular matrix with a nonzero diagonal (forward
 /// substitution); any float result is a valid congruence as long as it is nonsingular,
 /// which a nonzero diagonal guarantees.
-fn lower_inverse(c: &Mat3) -> Option<Mat3> {
-    let mut inv = mat3::ZERO;
-    for col in 0..3 {
-        for i in col..3 {
+pub fn lower_inverse_n(c: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+    let n = c.len();
+    let mut inv = vec![vec![0.0; n]; n];
+    for col in 0..n {
+        for i in col..n {
             let rhs = if i == col { 1.0 } else { 0.0 };
             let s = rhs - (col..i).map(|k| c[i][k] * inv[k][col]).sum::<f64>();
             inv[i][col] = s / c[i][i];
         }
     }
-    let ok = (0..3).all(|k| inv[k][k].is_finite() && inv[k][k] != 0.0)
+    let ok = (0..n).all(|k| inv[k][k].is_finite() && inv[k][k] != 0.0)
         && inv.iter().flatten().all(|v| v.is_finite());
     ok.then_some(inv)
 }

@@ -369,7 +369,7 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
     }
     check_grid_work(s.certify_grid, s.model_error_vertices.len(), robust_grid, p);
     let prove = prove_budget(s, p);
-    let integral = integral_mode(s, prove.is_some(), p);
+    let integral = integral_mode(s, p);
     Synthesis {
         sigma1: s.sigma1,
         sigma2: s.sigma2,
@@ -410,20 +410,13 @@ fn robust_mode(s: &RawSynthesis, p: &mut Problems) -> (bool, bool) {
     (refine, robust_grid)
 }
 
-/// `synthesis.integral`: integral action, which steps at the control rate and is not
-/// yet covered by the whole-workspace prover.
-fn integral_mode(s: &RawSynthesis, prove: bool, p: &mut Problems) -> bool {
+/// `synthesis.integral`: integral action, which steps at the control rate.
+fn integral_mode(s: &RawSynthesis, p: &mut Problems) -> bool {
     let integral = s.integral.unwrap_or(false);
     if integral && s.sample_rate_hz.is_none() {
         p.add(
             "synthesis.integral",
             "the integrator steps at the control rate (z[k+1] = z[k] + T e[k]): set synthesis.sample_rate_hz too",
-        );
-    }
-    if integral && prove {
-        p.add(
-            "synthesis.integral",
-            "the whole-workspace prover covers P designs only so far: for integral action use robust = \"grid\" (with certify_grid) instead of prove or robust = \"proved\"",
         );
     }
     integral
