@@ -1,7 +1,8 @@
 //! Example firmware with integral action: the PI design `generated::firmware_line_pi`
-//! (f32) running [`task_pi::TICKS`] control ticks at its 40 Hz on a Cortex-M4F, its
-//! integrator in a `State` the firmware owns, printing every tick over semihosting as the
-//! bit patterns of `eta`, `eta_r`, `u'` and `z`.
+//! (f64, in software: the Cortex-M4F's FPU is single precision) running
+//! [`task_pi::TICKS`] control ticks at its 40 Hz on a Cortex-M4F, its integrator in a
+//! `State` the firmware owns, printing every tick over semihosting as the bit patterns of
+//! `eta`, `eta_r`, `u'` and `z`.
 //!
 //! ```sh
 //! cd firmware && cargo run --release --bin arcsynth-firmware-pi
@@ -32,10 +33,10 @@ fn main() -> ! {
         ctl::RULES
     );
     task_pi::run(tick, |k, eta, eta_r, u, z| {
-        let b = |v: &[f32; 3]| [v[0].to_bits(), v[1].to_bits(), v[2].to_bits()];
+        let b = |v: &[ctl::Real; 3]| v.map(ctl::Real::to_bits);
         let (e, r, u, z) = (b(eta), b(eta_r), b(u), b(z));
         hprintln!(
-            "tick {} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x} {:08x}",
+            "tick {} {:016x} {:016x} {:016x} {:016x} {:016x} {:016x} {:016x} {:016x} {:016x} {:016x} {:016x} {:016x}",
             k,
             e[0],
             e[1],

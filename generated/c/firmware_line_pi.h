@@ -2,10 +2,10 @@
  *
  * Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line_pi.toml` from
  *
- * - the spec `specs/firmware_line_pi.toml`, SHA-256 `0441fab1ccece5c5eea2bdd05a4513aaa2f59d5cd24cc2121668a526d901cf4b`;
+ * - the spec `specs/firmware_line_pi.toml`, SHA-256 `1d9c387b709246556661bdc0b8a9c34528c4e7b50676399216f6fab38961b8fe`;
  * - the certified gains `generated/gains/firmware_line_pi.gains.toml`.
  *
- * Straight-line tracking with integral action at 40 Hz, certified with the true Jacobian on a 5^3 grid for dJ in conv{0, 0.2 ones}, tendons within 1 m/s
+ * Straight-line tracking with integral action at 40 Hz, proved on the whole workspace with the true Jacobian for dJ in conv{0, 0.2 ones}, tendons within 1 m/s
  *
  * Control law: eq. (29) of Qi et al. (2016) with integral action (arcsynth's
  * docs/synthesis.md, "Integral action"), with the rule weights w_j of eq. (25),
@@ -21,7 +21,7 @@
  * eta the measured tip position and eta_r the reference (m, base frame), u' the tendon
  * speeds (m/s). The design is certified (Theorem 1, checked independently of the solver)
  * for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3, eps2 = 1e-3; worst margin 1.900e-2.
- * The gains as the generated module holds them (rounded to f32) were checked again, independently of the solver: certified, worst margin 1.900e-2.
+ * The gains as the generated module holds them (as computed, in f64) were checked again, independently of the solver: certified, worst margin 1.900e-2.
  *
  * Freestanding C99: only <stdint.h>, <stddef.h> and <stdbool.h>; no libc, no libm, no
  * allocation, no recursion. Compile with -ffp-contract=off (ISO C modes are) so that
@@ -39,14 +39,14 @@ extern "C" {
 #endif
 
 /* Float type of this controller (the spec's output.float). */
-typedef float firmware_line_pi_real;
+typedef double firmware_line_pi_real;
 
 /* Number of rules (operating points). */
 #define FIRMWARE_LINE_PI_RULES 6
 /* Number of reference inputs r (columns of firmware_line_pi_b_r). */
 #define FIRMWARE_LINE_PI_REFERENCE_INPUTS 1
 /* SHA-256 of the spec file the controller was made from. */
-#define FIRMWARE_LINE_PI_SPEC_SHA256 "0441fab1ccece5c5eea2bdd05a4513aaa2f59d5cd24cc2121668a526d901cf4b"
+#define FIRMWARE_LINE_PI_SPEC_SHA256 "1d9c387b709246556661bdc0b8a9c34528c4e7b50676399216f6fab38961b8fe"
 
 /* firmware_line_pi_control's results: 0, or a fault (zero speeds written). */
 #define FIRMWARE_LINE_PI_OK 0
@@ -59,7 +59,7 @@ typedef float firmware_line_pi_real;
 /* The control period T (s), the integrator's step: call firmware_line_pi_control every
  * FIRMWARE_LINE_PI_PERIOD seconds (40.0 Hz, the spec's synthesis.sample_rate_hz, for which the
  * design is certified). */
-#define FIRMWARE_LINE_PI_PERIOD 0.025f
+#define FIRMWARE_LINE_PI_PERIOD 0.025
 
 /* The workspace box, [lo, hi] per axis x, y, z (m), eq. (18). */
 extern const firmware_line_pi_real firmware_line_pi_workspace[3][2];
@@ -112,7 +112,7 @@ void firmware_line_pi_reference_rate(const firmware_line_pi_real eta_r[3],
 /* Whether eta lies in the workspace box (boundary included). */
 bool firmware_line_pi_in_workspace(const firmware_line_pi_real eta[3]);
 
-/* e^x for |x| <= 87.0f, saturating beyond; branch-free polynomial, no libm. */
+/* e^x for |x| <= 700.0, saturating beyond; branch-free polynomial, no libm. */
 firmware_line_pi_real firmware_line_pi_exp(firmware_line_pi_real x);
 
 #ifdef __cplusplus

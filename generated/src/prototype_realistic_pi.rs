@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/prototype_realistic_pi.toml` from
 //!
-//! - the spec `specs/prototype_realistic_pi.toml`, SHA-256 `cd51cd39a5d0f267c9da23e79e9f8c85e64a95077ed8d10d20b24940bad48502`;
+//! - the spec `specs/prototype_realistic_pi.toml`, SHA-256 `7f50589b356a281d90dfc943855c3358febd56f8eb98f9626288d8f5294d1fd1`;
 //! - the certified gains `generated/gains/prototype_realistic_pi.gains.toml`.
 //!
 //! The Section V prototype with integral action at 40 Hz with a tracker's noise, one tick of latency, tendon backlash, a tendon-speed limit and a start-up delay
@@ -67,7 +67,7 @@ pub const RULES: usize = 6;
 pub const REFERENCE_INPUTS: usize = 1;
 
 /// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "cd51cd39a5d0f267c9da23e79e9f8c85e64a95077ed8d10d20b24940bad48502";
+pub const SPEC_SHA256: &str = "7f50589b356a281d90dfc943855c3358febd56f8eb98f9626288d8f5294d1fd1";
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]

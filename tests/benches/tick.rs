@@ -6,7 +6,8 @@
 //! `paper_line` (rendered in f32); `paper_line_sigma100` has the same six rules in f64, and
 //! `paper_ellipse` six rules with feedforward `G_j` (f64); the firmware design is
 //! `firmware_line` (f32) and `firmware_line_fixed` (integers only, the same gains), and
-//! `firmware_line_pi` its PI counterpart (f32, with its integrator state).
+//! `firmware_line_pi` its PI counterpart (f64, with its integrator state), and
+//! `prototype_realistic_pi` an f32 PI module.
 
 use std::hint::black_box;
 
@@ -57,11 +58,22 @@ fn ticks(c: &mut Criterion) {
     });
     // The same task with integral action: the State's tick (blended F and K, the clamp,
     // the anti-windup test and the integrator's step).
+    // firmware_line_pi is an f64 module (docs/certification.md); prototype_realistic_pi the
+    // f32 one.
     let mut state = generated::firmware_line_pi::State::new();
-    g.bench_function("fuzzy PI firmware_line_pi f32 (6 rules)", |b| {
+    let fw64: Vec<[f64; 3]> = fw32.iter().map(|p| p.map(f64::from)).collect();
+    let eta_r64 = eta_r32.map(f64::from);
+    g.bench_function("fuzzy PI firmware_line_pi f64 (6 rules)", |b| {
         b.iter(|| {
             k = (k + 1) & 63;
-            state.control(black_box(&fw32[k]), black_box(&eta_r32))
+            state.control(black_box(&fw64[k]), black_box(&eta_r64))
+        });
+    });
+    let mut state32 = generated::prototype_realistic_pi::State::new();
+    g.bench_function("fuzzy PI prototype_realistic_pi f32 (6 rules)", |b| {
+        b.iter(|| {
+            k = (k + 1) & 63;
+            state32.control(black_box(&fw32[k]), black_box(&eta_r32))
         });
     });
     let units = |v: f32| (f64::from(v) / generated::firmware_line_fixed::POSITION_LSB) as i32;

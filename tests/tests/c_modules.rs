@@ -276,15 +276,15 @@ fn rust_f32(name: &str, v: &[f32; 6]) -> Outputs {
     }
 }
 
-/// The Rust PI module `firmware_line_pi` on a sequence of inputs, its `State` carried from
-/// one to the next as the harness carries the C one: per input `(code, u, w and z as bits,
-/// in_workspace)`.
+/// The Rust PI module `prototype_realistic_pi` on a sequence of inputs, its `State` carried
+/// from one to the next as the harness carries the C one: per input `(code, u, w and z as
+/// bits, in_workspace)`.
 fn rust_f32_pi(name: &str, inputs: &[[f32; 6]]) -> Vec<Outputs> {
     assert_eq!(
-        name, "firmware_line_pi",
-        "a new PI spec with C output: add it here"
+        name, "prototype_realistic_pi",
+        "a new f32 PI spec with C output: add it here"
     );
-    use generated::firmware_line_pi as m;
+    use generated::prototype_realistic_pi as m;
     let mut state = m::State::new();
     let bits = |x: &f32| format!("{:x}", x.to_bits());
     inputs
@@ -427,6 +427,41 @@ fn c_fixed_point_matches_the_rust_module_and_its_error_bound() {
         );
         assert!(worst <= bound, "{}: {worst} > {bound}", spec.name);
     }
+}
+
+/// The f64 PI module `firmware_line_pi` in C: bit for bit the Rust module, its `State`
+/// carried from input to input in both (the Rust module against the simulator's f64 law:
+/// tests/tests/integral.rs).
+#[test]
+fn c_f64_pi_matches_the_rust_module() {
+    use generated::firmware_line_pi as m;
+    let dir = tempfile::tempdir().unwrap();
+    let spec = Spec::load(&root().join("specs/firmware_line_pi.toml")).unwrap();
+    assert!(spec.output.c && spec.output.float == FloatType::F64 && spec.synthesis.integral);
+    let inputs = pairs(&spec, 0xf64);
+    let text: String = inputs
+        .iter()
+        .map(|v| v.map(|x| format!("{:x}", x.to_bits())).join(" ") + "\n")
+        .collect();
+    let lines = run_harness(&spec, dir.path(), &[], &text);
+    assert_eq!(lines.len(), PAIRS);
+    let mut state = m::State::new();
+    let bits = |x: &f64| format!("{:x}", x.to_bits());
+    for ((v, line), input) in inputs.iter().zip(&lines).zip(text.lines()) {
+        let (eta, eta_r) = ([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
+        let (code, u) = match state.try_control(&eta, &eta_r) {
+            Ok(u) => (0, u),
+            Err(m::Fault::NonFiniteInput) => (1, [0.0; 3]),
+            Err(m::Fault::Overflow) => (2, [0.0; 3]),
+        };
+        let mut words: Vec<String> = u.iter().map(bits).collect();
+        words.extend(m::memberships(&eta).iter().map(bits));
+        words.extend(state.integral().iter().map(bits));
+        same_as_rust(line, &(code, words, m::in_workspace(&eta)), input);
+    }
+    println!(
+        "firmware_line_pi (C, f64, PI): {PAIRS} ticks, bit for bit the Rust module and its State"
+    );
 }
 
 #[test]

@@ -404,18 +404,18 @@ fn pi_firmware_on_qemu_matches_the_host_bit_for_bit() {
         stdout.contains(&format!("done {}", task_pi::TICKS)),
         "the firmware did not finish:\n{stdout}"
     );
-    // Each tick: eta, eta_r, u', z, as f32 bit patterns.
-    let target: Vec<Vec<u32>> = stdout
+    // Each tick: eta, eta_r, u', z, as f64 bit patterns.
+    let target: Vec<Vec<u64>> = stdout
         .lines()
         .filter(|l| l.starts_with("tick "))
         .map(|l| {
             l.split_whitespace()
                 .skip(2)
-                .map(|w| u32::from_str_radix(w, 16).unwrap())
+                .map(|w| u64::from_str_radix(w, 16).unwrap())
                 .collect()
         })
         .collect();
-    let mut host: Vec<Vec<u32>> = Vec::new();
+    let mut host: Vec<Vec<u64>> = Vec::new();
     task_pi::run(
         generated::firmware_line_pi::State::control,
         |_, eta, eta_r, u, z| {
@@ -433,10 +433,10 @@ fn pi_firmware_on_qemu_matches_the_host_bit_for_bit() {
         "the Cortex-M4F's ticks differ from the host's"
     );
     // The integrator takes the lag out: the last tick's error is far below the first's.
-    let gap = |t: &[u32]| {
+    let gap = |t: &[u64]| {
         (0..3)
-            .map(|i| (f32::from_bits(t[i]) - f32::from_bits(t[3 + i])).abs())
-            .fold(0.0, f32::max)
+            .map(|i| (f64::from_bits(t[i]) - f64::from_bits(t[3 + i])).abs())
+            .fold(0.0, f64::max)
     };
     let (first, last) = (gap(&host[0]), gap(&host[task_pi::TICKS - 1]));
     println!(

@@ -575,11 +575,12 @@ fn check_and_solve_judge_the_same_plan() {
     assert_eq!(j["lmi"]["solves"].as_u64(), Some(solves as u64));
     assert_eq!(j["lmi"]["estimated_seconds"].as_f64(), Some(plan.seconds));
     assert!(j["lmi"]["refused"].is_null());
-    // Integral action with robust = "proved" on firmware_line_pi's 5^3 grid: over the limit.
+    // firmware_line_pi (integral action, robust = "proved") on a 5^3 grid, not its 4^3: over
+    // the limit.
     let dir = tempfile::tempdir().unwrap();
-    let pi = std::fs::read_to_string(spec("firmware_line_pi.toml"))
-        .unwrap()
-        .replacen("robust = \"grid\"", "robust = \"proved\"", 1);
+    let pi = std::fs::read_to_string(spec("firmware_line_pi.toml")).unwrap();
+    assert!(check(&spec("firmware_line_pi.toml"))["lmi"]["refused"].is_null());
+    let pi = pi.replacen("certify_grid = 4", "certify_grid = 5", 1);
     let path = temp_spec(&dir, "pi.toml", &pi);
     let refused = check(&path)["lmi"]["refused"]
         .as_str()

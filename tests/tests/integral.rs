@@ -200,7 +200,7 @@ fn anti_windup_lowers_the_overshoot_and_the_iae_of_a_saturated_start() {
 fn follows_the_law(
     name: &str,
     error: f64,
-    mut tick: impl FnMut(&[f32; 3], &[f32; 3]) -> ([f32; 3], [f32; 3]),
+    mut tick: impl FnMut(&[f64; 3], &[f64; 3]) -> ([f64; 3], [f64; 3]),
 ) {
     let (spec, gains) = load(name);
     let law = synth::controller::FuzzyController::new(spec.model.rules.clone(), &gains);
@@ -223,10 +223,10 @@ fn follows_the_law(
             AntiWindup::Conditional,
         );
         held += usize::from(z == before);
-        let (got, got_z) = tick(&eta.map(|v| v as f32), &eta_r.map(|v| v as f32));
+        let (got, got_z) = tick(&eta, &eta_r);
         for i in 0..3 {
-            worst = worst.max((f64::from(got[i]) - want[i]).abs() / limit[i]);
-            worst_z = worst_z.max((f64::from(got_z[i]) - z[i]).abs());
+            worst = worst.max((got[i] - want[i]).abs() / limit[i]);
+            worst_z = worst_z.max((got_z[i] - z[i]).abs());
         }
     }
     eprintln!(
@@ -246,13 +246,17 @@ fn follows_the_law(
 #[test]
 fn the_generated_pi_modules_follow_the_simulators_law() {
     use generated::{firmware_line_pi, prototype_realistic_pi};
+    // firmware_line_pi is an f64 module, prototype_realistic_pi an f32 one (its inputs
+    // rounded to f32).
     let mut a = firmware_line_pi::State::new();
     follows_the_law("firmware_line_pi", 0.05, |e, r| {
         (a.control(e, r), a.integral())
     });
     let mut b = prototype_realistic_pi::State::new();
+    let to32 = |v: &[f64; 3]| v.map(|x| x as f32);
     follows_the_law("prototype_realistic_pi", 0.01, |e, r| {
-        (b.control(e, r), b.integral())
+        let u = b.control(&to32(e), &to32(r));
+        (u.map(f64::from), b.integral().map(f64::from))
     });
     assert_eq!(firmware_line_pi::PERIOD, 0.025);
     assert_eq!(firmware_line_pi::MAX_TENDON_SPEED, [1.0; 3]);
