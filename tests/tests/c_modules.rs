@@ -284,25 +284,34 @@ fn rust_f32_pi(name: &str, inputs: &[[f32; 6]]) -> Vec<Outputs> {
         name, "prototype_realistic_pi",
         "a new f32 PI spec with C output: add it here"
     );
-    use generated::prototype_realistic_pi as m;
-    let mut state = m::State::new();
-    let bits = |x: &f32| format!("{:x}", x.to_bits());
-    inputs
-        .iter()
-        .map(|v| {
-            let (eta, eta_r) = ([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
-            let (code, u) = match state.try_control(&eta, &eta_r) {
-                Ok(u) => (0, u),
-                Err(m::Fault::NonFiniteInput) => (1, [0.0; 3]),
-                Err(m::Fault::Overflow) => (2, [0.0; 3]),
-            };
-            let mut words: Vec<String> = u.iter().map(bits).collect();
-            words.extend(m::memberships(&eta).iter().map(bits));
-            words.extend(state.integral().iter().map(bits));
-            (code, words, m::in_workspace(&eta))
-        })
-        .collect()
+    rust_pi!(prototype_realistic_pi, inputs)
 }
+
+/// The outputs of the generated PI module `$m` on `$inputs` (`[Real; 6]` each), its
+/// `State` carried from one input to the next, as the C harness prints them.
+macro_rules! rust_pi {
+    ($m:ident, $inputs:expr) => {{
+        use generated::$m as m;
+        let mut state = m::State::new();
+        let bits = |x: &m::Real| format!("{:x}", x.to_bits());
+        $inputs
+            .iter()
+            .map(|v| {
+                let (eta, eta_r) = ([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
+                let (code, u) = match state.try_control(&eta, &eta_r) {
+                    Ok(u) => (0, u),
+                    Err(m::Fault::NonFiniteInput) => (1, [0.0; 3]),
+                    Err(m::Fault::Overflow) => (2, [0.0; 3]),
+                };
+                let mut words: Vec<String> = u.iter().map(bits).collect();
+                words.extend(m::memberships(&eta).iter().map(bits));
+                words.extend(state.integral().iter().map(bits));
+                (code, words, m::in_workspace(&eta))
+            })
+            .collect::<Vec<Outputs>>()
+    }};
+}
+use rust_pi;
 
 fn rust_fixed(name: &str, v: &[i32; 6]) -> Outputs {
     assert_eq!(
@@ -434,7 +443,6 @@ fn c_fixed_point_matches_the_rust_module_and_its_error_bound() {
 /// tests/tests/integral.rs).
 #[test]
 fn c_f64_pi_matches_the_rust_module() {
-    use generated::firmware_line_pi as m;
     let dir = tempfile::tempdir().unwrap();
     let spec = Spec::load(&root().join("specs/firmware_line_pi.toml")).unwrap();
     assert!(spec.output.c && spec.output.float == FloatType::F64 && spec.synthesis.integral);
@@ -445,19 +453,9 @@ fn c_f64_pi_matches_the_rust_module() {
         .collect();
     let lines = run_harness(&spec, dir.path(), &[], &text);
     assert_eq!(lines.len(), PAIRS);
-    let mut state = m::State::new();
-    let bits = |x: &f64| format!("{:x}", x.to_bits());
-    for ((v, line), input) in inputs.iter().zip(&lines).zip(text.lines()) {
-        let (eta, eta_r) = ([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
-        let (code, u) = match state.try_control(&eta, &eta_r) {
-            Ok(u) => (0, u),
-            Err(m::Fault::NonFiniteInput) => (1, [0.0; 3]),
-            Err(m::Fault::Overflow) => (2, [0.0; 3]),
-        };
-        let mut words: Vec<String> = u.iter().map(bits).collect();
-        words.extend(m::memberships(&eta).iter().map(bits));
-        words.extend(state.integral().iter().map(bits));
-        same_as_rust(line, &(code, words, m::in_workspace(&eta)), input);
+    let rust = rust_pi!(firmware_line_pi, inputs);
+    for ((line, r), input) in lines.iter().zip(&rust).zip(text.lines()) {
+        same_as_rust(line, r, input);
     }
     println!(
         "firmware_line_pi (C, f64, PI): {PAIRS} ticks, bit for bit the Rust module and its State"
