@@ -19,14 +19,15 @@
 //! | 256 rules | 35.8 s | 63.4 s | 0.688 GB | 0.720 GB |
 //! | `firmware_line`, 5^3 robust grid | 1.34 s | 2.03 s | 0.036 GB | 0.065 GB |
 //! | `firmware_line`, 9^3 robust grid | 10.8 s | 11.7 s | 0.160 GB | 0.276 GB |
-//! | `firmware_line_pi`, 3^3 robust grid | 1.74 s | 8.30 s | 0.045 GB | 0.062 GB |
-//! | `firmware_line_pi`, 5^3 robust grid | 9.68 s | 35.5 s | 0.142 GB | 0.199 GB |
-//! | `firmware_line_pi`, 7^3 robust grid | 34.7 s | 95.8 s | 0.359 GB | 0.505 GB |
+//! | `firmware_line_pi` (integral), one solve, 3^3 robust grid | 1.74 s | 8.30 s | 0.045 GB | 0.062 GB |
+//! | `firmware_line_pi` (integral), one solve, 5^3 robust grid | 9.68 s | 35.5 s | 0.142 GB | 0.199 GB |
+//! | `firmware_line_pi` (integral), one solve, 7^3 robust grid | 34.7 s | 95.8 s | 0.359 GB | 0.505 GB |
 //!
 //! It errs on the high side: by up to a factor of 2.3 for P designs, and by 2.8 to 4.8 for
-//! integral action (`firmware_line_pi` rows, measured 2026-12-16), whose 12 x 12
-//! sampled-data cones are counted as if every entry named every gain (the integrator's rows
-//! name only `X`). 512 rules are estimated at 440 s and refused.
+//! integral action (`firmware_line_pi` rows: its grid design, `robust = "grid"` at 0.1 1/s,
+//! one solve each, measured 2026-12-16), whose 12 x 12 sampled-data cones are counted as if
+//! every entry named every gain (the integrator's rows name only `X`). 512 rules are
+//! estimated at 440 s and refused.
 
 use crate::diag::Num;
 use crate::lmi::SdpSize;
