@@ -17,11 +17,11 @@
  * 2^-22 m/s (FIRMWARE_LINE_FIXED_SPEED_LSB). The memberships are read from a table of the
  * logistic sigmoid (512 intervals, quadratic interpolation). The design is certified
  * (Theorem 1, checked independently of the solver) for sigma1 = 1e-1, sigma2 = 1e-1,
- * eps1 = 1e-3, eps2 = 1e-3; worst margin 3.706e-3.
- * The gains as the generated module holds them (rounded to integers) were checked again, independently of the solver: certified, worst margin 3.706e-3.
+ * eps1 = 1e-3, eps2 = 1e-3; worst margin 3.454e-3.
+ * The gains as the generated module holds them (rounded to integers) were checked again, independently of the solver: certified, worst margin 3.454e-3.
  *
  * Accuracy: for eta and eta_r in the workspace, every component of firmware_line_fixed_control is
- * within FIRMWARE_LINE_FIXED_ERROR_BOUND m/s (1.773e-5) of the exact eq. (29) with the
+ * within FIRMWARE_LINE_FIXED_ERROR_BOUND m/s (1.784e-5) of the exact eq. (29) with the
  * certified gains: 0.0004 % of the largest command sampled over the workspace.
  * arcsynth's generator proves the bound and that no intermediate can overflow
  * (docs/fixed-point.md). The arithmetic is the Rust module's, bit for bit.
@@ -53,7 +53,7 @@ extern "C" {
 #define FIRMWARE_LINE_FIXED_POSITION_LSB 3.725290298461914e-9
 #define FIRMWARE_LINE_FIXED_SPEED_LSB 2.384185791015625e-7
 /* The proven error bound (m/s) and the same in speed units, rounded up. */
-#define FIRMWARE_LINE_FIXED_ERROR_BOUND 1.773e-5
+#define FIRMWARE_LINE_FIXED_ERROR_BOUND 1.784e-5
 #define FIRMWARE_LINE_FIXED_ERROR_BOUND_LSB 75u
 /* Inputs of a larger magnitude (position units) are refused. */
 #define FIRMWARE_LINE_FIXED_INPUT_LIMIT 268435456

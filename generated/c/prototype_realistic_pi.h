@@ -20,8 +20,8 @@
  *
  * eta the measured tip position and eta_r the reference (m, base frame), u' the tendon
  * speeds (m/s). The design is certified (Theorem 1, checked independently of the solver)
- * for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3, eps2 = 1e-3; worst margin 2.245e-3.
- * The gains as the generated module holds them (rounded to f32) were checked again, independently of the solver: certified, worst margin 2.245e-3.
+ * for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3, eps2 = 1e-3; worst margin 2.274e-3.
+ * The gains as the generated module holds them (rounded to f32) were checked again, independently of the solver: certified, worst margin 2.274e-3.
  *
  * Freestanding C99: only <stdint.h>, <stddef.h> and <stdbool.h>; no libc, no libm, no
  * allocation, no recursion. Compile with -ffp-contract=off (ISO C modes are) so that

@@ -21,13 +21,13 @@
 //! are documentation only. The memberships are read from a table of the logistic sigmoid
 //! (512 intervals, quadratic interpolation). The design is certified (Theorem 1,
 //! checked independently of the solver) for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3,
-//! eps2 = 1e-3; worst margin 3.706e-3.
-//! The gains as the generated module holds them (rounded to integers) were checked again, independently of the solver: certified, worst margin 3.706e-3.
+//! eps2 = 1e-3; worst margin 3.454e-3.
+//! The gains as the generated module holds them (rounded to integers) were checked again, independently of the solver: certified, worst margin 3.454e-3.
 //!
 //! # Accuracy
 //!
 //! For `eta` and `eta_r` in the workspace, every component of [`control_fixed`] is within
-//! [`ERROR_BOUND`] m/s (1.773e-5) of the exact eq. (29) with the certified gains:
+//! [`ERROR_BOUND`] m/s (1.784e-5) of the exact eq. (29) with the certified gains:
 //! 0.0004 % of the largest command sampled over the workspace. arcsynth's generator
 //! proves the bound and that no intermediate can overflow (`docs/fixed-point.md`).
 //!
@@ -67,7 +67,7 @@ pub const SPEED_LSB: f64 = 2.384185791015625e-7;
 
 /// The proven bound (m/s) on `|control_fixed - eq. (29)|`, every component, for `eta`,
 /// `eta_r` in the workspace: documentation only.
-pub const ERROR_BOUND: f64 = 1.773e-5;
+pub const ERROR_BOUND: f64 = 1.784e-5;
 
 /// [`ERROR_BOUND`] in speed units, rounded up.
 pub const ERROR_BOUND_LSB: u32 = 75;
@@ -108,39 +108,39 @@ pub const GAIN_SHIFT: u32 = 23;
 pub const F: [[[i32; 3]; 3]; RULES] = [
     // Rule 1, eta_1 = [0.015, -0.075, 0.075] m.
     [
-        [-43656826, 187535040, 62727561],
-        [-38421039, 136852777, 38918000],
-        [-40123433, 168585904, 50406935],
+        [-44042062, 186752109, 61814406],
+        [-39001570, 136308908, 38057423],
+        [-40355511, 167824003, 49394648],
     ],
     // Rule 2, eta_2 = [0.015, 0.0, 0.075] m.
     [
-        [-33786433, -33630059, -47126041],
-        [-45261051, -66815405, -54732667],
-        [-9521202, -87464966, -71821550],
+        [-37740802, -33781298, -47752186],
+        [-50425247, -65103978, -54123064],
+        [-12696379, -87052388, -72183808],
     ],
     // Rule 3, eta_3 = [0.015, 0.075, 0.075] m.
     [
-        [-23131398, -102262391, -68592459],
-        [-27236207, -115278825, -71212360],
-        [-4005632, -155395062, -91733257],
+        [-25677869, -102466550, -69474371],
+        [-30192237, -115812937, -72188942],
+        [-5917589, -155241153, -92399033],
     ],
     // Rule 4, eta_4 = [0.075, -0.075, 0.075] m.
     [
-        [-64234335, 111118450, 14087334],
-        [-67345276, 67097731, -3388903],
-        [-50983105, 70613721, -8600188],
+        [-68312314, 112478322, 14280032],
+        [-72456094, 69154681, -2767567],
+        [-54686791, 72254331, -8370236],
     ],
     // Rule 5, eta_5 = [0.075, 0.0, 0.075] m.
     [
-        [-61414409, 14721113, -27549101],
-        [-61648655, -15079010, -32147258],
-        [-46553621, -27167770, -48020496],
+        [-65754445, 13937376, -28521505],
+        [-66450723, -15741597, -32874329],
+        [-50370739, -27460360, -48794910],
     ],
     // Rule 6, eta_6 = [0.075, 0.075, 0.075] m.
     [
-        [-45688727, -67349739, -46229294],
-        [-42038138, -102626436, -59593204],
-        [-32478730, -117234254, -68748413],
+        [-49757190, -67852283, -47012957],
+        [-46331947, -103041965, -60238395],
+        [-36322151, -117511870, -69413459],
     ],
 ];
 

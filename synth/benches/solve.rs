@@ -4,7 +4,7 @@
 //! - `synth solve specs/paper_line.toml` end to end, as a process (spawned 21 times), and
 //!   `synth solve specs/firmware_line.toml` (3 times: its counterexample-guided rounds of
 //!   solve and prove; target under 10 s);
-//! - the LMIs of Theorem 1 for x-by-y-by-z grids of 6, 12, 24, 48 and 96 rules over the
+//! - the LMIs of Theorem 1 for x-by-y-by-z grids of 6, 12, 24, 48, 96 and 256 rules over the
 //!   paper's workspace (build + Clarabel + independent check, in process).
 //!
 //! Prints the median of each, and the ratio of each size to the 6-rule problem.
@@ -96,13 +96,17 @@ fn main() {
         process(&root, "specs/firmware_line.toml", 3)
     );
 
-    let grids = [(2, 3, 1), (2, 3, 2), (2, 4, 3), (4, 4, 3), (4, 6, 4)];
+    let grids = [(2, 3, 1), (2, 3, 2), (2, 4, 3), (4, 4, 3), (4, 6, 4), (4, 8, 8)];
     let mut base = None;
     for (nx, ny, nz) in grids {
         let spec = grid_spec(&root, nx, ny, nz);
         let problem = synth::synthesis::problem_of(&spec);
         let points: Vec<_> = spec.model.local.iter().map(|m| m.point).collect();
-        let runs = if points.len() >= 48 { 3 } else { 11 };
+        let runs = match points.len() {
+            0..48 => 11,
+            48..256 => 3,
+            _ => 1,
+        };
         let mut times = Vec::new();
         let mut iters = 0;
         for _ in 0..runs {

@@ -44,7 +44,7 @@ const FLOPS: f64 = 3.5e9;
 /// Bytes per nonzero of `A` while it is built and handed over (triplets, affine
 /// expressions, the CSC copy and Clarabel's KKT entries).
 const BYTES_PER_NONZERO: f64 = 200.0;
-/// Bytes of the process besides the SDP (code, OpenBLAS, the spec and its model).
+/// Bytes of the process besides the SDP (code, the spec and its model).
 const BASE_BYTES: f64 = 20e6;
 
 /// Largest number of rule-weight evaluations `synth check` spends on the fidelity grid and

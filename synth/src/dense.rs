@@ -2,11 +2,12 @@
 //! a design (3 x 3 for a P design, 6 x 6 with integral action, docs/synthesis.md) and the
 //! state-feedback row `[F_j K_j]` (3 x n). Stored row-major in place (at most [`MAX`]
 //! entries, so the checks' loops over grid points allocate nothing); factorisations go
-//! through faer. A gains file writes one as an array of rows, the same TOML a
+//! through `linalg`. A gains file writes one as an array of rows, the same TOML a
 //! `[[f64; 3]; 3]` gives; a larger array is an error there.
 
-use faer::Side;
-use faer::linalg::solvers::Solve;
+use linalg::blas::Uplo;
+use linalg::factor;
+use linalg::mat::MatMut;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::mat3::Mat3;
@@ -123,18 +124,29 @@ impl Dense {
         self.as_slice().iter().all(|v| v.is_finite())
     }
 
-    /// faer's copy, for factorisations.
-    pub fn to_faer(&self) -> faer::Mat<f64> {
-        faer::Mat::from_fn(self.rows, self.cols, |r, c| self.at(r, c))
+    /// The largest real part of an eigenvalue of this square matrix (`linalg::hqr`); NaN
+    /// where the eigensolver fails.
+    pub fn spectral_abscissa(&self) -> f64 {
+        linalg::hqr::spectral_abscissa(self.as_slice(), self.rows).unwrap_or(f64::NAN)
     }
 
-    /// `Y X^-1` for `Y = self` and a symmetric positive definite `X` (Cholesky), `None` if
-    /// `X` is not positive definite or the result is not finite.
+    /// `Y X^-1` for `Y = self` and a symmetric positive definite `X` (Cholesky,
+    /// `linalg::factor`), `None` if `X` is not positive definite or the result is not
+    /// finite.
     pub fn right_divide(&self, x: &Dense) -> Option<Dense> {
-        let llt = x.to_faer().llt(Side::Lower).ok()?;
-        // F = Y X^-1  <=>  X F' = Y' (X symmetric).
-        let ft = llt.solve(self.transpose().to_faer());
-        let f = Dense::from_fn(self.rows, x.cols, |r, c| ft[(c, r)]);
+        let n = x.rows;
+        if x.cols != n || self.cols != n {
+            return None;
+        }
+        // F = Y X^-1  <=>  X F' = Y' (X symmetric). Column-major X is row-major X; the
+        // columns of F' are the rows of Y.
+        let mut xl = x.v;
+        let mut ft = self.v;
+        let mut xm = MatMut::new(&mut xl[..n * n], n, n, n)?;
+        factor::cholesky(Uplo::Lower, &mut xm).ok()?;
+        let mut fm = MatMut::new(&mut ft[..n * self.rows], n, self.rows, n)?;
+        factor::cholesky_solve(Uplo::Lower, &xm, &mut fm);
+        let f = Dense::from_fn(self.rows, n, |r, c| ft[r * n + c]);
         f.is_finite().then_some(f)
     }
 

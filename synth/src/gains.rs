@@ -236,8 +236,16 @@ pub struct SolverInfo {
     pub variables: usize,
     /// PSD cones.
     pub cones: usize,
+    /// The BLAS and LAPACK under its PSD cones ([`linalg::DESCRIPTION`]; files written
+    /// before it was recorded linked OpenBLAS, whose kernels depend on the processor).
+    #[serde(default = "unrecorded")]
+    pub linear_algebra: String,
     /// Settings it ran with.
     pub settings: SolveSettings,
+}
+
+fn unrecorded() -> String {
+    "unrecorded (OpenBLAS, kernels chosen by the processor)".into()
 }
 
 /// `[[rule]]`.
@@ -333,6 +341,7 @@ impl GainsFile {
                 iterations: d.solver.iterations,
                 variables: d.solver.variables,
                 cones: d.solver.cones,
+                linear_algebra: linalg::DESCRIPTION.into(),
                 settings: d.settings,
             }),
             rule: d

@@ -330,13 +330,11 @@ impl Manipulator {
         }
         let psi = psi_deg.map(f64::to_radians);
         let t = psi.map(|p| [1.0, -d * p.cos(), -d * p.sin()]);
-        let tm = faer::Mat::from_fn(3, 3, |i, j| t[i][j]);
         let cond = mat3::condition_number(&t) * d; // scale-free: columns 2, 3 carry d
         if !(cond.is_finite() && cond < 1e6) {
             return Err(GeometryError::Angles(psi_deg));
         }
-        let inv = faer::linalg::solvers::DenseSolveCore::inverse(&tm.partial_piv_lu());
-        let t_inv = [0, 1, 2].map(|i| [0, 1, 2].map(|j| inv[(i, j)]));
+        let t_inv = mat3::inverse(&t).ok_or(GeometryError::Angles(psi_deg))?;
         Ok(Manipulator { d, psi, t, t_inv })
     }
 

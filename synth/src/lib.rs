@@ -6,10 +6,9 @@
 //! `B_i = J(eta_i)` and the sigmoid memberships of [`membership`], and measures its
 //! fidelity (eq. 27); [`report`] summarises it for `synth check`.
 
-#![deny(unsafe_code)] // allowed in `blas` alone: one C call, see there
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-mod blas;
 pub mod budget;
 pub mod cli;
 pub mod controller;
@@ -58,6 +57,3 @@ pub mod exit {
     /// singular, the state blew up); the message says when and why.
     pub const SIM_STOPPED: i32 = 7;
 }
-
-// Links the system OpenBLAS that Clarabel's SDP cones use.
-use openblas_src as _;

@@ -615,7 +615,8 @@ impl std::error::Error for SolverRejected {}
 
 /// Solves the SDP with Clarabel.
 pub fn solve(sdp: &Sdp, settings: &SolveSettings) -> Result<Solution, SolverRejected> {
-    crate::blas::single_threaded();
+    // Clarabel's PSD cones call BLAS and LAPACK symbols that `linalg` defines.
+    linalg::link();
     let mut solver = DefaultSolver::new(
         &sdp.p,
         &sdp.q,

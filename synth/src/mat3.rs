@@ -2,7 +2,7 @@
 //!
 //! The kinematics, the fuzzy blend and the controllers work on 3x3 matrices in their hot
 //! loops; plain arrays keep those loops free of allocation. Anything that is factored or
-//! decomposed (condition numbers, eigenvalues) goes through `faer` instead.
+//! decomposed (condition numbers, eigenvalues) goes through `linalg` instead.
 
 /// A 3-vector.
 pub type Vec3 = [f64; 3];
@@ -72,6 +72,16 @@ pub fn det(a: &Mat3) -> f64 {
         + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
 }
 
+/// The inverse, column by column with [`solve`]; `None` when `a` is singular to working
+/// precision.
+pub fn inverse(a: &Mat3) -> Option<Mat3> {
+    let cols = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]].map(|e| solve(a, &e));
+    let [Some(c0), Some(c1), Some(c2)] = cols else {
+        return None;
+    };
+    Some([0, 1, 2].map(|i| [c0[i], c1[i], c2[i]]))
+}
+
 /// Solves `a x = b` by Gaussian elimination with partial pivoting; `None` when `a` is
 /// singular to working precision (a zero pivot) or the result is not finite.
 pub fn solve(a: &Mat3, b: &Vec3) -> Option<Vec3> {
@@ -119,23 +129,18 @@ pub fn is_finite(a: &Mat3) -> bool {
     a.iter().flatten().all(|v| v.is_finite())
 }
 
-/// Singular values, largest first, computed by faer's SVD.
+/// Singular values, largest first (`linalg::svd`, one-sided Jacobi).
 pub fn singular_values(a: &Mat3) -> [f64; 3] {
-    let m = faer::Mat::from_fn(3, 3, |i, j| a[i][j]);
-    match m.singular_values() {
-        Ok(s) if s.len() == 3 => [s[0], s[1], s[2]],
+    match linalg::svd::singular_values(a.as_flattened(), 3, 3) {
+        Some(s) if s.len() == 3 => [s[0], s[1], s[2]],
         _ => [f64::NAN; 3],
     }
 }
 
-/// The spectral abscissa: the largest real part of an eigenvalue (faer's eigensolver).
+/// The spectral abscissa: the largest real part of an eigenvalue (`linalg::hqr`).
 /// Negative exactly when `x' = a x` is stable.
 pub fn spectral_abscissa(a: &Mat3) -> f64 {
-    let m = faer::Mat::from_fn(3, 3, |i, j| a[i][j]);
-    match m.eigenvalues() {
-        Ok(ev) => ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max),
-        Err(_) => f64::NAN,
-    }
+    linalg::hqr::spectral_abscissa(a.as_flattened(), 3).unwrap_or(f64::NAN)
 }
 
 /// The 2-norm condition number `sigma_max / sigma_min` (infinite when singular).

@@ -11,9 +11,6 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 
 use clarabel::solver::SolverStatus;
-use faer::Mat;
-use faer::Side;
-use faer::linalg::solvers::Solve;
 
 use crate::dense::Dense;
 use crate::exit;
@@ -456,15 +453,12 @@ impl fmt::Display for SynthesisError {
 
 impl std::error::Error for SynthesisError {}
 
-/// `Y X^-1` for symmetric positive definite `X` (Cholesky via faer), `None` if `X` is not.
+/// `Y X^-1` for symmetric positive definite `X` (Cholesky, [`Dense::right_divide`]), `None`
+/// if `X` is not.
 pub fn right_divide(y: &Mat3, x: &Mat3) -> Option<Mat3> {
-    let xm = Mat::from_fn(3, 3, |r, c| x[r][c]);
-    let llt = xm.llt(Side::Lower).ok()?;
-    // F = Y X^-1  <=>  X F^T = Y^T (X symmetric).
-    let rhs = Mat::from_fn(3, 3, |r, c| y[c][r]);
-    let ft = llt.solve(&rhs);
-    let f = [0, 1, 2].map(|r| [0, 1, 2].map(|c| ft[(c, r)]));
-    f.iter().flatten().all(|v| v.is_finite()).then_some(f)
+    Dense::from_mat3(y)
+        .right_divide(&Dense::from_mat3(x))
+        .map(|f| f.block3(0, 0))
 }
 
 fn run_of(sol: &lmi::Solution, sdp: &lmi::Sdp) -> SolverRun {

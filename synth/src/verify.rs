@@ -1,7 +1,7 @@
 //! Independent check of a design, not through the solver: rebuild every condition of the
 //! synthesis (Theorem 1's `Xi_ij + Xi_ji` of docs/lmi.md, and whatever the spec adds) densely
 //! from `X`, `F_j`, `G_j` (with `M_j = F_j X`, `N_j = G_j X`, the gains as they will be
-//! written), and decide it with faer's eigenvalues. With integral action ([`Loop`]) the
+//! written), and decide it with `linalg`'s eigenvalues (cyclic Jacobi, a fixed operation order). With integral action ([`Loop`]) the
 //! same conditions for the augmented loop: `X` 6 x 6, `M_j = [F_j K_j] X`, `N_j = G_j X_e`
 //! (docs/synthesis.md, "Integral action").
 //!
@@ -18,8 +18,6 @@
 //!   Q'Q / lambda) >= 0`, found here by a golden-section search over `lambda` (the function
 //!   is concave in `lambda`), not from the solver's multipliers.
 
-use faer::Mat;
-use faer::Side;
 use serde::Serialize;
 
 use crate::dense::Dense;
@@ -102,10 +100,10 @@ pub struct Certificate {
     pub envelope_invariant: Option<bool>,
 }
 
+/// The eigenvalues of the symmetric `d x d` matrix `m`, ascending (`linalg::eigh`); NaN
+/// where the eigensolver fails.
 fn eigenvalues(m: &[f64], d: usize) -> Vec<f64> {
-    let a = Mat::from_fn(d, d, |r, c| m[r * d + c]);
-    a.self_adjoint_eigenvalues(Side::Lower)
-        .unwrap_or_else(|_| vec![f64::NAN; d])
+    linalg::eigh::eigenvalues(m, d).unwrap_or_else(|| vec![f64::NAN; d])
 }
 
 fn lambda_min(m: &[f64], d: usize) -> f64 {
@@ -240,7 +238,7 @@ impl Loop {
     }
 }
 
-/// The spectral abscissa (largest real part of an eigenvalue, faer's eigensolver) of each
+/// The spectral abscissa (largest real part of an eigenvalue, `linalg::hqr`) of each
 /// rule's local loop `A_jj` with the plant `B_j`: `B_j F_j` for a P design, `[[B_j F_j,
 /// B_j K_j], [I, 0]]` with integral action. Negative exactly when the local loop is
 /// Hurwitz; NaN where the eigensolver fails.
@@ -254,10 +252,7 @@ pub fn local_loop_abscissa(problem: &Problem, lp: &Loop) -> Vec<f64> {
                 (false, true) => f64::from(u8::from(r - N == c)),
                 (false, false) => 0.0,
             });
-            match a.to_faer().eigenvalues() {
-                Ok(ev) => ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max),
-                Err(_) => f64::NAN,
-            }
+            a.spectral_abscissa()
         })
         .collect()
 }

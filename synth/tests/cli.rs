@@ -49,36 +49,6 @@ fn missing_spec_exits_1_and_usage_errors_exit_2() {
     assert_eq!(out.status.code(), Some(synth::exit::USAGE));
 }
 
-/// The gains do not depend on how many threads OpenBLAS would use: `synth::blas` pins it to
-/// one (unpinned, `firmware_line` took 39 iterations on one thread and 41 on two, with other
-/// gains).
-#[test]
-fn gains_do_not_depend_on_the_blas_thread_count() {
-    let base = std::env::temp_dir().join(format!("arcsynth-threads-{}", std::process::id()));
-    let mut files = Vec::new();
-    for threads in ["1", "2"] {
-        let dir = base.join(threads);
-        let out = Command::new(env!("CARGO_BIN_EXE_synth"))
-            .args(["solve", "specs/firmware_line.toml", "--no-code", "--out"])
-            .arg(&dir)
-            .env("OPENBLAS_NUM_THREADS", threads)
-            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-            .output()
-            .expect("run synth");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        files.push(std::fs::read(dir.join("firmware_line.gains.toml")).unwrap());
-    }
-    let _ = std::fs::remove_dir_all(&base);
-    assert!(
-        files[0] == files[1],
-        "gains differ between 1 and 2 BLAS threads"
-    );
-}
-
 #[test]
 fn reproduce_outside_the_repository_says_what_it_needs() {
     let dir = std::env::temp_dir().join(format!("arcsynth-reproduce-{}", std::process::id()));

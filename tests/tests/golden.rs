@@ -1,6 +1,7 @@
 //! Golden regression: for every shipped spec, the checked-in gains file under
 //! `generated/gains/` is what `synth solve` produces now, entry by entry within 1e-6
-//! relative plus 1e-9 absolute. This is the test users keep: it catches any change in the
+//! relative plus 1e-9 absolute, and then byte for byte (the same spec gives the same bytes
+//! on every x86-64 processor; the failure names the linear algebra each side used). This is the test users keep: it catches any change in the
 //! gains. Regenerate deliberately with `scripts/regenerate`, never as a side effect.
 
 use std::path::Path;
@@ -66,6 +67,16 @@ fn compare(
     }
 }
 
+/// The linear algebra a gains file records having been solved with (`solver.linear_algebra`):
+/// the checked-in files name the processor path they came from.
+fn linear_algebra(file: &Value) -> String {
+    file.get("solver")
+        .and_then(|s| s.get("linear_algebra"))
+        .and_then(Value::as_str)
+        .unwrap_or("unrecorded (a build that linked OpenBLAS, whose kernels depend on the processor)")
+        .to_string()
+}
+
 /// The gains file `synth solve` writes for `spec`: one solve, or with `robust = "proved"`
 /// the counterexample-guided rounds and their proof.
 fn fresh_gains(spec: &Spec, source: &str) -> GainsFile {
@@ -96,8 +107,8 @@ fn checked_in_gains_match_a_fresh_solve() {
     for file in shipped_specs() {
         let rel = Path::new("specs").join(file.file_name().unwrap());
         let spec = Spec::load(&file).unwrap();
-        let fresh = fresh_gains(&spec, &rel.display().to_string());
-        let fresh: Value = toml::from_str(&toml::to_string(&fresh).unwrap()).unwrap();
+        let fresh_file = fresh_gains(&spec, &rel.display().to_string());
+        let fresh: Value = toml::from_str(&toml::to_string(&fresh_file).unwrap()).unwrap();
         let golden_path = root()
             .join("generated/gains")
             .join(format!("{}.gains.toml", spec.name));
@@ -110,16 +121,30 @@ fn checked_in_gains_match_a_fresh_solve() {
         };
         let golden: Value = toml::from_str(&text).unwrap();
         let mut worst = None;
-        match compare("", &fresh, &golden, &mut worst) {
-            Err(e) => failures.push(format!("{}: {e}", golden_path.display())),
-            Ok(()) => {
-                if let Some((entry, got, want, dev)) = worst {
-                    failures.push(format!(
-                        "{}: largest deviation {dev:.3e} at `{entry}`: fresh solve {got:e}, checked in {want:e}",
-                        golden_path.display()
-                    ));
-                }
-            }
+        let failure = match compare("", &fresh, &golden, &mut worst) {
+            Err(e) => Some(e),
+            Ok(()) => worst.map(|(entry, got, want, dev)| {
+                format!(
+                    "largest deviation {dev:.3e} at `{entry}`: fresh solve {got:e}, checked in {want:e}"
+                )
+            }),
+        };
+        // Within tolerance, the bytes must agree too: the files are the same on every
+        // x86-64 processor (README, "Determinism"), so a difference is a change of the code
+        // or of a dependency, never of the machine.
+        let text_now = fresh_file.to_toml(&format!("synth solve {}", rel.display()));
+        let failure = failure.or_else(|| match text_now {
+            Ok(t) if t == text => None,
+            Ok(_) => Some("within tolerance, but not byte-identical".into()),
+            Err(e) => Some(e),
+        });
+        if let Some(e) = failure {
+            failures.push(format!(
+                "{}: {e}\n    checked in with: {}\n    this build:      {}",
+                golden_path.display(),
+                linear_algebra(&golden),
+                linalg::DESCRIPTION
+            ));
         }
     }
     assert!(

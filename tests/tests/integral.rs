@@ -48,7 +48,7 @@ fn the_pi_design_has_hurwitz_local_loops_and_a_common_lyapunov_matrix() {
     assert_eq!((c.x.rows(), c.x.cols()), (6, 6), "X is 6 x 6");
     let (f, k) = (gains.f(), gains.k());
     assert_eq!(k.len(), spec.model.len(), "a K per rule");
-    let x = c.x.to_faer();
+    let x = Mat::from_fn(6, 6, |r, col| c.x.at(r, col));
     let x_eigs = symmetric_eigenvalues(&x);
     assert!(x_eigs[0] > 0.0, "X > 0: {x_eigs:?}");
     let b: Vec<Mat3> = spec.model.local.iter().map(|m| m.b).collect();
