@@ -80,36 +80,70 @@ fn dim(v: c_int) -> Option<usize> {
 }
 
 /// The matrix at `p`, `rows x cols` with leading dimension `ld`.
-unsafe fn mat_ref<'a, T: Real>(p: *const T, rows: usize, cols: usize, ld: usize) -> Option<MatRef<'a, T>> {
+unsafe fn mat_ref<'a, T: Real>(
+    p: *const T,
+    rows: usize,
+    cols: usize,
+    ld: usize,
+) -> Option<MatRef<'a, T>> {
     let len = extent(rows, cols, ld);
     // SAFETY: the caller passes an array of at least `len` entries (BLAS's contract).
-    let data = if len == 0 { &[][..] } else { unsafe { slice::from_raw_parts(p, len) } };
+    let data = if len == 0 {
+        &[][..]
+    } else {
+        unsafe { slice::from_raw_parts(p, len) }
+    };
     MatRef::new(data, rows, cols, ld)
 }
 
 /// The matrix at `p`, writable.
-unsafe fn mat_mut<'a, T: Real>(p: *mut T, rows: usize, cols: usize, ld: usize) -> Option<MatMut<'a, T>> {
+unsafe fn mat_mut<'a, T: Real>(
+    p: *mut T,
+    rows: usize,
+    cols: usize,
+    ld: usize,
+) -> Option<MatMut<'a, T>> {
     let len = extent(rows, cols, ld);
     // SAFETY: as `mat_ref`, and the caller does not alias this array with another argument.
-    let data = if len == 0 { &mut [][..] } else { unsafe { slice::from_raw_parts_mut(p, len) } };
+    let data = if len == 0 {
+        &mut [][..]
+    } else {
+        unsafe { slice::from_raw_parts_mut(p, len) }
+    };
     MatMut::new(data, rows, cols, ld)
 }
 
 /// The `n`-vector at `p` with increment `inc`.
 unsafe fn vec_ref<'a, T>(p: *const T, n: usize, inc: c_int) -> Option<(&'a [T], Stride)> {
-    let len = if n == 0 { 0 } else { (n - 1) * inc.unsigned_abs() as usize + 1 };
+    let len = if n == 0 {
+        0
+    } else {
+        (n - 1) * inc.unsigned_abs() as usize + 1
+    };
     let stride = Stride::new(n, inc as isize, len.max(1))?;
     // SAFETY: the caller passes `1 + (n - 1) |inc|` entries (BLAS's contract).
-    let data = if len == 0 { &[][..] } else { unsafe { slice::from_raw_parts(p, len) } };
+    let data = if len == 0 {
+        &[][..]
+    } else {
+        unsafe { slice::from_raw_parts(p, len) }
+    };
     Some((data, stride))
 }
 
 /// The `n`-vector at `p`, writable.
 unsafe fn vec_mut<'a, T>(p: *mut T, n: usize, inc: c_int) -> Option<(&'a mut [T], Stride)> {
-    let len = if n == 0 { 0 } else { (n - 1) * inc.unsigned_abs() as usize + 1 };
+    let len = if n == 0 {
+        0
+    } else {
+        (n - 1) * inc.unsigned_abs() as usize + 1
+    };
     let stride = Stride::new(n, inc as isize, len.max(1))?;
     // SAFETY: as `vec_ref`, not aliased.
-    let data = if len == 0 { &mut [][..] } else { unsafe { slice::from_raw_parts_mut(p, len) } };
+    let data = if len == 0 {
+        &mut [][..]
+    } else {
+        unsafe { slice::from_raw_parts_mut(p, len) }
+    };
     Some((data, stride))
 }
 
@@ -122,8 +156,19 @@ fn stored(op: Op, rows: usize, cols: usize) -> (usize, usize) {
 }
 
 unsafe fn gemm<T: Real>(
-    ta: c_char, tb: c_char, m: c_int, n: c_int, k: c_int, alpha: T, a: *const T, lda: c_int,
-    b: *const T, ldb: c_int, beta: T, c: *mut T, ldc: c_int,
+    ta: c_char,
+    tb: c_char,
+    m: c_int,
+    n: c_int,
+    k: c_int,
+    alpha: T,
+    a: *const T,
+    lda: c_int,
+    b: *const T,
+    ldb: c_int,
+    beta: T,
+    c: *mut T,
+    ldc: c_int,
 ) -> Option<()> {
     let (opa, opb) = (op(ta)?, op(tb)?);
     let (m, n, k) = (dim(m)?, dim(n)?, dim(k)?);
@@ -140,8 +185,17 @@ unsafe fn gemm<T: Real>(
 }
 
 unsafe fn gemv<T: Real>(
-    t: c_char, m: c_int, n: c_int, alpha: T, a: *const T, lda: c_int, x: *const T, incx: c_int,
-    beta: T, y: *mut T, incy: c_int,
+    t: c_char,
+    m: c_int,
+    n: c_int,
+    alpha: T,
+    a: *const T,
+    lda: c_int,
+    x: *const T,
+    incx: c_int,
+    beta: T,
+    y: *mut T,
+    incy: c_int,
 ) -> Option<()> {
     let op = op(t)?;
     let (m, n) = (dim(m)?, dim(n)?);
@@ -152,27 +206,57 @@ unsafe fn gemv<T: Real>(
     // SAFETY: BLAS's contract for DGEMV's arguments.
     unsafe {
         let a = mat_ref(a, m, n, dim(lda)?)?;
-        blas::gemv(op, alpha, &a, vec_ref(x, xn, incx)?, beta, vec_mut(y, yn, incy)?);
+        blas::gemv(
+            op,
+            alpha,
+            &a,
+            vec_ref(x, xn, incx)?,
+            beta,
+            vec_mut(y, yn, incy)?,
+        );
     }
     Some(())
 }
 
 unsafe fn symv<T: Real>(
-    ul: c_char, n: c_int, alpha: T, a: *const T, lda: c_int, x: *const T, incx: c_int, beta: T,
-    y: *mut T, incy: c_int,
+    ul: c_char,
+    n: c_int,
+    alpha: T,
+    a: *const T,
+    lda: c_int,
+    x: *const T,
+    incx: c_int,
+    beta: T,
+    y: *mut T,
+    incy: c_int,
 ) -> Option<()> {
     let (ul, n) = (uplo(ul)?, dim(n)?);
     // SAFETY: BLAS's contract for DSYMV's arguments.
     unsafe {
         let a = mat_ref(a, n, n, dim(lda)?)?;
-        blas::symv(ul, alpha, &a, vec_ref(x, n, incx)?, beta, vec_mut(y, n, incy)?);
+        blas::symv(
+            ul,
+            alpha,
+            &a,
+            vec_ref(x, n, incx)?,
+            beta,
+            vec_mut(y, n, incy)?,
+        );
     }
     Some(())
 }
 
 unsafe fn syrk<T: Real>(
-    ul: c_char, t: c_char, n: c_int, k: c_int, alpha: T, a: *const T, lda: c_int, beta: T,
-    c: *mut T, ldc: c_int,
+    ul: c_char,
+    t: c_char,
+    n: c_int,
+    k: c_int,
+    alpha: T,
+    a: *const T,
+    lda: c_int,
+    beta: T,
+    c: *mut T,
+    ldc: c_int,
 ) -> Option<()> {
     let (ul, op, n, k) = (uplo(ul)?, op(t)?, dim(n)?, dim(k)?);
     let (ar, ac) = stored(op, n, k);
@@ -186,8 +270,18 @@ unsafe fn syrk<T: Real>(
 }
 
 unsafe fn syr2k<T: Real>(
-    ul: c_char, t: c_char, n: c_int, k: c_int, alpha: T, a: *const T, lda: c_int, b: *const T,
-    ldb: c_int, beta: T, c: *mut T, ldc: c_int,
+    ul: c_char,
+    t: c_char,
+    n: c_int,
+    k: c_int,
+    alpha: T,
+    a: *const T,
+    lda: c_int,
+    b: *const T,
+    ldb: c_int,
+    beta: T,
+    c: *mut T,
+    ldc: c_int,
 ) -> Option<()> {
     let (ul, op, n, k) = (uplo(ul)?, op(t)?, dim(n)?, dim(k)?);
     let (ar, ac) = stored(op, n, k);
@@ -207,7 +301,9 @@ fn illegal(position: c_int) -> c_int {
 }
 
 unsafe fn potrf<T: Real>(ul: c_char, n: c_int, a: *mut T, lda: c_int) -> c_int {
-    let Some(ul) = uplo(ul) else { return illegal(1) };
+    let Some(ul) = uplo(ul) else {
+        return illegal(1);
+    };
     let Some(n) = dim(n) else { return illegal(2) };
     // SAFETY: LAPACK's contract for DPOTRF's arguments.
     let Some(mut a) = (unsafe { mat_mut(a, n, n, dim(lda).unwrap_or(0)) }) else {
@@ -220,28 +316,58 @@ unsafe fn potrf<T: Real>(ul: c_char, n: c_int, a: *mut T, lda: c_int) -> c_int {
 }
 
 unsafe fn potrs<T: Real>(
-    ul: c_char, n: c_int, nrhs: c_int, a: *const T, lda: c_int, b: *mut T, ldb: c_int,
+    ul: c_char,
+    n: c_int,
+    nrhs: c_int,
+    a: *const T,
+    lda: c_int,
+    b: *mut T,
+    ldb: c_int,
 ) -> c_int {
-    let Some(ul) = uplo(ul) else { return illegal(1) };
-    let (Some(n), Some(nrhs)) = (dim(n), dim(nrhs)) else { return illegal(2) };
+    let Some(ul) = uplo(ul) else {
+        return illegal(1);
+    };
+    let (Some(n), Some(nrhs)) = (dim(n), dim(nrhs)) else {
+        return illegal(2);
+    };
     // SAFETY: LAPACK's contract for DPOTRS's arguments; `a` is only read.
     unsafe {
-        let Some(a) = mat_mut(a.cast_mut(), n, n, dim(lda).unwrap_or(0)) else { return illegal(5) };
-        let Some(mut b) = mat_mut(b, n, nrhs, dim(ldb).unwrap_or(0)) else { return illegal(7) };
+        let Some(a) = mat_mut(a.cast_mut(), n, n, dim(lda).unwrap_or(0)) else {
+            return illegal(5);
+        };
+        let Some(mut b) = mat_mut(b, n, nrhs, dim(ldb).unwrap_or(0)) else {
+            return illegal(7);
+        };
         factor::cholesky_solve(ul, &a, &mut b);
     }
     0
 }
 
 unsafe fn gesv<T: Real>(
-    n: c_int, nrhs: c_int, a: *mut T, lda: c_int, ipiv: *mut c_int, b: *mut T, ldb: c_int,
+    n: c_int,
+    nrhs: c_int,
+    a: *mut T,
+    lda: c_int,
+    ipiv: *mut c_int,
+    b: *mut T,
+    ldb: c_int,
 ) -> c_int {
-    let (Some(n), Some(nrhs)) = (dim(n), dim(nrhs)) else { return illegal(1) };
+    let (Some(n), Some(nrhs)) = (dim(n), dim(nrhs)) else {
+        return illegal(1);
+    };
     // SAFETY: LAPACK's contract for DGESV's arguments (`ipiv` has `n` entries).
     unsafe {
-        let Some(mut a) = mat_mut(a, n, n, dim(lda).unwrap_or(0)) else { return illegal(4) };
-        let Some(mut b) = mat_mut(b, n, nrhs, dim(ldb).unwrap_or(0)) else { return illegal(7) };
-        let ipiv = if n == 0 { &mut [][..] } else { slice::from_raw_parts_mut(ipiv, n) };
+        let Some(mut a) = mat_mut(a, n, n, dim(lda).unwrap_or(0)) else {
+            return illegal(4);
+        };
+        let Some(mut b) = mat_mut(b, n, nrhs, dim(ldb).unwrap_or(0)) else {
+            return illegal(7);
+        };
+        let ipiv = if n == 0 {
+            &mut [][..]
+        } else {
+            slice::from_raw_parts_mut(ipiv, n)
+        };
         let mut piv = [0usize; 64];
         if n > piv.len() {
             return illegal(1);
@@ -261,9 +387,21 @@ unsafe fn gesv<T: Real>(
 /// `?syevr` with `RANGE = 'A'`: all eigenvalues ascending into `w`, and with `JOBZ = 'V'`
 /// the eigenvectors into `z`. Workspace: `n^2` reals, one integer.
 unsafe fn syevr<T: Real>(
-    jobz: c_char, range: c_char, ul: c_char, n: c_int, a: *mut T, lda: c_int, m: *mut c_int,
-    w: *mut T, z: *mut T, ldz: c_int, isuppz: *mut c_int, work: *mut T, lwork: c_int,
-    iwork: *mut c_int, liwork: c_int,
+    jobz: c_char,
+    range: c_char,
+    ul: c_char,
+    n: c_int,
+    a: *mut T,
+    lda: c_int,
+    m: *mut c_int,
+    w: *mut T,
+    z: *mut T,
+    ldz: c_int,
+    isuppz: *mut c_int,
+    work: *mut T,
+    lwork: c_int,
+    iwork: *mut c_int,
+    liwork: c_int,
 ) -> c_int {
     let vectors = match jobz as u8 {
         b'V' | b'v' => true,
@@ -273,7 +411,9 @@ unsafe fn syevr<T: Real>(
     if !matches!(range as u8, b'A' | b'a') {
         return illegal(2);
     }
-    let Some(ul) = uplo(ul) else { return illegal(3) };
+    let Some(ul) = uplo(ul) else {
+        return illegal(3);
+    };
     let Some(n) = dim(n) else { return illegal(4) };
     let need = (n * n).max(1);
     // SAFETY: LAPACK's contract for DSYEVR's arguments: `work` has `lwork` entries, `w`
@@ -290,17 +430,27 @@ unsafe fn syevr<T: Real>(
         if liwork < 1 {
             return illegal(20);
         }
-        let Some(a) = mat_ref(a.cast_const(), n, n, dim(lda).unwrap_or(0)) else { return illegal(6) };
+        let Some(a) = mat_ref(a.cast_const(), n, n, dim(lda).unwrap_or(0)) else {
+            return illegal(6);
+        };
         let full = slice::from_raw_parts_mut(work, need);
-        let Some(mut s) = MatMut::new(full, n, n, n.max(1)) else { return illegal(18) };
+        let Some(mut s) = MatMut::new(full, n, n, n.max(1)) else {
+            return illegal(18);
+        };
         for j in 0..n {
             for i in 0..n {
                 s.set(i, j, blas::sym_at(&a, ul, i, j));
             }
         }
-        let w = if n == 0 { &mut [][..] } else { slice::from_raw_parts_mut(w, n) };
+        let w = if n == 0 {
+            &mut [][..]
+        } else {
+            slice::from_raw_parts_mut(w, n)
+        };
         let result = if vectors {
-            let Some(mut zm) = mat_mut(z, n, n, dim(ldz).unwrap_or(0)) else { return illegal(15) };
+            let Some(mut zm) = mat_mut(z, n, n, dim(ldz).unwrap_or(0)) else {
+                return illegal(15);
+            };
             let r = eigh(&mut s, w, Some(&mut zm));
             if n > 0 {
                 let supp = slice::from_raw_parts_mut(isuppz, 2 * n);
@@ -326,8 +476,18 @@ unsafe fn syevr<T: Real>(
 /// The thin SVD for `?gesdd` and `?gesvd`: `vectors` for `'S'`, none for `'N'`. Workspace:
 /// `max(m, n) min(m, n) + min(m, n)^2` reals.
 unsafe fn thin_svd<T: Real>(
-    vectors: bool, m: usize, n: usize, a: *const T, lda: usize, s: *mut T, u: *mut T,
-    ldu: c_int, vt: *mut T, ldvt: c_int, work: *mut T, lwork: c_int,
+    vectors: bool,
+    m: usize,
+    n: usize,
+    a: *const T,
+    lda: usize,
+    s: *mut T,
+    u: *mut T,
+    ldu: c_int,
+    vt: *mut T,
+    ldvt: c_int,
+    work: *mut T,
+    lwork: c_int,
 ) -> c_int {
     let (big, small) = (m.max(n), m.min(n));
     let need = (big * small + small * small).max(1);
@@ -340,18 +500,28 @@ unsafe fn thin_svd<T: Real>(
         if dim(lwork).is_none_or(|l| l < need) {
             return illegal(12);
         }
-        let Some(am) = mat_ref(a, m, n, lda) else { return illegal(5) };
+        let Some(am) = mat_ref(a, m, n, lda) else {
+            return illegal(5);
+        };
         let buf = slice::from_raw_parts_mut(work, need);
         let (tall, right) = buf.split_at_mut(big * small);
         // The taller of A and A' (big x small), whose SVD gives A's.
-        let Some(mut t) = MatMut::new(tall, big, small, big.max(1)) else { return illegal(12) };
+        let Some(mut t) = MatMut::new(tall, big, small, big.max(1)) else {
+            return illegal(12);
+        };
         for j in 0..small {
             for i in 0..big {
                 t.set(i, j, if m >= n { am.at(i, j) } else { am.at(j, i) });
             }
         }
-        let Some(mut v) = MatMut::new(right, small, small, small.max(1)) else { return illegal(12) };
-        let sv = if small == 0 { &mut [][..] } else { slice::from_raw_parts_mut(s, small) };
+        let Some(mut v) = MatMut::new(right, small, small, small.max(1)) else {
+            return illegal(12);
+        };
+        let sv = if small == 0 {
+            &mut [][..]
+        } else {
+            slice::from_raw_parts_mut(s, small)
+        };
         if svd_tall(&mut t, sv, &mut v).is_err() {
             return 1;
         }
@@ -359,8 +529,12 @@ unsafe fn thin_svd<T: Real>(
             return 0;
         }
         // A = T S V' (m >= n) or A' = T S V', A = V S T' (m < n).
-        let Some(mut um) = mat_mut(u, m, small, dim(ldu).unwrap_or(0)) else { return illegal(8) };
-        let Some(mut vtm) = mat_mut(vt, small, n, dim(ldvt).unwrap_or(0)) else { return illegal(10) };
+        let Some(mut um) = mat_mut(u, m, small, dim(ldu).unwrap_or(0)) else {
+            return illegal(8);
+        };
+        let Some(mut vtm) = mat_mut(vt, small, n, dim(ldvt).unwrap_or(0)) else {
+            return illegal(10);
+        };
         for k in 0..small {
             for i in 0..m {
                 um.set(i, k, if m >= n { t.at(i, k) } else { v.at(i, k) });
@@ -374,31 +548,86 @@ unsafe fn thin_svd<T: Real>(
 }
 
 unsafe fn gesdd<T: Real>(
-    jobz: c_char, m: c_int, n: c_int, a: *mut T, lda: c_int, s: *mut T, u: *mut T, ldu: c_int,
-    vt: *mut T, ldvt: c_int, work: *mut T, lwork: c_int,
+    jobz: c_char,
+    m: c_int,
+    n: c_int,
+    a: *mut T,
+    lda: c_int,
+    s: *mut T,
+    u: *mut T,
+    ldu: c_int,
+    vt: *mut T,
+    ldvt: c_int,
+    work: *mut T,
+    lwork: c_int,
 ) -> c_int {
     let vectors = match jobz as u8 {
         b'S' | b's' => true,
         b'N' | b'n' => false,
         _ => return illegal(1),
     };
-    let (Some(m), Some(n), Some(lda)) = (dim(m), dim(n), dim(lda)) else { return illegal(2) };
+    let (Some(m), Some(n), Some(lda)) = (dim(m), dim(n), dim(lda)) else {
+        return illegal(2);
+    };
     // SAFETY: forwarded from the caller's contract.
-    unsafe { thin_svd(vectors, m, n, a.cast_const(), lda, s, u, ldu, vt, ldvt, work, lwork) }
+    unsafe {
+        thin_svd(
+            vectors,
+            m,
+            n,
+            a.cast_const(),
+            lda,
+            s,
+            u,
+            ldu,
+            vt,
+            ldvt,
+            work,
+            lwork,
+        )
+    }
 }
 
 unsafe fn gesvd<T: Real>(
-    jobu: c_char, jobvt: c_char, m: c_int, n: c_int, a: *mut T, lda: c_int, s: *mut T, u: *mut T,
-    ldu: c_int, vt: *mut T, ldvt: c_int, work: *mut T, lwork: c_int,
+    jobu: c_char,
+    jobvt: c_char,
+    m: c_int,
+    n: c_int,
+    a: *mut T,
+    lda: c_int,
+    s: *mut T,
+    u: *mut T,
+    ldu: c_int,
+    vt: *mut T,
+    ldvt: c_int,
+    work: *mut T,
+    lwork: c_int,
 ) -> c_int {
     let vectors = match (jobu as u8, jobvt as u8) {
         (b'S' | b's', b'S' | b's') => true,
         (b'N' | b'n', b'N' | b'n') => false,
         _ => return illegal(1),
     };
-    let (Some(m), Some(n), Some(lda)) = (dim(m), dim(n), dim(lda)) else { return illegal(3) };
+    let (Some(m), Some(n), Some(lda)) = (dim(m), dim(n), dim(lda)) else {
+        return illegal(3);
+    };
     // SAFETY: forwarded from the caller's contract.
-    unsafe { thin_svd(vectors, m, n, a.cast_const(), lda, s, u, ldu, vt, ldvt, work, lwork) }
+    unsafe {
+        thin_svd(
+            vectors,
+            m,
+            n,
+            a.cast_const(),
+            lda,
+            s,
+            u,
+            ldu,
+            vt,
+            ldvt,
+            work,
+            lwork,
+        )
+    }
 }
 
 /// The exported symbols, one `f64` (`d`) and one `f32` (`s`) name per routine.
@@ -408,19 +637,41 @@ macro_rules! export {
         /// BLAS `?GEMM`.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $gemm(
-            ta: *const c_char, tb: *const c_char, m: *const c_int, n: *const c_int,
-            k: *const c_int, alpha: *const $t, a: *const $t, lda: *const c_int, b: *const $t,
-            ldb: *const c_int, beta: *const $t, c: *mut $t, ldc: *const c_int,
+            ta: *const c_char,
+            tb: *const c_char,
+            m: *const c_int,
+            n: *const c_int,
+            k: *const c_int,
+            alpha: *const $t,
+            a: *const $t,
+            lda: *const c_int,
+            b: *const $t,
+            ldb: *const c_int,
+            beta: *const $t,
+            c: *mut $t,
+            ldc: *const c_int,
         ) {
             // SAFETY: every scalar argument points at one value (Fortran's convention).
-            unsafe { gemm(*ta, *tb, *m, *n, *k, *alpha, a, *lda, b, *ldb, *beta, c, *ldc) };
+            unsafe {
+                gemm(
+                    *ta, *tb, *m, *n, *k, *alpha, a, *lda, b, *ldb, *beta, c, *ldc,
+                )
+            };
         }
 
         /// BLAS `?GEMV`.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $gemv(
-            t: *const c_char, m: *const c_int, n: *const c_int, alpha: *const $t, a: *const $t,
-            lda: *const c_int, x: *const $t, incx: *const c_int, beta: *const $t, y: *mut $t,
+            t: *const c_char,
+            m: *const c_int,
+            n: *const c_int,
+            alpha: *const $t,
+            a: *const $t,
+            lda: *const c_int,
+            x: *const $t,
+            incx: *const c_int,
+            beta: *const $t,
+            y: *mut $t,
             incy: *const c_int,
         ) {
             // SAFETY: as above.
@@ -430,8 +681,15 @@ macro_rules! export {
         /// BLAS `?SYMV`.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $symv(
-            ul: *const c_char, n: *const c_int, alpha: *const $t, a: *const $t,
-            lda: *const c_int, x: *const $t, incx: *const c_int, beta: *const $t, y: *mut $t,
+            ul: *const c_char,
+            n: *const c_int,
+            alpha: *const $t,
+            a: *const $t,
+            lda: *const c_int,
+            x: *const $t,
+            incx: *const c_int,
+            beta: *const $t,
+            y: *mut $t,
             incy: *const c_int,
         ) {
             // SAFETY: as above.
@@ -441,8 +699,15 @@ macro_rules! export {
         /// BLAS `?SYRK`.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $syrk(
-            ul: *const c_char, t: *const c_char, n: *const c_int, k: *const c_int,
-            alpha: *const $t, a: *const $t, lda: *const c_int, beta: *const $t, c: *mut $t,
+            ul: *const c_char,
+            t: *const c_char,
+            n: *const c_int,
+            k: *const c_int,
+            alpha: *const $t,
+            a: *const $t,
+            lda: *const c_int,
+            beta: *const $t,
+            c: *mut $t,
             ldc: *const c_int,
         ) {
             // SAFETY: as above.
@@ -452,9 +717,18 @@ macro_rules! export {
         /// BLAS `?SYR2K`.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $syr2k(
-            ul: *const c_char, t: *const c_char, n: *const c_int, k: *const c_int,
-            alpha: *const $t, a: *const $t, lda: *const c_int, b: *const $t, ldb: *const c_int,
-            beta: *const $t, c: *mut $t, ldc: *const c_int,
+            ul: *const c_char,
+            t: *const c_char,
+            n: *const c_int,
+            k: *const c_int,
+            alpha: *const $t,
+            a: *const $t,
+            lda: *const c_int,
+            b: *const $t,
+            ldb: *const c_int,
+            beta: *const $t,
+            c: *mut $t,
+            ldc: *const c_int,
         ) {
             // SAFETY: as above.
             unsafe { syr2k(*ul, *t, *n, *k, *alpha, a, *lda, b, *ldb, *beta, c, *ldc) };
@@ -463,7 +737,11 @@ macro_rules! export {
         /// LAPACK `?POTRF`.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $potrf(
-            ul: *const c_char, n: *const c_int, a: *mut $t, lda: *const c_int, info: *mut c_int,
+            ul: *const c_char,
+            n: *const c_int,
+            a: *mut $t,
+            lda: *const c_int,
+            info: *mut c_int,
         ) {
             // SAFETY: as above.
             unsafe { *info = potrf(*ul, *n, a, *lda) };
@@ -472,8 +750,14 @@ macro_rules! export {
         /// LAPACK `?POTRS`.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $potrs(
-            ul: *const c_char, n: *const c_int, nrhs: *const c_int, a: *const $t,
-            lda: *const c_int, b: *mut $t, ldb: *const c_int, info: *mut c_int,
+            ul: *const c_char,
+            n: *const c_int,
+            nrhs: *const c_int,
+            a: *const $t,
+            lda: *const c_int,
+            b: *mut $t,
+            ldb: *const c_int,
+            info: *mut c_int,
         ) {
             // SAFETY: as above.
             unsafe { *info = potrs(*ul, *n, *nrhs, a, *lda, b, *ldb) };
@@ -482,8 +766,14 @@ macro_rules! export {
         /// LAPACK `?GESV`.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $gesv(
-            n: *const c_int, nrhs: *const c_int, a: *mut $t, lda: *const c_int, ipiv: *mut c_int,
-            b: *mut $t, ldb: *const c_int, info: *mut c_int,
+            n: *const c_int,
+            nrhs: *const c_int,
+            a: *mut $t,
+            lda: *const c_int,
+            ipiv: *mut c_int,
+            b: *mut $t,
+            ldb: *const c_int,
+            info: *mut c_int,
         ) {
             // SAFETY: as above.
             unsafe { *info = gesv(*n, *nrhs, a, *lda, ipiv, b, *ldb) };
@@ -492,11 +782,27 @@ macro_rules! export {
         /// LAPACK `?SYEVR` (`RANGE = 'A'` only).
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $syevr(
-            jobz: *const c_char, range: *const c_char, ul: *const c_char, n: *const c_int,
-            a: *mut $t, lda: *const c_int, _vl: *const $t, _vu: *const $t, _il: *const c_int,
-            _iu: *const c_int, _abstol: *const $t, m: *mut c_int, w: *mut $t, z: *mut $t,
-            ldz: *const c_int, isuppz: *mut c_int, work: *mut $t, lwork: *const c_int,
-            iwork: *mut c_int, liwork: *const c_int, info: *mut c_int,
+            jobz: *const c_char,
+            range: *const c_char,
+            ul: *const c_char,
+            n: *const c_int,
+            a: *mut $t,
+            lda: *const c_int,
+            _vl: *const $t,
+            _vu: *const $t,
+            _il: *const c_int,
+            _iu: *const c_int,
+            _abstol: *const $t,
+            m: *mut c_int,
+            w: *mut $t,
+            z: *mut $t,
+            ldz: *const c_int,
+            isuppz: *mut c_int,
+            work: *mut $t,
+            lwork: *const c_int,
+            iwork: *mut c_int,
+            liwork: *const c_int,
+            info: *mut c_int,
         ) {
             // SAFETY: as above.
             unsafe {
@@ -510,9 +816,20 @@ macro_rules! export {
         /// LAPACK `?GESDD` (`JOBZ = 'S'` or `'N'`).
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $gesdd(
-            jobz: *const c_char, m: *const c_int, n: *const c_int, a: *mut $t, lda: *const c_int,
-            s: *mut $t, u: *mut $t, ldu: *const c_int, vt: *mut $t, ldvt: *const c_int,
-            work: *mut $t, lwork: *const c_int, _iwork: *mut c_int, info: *mut c_int,
+            jobz: *const c_char,
+            m: *const c_int,
+            n: *const c_int,
+            a: *mut $t,
+            lda: *const c_int,
+            s: *mut $t,
+            u: *mut $t,
+            ldu: *const c_int,
+            vt: *mut $t,
+            ldvt: *const c_int,
+            work: *mut $t,
+            lwork: *const c_int,
+            _iwork: *mut c_int,
+            info: *mut c_int,
         ) {
             // SAFETY: as above.
             unsafe {
@@ -523,18 +840,36 @@ macro_rules! export {
         /// LAPACK `?GESVD` (`JOBU = JOBVT = 'S'` or `'N'`).
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn $gesvd(
-            jobu: *const c_char, jobvt: *const c_char, m: *const c_int, n: *const c_int,
-            a: *mut $t, lda: *const c_int, s: *mut $t, u: *mut $t, ldu: *const c_int,
-            vt: *mut $t, ldvt: *const c_int, work: *mut $t, lwork: *const c_int,
+            jobu: *const c_char,
+            jobvt: *const c_char,
+            m: *const c_int,
+            n: *const c_int,
+            a: *mut $t,
+            lda: *const c_int,
+            s: *mut $t,
+            u: *mut $t,
+            ldu: *const c_int,
+            vt: *mut $t,
+            ldvt: *const c_int,
+            work: *mut $t,
+            lwork: *const c_int,
             info: *mut c_int,
         ) {
             // SAFETY: as above.
             unsafe {
-                *info = gesvd(*jobu, *jobvt, *m, *n, a, *lda, s, u, *ldu, vt, *ldvt, work, *lwork);
+                *info = gesvd(
+                    *jobu, *jobvt, *m, *n, a, *lda, s, u, *ldu, vt, *ldvt, work, *lwork,
+                );
             }
         }
     };
 }
 
-export!(f64, dgemm_, dgemv_, dsymv_, dsyrk_, dsyr2k_, dpotrf_, dpotrs_, dgesv_, dsyevr_, dgesdd_, dgesvd_);
-export!(f32, sgemm_, sgemv_, ssymv_, ssyrk_, ssyr2k_, spotrf_, spotrs_, sgesv_, ssyevr_, sgesdd_, sgesvd_);
+export!(
+    f64, dgemm_, dgemv_, dsymv_, dsyrk_, dsyr2k_, dpotrf_, dpotrs_, dgesv_, dsyevr_, dgesdd_,
+    dgesvd_
+);
+export!(
+    f32, sgemm_, sgemv_, ssymv_, ssyrk_, ssyr2k_, spotrf_, spotrs_, sgesv_, ssyevr_, sgesdd_,
+    sgesvd_
+);

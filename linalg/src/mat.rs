@@ -35,8 +35,12 @@ impl<'a, T: Real> MatRef<'a, T> {
     /// `data` as a `rows x cols` matrix with leading dimension `ld`; `None` if `ld < rows`
     /// or `data` is shorter than [`extent`].
     pub fn new(data: &'a [T], rows: usize, cols: usize, ld: usize) -> Option<Self> {
-        (ld >= rows.max(1) && data.len() >= extent(rows, cols, ld))
-            .then_some(MatRef { data, rows, cols, ld })
+        (ld >= rows.max(1) && data.len() >= extent(rows, cols, ld)).then_some(MatRef {
+            data,
+            rows,
+            cols,
+            ld,
+        })
     }
 
     /// Rows.
@@ -60,8 +64,12 @@ impl<'a, T: Real> MatMut<'a, T> {
     /// `data` as a `rows x cols` matrix with leading dimension `ld`; `None` if `ld < rows`
     /// or `data` is shorter than [`extent`].
     pub fn new(data: &'a mut [T], rows: usize, cols: usize, ld: usize) -> Option<Self> {
-        (ld >= rows.max(1) && data.len() >= extent(rows, cols, ld))
-            .then_some(MatMut { data, rows, cols, ld })
+        (ld >= rows.max(1) && data.len() >= extent(rows, cols, ld)).then_some(MatMut {
+            data,
+            rows,
+            cols,
+            ld,
+        })
     }
 
     /// Rows.
@@ -139,6 +147,7 @@ impl Stride {
     /// The index of element `k`.
     #[inline]
     pub fn index(&self, k: usize) -> usize {
-        self.start.wrapping_add_signed(self.inc.wrapping_mul(k as isize))
+        self.start
+            .wrapping_add_signed(self.inc.wrapping_mul(k as isize))
     }
 }

@@ -162,9 +162,16 @@ proptest! {
 fn general_eigenvalues_of_known_matrices() {
     // A rotation-and-scaling block, a triangular block, a companion matrix of (x-1)(x-2)(x-3).
     let e = hqr::eigenvalues(&[-1.0, 2.0, -2.0, -1.0], 2).unwrap();
-    assert!(e.iter().all(|z| (z.0 + 1.0).abs() < 1e-15 && (z.1.abs() - 2.0).abs() < 1e-15));
+    assert!(
+        e.iter()
+            .all(|z| (z.0 + 1.0).abs() < 1e-15 && (z.1.abs() - 2.0).abs() < 1e-15)
+    );
     let c = [6.0, -11.0, 6.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
-    let mut re: Vec<f64> = hqr::eigenvalues(&c, 3).unwrap().iter().map(|z| z.0).collect();
+    let mut re: Vec<f64> = hqr::eigenvalues(&c, 3)
+        .unwrap()
+        .iter()
+        .map(|z| z.0)
+        .collect();
     re.sort_by(f64::total_cmp);
     for (r, want) in re.iter().zip([1.0, 2.0, 3.0]) {
         assert!((r - want).abs() < 1e-12, "{re:?}");
@@ -187,7 +194,14 @@ fn level_two_and_three_products_match_their_definitions() {
     // y = A' x with a negative increment: x runs backwards.
     let x = [1.0, 0.0, 2.0];
     let mut y = [0.0, 0.0];
-    blas::gemv(Op::T, 1.0, &am, (&x, Stride::new(3, -1, 3).unwrap()), 0.0, (&mut y, Stride::new(2, 1, 2).unwrap()));
+    blas::gemv(
+        Op::T,
+        1.0,
+        &am,
+        (&x, Stride::new(3, -1, 3).unwrap()),
+        0.0,
+        (&mut y, Stride::new(2, 1, 2).unwrap()),
+    );
     assert_eq!(y, [2.0 * 1.0 + 3.0, 2.0 * 4.0 + 6.0]);
     // syrk's upper triangle of A A' equals gemm's.
     let mut s = [0.0; 9];

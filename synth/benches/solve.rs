@@ -96,7 +96,14 @@ fn main() {
         process(&root, "specs/firmware_line.toml", 3)
     );
 
-    let grids = [(2, 3, 1), (2, 3, 2), (2, 4, 3), (4, 4, 3), (4, 6, 4), (4, 8, 8)];
+    let grids = [
+        (2, 3, 1),
+        (2, 3, 2),
+        (2, 4, 3),
+        (4, 4, 3),
+        (4, 6, 4),
+        (4, 8, 8),
+    ];
     let mut base = None;
     for (nx, ny, nz) in grids {
         let spec = grid_spec(&root, nx, ny, nz);

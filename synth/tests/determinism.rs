@@ -55,7 +55,10 @@ fn the_binary_takes_no_linear_algebra_or_math_from_a_shared_library() {
         .filter_map(|l| l.split_whitespace().last())
         .map(|s| s.split('@').next().unwrap_or(s))
         .collect();
-    assert!(names.contains(&"malloc"), "nm lists the binary's imports: {names:?}");
+    assert!(
+        names.contains(&"malloc"),
+        "nm lists the binary's imports: {names:?}"
+    );
     for name in &names {
         assert!(
             !MATH.contains(name) && !(name.ends_with('_') && !name.starts_with('_')),
@@ -65,7 +68,9 @@ fn the_binary_takes_no_linear_algebra_or_math_from_a_shared_library() {
     let dynamic = output("readelf", &["-d", exe]);
     for lib in ["blas", "lapack", "gfortran", "quadmath"] {
         assert!(
-            !dynamic.lines().any(|l| l.contains("NEEDED") && l.contains(lib)),
+            !dynamic
+                .lines()
+                .any(|l| l.contains("NEEDED") && l.contains(lib)),
             "`synth` needs a {lib} library:\n{dynamic}"
         );
     }
@@ -85,7 +90,9 @@ fn solve(spec: &Path, runner: &[&str], env: &[(&str, &str)]) -> BTreeMap<String,
         .envs(env.iter().copied())
         .current_dir(dir.path())
         .output()
-        .unwrap_or_else(|e| panic!("`{program}` cannot run ({e}); scripts/setup installs qemu-user"));
+        .unwrap_or_else(|e| {
+            panic!("`{program}` cannot run ({e}); scripts/setup installs qemu-user")
+        });
     assert!(
         out.status.success(),
         "{} under {runner:?} {env:?}: {}",

@@ -73,7 +73,9 @@ fn linear_algebra(file: &Value) -> String {
     file.get("solver")
         .and_then(|s| s.get("linear_algebra"))
         .and_then(Value::as_str)
-        .unwrap_or("unrecorded (a build that linked OpenBLAS, whose kernels depend on the processor)")
+        .unwrap_or(
+            "unrecorded (a build that linked OpenBLAS, whose kernels depend on the processor)",
+        )
         .to_string()
 }
 
