@@ -60,8 +60,10 @@ fn the_binary_takes_no_linear_algebra_or_math_from_a_shared_library() {
         "nm lists the binary's imports: {names:?}"
     );
     for name in &names {
+        // BLAS and LAPACK symbols: Fortran names end with one underscore.
+        let fortran = name.ends_with('_') && !name.starts_with('_');
         assert!(
-            !MATH.contains(name) && !(name.ends_with('_') && !name.starts_with('_')),
+            !MATH.contains(name) && !fortran,
             "`synth` imports `{name}` from a shared library; linalg must define it"
         );
     }
