@@ -19,6 +19,20 @@ pub(crate) fn one_line(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
+/// `text` as literal Markdown for a doc comment: a backslash before every character that
+/// could start a code span or a fenced code block (which `cargo test --doc` would run), a
+/// link (`[`, `]`) or an HTML tag (`<`, `>`), and before a backslash itself.
+pub(crate) fn markdown_literal(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if matches!(c, '\\' | '`' | '[' | ']' | '<' | '>') {
+            out.push('\\');
+        }
+        out.push(c);
+    }
+    out
+}
+
 /// An array literal as rustfmt lays it out at `indent` spaces, items not all simple: on one
 /// line when it is at most [`ARRAY_WIDTH`] wide, else one item per line with a trailing comma.
 fn array(items: &[String], indent: usize) -> String {
@@ -265,7 +279,7 @@ pub(crate) fn provenance(c: &Controller) -> Value {
     context! {
         name => c.name.clone(),
         upper => c.name.to_uppercase(),
-        description => crate::escape_text(&one_line(&c.description)),
+        description => markdown_literal(&crate::escape_text(&one_line(&c.description))),
         spec_file => crate::escape_text(&c.spec_file),
         spec_sha256 => c.spec_sha256.clone(),
         gains_file => crate::escape_text(&c.gains_file),

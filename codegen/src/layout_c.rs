@@ -8,26 +8,37 @@ use crate::fixed::FixedDesign;
 use crate::layout::{self, AXES, Edges, ser};
 use crate::{Controller, Float, Mat3};
 
-/// `text` safe inside a C block comment: no `*/` or `/*` (which `-Wcomment` rejects), no
-/// trigraph `??` (which could splice lines).
+/// `text` safe inside a C block comment: no `*/` or `/*` (which `-Wcomment` rejects), and
+/// no two `?` in a row, so no trigraph (`??/` would splice lines): a backslash goes between
+/// every pair, in runs of any length.
 fn comment(text: &str) -> String {
-    text.replace("*/", "*\\/")
-        .replace("/*", "/\\*")
-        .replace("??", "?\\?")
+    let text = text.replace("*/", "*\\/").replace("/*", "/\\*");
+    let mut out = String::with_capacity(text.len());
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        out.push(c);
+        if c == '?' && chars.peek() == Some(&'?') {
+            out.push('\\');
+        }
+    }
+    out
 }
 
-/// The header fields that come from user input, made safe for C comments.
+/// The header fields that come from user input, made safe for C comments: the description
+/// and the check on one line, paths and the command with their control characters
+/// escaped, exactly as the Rust module shows them.
 fn c_provenance(c: &Controller) -> Value {
-    let text = |s: &str| comment(&crate::escape_text(&layout::one_line(s)));
+    let line = |s: &str| comment(&crate::escape_text(&layout::one_line(s)));
+    let path = |s: &str| comment(&crate::escape_text(s));
     // `merge_maps`: a later map's keys replace an earlier one's.
     minijinja::value::merge_maps([
         layout::provenance(c),
         context! {
-            description => text(&c.description),
-            spec_file => text(&c.spec_file),
-            gains_file => text(&c.gains_file),
-            command => text(&c.command),
-            rendered_check => text(&c.rendered_check),
+            description => line(&c.description),
+            spec_file => path(&c.spec_file),
+            gains_file => path(&c.gains_file),
+            command => path(&c.command),
+            rendered_check => line(&c.rendered_check),
         },
     ])
 }
@@ -184,5 +195,10 @@ mod tests {
     #[test]
     fn comments_cannot_be_closed_from_input() {
         assert_eq!(comment("a */ b /* c ??/"), "a *\\/ b /\\* c ?\\?/");
+        // No `??` survives a run of three or more.
+        assert_eq!(comment("???/"), "?\\?\\?/");
+        for run in 2..7 {
+            assert!(!comment(&"?".repeat(run)).contains("??"), "{run}");
+        }
     }
 }

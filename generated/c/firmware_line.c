@@ -7,7 +7,7 @@
 
 typedef firmware_line_real real;
 
-const real firmware_line_workspace[3][2] = {
+const real firmware_line_workspace_box[3][2] = {
     {0.015f, 0.075f},
     {-0.075f, 0.075f},
     {0.015f, 0.15f},
@@ -265,7 +265,7 @@ bool firmware_line_in_workspace(const real eta[3])
 {
     size_t i;
     for (i = 0; i < 3; i++) {
-        if (!(firmware_line_workspace[i][0] <= eta[i] && eta[i] <= firmware_line_workspace[i][1])) {
+        if (!(firmware_line_workspace_box[i][0] <= eta[i] && eta[i] <= firmware_line_workspace_box[i][1])) {
             return false;
         }
     }

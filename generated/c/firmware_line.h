@@ -49,7 +49,7 @@ typedef float firmware_line_real;
 #define FIRMWARE_LINE_FAULT_OVERFLOW 2
 
 /* The workspace box, [lo, hi] per axis x, y, z (m), eq. (18). */
-extern const firmware_line_real firmware_line_workspace[3][2];
+extern const firmware_line_real firmware_line_workspace_box[3][2];
 /* Operating points eta_j (m), in rule order (x outermost, z innermost). */
 extern const firmware_line_real firmware_line_operating_points[FIRMWARE_LINE_RULES][3];
 /* Feedback gains F_j, eq. (29), row-major. */

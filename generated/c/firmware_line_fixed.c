@@ -4,7 +4,7 @@
  */
 #include "firmware_line_fixed.h"
 
-const int32_t firmware_line_fixed_workspace[3][2] = {
+const int32_t firmware_line_fixed_workspace_box[3][2] = {
     {4026532, 20132659},
     {-20132659, 20132659},
     {4026532, 40265318},
@@ -279,7 +279,7 @@ bool firmware_line_fixed_in_workspace(const int32_t eta[3])
 {
     size_t i;
     for (i = 0; i < 3; i++) {
-        if (!(firmware_line_fixed_workspace[i][0] <= eta[i] && eta[i] <= firmware_line_fixed_workspace[i][1])) {
+        if (!(firmware_line_fixed_workspace_box[i][0] <= eta[i] && eta[i] <= firmware_line_fixed_workspace_box[i][1])) {
             return false;
         }
     }

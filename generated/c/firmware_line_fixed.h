@@ -68,7 +68,7 @@ extern "C" {
 #define FIRMWARE_LINE_FIXED_FAULT_OUT_OF_RANGE 3
 
 /* The workspace box, [lo, hi] per axis x, y, z (position units, rounded to nearest). */
-extern const int32_t firmware_line_fixed_workspace[3][2];
+extern const int32_t firmware_line_fixed_workspace_box[3][2];
 /* Operating points eta_j (position units), in rule order (x outermost, z innermost). */
 extern const int32_t firmware_line_fixed_operating_points[FIRMWARE_LINE_FIXED_RULES][3];
 /* Feedback gains F_j, eq. (29), row-major, in gain units. */

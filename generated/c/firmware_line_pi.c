@@ -7,7 +7,7 @@
 
 typedef firmware_line_pi_real real;
 
-const real firmware_line_pi_workspace[3][2] = {
+const real firmware_line_pi_workspace_box[3][2] = {
     {0.015, 0.075},
     {-0.075, 0.075},
     {0.015, 0.15},
@@ -364,7 +364,7 @@ bool firmware_line_pi_in_workspace(const real eta[3])
 {
     size_t i;
     for (i = 0; i < 3; i++) {
-        if (!(firmware_line_pi_workspace[i][0] <= eta[i] && eta[i] <= firmware_line_pi_workspace[i][1])) {
+        if (!(firmware_line_pi_workspace_box[i][0] <= eta[i] && eta[i] <= firmware_line_pi_workspace_box[i][1])) {
             return false;
         }
     }

@@ -62,7 +62,7 @@ typedef double firmware_line_pi_real;
 #define FIRMWARE_LINE_PI_PERIOD 0.025
 
 /* The workspace box, [lo, hi] per axis x, y, z (m), eq. (18). */
-extern const firmware_line_pi_real firmware_line_pi_workspace[3][2];
+extern const firmware_line_pi_real firmware_line_pi_workspace_box[3][2];
 /* Operating points eta_j (m), in rule order (x outermost, z innermost). */
 extern const firmware_line_pi_real firmware_line_pi_operating_points[FIRMWARE_LINE_PI_RULES][3];
 /* Feedback gains F_j, eq. (29), row-major. */

@@ -7,7 +7,7 @@
 
 typedef paper_line_real real;
 
-const real paper_line_workspace[3][2] = {
+const real paper_line_workspace_box[3][2] = {
     {0.015f, 0.075f},
     {-0.075f, 0.075f},
     {0.015f, 0.15f},
@@ -265,7 +265,7 @@ bool paper_line_in_workspace(const real eta[3])
 {
     size_t i;
     for (i = 0; i < 3; i++) {
-        if (!(paper_line_workspace[i][0] <= eta[i] && eta[i] <= paper_line_workspace[i][1])) {
+        if (!(paper_line_workspace_box[i][0] <= eta[i] && eta[i] <= paper_line_workspace_box[i][1])) {
             return false;
         }
     }

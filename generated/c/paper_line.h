@@ -49,7 +49,7 @@ typedef float paper_line_real;
 #define PAPER_LINE_FAULT_OVERFLOW 2
 
 /* The workspace box, [lo, hi] per axis x, y, z (m), eq. (18). */
-extern const paper_line_real paper_line_workspace[3][2];
+extern const paper_line_real paper_line_workspace_box[3][2];
 /* Operating points eta_j (m), in rule order (x outermost, z innermost). */
 extern const paper_line_real paper_line_operating_points[PAPER_LINE_RULES][3];
 /* Feedback gains F_j, eq. (29), row-major. */

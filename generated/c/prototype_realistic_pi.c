@@ -7,7 +7,7 @@
 
 typedef prototype_realistic_pi_real real;
 
-const real prototype_realistic_pi_workspace[3][2] = {
+const real prototype_realistic_pi_workspace_box[3][2] = {
     {0.007f, 0.0315f},
     {-0.0315f, 0.0315f},
     {0.11f, 0.134f},
@@ -364,7 +364,7 @@ bool prototype_realistic_pi_in_workspace(const real eta[3])
 {
     size_t i;
     for (i = 0; i < 3; i++) {
-        if (!(prototype_realistic_pi_workspace[i][0] <= eta[i] && eta[i] <= prototype_realistic_pi_workspace[i][1])) {
+        if (!(prototype_realistic_pi_workspace_box[i][0] <= eta[i] && eta[i] <= prototype_realistic_pi_workspace_box[i][1])) {
             return false;
         }
     }

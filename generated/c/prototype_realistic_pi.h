@@ -62,7 +62,7 @@ typedef float prototype_realistic_pi_real;
 #define PROTOTYPE_REALISTIC_PI_PERIOD 0.025f
 
 /* The workspace box, [lo, hi] per axis x, y, z (m), eq. (18). */
-extern const prototype_realistic_pi_real prototype_realistic_pi_workspace[3][2];
+extern const prototype_realistic_pi_real prototype_realistic_pi_workspace_box[3][2];
 /* Operating points eta_j (m), in rule order (x outermost, z innermost). */
 extern const prototype_realistic_pi_real prototype_realistic_pi_operating_points[PROTOTYPE_REALISTIC_PI_RULES][3];
 /* Feedback gains F_j, eq. (29), row-major. */

@@ -5,7 +5,7 @@
 //! - the spec `specs/paper_linear_ellipse.toml`, SHA-256 `20dc6ccfe45c0a7e5d4fedde2c8e9a621fe22e7d9e995ec8b34cdc9653994759`;
 //! - the certified gains `generated/gains/paper_linear_ellipse.gains.toml`.
 //!
-//! Ellipse tracking with one rule at [0.04, 0, 0.075] (a linear controller, eq. 32), sigma1 = sigma2 = 1
+//! Ellipse tracking with one rule at \[0.04, 0, 0.075\] (a linear controller, eq. 32), sigma1 = sigma2 = 1
 //!
 //! # Control law
 //!

@@ -136,7 +136,7 @@ fails. Also prints each local loop's spectral abscissa max Re eig(B_j F_j).")]
         /// Upper bound on X while maximising the margin [default: 1000, or 1000 times
         /// ENVELOPE_SCALE = 100 when the spec sets synthesis.max_initial_error, whose
         /// ellipsoid asks for X >= 100 I].
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         x_max: Option<f64>,
         /// Also check the gains with the manipulator's own J(eta) on an N^3 grid of the
         /// workspace (default: the spec's synthesis.certify_grid, if any).
@@ -929,23 +929,38 @@ fn certify(
     crate::budget::check_solve(&synthesis::dims_of_spec(&spec).size(), 1)
         .map_err(|e| CliError::TooLarge(format!("{}: {e}", crate::diag::shown(path))))?;
     let (f, k, g) = (file.f(), file.k(), file.g());
-    let report = synthesis::certify(&problem, (&f, &k, &g), x_max, &SolveSettings::default())
-        .map_err(|error| CliError::Synthesis {
-            context: format!("gains {}", crate::diag::shown(gains_path)),
-            error,
-        })?;
-    let gains = crate::verify::Loop::new(&report.x, &f, &k, &g);
+    // One witness X behind every claim (the file's, when it carries the certificate).
+    let file_x = file.certificate.as_ref().map(|c| c.x);
+    let judged = synthesis::judge(
+        &problem,
+        (&f, &k, &g),
+        file_x.as_ref(),
+        x_max,
+        &SolveSettings::default(),
+    );
+    let j = match judged {
+        Ok(j) => j,
+        // No X in the file and none found: not certified (exit 6), with the search's reason.
+        Err(error) => {
+            return Err(CliError::NotCertified(format!(
+                "gains {} are NOT certified for spec `{}`: the file records no X and certify's search over eps1 I <= X <= {x_max} I found none ({})",
+                crate::diag::shown(gains_path),
+                spec.name,
+                error.for_given_gains()
+            )));
+        }
+    };
+    let gains = crate::verify::Loop::new(&j.x, &f, &k, &g);
     let loops = crate::verify::local_loop_abscissa(&problem, &gains);
-    let c = &report.certificate;
+    let c = &j.certificate;
     let grid = grid_n.map(|n| crate::synthesis::true_jacobian(&spec, &problem, &gains, n));
-    // The proof uses the file's own X, the witness its certificate names (any X the prover
-    // accepts proves the conditions); a file without one, the margin-maximising X above.
-    let proof_x = file.certificate.as_ref().map_or_else(|| report.x, |c| c.x);
+    // The proof with the same witness: where the verdict fails, its counterexamples say
+    // where the conditions fail on the workspace.
     let proved = match proof {
         Some(boxes) => Some(run_proof(
             &spec,
             &problem,
-            &proof_x,
+            &j.x,
             (&f, &k, &g),
             boxes,
             gains_path,
@@ -953,7 +968,7 @@ fn certify(
         None => None,
     };
     // The gains as the spec's module would hold them (rounded to f32 or to integers).
-    let rendered = crate::gains::RenderedCheck::of(&spec, &problem, &report.x, (&f, &k, &g))
+    let rendered = crate::gains::RenderedCheck::of(&spec, &problem, &j.x, (&f, &k, &g))
         .map_err(|e| CliError::Failure(format!("{}: {e}", crate::diag::shown(path))))?;
     let verdict = if c.certified
         && rendered.certified
@@ -976,19 +991,25 @@ fn certify(
             status,
             spec: &spec.name,
             gains_file: gains_path.to_string_lossy().into_owned(),
-            best_t: report.t,
+            witness: witness_name(j.witness),
+            best_t: j.search.as_ref().ok().map(|r| r.t),
+            search_error: j
+                .search
+                .as_ref()
+                .err()
+                .map(synthesis::SynthesisError::for_given_gains),
             eps2: spec.synthesis.eps2,
-            x_max: report.x_max,
-            x: report.x,
+            x_max,
+            x: j.x,
             margin: c.margin,
             worst: c.worst.to_string(),
             lambda_min_x: c.lambda_min_x,
             lambda_max_xi: c.lambda_max_xi,
             local_loop_abscissa: &loops,
-            solver: json::CertifySolver {
-                status: report.solver.status.to_string(),
-                iterations: report.solver.iterations,
-            },
+            solver: j.search.as_ref().ok().map(|r| json::CertifySolver {
+                status: r.solver.status.to_string(),
+                iterations: r.solver.iterations,
+            }),
             true_jacobian: grid.as_ref(),
             proof: proved.as_ref().map(|(proof, time)| json::ProofJson {
                 proof,
@@ -999,7 +1020,7 @@ fn certify(
         io.json(&v)?;
         return Ok(verdict);
     }
-    let mut text = certify_text(gains_path, &spec, &report, &loops, grid.as_ref());
+    let mut text = certify_text(gains_path, &spec, (&j, x_max), &loops, grid.as_ref());
     text.push_str(&format!("  {}\n", rendered.sentence()));
     if let Some((p, time)) = &proved {
         text.push_str(&proof_text(p, *time));
@@ -1100,17 +1121,35 @@ fn check_grid_arg(spec: &Spec, grid: Option<usize>) -> Result<(), String> {
     ))
 }
 
+/// What `--json` and the report call a witness.
+fn witness_name(w: synthesis::Witness) -> &'static str {
+    match w {
+        synthesis::Witness::File => "the gains file's X",
+        synthesis::Witness::Search => "the X of certify's search",
+    }
+}
+
 /// `synth certify`'s report.
 fn certify_text(
     gains_path: &Path,
     spec: &Spec,
-    report: &synthesis::CertifyReport,
+    (judged, x_max): (&synthesis::Judgement, f64),
     loops: &[f64],
     grid: Option<&crate::verify::GridReport>,
 ) -> String {
-    let c = &report.certificate;
+    let c = &judged.certificate;
+    let search = match &judged.search {
+        Ok(r) => format!(
+            "best margin over eps1 I <= X <= {x_max} I: t = {:.6e} (certified needs t >= eps2 = {})",
+            r.t, spec.synthesis.eps2
+        ),
+        Err(e) => format!(
+            "certify's search over eps1 I <= X <= {x_max} I found no X ({})",
+            e.for_given_gains()
+        ),
+    };
     let mut text = format!(
-        "gains {} for spec `{}`: {}\n  best margin over eps1 I <= X <= {} I: t = {:.6e} (certified needs t >= eps2 = {})\n  independent check with that X: margin {:.4e} at {}, lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  local loops, max Re eig({}):",
+        "gains {} for spec `{}`: {}\n  {search}\n  independent check with one witness, {}, behind every claim below: margin {:.4e} at {}, lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  local loops, max Re eig({}):",
         crate::diag::shown(gains_path),
         spec.name,
         if c.certified {
@@ -1118,9 +1157,7 @@ fn certify_text(
         } else {
             "NOT certified"
         },
-        report.x_max,
-        report.t,
-        spec.synthesis.eps2,
+        witness_name(judged.witness),
         c.margin,
         c.worst,
         c.lambda_min_x,

@@ -556,12 +556,10 @@ pub fn simulate_with(
             },
         };
         for (a, b, held) in pieces {
+            // `stats` counts the whole run, and the integrator compares that count with
+            // the budget: the budget is the run's, not lowered by what earlier ticks spent.
             let settings = Settings {
                 max_step: setup.ode.max_step.min(b - a),
-                max_steps: setup
-                    .ode
-                    .max_steps
-                    .saturating_sub(stats.steps + stats.rejected),
                 ..setup.ode
             };
             let result = ode::integrate_counted(

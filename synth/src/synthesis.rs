@@ -311,6 +311,21 @@ pub enum SynthesisError {
     Setup(String),
 }
 
+impl SynthesisError {
+    /// What went wrong when the gains were fixed and only `X` was sought (`synth
+    /// certify`): the same facts without the advice on relaxing a synthesis, which does
+    /// not apply to given gains.
+    pub fn for_given_gains(&self) -> String {
+        match self {
+            SynthesisError::Infeasible { solver, .. } => format!(
+                "the LMIs in X have no solution for these gains (Clarabel: {} after {} iterations)",
+                solver.status, solver.iterations
+            ),
+            other => other.to_string(),
+        }
+    }
+}
+
 /// `sigma1`, `sigma2`, `eps1`, `eps2`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Levels {
@@ -707,6 +722,61 @@ pub fn certify(
         t: sol.t.unwrap_or(f64::NAN),
         x_max,
         solver,
+    })
+}
+
+/// Where the `X` behind a `synth certify` verdict comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Witness {
+    /// The gains file's own `X` (the one `synth solve` certified).
+    File,
+    /// The `X` of certify's margin search ([`certify`]).
+    Search,
+}
+
+/// A verdict on given gains with one witness `X` behind all its claims: every condition,
+/// the tendon bound, the ellipsoid's invariance, the rendered check and the proof use `x`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Judgement {
+    /// The witness.
+    pub x: Dense,
+    /// Where it comes from.
+    pub witness: Witness,
+    /// The independent check of the gains with `x`.
+    pub certificate: Certificate,
+    /// The margin search (reported beside the verdict; its failure does not decide it when
+    /// the file's `X` is certified).
+    pub search: Result<CertifyReport, SynthesisError>,
+}
+
+/// Judges gains with one witness: the file's `X` when the independent check certifies the
+/// gains with it, else the best `X` of the margin search. `None` when neither exists: no
+/// `X` in the file and the search failed (the error is returned).
+pub fn judge(
+    problem: &Problem,
+    gains: (&[Mat3], &[Mat3], &[Mat3]),
+    file_x: Option<&Dense>,
+    x_max: f64,
+    settings: &SolveSettings,
+) -> Result<Judgement, SynthesisError> {
+    let (f, k, g) = gains;
+    let own = file_x
+        .filter(|x| x.rows() == problem.state_dim() && x.cols() == x.rows() && x.is_finite())
+        .map(|x| (*x, verify::verify(problem, x, f, k, g)));
+    let search = certify(problem, gains, x_max, settings);
+    let (x, witness, certificate) = match (own, &search) {
+        (Some((x, c)), _) if c.certified => (x, Witness::File, c),
+        (_, Ok(r)) if r.certificate.certified => (r.x, Witness::Search, r.certificate.clone()),
+        // Nothing certified: the file's X, whose failures are the file's own claims.
+        (Some((x, c)), _) => (x, Witness::File, c),
+        (None, Ok(r)) => (r.x, Witness::Search, r.certificate.clone()),
+        (None, Err(e)) => return Err(e.clone()),
+    };
+    Ok(Judgement {
+        x,
+        witness,
+        certificate,
+        search,
     })
 }
 

@@ -488,3 +488,19 @@ fn integral_action_needs_a_rate_and_no_integers_yet() {
         "the integer controller has no integral action yet",
     );
 }
+
+#[test]
+fn model_error_vertices_that_nothing_reads() {
+    // Without certify_grid, robust or prove the vertices would change neither the design
+    // nor any report: refused, not silently ignored.
+    let text = paper_line_with(
+        "certify_grid = 21",
+        "model_error_vertices = [[[0.1, 0.1, 0.1], [0.1, 0.1, 0.1], [0.1, 0.1, 0.1]]]",
+    );
+    rejects(
+        &text,
+        "model_error_vertices",
+        "synthesis.model_error_vertices",
+        "the vertices act only where the true J(eta) is used",
+    );
+}

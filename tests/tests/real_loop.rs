@@ -209,6 +209,10 @@ fn bad_imperfections_are_refused() {
         (vec!["--backlash", "0.5"], "--backlash"),
         (vec!["--max-speed", "0"], "--max-speed"),
         (vec!["--start-delay=-0.5"], "--start-delay"),
+        // A negative value after a space is the flag's value, not an unknown flag.
+        (vec!["--noise", "-1"], "--noise (or simulation.sensor.noise"),
+        (vec!["--start-delay", "-0.5"], "--start-delay"),
+        (vec!["--rate", "-40"], "--rate"),
     ] {
         let mut all = vec!["simulate", s, "--gains", gains.to_str().unwrap()];
         all.extend(&args);
@@ -255,4 +259,24 @@ fn compare_runs_every_controller_under_the_same_imperfections() {
             "{r}"
         );
     }
+}
+
+#[test]
+fn a_sampled_run_spends_its_whole_step_budget_once() {
+    // The budget counts the run's steps once: a sampled run stops when the whole run has
+    // taken `max_steps` (accepted and rejected), not half of it (it was counted twice).
+    let c = Constant::new([1e-3, -5e-4, 2e-4]);
+    let mut setup = sampled(Imperfections::NONE, 100.0);
+    setup.ode.max_steps = 1000;
+    let o = sim::simulate(&setup, &c).unwrap();
+    assert!(
+        o.stopped.is_some(),
+        "1000 steps do not reach 100 s at 40 Hz"
+    );
+    assert_eq!(o.stats.steps + o.stats.rejected, 1000, "{:?}", o.stats);
+    assert!(
+        o.stopped.as_deref().unwrap().contains("1000"),
+        "{:?}",
+        o.stopped
+    );
 }

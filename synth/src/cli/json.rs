@@ -164,7 +164,12 @@ pub(super) struct Certified<'a> {
     pub(super) status: &'static str,
     pub(super) spec: &'a str,
     pub(super) gains_file: String,
-    pub(super) best_t: f64,
+    /// Where the one `X` behind every claim comes from.
+    pub(super) witness: &'static str,
+    /// The margin search's best `t` (absent when the search failed: `search_error`).
+    pub(super) best_t: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) search_error: Option<String>,
     pub(super) eps2: f64,
     pub(super) x_max: f64,
     #[serde(rename = "X")]
@@ -174,7 +179,7 @@ pub(super) struct Certified<'a> {
     pub(super) lambda_min_x: f64,
     pub(super) lambda_max_xi: f64,
     pub(super) local_loop_abscissa: &'a [f64],
-    pub(super) solver: CertifySolver,
+    pub(super) solver: Option<CertifySolver>,
     pub(super) true_jacobian: Option<&'a GridReport>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) proof: Option<ProofJson<'a>>,

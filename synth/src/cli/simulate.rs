@@ -50,23 +50,33 @@ pub struct LoopArgs {
     /// Run the controller at this rate (Hz) with zero-order hold, as firmware would;
     /// continuous when absent, unless an imperfection is set or the design has integral
     /// action: then the spec's synthesis.sample_rate_hz.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub rate: Option<f64>,
     /// Gaussian measurement noise on eta: its standard deviation (m), one for every axis or
     /// three, comma-separated.
-    #[arg(long, value_delimiter = ',', value_name = "SIGMA")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "SIGMA",
+        allow_negative_numbers = true
+    )]
     pub noise: Option<Vec<f64>>,
     /// Measurement latency (s): the controller sees eta(t - L).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub latency: Option<f64>,
     /// Tendon backlash: the width of each tendon's play (m).
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub backlash: Option<f64>,
     /// Tendon-speed saturation (m/s): one for every tendon or three, comma-separated.
-    #[arg(long, value_delimiter = ',', value_name = "V")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "V",
+        allow_negative_numbers = true
+    )]
     pub max_speed: Option<Vec<f64>>,
     /// Zero commands before this time (s): a start-up delay.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub start_delay: Option<f64>,
     /// Seed of the noise generator (the same seed gives the same run).
     #[arg(long)]

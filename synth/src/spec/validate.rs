@@ -369,6 +369,13 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
     }
     check_grid_work(s.certify_grid, s.model_error_vertices.len(), robust_grid, p);
     let prove = prove_budget(s, p);
+    if !s.model_error_vertices.is_empty() && s.certify_grid.is_none() && prove.is_none() {
+        // Nothing would read them: the design and every report would be the same without.
+        p.add(
+            "synthesis.model_error_vertices",
+            "the vertices act only where the true J(eta) is used: imposed with robust = \"grid\" (and certify_grid) or robust = \"proved\", checked with certify_grid or prove = true; set one of them, or remove the field",
+        );
+    }
     let integral = integral_mode(s, p);
     Synthesis {
         sigma1: s.sigma1,

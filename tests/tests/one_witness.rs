@@ -1,0 +1,169 @@
+//! One witness per verdict, and `synth certify` agreeing with `synth solve`
+//! (docs/certification.md, "Certifying given gains"): every claim of a certify verdict rests
+//! on one `X`, the file's own when the independent check certifies the gains with it; a
+//! gains file `synth solve` wrote is certified by `synth certify` with default flags; and
+//! gains for which no `X` exists are not certified (exit 6), not "infeasible".
+
+use arcsynth_tests::{paper_line_with, root, synth, temp_spec};
+use synth::exit;
+use toml::Value;
+
+/// The shipped gains file of `name` with `edit` applied to its TOML, written to `dir`.
+fn edited(dir: &tempfile::TempDir, name: &str, edit: impl FnOnce(&mut Value)) -> String {
+    let path = root().join(format!("generated/gains/{name}.gains.toml"));
+    let mut v: Value = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    edit(&mut v);
+    let out = dir.path().join(format!("{name}.gains.toml"));
+    std::fs::write(&out, toml::to_string(&v).unwrap()).unwrap();
+    out.display().to_string()
+}
+
+/// `certify --json`'s answer for a gains file of spec `name`.
+fn certify(name: &str, gains: &str, extra: &[&str]) -> (i32, serde_json::Value, String) {
+    let spec = root().join(format!("specs/{name}.toml"));
+    let mut args = vec![
+        "certify",
+        spec.to_str().unwrap(),
+        "--gains",
+        gains,
+        "--json",
+    ];
+    args.extend(extra);
+    let run = synth(&args);
+    let v = serde_json::from_str(&run.stdout).unwrap_or(serde_json::Value::Null);
+    (run.code, v, run.stderr)
+}
+
+fn x_of(v: &Value) -> Vec<f64> {
+    v["certificate"]["X"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| r.as_array().unwrap().iter().map(|x| x.as_float().unwrap()))
+        .collect()
+}
+
+#[test]
+fn the_file_s_own_x_is_the_witness_when_it_carries_the_certificate() {
+    let gains = root().join("generated/gains/firmware_line.gains.toml");
+    let (code, v, err) = certify("firmware_line", gains.to_str().unwrap(), &[]);
+    assert_eq!(code, exit::OK, "{err}");
+    assert_eq!(v["witness"], "the gains file's X");
+    let file: Value = toml::from_str(&std::fs::read_to_string(&gains).unwrap()).unwrap();
+    let reported: Vec<f64> = v["X"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
+        .collect();
+    assert_eq!(
+        reported,
+        x_of(&file),
+        "the verdict's X is the file's, exactly"
+    );
+}
+
+#[test]
+fn a_scaled_x_is_not_the_witness_of_any_claim() {
+    // X times 10 no longer bounds the tendon speeds by 0.3 m/s (0.94 with it): the file's X
+    // fails, so the search's X is the witness of every claim. It carries the grid and the
+    // rendered check, but the proof with it leaves a box at the workspace's corner
+    // unproved: with one witness the verdict is "not certified" (the earlier two-witness
+    // verdict proved with the file's X and bounded the speeds with the search's).
+    let dir = tempfile::tempdir().unwrap();
+    let gains = edited(&dir, "firmware_line", |v| {
+        for row in v["certificate"]["X"].as_array_mut().unwrap() {
+            for x in row.as_array_mut().unwrap() {
+                *x = Value::Float(10.0 * x.as_float().unwrap());
+            }
+        }
+    });
+    let scaled = x_of(&toml::from_str(&std::fs::read_to_string(&gains).unwrap()).unwrap());
+    let (code, v, err) = certify("firmware_line", &gains, &[]);
+    assert_eq!(code, exit::OK, "{err}");
+    assert_eq!(v["witness"], "the X of certify's search");
+    let reported: Vec<f64> = v["X"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
+        .collect();
+    assert_ne!(reported, scaled);
+    assert_eq!(v["rendered"]["certified"], true);
+    let (code, v, err) = certify("firmware_line", &gains, &["--prove"]);
+    assert_eq!(code, exit::NOT_CERTIFIED, "{err}");
+    assert_eq!(v["witness"], "the X of certify's search");
+    let fraction = v["proof"]["proved_fraction"].as_f64().unwrap();
+    assert!(fraction < 1.0, "{fraction}");
+}
+
+#[test]
+fn gains_with_no_x_at_all_are_not_certified_rather_than_infeasible() {
+    let dir = tempfile::tempdir().unwrap();
+    // Rule 1's F times 1.1: no X exists (the file's fails, the search finds none).
+    let bumped = edited(&dir, "firmware_line", |v| {
+        for row in v["rule"][0]["F"].as_array_mut().unwrap() {
+            for x in row.as_array_mut().unwrap() {
+                *x = Value::Float(1.1 * x.as_float().unwrap());
+            }
+        }
+    });
+    let (code, v, err) = certify("firmware_line", &bumped, &[]);
+    assert_eq!(code, exit::NOT_CERTIFIED, "{err}");
+    assert_eq!(v["status"], "not-certified", "{v}");
+    assert_eq!(v["witness"], "the gains file's X", "{v}");
+    let why = v["search_error"].as_str().unwrap();
+    assert!(
+        why.contains("no solution for these gains") && !why.contains("raise sigma1"),
+        "{why}"
+    );
+    // The same gains with no X recorded: exit 6, and the reason is the search's.
+    let dir2 = tempfile::tempdir().unwrap();
+    let bare = edited(&dir2, "firmware_line", |v| {
+        let t = v.as_table_mut().unwrap();
+        t.remove("certificate");
+        for row in t["rule"][0]["F"].as_array_mut().unwrap() {
+            for x in row.as_array_mut().unwrap() {
+                *x = Value::Float(1.1 * x.as_float().unwrap());
+            }
+        }
+    });
+    let (code, _, err) = certify("firmware_line", &bare, &[]);
+    assert_eq!(code, exit::NOT_CERTIFIED, "{err}");
+    assert!(
+        err.contains("found none") && !err.contains("raise sigma1"),
+        "{err}"
+    );
+}
+
+#[test]
+fn certify_certifies_what_solve_wrote_for_a_fast_pi_design() {
+    // Integral action at 40 Hz with decay rate 11.5 1/s: solve's X has an eigenvalue near
+    // 3182, outside the search's default X <= 1000 I; the file's own X is the witness.
+    let text = paper_line_with(
+        "certify_grid = 21",
+        "integral = true\nsample_rate_hz = 40.0\ndecay_rate = 11.5",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let spec = temp_spec(&dir, "fast_pi.toml", &text);
+    let out = dir.path().join("out");
+    let run = synth(&[
+        "solve",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-code",
+    ]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    let gains = out.join("paper_line.gains.toml");
+    let run = synth(&[
+        "certify",
+        spec.to_str().unwrap(),
+        "--gains",
+        gains.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    assert_eq!(v["witness"], "the gains file's X");
+}
