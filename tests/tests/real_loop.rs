@@ -86,7 +86,17 @@ fn backlash_holds_the_tendon_until_the_play_is_taken_up() {
             p.t,
             p.u[0]
         );
-        assert_eq!([p.u[1], p.u[2]], [u0[1], u0[2]]);
+        // Exactly still in the integrator's state; the recorded points between steps are
+        // its dense output (a cubic Hermite blend of two equal values), which may round the
+        // last bit.
+        for i in [1, 2] {
+            assert!(
+                (p.u[i] - u0[i]).abs() <= 2.0 * f64::EPSILON * u0[i],
+                "t = {}: {:?}",
+                p.t,
+                p.u
+            );
+        }
     }
     // The controller reads the motor positions: the tendon's plus the gap.
     let seen = c.seen.borrow();
