@@ -255,6 +255,9 @@ int firmware_line_pi_control(firmware_line_pi_state *s, const real eta[3], const
             return FIRMWARE_LINE_PI_FAULT_NON_FINITE_INPUT;
         }
     }
+    if (!firmware_line_pi_in_workspace(eta)) {
+        return FIRMWARE_LINE_PI_FAULT_OUTSIDE_WORKSPACE;
+    }
     firmware_line_pi_memberships(eta, w);
     for (i = 0; i < 3; i++) {
         e[i] = eta[i] - eta_r[i];

@@ -56,6 +56,9 @@ typedef double firmware_line_pi_real;
 #define FIRMWARE_LINE_PI_FAULT_OVERFLOW 2
 /* The state pointer was NULL. */
 #define FIRMWARE_LINE_PI_FAULT_NO_STATE 3
+/* The measured tip is outside the workspace the design is certified on
+ * (firmware_line_pi_workspace_box): the integrator holds and no command is given. */
+#define FIRMWARE_LINE_PI_FAULT_OUTSIDE_WORKSPACE 4
 /* The control period T (s), the integrator's step: call firmware_line_pi_control every
  * FIRMWARE_LINE_PI_PERIOD seconds (40.0 Hz, the spec's synthesis.sample_rate_hz, for which the
  * design is certified). */

@@ -255,6 +255,9 @@ int prototype_realistic_pi_control(prototype_realistic_pi_state *s, const real e
             return PROTOTYPE_REALISTIC_PI_FAULT_NON_FINITE_INPUT;
         }
     }
+    if (!prototype_realistic_pi_in_workspace(eta)) {
+        return PROTOTYPE_REALISTIC_PI_FAULT_OUTSIDE_WORKSPACE;
+    }
     prototype_realistic_pi_memberships(eta, w);
     for (i = 0; i < 3; i++) {
         e[i] = eta[i] - eta_r[i];

@@ -286,6 +286,9 @@ pub enum Fault {
     NonFiniteInput,
     /// The inputs were finite but the command overflowed.
     Overflow,
+    /// The measured tip is outside the workspace the design is certified on ([`WORKSPACE`]):
+    /// a glitch there would wind up the integrator, so it holds and no command is given.
+    OutsideWorkspace,
 }
 
 /// The integrator state `z` (m s) of the PI law, owned by the caller: one per arm, kept
@@ -318,6 +321,9 @@ impl State {
     pub fn try_control(&mut self, eta: &[Real; 3], eta_r: &[Real; 3]) -> Result<[Real; 3], Fault> {
         if !eta.iter().chain(eta_r).all(|v| v.is_finite()) {
             return Err(Fault::NonFiniteInput);
+        }
+        if !in_workspace(eta) {
+            return Err(Fault::OutsideWorkspace);
         }
         let w = memberships(eta);
         let e = sub(eta, eta_r);

@@ -477,6 +477,7 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
         c.proof = Some(p.clone());
     }
     rendered_certified(&spec, path, &file)?;
+    fixed_accurate(&spec, path, &file)?;
     let grid = file
         .certificate
         .as_ref()
@@ -552,6 +553,41 @@ fn rendered_certified(spec: &Spec, path: &Path, file: &GainsFile) -> Result<(), 
             spec.output.float.name()
         ))),
     }
+}
+
+/// An integer-only module is written only if its `ERROR_BOUND` is within the spec's
+/// accuracy (`output.max_relative_error` of the largest command sampled over the
+/// workspace); otherwise exit 3, pointing at the field, and nothing is written.
+fn fixed_accurate(spec: &Spec, path: &Path, file: &GainsFile) -> Result<(), CliError> {
+    if spec.output.float != crate::spec::FloatType::Fixed {
+        return Ok(());
+    }
+    let d = emit::fixed_design(spec, &file.f(), &file.g())
+        .map_err(|e| CliError::Failure(format!("{}: {e}", crate::diag::shown(path))))?;
+    let allowed = spec.output.max_relative_error();
+    let ratio = d.error_bound / d.largest_command;
+    if ratio <= allowed {
+        return Ok(());
+    }
+    let field = if spec.output.max_relative_error.is_some() {
+        "output.max_relative_error"
+    } else {
+        "output.float"
+    };
+    Err(CliError::Input(crate::diag::InputError::at_fields(
+        path,
+        &spec.source,
+        vec![(
+            field.into(),
+            format!(
+                "expected an integer controller within {} % of its largest command, found ERROR_BOUND = {:.3e} m/s, {:.3} % of {:.4} m/s (the design is certified, but nothing was written): widen the narrowest sigmoid (fuzzy.*.widths), set output.max_relative_error, or choose float = \"f32\"",
+                100.0 * allowed,
+                d.error_bound,
+                100.0 * ratio,
+                d.largest_command
+            ),
+        )],
+    )))
 }
 
 /// The first lines of `synth solve`'s report: the certificate, the solver, what was written.

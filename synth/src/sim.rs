@@ -118,6 +118,9 @@ pub struct Fuzzy {
     pub limit: Option<Vec3>,
     /// Integral designs: the anti-windup rule (conditional integration by default).
     pub anti_windup: AntiWindup,
+    /// Integral designs: the workspace outside which the generated module reports a fault
+    /// (zero speeds, the integrator holding), as this controller does.
+    pub workspace: Workspace,
 }
 
 impl Fuzzy {
@@ -137,6 +140,7 @@ impl Fuzzy {
             gains,
             limit: spec.synthesis.max_tendon_speed,
             anti_windup: AntiWindup::Conditional,
+            workspace: spec.workspace,
         }
     }
 }
@@ -154,6 +158,10 @@ impl Controller for Fuzzy {
     fn tick(&self, m: &Measurement, z: &mut Vec3, period: f64) -> Result<Vec3, ControlFault> {
         if !self.controller.integral() {
             return self.control(m);
+        }
+        if !self.workspace.contains(&m.eta) {
+            // The module's fault outside its workspace: zero speeds, z unchanged.
+            return Ok([0.0; 3]);
         }
         Ok(self.controller.tick(
             (&m.eta, &m.eta_r),

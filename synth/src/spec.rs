@@ -227,6 +227,23 @@ pub struct Output {
     /// Whether `synth solve` also writes the C module (`<name>.h`, `<name>.c`).
     #[serde(default)]
     pub c: bool,
+    /// For `float = "fixed"`: the largest `ERROR_BOUND` accepted, as a fraction of the
+    /// largest command sampled over the workspace ([`DEFAULT_MAX_RELATIVE_ERROR`] when
+    /// absent).
+    #[serde(default)]
+    pub max_relative_error: Option<f64>,
+}
+
+/// The integer controller's default accuracy: `ERROR_BOUND` at most 0.1 % of the largest
+/// command.
+pub const DEFAULT_MAX_RELATIVE_ERROR: f64 = 1e-3;
+
+impl Output {
+    /// The accuracy a fixed-point module is held to.
+    pub fn max_relative_error(&self) -> f64 {
+        self.max_relative_error
+            .unwrap_or(DEFAULT_MAX_RELATIVE_ERROR)
+    }
 }
 
 /// A validated task spec.

@@ -302,6 +302,7 @@ macro_rules! rust_pi {
                     Ok(u) => (0, u),
                     Err(m::Fault::NonFiniteInput) => (1, [0.0; 3]),
                     Err(m::Fault::Overflow) => (2, [0.0; 3]),
+                    Err(m::Fault::OutsideWorkspace) => (4, [0.0; 3]),
                 };
                 let mut words: Vec<String> = u.iter().map(bits).collect();
                 words.extend(m::memberships(&eta).iter().map(bits));
@@ -446,7 +447,11 @@ fn c_f64_pi_matches_the_rust_module() {
     let dir = tempfile::tempdir().unwrap();
     let spec = Spec::load(&root().join("specs/firmware_line_pi.toml")).unwrap();
     assert!(spec.output.c && spec.output.float == FloatType::F64 && spec.synthesis.integral);
-    let inputs = pairs(&spec, 0xf64);
+    let mut inputs = pairs(&spec, 0xf64);
+    // One tick in ten outside the workspace (a tracker glitch): the fault, bit for bit.
+    for v in inputs.iter_mut().step_by(10) {
+        v[2] += 10.0;
+    }
     let text: String = inputs
         .iter()
         .map(|v| v.map(|x| format!("{:x}", x.to_bits())).join(" ") + "\n")

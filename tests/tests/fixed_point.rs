@@ -150,3 +150,37 @@ fn the_generator_design_matches_the_rendered_module() {
     assert!(rendered.certified);
     assert_eq!(rendered.error_bound, Some(d.error_bound));
 }
+
+#[test]
+fn an_inaccurate_integer_module_is_refused_not_written() {
+    // A 1-nm sigmoid: the weights' table cannot follow it, and ERROR_BOUND is a large part
+    // of the command. The design is certified; the module is not written (exit 3, at the
+    // field), unless the spec accepts that accuracy.
+    let base = arcsynth_tests::paper_line_with("widths = [0.0045]", "widths = [0.000000001]")
+        .replace("float = \"f32\"", "float = \"fixed\"");
+    let dir = tempfile::tempdir().unwrap();
+    let spec = arcsynth_tests::temp_spec(&dir, "narrow.toml", &base);
+    let out = dir.path().join("out");
+    let args = [
+        "solve",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let run = arcsynth_tests::synth(&args);
+    assert_eq!(run.code, synth::exit::INVALID_SPEC, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("field `output.float`") && run.stderr.contains("ERROR_BOUND"),
+        "{}",
+        run.stderr
+    );
+    assert!(!out.exists(), "nothing written");
+    // Accepting 100 % lets it through.
+    let loose = base.replace(
+        "float = \"fixed\"",
+        "float = \"fixed\"\nmax_relative_error = 1.0",
+    );
+    arcsynth_tests::temp_spec(&dir, "narrow.toml", &loose); // the same path, rewritten
+    let run = arcsynth_tests::synth(&args);
+    assert_eq!(run.code, synth::exit::OK, "{}", run.stderr);
+}

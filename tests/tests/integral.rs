@@ -424,3 +424,27 @@ fn synth_compare_runs_the_p_and_the_pi_design_under_the_same_imperfections() {
         bad.stderr
     );
 }
+
+#[test]
+fn a_measurement_outside_the_workspace_is_a_fault_that_does_not_wind_up() {
+    // One tick of a tracker glitch 100 m away: the PI module reports it, commands nothing
+    // and keeps its integrator; the next good measurement continues as if it had not been.
+    use generated::firmware_line_pi as pi;
+    let eta = [0.05, 0.01, 0.1];
+    let eta_r = [0.051, 0.012, 0.098];
+    let (mut glitched, mut clean) = (pi::State::new(), pi::State::new());
+    for _ in 0..40 {
+        glitched.control(&eta, &eta_r);
+        clean.control(&eta, &eta_r);
+    }
+    let before = glitched.integral();
+    let far = [eta[0], eta[1], 100.0];
+    assert_eq!(
+        glitched.try_control(&far, &eta_r),
+        Err(pi::Fault::OutsideWorkspace)
+    );
+    assert_eq!(glitched.control(&far, &eta_r), [0.0; 3]);
+    assert_eq!(glitched.integral(), before, "the integrator holds");
+    assert_eq!(glitched.control(&eta, &eta_r), clean.control(&eta, &eta_r));
+    assert_eq!(glitched.integral(), clean.integral());
+}

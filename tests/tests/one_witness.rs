@@ -167,3 +167,104 @@ fn certify_certifies_what_solve_wrote_for_a_fast_pi_design() {
     let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     assert_eq!(v["witness"], "the gains file's X");
 }
+
+/// The `[synthesis]` additions of one combination of options, or `None` where the spec
+/// would be refused (a field needs another).
+fn combination(
+    integral: bool,
+    objective: &str,
+    rate: bool,
+    error: &str,
+    limit: bool,
+) -> Option<String> {
+    if (integral && !rate) || (objective == "min-gain" && !limit) {
+        return None;
+    }
+    if objective == "max-decay" && !(limit || rate) {
+        return None;
+    }
+    let mut s = format!("objective = \"{objective}\"\n");
+    if integral {
+        s.push_str("integral = true\n");
+    }
+    if rate {
+        s.push_str("sample_rate_hz = 40.0\n");
+    }
+    match error {
+        "polytope" => s.push_str(
+            "certify_grid = 3\nmodel_error_vertices = [[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]], [[0.05, 0.05, 0.05], [0.05, 0.05, 0.05], [0.05, 0.05, 0.05]]]\n",
+        ),
+        "norm" => s.push_str("model_error_bound = 0.01\n"),
+        _ => {}
+    }
+    if limit {
+        s.push_str("max_initial_error = 0.005\nmax_tendon_speed = [1.0, 1.0, 1.0]\n");
+        if objective != "max-decay" {
+            s.push_str("decay_rate = 0.1\n");
+        }
+    }
+    Some(s)
+}
+
+#[test]
+fn every_gains_file_solve_writes_is_certified_by_certify_with_its_own_x() {
+    let mut certified = 0;
+    let mut tried = Vec::new();
+    for integral in [false, true] {
+        for objective in ["feasibility", "min-gain", "max-decay"] {
+            for rate in [false, true] {
+                for error in ["none", "polytope", "norm"] {
+                    for limit in [false, true] {
+                        let Some(add) = combination(integral, objective, rate, error, limit) else {
+                            continue;
+                        };
+                        let text = paper_line_with("certify_grid = 21", &add);
+                        let dir = tempfile::tempdir().unwrap();
+                        let spec = temp_spec(&dir, "combo.toml", &text);
+                        let out = dir.path().join("out");
+                        let (s, o) = (spec.to_str().unwrap(), out.to_str().unwrap());
+                        let run = synth(&["solve", s, "--out", o, "--no-code"]);
+                        tried.push((add.replace('\n', "; "), run.code));
+                        if run.code != exit::OK {
+                            // Infeasible levels write nothing: nothing to certify.
+                            assert!(!out.exists(), "{add}: {}", run.stderr);
+                            continue;
+                        }
+                        let g = out.join("paper_line.gains.toml");
+                        let run = synth(&["certify", s, "--gains", g.to_str().unwrap(), "--json"]);
+                        assert_eq!(run.code, exit::OK, "{add}: {}{}", run.stdout, run.stderr);
+                        let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+                        assert_eq!(v["witness"], "the gains file's X", "{add}");
+                        certified += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(certified >= 20, "{certified} certified of {tried:#?}");
+    println!(
+        "{certified} of {} combinations solved, each certified by certify with its own X",
+        tried.len()
+    );
+}
+
+#[test]
+fn huge_levels_solve_and_certify() {
+    // sigma = 1e6 (no attenuation to speak of, but a valid level): the solve and the
+    // certify of its file succeed, P and PI (it stopped with DualInfeasible after one
+    // iteration on OpenBLAS).
+    for add in ["", "integral = true\nsample_rate_hz = 40.0\n"] {
+        let text = paper_line_with("certify_grid = 21", add)
+            .replace("sigma1 = 0.1", "sigma1 = 1e6")
+            .replace("sigma2 = 0.1", "sigma2 = 1e6");
+        let dir = tempfile::tempdir().unwrap();
+        let spec = temp_spec(&dir, "huge.toml", &text);
+        let out = dir.path().join("out");
+        let (s, o) = (spec.to_str().unwrap(), out.to_str().unwrap());
+        let run = synth(&["solve", s, "--out", o, "--no-code"]);
+        assert_eq!(run.code, exit::OK, "{add}: {}", run.stderr);
+        let g = out.join("paper_line.gains.toml");
+        let run = synth(&["certify", s, "--gains", g.to_str().unwrap()]);
+        assert_eq!(run.code, exit::OK, "{add}: {}{}", run.stdout, run.stderr);
+    }
+}

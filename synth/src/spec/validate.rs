@@ -78,6 +78,22 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             "the integer controller has no integral action yet: with synthesis.integral = true choose float = \"f32\" or \"f64\"",
         );
     }
+    if let Some(v) = raw.output.max_relative_error {
+        if raw.output.float != crate::spec::FloatType::Fixed {
+            p.add(
+                "output.max_relative_error",
+                "the accuracy of an integer-only controller: it needs float = \"fixed\"",
+            );
+        } else if !(v > 0.0 && v <= 1.0) {
+            p.add(
+                "output.max_relative_error",
+                format!(
+                    "expected a fraction above 0 and at most 1, found {}",
+                    Num(v)
+                ),
+            );
+        }
+    }
     let simulation = simulation(&raw.simulation, r.initial, ws, p);
 
     // Everything below needs the kinematics and the memberships.
