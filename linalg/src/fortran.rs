@@ -588,6 +588,7 @@ unsafe fn gesdd<T: Real>(
     }
 }
 
+/// `?gesvd` with `JOBU = JOBVT`: the same thin factors as [`gesdd`].
 unsafe fn gesvd<T: Real>(
     jobu: c_char,
     jobvt: c_char,
@@ -595,39 +596,15 @@ unsafe fn gesvd<T: Real>(
     n: c_int,
     a: *mut T,
     lda: c_int,
-    s: *mut T,
-    u: *mut T,
-    ldu: c_int,
-    vt: *mut T,
-    ldvt: c_int,
-    work: *mut T,
-    lwork: c_int,
+    svu: (*mut T, *mut T, c_int),
+    vtw: (*mut T, c_int, *mut T, c_int),
 ) -> c_int {
-    let vectors = match (jobu as u8, jobvt as u8) {
-        (b'S' | b's', b'S' | b's') => true,
-        (b'N' | b'n', b'N' | b'n') => false,
-        _ => return illegal(1),
-    };
-    let (Some(m), Some(n), Some(lda)) = (dim(m), dim(n), dim(lda)) else {
-        return illegal(3);
-    };
-    // SAFETY: forwarded from the caller's contract.
-    unsafe {
-        thin_svd(
-            vectors,
-            m,
-            n,
-            a.cast_const(),
-            lda,
-            s,
-            u,
-            ldu,
-            vt,
-            ldvt,
-            work,
-            lwork,
-        )
+    if !(jobu as u8).eq_ignore_ascii_case(&(jobvt as u8)) {
+        return illegal(2);
     }
+    let ((s, u, ldu), (vt, ldvt, work, lwork)) = (svu, vtw);
+    // SAFETY: forwarded from the caller's contract.
+    unsafe { gesdd(jobu, m, n, a, lda, s, u, ldu, vt, ldvt, work, lwork) }
 }
 
 /// The exported symbols, one `f64` (`d`) and one `f32` (`s`) name per routine.
@@ -858,7 +835,14 @@ macro_rules! export {
             // SAFETY: as above.
             unsafe {
                 *info = gesvd(
-                    *jobu, *jobvt, *m, *n, a, *lda, s, u, *ldu, vt, *ldvt, work, *lwork,
+                    *jobu,
+                    *jobvt,
+                    *m,
+                    *n,
+                    a,
+                    *lda,
+                    (s, u, *ldu),
+                    (vt, *ldvt, work, *lwork),
                 );
             }
         }
