@@ -1017,46 +1017,26 @@ fn certify(
         Verdict::NotCertified
     };
 
-    let status = if c.certified {
-        "certified"
-    } else {
-        "not-certified"
-    };
     if json {
-        let v = json::Certified {
-            status,
-            spec: &spec.name,
-            gains_file: gains_path.to_string_lossy().into_owned(),
-            witness: witness_name(j.witness),
-            best_t: j.search.as_ref().ok().map(|r| r.t),
-            search_error: j
-                .search
-                .as_ref()
-                .err()
-                .map(synthesis::SynthesisError::for_given_gains),
-            eps2: spec.synthesis.eps2,
+        let report = CertifyReport {
+            judged: &j,
             x_max,
-            x: j.x,
-            margin: c.margin,
-            worst: c.worst.to_string(),
-            lambda_min_x: c.lambda_min_x,
-            lambda_max_xi: c.lambda_max_xi,
-            local_loop_abscissa: &loops,
-            solver: j.search.as_ref().ok().map(|r| json::CertifySolver {
-                status: r.solver.status.to_string(),
-                iterations: r.solver.iterations,
-            }),
-            true_jacobian: grid.as_ref(),
-            proof: proved.as_ref().map(|(proof, time)| json::ProofJson {
-                proof,
-                time_ms: time.as_secs_f64() * 1e3,
-            }),
+            loops: &loops,
+            grid: grid.as_ref(),
+            proved: proved.as_ref(),
             rendered: &rendered,
         };
-        io.json(&v)?;
+        io.json(&certify_json(&spec, gains_path, verdict, &report))?;
         return Ok(verdict);
     }
-    let mut text = certify_text(gains_path, &spec, (&j, x_max), &loops, grid.as_ref());
+    let mut text = certify_text(
+        gains_path,
+        &spec,
+        verdict,
+        (&j, x_max),
+        &loops,
+        grid.as_ref(),
+    );
     text.push_str(&format!("  {}\n", rendered.sentence()));
     if let Some((p, time)) = &proved {
         text.push_str(&proof_text(p, *time));
@@ -1157,6 +1137,60 @@ fn check_grid_arg(spec: &Spec, grid: Option<usize>) -> Result<(), String> {
     ))
 }
 
+/// What one `synth certify` verdict rests on, for its report.
+struct CertifyReport<'a> {
+    judged: &'a synthesis::Judgement,
+    x_max: f64,
+    loops: &'a [f64],
+    grid: Option<&'a crate::verify::GridReport>,
+    proved: Option<&'a (crate::prove::Proof, std::time::Duration)>,
+    rendered: &'a crate::gains::RenderedCheck,
+}
+
+/// `synth certify --json`: the verdict (`status`) and every claim with its one witness.
+fn certify_json<'a>(
+    spec: &'a Spec,
+    gains_path: &Path,
+    verdict: Verdict,
+    r: &CertifyReport<'a>,
+) -> json::Certified<'a> {
+    let (j, c) = (r.judged, &r.judged.certificate);
+    json::Certified {
+        status: if verdict == Verdict::Success {
+            "certified"
+        } else {
+            "not-certified"
+        },
+        spec: &spec.name,
+        gains_file: gains_path.to_string_lossy().into_owned(),
+        witness: witness_name(j.witness),
+        best_t: j.search.as_ref().ok().map(|s| s.t),
+        search_error: j
+            .search
+            .as_ref()
+            .err()
+            .map(synthesis::SynthesisError::for_given_gains),
+        eps2: spec.synthesis.eps2,
+        x_max: r.x_max,
+        x: j.x,
+        margin: c.margin,
+        worst: c.worst.to_string(),
+        lambda_min_x: c.lambda_min_x,
+        lambda_max_xi: c.lambda_max_xi,
+        local_loop_abscissa: r.loops,
+        solver: j.search.as_ref().ok().map(|s| json::CertifySolver {
+            status: s.solver.status.to_string(),
+            iterations: s.solver.iterations,
+        }),
+        true_jacobian: r.grid,
+        proof: r.proved.map(|(proof, time)| json::ProofJson {
+            proof,
+            time_ms: time.as_secs_f64() * 1e3,
+        }),
+        rendered: r.rendered,
+    }
+}
+
 /// What `--json` and the report call a witness.
 fn witness_name(w: synthesis::Witness) -> &'static str {
     match w {
@@ -1169,6 +1203,7 @@ fn witness_name(w: synthesis::Witness) -> &'static str {
 fn certify_text(
     gains_path: &Path,
     spec: &Spec,
+    verdict: Verdict,
     (judged, x_max): (&synthesis::Judgement, f64),
     loops: &[f64],
     grid: Option<&crate::verify::GridReport>,
@@ -1188,7 +1223,7 @@ fn certify_text(
         "gains {} for spec `{}`: {}\n  {search}\n  independent check with one witness, {}, behind every claim below: margin {:.4e} at {}, lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  local loops, max Re eig({}):",
         crate::diag::shown(gains_path),
         spec.name,
-        if c.certified {
+        if verdict == Verdict::Success {
             "certified"
         } else {
             "NOT certified"
