@@ -72,7 +72,6 @@ pub fn gemm<T: Real>(
 }
 
 /// `y = alpha op(A) x + beta y`; `A` is m x n as stored.
-#[allow(clippy::too_many_arguments)]
 pub fn gemv<T: Real>(
     op: Op,
     alpha: T,

@@ -7,7 +7,7 @@
 //! call these C symbols, and so does Clarabel (`ln` in its barrier, `atan2`, `sin`, `cos` in
 //! its 3 x 3 eigensolver). A program that links this module resolves every such call to the
 //! definitions below: a regular object's definition takes precedence over a shared
-//! library's, so glibc's variants are never reached. `tests/tests/determinism.rs` checks
+//! library's, so glibc's variants are never reached. `synth/tests/determinism.rs` checks
 //! that the `synth` binary takes no math symbol from glibc.
 
 #![allow(unsafe_code)]

@@ -7,7 +7,7 @@
 //! routines here are plain loops over IEEE 754 operations that are correctly rounded
 //! (`+ - * /` and `sqrt`; Rust never fuses a multiply and an add), so they give the same
 //! bits on every x86-64 processor, and on any other processor with IEEE 754 binary64
-//! arithmetic (docs/performance.md, "Determinism").
+//! arithmetic (docs/determinism.md).
 //!
 //! - [`blas`]: `gemm`, `gemv`, `symv`, `syrk`, `syr2k` as the reference BLAS defines them;
 //! - [`factor`]: Cholesky and LU factorisations and their solves;

@@ -27,8 +27,6 @@ pub trait Real:
     const ONE: Self;
     /// The machine epsilon.
     const EPSILON: Self;
-    /// The smallest positive normal number.
-    const MIN_POSITIVE: Self;
     /// The square root, correctly rounded.
     fn sqrt(self) -> Self;
     /// `|self|`.
@@ -37,8 +35,6 @@ pub trait Real:
     fn is_finite(self) -> bool;
     /// The nearest value to `v` (exact for the small integers the routines use).
     fn of(v: f64) -> Self;
-    /// The value as an `f64` (exact).
-    fn to_f64(self) -> f64;
 }
 
 macro_rules! real {
@@ -47,7 +43,6 @@ macro_rules! real {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
             const EPSILON: Self = <$t>::EPSILON;
-            const MIN_POSITIVE: Self = <$t>::MIN_POSITIVE;
             fn sqrt(self) -> Self {
                 <$t>::sqrt(self)
             }
@@ -61,26 +56,12 @@ macro_rules! real {
             fn of(v: f64) -> Self {
                 v as $t
             }
-            fn to_f64(self) -> f64 {
-                f64::from(self)
-            }
         }
     };
 }
 
 real!(f32);
 real!(f64);
-
-/// `sqrt(a^2 + b^2)` without overflow or underflow in the squares.
-pub fn hypot<T: Real>(a: T, b: T) -> T {
-    let (a, b) = (a.abs(), b.abs());
-    let (big, small) = if a > b { (a, b) } else { (b, a) };
-    if big == T::ZERO {
-        return T::ZERO;
-    }
-    let r = small / big;
-    big * (T::ONE + r * r).sqrt()
-}
 
 /// The Jacobi rotation `(c, s)` that zeroes the off-diagonal entry `apq` of the symmetric
 /// 2 x 2 matrix `[[app, apq], [apq, aqq]]` (Golub and Van Loan, Algorithm 8.5.1: the smaller

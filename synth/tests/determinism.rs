@@ -9,7 +9,7 @@
 //! - `synth solve` gives byte-identical files natively and under QEMU's user-mode emulator
 //!   as other processors: the x86-64 baseline (`qemu64`: SSE2 only), `Nehalem` (SSE4.2, no
 //!   AVX), `Haswell` (AVX2 and FMA, the path of today's Intel and AMD processors) and
-//!   `Skylake-Server` (as much of AVX-512 as the emulator offers). Emulation is slow, so
+//!   `Skylake-Server` (its other features: the emulator implements no AVX-512). Emulation is slow, so
 //!   these runs cover the shipped specs that solve without the whole-workspace prover;
 //!   `tests/tests/golden.rs` compares every shipped spec's fresh gains file byte for byte
 //!   with the checked-in one, made on another machine.

@@ -385,13 +385,7 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
     }
     check_grid_work(s.certify_grid, s.model_error_vertices.len(), robust_grid, p);
     let prove = prove_budget(s, p);
-    if !s.model_error_vertices.is_empty() && s.certify_grid.is_none() && prove.is_none() {
-        // Nothing would read them: the design and every report would be the same without.
-        p.add(
-            "synthesis.model_error_vertices",
-            "the vertices act only where the true J(eta) is used: imposed with robust = \"grid\" (and certify_grid) or robust = \"proved\", checked with certify_grid or prove = true; set one of them, or remove the field",
-        );
-    }
+    vertices_are_read(s, prove.is_some(), p);
     let integral = integral_mode(s, p);
     Synthesis {
         sigma1: s.sigma1,
@@ -431,6 +425,18 @@ fn robust_mode(s: &RawSynthesis, p: &mut Problems) -> (bool, bool) {
         );
     }
     (refine, robust_grid)
+}
+
+/// `synthesis.model_error_vertices` acts only where the true `J(eta)` is used (the grid,
+/// the proof, the robust synthesis); without any of them nothing would read it, and the
+/// design and every report would be the same without it: refused.
+fn vertices_are_read(s: &RawSynthesis, proved: bool, p: &mut Problems) {
+    if !s.model_error_vertices.is_empty() && s.certify_grid.is_none() && !proved {
+        p.add(
+            "synthesis.model_error_vertices",
+            "the vertices act only where the true J(eta) is used: imposed with robust = \"grid\" (and certify_grid) or robust = \"proved\", checked with certify_grid or prove = true; set one of them, or remove the field",
+        );
+    }
 }
 
 /// `synthesis.integral`: integral action, which steps at the control rate.
