@@ -1266,8 +1266,13 @@ fn grid_text(r: &crate::verify::GridReport, label: &str) -> String {
     } else {
         format!(" ({})", r.conditions.join(", "))
     };
+    let plant = match r.model_error_vertices {
+        0 => "the true J(eta)".to_string(),
+        1 => "the true J(eta) plus the model-error vertex".to_string(),
+        k => format!("the true J(eta) plus each of {k} model-error vertices"),
+    };
     format!(
-        "  {label}with the true J(eta) on a {n}^3 grid of the workspace{checked}: holds at {} of {} points ({percent:.1} %); worst margin {:.4e} at [{:.4}, {:.4}, {:.4}]\n",
+        "  {label}with {plant} on a {n}^3 grid of the workspace{checked}: holds at {} of {} points ({percent:.1} %); worst margin {:.4e} at [{:.4}, {:.4}, {:.4}]\n",
         r.holds,
         r.points,
         r.worst_margin,

@@ -683,6 +683,14 @@ pub struct GridReport {
     /// sampled-data condition at the rate claimed).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub conditions: Vec<String>,
+    /// The model-error vertices `D_k` the conditions were checked at, with `J(eta) + D_k`
+    /// in place of `J(eta)` (0: the plant alone).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub model_error_vertices: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// The names of the conditions [`grid_check`] checks for `problem`.
@@ -781,6 +789,7 @@ pub fn grid_check(
         worst_point: worst.0,
         worst_margin: worst.1,
         conditions: grid_conditions(problem),
+        model_error_vertices: vertices.len(),
     }
 }
 

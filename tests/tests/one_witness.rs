@@ -268,3 +268,22 @@ fn huge_levels_solve_and_certify() {
         assert_eq!(run.code, exit::OK, "{add}: {}{}", run.stdout, run.stderr);
     }
 }
+
+#[test]
+fn pi_at_the_highest_rate_certifies() {
+    // Integral action at 1e6 Hz, the largest rate a spec accepts (its certify exited 6 the
+    // way the fast PI design did): certify with default flags certifies solve's file, with
+    // the file's X as its witness.
+    let text = paper_line_with("certify_grid = 21", "integral = true\nsample_rate_hz = 1e6");
+    let dir = tempfile::tempdir().unwrap();
+    let spec = temp_spec(&dir, "pi_1mhz.toml", &text);
+    let out = dir.path().join("out");
+    let (s, o) = (spec.to_str().unwrap(), out.to_str().unwrap());
+    let run = synth(&["solve", s, "--out", o, "--no-code"]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    let g = out.join("paper_line.gains.toml");
+    let run = synth(&["certify", s, "--gains", g.to_str().unwrap(), "--json"]);
+    assert_eq!(run.code, exit::OK, "{}{}", run.stdout, run.stderr);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    assert_eq!(v["witness"], "the gains file's X");
+}
