@@ -1210,6 +1210,12 @@ fn certify_text(
 ) -> String {
     let c = &judged.certificate;
     let search = match &judged.search {
+        // Clarabel's reduced-accuracy answer is a feasible point, not the optimum: its `t`
+        // is a lower estimate (it even fell as the bound grew), and says so.
+        Ok(r) if r.solver.status != clarabel::solver::SolverStatus::Solved => format!(
+            "margin over eps1 I <= X <= {x_max} I: t = {:.6e} at the point Clarabel returned ({}, reduced accuracy: not the best margin; certified needs t >= eps2 = {})",
+            r.t, r.solver.status, spec.synthesis.eps2
+        ),
         Ok(r) => format!(
             "best margin over eps1 I <= X <= {x_max} I: t = {:.6e} (certified needs t >= eps2 = {})",
             r.t, spec.synthesis.eps2

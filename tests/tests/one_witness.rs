@@ -166,6 +166,18 @@ fn certify_certifies_what_solve_wrote_for_a_fast_pi_design() {
     assert_eq!(run.code, exit::OK, "{}", run.stderr);
     let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
     assert_eq!(v["witness"], "the gains file's X");
+    // At X <= 5000 I Clarabel stops at reduced accuracy with a margin below the one it
+    // reaches at 2000 I: the report does not call that point's margin the best.
+    let (s, g) = (spec.to_str().unwrap(), gains.to_str().unwrap());
+    let run = synth(&["certify", s, "--gains", g, "--x-max", "5000"]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    assert!(
+        run.stdout
+            .contains("AlmostSolved, reduced accuracy: not the best margin")
+            && !run.stdout.contains("best margin over"),
+        "{}",
+        run.stdout
+    );
 }
 
 /// The `[synthesis]` additions of one combination of options, or `None` where the spec
