@@ -598,8 +598,16 @@ fn solved_text(spec: &Spec, design: &synthesis::Design, written: &str, elapsed_m
     } else {
         ""
     };
+    let dynamics = if spec.dynamics.is_none() {
+        String::new()
+    } else {
+        format!(
+            "  NOTE: the arm's dynamics ([manipulator.dynamics]: {}) are simulated, not certified: this certificate is for the kinematic plant (docs/dynamics.md, eq. D3 bounds how fast a loop may be)\n",
+            spec.dynamics.describe()
+        )
+    };
     format!(
-        "spec `{}`: certified ({} rule{}{reduced})\n  margin {:.4e} at {}; lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  Clarabel {}: {} after {} iterations ({} variables, {} PSD cones), {:.1} ms in all\n  wrote {written}\n",
+        "spec `{}`: certified ({} rule{}{reduced})\n{dynamics}  margin {:.4e} at {}; lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  Clarabel {}: {} after {} iterations ({} variables, {} PSD cones), {:.1} ms in all\n  wrote {written}\n",
         spec.name,
         design.points.len(),
         if design.points.len() == 1 { "" } else { "s" },

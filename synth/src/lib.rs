@@ -14,6 +14,7 @@ pub mod cli;
 pub mod controller;
 pub mod dense;
 pub mod diag;
+pub mod dynamics;
 pub mod emit;
 pub mod exact;
 pub mod fuzzy;

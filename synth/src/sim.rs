@@ -3,7 +3,10 @@
 //! State: tip position `eta`, tendon lengths `u`, reference `eta_r`, and the running
 //! integrals of the indices. Plant `eta' = (J(u) + dJ(t)) u'` with `u' ` from the
 //! controller and `u` integrated from `u(0) = g^-1(h^-1(eta(0)))`; reference
-//! `eta_r' = A_r eta_r + B_r r(t)` (docs/conventions.md, "Simulation set-up"). The controller
+//! `eta_r' = A_r eta_r + B_r r(t)` (docs/conventions.md, "Simulation set-up"). With the
+//! arm's dynamics ([`crate::dynamics`]) that `eta` is the commanded pose, and the measured
+//! tip follows it through the bending mode; the tendons follow the command through the
+//! actuator lag. The controller
 //! runs continuously, as in the paper, or at a rate with zero-order hold between ticks, as
 //! firmware would. Integration: [`crate::ode`], `ode23`'s method and control.
 
@@ -11,6 +14,7 @@ use std::fmt;
 
 use crate::controller::{AntiWindup, FuzzyController, JacobianController};
 use crate::diag::InputError;
+use crate::dynamics::ArmDynamics;
 use crate::gains::GainsFile;
 use crate::kinematics::Manipulator;
 use crate::mat3::{self, Mat3, Vec3};
@@ -252,6 +256,9 @@ pub struct Setup {
     pub record: bool,
     /// The real loop's imperfections (sampled runs only; none by default).
     pub imperfections: Imperfections,
+    /// The arm's own dynamics: a bending mode between the commanded pose and the measured
+    /// tip, an actuator lag (none: the paper's kinematic plant).
+    pub dynamics: ArmDynamics,
 }
 
 impl Setup {
@@ -272,6 +279,7 @@ impl Setup {
             timing: Timing::Continuous,
             record: false,
             imperfections: s.imperfections,
+            dynamics: spec.dynamics,
         }
     }
 }
@@ -409,9 +417,11 @@ impl fmt::Display for RunRefused {
 
 impl std::error::Error for RunRefused {}
 
-/// The integrated state: named slices of one array.
+/// The integrated state: named slices of one array. Without dynamics the tip is the
+/// commanded pose and the last three parts stay at their initial values (zero rates, which
+/// leave the integrator's max-norm error control, and so the run, unchanged).
 mod state {
-    /// Tip position `eta` (3).
+    /// The pose `eta_c` of the tendon lengths (3): the tip itself on the kinematic plant.
     pub const ETA: usize = 0;
     /// Tendon lengths `u` (3).
     pub const U: usize = 3;
@@ -423,8 +433,14 @@ mod state {
     pub const ITAE: usize = 10;
     /// The running integral of `|u'|_1` (IAV).
     pub const IAV: usize = 11;
+    /// With a bending mode: the measured tip `eta` (3), eq. (D1).
+    pub const TIP: usize = 12;
+    /// With a bending mode: its rate `eta'` (3).
+    pub const TIP_RATE: usize = 15;
+    /// With an actuator lag: the tendon speeds `v` (3), eq. (D2).
+    pub const SPEED: usize = 18;
     /// Its length.
-    pub const LEN: usize = 12;
+    pub const LEN: usize = 21;
 }
 /// The integrated state.
 type State = [f64; state::LEN];
@@ -703,6 +719,8 @@ impl Plant<'_> {
             .ok_or(RunRefused::Unreachable(s.initial))?;
         let mut y0 = [0.0; state::LEN];
         set_part(&mut y0, state::ETA, &s.initial);
+        // The arm at rest at t = 0: the tip at the pose, nothing moving.
+        set_part(&mut y0, state::TIP, &s.initial);
         set_part(&mut y0, state::U, &u0);
         set_part(&mut y0, state::ETA_R, &s.reference.initial);
         Ok(y0)
@@ -713,7 +731,7 @@ impl Plant<'_> {
         let eta_r = part(y, state::ETA_R);
         Measurement {
             t,
-            eta: part(y, state::ETA),
+            eta: tip(&self.setup.dynamics, y),
             u: part(y, state::U),
             eta_r,
             eta_r_dot: reference_rate(&self.setup.reference, t, &eta_r),
@@ -742,17 +760,40 @@ impl Plant<'_> {
         }
         let Held { tendon, motor } = self.command(t, y, held)?;
         let s = self.setup;
+        let dynamics = &s.dynamics;
         let j: Mat3 = mat3::add_scaled(&s.manipulator.jacobian_u(&m.u), 1.0, &s.model_error.at(t));
         let e = error(&m);
         let mut d = [0.0; state::LEN];
-        set_part(&mut d, state::ETA, &mat3::mul_vec(&j, &tendon));
-        set_part(&mut d, state::U, &tendon);
+        // The tendons move at the command, or at the lagging speed v of eq. (D2).
+        let v = if dynamics.actuator_lag > 0.0 {
+            part(y, state::SPEED)
+        } else {
+            tendon
+        };
+        set_part(&mut d, state::SPEED, &dynamics.speed_rate(&tendon, &v));
+        set_part(&mut d, state::ETA, &mat3::mul_vec(&j, &v));
+        set_part(&mut d, state::U, &v);
+        if let Some(mode) = &dynamics.mode {
+            let rate = part(y, state::TIP_RATE);
+            set_part(&mut d, state::TIP, &rate);
+            let accel = mode.acceleration(&part(y, state::ETA), &m.eta, &rate);
+            set_part(&mut d, state::TIP_RATE, &accel);
+        }
         set_part(&mut d, state::ETA_R, &m.eta_r_dot);
         d[state::IAE] = l1(&e);
         d[state::ITAE] = t * l1(&e);
         // The control effort is the command's, what the motors are asked for.
         d[state::IAV] = l1(&motor);
         Ok(d)
+    }
+}
+
+/// The measured tip: the mode's `eta` (eq. D1), or the pose itself without a mode.
+fn tip(dynamics: &ArmDynamics, y: &State) -> Vec3 {
+    if dynamics.mode.is_some() {
+        part(y, state::TIP)
+    } else {
+        part(y, state::ETA)
     }
 }
 
@@ -851,7 +892,7 @@ impl<'a, 'o> Recorder<'a, 'o> {
     fn outcome(self, controller: String, stopped: Option<String>, stats: ode::Stats) -> Outcome {
         let (t_end, y) = self.last;
         let mut indices = self.indices;
-        let (eta, eta_r) = (part(&y, state::ETA), part(&y, state::ETA_R));
+        let (eta, eta_r) = (tip(&self.setup.dynamics, &y), part(&y, state::ETA_R));
         let e = [eta[0] - eta_r[0], eta[1] - eta_r[1], eta[2] - eta_r[2]];
         indices.iae = y[state::IAE];
         indices.itae = y[state::ITAE];

@@ -259,6 +259,9 @@ pub struct Spec {
     pub description: String,
     /// The manipulator.
     pub manipulator: Manipulator,
+    /// The arm's own dynamics (`[manipulator.dynamics]`): simulated, not yet part of the
+    /// certificate (docs/dynamics.md).
+    pub dynamics: crate::dynamics::ArmDynamics,
     /// The workspace box.
     pub workspace: Workspace,
     /// Fuzzy-model settings.

@@ -35,6 +35,11 @@ use Expect::{Changes, Refused};
 
 /// A context in which the sensor and actuator imperfections act: a sampled-data run.
 const SAMPLED: &[Edit] = &[("synthesis.sample_rate_hz", Some("40.0"))];
+/// A context with a bending mode of the arm.
+const MODE: &[Edit] = &[
+    ("manipulator.dynamics.frequency_hz", Some("20.0")),
+    ("manipulator.dynamics.damping_ratio", Some("0.3")),
+];
 /// A context with an ellipsoid of initial errors (A_r = 0 needs a decay rate for it).
 const ELLIPSOID: &[Edit] = &[
     ("synthesis.decay_rate", Some("0.1")),
@@ -98,6 +103,30 @@ const CASES: &[Case] = &[
             Some("[80.0, 200.0, 320.0]"),
         )],
         Changes,
+    ),
+    case(
+        "manipulator.dynamics.frequency_hz",
+        MODE,
+        &[("manipulator.dynamics.frequency_hz", Some("9.0"))],
+        Changes,
+    ),
+    case(
+        "manipulator.dynamics.damping_ratio",
+        MODE,
+        &[("manipulator.dynamics.damping_ratio", Some("0.5"))],
+        Changes,
+    ),
+    case(
+        "manipulator.dynamics.actuator_lag",
+        &[],
+        &[("manipulator.dynamics.actuator_lag", Some("0.05"))],
+        Changes,
+    ),
+    case(
+        "manipulator.dynamics.damping_ratio",
+        &[],
+        &[("manipulator.dynamics.damping_ratio", Some("0.5"))],
+        Refused,
     ),
     case(
         "workspace.x",

@@ -218,6 +218,9 @@ pub(super) struct Run<'a> {
     /// The real loop's imperfections, when there are any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) imperfections: Option<crate::sim::Imperfections>,
+    /// The arm's dynamics, when there are any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) dynamics: Option<crate::dynamics::ArmDynamics>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(super) tick_ns: Option<f64>,
 }
@@ -243,6 +246,7 @@ impl<'a> Run<'a> {
             evaluations: o.stats.evaluations,
             spec: None,
             imperfections: None,
+            dynamics: None,
             tick_ns: None,
         }
     }

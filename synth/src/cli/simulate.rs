@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use super::{CliError, Io, Verdict};
+use crate::dynamics::{ArmDynamics, Mode};
 use crate::gains;
 use crate::sim::{self, Controller, Fuzzy, Jacobian, Measurement, Outcome, Setup, Timing};
 use crate::spec::Spec;
@@ -81,6 +82,21 @@ pub struct LoopArgs {
     /// Seed of the noise generator (the same seed gives the same run).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// The arm's first bending mode: its natural frequency (Hz); the tip follows the
+    /// commanded pose through it (docs/dynamics.md). Needs --mode-damping unless the spec
+    /// has a mode.
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
+    pub mode_frequency: Option<f64>,
+    /// The bending mode's damping ratio (1: critical).
+    #[arg(long, value_name = "ZETA", allow_negative_numbers = true)]
+    pub mode_damping: Option<f64>,
+    /// The actuators' first-order lag: the time constant (s) of the tendon speed behind
+    /// the command.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub actuator_lag: Option<f64>,
+    /// Run the paper's kinematic plant, without the spec's [manipulator.dynamics].
+    #[arg(long, conflicts_with_all = ["mode_frequency", "mode_damping", "actuator_lag"])]
+    pub no_dynamics: bool,
 }
 
 /// One value for every axis, or three.
@@ -119,11 +135,54 @@ fn imperfections(spec: &Spec, args: &LoopArgs) -> Result<sim::Imperfections, Cli
     Ok(i)
 }
 
+/// The spec's arm dynamics with the flags' overrides, checked.
+fn dynamics(spec: &Spec, args: &LoopArgs) -> Result<ArmDynamics, CliError> {
+    if args.no_dynamics {
+        return Ok(ArmDynamics::NONE);
+    }
+    let mut d = spec.dynamics;
+    let given = (args.mode_frequency, args.mode_damping);
+    d.mode = match (d.mode, given) {
+        (_, (Some(frequency_hz), Some(damping_ratio))) => Some(Mode {
+            frequency_hz,
+            damping_ratio,
+        }),
+        (Some(m), (f, z)) => Some(Mode {
+            frequency_hz: f.unwrap_or(m.frequency_hz),
+            damping_ratio: z.unwrap_or(m.damping_ratio),
+        }),
+        (None, (None, None)) => None,
+        (None, (Some(_), None)) => {
+            return Err(CliError::Usage(
+                "--mode-frequency: a bending mode needs its damping ratio too: give --mode-damping (the spec has no manipulator.dynamics mode)".into(),
+            ));
+        }
+        (None, (None, Some(_))) => {
+            return Err(CliError::Usage(
+                "--mode-damping: a bending mode needs its frequency too: give --mode-frequency (the spec has no manipulator.dynamics mode)".into(),
+            ));
+        }
+    };
+    d.actuator_lag = args.actuator_lag.unwrap_or(d.actuator_lag);
+    if let Some((field, message)) = d.problems().first() {
+        let flag = match *field {
+            "frequency_hz" => "mode-frequency",
+            "damping_ratio" => "mode-damping",
+            _ => "actuator-lag",
+        };
+        return Err(CliError::Usage(format!(
+            "--{flag} (or manipulator.dynamics.{field}): {message}"
+        )));
+    }
+    Ok(d)
+}
+
 /// The run's set-up and the controller rate in force (none: continuous).
 fn setup(spec: &Spec, args: &LoopArgs, record: bool) -> Result<(Setup, Option<f64>), CliError> {
     let mut s = Setup::from_spec(spec);
     s.record = record;
     s.imperfections = imperfections(spec, args)?;
+    s.dynamics = dynamics(spec, args)?;
     // Imperfections and integral action need ticks: the spec's rate unless --rate.
     let rate = args.rate.or_else(|| {
         (!s.imperfections.is_none() || spec.synthesis.integral)
@@ -269,13 +328,18 @@ pub fn simulate(
         v.spec = Some(&spec.name);
         // No run time: the same run gives byte-identical JSON (timings are benchmarks').
         v.imperfections = (!s.imperfections.is_none()).then_some(s.imperfections);
+        v.dynamics = (!s.dynamics.is_none()).then_some(s.dynamics);
         io.json(&v)?;
         return Ok(verdict);
     }
     let mut text = format!("spec `{}`, {} s, ", spec.name, spec.simulation.duration);
-    text.push_str(&rate.map_or("continuous control\n".to_string(), |r| {
-        format!("control sampled at {r} Hz\n")
+    text.push_str(&rate.map_or("continuous control".to_string(), |r| {
+        format!("control sampled at {r} Hz")
     }));
+    if !s.dynamics.is_none() {
+        let _ = write!(text, ", the arm with {}", s.dynamics.describe());
+    }
+    text.push('\n');
     text.push_str(&outcome_text(&o));
     let _ = writeln!(text, "  ran in {elapsed_ms:.1} ms");
     io.print(&text)?;
@@ -421,6 +485,7 @@ pub fn compare(
                 let mut run = super::json::Run::new(o, rate);
                 run.tick_ns = Some(*ns);
                 run.imperfections = (!s.imperfections.is_none()).then_some(s.imperfections);
+                run.dynamics = (!s.dynamics.is_none()).then_some(s.dynamics);
                 run
             })
             .collect();
@@ -431,8 +496,13 @@ pub fn compare(
         io.json(&v)?;
         return Ok(Verdict::Success);
     }
+    let dynamics = if s.dynamics.is_none() {
+        String::new()
+    } else {
+        format!(", the arm with {}", s.dynamics.describe())
+    };
     let mut text = format!(
-        "spec `{}`: {} s with the spec's dJ, {}\n\n",
+        "spec `{}`: {} s with the spec's dJ, {}{dynamics}\n\n",
         spec.name,
         spec.simulation.duration,
         rate.map_or("continuous control".to_string(), |r| format!(

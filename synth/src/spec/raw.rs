@@ -31,6 +31,19 @@ pub(super) struct RawManipulator {
     pub(super) d: f64,
     #[serde(default = "default_angles", deserialize_with = "crate::exact::de")]
     pub(super) tendon_angles_deg: [f64; 3],
+    #[serde(default)]
+    pub(super) dynamics: Option<RawDynamics>,
+}
+
+/// `[manipulator.dynamics]`: the first bending mode (both fields or neither) and the
+/// actuator lag.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawDynamics {
+    pub(super) frequency_hz: Option<f64>,
+    pub(super) damping_ratio: Option<f64>,
+    #[serde(default)]
+    pub(super) actuator_lag: f64,
 }
 
 fn default_angles() -> [f64; 3] {

@@ -4,14 +4,15 @@
 use std::path::Path;
 
 use super::raw::{
-    RawFuzzy, RawManipulator, RawReference, RawSigmoid, RawSimulation, RawSpec, RawSynthesis,
-    RawTerm, RawVariable, RawWorkspace, Robust,
+    RawDynamics, RawFuzzy, RawManipulator, RawReference, RawSigmoid, RawSimulation, RawSpec,
+    RawSynthesis, RawTerm, RawVariable, RawWorkspace, Robust,
 };
 use super::{DEFAULT_WIDTH_FRACTION, MAX_FIDELITY_GRID};
 use crate::lmi::Objective;
 
 use super::{FuzzySettings, Reference, Simulation, Spec, Synthesis, UNITY_TOLERANCE, Workspace};
 use crate::diag::Num;
+use crate::dynamics::{ArmDynamics, Mode};
 use crate::fuzzy::FuzzyModel;
 use crate::kinematics::Manipulator;
 use crate::mat3::{self, Vec3};
@@ -95,6 +96,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         }
     }
     let simulation = simulation(&raw.simulation, r.initial, ws, p);
+    let dynamics = dynamics(raw.manipulator.dynamics.as_ref(), p);
 
     // Everything below needs the kinematics and the memberships.
     let manipulator = manipulator?;
@@ -126,6 +128,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         name: raw.name,
         description: raw.description,
         manipulator,
+        dynamics,
         workspace,
         fuzzy,
         model,
@@ -134,6 +137,40 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         simulation,
         output: raw.output,
     })
+}
+
+/// `[manipulator.dynamics]`: a mode needs its frequency and its damping ratio.
+fn dynamics(raw: Option<&RawDynamics>, p: &mut Problems) -> ArmDynamics {
+    let Some(raw) = raw else {
+        return ArmDynamics::NONE;
+    };
+    let mode = match (raw.frequency_hz, raw.damping_ratio) {
+        (Some(frequency_hz), Some(damping_ratio)) => Some(Mode {
+            frequency_hz,
+            damping_ratio,
+        }),
+        (None, None) => None,
+        (f, _) => {
+            let (field, other) = if f.is_some() {
+                ("damping_ratio", "frequency_hz")
+            } else {
+                ("frequency_hz", "damping_ratio")
+            };
+            p.add(
+                format!("manipulator.dynamics.{field}"),
+                format!("a bending mode needs both frequency_hz and damping_ratio: {other} is given, {field} is missing"),
+            );
+            None
+        }
+    };
+    let d = ArmDynamics {
+        mode,
+        actuator_lag: raw.actuator_lag,
+    };
+    for (field, message) in d.problems() {
+        p.add(format!("manipulator.dynamics.{field}"), message);
+    }
+    d
 }
 
 /// `name`: a module name ([`codegen::is_module_name`]).

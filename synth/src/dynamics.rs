@@ -1,0 +1,171 @@
+//! The arm's own dynamics (docs/dynamics.md): a lightly damped first bending mode between
+//! the constant-curvature pose the tendons command and the tip a tracker measures, and an
+//! optional first-order lag between a commanded tendon speed and the tendon's.
+//!
+//! The kinematic model of the paper has neither: the tip is where the tendon lengths put it,
+//! at once. Here the pose `eta_c` of the commanded lengths moves as the kinematic plant says
+//! (`eta_c' = (J + dJ) v`), the tip `eta` follows it through
+//!
+//! ```text
+//! eta'' = omega^2 (eta_c - eta) - 2 zeta omega eta'            (docs/dynamics.md, eq. D1)
+//! ```
+//!
+//! and the tendon speeds `v` follow the command `c` through `tau v' = c - v` (eq. D2).
+
+use crate::diag::Num;
+use crate::mat3::Vec3;
+
+/// The first bending mode: natural frequency and damping ratio.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Mode {
+    /// Natural frequency `f_n` (Hz): `omega = 2 pi f_n`.
+    pub frequency_hz: f64,
+    /// Damping ratio `zeta` (1 is critical damping).
+    pub damping_ratio: f64,
+}
+
+impl Mode {
+    /// `omega = 2 pi f_n` (rad/s).
+    pub fn omega(&self) -> f64 {
+        2.0 * std::f64::consts::PI * self.frequency_hz
+    }
+
+    /// The tip's acceleration, eq. (D1): `omega^2 (eta_c - eta) - 2 zeta omega eta'`.
+    pub fn acceleration(&self, commanded: &Vec3, tip: &Vec3, tip_rate: &Vec3) -> Vec3 {
+        let w = self.omega();
+        [0, 1, 2]
+            .map(|i| w * w * (commanded[i] - tip[i]) - 2.0 * self.damping_ratio * w * tip_rate[i])
+    }
+}
+
+/// The arm's dynamics of one run: a bending mode, an actuator lag, both or neither.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct ArmDynamics {
+    /// The first bending mode; `None`: the tip is at the commanded pose (the paper's model).
+    pub mode: Option<Mode>,
+    /// Time constant `tau` of the tendon speed's first-order lag behind the command (s);
+    /// 0: none.
+    pub actuator_lag: f64,
+}
+
+/// Frequencies accepted (Hz): from one cycle in 1000 s to 10 kHz.
+pub const FREQUENCY_HZ: (f64, f64) = (1e-3, 1e4);
+/// Damping ratios accepted: above 0 (an undamped mode never settles) up to 10.
+pub const DAMPING_RATIO: (f64, f64) = (1e-3, 10.0);
+/// Actuator lags accepted (s).
+pub const ACTUATOR_LAG: (f64, f64) = (0.0, 10.0);
+
+impl ArmDynamics {
+    /// None: the paper's kinematic plant.
+    pub const NONE: ArmDynamics = ArmDynamics {
+        mode: None,
+        actuator_lag: 0.0,
+    };
+
+    /// Whether the plant is the kinematic one.
+    pub fn is_none(&self) -> bool {
+        *self == ArmDynamics::NONE
+    }
+
+    /// The tendon speeds' rate, eq. (D2): `(c - v) / tau` (zero without a lag, where the
+    /// speed is the command).
+    pub fn speed_rate(&self, command: &Vec3, speed: &Vec3) -> Vec3 {
+        if self.actuator_lag > 0.0 {
+            [0, 1, 2].map(|i| (command[i] - speed[i]) / self.actuator_lag)
+        } else {
+            [0.0; 3]
+        }
+    }
+
+    /// What is wrong with these values, field by field (names under
+    /// `manipulator.dynamics.`; the same checks serve the command-line flags).
+    pub fn problems(&self) -> Vec<(&'static str, String)> {
+        let mut out = Vec::new();
+        let mut within = |field, v: f64, (lo, hi): (f64, f64), what: &str| {
+            if !(v >= lo && v <= hi) {
+                out.push((
+                    field,
+                    format!(
+                        "expected {what} from {} to {}, found {}",
+                        Num(lo),
+                        Num(hi),
+                        Num(v)
+                    ),
+                ));
+            }
+        };
+        if let Some(m) = &self.mode {
+            within(
+                "frequency_hz",
+                m.frequency_hz,
+                FREQUENCY_HZ,
+                "a natural frequency (Hz)",
+            );
+            within(
+                "damping_ratio",
+                m.damping_ratio,
+                DAMPING_RATIO,
+                "a damping ratio",
+            );
+        }
+        within(
+            "actuator_lag",
+            self.actuator_lag,
+            ACTUATOR_LAG,
+            "a time constant (s)",
+        );
+        out
+    }
+
+    /// A one-line description for reports: `7 Hz mode (damping ratio 0.27), lag 0.01 s`.
+    pub fn describe(&self) -> String {
+        let mut parts = Vec::new();
+        if let Some(m) = &self.mode {
+            parts.push(format!(
+                "a {} Hz bending mode (damping ratio {})",
+                Num(m.frequency_hz),
+                Num(m.damping_ratio)
+            ));
+        }
+        if self.actuator_lag > 0.0 {
+            parts.push(format!("an actuator lag of {} s", Num(self.actuator_lag)));
+        }
+        if parts.is_empty() {
+            "no dynamics (the kinematic plant)".into()
+        } else {
+            parts.join(" and ")
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_mode_rests_at_the_commanded_pose_and_rings_at_its_frequency() {
+        let m = Mode {
+            frequency_hz: 7.0,
+            damping_ratio: 0.27,
+        };
+        let p = [0.03, -0.04, 0.12];
+        assert_eq!(m.acceleration(&p, &p, &[0.0; 3]), [0.0; 3]);
+        // A unit offset accelerates at omega^2 towards the pose.
+        let a = m.acceleration(&[1.0, 0.0, 0.0], &[0.0; 3], &[0.0; 3]);
+        assert!((a[0] - m.omega().powi(2)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn values_out_of_range_are_named() {
+        let d = ArmDynamics {
+            mode: Some(Mode {
+                frequency_hz: 0.0,
+                damping_ratio: f64::NAN,
+            }),
+            actuator_lag: -1.0,
+        };
+        let fields: Vec<_> = d.problems().into_iter().map(|(f, _)| f).collect();
+        assert_eq!(fields, ["frequency_hz", "damping_ratio", "actuator_lag"]);
+        assert!(ArmDynamics::NONE.problems().is_empty());
+    }
+}

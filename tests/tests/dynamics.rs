@@ -1,0 +1,322 @@
+//! The arm's own dynamics in the simulation (docs/dynamics.md): a bending mode between the
+//! commanded pose and the measured tip, and an actuator lag. The shipped firmware designs,
+//! proved on the whole workspace for the kinematic plant, lose stability on an arm with a
+//! 7-Hz mode at a damping ratio of 0.27, as they did on a physics model of the arm; slower
+//! designs and the Jacobian baseline do not.
+
+use arcsynth_tests::{root, spec, synth, temp_spec};
+use serde_json::Value;
+use synth::exit;
+
+fn s(p: &std::path::Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// `synth simulate SPEC --json EXTRA...` (the shipped gains).
+fn simulate(name: &str, extra: &[&str]) -> Value {
+    let path = spec(name);
+    let stem = name.trim_end_matches(".toml");
+    let gains = root().join(format!("generated/gains/{stem}.gains.toml"));
+    let mut args = vec!["simulate", s(&path), "--gains", s(&gains), "--json"];
+    args.extend_from_slice(extra);
+    let run = synth(&args);
+    assert!(
+        run.code == exit::OK || run.code == exit::SIM_STOPPED,
+        "{}",
+        run.stderr
+    );
+    serde_json::from_str(&run.stdout).unwrap()
+}
+
+fn diverged(v: &Value) -> bool {
+    !v["left_workspace_at"].is_null() || !v["stopped"].is_null()
+}
+
+const MODE_7HZ: &[&str] = &["--mode-frequency", "7", "--mode-damping", "0.27"];
+
+#[test]
+fn firmware_designs_lose_stability_on_an_arm_with_a_7_hz_mode() {
+    for name in ["firmware_line.toml", "firmware_line_pi.toml"] {
+        // At the firmware's 40 Hz, with the spec's model error.
+        let plain = simulate(name, &["--rate", "40"]);
+        assert!(!diverged(&plain), "{name}: {plain}");
+        assert!(
+            plain["final_error"].as_f64().unwrap() < 1e-3,
+            "{name}: {plain}"
+        );
+        let mut args = vec!["--rate", "40"];
+        args.extend_from_slice(MODE_7HZ);
+        let mode = simulate(name, &args);
+        assert!(diverged(&mode), "{name} survived the mode: {mode}");
+        assert_eq!(mode["dynamics"]["mode"]["frequency_hz"], 7.0);
+        // The P design's command leaves its certified 0.3 m/s bound: the state has left
+        // the Lyapunov ellipsoid the bound holds on.
+        if name == "firmware_line.toml" {
+            assert!(mode["max_tendon_speed"].as_f64().unwrap() > 0.3, "{mode}");
+        }
+    }
+}
+
+#[test]
+fn slower_loops_and_the_jacobian_baseline_survive() {
+    // prototype_line's local loops (poles near -7.5 1/s) on a 12-Hz mode at 0.39.
+    let v = simulate(
+        "prototype_line.toml",
+        &["--mode-frequency", "12", "--mode-damping", "0.39"],
+    );
+    assert!(!diverged(&v), "{v}");
+    assert!(v["final_error"].as_f64().unwrap() < 1e-4, "{v}");
+    // The Jacobian closed loop (gain 0.1 1/s) on firmware_line's task with the 7-Hz mode.
+    let path = spec("firmware_line.toml");
+    let design = root().join("generated/gains/firmware_line.gains.toml");
+    let mut args = vec![
+        "compare",
+        s(&path),
+        "--design",
+        s(&design),
+        "--json",
+        "--rate",
+        "40",
+    ];
+    args.extend_from_slice(MODE_7HZ);
+    let run = synth(&args);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    let v: Value = serde_json::from_str(&run.stdout).unwrap();
+    let rows = v["controllers"].as_array().unwrap();
+    let jacobian = rows
+        .iter()
+        .find(|r| r["controller"] == "Jacobian closed loop")
+        .unwrap();
+    assert!(!diverged(jacobian), "{jacobian}");
+    assert!(
+        jacobian["final_error"].as_f64().unwrap() < 1e-3,
+        "{jacobian}"
+    );
+    assert!(diverged(&rows[0]), "{}", rows[0]);
+}
+
+#[test]
+fn the_routh_bound_separates_stable_from_unstable_modes() {
+    // docs/dynamics.md: a local loop pole -lambda with a mode (omega, zeta) is stable iff
+    // lambda < 2 zeta omega. firmware_line's poles along its path are 35 to 41 1/s; at
+    // zeta = 0.27 the bound 2 zeta omega is 23.8 1/s at 7 Hz, 33.9 at 10 Hz (below every
+    // pole: the mode grows wherever the run goes), 40.7 at 12 Hz and 47.5 at 14 Hz (above
+    // them). Continuous control, so that no sampling delay blurs the bound.
+    let kinematic = simulate("firmware_line.toml", &[]);
+    let largest = kinematic["max_error"].as_f64().unwrap();
+    for (f, stable) in [
+        ("7", false),
+        ("10", false),
+        ("12", true),
+        ("14", true),
+        ("20", true),
+    ] {
+        let v = simulate(
+            "firmware_line.toml",
+            &["--mode-frequency", f, "--mode-damping", "0.27"],
+        );
+        let e = v["max_error"].as_f64().unwrap();
+        if stable {
+            assert!(!diverged(&v) && e < 1.01 * largest, "{f} Hz: {v}");
+        } else {
+            assert!(diverged(&v) || e > 0.01, "{f} Hz: {v}");
+        }
+    }
+}
+
+/// paper_line with tight integrator tolerances and `extra` spec lines, solved afresh.
+fn tight_paper_line(dir: &tempfile::TempDir, extra: &str) -> (std::path::PathBuf, String) {
+    let text = std::fs::read_to_string(spec("paper_line.toml"))
+        .unwrap()
+        .replace("rtol = 1e-3", "rtol = 1e-7")
+        .replace("atol = 1e-6", "atol = 1e-10")
+        .replace("[manipulator]\n", &format!("[manipulator]\n{extra}"));
+    let path = temp_spec(dir, "tight.toml", &text);
+    let out = dir.path().join("out");
+    let run = synth(&["solve", s(&path), "--out", s(&out), "--no-code"]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    let gains = out.join("paper_line.gains.toml");
+    (path, gains.to_str().unwrap().to_string())
+}
+
+fn run_json(spec: &std::path::Path, gains: &str, extra: &[&str]) -> Value {
+    let mut args = vec!["simulate", s(spec), "--gains", gains, "--json"];
+    args.extend_from_slice(extra);
+    let run = synth(&args);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    serde_json::from_str(&run.stdout).unwrap()
+}
+
+#[test]
+fn a_stiff_mode_and_a_short_lag_converge_to_the_kinematic_plant() {
+    // Singular perturbation: as omega grows and tau shrinks the run tends to the paper's.
+    let dir = tempfile::tempdir().unwrap();
+    let (path, gains) = tight_paper_line(&dir, "");
+    let kinematic = run_json(&path, &gains, &[]);
+    let close = |a: &Value, b: &Value, key: &str, rel: f64| {
+        let (x, y) = (a[key].as_f64().unwrap(), b[key].as_f64().unwrap());
+        assert!((x - y).abs() <= rel * y.abs(), "{key}: {x} against {y}");
+    };
+    for extra in [
+        &["--mode-frequency", "500", "--mode-damping", "0.7"][..],
+        &["--actuator-lag", "1e-4"][..],
+    ] {
+        let v = run_json(&path, &gains, extra);
+        for key in ["iae", "itae", "iav"] {
+            close(&v, &kinematic, key, 1e-4);
+        }
+        assert!(
+            (v["final_error"].as_f64().unwrap() - kinematic["final_error"].as_f64().unwrap()).abs()
+                < 1e-7,
+            "{v}"
+        );
+    }
+    // A slow lag or a soft mode does change the run.
+    let lag = run_json(&path, &gains, &["--actuator-lag", "0.5"]);
+    assert!(lag["iae"].as_f64().unwrap() > 1.01 * kinematic["iae"].as_f64().unwrap());
+    // The spec's own [manipulator.dynamics] is what a run without flags simulates, and
+    // --no-dynamics turns it off.
+    let dir2 = tempfile::tempdir().unwrap();
+    let (with, gains2) = tight_paper_line(
+        &dir2,
+        "dynamics = { frequency_hz = 500.0, damping_ratio = 0.7 }\n",
+    );
+    let v = run_json(&with, &gains2, &[]);
+    assert_eq!(v["dynamics"]["mode"]["damping_ratio"], 0.7);
+    close(&v, &kinematic, "iae", 1e-4);
+    let off = run_json(&with, &gains2, &["--no-dynamics"]);
+    assert!(off["dynamics"].is_null());
+    assert_eq!(off["iae"], kinematic["iae"]);
+}
+
+#[test]
+fn bad_dynamics_are_refused_with_the_field_or_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(spec("paper_line.toml")).unwrap();
+    for (dynamics, field, expected) in [
+        (
+            "dynamics = { frequency_hz = 7.0 }",
+            "manipulator.dynamics.damping_ratio",
+            "needs both",
+        ),
+        (
+            "dynamics = { frequency_hz = -7.0, damping_ratio = 0.27 }",
+            "manipulator.dynamics.frequency_hz",
+            "expected a natural frequency (Hz) from",
+        ),
+        (
+            "dynamics = { frequency_hz = 7.0, damping_ratio = 0.0 }",
+            "manipulator.dynamics.damping_ratio",
+            "expected a damping ratio from",
+        ),
+        (
+            "dynamics = { actuator_lag = 100.0 }",
+            "manipulator.dynamics.actuator_lag",
+            "expected a time constant (s) from 0 to 10",
+        ),
+        (
+            "dynamics = { mass = 0.03 }",
+            "manipulator.dynamics",
+            "unknown field",
+        ),
+    ] {
+        let bad = text.replace("[manipulator]\n", &format!("[manipulator]\n{dynamics}\n"));
+        let path = temp_spec(&dir, "bad.toml", &bad);
+        let run = synth(&["check", s(&path)]);
+        assert_eq!(run.code, exit::INVALID_SPEC, "{dynamics}: {}", run.stderr);
+        assert!(
+            run.stderr.contains(field) && run.stderr.contains(expected),
+            "{dynamics}: {}",
+            run.stderr
+        );
+    }
+    let line = spec("paper_line.toml");
+    for (flags, expected) in [
+        (
+            &["--mode-frequency", "7"][..],
+            "--mode-frequency: a bending mode needs its damping ratio",
+        ),
+        (
+            &["--mode-damping", "0.3"][..],
+            "--mode-damping: a bending mode needs its frequency",
+        ),
+        (
+            &["--mode-frequency", "-1", "--mode-damping", "0.3"][..],
+            "--mode-frequency (or manipulator.dynamics.frequency_hz): expected",
+        ),
+        (
+            &["--actuator-lag", "-1"][..],
+            "--actuator-lag (or manipulator.dynamics.actuator_lag)",
+        ),
+    ] {
+        let mut args = vec!["simulate", s(&line)];
+        args.extend_from_slice(flags);
+        let run = synth(&args);
+        assert_eq!(run.code, exit::USAGE, "{flags:?}: {}", run.stderr);
+        assert!(run.stderr.contains(expected), "{flags:?}: {}", run.stderr);
+    }
+}
+
+/// The local loop poles `eig(J(eta) F(eta))` of a P design with `A_r = 0` along its
+/// reference's path: `u' = F(eta) e`, so `e' = J(eta) F(eta) e` there.
+fn loop_poles_along_the_line(name: &str, t_end: f64) -> Vec<(f64, f64)> {
+    let spec = synth::spec::Spec::load(&spec(name)).unwrap();
+    let stem = name.trim_end_matches(".toml");
+    let gains_path = root().join(format!("generated/gains/{stem}.gains.toml"));
+    let gains = synth::gains::GainsFile::load_for(&gains_path, &spec).unwrap();
+    let c = synth::controller::FuzzyController::new(spec.model.rules.clone(), &gains);
+    let r = &spec.reference;
+    let mut poles = Vec::new();
+    for k in 0..=60 {
+        let t = t_end * f64::from(k) / 60.0;
+        let eta: [f64; 3] = [0, 1, 2].map(|i| r.initial[i] + r.b_r[i][0] * t);
+        let j = spec.manipulator.jacobian(&eta).unwrap();
+        // F(eta) column by column: the command for the error e_k (eta_r = eta - e_k).
+        let mut f = [[0.0; 3]; 3];
+        for col in 0..3 {
+            let mut eta_r = eta;
+            eta_r[col] -= 1.0;
+            let u = c.control(&eta, &eta_r);
+            for row in 0..3 {
+                f[row][col] = u[row];
+            }
+        }
+        let jf = synth::mat3::mul(&j, &f);
+        let flat: Vec<f64> = jf.iter().flatten().copied().collect();
+        poles.extend(linalg::hqr::eigenvalues(&flat, 3).unwrap());
+    }
+    poles
+}
+
+#[test]
+fn firmware_line_s_loop_poles_lie_between_the_10_and_12_hz_bounds() {
+    let poles = loop_poles_along_the_line("firmware_line.toml", 60.0);
+    let fastest = poles.iter().map(|p| -p.0).fold(0.0, f64::max);
+    let slowest = poles.iter().map(|p| -p.0).fold(f64::INFINITY, f64::min);
+    let imag = poles.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
+    println!("firmware_line: -Re(lambda) from {slowest:.2} to {fastest:.2} 1/s, |Im| <= {imag:.3}");
+    let bound = |f: f64| 2.0 * 0.27 * 2.0 * std::f64::consts::PI * f;
+    assert!(slowest > 0.0);
+    assert!(fastest > bound(10.0) && fastest < bound(12.0), "{fastest}");
+}
+
+#[test]
+fn solve_says_the_certificate_does_not_cover_the_dynamics() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(spec("paper_line.toml"))
+        .unwrap()
+        .replace(
+            "[manipulator]\n",
+            "[manipulator]\ndynamics = { frequency_hz = 7.0, damping_ratio = 0.27 }\n",
+        );
+    let path = temp_spec(&dir, "mode.toml", &text);
+    let out = dir.path().join("out");
+    let run = synth(&["solve", s(&path), "--out", s(&out), "--no-code"]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    assert!(
+        run.stdout
+            .contains("a 7 Hz bending mode (damping ratio 0.27)) are simulated, not certified"),
+        "{}",
+        run.stdout
+    );
+}
