@@ -4,8 +4,10 @@
 //! 11.5 and 11.6). Indices below are 1-based, as in those listings, so that the code can be
 //! read beside them.
 
-/// Iterations per eigenvalue before the method gives up (with exceptional shifts at 10 and
-/// 20, as `hqr`).
+/// Iterations per eigenvalue before the method gives up, times the order `n` (EISPACK's
+/// budget of `30 n`), with an exceptional shift every 10 (`hqr` shifts at 10 and 20 and gives
+/// up at 30: the loop with a bending mode and an integrator, 12 x 12 with repeated
+/// structure, needed more).
 const MAX_ITS: usize = 30;
 
 /// An `(n + 1) x (n + 1)` row-major buffer addressed from 1.
@@ -139,11 +141,11 @@ fn hqr(a: &mut OneBased, wr: &mut [f64], wi: &mut [f64]) -> Option<()> {
                 nn -= 2;
                 break;
             }
-            if its == MAX_ITS {
+            if its == MAX_ITS * n {
                 return None;
             }
             let (mut x, mut y, mut w) = (x, y, w);
-            if its == 10 || its == 20 {
+            if its > 0 && its % 10 == 0 {
                 // An exceptional shift.
                 t += x;
                 for i in 1..=nn {

@@ -519,6 +519,11 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
         Some(r) => text + &grid_text(r, "validation, "),
         None => text,
     };
+    let n = spec.synthesis.certify_grid.unwrap_or(MODE_GRID);
+    let text = match crate::synthesis::mode_check(&spec, &design.gains(), n) {
+        Some(r) => text + &mode_text(&r),
+        None => text,
+    };
     let text = match &proof {
         Some((p, time)) => text + &proof_text(p, *time),
         None => text,
@@ -998,6 +1003,8 @@ fn certify(
     let loops = crate::verify::local_loop_abscissa(&problem, &gains);
     let c = &j.certificate;
     let grid = grid_n.map(|n| crate::synthesis::true_jacobian(&spec, &problem, &gains, n));
+    let mode_n = grid_n.or(spec.synthesis.certify_grid).unwrap_or(MODE_GRID);
+    let mode = crate::synthesis::mode_check(&spec, &gains, mode_n);
     // The proof with the same witness: where the verdict fails, its counterexamples say
     // where the conditions fail on the workspace.
     let proved = match proof {
@@ -1043,7 +1050,7 @@ fn certify(
         verdict,
         (&j, x_max),
         &loops,
-        grid.as_ref(),
+        (grid.as_ref(), mode.as_ref()),
     );
     text.push_str(&format!("  {}\n", rendered.sentence()));
     if let Some((p, time)) = &proved {
@@ -1214,7 +1221,10 @@ fn certify_text(
     verdict: Verdict,
     (judged, x_max): (&synthesis::Judgement, f64),
     loops: &[f64],
-    grid: Option<&crate::verify::GridReport>,
+    (grid, mode): (
+        Option<&crate::verify::GridReport>,
+        Option<&synthesis::ModeReport>,
+    ),
 ) -> String {
     let c = &judged.certificate;
     let search = match &judged.search {
@@ -1264,7 +1274,34 @@ fn certify_text(
     if let Some(r) = grid {
         text.push_str(&grid_text(r, ""));
     }
+    if let Some(r) = mode {
+        text.push_str(&mode_text(r));
+    }
     text
+}
+
+/// Points per axis of the bending-mode check when the spec sets no `certify_grid`.
+const MODE_GRID: usize = 11;
+
+/// The bending-mode check's line ([`crate::synthesis::mode_check`]).
+fn mode_text(r: &crate::synthesis::ModeReport) -> String {
+    let mut percent = 100.0 * r.stable as f64 / r.points.max(1) as f64;
+    if r.stable < r.points {
+        percent = percent.min(99.9);
+    }
+    let (p, a) = r.worst;
+    format!(
+        "  with the arm's {} Hz bending mode (damping ratio {}), the loop frozen at the points of a {n}^3 grid (true J(eta), continuous control; samples, not a proof, and not part of the certificate): stable at {} of {} points ({percent:.1} %); least stable at [{:.4}, {:.4}, {:.4}], spectral abscissa {:.4e} 1/s\n",
+        crate::diag::Num(r.mode.frequency_hz),
+        crate::diag::Num(r.mode.damping_ratio),
+        r.stable,
+        r.points,
+        p[0],
+        p[1],
+        p[2],
+        a,
+        n = r.n
+    )
 }
 
 /// One grid report's line, after `label` (`"validation, "` for a robust design's finer

@@ -13,7 +13,7 @@
 //! and the tendon speeds `v` follow the command `c` through `tau v' = c - v` (eq. D2).
 
 use crate::diag::Num;
-use crate::mat3::Vec3;
+use crate::mat3::{Mat3, Vec3};
 
 /// The first bending mode: natural frequency and damping ratio.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -138,9 +138,75 @@ impl ArmDynamics {
     }
 }
 
+/// The spectral abscissa of the loop frozen at one point with the mode (docs/dynamics.md,
+/// eq. D4), continuous control: with `p = eta_c - eta_r`, `q = eta - eta_r`, `r = eta'` and,
+/// for integral action, `z` (`z' = q`),
+///
+/// ```text
+/// p' = J F q + J K z,   q' = r,   r' = omega^2 (p - q) - 2 zeta omega r
+/// ```
+///
+/// `jf = J F`, `jk = J K` (`None` for a P design). Negative: the frozen loop is stable;
+/// `None` where the eigenvalues cannot be computed (a non-finite entry).
+pub fn frozen_abscissa(jf: &Mat3, jk: Option<&Mat3>, mode: &Mode) -> Option<f64> {
+    let n = if jk.is_some() { 12 } else { 9 };
+    let (w, z) = (mode.omega(), mode.damping_ratio);
+    let mut a = vec![0.0; n * n];
+    let mut set = |r: usize, c: usize, v: f64| a[r * n + c] = v;
+    for i in 0..3 {
+        for k in 0..3 {
+            set(i, 3 + k, jf[i][k]);
+            if let Some(jk) = jk {
+                set(i, 9 + k, jk[i][k]);
+            }
+        }
+        set(3 + i, 6 + i, 1.0);
+        set(6 + i, i, w * w);
+        set(6 + i, 3 + i, -w * w);
+        set(6 + i, 6 + i, -2.0 * z * w);
+        if jk.is_some() {
+            set(9 + i, 3 + i, 1.0);
+        }
+    }
+    linalg::hqr::spectral_abscissa(&a, n)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_frozen_loop_agrees_with_the_routh_bound() {
+        // J F = -lambda I: stable iff lambda < 2 zeta omega (eq. D3).
+        let mode = Mode {
+            frequency_hz: 7.0,
+            damping_ratio: 0.27,
+        };
+        let bound = 2.0 * mode.damping_ratio * mode.omega();
+        for (lambda, stable) in [(0.9 * bound, true), (1.1 * bound, false), (1.0, true)] {
+            let jf = [
+                [-lambda, 0.0, 0.0],
+                [0.0, -lambda, 0.0],
+                [0.0, 0.0, -lambda],
+            ];
+            let a = frozen_abscissa(&jf, None, &mode).unwrap();
+            assert_eq!(a < 0.0, stable, "lambda {lambda}: abscissa {a}");
+        }
+        // A stiff mode leaves the kinematic loop's poles: the slowest, -1, dominates.
+        let stiff = Mode {
+            frequency_hz: 1e3,
+            damping_ratio: 0.7,
+        };
+        let jf = [[-1.0, 0.0, 0.0], [0.0, -2.0, 0.0], [0.0, 0.0, -3.0]];
+        let a = frozen_abscissa(&jf, None, &stiff).unwrap();
+        assert!((a + 1.0).abs() < 1e-3, "{a}");
+        // With an integrator, z' = q: J F = -3 I, J K = -2 I gives s^2 + 3 s + 2, poles at
+        // -1 and -2 on the kinematic plant.
+        let jk = [[-2.0, 0.0, 0.0], [0.0, -2.0, 0.0], [0.0, 0.0, -2.0]];
+        let jf2 = [[-3.0, 0.0, 0.0], [0.0, -3.0, 0.0], [0.0, 0.0, -3.0]];
+        let a = frozen_abscissa(&jf2, Some(&jk), &stiff).unwrap();
+        assert!((a + 1.0).abs() < 1e-2, "{a}");
+    }
 
     #[test]
     fn the_mode_rests_at_the_commanded_pose_and_rings_at_its_frequency() {

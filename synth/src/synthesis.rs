@@ -206,6 +206,54 @@ pub fn true_jacobian(
     )
 }
 
+/// The loop frozen at the points of a workspace grid with the arm's bending mode
+/// ([`crate::dynamics::frozen_abscissa`], the manipulator's own `J(eta)`, continuous
+/// control): where it is stable. Samples, not a proof, and not part of the certificate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeReport {
+    /// The spec's mode.
+    pub mode: crate::dynamics::Mode,
+    /// Points per axis.
+    pub n: usize,
+    /// Grid points checked (`n^3`).
+    pub points: usize,
+    /// Points where the frozen loop is stable (abscissa `< 0`).
+    pub stable: usize,
+    /// The least stable point and its spectral abscissa (1/s).
+    pub worst: (Vec3, f64),
+}
+
+/// [`ModeReport`] for `design` on an `n^3` grid, when the spec has a bending mode.
+pub fn mode_check(spec: &Spec, design: &verify::Loop, n: usize) -> Option<ModeReport> {
+    let mode = spec.dynamics.mode?;
+    let (mut points, mut stable, mut worst) = (0, 0, ([f64::NAN; 3], f64::NEG_INFINITY));
+    for eta in spec.workspace.grid(n) {
+        points += 1;
+        let blended = design.blended(&spec.model.rules.weights(&eta));
+        let fb = &blended.fbar[0];
+        let gain = |c0: usize| -> Mat3 { [0, 1, 2].map(|r| [0, 1, 2].map(|c| fb.at(r, c0 + c))) };
+        let abscissa = spec.manipulator.jacobian(&eta).and_then(|j| {
+            let jk = (fb.cols() == 6).then(|| crate::mat3::mul(&j, &gain(3)));
+            crate::dynamics::frozen_abscissa(&crate::mat3::mul(&j, &gain(0)), jk.as_ref(), &mode)
+        });
+        // A point where J or the eigenvalues cannot be computed counts as unstable.
+        let a = abscissa.unwrap_or(f64::INFINITY);
+        if a < 0.0 {
+            stable += 1;
+        }
+        if a > worst.1 {
+            worst = (eta, a);
+        }
+    }
+    Some(ModeReport {
+        mode,
+        n,
+        points,
+        stable,
+        worst,
+    })
+}
+
 /// The problem gains for `spec` are judged against: every level from the spec. The one
 /// exception is the decay rate of a max-decay spec, which the spec leaves to the design:
 /// there the rate the gains file claims (`claimed_decay`) (already checked to be a number `>= 0` by

@@ -320,3 +320,63 @@ fn solve_says_the_certificate_does_not_cover_the_dynamics() {
         run.stdout
     );
 }
+
+/// `synth certify` of a shipped design on a copy of its spec with a bending mode (the
+/// gains' spec hash left out, as a gains file may): the report's bending-mode line.
+fn mode_line(name: &str, mode: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(spec(&format!("{name}.toml")))
+        .unwrap()
+        .replace(
+            "[manipulator]\n",
+            &format!("[manipulator]\ndynamics = {mode}\n"),
+        );
+    let path = temp_spec(&dir, "mode.toml", &text);
+    let gains: String =
+        std::fs::read_to_string(root().join(format!("generated/gains/{name}.gains.toml")))
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with("spec_sha256"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+    let g = temp_spec(&dir, "g.gains.toml", &gains);
+    let run = synth(&["certify", s(&path), "--gains", s(&g)]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    run.stdout
+        .lines()
+        .find(|l| l.contains("bending mode"))
+        .unwrap_or_else(|| panic!("no bending-mode line: {}", run.stdout))
+        .to_string()
+}
+
+#[test]
+fn certify_reports_where_the_frozen_loop_survives_the_mode() {
+    let seven = "{ frequency_hz = 7.0, damping_ratio = 0.27 }";
+    let line = mode_line("firmware_line", seven);
+    assert!(
+        line.contains("samples, not a proof, and not part of the certificate"),
+        "{line}"
+    );
+    assert!(
+        !line.contains("(100.0 %)") && line.contains("abscissa 1.0"),
+        "{line}"
+    );
+    assert!(
+        mode_line(
+            "firmware_line",
+            "{ frequency_hz = 40.0, damping_ratio = 0.27 }"
+        )
+        .contains("stable at 125 of 125 points (100.0 %)")
+    );
+    // The 12 x 12 loop of the PI design (its eigenvalues once failed to converge: an
+    // infinite abscissa).
+    let pi = mode_line("firmware_line_pi", seven);
+    assert!(!pi.contains("inf") && !pi.contains("(100.0 %)"), "{pi}");
+    assert!(
+        mode_line(
+            "prototype_line",
+            "{ frequency_hz = 12.0, damping_ratio = 0.39 }"
+        )
+        .contains("(100.0 %)")
+    );
+}
