@@ -519,7 +519,7 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
         Some(r) => text + &grid_text(r, "validation, "),
         None => text,
     };
-    let n = spec.synthesis.certify_grid.unwrap_or(MODE_GRID);
+    let n = mode_grid(spec.synthesis.certify_grid);
     let text = match crate::synthesis::mode_check(&spec, &design.gains(), n) {
         Some(r) => text + &mode_text(&r),
         None => text,
@@ -1003,7 +1003,7 @@ fn certify(
     let loops = crate::verify::local_loop_abscissa(&problem, &gains);
     let c = &j.certificate;
     let grid = grid_n.map(|n| crate::synthesis::true_jacobian(&spec, &problem, &gains, n));
-    let mode_n = grid_n.or(spec.synthesis.certify_grid).unwrap_or(MODE_GRID);
+    let mode_n = mode_grid(grid_n.or(spec.synthesis.certify_grid));
     let mode = crate::synthesis::mode_check(&spec, &gains, mode_n);
     // The proof with the same witness: where the verdict fails, its counterexamples say
     // where the conditions fail on the workspace.
@@ -1282,6 +1282,16 @@ fn certify_text(
 
 /// Points per axis of the bending-mode check when the spec sets no `certify_grid`.
 const MODE_GRID: usize = 11;
+
+/// Most points per axis of the bending-mode check (41^3 points, about 2 s at 26 us a point
+/// with integral action): a finer certify grid is not followed, so the check adds bounded
+/// work to any accepted grid report.
+const MODE_GRID_MAX: usize = 41;
+
+/// The bending-mode check's points per axis for a certify grid of `n` (if any).
+fn mode_grid(n: Option<usize>) -> usize {
+    n.unwrap_or(MODE_GRID).min(MODE_GRID_MAX)
+}
 
 /// The bending-mode check's line ([`crate::synthesis::mode_check`]).
 fn mode_text(r: &crate::synthesis::ModeReport) -> String {

@@ -231,6 +231,19 @@ impl fmt::Display for Num {
     }
 }
 
+/// `"expected WHAT from LO to HI, found V"` when `v` is outside `[lo, hi]` (or NaN): the one
+/// wording of every range check on a spec field or a flag.
+pub fn out_of_range(v: f64, (lo, hi): (f64, f64), what: &str) -> Option<String> {
+    (!(v >= lo && v <= hi)).then(|| {
+        format!(
+            "expected {what} from {} to {}, found {}",
+            Num(lo),
+            Num(hi),
+            Num(v)
+        )
+    })
+}
+
 /// A path as messages print it: escaped ([`codegen::escape_text`]), so that a name holding
 /// a newline or a terminal control sequence shows as text.
 pub fn shown(path: &Path) -> String {

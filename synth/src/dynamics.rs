@@ -81,17 +81,9 @@ impl ArmDynamics {
     /// `manipulator.dynamics.`; the same checks serve the command-line flags).
     pub fn problems(&self) -> Vec<(&'static str, String)> {
         let mut out = Vec::new();
-        let mut within = |field, v: f64, (lo, hi): (f64, f64), what: &str| {
-            if !(v >= lo && v <= hi) {
-                out.push((
-                    field,
-                    format!(
-                        "expected {what} from {} to {}, found {}",
-                        Num(lo),
-                        Num(hi),
-                        Num(v)
-                    ),
-                ));
+        let mut within = |field, v: f64, range: (f64, f64), what: &str| {
+            if let Some(message) = crate::diag::out_of_range(v, range, what) {
+                out.push((field, message));
             }
         };
         if let Some(m) = &self.mode {

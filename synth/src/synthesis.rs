@@ -230,11 +230,12 @@ pub fn mode_check(spec: &Spec, design: &verify::Loop, n: usize) -> Option<ModeRe
     for eta in spec.workspace.grid(n) {
         points += 1;
         let blended = design.blended(&spec.model.rules.weights(&eta));
+        // [F K] blended at eta: F its first 3 x 3 block, K the second (integral action).
         let fb = &blended.fbar[0];
-        let gain = |c0: usize| -> Mat3 { [0, 1, 2].map(|r| [0, 1, 2].map(|c| fb.at(r, c0 + c))) };
         let abscissa = spec.manipulator.jacobian(&eta).and_then(|j| {
-            let jk = (fb.cols() == 6).then(|| crate::mat3::mul(&j, &gain(3)));
-            crate::dynamics::frozen_abscissa(&crate::mat3::mul(&j, &gain(0)), jk.as_ref(), &mode)
+            let jk = (fb.cols() == 6).then(|| crate::mat3::mul(&j, &fb.block3(0, 3)));
+            let jf = crate::mat3::mul(&j, &fb.block3(0, 0));
+            crate::dynamics::frozen_abscissa(&jf, jk.as_ref(), &mode)
         });
         // A point where J or the eigenvalues cannot be computed counts as unstable.
         let a = abscissa.unwrap_or(f64::INFINITY);

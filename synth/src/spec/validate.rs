@@ -572,16 +572,8 @@ pub fn imperfection_problems(
 ) -> Vec<(String, String)> {
     let mut out = Vec::new();
     let mut within = |field: String, v: f64, lo: f64, hi: f64, what: &str| {
-        if !(v >= lo && v <= hi) {
-            out.push((
-                field,
-                format!(
-                    "expected {what} from {} to {}, found {}",
-                    Num(lo),
-                    Num(hi),
-                    Num(v)
-                ),
-            ));
+        if let Some(message) = crate::diag::out_of_range(v, (lo, hi), what) {
+            out.push((field, message));
         }
     };
     for (k, v) in i.noise.iter().enumerate() {
