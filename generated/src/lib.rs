@@ -23,6 +23,7 @@
 
 pub mod firmware_line;
 pub mod firmware_line_fixed;
+pub mod firmware_line_mode;
 pub mod firmware_line_pi;
 pub mod paper_ellipse;
 pub mod paper_line;

@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 use crate::emit;
 
 mod json;
+mod mode;
 mod outcome;
 mod simulate;
 
@@ -478,6 +479,7 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
     }
     rendered_certified(&spec, path, &file)?;
     fixed_accurate(&spec, path, &file)?;
+    mode::certified(&spec, path, &mut file)?;
     let grid = file
         .certificate
         .as_ref()
@@ -487,6 +489,8 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
     let module = code_dir.map(|d| d.join(format!("{}.rs", spec.name)));
     let c_files = c_dir.map(|d| c_files(d, &spec.name));
     write_design(path, &spec, &file, &target, code_dir, c_dir)?;
+    let n = mode_grid(spec.synthesis.certify_grid);
+    let frozen = crate::synthesis::mode_check(&spec, &design.gains(), n);
     if json {
         let shown = |p: &Path| p.to_string_lossy().into_owned();
         let written = json::Written {
@@ -499,6 +503,8 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
                 proof,
                 time_ms: time.as_secs_f64() * 1e3,
             }),
+            mode_certificate: file.certificate.as_ref().and_then(|c| c.mode.as_ref()),
+            frozen_mode: frozen,
         };
         let v = json::Solved::new(&spec.name, &design, &file.rule, elapsed_ms, written);
         io.json(&v)?;
@@ -519,13 +525,16 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
         Some(r) => text + &grid_text(r, "validation, "),
         None => text,
     };
-    let n = mode_grid(spec.synthesis.certify_grid);
-    let text = match crate::synthesis::mode_check(&spec, &design.gains(), n) {
-        Some(r) => text + &mode_text(&r),
+    let text = match &frozen {
+        Some(r) => text + &mode_text(r),
         None => text,
     };
     let text = match &proof {
         Some((p, time)) => text + &proof_text(p, *time),
+        None => text,
+    };
+    let text = match file.certificate.as_ref().and_then(|c| c.mode.as_ref()) {
+        Some(m) => text + &mode::text(m),
         None => text,
     };
     let text = match file.certificate.as_ref().and_then(|c| c.rendered.as_ref()) {
@@ -603,13 +612,17 @@ fn solved_text(spec: &Spec, design: &synthesis::Design, written: &str, elapsed_m
     } else {
         ""
     };
-    let dynamics = if spec.dynamics.is_none() {
-        String::new()
-    } else {
-        format!(
-            "  NOTE: the arm's dynamics ([manipulator.dynamics]: {}) are simulated, not certified: this certificate is for the kinematic plant (docs/dynamics.md, eq. D3 bounds how fast a loop may be)\n",
+    let dynamics = match (spec.dynamics.is_none(), &spec.synthesis.mode) {
+        (true, _) => String::new(),
+        (false, Some(m)) => format!(
+            "  NOTE: the arm's dynamics ([manipulator.dynamics]: {}) are simulated; the certificate covers a bending mode in {} (below), not an actuator lag\n",
+            spec.dynamics.describe(),
+            m.range.describe()
+        ),
+        (false, None) => format!(
+            "  NOTE: the arm's dynamics ([manipulator.dynamics]: {}) are simulated, not certified: this certificate is for the kinematic plant (docs/dynamics.md, eq. D3 bounds how fast a loop may be; [synthesis.mode] certifies a range)\n",
             spec.dynamics.describe()
-        )
+        ),
     };
     format!(
         "spec `{}`: certified ({} rule{}{reduced})\n{dynamics}  margin {:.4e} at {}; lambda_min(X) = {:.4e}, largest lambda_max(Xi_ij + Xi_ji) = {:.4e}\n  Clarabel {}: {} after {} iterations ({} variables, {} PSD cones), {:.1} ms in all\n  wrote {written}\n",
@@ -942,6 +955,24 @@ struct CertifyArgs {
     proof: Option<usize>,
 }
 
+/// `--x-max`, or its default for `spec` (scaled by the envelope's scale with a tendon-speed
+/// envelope): a finite number above `eps1`.
+fn certify_x_max(spec: &Spec, x_max: Option<f64>) -> Result<f64, CliError> {
+    let x_max = x_max.unwrap_or(if spec.synthesis.max_initial_error.is_some() {
+        crate::synthesis::DEFAULT_X_MAX * crate::lmi::ENVELOPE_SCALE
+    } else {
+        crate::synthesis::DEFAULT_X_MAX
+    });
+    if !(x_max.is_finite() && x_max > spec.synthesis.eps1) {
+        return Err(CliError::Usage(format!(
+            "--x-max must be a finite number above eps1 = {}, found {}",
+            spec.synthesis.eps1,
+            crate::diag::Num(x_max)
+        )));
+    }
+    Ok(x_max)
+}
+
 fn certify(
     path: &Path,
     gains_path: &Path,
@@ -957,18 +988,7 @@ fn certify(
         )));
     }
     let spec = Spec::load(path)?;
-    let x_max = x_max.unwrap_or(if spec.synthesis.max_initial_error.is_some() {
-        crate::synthesis::DEFAULT_X_MAX * crate::lmi::ENVELOPE_SCALE
-    } else {
-        crate::synthesis::DEFAULT_X_MAX
-    });
-    if !(x_max.is_finite() && x_max > spec.synthesis.eps1) {
-        return Err(CliError::Usage(format!(
-            "--x-max must be a finite number above eps1 = {}, found {}",
-            spec.synthesis.eps1,
-            crate::diag::Num(x_max)
-        )));
-    }
+    let x_max = certify_x_max(&spec, x_max)?;
     let file = GainsFile::load_for(gains_path, &spec)?;
     // Every level from the spec (a max-decay design's claimed rate is checked, not trusted).
     let claimed = file.certificate.as_ref().and_then(|c| c.decay_rate);
@@ -1021,11 +1041,13 @@ fn certify(
     // The gains as the spec's module would hold them (rounded to f32 or to integers).
     let rendered = crate::gains::RenderedCheck::of(&spec, &problem, &j.x, (&f, &k, &g))
         .map_err(|e| CliError::Failure(format!("{}: {e}", crate::diag::shown(path))))?;
+    let modal = mode::judged(&spec, &file);
     let verdict = if c.certified
         && rendered.certified
         && proved
             .as_ref()
             .is_none_or(|(p, _)| p.proved_fraction == 1.0)
+        && modal.as_ref().is_none_or(Result::is_ok)
     {
         Verdict::Success
     } else {
@@ -1040,6 +1062,7 @@ fn certify(
             grid: grid.as_ref(),
             proved: proved.as_ref(),
             rendered: &rendered,
+            mode: modal.as_ref().map(mode::Judged::of),
         };
         io.json(&certify_json(&spec, gains_path, verdict, &report))?;
         return Ok(verdict);
@@ -1055,6 +1078,9 @@ fn certify(
     text.push_str(&format!("  {}\n", rendered.sentence()));
     if let Some((p, time)) = &proved {
         text.push_str(&proof_text(p, *time));
+    }
+    if let Some(m) = &modal {
+        text.push_str(&mode::Judged::of(m).line());
     }
     io.print(&text)?;
     Ok(verdict)
@@ -1160,6 +1186,7 @@ struct CertifyReport<'a> {
     grid: Option<&'a crate::verify::GridReport>,
     proved: Option<&'a (crate::prove::Proof, std::time::Duration)>,
     rendered: &'a crate::gains::RenderedCheck,
+    mode: Option<mode::Judged>,
 }
 
 /// `synth certify --json`: the verdict (`status`) and every claim with its one witness.
@@ -1203,6 +1230,7 @@ fn certify_json<'a>(
             time_ms: time.as_secs_f64() * 1e3,
         }),
         rendered: r.rendered,
+        mode: r.mode.clone(),
     }
 }
 

@@ -3,7 +3,8 @@
 //! state-feedback row `[F_j K_j]` (3 x n). Stored row-major in place (at most [`MAX`]
 //! entries, so the checks' loops over grid points allocate nothing); factorisations go
 //! through `linalg`. A gains file writes one as an array of rows, the same TOML a
-//! `[[f64; 3]; 3]` gives; a larger array is an error there.
+//! `[[f64; 3]; 3]` gives; a larger array is an error there. [`Square`] holds a square matrix
+//! of any order on the heap: the loop with the arm's mode (9 x 9, 12 x 12, `crate::modal`).
 
 use linalg::blas::Uplo;
 use linalg::factor;
@@ -183,6 +184,80 @@ impl<'de> Deserialize<'de> for Dense {
             )));
         }
         Ok(Dense::from_fn(rows.len(), cols, |r, c| rows[r][c]))
+    }
+}
+
+/// A square matrix of any order, row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Square {
+    /// The order.
+    pub n: usize,
+    /// Entries, row-major.
+    pub v: Vec<f64>,
+}
+
+impl Square {
+    /// The zero matrix.
+    pub fn zeros(n: usize) -> Self {
+        Square {
+            n,
+            v: vec![0.0; n * n],
+        }
+    }
+
+    /// `s I`.
+    pub fn identity(n: usize, s: f64) -> Self {
+        let mut m = Square::zeros(n);
+        for k in 0..n {
+            m.v[k * n + k] = s;
+        }
+        m
+    }
+
+    /// Entry `(r, c)`.
+    pub fn at(&self, r: usize, c: usize) -> f64 {
+        self.v[r * self.n + c]
+    }
+
+    /// Sets entry `(r, c)`.
+    pub fn set(&mut self, r: usize, c: usize, x: f64) {
+        self.v[r * self.n + c] = x;
+    }
+
+    /// `self * other`.
+    pub fn mul(&self, other: &Square) -> Square {
+        let n = self.n;
+        let mut out = Square::zeros(n);
+        for r in 0..n {
+            for k in 0..n {
+                let a = self.at(r, k);
+                if a != 0.0 {
+                    for c in 0..n {
+                        out.v[r * n + c] += a * other.at(k, c);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The largest absolute row sum (the infinity norm).
+    pub fn norm_inf(&self) -> f64 {
+        (0..self.n)
+            .map(|r| (0..self.n).map(|c| self.at(r, c).abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+    }
+
+    /// The largest real part of an eigenvalue (`linalg::hqr`); NaN where it fails.
+    pub fn spectral_abscissa(&self) -> f64 {
+        linalg::hqr::spectral_abscissa(&self.v, self.n).unwrap_or(f64::NAN)
+    }
+
+    /// The largest modulus of an eigenvalue; NaN where it fails.
+    pub fn spectral_radius(&self) -> f64 {
+        linalg::hqr::eigenvalues(&self.v, self.n).map_or(f64::NAN, |e| {
+            e.iter().fold(0.0, |a, &(re, im)| a.max(re.hypot(im)))
+        })
     }
 }
 

@@ -102,13 +102,25 @@ fn float_of(t: FloatType) -> Float {
 
 /// The header's line on the independent check of the gains as the module holds them.
 fn rendered_check(file: &GainsFile) -> String {
-    match file.certificate.as_ref().and_then(|c| c.rendered.as_ref()) {
+    let cert = file.certificate.as_ref();
+    let mut text = match cert.and_then(|c| c.rendered.as_ref()) {
         Some(r) => r.sentence(),
         None => {
             "The gains as rendered were not checked again (the gains file records no such check)."
                 .into()
         }
+    };
+    if let Some(b) = cert.and_then(|c| c.max_bandwidth) {
+        text.push_str(&format!(
+            " Every pole of the loop lies at a real part of at least -{} 1/s (the fuzzy model's rule pairs and the robust grid points).",
+            crate::diag::Num(b)
+        ));
     }
+    if let Some(m) = cert.and_then(|c| c.mode.as_ref()) {
+        text.push(' ');
+        text.push_str(&m.sentence());
+    }
+    text
 }
 
 /// The fixed-point design the generator makes for `spec` with gains `f`, `g` (the

@@ -147,6 +147,70 @@ pub struct CertificateInfo {
     /// (rounded to its precision).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rendered: Option<RenderedCheck>,
+    /// The bandwidth bound (1/s) the conditions hold with (`synthesis.max_bandwidth`): the
+    /// loop's poles at real parts `>= -max_bandwidth`, on the fuzzy model and at the robust
+    /// points.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_bandwidth: Option<f64>,
+    /// With `[synthesis.mode]`: the certificate of the loop with the arm's first bending
+    /// mode over a range (docs/dynamics.md), for the gains as the module holds them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mode: Option<ModeCertificateInfo>,
+}
+
+/// `[certificate.mode]`: eqs. (D7) and (D8) of docs/dynamics.md hold for every mode in the
+/// range, cell by cell, each cell with its own Lyapunov matrix, checked independently of
+/// the solver for the gains as the module holds them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeCertificateInfo {
+    /// The range's frequencies (Hz).
+    pub frequency_hz: [f64; 2],
+    /// The range's damping ratios.
+    pub damping_ratio: [f64; 2],
+    /// What was checked, in words.
+    pub conditions: Vec<String>,
+    /// `"f32"`, `"f64"` or `"fixed"`: the precision of the gains checked.
+    pub precision: String,
+    /// The smallest slack over every cell and condition.
+    pub margin: f64,
+    /// Where it is.
+    pub worst: String,
+    /// The cells, in the order of their low corners.
+    pub cell: Vec<ModeCellInfo>,
+}
+
+impl ModeCertificateInfo {
+    /// One sentence for a module's header.
+    pub fn sentence(&self) -> String {
+        let range = crate::modal::ModeRange {
+            frequency_hz: self.frequency_hz,
+            damping_ratio: self.damping_ratio,
+        };
+        format!(
+            "With the arm's first bending mode anywhere in {} between the commanded pose and the tip, the loop is certified too, for the gains as held in {} ({}; {} cell(s) of the range, one Lyapunov matrix each; docs/dynamics.md), worst margin {:.3e}.",
+            range.describe(),
+            self.precision,
+            self.conditions.join("; "),
+            self.cell.len(),
+            self.margin
+        )
+    }
+}
+
+/// `[[certificate.mode.cell]]`: one cell of the range and its Lyapunov matrix.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeCellInfo {
+    /// Frequencies (Hz).
+    pub frequency_hz: [f64; 2],
+    /// Damping ratios.
+    pub damping_ratio: [f64; 2],
+    /// Smallest slack in the cell.
+    pub margin: f64,
+    /// `X` (`V = x' X^-1 x` on `x = [p; q; w; z]`, 9 x 9 or 12 x 12), by rows.
+    #[serde(rename = "X")]
+    pub x: Vec<Vec<f64>>,
 }
 
 /// `[certificate.rendered]`: Theorem 1's conditions checked again (`verify`, independent of
@@ -332,6 +396,8 @@ impl GainsFile {
                     .map(|p| if p { "proved" } else { "assumed" }.to_string()),
                 proof: None,
                 rendered: RenderedCheck::of(spec, &problem, &d.x, (&d.f, &d.k, &d.g)).ok(),
+                max_bandwidth: s.max_bandwidth,
+                mode: None,
             }),
             optimum: Some(d.optimum.clone()),
             solver: Some(SolverInfo {

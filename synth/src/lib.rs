@@ -24,6 +24,7 @@ pub mod kinematics;
 pub mod lmi;
 pub mod mat3;
 pub mod membership;
+pub mod modal;
 pub mod ode;
 pub mod output;
 pub mod plot;

@@ -32,6 +32,7 @@
 
 mod affine;
 mod builder;
+pub mod family;
 
 pub use builder::build;
 
@@ -93,6 +94,10 @@ pub struct Problem {
     /// sample rate) and the law `u' = sum_j w_j (F_j e + K_j z + G_j eta_r)`
     /// (`synthesis.integral`, docs/synthesis.md).
     pub integral: bool,
+    /// Bandwidth bound `lambda` (1/s): every pole of the loop (the fuzzy model's pairs and
+    /// the robust points) at a real part `>= -lambda`, by `He(A X) + 2 lambda X >= 0`
+    /// relaxed pairwise (`synthesis.max_bandwidth`, docs/synthesis.md); `None` for none.
+    pub max_bandwidth: Option<f64>,
 }
 
 impl Default for Problem {
@@ -114,6 +119,7 @@ impl Default for Problem {
             model_error_bound: None,
             objective: Objective::Feasibility,
             integral: false,
+            max_bandwidth: None,
         }
     }
 }
@@ -274,6 +280,8 @@ pub struct Dims {
     pub invariance: bool,
     /// Whether the state carries the integrator (`n = 6`).
     pub integral: bool,
+    /// Whether the bandwidth bound is imposed (one cone of size `n` per pair and point).
+    pub bandwidth: bool,
 }
 
 /// The size of an SDP: what Clarabel is handed.
@@ -296,6 +304,14 @@ fn svec(d: usize) -> usize {
     d * (d + 1) / 2
 }
 
+/// Nonzeros of a family with one cone per pair (terms of two rules' gains) and one per
+/// robust point (every rule's): the sampled-data and the bandwidth conditions.
+fn sampled_terms_of(pairs: usize, robust: usize, p: usize, sq: usize) -> usize {
+    pairs
+        .saturating_mul(100 * sq)
+        .saturating_add(robust.saturating_mul((54 * p.max(1) + 20) * sq))
+}
+
 impl Dims {
     /// The dimensions of `problem` in design mode.
     pub fn of(problem: &Problem) -> Self {
@@ -315,6 +331,7 @@ impl Dims {
                     && (problem.decay > 0.0 || problem.objective == Objective::MaxDecay)
             }),
             integral: problem.integral,
+            bandwidth: problem.max_bandwidth.is_some(),
         }
     }
 
@@ -330,6 +347,7 @@ impl Dims {
         let d = n + c * N + self.inputs + extra;
         let model = pairs.saturating_add(self.robust);
         let sampled_cones = if self.sampled { model } else { 0 };
+        let bandwidth_cones = if self.bandwidth { model } else { 0 };
         let tendon = if self.tendon_rows { 3 * p } else { 0 };
         let gain = if self.min_gain { p } else { 0 };
         let bound_d = n + c * N;
@@ -339,6 +357,7 @@ impl Dims {
             pairs.saturating_mul(svec(d)),
             self.robust.saturating_mul(svec(d)),
             sampled_cones.saturating_mul(svec(2 * n + extra)),
+            bandwidth_cones.saturating_mul(svec(n + extra)),
             tendon.saturating_mul(svec(bound_d + 1)),
             gain.saturating_mul(svec(bound_d + N)),
         ]
@@ -350,9 +369,7 @@ impl Dims {
         let per_pair = (100 + 100 * c + 50 * usize::from(self.norm_bound)) * sq;
         let per_robust = ((72 + 54 * c + 18 * usize::from(self.norm_bound)) * p.max(1) + 100) * sq;
         let sampled_terms = if self.sampled {
-            pairs
-                .saturating_mul(100 * sq)
-                .saturating_add(self.robust.saturating_mul((54 * p.max(1) + 20) * sq))
+            sampled_terms_of(pairs, self.robust, p, sq)
         } else {
             0
         };
@@ -360,6 +377,11 @@ impl Dims {
             pairs.saturating_mul(per_pair),
             self.robust.saturating_mul(per_robust),
             sampled_terms,
+            if self.bandwidth {
+                sampled_terms_of(pairs, self.robust, p, sq)
+            } else {
+                0
+            },
             tendon.saturating_mul(30 * sq),
             gain.saturating_mul(60 * sq),
             12 * sq,
@@ -367,7 +389,9 @@ impl Dims {
         .iter()
         .fold(0usize, |a, b| a.saturating_add(*b));
         let multipliers = if self.norm_bound {
-            model.saturating_add(sampled_cones)
+            model
+                .saturating_add(sampled_cones)
+                .saturating_add(bandwidth_cones)
         } else {
             0
         };
@@ -389,6 +413,11 @@ impl Dims {
                     + block(self.robust, svec(2 * n + extra), v_all)
             } else {
                 0.0
+            }
+            + if self.bandwidth {
+                block(pairs, svec(n + extra), v_pair) + block(self.robust, svec(n + extra), v_all)
+            } else {
+                0.0
             };
         SdpSize {
             variables,
@@ -396,6 +425,7 @@ impl Dims {
             cones: (1 + invariance)
                 .saturating_add(model)
                 .saturating_add(sampled_cones)
+                .saturating_add(bandwidth_cones)
                 .saturating_add(tendon)
                 .saturating_add(gain),
             rows,
@@ -732,6 +762,9 @@ mod tests {
                 prob.objective = Objective::MinGain;
             }
             prob.integral = bit(7);
+            if bit(1) && bit(0) {
+                prob.max_bandwidth = Some(20.0);
+            }
             let sdp = build(&prob, Mode::Design, &settings);
             let size = Dims::of(&prob).size();
             assert_eq!(size.variables, sdp.variables(), "mask {mask}");

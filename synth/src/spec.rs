@@ -140,6 +140,26 @@ pub struct Synthesis {
     /// `integral = true`: integral action, the state `[e; z]` with `z' = e` and a gain
     /// `K_j` per rule (docs/synthesis.md, "Integral action").
     pub integral: bool,
+    /// `max_bandwidth` (1/s): every pole of the kinematic loop (the fuzzy model's pairs and
+    /// the robust points) at a real part of at least `-max_bandwidth` (docs/synthesis.md,
+    /// "Bandwidth"); `None` for no bound.
+    pub max_bandwidth: Option<f64>,
+    /// `[synthesis.mode]`: certify the loop with the arm's first bending mode over a range
+    /// (docs/dynamics.md); `None` for none.
+    pub mode: Option<ModeCertificate>,
+}
+
+/// `[synthesis.mode]`: the range of the arm's first bending mode a design is certified for,
+/// and where (docs/dynamics.md, "A certificate with the mode").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModeCertificate {
+    /// Frequencies and damping ratios.
+    pub range: crate::modal::ModeRange,
+    /// Points per axis of the workspace grid where the manipulator's own `J(eta)` is
+    /// imposed with every model-error vertex.
+    pub grid: usize,
+    /// Samples per axis of the range for the sampled condition.
+    pub samples: usize,
 }
 
 /// Additive model error of the simulated plant, `dJ(t) = D0 + D1 sin(omega t)`, eq. (31).

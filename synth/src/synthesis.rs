@@ -6,6 +6,8 @@
 //! other outcome is a typed [`SynthesisError`] with its own message and exit code.
 //! [`certify`] decides whether given gains carry the certificate.
 
+pub mod modal;
+
 use std::fmt;
 
 use serde::{Deserialize, Serialize};
@@ -142,6 +144,7 @@ fn base_problem(spec: &Spec) -> Problem {
         model_error_bound: spec.synthesis.model_error_bound,
         objective: spec.synthesis.objective,
         integral: spec.synthesis.integral,
+        max_bandwidth: spec.synthesis.max_bandwidth,
     }
 }
 
@@ -209,7 +212,7 @@ pub fn true_jacobian(
 /// The loop frozen at the points of a workspace grid with the arm's bending mode
 /// ([`crate::dynamics::frozen_abscissa`], the manipulator's own `J(eta)`, continuous
 /// control): where it is stable. Samples, not a proof, and not part of the certificate.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModeReport {
     /// The spec's mode.
     pub mode: crate::dynamics::Mode,

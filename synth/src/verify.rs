@@ -41,6 +41,10 @@ pub enum Worst {
     Robust(usize, [f64; 3]),
     /// The sampled-data condition at robust point `k` (numbered from 1) at `eta`.
     RobustSampled(usize, [f64; 3]),
+    /// The bandwidth bound for rules `i <= j`.
+    Bandwidth(usize, usize),
+    /// The bandwidth bound at robust point `k` (numbered from 1) at `eta`.
+    RobustBandwidth(usize, [f64; 3]),
     /// The speed limit of tendon `k` under rule `j` (both numbered from 1).
     Tendon(usize, usize),
     /// The invariance of the ellipsoid `E` under the reference input.
@@ -61,6 +65,12 @@ impl std::fmt::Display for Worst {
             Worst::RobustSampled(k, eta) => write!(
                 f,
                 "the sampled-data condition at robust point {k} at [{:.4}, {:.4}, {:.4}]",
+                eta[0], eta[1], eta[2]
+            ),
+            Worst::Bandwidth(i, j) => write!(f, "the bandwidth bound of rules ({i}, {j})"),
+            Worst::RobustBandwidth(k, eta) => write!(
+                f,
+                "the bandwidth bound at robust point {k} at [{:.4}, {:.4}, {:.4}]",
                 eta[0], eta[1], eta[2]
             ),
             Worst::Tendon(j, k) => write!(f, "the speed limit of tendon {k} under rule {j}"),
@@ -451,6 +461,7 @@ pub fn verify(problem: &Problem, x: &Dense, f: &[Mat3], k: &[Mat3], g: &[Mat3]) 
     let bounds = if shape_ok {
         check_sampled_pairs(problem, &lp, &mut tally);
         check_robust_points(problem, &lp, &mut tally);
+        check_bandwidth(problem, &lp, &mut tally);
         check_envelope(problem, &lp, &mut tally)
     } else {
         EnvelopeBounds {
@@ -558,6 +569,54 @@ fn check_robust_points(problem: &Problem, lp: &Loop, tally: &mut Tally) {
             let c = shifted(&s, d, 1.0, problem.eps2);
             tally.matrix(problem, &c, d, &q, Worst::RobustSampled(k + 1, pt.eta));
         }
+    }
+}
+
+/// `He(A_ij X + A_ji X) + 4 lambda X` (size `n`) and `Q = M_i + M_j` (3 x n), the
+/// bandwidth bound's pair (docs/synthesis.md, "Bandwidth").
+pub fn bandwidth_pair(
+    problem: &Problem,
+    lp: &Loop,
+    lambda: f64,
+    i: usize,
+    j: usize,
+) -> (Vec<f64>, usize, Vec<f64>) {
+    let n = lp.dim();
+    let ax = lp.closed_pair(&problem.b[i], &problem.b[j], i, j);
+    let s = (0..n * n)
+        .map(|k| {
+            let (r, c) = (k / n, k % n);
+            ax.at(r, c) + ax.at(c, r) + 4.0 * lambda * lp.x.at(r, c)
+        })
+        .collect();
+    let q = lp.m(i).add_scaled(1.0, &lp.m(j)).as_slice().to_vec();
+    (s, n, q)
+}
+
+/// The bandwidth bound for every pair and robust point (the latter with its plant and the
+/// blended gains).
+fn check_bandwidth(problem: &Problem, lp: &Loop, tally: &mut Tally) {
+    let Some(lambda) = problem.max_bandwidth else {
+        return;
+    };
+    for j in 0..problem.rules() {
+        for i in 0..=j {
+            let (s, d, q) = bandwidth_pair(problem, lp, lambda, i, j);
+            let c = shifted(&s, d, 1.0, problem.eps2);
+            tally.matrix(problem, &c, d, &q, Worst::Bandwidth(i + 1, j + 1));
+        }
+    }
+    let mut one = Problem {
+        b: vec![mat3::ZERO],
+        robust: Vec::new(),
+        ..problem.clone()
+    };
+    for (k, pt) in problem.robust.iter().enumerate() {
+        one.b[0] = pt.b;
+        let blended = lp.blended(&pt.w);
+        let (s, d, q) = bandwidth_pair(&one, &blended, lambda, 0, 0);
+        let c = shifted(&s, d, 1.0, problem.eps2);
+        tally.matrix(problem, &c, d, &q, Worst::RobustBandwidth(k + 1, pt.eta));
     }
 }
 

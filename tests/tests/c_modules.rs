@@ -2,8 +2,8 @@
 //! header promises (`gcc -std=c99 -Wall -Wextra -Werror -pedantic`, and `-Wconversion
 //! -Wdouble-promotion` for the f32 and integer flavours), against synth's own f64
 //! evaluation of eq. (29) at 10,000 random `(eta, eta_r)` per module: f64 within 1e-12 and
-//! f32 within 1e-6 of the terms' magnitude, the integer module within its `ERROR_BOUND`;
-//! and against the Rust module rendered from the same design, bit for bit (they perform the
+//! f32 within `synth::prove::GAIN_ERROR_F32` (4e-6, what the proof allows) of the terms'
+//! magnitude, the integer module within its `ERROR_BOUND`; and against the Rust module rendered from the same design, bit for bit (they perform the
 //! same operations in the same order). Fault inputs give fault codes and zero speeds; the
 //! integer module's extremes run under UBSan, which traps on any signed overflow.
 
@@ -271,6 +271,7 @@ macro_rules! rust_f32_module {
 fn rust_f32(name: &str, v: &[f32; 6]) -> Outputs {
     match name {
         "firmware_line" => rust_f32_module!(firmware_line, v),
+        "firmware_line_mode" => rust_f32_module!(firmware_line_mode, v),
         "paper_line" => rust_f32_module!(paper_line, v),
         _ => panic!("a new f32 spec with C output, `{name}`: add its Rust module here"),
     }
@@ -396,7 +397,13 @@ fn c_f32_matches_synth_and_the_rust_module() {
             "{} (C, f32): {PAIRS} pairs, bit for bit the Rust module; worst error {worst:.2e} of the terms' magnitude",
             spec.name
         );
-        assert!(worst <= 1e-6, "{}: {worst}", spec.name);
+        // The relative error the whole-workspace proof allows an f32 module's blended gains
+        // (synth::prove::GAIN_ERROR_F32), here on the command they make.
+        assert!(
+            worst <= synth::prove::GAIN_ERROR_F32,
+            "{}: {worst}",
+            spec.name
+        );
     }
 }
 

@@ -201,6 +201,7 @@ macro_rules! f32_module {
 }
 
 f32_module!(firmware_line_agrees, firmware_line);
+f32_module!(firmware_line_mode_agrees, firmware_line_mode);
 f32_module!(paper_line_agrees, paper_line);
 f64_module!(paper_line_sigma100_agrees, paper_line_sigma100);
 f64_module!(paper_ellipse_agrees, paper_ellipse);
@@ -216,6 +217,7 @@ fn every_shipped_spec_is_compared() {
     let tested = [
         "firmware_line",
         "firmware_line_fixed",
+        "firmware_line_mode",
         "firmware_line_pi",
         "paper_ellipse",
         "paper_line",

@@ -40,6 +40,18 @@ const MODE: &[Edit] = &[
     ("manipulator.dynamics.frequency_hz", Some("20.0")),
     ("manipulator.dynamics.damping_ratio", Some("0.3")),
 ];
+/// A context with a certificate with the arm's bending mode (a range `paper_line`'s loop
+/// holds in one cell, so that each case is one small solve).
+const MODE_CERTIFICATE: &[Edit] = &[
+    ("synthesis.mode.frequency_hz", Some("[30.0, 40.0]")),
+    ("synthesis.mode.damping_ratio", Some("[0.5, 1.0]")),
+];
+/// The same at a sample rate.
+const MODE_SAMPLED: &[Edit] = &[
+    ("synthesis.sample_rate_hz", Some("200.0")),
+    ("synthesis.mode.frequency_hz", Some("[30.0, 40.0]")),
+    ("synthesis.mode.damping_ratio", Some("[0.5, 1.0]")),
+];
 /// A context with an ellipsoid of initial errors (A_r = 0 needs a decay rate for it).
 const ELLIPSOID: &[Edit] = &[
     ("synthesis.decay_rate", Some("0.1")),
@@ -82,6 +94,48 @@ const fn case(
 /// One case per documented field, in a context where it acts; then the contexts where a
 /// field cannot act and is refused.
 const CASES: &[Case] = &[
+    case(
+        "synthesis.max_bandwidth",
+        &[],
+        &[("synthesis.max_bandwidth", Some("5.0"))],
+        Changes,
+    ),
+    case(
+        "synthesis.mode.frequency_hz",
+        MODE_CERTIFICATE,
+        &[("synthesis.mode.frequency_hz", Some("[30.0, 35.0]"))],
+        Changes,
+    ),
+    case(
+        "synthesis.mode.damping_ratio",
+        MODE_CERTIFICATE,
+        &[("synthesis.mode.damping_ratio", Some("[0.5, 0.8]"))],
+        Changes,
+    ),
+    case(
+        "synthesis.mode.grid",
+        MODE_CERTIFICATE,
+        &[("synthesis.mode.grid", Some("2"))],
+        Changes,
+    ),
+    case(
+        "synthesis.mode.samples",
+        MODE_SAMPLED,
+        &[("synthesis.mode.samples", Some("3"))],
+        Changes,
+    ),
+    case(
+        "synthesis.mode.samples",
+        MODE_CERTIFICATE,
+        &[("synthesis.mode.samples", Some("3"))],
+        Refused,
+    ),
+    case(
+        "synthesis.mode.frequency_hz",
+        &[("synthesis.model_error_bound", Some("0.05"))],
+        MODE_CERTIFICATE,
+        Refused,
+    ),
     case("name", &[], &[("name", Some("\"line_two\""))], Changes),
     case(
         "description",

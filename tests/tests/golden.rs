@@ -94,13 +94,24 @@ fn fresh_gains(spec: &Spec, source: &str) -> GainsFile {
         design.optimum.refinement = Some(refinement);
         let mut file = GainsFile::from_design(spec, source, &design);
         file.certificate.as_mut().unwrap().proof = Some(proof);
-        return file;
+        return with_mode(spec, file, &settings);
     }
     let points: Vec<_> = spec.model.local.iter().map(|m| m.point).collect();
     let design =
         synth::synthesis::synthesize(&synth::synthesis::problem_of(spec), &points, &settings)
             .unwrap_or_else(|e| panic!("{source}: {e}"));
-    GainsFile::from_design(spec, source, &design)
+    with_mode(
+        spec,
+        GainsFile::from_design(spec, source, &design),
+        &settings,
+    )
+}
+
+/// The certificate with the arm's mode, as `synth solve` adds it (`[synthesis.mode]`).
+fn with_mode(spec: &Spec, mut file: GainsFile, settings: &synth::lmi::SolveSettings) -> GainsFile {
+    synth::synthesis::modal::attach(spec, &mut file, settings)
+        .unwrap_or_else(|e| panic!("{}: the certificate with the mode: {e:?}", spec.name));
+    file
 }
 
 #[test]

@@ -90,6 +90,13 @@ pub(super) struct Solved<'a> {
     tendon_bound: Option<Vec3>,
     #[serde(skip_serializing_if = "Option::is_none")]
     proof: Option<ProofJson<'a>>,
+    /// With `[synthesis.mode]`: the certificate with the arm's bending mode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mode_certificate: Option<&'a crate::gains::ModeCertificateInfo>,
+    /// With `[manipulator.dynamics]`: the loop frozen at grid points with the spec's mode
+    /// (samples, not part of the certificate).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    frozen_mode: Option<crate::synthesis::ModeReport>,
 }
 
 /// Where a design was written, and its grid reports.
@@ -100,6 +107,8 @@ pub(super) struct Written<'a> {
     pub(super) true_jacobian: Option<&'a GridReport>,
     pub(super) validation: Option<&'a GridReport>,
     pub(super) proof: Option<ProofJson<'a>>,
+    pub(super) mode_certificate: Option<&'a crate::gains::ModeCertificateInfo>,
+    pub(super) frozen_mode: Option<crate::synthesis::ModeReport>,
 }
 
 impl<'a> Solved<'a> {
@@ -139,6 +148,8 @@ impl<'a> Solved<'a> {
             optimum: &d.optimum,
             tendon_bound: c.tendon_bound,
             proof: w.proof,
+            mode_certificate: w.mode_certificate,
+            frozen_mode: w.frozen_mode,
         }
     }
 }
@@ -185,6 +196,9 @@ pub(super) struct Certified<'a> {
     pub(super) proof: Option<ProofJson<'a>>,
     /// The independent check of the gains as the spec's module holds them.
     pub(super) rendered: &'a crate::gains::RenderedCheck,
+    /// With `[synthesis.mode]`: the certificate with the arm's bending mode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) mode: Option<super::mode::Judged>,
 }
 
 /// `synth certify --prove --json`'s `proof`.

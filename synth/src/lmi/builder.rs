@@ -8,8 +8,10 @@
 //! 3. [`Builder::robust_conditions`]: the same at each robust point with its own plant;
 //! 4. [`Builder::sampled_data`]: the discrete Lyapunov condition at the sample rate, for the
 //!    pairs and the robust points (docs/synthesis.md);
-//! 5. [`Builder::tendon_rows`]: the tendon-speed limit on the ellipsoid;
-//! 6. [`Builder::gain_bound`]: min-gain's bound `gamma^2`.
+//! 5. [`Builder::bandwidth`]: `He(A_ij X + A_ji X) + 4 lambda X >= margin I`, the poles at
+//!    real parts `>= -lambda`, for the pairs and the robust points (docs/synthesis.md);
+//! 6. [`Builder::tendon_rows`]: the tendon-speed limit on the ellipsoid;
+//! 7. [`Builder::gain_bound`]: min-gain's bound `gamma^2`.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
@@ -21,19 +23,19 @@ use crate::mat3::{self, Mat3};
 
 /// Emits rows for `S >= 0` (`S` dense symmetric of affine expressions).
 #[derive(Default)]
-struct Emitter {
-    rows: usize,
-    ii: Vec<usize>,
-    jj: Vec<usize>,
-    vv: Vec<f64>,
-    b: Vec<f64>,
-    cones: Vec<SupportedConeT<f64>>,
+pub(super) struct Emitter {
+    pub(super) rows: usize,
+    pub(super) ii: Vec<usize>,
+    pub(super) jj: Vec<usize>,
+    pub(super) vv: Vec<f64>,
+    pub(super) b: Vec<f64>,
+    pub(super) cones: Vec<SupportedConeT<f64>>,
 }
 
 impl Emitter {
     /// `svec(S)`: the upper triangle column by column, off-diagonal entries scaled by
     /// `sqrt 2` (Clarabel's `PSDTriangleConeT`).
-    fn psd(&mut self, s: &AffMat) {
+    pub(super) fn psd(&mut self, s: &AffMat) {
         let d = s.rows();
         for c in 0..d {
             for r in 0..=c {
@@ -404,6 +406,55 @@ impl<'a> Builder<'a> {
         }
     }
 
+    /// `He(A_ij X + A_ji X) + 4 lambda X - margin I` and `Q = M_i + M_j` (a model error
+    /// enters as `+He(E' dJ Q)`; the norm ball is symmetric, so the emitter's `-He` form
+    /// covers it).
+    fn bandwidth_cone(&self, lambda: f64, b: [&Mat3; 2], m: [&AffMat; 2]) -> ModelCone {
+        let n = self.dim;
+        let [mi, mj] = m;
+        let ax = self.closed_pair(b, m);
+        let mut s = AffMat::zeros(n, n);
+        for r in 0..n {
+            for c in r..n {
+                let mut e = Affine::default();
+                e.add_scaled(1.0, ax.at(r, c));
+                e.add_scaled(1.0, ax.at(c, r));
+                e.add_scaled(4.0 * lambda, self.x.at(r, c));
+                if r == c {
+                    e.add_scaled(-1.0, &self.margin());
+                }
+                s.set_sym(r, c, e);
+            }
+        }
+        ModelCone {
+            s,
+            q: mi.sum_scaled(mj, 1.0),
+        }
+    }
+
+    /// The bandwidth bound (`Problem::max_bandwidth`): `sum_ij w_i w_j (He(A_ij X) + 2
+    /// lambda X) >= 0` relaxed pairwise, and at each robust point with its plant, so that
+    /// every eigenvalue `s` of the loop there has `Re s >= -lambda` (for a left eigenvector
+    /// `v`, `v* (A X + X A' + 2 lambda X) v = 2 (Re s + lambda) v* X v`).
+    fn bandwidth(&mut self) {
+        let Some(lambda) = self.problem.max_bandwidth else {
+            return;
+        };
+        let p = self.problem;
+        for j in 0..p.rules() {
+            for i in 0..=j {
+                let cone =
+                    self.bandwidth_cone(lambda, [&p.b[i], &p.b[j]], [&self.m[i], &self.m[j]]);
+                self.model_cone(&cone);
+            }
+        }
+        for pt in &p.robust {
+            let mb = AffMat::blend(&self.m, &pt.w);
+            let cone = self.bandwidth_cone(lambda, [&pt.b, &pt.b], [&mb, &mb]);
+            self.model_cone(&cone);
+        }
+    }
+
     /// `[[X, 0, A'], [0, X_e, B'], [A, B, R]] >= 0` (the `X_e` block only when coupled):
     /// `A X^-1 A' + B X_e^-1 B' <= R`, for `rows x n` `A` and `rows x 3` `B`.
     fn bound_cone(&mut self, a: &AffMat, b: &AffMat, rhs: &AffMat) {
@@ -508,6 +559,7 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
     b.pair_conditions();
     b.robust_conditions();
     b.sampled_data();
+    b.bandwidth();
     b.tendon_rows();
     let gain_var = b.gain_bound();
     b.finish(gain_var)

@@ -147,6 +147,19 @@ pub(super) struct RawSynthesis {
     pub(super) prove: Option<bool>,
     pub(super) prove_boxes: Option<usize>,
     pub(super) integral: Option<bool>,
+    pub(super) max_bandwidth: Option<f64>,
+    pub(super) mode: Option<RawModeCertificate>,
+}
+
+/// `[synthesis.mode]`: the range of the arm's first bending mode the design is certified
+/// for (docs/dynamics.md).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawModeCertificate {
+    pub(super) frequency_hz: [f64; 2],
+    pub(super) damping_ratio: [f64; 2],
+    pub(super) grid: Option<usize>,
+    pub(super) samples: Option<usize>,
 }
 
 /// `synthesis.robust`.

@@ -10,7 +10,10 @@ use super::raw::{
 use super::{DEFAULT_WIDTH_FRACTION, MAX_FIDELITY_GRID};
 use crate::lmi::Objective;
 
-use super::{FuzzySettings, Reference, Simulation, Spec, Synthesis, UNITY_TOLERANCE, Workspace};
+use super::{
+    FuzzySettings, ModeCertificate, Reference, Simulation, Spec, Synthesis, UNITY_TOLERANCE,
+    Workspace,
+};
 use crate::diag::Num;
 use crate::dynamics::{ArmDynamics, Mode};
 use crate::fuzzy::FuzzyModel;
@@ -109,6 +112,10 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
     }
     let rules = RuleBase { vars: [px, py, pz] };
     let (fuzzy, model) = fuzzy_model(&manipulator, rules, &workspace, f, p)?;
+    check_mode_work(&synthesis, model.local.len(), r.b_r[0].len(), p);
+    if !p.is_empty() {
+        return None;
+    }
     check_tendons(
         &manipulator,
         &workspace,
@@ -424,6 +431,7 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
     let prove = prove_budget(s, p);
     vertices_are_read(s, prove.is_some(), p);
     let integral = integral_mode(s, p);
+    let (max_bandwidth, mode) = (bandwidth(s, p), mode_certificate(s, p));
     Synthesis {
         sigma1: s.sigma1,
         sigma2: s.sigma2,
@@ -441,7 +449,139 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
         refine,
         prove,
         integral,
+        max_bandwidth,
+        mode,
     }
+}
+
+/// Largest `max_bandwidth` accepted (1/s).
+pub const MAX_BANDWIDTH: f64 = 1e6;
+
+/// `synthesis.max_bandwidth`: a positive rate (1/s), above the decay rate it must coexist
+/// with.
+fn bandwidth(s: &RawSynthesis, p: &mut Problems) -> Option<f64> {
+    let b = s.max_bandwidth?;
+    if !(b > 0.0 && b <= MAX_BANDWIDTH) {
+        p.add(
+            "synthesis.max_bandwidth",
+            format!(
+                "expected a positive rate (1/s) up to {}, found {}",
+                Num(MAX_BANDWIDTH),
+                Num(b)
+            ),
+        );
+    } else if s.decay_rate.is_some_and(|a| a >= b) {
+        p.add(
+            "synthesis.max_bandwidth",
+            format!(
+                "every pole lies between -max_bandwidth and -decay_rate: expected more than decay_rate = {}, found {}",
+                Num(s.decay_rate.unwrap_or(0.0)),
+                Num(b)
+            ),
+        );
+    }
+    Some(b)
+}
+
+/// The most work one cell of `[synthesis.mode]` may pose, in units of a sampled P
+/// condition (a PSD cone of size 18, `svec` 171): each condition weighs `(svec(d) /
+/// 171)^2`. At 92 units (`firmware_line_mode`) a cell's solve takes about 13 s on this
+/// machine, and a search has at most 5 (`synthesis::modal::MAX_DEPTH`).
+pub const MAX_MODE_WORK: f64 = 400.0;
+
+/// The certificate with the mode poses, per cell, every rule pair and grid point at the
+/// four corners and at every sample: refused before any work when that is too much.
+fn check_mode_work(s: &Synthesis, rules: usize, inputs: usize, p: &mut Problems) {
+    let Some(m) = &s.mode else { return };
+    let n = crate::modal::order(s.integral);
+    let weight = |d: usize| {
+        let v = (d * (d + 1) / 2) as f64 / 171.0;
+        v * v
+    };
+    let pairs = rules * (rules + 1) / 2;
+    let points = if m.grid >= 2 { m.grid.pow(3) } else { 0 } * s.model_error_vertices.len().max(1);
+    let samples = if s.sample_rate_hz.is_some() {
+        m.samples * m.samples
+    } else {
+        0
+    };
+    let per_loop = 4.0 * weight(n + inputs) + samples as f64 * weight(2 * n);
+    let work = (pairs + points) as f64 * per_loop;
+    if work > MAX_MODE_WORK {
+        p.add(
+            "synthesis.mode",
+            format!(
+                "expected at most {} units of work a cell (conditions weighted by size, a sampled 9 x 9 one counting 1, about 0.14 s of solve each), found ({pairs} rule pairs + {points} grid points) x {per_loop:.2} = {work:.0}: a smaller grid or fewer samples",
+                Num(MAX_MODE_WORK)
+            ),
+        );
+    }
+}
+
+/// Largest grid and sample count of `[synthesis.mode]` (per axis).
+pub const MAX_MODE_GRID: usize = 9;
+
+/// `[synthesis.mode]`: ranges within what `[manipulator.dynamics]` accepts, low ends first;
+/// the grid and the samples bounded (the SDP grows with their cubes and squares).
+fn mode_certificate(s: &RawSynthesis, p: &mut Problems) -> Option<ModeCertificate> {
+    let raw = s.mode.as_ref()?;
+    let mut range_of = |field: &str, v: [f64; 2], bounds: (f64, f64), what: &str| {
+        for (k, x) in v.iter().enumerate() {
+            if let Some(m) = crate::diag::out_of_range(*x, bounds, what) {
+                p.add(format!("synthesis.mode.{field}[{k}]"), m);
+            }
+        }
+        if v[0] > v[1] {
+            p.add(
+                format!("synthesis.mode.{field}"),
+                format!("expected [low, high], found [{}, {}]", Num(v[0]), Num(v[1])),
+            );
+        }
+    };
+    range_of(
+        "frequency_hz",
+        raw.frequency_hz,
+        crate::dynamics::FREQUENCY_HZ,
+        "a natural frequency (Hz)",
+    );
+    range_of(
+        "damping_ratio",
+        raw.damping_ratio,
+        crate::dynamics::DAMPING_RATIO,
+        "a damping ratio",
+    );
+    let mut count = |field: &str, v: Option<usize>, default: usize| {
+        let n = v.unwrap_or(default);
+        if v.is_some() && !(2..=MAX_MODE_GRID).contains(&n) {
+            p.add(
+                format!("synthesis.mode.{field}"),
+                format!("expected 2 to {MAX_MODE_GRID} per axis, found {n}"),
+            );
+        }
+        n
+    };
+    let grid = count("grid", raw.grid, crate::synthesis::modal::GRID);
+    let samples = count("samples", raw.samples, crate::synthesis::modal::SAMPLES);
+    if raw.samples.is_some() && s.sample_rate_hz.is_none() {
+        p.add(
+            "synthesis.mode.samples",
+            "the samples are where the sampled loop is checked: set synthesis.sample_rate_hz too",
+        );
+    }
+    if s.model_error_bound.is_some() {
+        p.add(
+            "synthesis.mode",
+            "the certificate with the mode covers model-error vertices, not a norm bound: use synthesis.model_error_vertices",
+        );
+    }
+    Some(ModeCertificate {
+        range: crate::modal::ModeRange {
+            frequency_hz: raw.frequency_hz,
+            damping_ratio: raw.damping_ratio,
+        },
+        grid,
+        samples,
+    })
 }
 
 /// `synthesis.robust`: whether the synthesis is refined by the prover (`"proved"`) and

@@ -1,0 +1,286 @@
+//! The conditions of a certificate with the mode, and their check by eigenvalues,
+//! independent of the solver (docs/dynamics.md, "A certificate with the mode").
+//!
+//! With `V = x' X^-1 x` on the loop's state `x = [p; q; w; z]` (eq. D5) and the plant's
+//! rules weighed as the controller's (the premises at the tip: the assumption of
+//! docs/dynamics.md), the double sum over rules is relaxed pairwise as in Theorem 1. With
+//! `S = A_ij + A_ji` (`A_ij` the loop of plant `B_i` and gains `j`) at every pair `i <= j`,
+//! and `S = 2 A` at every robust point (the manipulator's `J(eta) + D_k` with the gains
+//! blended there), at every corner of the mode's range (continuous control), Theorem 1's
+//! condition with the decay rate, the reference input entering the `p` and `q` rows:
+//!
+//! ```text
+//! -[[S X + X S' + 2 I + 4 alpha X, 2 B_in], [2 B_in', -2 sigma2^2 I]] >= eps2 I   (eq. D7)
+//! ```
+//!
+//! and at a sample rate, at every pair, point and sample of the range, the discrete
+//! Lyapunov condition of the tick's exact model (`S = A_d,ij + A_d,ji`, eq. D6):
+//!
+//! ```text
+//! [[2 X, S X], [X S', 2 X]] >= eps2 I                                             (eq. D8)
+//! ```
+//!
+//! and `X >= eps1 I`. One `X` for all of them: one witness behind every claim.
+
+use super::{Gain, ModeRange, continuous, discrete, input, order};
+use crate::dense::Square;
+use crate::diag::Num;
+use crate::dynamics::Mode;
+use crate::mat3::Mat3;
+
+/// What a certificate with the mode is stated for: plain data, no spec.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModalProblem {
+    /// The fuzzy model's local models `B_i`, one per rule.
+    pub rules: Vec<Mat3>,
+    /// Robust points: a name, the plant `J(eta) + D_k` and the gains blended at `eta`.
+    pub points: Vec<(String, Mat3, Gain)>,
+    /// The controller's gains, one per rule.
+    pub gains: Vec<Gain>,
+    /// `B_r` (3 rows of `m`).
+    pub b_r: [Vec<f64>; 3],
+    /// `sigma2`.
+    pub sigma2: f64,
+    /// The decay rate `alpha` (1/s).
+    pub decay: f64,
+    /// `X >= eps1 I`.
+    pub eps1: f64,
+    /// The margin of every condition.
+    pub eps2: f64,
+    /// The control period `T` (s) of the sampled condition; `None`: continuous only.
+    pub period: Option<f64>,
+    /// The mode's range.
+    pub range: ModeRange,
+    /// Samples per axis of the range for the sampled condition.
+    pub samples: usize,
+}
+
+/// Where one condition is imposed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Condition {
+    /// Eq. (D7) at a loop and a corner of the range.
+    Continuous {
+        /// Which loop.
+        at: Site,
+        /// Index into [`ModeRange::vertices`].
+        corner: usize,
+    },
+    /// Eq. (D8) at a loop and a sample of the range.
+    Sampled {
+        /// Which loop.
+        at: Site,
+        /// Index into [`ModalProblem::modes_sampled`].
+        sample: usize,
+    },
+}
+
+/// The loop a condition is stated for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Site {
+    /// The fuzzy model's rule pair `(i, j)`, `i <= j`, from 0.
+    Pair(usize, usize),
+    /// Index into [`ModalProblem::points`].
+    Point(usize),
+}
+
+impl ModalProblem {
+    /// Whether the controller has integral action.
+    pub fn integral(&self) -> bool {
+        self.gains.first().is_some_and(|g| g.k.is_some())
+    }
+
+    /// The loop's order: 9, or 12 with integral action.
+    pub fn order(&self) -> usize {
+        order(self.integral())
+    }
+
+    /// The samples of the range the sampled condition is imposed at.
+    pub fn modes_sampled(&self) -> Vec<Mode> {
+        if self.period.is_some() {
+            self.range.samples(self.samples)
+        } else {
+            Vec::new()
+        }
+    }
+
+    /// The loops: every rule pair, then every robust point.
+    pub fn sites(&self) -> Vec<Site> {
+        let p = self.rules.len();
+        let pairs = (0..p).flat_map(|j| (0..=j).map(move |i| Site::Pair(i, j)));
+        pairs
+            .chain((0..self.points.len()).map(Site::Point))
+            .collect()
+    }
+
+    /// How many conditions of each kind: `(continuous, sampled)`.
+    pub fn counts(&self) -> (usize, usize) {
+        let loops = self.sites().len();
+        (4 * loops, self.modes_sampled().len() * loops)
+    }
+
+    /// `S` of a site: `A_ij + A_ji` for a pair, `2 A` for a point, by `make` (the continuous
+    /// loop or one tick's).
+    fn sum(&self, site: Site, make: impl Fn(&Mat3, &Gain) -> Square) -> Square {
+        let (mut s, other) = match site {
+            Site::Pair(i, j) => (
+                make(&self.rules[i], &self.gains[j]),
+                make(&self.rules[j], &self.gains[i]),
+            ),
+            Site::Point(k) => {
+                let (_, b, g) = &self.points[k];
+                let a = make(b, g);
+                (a.clone(), a)
+            }
+        };
+        s.v.iter_mut().zip(&other.v).for_each(|(a, b)| *a += b);
+        s
+    }
+
+    /// Every condition with its matrix `S` (continuous, or one tick's).
+    pub fn loops(&self) -> Vec<(Condition, Square)> {
+        let corners = self.range.vertices();
+        let samples = self.modes_sampled();
+        let mut out = Vec::new();
+        for at in self.sites() {
+            for (corner, mode) in corners.iter().enumerate() {
+                let c = Condition::Continuous { at, corner };
+                out.push((c, self.sum(at, |b, g| continuous(b, g, mode))));
+            }
+            let Some(t) = self.period else { continue };
+            for (sample, mode) in samples.iter().enumerate() {
+                let c = Condition::Sampled { at, sample };
+                out.push((c, self.sum(at, |b, g| discrete(b, g, mode, t))));
+            }
+        }
+        out
+    }
+
+    /// The reference input's matrix `B_in` (`order x m`).
+    pub fn input(&self) -> Vec<f64> {
+        input(&self.b_r, self.integral())
+    }
+
+    /// A condition in words: `continuous, rules (1, 3), 6 Hz at damping ratio 0.2`.
+    pub fn describe(&self, c: &Condition) -> String {
+        let (at, mode, kind) = match *c {
+            Condition::Continuous { at, corner } => {
+                (at, self.range.vertices()[corner], "continuous")
+            }
+            Condition::Sampled { at, sample } => (at, self.modes_sampled()[sample], "sampled"),
+        };
+        let site = match at {
+            Site::Pair(i, j) => format!("rules ({}, {})", i + 1, j + 1),
+            Site::Point(k) => self.points[k].0.clone(),
+        };
+        format!(
+            "{kind}, {site}, {} Hz at damping ratio {}",
+            Num(mode.frequency_hz),
+            Num(mode.damping_ratio)
+        )
+    }
+}
+
+/// The symmetric matrix of eq. (D7) (without its margin) at `X` for a pair's `S`:
+/// `-[[S X + X S' + 2 I + 4 alpha X, 2 B_in], [2 B_in', -2 sigma2^2 I]]`, size `n + m`.
+pub fn continuous_matrix(problem: &ModalProblem, a: &Square, x: &Square) -> (Vec<f64>, usize) {
+    let n = a.n;
+    let b_in = problem.input();
+    let m = b_in.len() / n.max(1);
+    let d = n + m;
+    let ax = a.mul(x);
+    let mut s = vec![0.0; d * d];
+    for r in 0..n {
+        for c in 0..n {
+            let eye = if r == c { 2.0 } else { 0.0 };
+            s[r * d + c] = -(ax.at(r, c) + ax.at(c, r) + eye + 4.0 * problem.decay * x.at(r, c));
+        }
+        for k in 0..m {
+            s[r * d + n + k] = -2.0 * b_in[r * m + k];
+            s[(n + k) * d + r] = -2.0 * b_in[r * m + k];
+        }
+    }
+    for k in 0..m {
+        s[(n + k) * d + n + k] = 2.0 * problem.sigma2 * problem.sigma2;
+    }
+    (s, d)
+}
+
+/// The symmetric matrix of eq. (D8) at `X` for a pair's one-tick `S`:
+/// `[[2 X, S X], [X S', 2 X]]`, size `2n`.
+pub fn sampled_matrix(a: &Square, x: &Square) -> (Vec<f64>, usize) {
+    let n = a.n;
+    let d = 2 * n;
+    let ax = a.mul(x);
+    let mut s = vec![0.0; d * d];
+    for r in 0..n {
+        for c in 0..n {
+            s[r * d + c] = 2.0 * x.at(r, c);
+            s[(n + r) * d + n + c] = 2.0 * x.at(r, c);
+            s[r * d + n + c] = ax.at(r, c);
+            s[(n + c) * d + r] = ax.at(r, c);
+        }
+    }
+    (s, d)
+}
+
+/// The outcome of the check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModalCertificate {
+    /// Every condition holds (within the tolerance).
+    pub certified: bool,
+    /// The smallest slack, `lambda_min` of a condition's matrix less its margin.
+    pub margin: f64,
+    /// Where it is smallest, in words.
+    pub worst: String,
+    /// `lambda_min(X)`.
+    pub lambda_min_x: f64,
+    /// Conditions checked: `(continuous, sampled)`.
+    pub counts: (usize, usize),
+}
+
+/// Relative tolerance of every eigenvalue test (the scale of the matrix times this).
+pub const TOLERANCE: f64 = 1e-9;
+
+fn lambda_min(s: &[f64], d: usize) -> f64 {
+    linalg::eigh::eigenvalues(s, d)
+        .and_then(|e| e.first().copied())
+        .unwrap_or(f64::NAN)
+}
+
+/// Checks `X` against every condition of `problem` by dense eigenvalues (`linalg::eigh`),
+/// rebuilding each matrix from the gains and the plant: no solver involved.
+pub fn check(problem: &ModalProblem, x: &Square) -> ModalCertificate {
+    let n = problem.order();
+    let symmetric = x.n == n
+        && (0..n).all(|r| (0..n).all(|c| x.at(r, c) == x.at(c, r)))
+        && x.v.iter().all(|v| v.is_finite());
+    let lambda_min_x = if symmetric {
+        lambda_min(&x.v, n)
+    } else {
+        f64::NAN
+    };
+    let scale_x = x.v.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+    let mut ok = lambda_min_x - problem.eps1 >= -TOLERANCE * scale_x;
+    let mut best = (lambda_min_x - problem.eps1, "X >= eps1 I".to_string());
+    if symmetric {
+        for (cond, a) in problem.loops() {
+            let (s, d) = match cond {
+                Condition::Continuous { .. } => continuous_matrix(problem, &a, x),
+                Condition::Sampled { .. } => sampled_matrix(&a, x),
+            };
+            let scale = s.iter().fold(1.0f64, |acc, v| acc.max(v.abs()));
+            let slack = lambda_min(&s, d) - problem.eps2;
+            ok &= slack >= -TOLERANCE * scale;
+            if slack.is_nan() || slack < best.0 {
+                best = (slack, problem.describe(&cond));
+            }
+        }
+    }
+    ModalCertificate {
+        certified: ok && best.0.is_finite(),
+        margin: best.0,
+        worst: best.1,
+        lambda_min_x,
+        counts: problem.counts(),
+    }
+}

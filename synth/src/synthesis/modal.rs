@@ -1,0 +1,381 @@
+//! The certificate with the arm's mode for a spec's design: the glue from a spec and its
+//! gains to [`crate::modal`]'s plain data, and the search for its Lyapunov matrix
+//! (docs/dynamics.md, "A certificate with the mode").
+
+use crate::dense::{Dense, Square};
+use crate::diag::Num;
+use crate::gains::{ModeCellInfo, ModeCertificateInfo};
+use crate::lmi::family::{self, Family, FamilySolution};
+use crate::lmi::{SolveSettings, SolverRejected};
+use crate::mat3::Mat3;
+use crate::modal::{Condition, Gain, ModalCertificate, ModalProblem, ModeRange, check};
+use crate::spec::{ModeCertificate, Spec};
+
+/// Samples per axis of a cell of the mode's range for the sampled condition (eq. D8),
+/// unless the spec says: its corners.
+pub const SAMPLES: usize = 2;
+
+/// How often a cell whose Lyapunov matrix is not found is halved in both axes: at most
+/// `4^MAX_DEPTH` cells, `(4^(MAX_DEPTH + 1) - 1) / 3` solves (5: the work of each is bounded
+/// by `spec::validate::MAX_MODE_WORK`).
+pub const MAX_DEPTH: u32 = 1;
+
+/// Upper bound on `X` in the search (it normalises the margin).
+pub const X_MAX: f64 = 1e4;
+
+/// Points per axis of the workspace grid where the loop with the mode is imposed with the
+/// manipulator's own `J(eta)` and every model-error vertex, unless the spec says: none (the
+/// fuzzy model only, as Theorem 1).
+pub const GRID: usize = 0;
+
+/// The certificate's data for gains `[F_j K_j]` (3 x 3 or 3 x 6 rows, rule order) on
+/// `spec`'s fuzzy model, levels and sample rate, for `range`: the fuzzy model's pairs, and
+/// the points of an `n^3` workspace grid with `J(eta) + D_k` for every model-error vertex
+/// (as Theorem 1's robust points), the gains blended there; `samples` per axis of the range
+/// for the sampled condition.
+pub fn problem(
+    spec: &Spec,
+    fbar: &[Dense],
+    range: ModeRange,
+    n: usize,
+    samples: usize,
+) -> ModalProblem {
+    let gain = |fb: &Dense| Gain {
+        f: fb.block3(0, 0),
+        k: (fb.cols() == 6).then(|| fb.block3(0, 3)),
+    };
+    let vertices = spec.synthesis.model_error_vertices.len();
+    let grid: Vec<_> = if n >= 2 {
+        spec.workspace.grid(n).collect()
+    } else {
+        Vec::new()
+    };
+    let points = super::robust_points_at(spec, grid)
+        .into_iter()
+        .enumerate()
+        .map(|(k, pt)| {
+            let blended = fbar
+                .iter()
+                .zip(&pt.w)
+                .fold(Dense::zeros(3, fbar[0].cols()), |acc, (fb, w)| {
+                    acc.add_scaled(*w, fb)
+                });
+            let e = pt.eta;
+            let name = if vertices > 1 {
+                format!(
+                    "J at [{}, {}, {}] + model-error vertex {}",
+                    Num(e[0]),
+                    Num(e[1]),
+                    Num(e[2]),
+                    k % vertices + 1
+                )
+            } else {
+                format!("J at [{}, {}, {}]", Num(e[0]), Num(e[1]), Num(e[2]))
+            };
+            (name, pt.b, gain(&blended))
+        })
+        .collect();
+    ModalProblem {
+        rules: spec.model.local.iter().map(|m| m.b).collect(),
+        points,
+        gains: fbar.iter().map(gain).collect(),
+        b_r: spec.reference.b_r.clone(),
+        sigma2: spec.synthesis.sigma2,
+        decay: spec.synthesis.decay_rate,
+        eps1: spec.synthesis.eps1,
+        eps2: spec.synthesis.eps2,
+        period: spec.synthesis.sample_rate_hz.map(|r| 1.0 / r),
+        range,
+        samples,
+    }
+}
+
+/// The SDP of `problem`'s conditions.
+pub fn family_of(problem: &ModalProblem, settings: &SolveSettings) -> Family {
+    let (mut continuous, mut discrete) = (Vec::new(), Vec::new());
+    for (cond, a) in problem.loops() {
+        match cond {
+            Condition::Continuous { .. } => continuous.push(a),
+            Condition::Sampled { .. } => discrete.push(a),
+        }
+    }
+    Family {
+        n: problem.order(),
+        continuous,
+        discrete,
+        input: problem.input(),
+        inputs: problem.b_r[0].len(),
+        sigma2: problem.sigma2,
+        decay: problem.decay,
+        floor: problem.eps1 * settings.margin_factor,
+        x_max: X_MAX,
+    }
+}
+
+/// Searches a Lyapunov matrix for `problem` and checks the solver's answer independently:
+/// the check decides, the margin `t` is the solver's.
+pub fn certify(
+    problem: &ModalProblem,
+    settings: &SolveSettings,
+) -> Result<(ModalCertificate, FamilySolution), SolverRejected> {
+    let sol = family::solve(&family_of(problem, settings), settings)?;
+    let x = symmetric(&sol.x);
+    Ok((check(problem, &x), FamilySolution { x, ..sol }))
+}
+
+/// `(X + X') / 2`.
+fn symmetric(x: &Square) -> Square {
+    let mut s = x.clone();
+    for r in 0..x.n {
+        for c in 0..x.n {
+            s.set(r, c, 0.5 * (x.at(r, c) + x.at(c, r)));
+        }
+    }
+    s
+}
+
+/// One cell of the range and its certificate.
+#[derive(Debug, Clone)]
+pub struct Cell {
+    /// The cell.
+    pub range: ModeRange,
+    /// The independent check of its Lyapunov matrix.
+    pub check: ModalCertificate,
+    /// The Lyapunov matrix.
+    pub x: Square,
+}
+
+/// The outcome of [`search`].
+#[derive(Debug, Clone)]
+pub struct Search {
+    /// The certified cells, covering the range when [`Search::failed`] is `None`.
+    pub cells: Vec<Cell>,
+    /// The first cell not certified at the deepest level, with its check.
+    pub failed: Option<Cell>,
+    /// SDP solves.
+    pub solves: usize,
+}
+
+/// Certifies the range cell by cell: a cell's Lyapunov matrix is searched (`make` gives the
+/// cell's conditions); a cell not certified is halved in both axes, down to [`MAX_DEPTH`]
+/// halvings. A constant mode lies in some cell, and that cell's `X` proves its loop: one
+/// Lyapunov matrix per cell, each checked independently of the solver.
+pub fn search(
+    make: impl Fn(ModeRange) -> ModalProblem,
+    range: ModeRange,
+    settings: &SolveSettings,
+) -> Result<Search, SolverRejected> {
+    let mut queue = std::collections::VecDeque::from([(range, 0u32)]);
+    let mut out = Search {
+        cells: Vec::new(),
+        failed: None,
+        solves: 0,
+    };
+    while let Some((cell, depth)) = queue.pop_front() {
+        let (check, sol) = certify(&make(cell), settings)?;
+        out.solves += 1;
+        let done = Cell {
+            range: cell,
+            check,
+            x: sol.x,
+        };
+        if done.check.certified {
+            out.cells.push(done);
+        } else if depth < MAX_DEPTH {
+            queue.extend(cell.split().into_iter().map(|c| (c, depth + 1)));
+        } else {
+            out.failed = Some(done);
+            break;
+        }
+    }
+    // Cells in the order of their low corners: frequency, then damping ratio.
+    out.cells.sort_by(|a, b| {
+        let (fa, fb) = (a.range.frequency_hz[0], b.range.frequency_hz[0]);
+        let (za, zb) = (a.range.damping_ratio[0], b.range.damping_ratio[0]);
+        fa.total_cmp(&fb).then(za.total_cmp(&zb))
+    });
+    Ok(out)
+}
+
+/// What a mode certificate states, in words, for `spec`'s `[synthesis.mode]`.
+pub fn conditions(spec: &Spec, mc: &ModeCertificate) -> Vec<String> {
+    let mut out = vec![format!(
+        "Theorem 1 (eq. D7) with decay rate {} 1/s for the loop with the mode under continuous control, at the four corners of each cell (eq. D7 is affine in omega and 2 zeta omega: the whole cell)",
+        Num(spec.synthesis.decay_rate)
+    )];
+    if let Some(rate) = spec.synthesis.sample_rate_hz {
+        out.push(format!(
+            "the sampled loop at {} Hz with the exact hold of the mode (eq. D8) at {}^2 samples of each cell (samples: not affine in the mode)",
+            Num(rate),
+            mc.samples
+        ));
+    }
+    out.push("on the fuzzy model's rule pairs, the plant's premises taken at the tip".into());
+    if mc.grid >= 2 {
+        out.push(format!(
+            "and with the manipulator's own J(eta) plus each model-error vertex at the points of a {}^3 grid (samples of the workspace)",
+            mc.grid
+        ));
+    }
+    out
+}
+
+/// Why a design has no mode certificate.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Failure {
+    /// The gains as the module holds them could not be formed.
+    Gains(String),
+    /// The solver rejected a problem.
+    Solver(SolverRejected),
+    /// A cell at the deepest level is not certified: its range and where it fails.
+    NotCertified(ModeRange, ModalCertificate),
+}
+
+/// `[certificate.mode]` for gains `F_j`, `K_j` (empty for P), as `spec`'s module holds them:
+/// searched cell by cell ([`search`]), each cell's `X` checked independently.
+pub fn certificate(
+    spec: &Spec,
+    (f, k, g): (&[Mat3], &[Mat3], &[Mat3]),
+    settings: &SolveSettings,
+) -> Option<Result<ModeCertificateInfo, Failure>> {
+    let mc = spec.synthesis.mode?;
+    let held = match super::module_gains(spec, f, k, g) {
+        Ok(h) => h,
+        Err(e) => return Some(Err(Failure::Gains(e))),
+    };
+    let fbar = feedback_rows(&held.f, &held.k);
+    let make = |cell| problem(spec, &fbar, cell, mc.grid, mc.samples);
+    let found = match search(make, mc.range, settings) {
+        Ok(s) => s,
+        Err(e) => return Some(Err(Failure::Solver(e))),
+    };
+    if let Some(c) = found.failed {
+        return Some(Err(Failure::NotCertified(c.range, c.check)));
+    }
+    let worst = found
+        .cells
+        .iter()
+        .min_by(|a, b| a.check.margin.total_cmp(&b.check.margin))?;
+    Some(Ok(ModeCertificateInfo {
+        frequency_hz: mc.range.frequency_hz,
+        damping_ratio: mc.range.damping_ratio,
+        conditions: conditions(spec, &mc),
+        precision: spec.output.float.name().into(),
+        margin: worst.check.margin,
+        worst: worst.check.worst.clone(),
+        cell: found
+            .cells
+            .iter()
+            .map(|c| ModeCellInfo {
+                frequency_hz: c.range.frequency_hz,
+                damping_ratio: c.range.damping_ratio,
+                margin: c.check.margin,
+                x: (0..c.x.n)
+                    .map(|r| (0..c.x.n).map(|col| c.x.at(r, col)).collect())
+                    .collect(),
+            })
+            .collect(),
+    }))
+}
+
+/// `[F_j K_j]` rows.
+fn feedback_rows(f: &[Mat3], k: &[Mat3]) -> Vec<Dense> {
+    f.iter()
+        .enumerate()
+        .map(|(j, fj)| Dense::feedback(fj, k.get(j)))
+        .collect()
+}
+
+/// Whether `cells` tile `range`: each inside it, no two overlapping, and their areas (in
+/// frequency and damping ratio) adding up to its area (within round-off).
+pub fn tiles(range: &ModeRange, cells: &[ModeRange]) -> bool {
+    let area = |r: &ModeRange| {
+        (r.frequency_hz[1] - r.frequency_hz[0]) * (r.damping_ratio[1] - r.damping_ratio[0])
+    };
+    let inside = |c: &ModeRange| {
+        let within = |[a, b]: [f64; 2], [lo, hi]: [f64; 2]| lo <= a && a <= b && b <= hi;
+        within(c.frequency_hz, range.frequency_hz) && within(c.damping_ratio, range.damping_ratio)
+    };
+    let overlap = |a: &ModeRange, b: &ModeRange| {
+        let o = |[a0, a1]: [f64; 2], [b0, b1]: [f64; 2]| a0.max(b0) < a1.min(b1);
+        o(a.frequency_hz, b.frequency_hz) && o(a.damping_ratio, b.damping_ratio)
+    };
+    let total: f64 = cells.iter().map(area).sum();
+    let whole = area(range);
+    !cells.is_empty()
+        && cells.iter().all(inside)
+        && cells
+            .iter()
+            .enumerate()
+            .all(|(i, a)| cells[i + 1..].iter().all(|b| !overlap(a, b)))
+        && (total - whole).abs() <= 1e-12 * whole.abs().max(1.0)
+}
+
+/// Checks a recorded `[certificate.mode]` against `spec` (its range, levels, grid and
+/// samples; never the file's) for gains `F_j`, `K_j` as the module holds them, with the
+/// file's Lyapunov matrices: the cells must tile the spec's range and every cell's `X` must
+/// pass. Returns each cell's check; `Err` when the record cannot be judged.
+pub fn recheck(
+    spec: &Spec,
+    info: &ModeCertificateInfo,
+    (f, k, g): (&[Mat3], &[Mat3], &[Mat3]),
+) -> Result<Vec<ModalCertificate>, String> {
+    let mc = spec
+        .synthesis
+        .mode
+        .ok_or("the spec has no [synthesis.mode]")?;
+    let cells: Vec<ModeRange> = info
+        .cell
+        .iter()
+        .map(|c| ModeRange {
+            frequency_hz: c.frequency_hz,
+            damping_ratio: c.damping_ratio,
+        })
+        .collect();
+    if !tiles(&mc.range, &cells) {
+        return Err(format!(
+            "the file's cells do not tile the spec's range ({})",
+            mc.range.describe()
+        ));
+    }
+    let held = super::module_gains(spec, f, k, g)?;
+    let fbar = feedback_rows(&held.f, &held.k);
+    let order = crate::modal::order(!held.k.is_empty());
+    let mut out = Vec::new();
+    for (cell, rec) in cells.iter().zip(&info.cell) {
+        let rows_ok = rec.x.len() == order && rec.x.iter().all(|r| r.len() == order);
+        if !rows_ok {
+            return Err(format!("a cell's X is not {order} x {order}"));
+        }
+        let mut x = Square::zeros(order);
+        for (r, row) in rec.x.iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                x.set(r, c, *v);
+            }
+        }
+        let p = problem(spec, &fbar, *cell, mc.grid, mc.samples);
+        out.push(check(&p, &x));
+    }
+    Ok(out)
+}
+
+/// With `[synthesis.mode]`, searches the certificate with the mode for `file`'s gains (as
+/// the module holds them) and records it in `file`'s certificate; without, does nothing.
+/// `synth solve` writes nothing when this fails.
+pub fn attach(
+    spec: &Spec,
+    file: &mut crate::gains::GainsFile,
+    settings: &SolveSettings,
+) -> Result<(), Failure> {
+    let (f, k, g) = (file.f(), file.k(), file.g());
+    match certificate(spec, (&f, &k, &g), settings) {
+        None => Ok(()),
+        Some(Ok(info)) => {
+            if let Some(c) = file.certificate.as_mut() {
+                c.mode = Some(info);
+            }
+            Ok(())
+        }
+        Some(Err(e)) => Err(e),
+    }
+}

@@ -1,0 +1,477 @@
+//! The certificate with the arm's bending mode (docs/dynamics.md, eqs. D5 to D8) and the
+//! bandwidth bound (docs/synthesis.md, "Bandwidth"): `firmware_line_mode`, `firmware_line`
+//! redesigned for a first mode anywhere in 6 to 12 Hz at a damping ratio of 0.2 to 1,
+//! tracks on the arm `firmware_line` loses; its recorded certificate holds when checked
+//! here with this file's own matrices and integrator, without the solver; and `synth
+//! certify` judges it against the spec.
+
+use arcsynth_tests::{root, spec, synth, temp_spec};
+use serde_json::Value;
+use synth::exit;
+
+fn s(p: &std::path::Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const NAME: &str = "firmware_line_mode";
+
+fn gains_path() -> std::path::PathBuf {
+    root().join(format!("generated/gains/{NAME}.gains.toml"))
+}
+
+fn load() -> (synth::spec::Spec, synth::gains::GainsFile) {
+    let sp = synth::spec::Spec::load(&spec(&format!("{NAME}.toml"))).unwrap();
+    let g = synth::gains::GainsFile::load_for(&gains_path(), &sp).unwrap();
+    (sp, g)
+}
+
+fn simulate(name: &str, extra: &[&str]) -> Value {
+    let path = spec(&format!("{name}.toml"));
+    let gains = root().join(format!("generated/gains/{name}.gains.toml"));
+    let mut args = vec!["simulate", s(&path), "--gains", s(&gains), "--json"];
+    args.extend_from_slice(extra);
+    let run = synth(&args);
+    assert!(
+        run.code == exit::OK || run.code == exit::SIM_STOPPED,
+        "{}",
+        run.stderr
+    );
+    serde_json::from_str(&run.stdout).unwrap()
+}
+
+#[test]
+fn the_redesign_tracks_on_the_arm_the_old_design_loses() {
+    let (_, g) = load();
+    let bound = g.certificate.as_ref().unwrap().tendon_bound.unwrap();
+    let limit = bound.iter().copied().fold(f64::INFINITY, f64::min);
+    // The spec's arm (7 Hz at 0.27) and the corners of the certified range, at the
+    // firmware's 40 Hz with the spec's model error (dJ = 0.2 ones).
+    for mode in [
+        &[][..],
+        &["--mode-frequency", "6", "--mode-damping", "0.2"],
+        &["--mode-frequency", "12", "--mode-damping", "0.2"],
+        &["--mode-frequency", "12", "--mode-damping", "1"],
+    ] {
+        let mut args = vec!["--rate", "40"];
+        args.extend_from_slice(mode);
+        let v = simulate(NAME, &args);
+        let label = format!("{mode:?}: {v}");
+        assert!(
+            v["left_workspace_at"].is_null() && v["stopped"].is_null(),
+            "{label}"
+        );
+        assert!(v["final_error"].as_f64().unwrap() < 1e-3, "{label}");
+        assert!(v["max_tendon_speed"].as_f64().unwrap() <= limit, "{label}");
+        if mode.is_empty() {
+            assert!(v["dynamics"].to_string().contains("7.0"), "{label}");
+            println!(
+                "{NAME} at 40 Hz on the 7-Hz arm: IAE {:.4}, largest error {:.4} mm, final {:.2e} m, fastest tendon {:.4} mm/s",
+                v["iae"].as_f64().unwrap(),
+                1e3 * v["max_error"].as_f64().unwrap(),
+                v["final_error"].as_f64().unwrap(),
+                1e3 * v["max_tendon_speed"].as_f64().unwrap()
+            );
+        }
+    }
+    // firmware_line on the same arm leaves the workspace.
+    let old = simulate(
+        "firmware_line",
+        &[
+            "--rate",
+            "40",
+            "--mode-frequency",
+            "7",
+            "--mode-damping",
+            "0.27",
+        ],
+    );
+    assert!(
+        !old["left_workspace_at"].is_null() || !old["stopped"].is_null(),
+        "{old}"
+    );
+}
+
+/// `B F` for the gains `[F K]` of rule `j` (f32 as the module holds them) and plant `b`.
+fn mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut out = [[0.0; 3]; 3];
+    for r in 0..3 {
+        for c in 0..3 {
+            out[r][c] = (0..3).map(|k| a[r][k] * b[k][c]).sum();
+        }
+    }
+    out
+}
+
+fn held(m: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    m.map(|row| row.map(|v| f64::from(v as f32)))
+}
+
+/// The continuous loop of eq. (D5), state `[p; q; eta'/omega]`, with `B F` (this file's own
+/// construction).
+fn loop_matrix(bf: &[[f64; 3]; 3], f_hz: f64, zeta: f64) -> Vec<f64> {
+    let w = 2.0 * std::f64::consts::PI * f_hz;
+    let mut a = vec![0.0; 81];
+    for i in 0..3 {
+        for j in 0..3 {
+            a[i * 9 + 3 + j] = bf[i][j];
+        }
+        a[(3 + i) * 9 + 6 + i] = w;
+        a[(6 + i) * 9 + i] = w;
+        a[(6 + i) * 9 + 3 + i] = -w;
+        a[(6 + i) * 9 + 6 + i] = -2.0 * zeta * w;
+    }
+    a
+}
+
+/// One tick `T` of the loop with the command held (eq. D6), by a fine Runge-Kutta
+/// integration, column by column.
+fn tick(bf: &[[f64; 3]; 3], f_hz: f64, zeta: f64, t: f64) -> Vec<f64> {
+    let a = loop_matrix(bf, f_hz, zeta);
+    let mut out = vec![0.0; 81];
+    for col in 0..9 {
+        let mut x = [0.0; 9];
+        x[col] = 1.0;
+        // The p rows' rate B F q(0) is held over the tick.
+        let held: Vec<f64> = (0..3)
+            .map(|i| (3..6).map(|k| a[i * 9 + k] * x[k]).sum())
+            .collect();
+        let rate = |x: &[f64; 9]| {
+            let mut d = [0.0; 9];
+            d[..3].copy_from_slice(&held);
+            for r in 3..9 {
+                d[r] = (0..9).map(|k| a[r * 9 + k] * x[k]).sum();
+            }
+            d
+        };
+        let steps = 400;
+        let h = t / f64::from(steps);
+        for _ in 0..steps {
+            let k1 = rate(&x);
+            let k2 = rate(&std::array::from_fn(|k| x[k] + 0.5 * h * k1[k]));
+            let k3 = rate(&std::array::from_fn(|k| x[k] + 0.5 * h * k2[k]));
+            let k4 = rate(&std::array::from_fn(|k| x[k] + h * k3[k]));
+            for k in 0..9 {
+                x[k] += h / 6.0 * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k]);
+            }
+        }
+        for r in 0..9 {
+            out[r * 9 + col] = x[r];
+        }
+    }
+    out
+}
+
+fn times(a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
+    let mut out = vec![0.0; n * n];
+    for r in 0..n {
+        for k in 0..n {
+            for c in 0..n {
+                out[r * n + c] += a[r * n + k] * b[k * n + c];
+            }
+        }
+    }
+    out
+}
+
+fn lambda_min(m: &[f64], n: usize) -> f64 {
+    linalg::eigh::eigenvalues(m, n).unwrap()[0]
+}
+
+/// At every rule pair, every corner of every recorded cell: each rule's own loop is Hurwitz
+/// (continuous) and Schur (one 40-Hz tick), and the cell's `X` is a common Lyapunov matrix
+/// of every pair's `A_ij + A_ji` in both senses: `-(S X + X S') > 0` and `[[2X, S_d X],
+/// [X S_d', 2X]] > 0`. No solver, no arcsynth matrix: this file builds the loops.
+#[test]
+fn the_recorded_mode_certificate_holds_without_the_solver() {
+    let (sp, g) = load();
+    let mode = g.certificate.as_ref().unwrap().mode.clone().unwrap();
+    assert_eq!(
+        (mode.frequency_hz, mode.damping_ratio),
+        ([6.0, 12.0], [0.2, 1.0])
+    );
+    let area: f64 = mode
+        .cell
+        .iter()
+        .map(|c| {
+            (c.frequency_hz[1] - c.frequency_hz[0]) * (c.damping_ratio[1] - c.damping_ratio[0])
+        })
+        .sum();
+    assert!(
+        (area - 6.0 * 0.8).abs() < 1e-12,
+        "the cells cover the range: {area}"
+    );
+    let b: Vec<_> = sp.model.local.iter().map(|m| m.b).collect();
+    let f: Vec<_> = g.f().iter().map(held).collect();
+    let period = 1.0 / sp.synthesis.sample_rate_hz.unwrap();
+    let (mut worst_c, mut worst_d, mut slowest) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let mut radius = 0.0f64;
+    for cell in &mode.cell {
+        let x: Vec<f64> = cell.x.iter().flatten().copied().collect();
+        assert_eq!(x.len(), 81);
+        for fz in cell.frequency_hz {
+            for zeta in cell.damping_ratio {
+                for j in 0..b.len() {
+                    let own = loop_matrix(&mul(&b[j], &f[j]), fz, zeta);
+                    slowest = slowest.max(linalg::hqr::spectral_abscissa(&own, 9).unwrap());
+                    let d = tick(&mul(&b[j], &f[j]), fz, zeta, period);
+                    let e = linalg::hqr::eigenvalues(&d, 9).unwrap();
+                    radius = radius.max(e.iter().map(|(re, im)| re.hypot(*im)).fold(0.0, f64::max));
+                    for i in 0..=j {
+                        let sc: Vec<f64> = loop_matrix(&mul(&b[i], &f[j]), fz, zeta)
+                            .iter()
+                            .zip(loop_matrix(&mul(&b[j], &f[i]), fz, zeta))
+                            .map(|(p, q)| p + q)
+                            .collect();
+                        let sx = times(&sc, &x, 9);
+                        let lyap: Vec<f64> = (0..81)
+                            .map(|k| -(sx[k] + sx[(k % 9) * 9 + k / 9]))
+                            .collect();
+                        worst_c = worst_c.min(lambda_min(&lyap, 9));
+                        let sd: Vec<f64> = tick(&mul(&b[i], &f[j]), fz, zeta, period)
+                            .iter()
+                            .zip(tick(&mul(&b[j], &f[i]), fz, zeta, period))
+                            .map(|(p, q)| p + q)
+                            .collect();
+                        let sdx = times(&sd, &x, 9);
+                        let mut big = vec![0.0; 324];
+                        for r in 0..9 {
+                            for c in 0..9 {
+                                big[r * 18 + c] = 2.0 * x[r * 9 + c];
+                                big[(9 + r) * 18 + 9 + c] = 2.0 * x[r * 9 + c];
+                                big[r * 18 + 9 + c] = sdx[r * 9 + c];
+                                big[(9 + c) * 18 + r] = sdx[r * 9 + c];
+                            }
+                        }
+                        worst_d = worst_d.min(lambda_min(&big, 18));
+                    }
+                }
+            }
+        }
+    }
+    println!(
+        "{} cell(s): local loops' abscissa at most {slowest:.4} 1/s, spectral radius of a tick at most {radius:.4}; lambda_min of -(S X + X S') at least {worst_c:.4e}, of the sampled pair at least {worst_d:.4e}",
+        mode.cell.len()
+    );
+    assert!(slowest < 0.0 && radius < 1.0);
+    assert!(worst_c > 0.0 && worst_d > 0.0);
+}
+
+/// The bandwidth bound the file claims, at the robust grid points with `J(eta) + D_k` and
+/// the blended gains: every pole at a real part between `-max_bandwidth` and `-decay`
+/// (samples of the workspace, as the claim says); the poles along the line are printed.
+#[test]
+fn the_poles_lie_within_the_bandwidth() {
+    let (sp, g) = load();
+    let bound = g.certificate.as_ref().unwrap().max_bandwidth.unwrap();
+    assert_eq!(bound, 12.0);
+    let f = g.f();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for eta in sp.workspace.grid(sp.synthesis.certify_grid.unwrap()) {
+        let fb = synth::mat3::weighted_sum(&sp.model.rules.weights(&eta), &f);
+        let j = sp.manipulator.jacobian(&eta).unwrap();
+        for d in &sp.synthesis.model_error_vertices {
+            let jf = mul(&synth::mat3::add_scaled(&j, 1.0, d), &fb);
+            let flat: Vec<f64> = jf.iter().flatten().copied().collect();
+            for (re, _) in linalg::hqr::eigenvalues(&flat, 3).unwrap() {
+                lo = lo.min(re);
+                hi = hi.max(re);
+            }
+        }
+    }
+    println!("poles at the grid points: real parts from {lo:.4} to {hi:.4} 1/s");
+    assert!(lo >= -bound * (1.0 + 1e-9) && hi < 0.0, "{lo} {hi}");
+    let r = &sp.reference;
+    let (mut fast, mut slow, mut imag) = (0.0f64, f64::INFINITY, 0.0f64);
+    for k in 0..=60 {
+        let eta: [f64; 3] = [0, 1, 2].map(|i| r.initial[i] + r.b_r[i][0] * f64::from(k));
+        let fb = synth::mat3::weighted_sum(&sp.model.rules.weights(&eta), &f);
+        let jf = mul(&sp.manipulator.jacobian(&eta).unwrap(), &fb);
+        let flat: Vec<f64> = jf.iter().flatten().copied().collect();
+        for (re, im) in linalg::hqr::eigenvalues(&flat, 3).unwrap() {
+            (fast, slow, imag) = (fast.max(-re), slow.min(-re), imag.max(im.abs()));
+        }
+    }
+    println!(
+        "along the line (61 points, t = 0 to 60 s): -Re from {slow:.3} to {fast:.3} 1/s, |Im| <= {imag:.3}"
+    );
+    assert!(fast <= bound && slow > 0.0);
+}
+
+/// `synth certify` checks the file's Lyapunov matrices against the spec; with a broken one
+/// it searches again; gains made without the mode in mind are not certified with it.
+#[test]
+fn certify_judges_the_mode_against_the_spec() {
+    let path = spec(&format!("{NAME}.toml"));
+    let run = synth(&["certify", s(&path), "--gains", s(&gains_path())]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    assert!(
+        run.stdout.contains("6 to 12 Hz, damping ratio 0.2 to 1")
+            && run.stdout.contains("the file's Lyapunov matrices"),
+        "{}",
+        run.stdout
+    );
+    let json = synth(&["certify", s(&path), "--gains", s(&gains_path()), "--json"]);
+    let v: Value = serde_json::from_str(&json.stdout).unwrap();
+    assert_eq!(v["mode"]["certified"], true, "{v}");
+
+    // A cell's X replaced by a small multiple of I: the file's witness fails, a new search
+    // finds one.
+    let dir = tempfile::tempdir().unwrap();
+    let mut file: toml::Value =
+        toml::from_str(&std::fs::read_to_string(gains_path()).unwrap()).unwrap();
+    let eye: Vec<toml::Value> = (0..9)
+        .map(|r| {
+            toml::Value::Array(
+                (0..9)
+                    .map(|c| toml::Value::Float(if r == c { 1e-3 } else { 0.0 }))
+                    .collect(),
+            )
+        })
+        .collect();
+    file["certificate"]["mode"]["cell"][0]["X"] = toml::Value::Array(eye);
+    let broken = temp_spec(&dir, "broken.gains.toml", &toml::to_string(&file).unwrap());
+    let run = synth(&["certify", s(&path), "--gains", s(&broken)]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    assert!(
+        run.stdout.contains("found by a new search"),
+        "{}",
+        run.stdout
+    );
+
+    // firmware_line's gains on a copy of its spec that asks for the mode: not certified.
+    let text = std::fs::read_to_string(spec("firmware_line.toml"))
+        .unwrap()
+        .replace(
+            "[simulation]\n",
+            "[synthesis.mode]\nfrequency_hz = [6.0, 12.0]\ndamping_ratio = [0.2, 1.0]\n\n[simulation]\n",
+        );
+    let copy = temp_spec(&dir, "with_mode.toml", &text);
+    let old: String =
+        std::fs::read_to_string(root().join("generated/gains/firmware_line.gains.toml"))
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with("spec_sha256"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+    let old = temp_spec(&dir, "old.gains.toml", &old);
+    let run = synth(&["certify", s(&copy), "--gains", s(&old)]);
+    assert_eq!(
+        run.code,
+        exit::NOT_CERTIFIED,
+        "{}\n{}",
+        run.stdout,
+        run.stderr
+    );
+    assert!(
+        run.stdout
+            .contains("with the arm's bending mode: NOT certified"),
+        "{}",
+        run.stdout
+    );
+}
+
+#[test]
+fn bad_mode_and_bandwidth_fields_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(spec("paper_line.toml")).unwrap();
+    let mode = |body: &str| format!("[synthesis.mode]\n{body}\n\n[simulation]\n");
+    for (insert, field, expected) in [
+        (
+            mode("frequency_hz = [12.0, 6.0]\ndamping_ratio = [0.2, 1.0]"),
+            "synthesis.mode.frequency_hz",
+            "expected [low, high]",
+        ),
+        (
+            mode("frequency_hz = [6.0, 12.0]\ndamping_ratio = [0.0, 1.0]"),
+            "synthesis.mode.damping_ratio[0]",
+            "expected a damping ratio from",
+        ),
+        (
+            mode("frequency_hz = [6.0, 12.0]\ndamping_ratio = [0.2, 1.0]\ngrid = 10"),
+            "synthesis.mode.grid",
+            "expected 2 to 9 per axis",
+        ),
+        (
+            mode("frequency_hz = [6.0, 12.0]\ndamping_ratio = [0.2, 1.0]\nspeed = 1"),
+            "synthesis.mode",
+            "unknown field",
+        ),
+        (
+            mode("frequency_hz = [6.0, 12.0]\ndamping_ratio = [0.2, 1.0]\nsamples = 3"),
+            "synthesis.mode.samples",
+            "set synthesis.sample_rate_hz too",
+        ),
+    ] {
+        let bad = text.replace("[simulation]\n", &insert);
+        let path = temp_spec(&dir, "bad.toml", &bad);
+        let run = synth(&["check", s(&path)]);
+        assert_eq!(run.code, exit::INVALID_SPEC, "{insert}: {}", run.stderr);
+        assert!(
+            run.stderr.contains(field) && run.stderr.contains(expected),
+            "{insert}: {}",
+            run.stderr
+        );
+    }
+    for (line, expected) in [
+        ("max_bandwidth = -1.0", "expected a positive rate"),
+        (
+            "max_bandwidth = 0.05\ndecay_rate = 0.1",
+            "expected more than decay_rate",
+        ),
+    ] {
+        let bad = text.replace("[synthesis]\n", &format!("[synthesis]\n{line}\n"));
+        let path = temp_spec(&dir, "bad.toml", &bad);
+        let run = synth(&["check", s(&path)]);
+        assert_eq!(run.code, exit::INVALID_SPEC, "{line}: {}", run.stderr);
+        assert!(
+            run.stderr.contains("synthesis.max_bandwidth") && run.stderr.contains(expected),
+            "{line}: {}",
+            run.stderr
+        );
+    }
+}
+
+/// `synth solve --json` carries the certificate with the mode and the frozen-loop report;
+/// the gains file records the cells; the module's header says what holds.
+#[test]
+fn solve_records_the_mode_certificate() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(spec("paper_line.toml"))
+        .unwrap()
+        .replace(
+            "[manipulator]\n",
+            "[manipulator]\ndynamics = { frequency_hz = 35.0, damping_ratio = 0.7 }\n",
+        )
+        .replace(
+            "[simulation]\n",
+            "[synthesis.mode]\nfrequency_hz = [30.0, 40.0]\ndamping_ratio = [0.5, 1.0]\n\n[simulation]\n",
+        );
+    let path = temp_spec(&dir, "line.toml", &text);
+    let out = dir.path().join("out");
+    let run = synth(&["solve", s(&path), "--out", s(&out), "--json"]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    let v: Value = serde_json::from_str(&run.stdout).unwrap();
+    let m = &v["mode_certificate"];
+    assert_eq!(m["frequency_hz"], serde_json::json!([30.0, 40.0]), "{v}");
+    assert!(m["cell"].as_array().is_some_and(|c| !c.is_empty()), "{m}");
+    assert!(m["margin"].as_f64().unwrap() > 0.0, "{m}");
+    assert_eq!(v["frozen_mode"]["mode"]["frequency_hz"], 35.0, "{v}");
+    let gains = std::fs::read_to_string(out.join("paper_line.gains.toml")).unwrap();
+    assert!(gains.contains("[[certificate.mode.cell]]"), "{gains}");
+    let module = std::fs::read_to_string(out.join("paper_line.rs")).unwrap();
+    assert!(
+        module.contains(
+            "With the arm's first bending mode anywhere in 30 to 40 Hz, damping ratio 0.5 to 1"
+        ),
+        "{module}"
+    );
+    // The text report says the certificate covers the range, not the lag.
+    let run = synth(&["solve", s(&path), "--out", s(&out)]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    assert!(
+        run.stdout
+            .contains("the certificate covers a bending mode in 30 to 40 Hz"),
+        "{}",
+        run.stdout
+    );
+}
