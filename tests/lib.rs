@@ -51,6 +51,23 @@ pub fn synth(args: &[&str]) -> Run {
     }
 }
 
+/// `synth simulate SPEC --json EXTRA...` of shipped spec `name` (without `.toml`) with its
+/// shipped gains; the run must end (exit 0) or stop early (exit 7), and its JSON is returned.
+pub fn simulate_shipped(name: &str, extra: &[&str]) -> serde_json::Value {
+    let path = spec(&format!("{name}.toml"));
+    let gains = root().join(format!("generated/gains/{name}.gains.toml"));
+    let (path, gains) = (path.to_string_lossy(), gains.to_string_lossy());
+    let mut args = vec!["simulate", &path, "--gains", &gains, "--json"];
+    args.extend_from_slice(extra);
+    let run = synth(&args);
+    assert!(
+        run.code == synth::exit::OK || run.code == synth::exit::SIM_STOPPED,
+        "{}",
+        run.stderr
+    );
+    serde_json::from_str(&run.stdout).expect("simulate --json gives JSON")
+}
+
 /// The paper's line spec with `from` replaced by `to` (exactly once), for bad-input tests.
 pub fn paper_line_with(from: &str, to: &str) -> String {
     let src = std::fs::read_to_string(spec("paper_line.toml")).expect("paper_line.toml");

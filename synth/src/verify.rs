@@ -543,17 +543,31 @@ fn check_sampled_pairs(problem: &Problem, lp: &Loop, tally: &mut Tally) {
     }
 }
 
-/// The condition (and the sampled-data one) at each robust point, with its plant and the
-/// gains blended by its weights.
-fn check_robust_points(problem: &Problem, lp: &Loop, tally: &mut Tally) {
-    let mut one = Problem {
-        b: vec![mat3::ZERO],
+/// Each robust point `k` as a one-rule problem with the point's plant, and the gains
+/// blended by its weights.
+fn one_rule_points<'a>(
+    problem: &'a Problem,
+    lp: &'a Loop,
+) -> impl Iterator<Item = (usize, &'a crate::lmi::RobustPoint, Problem, Loop)> + 'a {
+    // The problem without its points, cloned once; each point's copy is then small.
+    let base = Problem {
+        b: Vec::new(),
         robust: Vec::new(),
         ..problem.clone()
     };
-    for (k, pt) in problem.robust.iter().enumerate() {
-        one.b[0] = pt.b;
-        let blended = lp.blended(&pt.w);
+    problem.robust.iter().enumerate().map(move |(k, pt)| {
+        let one = Problem {
+            b: vec![pt.b],
+            ..base.clone()
+        };
+        (k, pt, one, lp.blended(&pt.w))
+    })
+}
+
+/// The condition (and the sampled-data one) at each robust point, with its plant and the
+/// gains blended by its weights.
+fn check_robust_points(problem: &Problem, lp: &Loop, tally: &mut Tally) {
+    for (k, pt, one, blended) in one_rule_points(problem, lp) {
         let (s, d) = xi_pair(&one, &blended, 0, 0);
         let q = xi_pair_coupling(&one, &blended, 0, 0);
         tally.matrix(
@@ -606,14 +620,7 @@ fn check_bandwidth(problem: &Problem, lp: &Loop, tally: &mut Tally) {
             tally.matrix(problem, &c, d, &q, Worst::Bandwidth(i + 1, j + 1));
         }
     }
-    let mut one = Problem {
-        b: vec![mat3::ZERO],
-        robust: Vec::new(),
-        ..problem.clone()
-    };
-    for (k, pt) in problem.robust.iter().enumerate() {
-        one.b[0] = pt.b;
-        let blended = lp.blended(&pt.w);
+    for (k, pt, one, blended) in one_rule_points(problem, lp) {
         let (s, d, q) = bandwidth_pair(&one, &blended, lambda, 0, 0);
         let c = shifted(&s, d, 1.0, problem.eps2);
         tally.matrix(problem, &c, d, &q, Worst::RobustBandwidth(k + 1, pt.eta));

@@ -14,18 +14,7 @@ fn s(p: &std::path::Path) -> &str {
 
 /// `synth simulate SPEC --json EXTRA...` (the shipped gains).
 fn simulate(name: &str, extra: &[&str]) -> Value {
-    let path = spec(name);
-    let stem = name.trim_end_matches(".toml");
-    let gains = root().join(format!("generated/gains/{stem}.gains.toml"));
-    let mut args = vec!["simulate", s(&path), "--gains", s(&gains), "--json"];
-    args.extend_from_slice(extra);
-    let run = synth(&args);
-    assert!(
-        run.code == exit::OK || run.code == exit::SIM_STOPPED,
-        "{}",
-        run.stderr
-    );
-    serde_json::from_str(&run.stdout).unwrap()
+    arcsynth_tests::simulate_shipped(name.trim_end_matches(".toml"), extra)
 }
 
 fn diverged(v: &Value) -> bool {

@@ -26,17 +26,7 @@ fn load() -> (synth::spec::Spec, synth::gains::GainsFile) {
 }
 
 fn simulate(name: &str, extra: &[&str]) -> Value {
-    let path = spec(&format!("{name}.toml"));
-    let gains = root().join(format!("generated/gains/{name}.gains.toml"));
-    let mut args = vec!["simulate", s(&path), "--gains", s(&gains), "--json"];
-    args.extend_from_slice(extra);
-    let run = synth(&args);
-    assert!(
-        run.code == exit::OK || run.code == exit::SIM_STOPPED,
-        "{}",
-        run.stderr
-    );
-    serde_json::from_str(&run.stdout).unwrap()
+    arcsynth_tests::simulate_shipped(name, extra)
 }
 
 #[test]
