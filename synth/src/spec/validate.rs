@@ -485,7 +485,7 @@ fn bandwidth(s: &RawSynthesis, p: &mut Problems) -> Option<f64> {
 
 /// The most work one cell of `[synthesis.mode]` may pose, in units of a sampled P
 /// condition (a PSD cone of size 18, `svec` 171): each condition weighs `(svec(d) /
-/// 171)^2`. At 92 units (`firmware_line_mode`) a cell's solve takes about 13 s on this
+/// 171)^2`. At 92 units (`firmware_line_mode`) a cell's solve takes about 7 s on this
 /// machine, and a search has at most 5 (`synthesis::modal::MAX_DEPTH`).
 pub const MAX_MODE_WORK: f64 = 400.0;
 
