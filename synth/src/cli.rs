@@ -534,7 +534,7 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
         None => text,
     };
     let text = match file.certificate.as_ref().and_then(|c| c.mode.as_ref()) {
-        Some(m) => text + &mode::text(m),
+        Some(m) => text + &mode::text(m, None),
         None => text,
     };
     let text = match file.certificate.as_ref().and_then(|c| c.rendered.as_ref()) {

@@ -25,13 +25,10 @@ pub(super) fn certified(spec: &Spec, path: &Path, file: &mut GainsFile) -> Resul
             cell.describe(),
             failing(&c.worst, c.margin)
         ))),
-        Err(Failure::Solver(e)) => Err(CliError::Failure(format!(
-            "spec `{}` ({shown}): the certificate with the mode: {e}",
-            spec.name
-        ))),
-        Err(Failure::Gains(e)) => Err(CliError::Failure(format!(
-            "spec `{}` ({shown}): the certificate with the mode: {e}",
-            spec.name
+        Err(other) => Err(CliError::Failure(format!(
+            "spec `{}` ({shown}): the certificate with the mode: {}",
+            spec.name,
+            other.trouble().unwrap_or_default()
         ))),
     }
 }
@@ -40,18 +37,20 @@ fn failing(worst: &str, margin: f64) -> String {
     format!("fails at {worst}, margin {margin:.3e}")
 }
 
-/// The report's line for a recorded certificate.
-pub(super) fn text(info: &ModeCertificateInfo) -> String {
+/// The report's line for a certificate, naming whose Lyapunov matrices it rests on when
+/// `witness` says (`synth certify`).
+pub(super) fn text(info: &ModeCertificateInfo, witness: Option<&str>) -> String {
     let range = ModeRange {
         frequency_hz: info.frequency_hz,
         damping_ratio: info.damping_ratio,
     };
     format!(
-        "  with the arm's bending mode anywhere in {} ({}; {} cell{}, each with its own Lyapunov matrix, checked independently of the solver for the {} module's gains): certified, worst margin {:.3e} at {}\n",
+        "  with the arm's bending mode anywhere in {} ({}; {} cell{}, each with its own Lyapunov matrix, {}checked independently of the solver for the {} module's gains): certified, worst margin {:.3e} at {}\n",
         range.describe(),
         info.conditions.join("; "),
         info.cell.len(),
         if info.cell.len() == 1 { "" } else { "s" },
+        witness.map(|w| format!("{w}, ")).unwrap_or_default(),
         info.precision,
         info.margin,
         info.worst
@@ -87,8 +86,7 @@ pub(super) fn judged(
                 cell.describe(),
                 failing(&c.worst, c.margin)
             )),
-            Err(Failure::Solver(e)) => Err(e.to_string()),
-            Err(Failure::Gains(e)) => Err(e),
+            Err(other) => Err(other.trouble().unwrap_or_default()),
         },
     )
 }
@@ -127,11 +125,7 @@ impl Judged {
     /// The report's line.
     pub(super) fn line(&self) -> String {
         match (&self.certificate, self.witness) {
-            (Some(info), Some(w)) => text(info).replacen(
-                "checked independently of the solver",
-                &format!("{w}, checked independently of the solver"),
-                1,
-            ),
+            (Some(info), Some(w)) => text(info, Some(w)),
             _ => format!(
                 "  with the arm's bending mode: NOT certified: {}\n",
                 self.message.as_deref().unwrap_or("no certificate")

@@ -113,25 +113,14 @@ pub fn family_of(problem: &ModalProblem, settings: &SolveSettings) -> Family {
 }
 
 /// Searches a Lyapunov matrix for `problem` and checks the solver's answer independently:
-/// the check decides, the margin `t` is the solver's.
+/// the check decides, the margin `t` is the solver's (`X` comes back symmetric, built from
+/// its upper triangle).
 pub fn certify(
     problem: &ModalProblem,
     settings: &SolveSettings,
 ) -> Result<(ModalCertificate, FamilySolution), SolverRejected> {
     let sol = family::solve(&family_of(problem, settings), settings)?;
-    let x = symmetric(&sol.x);
-    Ok((check(problem, &x), FamilySolution { x, ..sol }))
-}
-
-/// `(X + X') / 2`.
-fn symmetric(x: &Square) -> Square {
-    let mut s = x.clone();
-    for r in 0..x.n {
-        for c in 0..x.n {
-            s.set(r, c, 0.5 * (x.at(r, c) + x.at(c, r)));
-        }
-    }
-    s
+    Ok((check(problem, &sol.x), sol))
 }
 
 /// One cell of the range and its certificate.
@@ -229,6 +218,18 @@ pub enum Failure {
     Solver(SolverRejected),
     /// A cell at the deepest level is not certified: its range and where it fails.
     NotCertified(ModeRange, ModalCertificate),
+}
+
+impl Failure {
+    /// What went wrong when no cell failed: the gains could not be formed or the solver
+    /// rejected a problem (`None` for [`Failure::NotCertified`]).
+    pub fn trouble(&self) -> Option<String> {
+        match self {
+            Failure::Gains(e) => Some(e.clone()),
+            Failure::Solver(e) => Some(e.to_string()),
+            Failure::NotCertified(..) => None,
+        }
+    }
 }
 
 /// `[certificate.mode]` for gains `F_j`, `K_j` (empty for P), as `spec`'s module holds them:
