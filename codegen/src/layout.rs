@@ -345,11 +345,12 @@ pub(crate) fn module_context(c: &Controller) -> Value {
             example_eta => vec3(float, &c.points[0]),
             integral => c.integral.is_some(),
             k => ser(c.integral.as_ref().map(|i| matrices(c, &i.k))),
-            period => c.integral.as_ref().map(|i| float.literal(i.period)),
-            rate => c.integral.as_ref().map(|i| Float::F64.literal(1.0 / i.period)),
-            limit => c.integral.as_ref().and_then(|i| i.limit).map(|l| vec3(float, &l)),
+            period => c.contract.period.map(|t| float.literal(t)),
+            rate => c.contract.period.map(|t| Float::F64.literal(1.0 / t)),
+            limit => c.contract.limit.map(|l| vec3(float, &l)),
         },
         provenance(c),
+        crate::contract::context(c, (1.0, 1.0)),
         exp_context(float, "let ", |v| float.literal(v)),
     ])
 }

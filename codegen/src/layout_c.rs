@@ -128,10 +128,11 @@ pub(crate) fn float_context(c: &Controller) -> Value {
             sigmoid_lines => sigmoid_lines,
             integral => c.integral.is_some(),
             k => ser(c.integral.as_ref().map(|i| matrices(c, &i.k, lit))),
-            period => c.integral.as_ref().map(|i| lit(i.period)),
-            rate => c.integral.as_ref().map(|i| Float::F64.literal(1.0 / i.period)),
-            limit => c.integral.as_ref().and_then(|i| i.limit).map(|l| vec(&l)),
+            period => c.contract.period.map(lit),
+            rate => c.contract.period.map(|t| Float::F64.literal(1.0 / t)),
+            limit => c.contract.limit.map(|l| vec(&l)),
         },
+        crate::contract::context(c, (1.0, 1.0)),
         c_provenance(c),
         layout::exp_context(float, "const real ", lit),
     ])
@@ -182,8 +183,10 @@ pub(crate) fn fixed_context(c: &Controller, d: &FixedDesign) -> Value {
             input_lines => input_lines(&e, "int64_t"),
             sigmoid_lines => sigmoid_lines,
             table => crate::layout_fixed::table_lines(&d.table),
+            limit => crate::layout_fixed::limit_units(c, d).map(|l| braces(l.iter().map(|v| int(*v)))),
         },
         crate::layout_fixed::numbers(d),
+        crate::contract::context(c, crate::layout_fixed::units(d)),
         c_provenance(c),
     ])
 }

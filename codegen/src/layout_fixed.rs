@@ -29,6 +29,21 @@ fn round_up(v: f64) -> f64 {
     (v / scale).ceil() * scale
 }
 
+/// The metres of a position unit and the m/s of a speed unit.
+pub(crate) fn units(d: &FixedDesign) -> (f64, f64) {
+    (2f64.powi(-d.position_shift), 2f64.powi(-d.speed_shift))
+}
+
+/// The clamp in speed units: `floor(mu_k / SPEED_LSB)`, at most `i32::MAX` (a limit the
+/// command cannot reach). The exact law clamped to these same values is what
+/// `ERROR_BOUND` compares against (clamping is 1-Lipschitz).
+pub(crate) fn limit_units(c: &Controller, d: &FixedDesign) -> Option<[i32; 3]> {
+    let lsb = 2f64.powi(-d.speed_shift);
+    c.contract
+        .limit
+        .map(|l| l.map(|mu| (mu / lsb).floor().min(f64::from(i32::MAX)) as i32))
+}
+
 /// The design's formats and bounds, printed (shared by the Rust and C templates).
 pub(crate) fn numbers(d: &FixedDesign) -> Value {
     let speed_lsb = 2f64.powi(-d.speed_shift);
@@ -129,8 +144,10 @@ pub(crate) fn module_context(c: &Controller, d: &FixedDesign) -> Value {
             table => table_lines(&d.table),
             example_eta => format!("{:?}", c.points[0]),
             example_eta_r => format!("{second:?}"),
+            limit => limit_units(c, d).map(|l| brackets(&l)),
         },
         numbers(d),
         layout::provenance(c),
+        crate::contract::context(c, crate::layout_fixed::units(d)),
     ])
 }

@@ -18,6 +18,9 @@ use std::fmt;
 
 use minijinja::{Environment, context};
 
+pub use contract::{ABI_VERSION, CommandBound, Contract};
+
+pub mod contract;
 pub mod fixed;
 mod layout;
 mod layout_c;
@@ -35,6 +38,22 @@ pub const C_SOURCE_TEMPLATE: &str = include_str!("../../templates/controller.c.j
 pub const FIXED_C_HEADER_TEMPLATE: &str = include_str!("../../templates/controller_fixed.h.j2");
 /// The integer-only C source template.
 pub const FIXED_C_SOURCE_TEMPLATE: &str = include_str!("../../templates/controller_fixed.c.j2");
+/// The contract's partials, included by the module templates: Rust constants, C
+/// declarations, C definitions.
+pub const CONTRACT_PARTIALS: [(&str, &str); 3] = [
+    (
+        "contract.rs.j2",
+        include_str!("../../templates/contract.rs.j2"),
+    ),
+    (
+        "contract.h.j2",
+        include_str!("../../templates/contract.h.j2"),
+    ),
+    (
+        "contract.c.j2",
+        include_str!("../../templates/contract.c.j2"),
+    ),
+];
 /// The crate-root template.
 pub const LIB_TEMPLATE: &str = include_str!("../../templates/lib.rs.j2");
 /// The template of `docs/reproduction.md` (prose around the tables synth computes).
@@ -164,19 +183,18 @@ pub struct Controller {
     pub rendered_check: String,
     /// Integral action (a PI design); `None` for eq. (29)'s P law.
     pub integral: Option<Integral>,
+    /// What the module states about itself: rate, clamp, command bound, tendon layout,
+    /// task ([`contract`]).
+    pub contract: Contract,
 }
 
 /// A PI design's additions (docs/synthesis.md, "Integral action"): the law
 /// `u' = sum_j w_j (F_j e + K_j z + G_j eta_r)` with the integrator `z[k+1] = z[k] + T e[k]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Integral {
-    /// `K_j`, one per rule.
+    /// `K_j`, one per rule. The integrator steps by the contract's period, and the
+    /// contract's clamp comes with anti-windup.
     pub k: Vec<Mat3>,
-    /// The control period `T` (s) the integrator steps by.
-    pub period: f64,
-    /// The tendon-speed limit (m/s) the command is clamped to, with anti-windup; `None`
-    /// for no clamp.
-    pub limit: Option<[f64; 3]>,
 }
 
 /// Why a controller could not be rendered.
@@ -271,17 +289,6 @@ fn check(c: &Controller) -> Result<(), RenderError> {
         if i.k.len() != rules {
             return bad(format!("{rules} rules, but {} K", i.k.len()));
         }
-        if !(i.period > 0.0 && i.period.is_finite()) {
-            return bad(format!(
-                "the control period must be finite and > 0, found {}",
-                i.period
-            ));
-        }
-        if i.limit
-            .is_some_and(|l| l.iter().any(|v| !(*v > 0.0 && v.is_finite())))
-        {
-            return bad("every tendon-speed limit must be finite and > 0".into());
-        }
         if c.float == Float::Fixed {
             return bad("the integer controller has no integral action yet".into());
         }
@@ -290,6 +297,7 @@ fn check(c: &Controller) -> Result<(), RenderError> {
     if m == 0 || c.b_r.iter().any(|row| row.len() != m) {
         return bad("B_r needs 3 rows of equal, non-zero length".into());
     }
+    contract::check(c).map_err(RenderError::Invalid)?;
     let sigmoids = c
         .variables
         .iter()
@@ -420,6 +428,10 @@ fn render(source: &str, name: &str, ctx: minijinja::Value) -> Result<String, Ren
         .map_err(|e| RenderError::Template(e.to_string()))?;
     env.set_syntax(syntax);
     env.set_undefined_behavior(minijinja::UndefinedBehavior::Strict);
+    for (partial, text) in CONTRACT_PARTIALS {
+        env.add_template(partial, text)
+            .map_err(|e| RenderError::Template(e.to_string()))?;
+    }
     env.add_template(name, source)
         .map_err(|e| RenderError::Template(e.to_string()))?;
     env.get_template(name)
@@ -511,6 +523,15 @@ mod tests {
             eps: [1e-3, 1e-3],
             margin: 3.7e-3,
             rendered_check: "The gains as rendered: checked.".into(),
+            contract: Contract {
+                period: Some(0.025),
+                limit: Some([0.3; 3]),
+                bound: None,
+                tendon_angles_deg: [90.0, 210.0, 330.0],
+                tendon_radius: 0.005,
+                reference_initial: [0.06, 0.06, 0.03],
+                schedule: vec![(0.0, vec![1.0]), (60.0, vec![0.0])],
+            },
         }
     }
 

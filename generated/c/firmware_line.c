@@ -100,6 +100,35 @@ const real firmware_line_g[FIRMWARE_LINE_RULES][3][3] = {
     },
 };
 
+const real firmware_line_max_tendon_speed[3] = {0.3f, 0.3f, 0.3f};
+
+/* The contract (header). sizeof checks the macro against the type at compile time. */
+typedef char firmware_line_real_size_matches[(sizeof(firmware_line_real) == FIRMWARE_LINE_REAL_SIZE) ? 1 : -1];
+const uint32_t firmware_line_abi_version = FIRMWARE_LINE_ABI_VERSION;
+const uint32_t firmware_line_real_size = (uint32_t)sizeof(firmware_line_real);
+const double firmware_line_position_unit = 1.0;
+const double firmware_line_speed_unit = 1.0;
+const uint32_t firmware_line_tendons = FIRMWARE_LINE_TENDONS;
+const uint32_t firmware_line_states = FIRMWARE_LINE_STATES;
+const uint32_t firmware_line_state_size = 0u;
+const uint64_t firmware_line_period_ns = FIRMWARE_LINE_PERIOD_NS;
+const char firmware_line_spec_sha256[65] = FIRMWARE_LINE_SPEC_SHA256;
+const double firmware_line_tendon_angles_deg[3] = {90.0, 210.0, 330.0};
+const double firmware_line_tendon_radius = 0.005;
+const double firmware_line_tendon_bound[3] = {0.29654619343505384, 0.2661087824594901, 0.27762970771623224};
+const double firmware_line_envelope_x[FIRMWARE_LINE_STATES][FIRMWARE_LINE_STATES] = {
+    {2707.8749081904502, 728.6257096737403, -175.48934866814844},
+    {728.6257096737403, 1893.4014108679864, -2287.277044513767},
+    {-175.48934866814844, -2287.277044513767, 4528.691016761479},
+};
+const double firmware_line_envelope_level = 2.5e-7;
+const double firmware_line_reference_initial[3] = {0.06, 0.06, 0.03};
+const double firmware_line_schedule_from[FIRMWARE_LINE_SCHEDULE_STEPS] = {0.0, 60.0};
+const double firmware_line_schedule_r[FIRMWARE_LINE_SCHEDULE_STEPS][1] = {
+    {1.0},
+    {0.0},
+};
+
 const real firmware_line_local_models[FIRMWARE_LINE_RULES][3][3] = {
     /* Rule 1. */
     {
@@ -196,6 +225,16 @@ int firmware_line_control(const real eta[3], const real eta_r[3], real u[3])
                 u[j] = 0.0f;
             }
             return FIRMWARE_LINE_FAULT_OVERFLOW;
+        }
+    }
+    /* The clamp to the spec's limit, which the certificate bounds the command below on its ellipsoid. */
+    for (i = 0; i < 3; i++) {
+        real mu = firmware_line_max_tendon_speed[i];
+        if (u[i] > mu) {
+            u[i] = mu;
+        }
+        if (u[i] < -mu) {
+            u[i] = -mu;
         }
     }
     return FIRMWARE_LINE_OK;

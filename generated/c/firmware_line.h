@@ -2,7 +2,7 @@
  *
  * Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line.toml` from
  *
- * - the spec `specs/firmware_line.toml`, SHA-256 `90ec4d657e00624ff152af15a3f9772d880817710fbc18dd92ce7a9db5b096e8`;
+ * - the spec `specs/firmware_line.toml`, SHA-256 `1a4077268abfbb291aacaf6eb597a4be2d126cbe85a6fbaa0827724728faf201`;
  * - the certified gains `generated/gains/firmware_line.gains.toml`.
  *
  * Straight-line tracking at 40 Hz, proved on the whole workspace with the true Jacobian for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
@@ -10,6 +10,8 @@
  * Control law: eq. (29) of Qi et al. (2016), with the rule weights w_j of eq. (25),
  *
  *     u' = sum_j w_j(eta) (F_j (eta - eta_r) + G_j eta_r),
+ *
+ * The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.3, 0.3, 0.3]` m/s (the spec's synthesis.max_tendon_speed).
  *
  * eta the measured tip position and eta_r the reference (m, base frame), u' the tendon
  * speeds (m/s). The design is certified (Theorem 1, checked independently of the solver)
@@ -38,8 +40,8 @@ typedef float firmware_line_real;
 #define FIRMWARE_LINE_RULES 6
 /* Number of reference inputs r (columns of firmware_line_b_r). */
 #define FIRMWARE_LINE_REFERENCE_INPUTS 1
-/* SHA-256 of the spec file the controller was made from. */
-#define FIRMWARE_LINE_SPEC_SHA256 "90ec4d657e00624ff152af15a3f9772d880817710fbc18dd92ce7a9db5b096e8"
+/* SHA-256 of what the design depends on in the spec (firmware_line_spec_sha256). */
+#define FIRMWARE_LINE_SPEC_SHA256 "1a4077268abfbb291aacaf6eb597a4be2d126cbe85a6fbaa0827724728faf201"
 
 /* firmware_line_control's results: 0, or a fault (zero speeds written). */
 #define FIRMWARE_LINE_OK 0
@@ -47,6 +49,60 @@ typedef float firmware_line_real;
 #define FIRMWARE_LINE_FAULT_NON_FINITE_INPUT 1
 /* The inputs were finite but the command overflowed. */
 #define FIRMWARE_LINE_FAULT_OVERFLOW 2
+/* The control period T (s): call firmware_line_control every
+ * FIRMWARE_LINE_PERIOD seconds (40.0 Hz, the spec's synthesis.sample_rate_hz, for which the
+ * design is certified). */
+#define FIRMWARE_LINE_PERIOD 0.025f
+
+/* The module's contract: fixed C types a loader can read and check before it trusts
+ * anything else (version, number type, sizes, rate, spec), then the actuation layout and
+ * the certified task. Data only, never computed with. */
+/* Version of the contract and of the control function's signature. */
+#define FIRMWARE_LINE_ABI_VERSION 1u
+/* Bytes of the number type firmware_line_control takes and returns (firmware_line_real). */
+#define FIRMWARE_LINE_REAL_SIZE 4u
+/* Tendons: the length of the command u. */
+#define FIRMWARE_LINE_TENDONS 3u
+/* States of the loop the certificate is about: e (3), or [e; z] with integral action (6). */
+#define FIRMWARE_LINE_STATES 3u
+/* The control period (ns) the certificate assumes, rounded to the nearest; 0 for none.
+ * The certificate assumes a control period of 0.025 s (40.0 Hz, the spec's synthesis.sample_rate_hz): call the control function at that rate. */
+#define FIRMWARE_LINE_PERIOD_NS UINT64_C(25000000)
+/* 1 when the header states a certified bound on the command (firmware_line_tendon_bound). */
+#define FIRMWARE_LINE_HAS_TENDON_BOUND 1
+/* Steps of the reference input's schedule. */
+#define FIRMWARE_LINE_SCHEDULE_STEPS 2u
+
+extern const uint32_t firmware_line_abi_version;
+extern const uint32_t firmware_line_real_size;
+/* Metres of one position unit and m/s of one speed unit of the control function's numbers
+ * (1 for a float module). */
+extern const double firmware_line_position_unit;
+extern const double firmware_line_speed_unit;
+extern const uint32_t firmware_line_tendons;
+extern const uint32_t firmware_line_states;
+/* Bytes of the caller's state (firmware_line_state with integral action; 0: the module keeps none). */
+extern const uint32_t firmware_line_state_size;
+extern const uint64_t firmware_line_period_ns;
+/* SHA-256 of what the design depends on in the spec: all of it but [simulation] and
+ * [manipulator.dynamics], in a canonical form (arcsynth's specs/README.md); the gains file
+ * carries the same. */
+extern const char firmware_line_spec_sha256[65];
+/* Tendon angles psi_k (degrees) about the backbone, from the base's x axis towards y:
+ * u[k] is the speed of the tendon at psi_k, positive when it lengthens. */
+extern const double firmware_line_tendon_angles_deg[3];
+/* The tendons' distance d from the backbone (m). */
+extern const double firmware_line_tendon_radius;
+/* Certified bound: `|u'_k| <= [2.9655e-1, 2.6611e-1, 2.7763e-1]` m/s for every state `x` with `x' X^-1 x <= 2.5e-7` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.005 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the limit the module clamps to.
+ * The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.3, 0.3, 0.3]` m/s (the spec's synthesis.max_tendon_speed). */
+extern const double firmware_line_tendon_bound[3];
+extern const double firmware_line_envelope_x[FIRMWARE_LINE_STATES][FIRMWARE_LINE_STATES];
+extern const double firmware_line_envelope_level;
+/* The certified task: the reference starts at eta_r(0) (m), and from each time (s) of the
+ * schedule on, its input r holds the value given (eta_r' = A_r eta_r + B_r r, eq. 13). */
+extern const double firmware_line_reference_initial[3];
+extern const double firmware_line_schedule_from[FIRMWARE_LINE_SCHEDULE_STEPS];
+extern const double firmware_line_schedule_r[FIRMWARE_LINE_SCHEDULE_STEPS][1];
 
 /* The workspace box, [lo, hi] per axis x, y, z (m), eq. (18). */
 extern const firmware_line_real firmware_line_workspace_box[3][2];
@@ -56,6 +112,10 @@ extern const firmware_line_real firmware_line_operating_points[FIRMWARE_LINE_RUL
 extern const firmware_line_real firmware_line_f[FIRMWARE_LINE_RULES][3][3];
 /* Feedforward gains G_j, eq. (29), row-major: all exactly 0 (A_r = 0, so N_j = 0 is optimal and the synthesis dropped it). */
 extern const firmware_line_real firmware_line_g[FIRMWARE_LINE_RULES][3][3];
+/* The tendon-speed limit (m/s) the command is clamped to (the spec's
+ * synthesis.max_tendon_speed); the certificate bounds the command below it for every state
+ * in its Lyapunov ellipsoid (firmware_line_tendon_bound). */
+extern const firmware_line_real firmware_line_max_tendon_speed[3];
 /* Local models B_j = J(eta_j), eq. (19): the fuzzy model the gains were designed for. */
 extern const firmware_line_real firmware_line_local_models[FIRMWARE_LINE_RULES][3][3];
 /* A_r of the reference model eta_r' = A_r eta_r + B_r r, eq. (13). */
@@ -63,8 +123,8 @@ extern const firmware_line_real firmware_line_a_r[3][3];
 /* B_r of the reference model, eq. (13). */
 extern const firmware_line_real firmware_line_b_r[3][FIRMWARE_LINE_REFERENCE_INPUTS];
 
-/* The tendon speeds u' of eq. (29) into u; returns FIRMWARE_LINE_OK, or a fault code with
- * zero speeds written. u is never NaN or infinite. */
+/* The tendon speeds u' of eq. (29) into u, each clamped to firmware_line_max_tendon_speed; returns FIRMWARE_LINE_OK, or a
+ * fault code with zero speeds written. u is never NaN or infinite. */
 int firmware_line_control(const firmware_line_real eta[3], const firmware_line_real eta_r[3],
     firmware_line_real u[3]);
 

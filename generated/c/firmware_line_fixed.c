@@ -4,6 +4,44 @@
  */
 #include "firmware_line_fixed.h"
 
+/* The contract (header). sizeof checks the macro against the type at compile time. */
+typedef char firmware_line_fixed_real_size_matches[(sizeof(int32_t) == FIRMWARE_LINE_FIXED_REAL_SIZE) ? 1 : -1];
+const uint32_t firmware_line_fixed_abi_version = FIRMWARE_LINE_FIXED_ABI_VERSION;
+const uint32_t firmware_line_fixed_real_size = (uint32_t)sizeof(int32_t);
+const double firmware_line_fixed_position_unit = 3.725290298461914e-9;
+const double firmware_line_fixed_speed_unit = 2.384185791015625e-7;
+const uint32_t firmware_line_fixed_tendons = FIRMWARE_LINE_FIXED_TENDONS;
+const uint32_t firmware_line_fixed_states = FIRMWARE_LINE_FIXED_STATES;
+const uint32_t firmware_line_fixed_state_size = 0u;
+const uint64_t firmware_line_fixed_period_ns = FIRMWARE_LINE_FIXED_PERIOD_NS;
+const char firmware_line_fixed_spec_sha256[65] = FIRMWARE_LINE_FIXED_SPEC_SHA256;
+const double firmware_line_fixed_tendon_angles_deg[3] = {90.0, 210.0, 330.0};
+const double firmware_line_fixed_tendon_radius = 0.005;
+const double firmware_line_fixed_tendon_bound[3] = {0.2965461834762918, 0.26610877588854304, 0.277629714504307};
+const double firmware_line_fixed_envelope_x[FIRMWARE_LINE_FIXED_STATES][FIRMWARE_LINE_FIXED_STATES] = {
+    {2707.8749081904502, 728.6257096737403, -175.48934866814844},
+    {728.6257096737403, 1893.4014108679864, -2287.277044513767},
+    {-175.48934866814844, -2287.277044513767, 4528.691016761479},
+};
+const double firmware_line_fixed_envelope_level = 2.5e-7;
+const double firmware_line_fixed_reference_initial[3] = {0.06, 0.06, 0.03};
+const double firmware_line_fixed_schedule_from[FIRMWARE_LINE_FIXED_SCHEDULE_STEPS] = {0.0, 60.0};
+const double firmware_line_fixed_schedule_r[FIRMWARE_LINE_FIXED_SCHEDULE_STEPS][1] = {
+    {1.0},
+    {0.0},
+};
+const double firmware_line_fixed_a_r[3][3] = {
+    {0.0, 0.0, 0.0},
+    {0.0, 0.0, 0.0},
+    {0.0, 0.0, 0.0},
+};
+const double firmware_line_fixed_b_r[3][1] = {
+    {-0.0005},
+    {-0.002},
+    {0.00175},
+};
+const int32_t firmware_line_fixed_max_tendon_speed_lsb[3] = {1258291, 1258291, 1258291};
+
 const int32_t firmware_line_fixed_workspace_box[3][2] = {
     {4026532, 20132659},
     {-20132659, 20132659},
@@ -271,6 +309,13 @@ int firmware_line_fixed_control(const int32_t eta[3], const int32_t eta_r[3], in
     for (i = 0; i < 3; i++) {
         int64_t acc = fb[i][0] * e[0] + fb[i][1] * e[1] + fb[i][2] * e[2];
         u[i] = narrow(shr_round(acc, OUTPUT_SHIFT));
+        /* The clamp to the spec's limit, which the certificate bounds the command below on its ellipsoid. */
+        if (u[i] > firmware_line_fixed_max_tendon_speed_lsb[i]) {
+            u[i] = firmware_line_fixed_max_tendon_speed_lsb[i];
+        }
+        if (u[i] < -firmware_line_fixed_max_tendon_speed_lsb[i]) {
+            u[i] = -firmware_line_fixed_max_tendon_speed_lsb[i];
+        }
     }
     return FIRMWARE_LINE_FIXED_OK;
 }

@@ -3,7 +3,7 @@
  *
  * Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line_fixed.toml` from
  *
- * - the spec `specs/firmware_line_fixed.toml`, SHA-256 `5f211b30a797c0db4e8ee04203ec40ab3695db5418d4070c69cea32b67f326b0`;
+ * - the spec `specs/firmware_line_fixed.toml`, SHA-256 `62aaaae3807ea1cce4a1714226e818c34977823c90f1450f00eb299a296381e1`;
  * - the certified gains `generated/gains/firmware_line_fixed.gains.toml`.
  *
  * Straight-line tracking at 40 Hz in integer arithmetic, proved on the whole workspace with the true Jacobian for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
@@ -19,15 +19,17 @@
  * (Theorem 1, checked independently of the solver) for sigma1 = 1e-1, sigma2 = 1e-1,
  * eps1 = 1e-3, eps2 = 1e-3; worst margin 3.454e-3.
  * The gains as the generated module holds them (rounded to integers) were checked again, independently of the solver: certified, worst margin 3.454e-3.
+ * The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.3, 0.3, 0.3]` m/s (the spec's synthesis.max_tendon_speed).
  *
  * Accuracy: for eta and eta_r in the workspace, every component of firmware_line_fixed_control is
  * within FIRMWARE_LINE_FIXED_ERROR_BOUND m/s (1.784e-5) of the exact eq. (29) with the
- * certified gains: 0.0004 % of the largest command sampled over the workspace.
+ * certified gains, clamped to the same firmware_line_fixed_max_tendon_speed_lsb: 0.0004 % of the largest command sampled over the workspace.
  * arcsynth's generator proves the bound and that no intermediate can overflow
  * (docs/fixed-point.md). The arithmetic is the Rust module's, bit for bit.
  *
  * Freestanding C99: only <stdint.h>, <stddef.h> and <stdbool.h>; no libc, no floating
- * point, no allocation, no recursion. Needs a 64-bit integer type (int64_t) and an
+ * point arithmetic (the contract's double constants are data for a loader, never computed
+ * with), no allocation, no recursion. Needs a 64-bit integer type (int64_t) and an
  * arithmetic right shift of non-negative values only.
  */
 #ifndef ARCSYNTH_FIRMWARE_LINE_FIXED_H
@@ -43,8 +45,8 @@ extern "C" {
 
 /* Number of rules (operating points). */
 #define FIRMWARE_LINE_FIXED_RULES 6
-/* SHA-256 of the spec file the controller was made from. */
-#define FIRMWARE_LINE_FIXED_SPEC_SHA256 "5f211b30a797c0db4e8ee04203ec40ab3695db5418d4070c69cea32b67f326b0"
+/* SHA-256 of what the design depends on in the spec (firmware_line_fixed_spec_sha256). */
+#define FIRMWARE_LINE_FIXED_SPEC_SHA256 "62aaaae3807ea1cce4a1714226e818c34977823c90f1450f00eb299a296381e1"
 /* A position unit is 2^-FIRMWARE_LINE_FIXED_POSITION_SHIFT m. */
 #define FIRMWARE_LINE_FIXED_POSITION_SHIFT 28
 /* A tendon-speed unit is 2^-FIRMWARE_LINE_FIXED_SPEED_SHIFT m/s. */
@@ -66,6 +68,62 @@ extern "C" {
 #define FIRMWARE_LINE_FIXED_OK 0
 /* An input's magnitude exceeded FIRMWARE_LINE_FIXED_INPUT_LIMIT. */
 #define FIRMWARE_LINE_FIXED_FAULT_OUT_OF_RANGE 3
+
+/* The module's contract: fixed C types a loader can read and check before it trusts
+ * anything else (version, number type, sizes, rate, spec), then the actuation layout and
+ * the certified task. Data only, never computed with. */
+/* Version of the contract and of the control function's signature. */
+#define FIRMWARE_LINE_FIXED_ABI_VERSION 1u
+/* Bytes of the number type firmware_line_fixed_control takes and returns (int32_t). */
+#define FIRMWARE_LINE_FIXED_REAL_SIZE 4u
+/* Tendons: the length of the command u. */
+#define FIRMWARE_LINE_FIXED_TENDONS 3u
+/* States of the loop the certificate is about: e (3), or [e; z] with integral action (6). */
+#define FIRMWARE_LINE_FIXED_STATES 3u
+/* The control period (ns) the certificate assumes, rounded to the nearest; 0 for none.
+ * The certificate assumes a control period of 0.025 s (40.0 Hz, the spec's synthesis.sample_rate_hz): call the control function at that rate. */
+#define FIRMWARE_LINE_FIXED_PERIOD_NS UINT64_C(25000000)
+/* 1 when the header states a certified bound on the command (firmware_line_fixed_tendon_bound). */
+#define FIRMWARE_LINE_FIXED_HAS_TENDON_BOUND 1
+/* Steps of the reference input's schedule. */
+#define FIRMWARE_LINE_FIXED_SCHEDULE_STEPS 2u
+
+extern const uint32_t firmware_line_fixed_abi_version;
+extern const uint32_t firmware_line_fixed_real_size;
+/* Metres of one position unit and m/s of one speed unit of the control function's numbers
+ * (1 for a float module). */
+extern const double firmware_line_fixed_position_unit;
+extern const double firmware_line_fixed_speed_unit;
+extern const uint32_t firmware_line_fixed_tendons;
+extern const uint32_t firmware_line_fixed_states;
+/* Bytes of the caller's state (firmware_line_fixed_state with integral action; 0: the module keeps none). */
+extern const uint32_t firmware_line_fixed_state_size;
+extern const uint64_t firmware_line_fixed_period_ns;
+/* SHA-256 of what the design depends on in the spec: all of it but [simulation] and
+ * [manipulator.dynamics], in a canonical form (arcsynth's specs/README.md); the gains file
+ * carries the same. */
+extern const char firmware_line_fixed_spec_sha256[65];
+/* Tendon angles psi_k (degrees) about the backbone, from the base's x axis towards y:
+ * u[k] is the speed of the tendon at psi_k, positive when it lengthens. */
+extern const double firmware_line_fixed_tendon_angles_deg[3];
+/* The tendons' distance d from the backbone (m). */
+extern const double firmware_line_fixed_tendon_radius;
+/* Certified bound: `|u'_k| <= [2.9655e-1, 2.6611e-1, 2.7763e-1]` m/s for every state `x` with `x' X^-1 x <= 2.5e-7` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.005 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the limit the module clamps to.
+ * The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.3, 0.3, 0.3]` m/s (the spec's synthesis.max_tendon_speed). */
+extern const double firmware_line_fixed_tendon_bound[3];
+extern const double firmware_line_fixed_envelope_x[FIRMWARE_LINE_FIXED_STATES][FIRMWARE_LINE_FIXED_STATES];
+extern const double firmware_line_fixed_envelope_level;
+/* The certified task: the reference starts at eta_r(0) (m), and from each time (s) of the
+ * schedule on, its input r holds the value given (eta_r' = A_r eta_r + B_r r, eq. 13). */
+extern const double firmware_line_fixed_reference_initial[3];
+extern const double firmware_line_fixed_schedule_from[FIRMWARE_LINE_FIXED_SCHEDULE_STEPS];
+extern const double firmware_line_fixed_schedule_r[FIRMWARE_LINE_FIXED_SCHEDULE_STEPS][1];
+/* A_r and B_r of the reference model eta_r' = A_r eta_r + B_r r, eq. (13). */
+extern const double firmware_line_fixed_a_r[3][3];
+extern const double firmware_line_fixed_b_r[3][1];
+/* The tendon-speed limit in speed units, floor(mu_k / SPEED_LSB) for the spec's
+ * synthesis.max_tendon_speed: the command is clamped to it. */
+extern const int32_t firmware_line_fixed_max_tendon_speed_lsb[3];
 
 /* The workspace box, [lo, hi] per axis x, y, z (position units, rounded to nearest). */
 extern const int32_t firmware_line_fixed_workspace_box[3][2];

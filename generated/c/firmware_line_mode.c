@@ -100,6 +100,35 @@ const real firmware_line_mode_g[FIRMWARE_LINE_MODE_RULES][3][3] = {
     },
 };
 
+const real firmware_line_mode_max_tendon_speed[3] = {0.3f, 0.3f, 0.3f};
+
+/* The contract (header). sizeof checks the macro against the type at compile time. */
+typedef char firmware_line_mode_real_size_matches[(sizeof(firmware_line_mode_real) == FIRMWARE_LINE_MODE_REAL_SIZE) ? 1 : -1];
+const uint32_t firmware_line_mode_abi_version = FIRMWARE_LINE_MODE_ABI_VERSION;
+const uint32_t firmware_line_mode_real_size = (uint32_t)sizeof(firmware_line_mode_real);
+const double firmware_line_mode_position_unit = 1.0;
+const double firmware_line_mode_speed_unit = 1.0;
+const uint32_t firmware_line_mode_tendons = FIRMWARE_LINE_MODE_TENDONS;
+const uint32_t firmware_line_mode_states = FIRMWARE_LINE_MODE_STATES;
+const uint32_t firmware_line_mode_state_size = 0u;
+const uint64_t firmware_line_mode_period_ns = FIRMWARE_LINE_MODE_PERIOD_NS;
+const char firmware_line_mode_spec_sha256[65] = FIRMWARE_LINE_MODE_SPEC_SHA256;
+const double firmware_line_mode_tendon_angles_deg[3] = {90.0, 210.0, 330.0};
+const double firmware_line_mode_tendon_radius = 0.005;
+const double firmware_line_mode_tendon_bound[3] = {0.2991499108737075, 0.295118003466714, 0.2970078080653269};
+const double firmware_line_mode_envelope_x[FIRMWARE_LINE_MODE_STATES][FIRMWARE_LINE_MODE_STATES] = {
+    {205489.72906356966, 60666.236219479906, -8755.392212124203},
+    {60666.236219479906, 165455.73630225443, -157983.3102063109},
+    {-8755.392212124203, -157983.3102063109, 262412.64028399397},
+};
+const double firmware_line_mode_envelope_level = 2.5e-7;
+const double firmware_line_mode_reference_initial[3] = {0.06, 0.06, 0.03};
+const double firmware_line_mode_schedule_from[FIRMWARE_LINE_MODE_SCHEDULE_STEPS] = {0.0, 60.0};
+const double firmware_line_mode_schedule_r[FIRMWARE_LINE_MODE_SCHEDULE_STEPS][1] = {
+    {1.0},
+    {0.0},
+};
+
 const real firmware_line_mode_local_models[FIRMWARE_LINE_MODE_RULES][3][3] = {
     /* Rule 1. */
     {
@@ -196,6 +225,16 @@ int firmware_line_mode_control(const real eta[3], const real eta_r[3], real u[3]
                 u[j] = 0.0f;
             }
             return FIRMWARE_LINE_MODE_FAULT_OVERFLOW;
+        }
+    }
+    /* The clamp to the spec's limit, which the certificate bounds the command below on its ellipsoid. */
+    for (i = 0; i < 3; i++) {
+        real mu = firmware_line_mode_max_tendon_speed[i];
+        if (u[i] > mu) {
+            u[i] = mu;
+        }
+        if (u[i] < -mu) {
+            u[i] = -mu;
         }
     }
     return FIRMWARE_LINE_MODE_OK;

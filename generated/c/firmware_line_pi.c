@@ -141,6 +141,36 @@ const real firmware_line_pi_k[FIRMWARE_LINE_PI_RULES][3][3] = {
 
 const real firmware_line_pi_max_tendon_speed[3] = {1.0, 1.0, 1.0};
 
+/* The contract (header). sizeof checks the macro against the type at compile time. */
+typedef char firmware_line_pi_real_size_matches[(sizeof(firmware_line_pi_real) == FIRMWARE_LINE_PI_REAL_SIZE) ? 1 : -1];
+const uint32_t firmware_line_pi_abi_version = FIRMWARE_LINE_PI_ABI_VERSION;
+const uint32_t firmware_line_pi_real_size = (uint32_t)sizeof(firmware_line_pi_real);
+const double firmware_line_pi_position_unit = 1.0;
+const double firmware_line_pi_speed_unit = 1.0;
+const uint32_t firmware_line_pi_tendons = FIRMWARE_LINE_PI_TENDONS;
+const uint32_t firmware_line_pi_states = FIRMWARE_LINE_PI_STATES;
+const uint32_t firmware_line_pi_state_size = (uint32_t)sizeof(firmware_line_pi_state);
+const uint64_t firmware_line_pi_period_ns = FIRMWARE_LINE_PI_PERIOD_NS;
+const char firmware_line_pi_spec_sha256[65] = FIRMWARE_LINE_PI_SPEC_SHA256;
+const double firmware_line_pi_tendon_angles_deg[3] = {90.0, 210.0, 330.0};
+const double firmware_line_pi_tendon_radius = 0.005;
+const double firmware_line_pi_tendon_bound[3] = {0.9347430491461174, 0.964900948209353, 0.8993133720035014};
+const double firmware_line_pi_envelope_x[FIRMWARE_LINE_PI_STATES][FIRMWARE_LINE_PI_STATES] = {
+    {19468.48849978619, 4375.380830212081, -3231.4739669741525, -15044.148336945238, -1136.4793496095233, 515.6906695526657},
+    {4375.380830212081, 5358.88913554226, -6227.903382813602, -714.1075926943331, -13156.299269290226, 1971.9970414257864},
+    {-3231.4739669741525, -6227.903382813602, 19354.897868346783, -93.47706435844307, 2740.0696393702838, -15868.060681653576},
+    {-15044.148336945238, -714.1075926943331, -93.47706435844307, 34575.043963452576, -15269.891405865606, 3342.277108237647},
+    {-1136.4793496095233, -13156.299269290226, 2740.0696393702838, -15269.891405865606, 113207.20193332987, 16738.54597169097},
+    {515.6906695526657, 1971.9970414257864, -15868.060681653576, 3342.277108237647, 16738.54597169097, 43626.26823184433},
+};
+const double firmware_line_pi_envelope_level = 2.5e-7;
+const double firmware_line_pi_reference_initial[3] = {0.06, 0.06, 0.03};
+const double firmware_line_pi_schedule_from[FIRMWARE_LINE_PI_SCHEDULE_STEPS] = {0.0, 60.0};
+const double firmware_line_pi_schedule_r[FIRMWARE_LINE_PI_SCHEDULE_STEPS][1] = {
+    {1.0},
+    {0.0},
+};
+
 const real firmware_line_pi_local_models[FIRMWARE_LINE_PI_RULES][3][3] = {
     /* Rule 1. */
     {

@@ -2,7 +2,7 @@
  *
  * Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line_pi.toml` from
  *
- * - the spec `specs/firmware_line_pi.toml`, SHA-256 `1d9c387b709246556661bdc0b8a9c34528c4e7b50676399216f6fab38961b8fe`;
+ * - the spec `specs/firmware_line_pi.toml`, SHA-256 `9d4b22807863cb14540d872a482336ffcb2c169dcaa801ccd481068bc8f22a66`;
  * - the certified gains `generated/gains/firmware_line_pi.gains.toml`.
  *
  * Straight-line tracking with integral action at 40 Hz, proved on the whole workspace with the true Jacobian for dJ in conv{0, 0.2 ones}, tendons within 1 m/s
@@ -45,8 +45,8 @@ typedef double firmware_line_pi_real;
 #define FIRMWARE_LINE_PI_RULES 6
 /* Number of reference inputs r (columns of firmware_line_pi_b_r). */
 #define FIRMWARE_LINE_PI_REFERENCE_INPUTS 1
-/* SHA-256 of the spec file the controller was made from. */
-#define FIRMWARE_LINE_PI_SPEC_SHA256 "1d9c387b709246556661bdc0b8a9c34528c4e7b50676399216f6fab38961b8fe"
+/* SHA-256 of what the design depends on in the spec (firmware_line_pi_spec_sha256). */
+#define FIRMWARE_LINE_PI_SPEC_SHA256 "9d4b22807863cb14540d872a482336ffcb2c169dcaa801ccd481068bc8f22a66"
 
 /* firmware_line_pi_control's results: 0, or a fault (zero speeds written). */
 #define FIRMWARE_LINE_PI_OK 0
@@ -64,6 +64,56 @@ typedef double firmware_line_pi_real;
  * design is certified). */
 #define FIRMWARE_LINE_PI_PERIOD 0.025
 
+/* The module's contract: fixed C types a loader can read and check before it trusts
+ * anything else (version, number type, sizes, rate, spec), then the actuation layout and
+ * the certified task. Data only, never computed with. */
+/* Version of the contract and of the control function's signature. */
+#define FIRMWARE_LINE_PI_ABI_VERSION 1u
+/* Bytes of the number type firmware_line_pi_control takes and returns (firmware_line_pi_real). */
+#define FIRMWARE_LINE_PI_REAL_SIZE 8u
+/* Tendons: the length of the command u. */
+#define FIRMWARE_LINE_PI_TENDONS 3u
+/* States of the loop the certificate is about: e (3), or [e; z] with integral action (6). */
+#define FIRMWARE_LINE_PI_STATES 6u
+/* The control period (ns) the certificate assumes, rounded to the nearest; 0 for none.
+ * The certificate assumes a control period of 0.025 s (40.0 Hz, the spec's synthesis.sample_rate_hz): call the control function at that rate. */
+#define FIRMWARE_LINE_PI_PERIOD_NS UINT64_C(25000000)
+/* 1 when the header states a certified bound on the command (firmware_line_pi_tendon_bound). */
+#define FIRMWARE_LINE_PI_HAS_TENDON_BOUND 1
+/* Steps of the reference input's schedule. */
+#define FIRMWARE_LINE_PI_SCHEDULE_STEPS 2u
+
+extern const uint32_t firmware_line_pi_abi_version;
+extern const uint32_t firmware_line_pi_real_size;
+/* Metres of one position unit and m/s of one speed unit of the control function's numbers
+ * (1 for a float module). */
+extern const double firmware_line_pi_position_unit;
+extern const double firmware_line_pi_speed_unit;
+extern const uint32_t firmware_line_pi_tendons;
+extern const uint32_t firmware_line_pi_states;
+/* Bytes of the caller's state (firmware_line_pi_state with integral action; 0: the module keeps none). */
+extern const uint32_t firmware_line_pi_state_size;
+extern const uint64_t firmware_line_pi_period_ns;
+/* SHA-256 of what the design depends on in the spec: all of it but [simulation] and
+ * [manipulator.dynamics], in a canonical form (arcsynth's specs/README.md); the gains file
+ * carries the same. */
+extern const char firmware_line_pi_spec_sha256[65];
+/* Tendon angles psi_k (degrees) about the backbone, from the base's x axis towards y:
+ * u[k] is the speed of the tendon at psi_k, positive when it lengthens. */
+extern const double firmware_line_pi_tendon_angles_deg[3];
+/* The tendons' distance d from the backbone (m). */
+extern const double firmware_line_pi_tendon_radius;
+/* Certified bound: `|u'_k| <= [9.3474e-1, 9.6490e-1, 8.9931e-1]` m/s for every state `x` with `x' X^-1 x <= 2.5e-7` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.005 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the limit the module clamps to.
+ * The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [1.0, 1.0, 1.0]` m/s (the spec's synthesis.max_tendon_speed). */
+extern const double firmware_line_pi_tendon_bound[3];
+extern const double firmware_line_pi_envelope_x[FIRMWARE_LINE_PI_STATES][FIRMWARE_LINE_PI_STATES];
+extern const double firmware_line_pi_envelope_level;
+/* The certified task: the reference starts at eta_r(0) (m), and from each time (s) of the
+ * schedule on, its input r holds the value given (eta_r' = A_r eta_r + B_r r, eq. 13). */
+extern const double firmware_line_pi_reference_initial[3];
+extern const double firmware_line_pi_schedule_from[FIRMWARE_LINE_PI_SCHEDULE_STEPS];
+extern const double firmware_line_pi_schedule_r[FIRMWARE_LINE_PI_SCHEDULE_STEPS][1];
+
 /* The workspace box, [lo, hi] per axis x, y, z (m), eq. (18). */
 extern const firmware_line_pi_real firmware_line_pi_workspace_box[3][2];
 /* Operating points eta_j (m), in rule order (x outermost, z innermost). */
@@ -76,7 +126,7 @@ extern const firmware_line_pi_real firmware_line_pi_g[FIRMWARE_LINE_PI_RULES][3]
 extern const firmware_line_pi_real firmware_line_pi_k[FIRMWARE_LINE_PI_RULES][3][3];
 /* The tendon-speed limit (m/s) the command is clamped to (the spec's
  * synthesis.max_tendon_speed); the certificate bounds the command below it for every state
- * in its Lyapunov ellipsoid. */
+ * in its Lyapunov ellipsoid (firmware_line_pi_tendon_bound). */
 extern const firmware_line_pi_real firmware_line_pi_max_tendon_speed[3];
 /* Local models B_j = J(eta_j), eq. (19): the fuzzy model the gains were designed for. */
 extern const firmware_line_pi_real firmware_line_pi_local_models[FIRMWARE_LINE_PI_RULES][3][3];

@@ -100,6 +100,26 @@ const real paper_line_g[PAPER_LINE_RULES][3][3] = {
     },
 };
 
+/* The contract (header). sizeof checks the macro against the type at compile time. */
+typedef char paper_line_real_size_matches[(sizeof(paper_line_real) == PAPER_LINE_REAL_SIZE) ? 1 : -1];
+const uint32_t paper_line_abi_version = PAPER_LINE_ABI_VERSION;
+const uint32_t paper_line_real_size = (uint32_t)sizeof(paper_line_real);
+const double paper_line_position_unit = 1.0;
+const double paper_line_speed_unit = 1.0;
+const uint32_t paper_line_tendons = PAPER_LINE_TENDONS;
+const uint32_t paper_line_states = PAPER_LINE_STATES;
+const uint32_t paper_line_state_size = 0u;
+const uint64_t paper_line_period_ns = PAPER_LINE_PERIOD_NS;
+const char paper_line_spec_sha256[65] = PAPER_LINE_SPEC_SHA256;
+const double paper_line_tendon_angles_deg[3] = {90.0, 210.0, 330.0};
+const double paper_line_tendon_radius = 0.005;
+const double paper_line_reference_initial[3] = {0.06, 0.06, 0.03};
+const double paper_line_schedule_from[PAPER_LINE_SCHEDULE_STEPS] = {0.0, 60.0};
+const double paper_line_schedule_r[PAPER_LINE_SCHEDULE_STEPS][1] = {
+    {1.0},
+    {0.0},
+};
+
 const real paper_line_local_models[PAPER_LINE_RULES][3][3] = {
     /* Rule 1. */
     {

@@ -2,7 +2,7 @@
  *
  * Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/paper_line.toml` from
  *
- * - the spec `specs/paper_line.toml`, SHA-256 `1c9c870644841242a6328c8a824c5e26483b23a04dbf21834b805836e66c52d5`;
+ * - the spec `specs/paper_line.toml`, SHA-256 `1a6e58b4f4016aed65503d67f937b9d87c9c0d45e9693a871e2c5d41cbb1f26c`;
  * - the certified gains `generated/gains/paper_line.gains.toml`.
  *
  * Straight-line tracking, paper Section III.D: six rules over x and y, sigma1 = sigma2 = 0.1
@@ -10,6 +10,8 @@
  * Control law: eq. (29) of Qi et al. (2016), with the rule weights w_j of eq. (25),
  *
  *     u' = sum_j w_j(eta) (F_j (eta - eta_r) + G_j eta_r),
+ *
+ * The module applies no clamp (the spec states no synthesis.max_tendon_speed).
  *
  * eta the measured tip position and eta_r the reference (m, base frame), u' the tendon
  * speeds (m/s). The design is certified (Theorem 1, checked independently of the solver)
@@ -38,8 +40,8 @@ typedef float paper_line_real;
 #define PAPER_LINE_RULES 6
 /* Number of reference inputs r (columns of paper_line_b_r). */
 #define PAPER_LINE_REFERENCE_INPUTS 1
-/* SHA-256 of the spec file the controller was made from. */
-#define PAPER_LINE_SPEC_SHA256 "1c9c870644841242a6328c8a824c5e26483b23a04dbf21834b805836e66c52d5"
+/* SHA-256 of what the design depends on in the spec (paper_line_spec_sha256). */
+#define PAPER_LINE_SPEC_SHA256 "1a6e58b4f4016aed65503d67f937b9d87c9c0d45e9693a871e2c5d41cbb1f26c"
 
 /* paper_line_control's results: 0, or a fault (zero speeds written). */
 #define PAPER_LINE_OK 0
@@ -47,6 +49,53 @@ typedef float paper_line_real;
 #define PAPER_LINE_FAULT_NON_FINITE_INPUT 1
 /* The inputs were finite but the command overflowed. */
 #define PAPER_LINE_FAULT_OVERFLOW 2
+
+/* The module's contract: fixed C types a loader can read and check before it trusts
+ * anything else (version, number type, sizes, rate, spec), then the actuation layout and
+ * the certified task. Data only, never computed with. */
+/* Version of the contract and of the control function's signature. */
+#define PAPER_LINE_ABI_VERSION 1u
+/* Bytes of the number type paper_line_control takes and returns (paper_line_real). */
+#define PAPER_LINE_REAL_SIZE 4u
+/* Tendons: the length of the command u. */
+#define PAPER_LINE_TENDONS 3u
+/* States of the loop the certificate is about: e (3), or [e; z] with integral action (6). */
+#define PAPER_LINE_STATES 3u
+/* The control period (ns) the certificate assumes, rounded to the nearest; 0 for none.
+ * The certificate assumes no sampling (continuous time): PERIOD_NS is 0, and a sampled loop must be fast against the loop's poles, which is not proved. */
+#define PAPER_LINE_PERIOD_NS UINT64_C(0)
+/* 1 when the header states a certified bound on the command (paper_line_tendon_bound). */
+#define PAPER_LINE_HAS_TENDON_BOUND 0
+/* Steps of the reference input's schedule. */
+#define PAPER_LINE_SCHEDULE_STEPS 2u
+
+extern const uint32_t paper_line_abi_version;
+extern const uint32_t paper_line_real_size;
+/* Metres of one position unit and m/s of one speed unit of the control function's numbers
+ * (1 for a float module). */
+extern const double paper_line_position_unit;
+extern const double paper_line_speed_unit;
+extern const uint32_t paper_line_tendons;
+extern const uint32_t paper_line_states;
+/* Bytes of the caller's state (paper_line_state with integral action; 0: the module keeps none). */
+extern const uint32_t paper_line_state_size;
+extern const uint64_t paper_line_period_ns;
+/* SHA-256 of what the design depends on in the spec: all of it but [simulation] and
+ * [manipulator.dynamics], in a canonical form (arcsynth's specs/README.md); the gains file
+ * carries the same. */
+extern const char paper_line_spec_sha256[65];
+/* Tendon angles psi_k (degrees) about the backbone, from the base's x axis towards y:
+ * u[k] is the speed of the tendon at psi_k, positive when it lengthens. */
+extern const double paper_line_tendon_angles_deg[3];
+/* The tendons' distance d from the backbone (m). */
+extern const double paper_line_tendon_radius;
+/* The design claims no bound on the command.
+ * The module applies no clamp (the spec states no synthesis.max_tendon_speed). */
+/* The certified task: the reference starts at eta_r(0) (m), and from each time (s) of the
+ * schedule on, its input r holds the value given (eta_r' = A_r eta_r + B_r r, eq. 13). */
+extern const double paper_line_reference_initial[3];
+extern const double paper_line_schedule_from[PAPER_LINE_SCHEDULE_STEPS];
+extern const double paper_line_schedule_r[PAPER_LINE_SCHEDULE_STEPS][1];
 
 /* The workspace box, [lo, hi] per axis x, y, z (m), eq. (18). */
 extern const paper_line_real paper_line_workspace_box[3][2];
@@ -63,8 +112,8 @@ extern const paper_line_real paper_line_a_r[3][3];
 /* B_r of the reference model, eq. (13). */
 extern const paper_line_real paper_line_b_r[3][PAPER_LINE_REFERENCE_INPUTS];
 
-/* The tendon speeds u' of eq. (29) into u; returns PAPER_LINE_OK, or a fault code with
- * zero speeds written. u is never NaN or infinite. */
+/* The tendon speeds u' of eq. (29) into u; returns PAPER_LINE_OK, or a
+ * fault code with zero speeds written. u is never NaN or infinite. */
 int paper_line_control(const paper_line_real eta[3], const paper_line_real eta_r[3],
     paper_line_real u[3]);
 

@@ -141,6 +141,36 @@ const real prototype_realistic_pi_k[PROTOTYPE_REALISTIC_PI_RULES][3][3] = {
 
 const real prototype_realistic_pi_max_tendon_speed[3] = {0.02f, 0.02f, 0.02f};
 
+/* The contract (header). sizeof checks the macro against the type at compile time. */
+typedef char prototype_realistic_pi_real_size_matches[(sizeof(prototype_realistic_pi_real) == PROTOTYPE_REALISTIC_PI_REAL_SIZE) ? 1 : -1];
+const uint32_t prototype_realistic_pi_abi_version = PROTOTYPE_REALISTIC_PI_ABI_VERSION;
+const uint32_t prototype_realistic_pi_real_size = (uint32_t)sizeof(prototype_realistic_pi_real);
+const double prototype_realistic_pi_position_unit = 1.0;
+const double prototype_realistic_pi_speed_unit = 1.0;
+const uint32_t prototype_realistic_pi_tendons = PROTOTYPE_REALISTIC_PI_TENDONS;
+const uint32_t prototype_realistic_pi_states = PROTOTYPE_REALISTIC_PI_STATES;
+const uint32_t prototype_realistic_pi_state_size = (uint32_t)sizeof(prototype_realistic_pi_state);
+const uint64_t prototype_realistic_pi_period_ns = PROTOTYPE_REALISTIC_PI_PERIOD_NS;
+const char prototype_realistic_pi_spec_sha256[65] = PROTOTYPE_REALISTIC_PI_SPEC_SHA256;
+const double prototype_realistic_pi_tendon_angles_deg[3] = {90.0, 210.0, 330.0};
+const double prototype_realistic_pi_tendon_radius = 0.0134;
+const double prototype_realistic_pi_tendon_bound[3] = {0.017726192849359994, 0.01719977415189933, 0.017295516539122435};
+const double prototype_realistic_pi_envelope_x[PROTOTYPE_REALISTIC_PI_STATES][PROTOTYPE_REALISTIC_PI_STATES] = {
+    {3265.334950483385, 1261.3358270168242, 351.05761380505163, -1189.510448036536, 28.441432506624018, 5.530558034024774},
+    {1261.3358270168242, 6691.353823584856, 1309.283094698438, -6.629241885355223, -1203.6058556338403, -67.1979795914366},
+    {351.05761380505163, 1309.283094698438, 3061.897312267157, 43.03866494570341, 100.29705759800828, -1122.6008286034453},
+    {-1189.510448036536, -6.629241885355223, 43.03866494570341, 2267.1770835653447, 85.767024098603, 129.35483848223973},
+    {28.441432506624018, -1203.6058556338403, 100.29705759800828, 85.767024098603, 2372.3403263198393, 178.20254277102043},
+    {5.530558034024774, -67.1979795914366, -1122.6008286034453, 129.35483848223973, 178.20254277102043, 2613.7953803142386},
+};
+const double prototype_realistic_pi_envelope_level = 1e-8;
+const double prototype_realistic_pi_reference_initial[3] = {0.01, -0.015, 0.115};
+const double prototype_realistic_pi_schedule_from[PROTOTYPE_REALISTIC_PI_SCHEDULE_STEPS] = {0.0, 40.0};
+const double prototype_realistic_pi_schedule_r[PROTOTYPE_REALISTIC_PI_SCHEDULE_STEPS][1] = {
+    {1.0},
+    {0.0},
+};
+
 const real prototype_realistic_pi_local_models[PROTOTYPE_REALISTIC_PI_RULES][3][3] = {
     /* Rule 1. */
     {

@@ -2,7 +2,7 @@
  *
  * Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/prototype_realistic_pi.toml` from
  *
- * - the spec `specs/prototype_realistic_pi.toml`, SHA-256 `7f50589b356a281d90dfc943855c3358febd56f8eb98f9626288d8f5294d1fd1`;
+ * - the spec `specs/prototype_realistic_pi.toml`, SHA-256 `7840e484282f7b999cad83514abe74e4b4583707f836b1afa75dbe3b98c633bb`;
  * - the certified gains `generated/gains/prototype_realistic_pi.gains.toml`.
  *
  * The Section V prototype with integral action at 40 Hz with a tracker's noise, one tick of latency, tendon backlash, a tendon-speed limit and a start-up delay
@@ -45,8 +45,8 @@ typedef float prototype_realistic_pi_real;
 #define PROTOTYPE_REALISTIC_PI_RULES 6
 /* Number of reference inputs r (columns of prototype_realistic_pi_b_r). */
 #define PROTOTYPE_REALISTIC_PI_REFERENCE_INPUTS 1
-/* SHA-256 of the spec file the controller was made from. */
-#define PROTOTYPE_REALISTIC_PI_SPEC_SHA256 "7f50589b356a281d90dfc943855c3358febd56f8eb98f9626288d8f5294d1fd1"
+/* SHA-256 of what the design depends on in the spec (prototype_realistic_pi_spec_sha256). */
+#define PROTOTYPE_REALISTIC_PI_SPEC_SHA256 "7840e484282f7b999cad83514abe74e4b4583707f836b1afa75dbe3b98c633bb"
 
 /* prototype_realistic_pi_control's results: 0, or a fault (zero speeds written). */
 #define PROTOTYPE_REALISTIC_PI_OK 0
@@ -64,6 +64,56 @@ typedef float prototype_realistic_pi_real;
  * design is certified). */
 #define PROTOTYPE_REALISTIC_PI_PERIOD 0.025f
 
+/* The module's contract: fixed C types a loader can read and check before it trusts
+ * anything else (version, number type, sizes, rate, spec), then the actuation layout and
+ * the certified task. Data only, never computed with. */
+/* Version of the contract and of the control function's signature. */
+#define PROTOTYPE_REALISTIC_PI_ABI_VERSION 1u
+/* Bytes of the number type prototype_realistic_pi_control takes and returns (prototype_realistic_pi_real). */
+#define PROTOTYPE_REALISTIC_PI_REAL_SIZE 4u
+/* Tendons: the length of the command u. */
+#define PROTOTYPE_REALISTIC_PI_TENDONS 3u
+/* States of the loop the certificate is about: e (3), or [e; z] with integral action (6). */
+#define PROTOTYPE_REALISTIC_PI_STATES 6u
+/* The control period (ns) the certificate assumes, rounded to the nearest; 0 for none.
+ * The certificate assumes a control period of 0.025 s (40.0 Hz, the spec's synthesis.sample_rate_hz): call the control function at that rate. */
+#define PROTOTYPE_REALISTIC_PI_PERIOD_NS UINT64_C(25000000)
+/* 1 when the header states a certified bound on the command (prototype_realistic_pi_tendon_bound). */
+#define PROTOTYPE_REALISTIC_PI_HAS_TENDON_BOUND 1
+/* Steps of the reference input's schedule. */
+#define PROTOTYPE_REALISTIC_PI_SCHEDULE_STEPS 2u
+
+extern const uint32_t prototype_realistic_pi_abi_version;
+extern const uint32_t prototype_realistic_pi_real_size;
+/* Metres of one position unit and m/s of one speed unit of the control function's numbers
+ * (1 for a float module). */
+extern const double prototype_realistic_pi_position_unit;
+extern const double prototype_realistic_pi_speed_unit;
+extern const uint32_t prototype_realistic_pi_tendons;
+extern const uint32_t prototype_realistic_pi_states;
+/* Bytes of the caller's state (prototype_realistic_pi_state with integral action; 0: the module keeps none). */
+extern const uint32_t prototype_realistic_pi_state_size;
+extern const uint64_t prototype_realistic_pi_period_ns;
+/* SHA-256 of what the design depends on in the spec: all of it but [simulation] and
+ * [manipulator.dynamics], in a canonical form (arcsynth's specs/README.md); the gains file
+ * carries the same. */
+extern const char prototype_realistic_pi_spec_sha256[65];
+/* Tendon angles psi_k (degrees) about the backbone, from the base's x axis towards y:
+ * u[k] is the speed of the tendon at psi_k, positive when it lengthens. */
+extern const double prototype_realistic_pi_tendon_angles_deg[3];
+/* The tendons' distance d from the backbone (m). */
+extern const double prototype_realistic_pi_tendon_radius;
+/* Certified bound: `|u'_k| <= [1.7726e-2, 1.7200e-2, 1.7296e-2]` m/s for every state `x` with `x' X^-1 x <= 1e-8` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.001 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the limit the module clamps to.
+ * The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.02, 0.02, 0.02]` m/s (the spec's synthesis.max_tendon_speed). */
+extern const double prototype_realistic_pi_tendon_bound[3];
+extern const double prototype_realistic_pi_envelope_x[PROTOTYPE_REALISTIC_PI_STATES][PROTOTYPE_REALISTIC_PI_STATES];
+extern const double prototype_realistic_pi_envelope_level;
+/* The certified task: the reference starts at eta_r(0) (m), and from each time (s) of the
+ * schedule on, its input r holds the value given (eta_r' = A_r eta_r + B_r r, eq. 13). */
+extern const double prototype_realistic_pi_reference_initial[3];
+extern const double prototype_realistic_pi_schedule_from[PROTOTYPE_REALISTIC_PI_SCHEDULE_STEPS];
+extern const double prototype_realistic_pi_schedule_r[PROTOTYPE_REALISTIC_PI_SCHEDULE_STEPS][1];
+
 /* The workspace box, [lo, hi] per axis x, y, z (m), eq. (18). */
 extern const prototype_realistic_pi_real prototype_realistic_pi_workspace_box[3][2];
 /* Operating points eta_j (m), in rule order (x outermost, z innermost). */
@@ -76,7 +126,7 @@ extern const prototype_realistic_pi_real prototype_realistic_pi_g[PROTOTYPE_REAL
 extern const prototype_realistic_pi_real prototype_realistic_pi_k[PROTOTYPE_REALISTIC_PI_RULES][3][3];
 /* The tendon-speed limit (m/s) the command is clamped to (the spec's
  * synthesis.max_tendon_speed); the certificate bounds the command below it for every state
- * in its Lyapunov ellipsoid. */
+ * in its Lyapunov ellipsoid (prototype_realistic_pi_tendon_bound). */
 extern const prototype_realistic_pi_real prototype_realistic_pi_max_tendon_speed[3];
 /* Local models B_j = J(eta_j), eq. (19): the fuzzy model the gains were designed for. */
 extern const prototype_realistic_pi_real prototype_realistic_pi_local_models[PROTOTYPE_REALISTIC_PI_RULES][3][3];

@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line_fixed.toml` from
 //!
-//! - the spec `specs/firmware_line_fixed.toml`, SHA-256 `5f211b30a797c0db4e8ee04203ec40ab3695db5418d4070c69cea32b67f326b0`;
+//! - the spec `specs/firmware_line_fixed.toml`, SHA-256 `62aaaae3807ea1cce4a1714226e818c34977823c90f1450f00eb299a296381e1`;
 //! - the certified gains `generated/gains/firmware_line_fixed.gains.toml`.
 //!
 //! Straight-line tracking at 40 Hz in integer arithmetic, proved on the whole workspace with the true Jacobian for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
@@ -22,12 +22,21 @@
 //! (512 intervals, quadratic interpolation). The design is certified (Theorem 1,
 //! checked independently of the solver) for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3,
 //! eps2 = 1e-3; worst margin 3.454e-3.
-//! The gains as the generated module holds them (rounded to integers) were checked again, independently of the solver: certified, worst margin 3.454e-3.
+//! The gains as the generated module holds them (rounded to integers) were checked again, independently of the solver: certified, worst margin 3.454e-3. The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.3, 0.3, 0.3]` m/s (the spec's synthesis.max_tendon_speed).
+//!
+//! # Contract
+//!
+//! What a firmware or a loader checks before it trusts the module, in types of their own:
+//! [`ABI_VERSION`], [`REAL_SIZE`] (of the `i32` the control function takes), [`TENDONS`],
+//! [`STATES`], [`PERIOD_NS`], [`SPEC_SHA256`]; the actuation layout
+//! ([`TENDON_ANGLES_DEG`], [`TENDON_RADIUS`]; `u[k]` is tendon `k`'s speed, positive when it
+//! lengthens), the command's certified bound ([`TENDON_BOUND`]) and the certified task
+//! ([`REFERENCE_INITIAL`], [`SCHEDULE`], [`A_R`], [`B_R`]). The certificate assumes a control period of 0.025 s (40.0 Hz, the spec's synthesis.sample_rate_hz): call the control function at that rate.
 //!
 //! # Accuracy
 //!
 //! For `eta` and `eta_r` in the workspace, every component of [`control_fixed`] is within
-//! [`ERROR_BOUND`] m/s (1.784e-5) of the exact eq. (29) with the certified gains:
+//! [`ERROR_BOUND`] m/s (1.784e-5) of the exact eq. (29) with the certified gains//! clamped to the same [`MAX_TENDON_SPEED_LSB`] (a clamp never increases a difference):
 //! 0.0004 % of the largest command sampled over the workspace. arcsynth's generator
 //! proves the bound and that no intermediate can overflow (`docs/fixed-point.md`).
 //!
@@ -78,8 +87,92 @@ pub const INPUT_LIMIT: u32 = 268435456;
 /// Number of rules (operating points).
 pub const RULES: usize = 6;
 
-/// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "5f211b30a797c0db4e8ee04203ec40ab3695db5418d4070c69cea32b67f326b0";
+/// The version of this module's contract: the constants from here to [`SCHEDULE`] and the
+/// control functions' signatures (arcsynth bumps it when any of them changes meaning).
+pub const ABI_VERSION: u32 = 1;
+
+/// Bytes of the number type the control function takes and returns.
+pub const REAL_SIZE: usize = core::mem::size_of::<i32>();
+
+/// Metres of one unit of a position the control function takes (1 for a float module).
+pub const POSITION_UNIT: f64 = 3.725290298461914e-9;
+
+/// Metres per second of one unit of a tendon speed it returns (1 for a float module).
+pub const SPEED_UNIT: f64 = 2.384185791015625e-7;
+
+/// Tendons: the length of the command `u`.
+pub const TENDONS: usize = 3;
+
+/// States of the loop the certificate is about: `e` (3), or `[e; z]` with integral action
+/// (6).
+pub const STATES: usize = 3;
+
+/// SHA-256 of what the design depends on in the spec: all of it but `[simulation]` and
+/// `[manipulator.dynamics]`, in a canonical form (arcsynth's specs/README.md); the gains
+/// file carries the same.
+pub const SPEC_SHA256: &str = "62aaaae3807ea1cce4a1714226e818c34977823c90f1450f00eb299a296381e1";
+
+/// The control period (ns) the certificate assumes, rounded to the nearest; 0 for none.
+/// The certificate assumes a control period of 0.025 s (40.0 Hz, the spec's synthesis.sample_rate_hz): call the control function at that rate.
+pub const PERIOD_NS: u64 = 25000000;
+
+/// Tendon angles `psi_k` (degrees) about the backbone, from the base's x axis towards y:
+/// `u[k]` is the speed (m/s) of the tendon at `psi_k`, positive when it lengthens.
+#[rustfmt::skip]
+pub const TENDON_ANGLES_DEG: [f64; 3] = [90.0, 210.0, 330.0];
+
+/// The tendons' distance `d` from the backbone (m).
+pub const TENDON_RADIUS: f64 = 0.005;
+
+/// The command's certified bound per tendon (m/s), if the design claims one.
+/// Certified bound: `|u'_k| <= [2.9655e-1, 2.6611e-1, 2.7763e-1]` m/s for every state `x` with `x' X^-1 x <= 2.5e-7` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.005 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the limit the module clamps to. The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.3, 0.3, 0.3]` m/s (the spec's synthesis.max_tendon_speed).
+#[rustfmt::skip]
+pub const TENDON_BOUND: Option<[f64; 3]> = Some([0.2965461834762918, 0.26610877588854304, 0.277629714504307]);
+
+/// `X` of the ellipsoid `E = {x : x' X^-1 x <= ENVELOPE_LEVEL}` on which [`TENDON_BOUND`]
+/// holds (`x = e`, or `[e; z]` with integral action).
+#[rustfmt::skip]
+pub const ENVELOPE_X: [[f64; STATES]; STATES] = [
+    [2707.8749081904502, 728.6257096737403, -175.48934866814844],
+    [728.6257096737403, 1893.4014108679864, -2287.277044513767],
+    [-175.48934866814844, -2287.277044513767, 4528.691016761479],
+];
+
+/// The level of [`ENVELOPE_X`]'s ellipsoid.
+pub const ENVELOPE_LEVEL: f64 = 2.5e-7;
+
+/// The certified task's reference starts at `eta_r(0)` (m).
+#[rustfmt::skip]
+pub const REFERENCE_INITIAL: [f64; 3] = [0.06, 0.06, 0.03];
+
+/// The reference input's schedule: from each time (s) on, `r` holds the value given
+/// (`eta_r' = A_r eta_r + B_r r`, eq. 13).
+#[rustfmt::skip]
+pub const SCHEDULE: [(f64, [f64; 1]); 2] = [
+    (0.0, [1.0]),
+    (60.0, [0.0]),
+];
+
+/// `A_r` of the reference model `eta_r' = A_r eta_r + B_r r`, eq. (13) (data: the integer
+/// controller does not compute with it).
+#[rustfmt::skip]
+pub const A_R: [[f64; 3]; 3] = [
+    [0.0, 0.0, 0.0],
+    [0.0, 0.0, 0.0],
+    [0.0, 0.0, 0.0],
+];
+
+/// `B_r` of the reference model, eq. (13).
+#[rustfmt::skip]
+pub const B_R: [[f64; 1]; 3] = [
+    [-0.0005],
+    [-0.002],
+    [0.00175],
+];
+
+/// The tendon-speed limit in speed units, `floor(mu_k / SPEED_LSB)` for the spec's
+/// `synthesis.max_tendon_speed`: the command is clamped to it.
+pub const MAX_TENDON_SPEED_LSB: [i32; 3] = [1258291, 1258291, 1258291];
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (position units, rounded to nearest).
 #[rustfmt::skip]
@@ -252,6 +345,10 @@ pub fn try_control_fixed(eta: &[i32; 3], eta_r: &[i32; 3]) -> Result<[i32; 3], F
     let mut u = [0; 3];
     for (u, f) in u.iter_mut().zip(&fb) {
         *u = narrow(shr_round(dot(f, &e), OUTPUT_SHIFT));
+    }
+    // The clamp to the spec's limit, which the certificate bounds the command below on its ellipsoid.
+    for (u, mu) in u.iter_mut().zip(&MAX_TENDON_SPEED_LSB) {
+        *u = (*u).clamp(-*mu, *mu);
     }
     Ok(u)
 }

@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line_mode.toml` from
 //!
-//! - the spec `specs/firmware_line_mode.toml`, SHA-256 `85ebad0ff9a868f265eca9b6e93b35db544cf08f6f841ef67486a75ca50e1d48`;
+//! - the spec `specs/firmware_line_mode.toml`, SHA-256 `e9a5c236f22206a6f62f985f2521e79c70ebf89f163696cd9eb80cd17e00e553`;
 //! - the certified gains `generated/gains/firmware_line_mode.gains.toml`.
 //!
 //! firmware_line for an arm with a 6-12 Hz bending mode (damping ratio 0.2 to 1): poles within 12 1/s, the loop with the mode certified, proved on the whole workspace for the kinematic plant
@@ -15,12 +15,23 @@
 //! u' = sum_j w_j(eta) (F_j (eta - eta_r) + G_j eta_r)
 //! ```
 //!
+//! The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.3, 0.3, 0.3]` m/s (the spec's synthesis.max_tendon_speed).
+//!
 //! `eta` is the measured tip position and `eta_r` the reference (m, base frame), `u'` the
 //! tendon speeds (m/s). The gains are blended before they are applied, so a tick costs one
 //! 3 x 3 product per gain set. The design is certified (Theorem 1, checked independently of
 //! the solver) for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3, eps2 = 1e-3; worst
 //! margin 8.501e-4.
 //! The gains as the generated module holds them (rounded to f32) were checked again, independently of the solver: certified, worst margin 8.501e-4. Every pole of the loop lies at a real part of at least -12 1/s (the fuzzy model's rule pairs and the robust grid points). With the arm's first bending mode anywhere in 6 to 12 Hz, damping ratio 0.2 to 1 between the commanded pose and the tip, the loop is certified too, for the gains as held in f32 (Theorem 1 (eq. D7) with decay rate 0.01 1/s for the loop with the mode under continuous control, at the four corners of each cell (eq. D7 is affine in omega and 2 zeta omega: the whole cell); the sampled loop at 40 Hz with the exact hold of the mode (eq. D8) at 2^2 samples of each cell (samples: not affine in the mode); on the fuzzy model's rule pairs, the plant's premises taken at the tip; 1 cell(s) of the range, one Lyapunov matrix each; docs/dynamics.md), worst margin 1.900e-2.
+//!
+//! # Contract
+//!
+//! What a firmware or a loader checks before it trusts the module, in types that do not
+//! depend on [`Real`]: [`ABI_VERSION`], [`REAL_SIZE`], [`TENDONS`], [`STATES`],
+//! [`PERIOD_NS`], [`SPEC_SHA256`]; the actuation layout ([`TENDON_ANGLES_DEG`],
+//! [`TENDON_RADIUS`]; `u[k]` is tendon `k`'s speed in m/s, positive when it lengthens), the
+//! command's certified bound ([`TENDON_BOUND`]) and the certified task ([`REFERENCE_INITIAL`],
+//! [`SCHEDULE`], [`A_R`], [`B_R`]). The certificate assumes a control period of 0.025 s (40.0 Hz, the spec's synthesis.sample_rate_hz): call the control function at that rate.
 //!
 //! # Faults
 //!
@@ -56,8 +67,71 @@ pub const RULES: usize = 6;
 /// Number of reference inputs `r` (columns of [`B_R`]).
 pub const REFERENCE_INPUTS: usize = 1;
 
-/// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "85ebad0ff9a868f265eca9b6e93b35db544cf08f6f841ef67486a75ca50e1d48";
+/// The version of this module's contract: the constants from here to [`SCHEDULE`] and the
+/// control functions' signatures (arcsynth bumps it when any of them changes meaning).
+pub const ABI_VERSION: u32 = 1;
+
+/// Bytes of the number type the control function takes and returns.
+pub const REAL_SIZE: usize = core::mem::size_of::<Real>();
+
+/// Metres of one unit of a position the control function takes (1 for a float module).
+pub const POSITION_UNIT: f64 = 1.0;
+
+/// Metres per second of one unit of a tendon speed it returns (1 for a float module).
+pub const SPEED_UNIT: f64 = 1.0;
+
+/// Tendons: the length of the command `u`.
+pub const TENDONS: usize = 3;
+
+/// States of the loop the certificate is about: `e` (3), or `[e; z]` with integral action
+/// (6).
+pub const STATES: usize = 3;
+
+/// SHA-256 of what the design depends on in the spec: all of it but `[simulation]` and
+/// `[manipulator.dynamics]`, in a canonical form (arcsynth's specs/README.md); the gains
+/// file carries the same.
+pub const SPEC_SHA256: &str = "e9a5c236f22206a6f62f985f2521e79c70ebf89f163696cd9eb80cd17e00e553";
+
+/// The control period (ns) the certificate assumes, rounded to the nearest; 0 for none.
+/// The certificate assumes a control period of 0.025 s (40.0 Hz, the spec's synthesis.sample_rate_hz): call the control function at that rate.
+pub const PERIOD_NS: u64 = 25000000;
+
+/// Tendon angles `psi_k` (degrees) about the backbone, from the base's x axis towards y:
+/// `u[k]` is the speed (m/s) of the tendon at `psi_k`, positive when it lengthens.
+#[rustfmt::skip]
+pub const TENDON_ANGLES_DEG: [f64; 3] = [90.0, 210.0, 330.0];
+
+/// The tendons' distance `d` from the backbone (m).
+pub const TENDON_RADIUS: f64 = 0.005;
+
+/// The command's certified bound per tendon (m/s), if the design claims one.
+/// Certified bound: `|u'_k| <= [2.9915e-1, 2.9512e-1, 2.9701e-1]` m/s for every state `x` with `x' X^-1 x <= 2.5e-7` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.005 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the limit the module clamps to. The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.3, 0.3, 0.3]` m/s (the spec's synthesis.max_tendon_speed).
+#[rustfmt::skip]
+pub const TENDON_BOUND: Option<[f64; 3]> = Some([0.2991499108737075, 0.295118003466714, 0.2970078080653269]);
+
+/// `X` of the ellipsoid `E = {x : x' X^-1 x <= ENVELOPE_LEVEL}` on which [`TENDON_BOUND`]
+/// holds (`x = e`, or `[e; z]` with integral action).
+#[rustfmt::skip]
+pub const ENVELOPE_X: [[f64; STATES]; STATES] = [
+    [205489.72906356966, 60666.236219479906, -8755.392212124203],
+    [60666.236219479906, 165455.73630225443, -157983.3102063109],
+    [-8755.392212124203, -157983.3102063109, 262412.64028399397],
+];
+
+/// The level of [`ENVELOPE_X`]'s ellipsoid.
+pub const ENVELOPE_LEVEL: f64 = 2.5e-7;
+
+/// The certified task's reference starts at `eta_r(0)` (m).
+#[rustfmt::skip]
+pub const REFERENCE_INITIAL: [f64; 3] = [0.06, 0.06, 0.03];
+
+/// The reference input's schedule: from each time (s) on, `r` holds the value given
+/// (`eta_r' = A_r eta_r + B_r r`, eq. 13).
+#[rustfmt::skip]
+pub const SCHEDULE: [(f64, [f64; 1]); 2] = [
+    (0.0, [1.0]),
+    (60.0, [0.0]),
+];
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]
@@ -161,6 +235,16 @@ pub const G: [Mat3; RULES] = [
     ],
 ];
 
+/// The control period `T` (s): call the control function every
+/// `PERIOD` seconds (40.0 Hz, the spec's `synthesis.sample_rate_hz`, for which the
+/// design is certified).
+pub const PERIOD: Real = 0.025;
+
+/// The tendon-speed limit (m/s) the command is clamped to (the spec's
+/// `synthesis.max_tendon_speed`); the certificate bounds the command below it for every
+/// state in its Lyapunov ellipsoid ([`TENDON_BOUND`]).
+pub const MAX_TENDON_SPEED: [Real; 3] = [0.3, 0.3, 0.3];
+
 /// Local models `B_j = J(eta_j)`, eq. (19): the fuzzy model the gains were designed for.
 #[rustfmt::skip]
 pub const LOCAL_MODELS: [Mat3; RULES] = [
@@ -244,11 +328,14 @@ pub fn try_control(eta: &[Real; 3], eta_r: &[Real; 3]) -> Result<[Real; 3], Faul
         let [a, b, c] = mul(fj, &e);
         u = [u[0] + wj * a, u[1] + wj * b, u[2] + wj * c];
     }
-    if u.iter().all(|v| v.is_finite()) {
-        Ok(u)
-    } else {
-        Err(Fault::Overflow)
+    if !u.iter().all(|v| v.is_finite()) {
+        return Err(Fault::Overflow);
     }
+    // The clamp to the spec's limit, which the certificate bounds the command below on its ellipsoid.
+    for (o, mu) in u.iter_mut().zip(&MAX_TENDON_SPEED) {
+        *o = o.max(-*mu).min(*mu);
+    }
+    Ok(u)
 }
 
 /// Rule weights `w_j(eta)`, eq. (25), in rule order; they sum to 1.

@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line_pi.toml` from
 //!
-//! - the spec `specs/firmware_line_pi.toml`, SHA-256 `1d9c387b709246556661bdc0b8a9c34528c4e7b50676399216f6fab38961b8fe`;
+//! - the spec `specs/firmware_line_pi.toml`, SHA-256 `9d4b22807863cb14540d872a482336ffcb2c169dcaa801ccd481068bc8f22a66`;
 //! - the certified gains `generated/gains/firmware_line_pi.gains.toml`.
 //!
 //! Straight-line tracking with integral action at 40 Hz, proved on the whole workspace with the true Jacobian for dJ in conv{0, 0.2 ones}, tendons within 1 m/s
@@ -28,6 +28,15 @@
 //! the solver) for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3, eps2 = 1e-3; worst
 //! margin 1.900e-2.
 //! The gains as the generated module holds them (as computed, in f64) were checked again, independently of the solver: certified, worst margin 1.900e-2.
+//!
+//! # Contract
+//!
+//! What a firmware or a loader checks before it trusts the module, in types that do not
+//! depend on [`Real`]: [`ABI_VERSION`], [`REAL_SIZE`], [`TENDONS`], [`STATES`],
+//! [`PERIOD_NS`], [`SPEC_SHA256`]; the actuation layout ([`TENDON_ANGLES_DEG`],
+//! [`TENDON_RADIUS`]; `u[k]` is tendon `k`'s speed in m/s, positive when it lengthens), the
+//! command's certified bound ([`TENDON_BOUND`]) and the certified task ([`REFERENCE_INITIAL`],
+//! [`SCHEDULE`], [`A_R`], [`B_R`]). The certificate assumes a control period of 0.025 s (40.0 Hz, the spec's synthesis.sample_rate_hz): call the control function at that rate.
 //!
 //! # Faults
 //!
@@ -66,8 +75,74 @@ pub const RULES: usize = 6;
 /// Number of reference inputs `r` (columns of [`B_R`]).
 pub const REFERENCE_INPUTS: usize = 1;
 
-/// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "1d9c387b709246556661bdc0b8a9c34528c4e7b50676399216f6fab38961b8fe";
+/// The version of this module's contract: the constants from here to [`SCHEDULE`] and the
+/// control functions' signatures (arcsynth bumps it when any of them changes meaning).
+pub const ABI_VERSION: u32 = 1;
+
+/// Bytes of the number type the control function takes and returns.
+pub const REAL_SIZE: usize = core::mem::size_of::<Real>();
+
+/// Metres of one unit of a position the control function takes (1 for a float module).
+pub const POSITION_UNIT: f64 = 1.0;
+
+/// Metres per second of one unit of a tendon speed it returns (1 for a float module).
+pub const SPEED_UNIT: f64 = 1.0;
+
+/// Tendons: the length of the command `u`.
+pub const TENDONS: usize = 3;
+
+/// States of the loop the certificate is about: `e` (3), or `[e; z]` with integral action
+/// (6).
+pub const STATES: usize = 6;
+
+/// SHA-256 of what the design depends on in the spec: all of it but `[simulation]` and
+/// `[manipulator.dynamics]`, in a canonical form (arcsynth's specs/README.md); the gains
+/// file carries the same.
+pub const SPEC_SHA256: &str = "9d4b22807863cb14540d872a482336ffcb2c169dcaa801ccd481068bc8f22a66";
+
+/// The control period (ns) the certificate assumes, rounded to the nearest; 0 for none.
+/// The certificate assumes a control period of 0.025 s (40.0 Hz, the spec's synthesis.sample_rate_hz): call the control function at that rate.
+pub const PERIOD_NS: u64 = 25000000;
+
+/// Tendon angles `psi_k` (degrees) about the backbone, from the base's x axis towards y:
+/// `u[k]` is the speed (m/s) of the tendon at `psi_k`, positive when it lengthens.
+#[rustfmt::skip]
+pub const TENDON_ANGLES_DEG: [f64; 3] = [90.0, 210.0, 330.0];
+
+/// The tendons' distance `d` from the backbone (m).
+pub const TENDON_RADIUS: f64 = 0.005;
+
+/// The command's certified bound per tendon (m/s), if the design claims one.
+/// Certified bound: `|u'_k| <= [9.3474e-1, 9.6490e-1, 8.9931e-1]` m/s for every state `x` with `x' X^-1 x <= 2.5e-7` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.005 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the limit the module clamps to. The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [1.0, 1.0, 1.0]` m/s (the spec's synthesis.max_tendon_speed).
+#[rustfmt::skip]
+pub const TENDON_BOUND: Option<[f64; 3]> = Some([0.9347430491461174, 0.964900948209353, 0.8993133720035014]);
+
+/// `X` of the ellipsoid `E = {x : x' X^-1 x <= ENVELOPE_LEVEL}` on which [`TENDON_BOUND`]
+/// holds (`x = e`, or `[e; z]` with integral action).
+#[rustfmt::skip]
+pub const ENVELOPE_X: [[f64; STATES]; STATES] = [
+    [19468.48849978619, 4375.380830212081, -3231.4739669741525, -15044.148336945238, -1136.4793496095233, 515.6906695526657],
+    [4375.380830212081, 5358.88913554226, -6227.903382813602, -714.1075926943331, -13156.299269290226, 1971.9970414257864],
+    [-3231.4739669741525, -6227.903382813602, 19354.897868346783, -93.47706435844307, 2740.0696393702838, -15868.060681653576],
+    [-15044.148336945238, -714.1075926943331, -93.47706435844307, 34575.043963452576, -15269.891405865606, 3342.277108237647],
+    [-1136.4793496095233, -13156.299269290226, 2740.0696393702838, -15269.891405865606, 113207.20193332987, 16738.54597169097],
+    [515.6906695526657, 1971.9970414257864, -15868.060681653576, 3342.277108237647, 16738.54597169097, 43626.26823184433],
+];
+
+/// The level of [`ENVELOPE_X`]'s ellipsoid.
+pub const ENVELOPE_LEVEL: f64 = 2.5e-7;
+
+/// The certified task's reference starts at `eta_r(0)` (m).
+#[rustfmt::skip]
+pub const REFERENCE_INITIAL: [f64; 3] = [0.06, 0.06, 0.03];
+
+/// The reference input's schedule: from each time (s) on, `r` holds the value given
+/// (`eta_r' = A_r eta_r + B_r r`, eq. 13).
+#[rustfmt::skip]
+pub const SCHEDULE: [(f64, [f64; 1]); 2] = [
+    (0.0, [1.0]),
+    (60.0, [0.0]),
+];
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]
@@ -212,14 +287,14 @@ pub const K: [Mat3; RULES] = [
     ],
 ];
 
-/// The control period `T` (s), the integrator's step: call [`State::control`] every
+/// The control period `T` (s), the integrator's step: call the control function every
 /// `PERIOD` seconds (40.0 Hz, the spec's `synthesis.sample_rate_hz`, for which the
 /// design is certified).
 pub const PERIOD: Real = 0.025;
 
 /// The tendon-speed limit (m/s) the command is clamped to (the spec's
 /// `synthesis.max_tendon_speed`); the certificate bounds the command below it for every
-/// state in its Lyapunov ellipsoid.
+/// state in its Lyapunov ellipsoid ([`TENDON_BOUND`]).
 pub const MAX_TENDON_SPEED: [Real; 3] = [1.0, 1.0, 1.0];
 
 /// Local models `B_j = J(eta_j)`, eq. (19): the fuzzy model the gains were designed for.

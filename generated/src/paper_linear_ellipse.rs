@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/paper_linear_ellipse.toml` from
 //!
-//! - the spec `specs/paper_linear_ellipse.toml`, SHA-256 `20dc6ccfe45c0a7e5d4fedde2c8e9a621fe22e7d9e995ec8b34cdc9653994759`;
+//! - the spec `specs/paper_linear_ellipse.toml`, SHA-256 `59b0f41bf514d38806ff902d18543e09e8a69c8528d717939024053d6bab18b6`;
 //! - the certified gains `generated/gains/paper_linear_ellipse.gains.toml`.
 //!
 //! Ellipse tracking with one rule at \[0.04, 0, 0.075\] (a linear controller, eq. 32), sigma1 = sigma2 = 1
@@ -15,12 +15,23 @@
 //! u' = sum_j w_j(eta) (F_j (eta - eta_r) + G_j eta_r)
 //! ```
 //!
+//! The module applies no clamp (the spec states no synthesis.max_tendon_speed).
+//!
 //! `eta` is the measured tip position and `eta_r` the reference (m, base frame), `u'` the
 //! tendon speeds (m/s). The gains are blended before they are applied, so a tick costs one
 //! 3 x 3 product per gain set. The design is certified (Theorem 1, checked independently of
 //! the solver) for sigma1 = 1e0, sigma2 = 1e0, eps1 = 1e-3, eps2 = 1e-3; worst
 //! margin 6.843e-1.
 //! The gains as the generated module holds them (as computed, in f64) were checked again, independently of the solver: certified, worst margin 6.843e-1.
+//!
+//! # Contract
+//!
+//! What a firmware or a loader checks before it trusts the module, in types that do not
+//! depend on [`Real`]: [`ABI_VERSION`], [`REAL_SIZE`], [`TENDONS`], [`STATES`],
+//! [`PERIOD_NS`], [`SPEC_SHA256`]; the actuation layout ([`TENDON_ANGLES_DEG`],
+//! [`TENDON_RADIUS`]; `u[k]` is tendon `k`'s speed in m/s, positive when it lengthens), the
+//! command's certified bound ([`TENDON_BOUND`]) and the certified task ([`REFERENCE_INITIAL`],
+//! [`SCHEDULE`], [`A_R`], [`B_R`]). The certificate assumes no sampling (continuous time): PERIOD_NS is 0, and a sampled loop must be fast against the loop's poles, which is not proved.
 //!
 //! # Faults
 //!
@@ -56,8 +67,58 @@ pub const RULES: usize = 1;
 /// Number of reference inputs `r` (columns of [`B_R`]).
 pub const REFERENCE_INPUTS: usize = 1;
 
-/// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "20dc6ccfe45c0a7e5d4fedde2c8e9a621fe22e7d9e995ec8b34cdc9653994759";
+/// The version of this module's contract: the constants from here to [`SCHEDULE`] and the
+/// control functions' signatures (arcsynth bumps it when any of them changes meaning).
+pub const ABI_VERSION: u32 = 1;
+
+/// Bytes of the number type the control function takes and returns.
+pub const REAL_SIZE: usize = core::mem::size_of::<Real>();
+
+/// Metres of one unit of a position the control function takes (1 for a float module).
+pub const POSITION_UNIT: f64 = 1.0;
+
+/// Metres per second of one unit of a tendon speed it returns (1 for a float module).
+pub const SPEED_UNIT: f64 = 1.0;
+
+/// Tendons: the length of the command `u`.
+pub const TENDONS: usize = 3;
+
+/// States of the loop the certificate is about: `e` (3), or `[e; z]` with integral action
+/// (6).
+pub const STATES: usize = 3;
+
+/// SHA-256 of what the design depends on in the spec: all of it but `[simulation]` and
+/// `[manipulator.dynamics]`, in a canonical form (arcsynth's specs/README.md); the gains
+/// file carries the same.
+pub const SPEC_SHA256: &str = "59b0f41bf514d38806ff902d18543e09e8a69c8528d717939024053d6bab18b6";
+
+/// The control period (ns) the certificate assumes, rounded to the nearest; 0 for none.
+/// The certificate assumes no sampling (continuous time): PERIOD_NS is 0, and a sampled loop must be fast against the loop's poles, which is not proved.
+pub const PERIOD_NS: u64 = 0;
+
+/// Tendon angles `psi_k` (degrees) about the backbone, from the base's x axis towards y:
+/// `u[k]` is the speed (m/s) of the tendon at `psi_k`, positive when it lengthens.
+#[rustfmt::skip]
+pub const TENDON_ANGLES_DEG: [f64; 3] = [90.0, 210.0, 330.0];
+
+/// The tendons' distance `d` from the backbone (m).
+pub const TENDON_RADIUS: f64 = 0.005;
+
+/// The command's certified bound per tendon (m/s), if the design claims one.
+/// The design claims no bound on the command. The module applies no clamp (the spec states no synthesis.max_tendon_speed).
+#[rustfmt::skip]
+pub const TENDON_BOUND: Option<[f64; 3]> = None;
+
+/// The certified task's reference starts at `eta_r(0)` (m).
+#[rustfmt::skip]
+pub const REFERENCE_INITIAL: [f64; 3] = [0.065, 0.0, 0.1];
+
+/// The reference input's schedule: from each time (s) on, `r` holds the value given
+/// (`eta_r' = A_r eta_r + B_r r`, eq. 13).
+#[rustfmt::skip]
+pub const SCHEDULE: [(f64, [f64; 1]); 1] = [
+    (0.0, [1.0]),
+];
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]
@@ -148,11 +209,10 @@ pub fn try_control(eta: &[Real; 3], eta_r: &[Real; 3]) -> Result<[Real; 3], Faul
         let [a, b, c] = add(&mul(fj, &e), &mul(gj, eta_r));
         u = [u[0] + wj * a, u[1] + wj * b, u[2] + wj * c];
     }
-    if u.iter().all(|v| v.is_finite()) {
-        Ok(u)
-    } else {
-        Err(Fault::Overflow)
+    if !u.iter().all(|v| v.is_finite()) {
+        return Err(Fault::Overflow);
     }
+    Ok(u)
 }
 
 /// Rule weights `w_j(eta)`, eq. (25), in rule order; they sum to 1.

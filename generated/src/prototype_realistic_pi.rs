@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/prototype_realistic_pi.toml` from
 //!
-//! - the spec `specs/prototype_realistic_pi.toml`, SHA-256 `7f50589b356a281d90dfc943855c3358febd56f8eb98f9626288d8f5294d1fd1`;
+//! - the spec `specs/prototype_realistic_pi.toml`, SHA-256 `7840e484282f7b999cad83514abe74e4b4583707f836b1afa75dbe3b98c633bb`;
 //! - the certified gains `generated/gains/prototype_realistic_pi.gains.toml`.
 //!
 //! The Section V prototype with integral action at 40 Hz with a tracker's noise, one tick of latency, tendon backlash, a tendon-speed limit and a start-up delay
@@ -28,6 +28,15 @@
 //! the solver) for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3, eps2 = 1e-3; worst
 //! margin 2.274e-3.
 //! The gains as the generated module holds them (rounded to f32) were checked again, independently of the solver: certified, worst margin 2.274e-3.
+//!
+//! # Contract
+//!
+//! What a firmware or a loader checks before it trusts the module, in types that do not
+//! depend on [`Real`]: [`ABI_VERSION`], [`REAL_SIZE`], [`TENDONS`], [`STATES`],
+//! [`PERIOD_NS`], [`SPEC_SHA256`]; the actuation layout ([`TENDON_ANGLES_DEG`],
+//! [`TENDON_RADIUS`]; `u[k]` is tendon `k`'s speed in m/s, positive when it lengthens), the
+//! command's certified bound ([`TENDON_BOUND`]) and the certified task ([`REFERENCE_INITIAL`],
+//! [`SCHEDULE`], [`A_R`], [`B_R`]). The certificate assumes a control period of 0.025 s (40.0 Hz, the spec's synthesis.sample_rate_hz): call the control function at that rate.
 //!
 //! # Faults
 //!
@@ -66,8 +75,74 @@ pub const RULES: usize = 6;
 /// Number of reference inputs `r` (columns of [`B_R`]).
 pub const REFERENCE_INPUTS: usize = 1;
 
-/// SHA-256 of the spec file the controller was made from.
-pub const SPEC_SHA256: &str = "7f50589b356a281d90dfc943855c3358febd56f8eb98f9626288d8f5294d1fd1";
+/// The version of this module's contract: the constants from here to [`SCHEDULE`] and the
+/// control functions' signatures (arcsynth bumps it when any of them changes meaning).
+pub const ABI_VERSION: u32 = 1;
+
+/// Bytes of the number type the control function takes and returns.
+pub const REAL_SIZE: usize = core::mem::size_of::<Real>();
+
+/// Metres of one unit of a position the control function takes (1 for a float module).
+pub const POSITION_UNIT: f64 = 1.0;
+
+/// Metres per second of one unit of a tendon speed it returns (1 for a float module).
+pub const SPEED_UNIT: f64 = 1.0;
+
+/// Tendons: the length of the command `u`.
+pub const TENDONS: usize = 3;
+
+/// States of the loop the certificate is about: `e` (3), or `[e; z]` with integral action
+/// (6).
+pub const STATES: usize = 6;
+
+/// SHA-256 of what the design depends on in the spec: all of it but `[simulation]` and
+/// `[manipulator.dynamics]`, in a canonical form (arcsynth's specs/README.md); the gains
+/// file carries the same.
+pub const SPEC_SHA256: &str = "7840e484282f7b999cad83514abe74e4b4583707f836b1afa75dbe3b98c633bb";
+
+/// The control period (ns) the certificate assumes, rounded to the nearest; 0 for none.
+/// The certificate assumes a control period of 0.025 s (40.0 Hz, the spec's synthesis.sample_rate_hz): call the control function at that rate.
+pub const PERIOD_NS: u64 = 25000000;
+
+/// Tendon angles `psi_k` (degrees) about the backbone, from the base's x axis towards y:
+/// `u[k]` is the speed (m/s) of the tendon at `psi_k`, positive when it lengthens.
+#[rustfmt::skip]
+pub const TENDON_ANGLES_DEG: [f64; 3] = [90.0, 210.0, 330.0];
+
+/// The tendons' distance `d` from the backbone (m).
+pub const TENDON_RADIUS: f64 = 0.0134;
+
+/// The command's certified bound per tendon (m/s), if the design claims one.
+/// Certified bound: `|u'_k| <= [1.7726e-2, 1.7200e-2, 1.7296e-2]` m/s for every state `x` with `x' X^-1 x <= 1e-8` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.001 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the limit the module clamps to. The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.02, 0.02, 0.02]` m/s (the spec's synthesis.max_tendon_speed).
+#[rustfmt::skip]
+pub const TENDON_BOUND: Option<[f64; 3]> = Some([0.017726192849359994, 0.01719977415189933, 0.017295516539122435]);
+
+/// `X` of the ellipsoid `E = {x : x' X^-1 x <= ENVELOPE_LEVEL}` on which [`TENDON_BOUND`]
+/// holds (`x = e`, or `[e; z]` with integral action).
+#[rustfmt::skip]
+pub const ENVELOPE_X: [[f64; STATES]; STATES] = [
+    [3265.334950483385, 1261.3358270168242, 351.05761380505163, -1189.510448036536, 28.441432506624018, 5.530558034024774],
+    [1261.3358270168242, 6691.353823584856, 1309.283094698438, -6.629241885355223, -1203.6058556338403, -67.1979795914366],
+    [351.05761380505163, 1309.283094698438, 3061.897312267157, 43.03866494570341, 100.29705759800828, -1122.6008286034453],
+    [-1189.510448036536, -6.629241885355223, 43.03866494570341, 2267.1770835653447, 85.767024098603, 129.35483848223973],
+    [28.441432506624018, -1203.6058556338403, 100.29705759800828, 85.767024098603, 2372.3403263198393, 178.20254277102043],
+    [5.530558034024774, -67.1979795914366, -1122.6008286034453, 129.35483848223973, 178.20254277102043, 2613.7953803142386],
+];
+
+/// The level of [`ENVELOPE_X`]'s ellipsoid.
+pub const ENVELOPE_LEVEL: f64 = 1e-8;
+
+/// The certified task's reference starts at `eta_r(0)` (m).
+#[rustfmt::skip]
+pub const REFERENCE_INITIAL: [f64; 3] = [0.01, -0.015, 0.115];
+
+/// The reference input's schedule: from each time (s) on, `r` holds the value given
+/// (`eta_r' = A_r eta_r + B_r r`, eq. 13).
+#[rustfmt::skip]
+pub const SCHEDULE: [(f64, [f64; 1]); 2] = [
+    (0.0, [1.0]),
+    (40.0, [0.0]),
+];
 
 /// The workspace box, `[lo, hi]` per axis x, y, z (m), eq. (18).
 #[rustfmt::skip]
@@ -212,14 +287,14 @@ pub const K: [Mat3; RULES] = [
     ],
 ];
 
-/// The control period `T` (s), the integrator's step: call [`State::control`] every
+/// The control period `T` (s), the integrator's step: call the control function every
 /// `PERIOD` seconds (40.0 Hz, the spec's `synthesis.sample_rate_hz`, for which the
 /// design is certified).
 pub const PERIOD: Real = 0.025;
 
 /// The tendon-speed limit (m/s) the command is clamped to (the spec's
 /// `synthesis.max_tendon_speed`); the certificate bounds the command below it for every
-/// state in its Lyapunov ellipsoid.
+/// state in its Lyapunov ellipsoid ([`TENDON_BOUND`]).
 pub const MAX_TENDON_SPEED: [Real; 3] = [0.02, 0.02, 0.02];
 
 /// Local models `B_j = J(eta_j)`, eq. (19): the fuzzy model the gains were designed for.

@@ -84,7 +84,8 @@ reference model, sigma1, sigma2, eps1 and eps2, solves them with Clarabel, forms
 F_j = M_j X^-1 and G_j = N_j X^-1, and checks every Xi_ij + Xi_ji and X again with a dense
 eigensolver, independently of Clarabel. Only a certified design is written, to
 OUT/<name>.gains.toml (atomically); its file records X, the certificate, the solver's name,
-version, settings and status, the spec's SHA-256 and arcsynth's version. Where A_r = 0
+version, settings and status, the spec's design hash (all but [simulation] and
+[manipulator.dynamics]) and arcsynth's version. Where A_r = 0
 the N_j are dropped (N_j = 0 is optimal there) and every G_j is exactly 0.
 
 Then renders the controller through the templates into CODE/<name>.rs, a self-contained

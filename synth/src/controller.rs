@@ -29,6 +29,16 @@ pub struct FuzzyController {
     pub g: Vec<Mat3>,
 }
 
+/// `u` with each component clamped to `[-mu_k, mu_k]`, as the generated module applies
+/// the spec's tendon-speed limit; `u` itself without a limit. A clamp never increases a
+/// difference: `|clamp(a) - clamp(b)| <= |a - b|` component by component.
+pub fn clamp(u: Vec3, limit: Option<&Vec3>) -> Vec3 {
+    match limit {
+        Some(mu) => [0, 1, 2].map(|i| u[i].max(-mu[i]).min(mu[i])),
+        None => u,
+    }
+}
+
 /// What the integral law does at the tendon-speed limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum AntiWindup {

@@ -40,13 +40,35 @@ pub fn controller(
         eps,
         margin,
         rendered_check: rendered_check(file),
-        integral: spec.synthesis.integral.then(|| codegen::Integral {
-            k: file.k(),
-            period: spec.synthesis.sample_rate_hz.map_or(f64::NAN, |r| 1.0 / r),
-            limit: spec.synthesis.max_tendon_speed,
-        }),
+        integral: spec
+            .synthesis
+            .integral
+            .then(|| codegen::Integral { k: file.k() }),
+        contract: codegen::Contract {
+            bound: command_bound(spec, file),
+            ..base.contract
+        },
         ..base
     }
+}
+
+/// The command bound a header may state: the one checked for the gains as the module holds
+/// them (`certificate.rendered`), on the certificate's ellipsoid; none unless that check
+/// certified the design.
+fn command_bound(spec: &Spec, file: &GainsFile) -> Option<codegen::CommandBound> {
+    let c = file.certificate.as_ref()?;
+    let r = c.rendered.as_ref().filter(|r| r.certified)?;
+    let speed = r.tendon_bound?;
+    let initial_error = spec.synthesis.max_initial_error?;
+    Some(codegen::CommandBound {
+        speed,
+        x: (0..c.x.rows())
+            .map(|i| (0..c.x.cols()).map(|j| c.x.at(i, j)).collect())
+            .collect(),
+        level: initial_error * initial_error / crate::lmi::ENVELOPE_SCALE,
+        initial_error,
+        invariance_proved: c.envelope_invariance.as_deref() == Some("proved"),
+    })
 }
 
 /// What the renderer's input takes from the spec alone: no gains (empty `f`, `g`), the
@@ -71,7 +93,7 @@ fn bare(spec: &Spec) -> Controller {
         name: spec.name.clone(),
         description: spec.description.clone(),
         spec_file: String::new(),
-        spec_sha256: gains::sha256_hex(spec.source.as_bytes()),
+        spec_sha256: spec.design_sha256.clone(),
         gains_file: String::new(),
         command: String::new(),
         arcsynth_version: gains::ARCSYNTH_VERSION.to_string(),
@@ -89,6 +111,15 @@ fn bare(spec: &Spec) -> Controller {
         margin: f64::NAN,
         rendered_check: String::new(),
         integral: None,
+        contract: codegen::Contract {
+            period: s.sample_rate_hz.map(|r| 1.0 / r),
+            limit: s.max_tendon_speed,
+            bound: None,
+            tendon_angles_deg: spec.manipulator.psi_deg(),
+            tendon_radius: spec.manipulator.d(),
+            reference_initial: spec.reference.initial,
+            schedule: spec.reference.schedule.clone(),
+        },
     }
 }
 

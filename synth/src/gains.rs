@@ -11,7 +11,6 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
 use crate::dense::Dense;
 use crate::diag::{self, InputError};
@@ -53,7 +52,8 @@ pub struct DesignInfo {
     /// Path of that spec, as given to `synth solve`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spec_file: Option<String>,
-    /// SHA-256 of the spec file's bytes; when present, readers check it.
+    /// SHA-256 of what the design depends on in the spec (`Spec::design_sha256`: all but
+    /// `[simulation]` and `[manipulator.dynamics]`); when present, readers check it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spec_sha256: Option<String>,
     /// Where the gains come from (`synth solve`, or a citation).
@@ -226,6 +226,14 @@ pub struct RenderedCheck {
     pub margin: f64,
     /// Where it is.
     pub worst: String,
+    /// Per tendon, the largest speed (m/s) the gains as held ask for with the state in the
+    /// ellipsoid `E` (the bound the module's header states), when there is one.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::exact::de"
+    )]
+    pub tendon_bound: Option<Vec3>,
     /// Fixed point: the generator's proven bound (m/s) on `|control_fixed - eq. (29)|`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error_bound: Option<f64>,
@@ -252,6 +260,7 @@ impl RenderedCheck {
             certified: c.certified,
             margin: c.margin,
             worst: c.worst.to_string(),
+            tendon_bound: c.tendon_bound,
             error_bound: held.command_error,
             gain_error: fixed.then(|| {
                 held.absolute
@@ -335,14 +344,6 @@ pub struct RuleGains {
     pub g: Mat3,
 }
 
-/// SHA-256 of a spec's bytes, lowercase hex.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
-}
-
 impl GainsFile {
     /// The gains file for a certified design of `spec` (read from `spec_file`); with the
     /// true-Jacobian grid check when the spec asks for it (`synthesis.certify_grid`).
@@ -359,7 +360,7 @@ impl GainsFile {
             design: DesignInfo {
                 spec_name: spec.name.clone(),
                 spec_file: Some(spec_file.to_string()),
-                spec_sha256: Some(sha256_hex(spec.source.as_bytes())),
+                spec_sha256: Some(spec.design_sha256.clone()),
                 source: "synth solve".into(),
                 arcsynth_version: Some(ARCSYNTH_VERSION.into()),
                 objective: Some(d.optimum.objective),
@@ -482,14 +483,14 @@ impl GainsFile {
                 ),
             ));
         }
-        let want = sha256_hex(spec.source.as_bytes());
+        let want = spec.design_sha256.clone();
         if let Some(h) = &file.design.spec_sha256
             && *h != want
         {
             p.push((
                 "design.spec_sha256".into(),
                 format!(
-                    "expected the SHA-256 of {} ({want}), found {h}: the gains were made for another version of the spec; regenerate them with `synth solve`",
+                    "expected the SHA-256 of the design part of {} ({want}; everything but [simulation] and [manipulator.dynamics]), found {h}: the gains were made for another version of the spec's design; regenerate them with `synth solve`",
                     crate::diag::shown(&spec.file)
                 ),
             ));

@@ -314,6 +314,7 @@ impl std::error::Error for GeometryError {}
 pub struct Manipulator {
     d: f64,
     psi: [f64; 3],
+    psi_deg: [f64; 3],
     /// `u = T (l, a, b)`.
     t: Mat3,
     /// `(l, a, b) = T^-1 u`.
@@ -335,7 +336,13 @@ impl Manipulator {
             return Err(GeometryError::Angles(psi_deg));
         }
         let t_inv = mat3::inverse(&t).ok_or(GeometryError::Angles(psi_deg))?;
-        Ok(Manipulator { d, psi, t, t_inv })
+        Ok(Manipulator {
+            d,
+            psi,
+            psi_deg,
+            t,
+            t_inv,
+        })
     }
 
     /// Tendon distance from the backbone (m).
@@ -346,6 +353,11 @@ impl Manipulator {
     /// Tendon angles (rad).
     pub fn psi(&self) -> [f64; 3] {
         self.psi
+    }
+
+    /// Tendon angles (degrees), as given.
+    pub fn psi_deg(&self) -> [f64; 3] {
+        self.psi_deg
     }
 
     /// `T`, with `u = T (l, a, b)`: rows `(1, -d cos psi_i, -d sin psi_i)`.

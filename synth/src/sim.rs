@@ -117,8 +117,9 @@ pub struct Fuzzy {
     pub controller: FuzzyController,
     /// The gains file they came from.
     pub gains: GainsFile,
-    /// Integral designs: the tendon-speed limit the command is clamped to (the spec's
-    /// `synthesis.max_tendon_speed`, as the generated module has it).
+    /// The tendon-speed limit the command is clamped to (the spec's
+    /// `synthesis.max_tendon_speed`, as the generated module has it; with integral action
+    /// with anti-windup).
     pub limit: Option<Vec3>,
     /// Integral designs: the anti-windup rule (conditional integration by default).
     pub anti_windup: AntiWindup,
@@ -135,8 +136,8 @@ impl Fuzzy {
     }
 
     /// The fuzzy controller of `gains` (already checked against `spec`) on the spec's rule
-    /// base; with integral action, clamped to the spec's tendon-speed limit with
-    /// conditional integration.
+    /// base, clamped to the spec's tendon-speed limit (with integral action, with
+    /// conditional integration).
     pub fn new(spec: &Spec, gains: GainsFile, name: String) -> Self {
         Fuzzy {
             name,
@@ -154,7 +155,9 @@ impl Controller for Fuzzy {
         self.name.clone()
     }
     fn control(&self, m: &Measurement) -> Result<Vec3, ControlFault> {
-        Ok(self.controller.control(&m.eta, &m.eta_r))
+        // The clamp the generated module applies.
+        let u = self.controller.control(&m.eta, &m.eta_r);
+        Ok(crate::controller::clamp(u, self.limit.as_ref()))
     }
     fn stateful(&self) -> bool {
         self.controller.integral()

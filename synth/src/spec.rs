@@ -10,8 +10,11 @@
 
 use std::path::{Path, PathBuf};
 
+pub mod digest;
 mod raw;
 mod validate;
+
+pub use digest::SIMULATION_ONLY;
 
 pub use validate::imperfection_problems;
 
@@ -273,6 +276,10 @@ pub struct Spec {
     pub file: PathBuf,
     /// Its text.
     pub source: String,
+    /// SHA-256 of what the design depends on: the spec without [`SIMULATION_ONLY`], in a
+    /// canonical form (comments and layout do not count; specs/README.md). Gains files and
+    /// generated modules carry it.
+    pub design_sha256: String,
     /// Module name of the generated controller (a snake_case Rust identifier).
     pub name: String,
     /// Free-form description.
@@ -311,10 +318,17 @@ impl Spec {
             Ok(raw) => raw,
             Err(e) => return Err(e.with_source(source)),
         };
+        let table: toml::Table = match diag::parse_toml(path, &source) {
+            Ok(t) => t,
+            Err(e) => return Err(e.with_source(source)),
+        };
         let mut p = Problems::default();
         let spec = validate(path, &source, raw, &mut p);
         match spec {
-            Some(spec) if p.is_empty() => Ok(spec),
+            Some(spec) if p.is_empty() => Ok(Spec {
+                design_sha256: digest::design_sha256(table),
+                ..spec
+            }),
             _ => Err(InputError::at_fields(path, &source, p.0)),
         }
     }

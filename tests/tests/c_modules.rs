@@ -215,6 +215,13 @@ fn controller(spec: &Spec) -> FuzzyController {
     FuzzyController::new(spec.model.rules.clone(), &gains)
 }
 
+/// Synth's law `u` clamped as the module clamps it: to the spec's tendon-speed limit as
+/// the module holds it (`held`: rounded to its number type).
+fn clamped(spec: &Spec, u: [f64; 3], held: impl Fn(f64) -> f64) -> [f64; 3] {
+    let limit = spec.synthesis.max_tendon_speed.map(|l| l.map(held));
+    synth::controller::clamp(u, limit.as_ref())
+}
+
 /// `sum_j w_j (|F_j| |e| + |G_j| |eta_r|)_k`: the magnitude of what eq. (29) adds up.
 fn term_scale(ctl: &FuzzyController, eta: &[f64; 3], eta_r: &[f64; 3]) -> [f64; 3] {
     let w = ctl.rules.weights(eta);
@@ -383,7 +390,7 @@ fn c_f32_matches_synth_and_the_rust_module() {
                 [0, 1, 2].map(|k| f64::from(v[k])),
                 [3, 4, 5].map(|k| f64::from(v[k])),
             );
-            let exact = ctl.control(&eta, &eta_r);
+            let exact = clamped(spec, ctl.control(&eta, &eta_r), |v| f64::from(v as f32));
             let scale = term_scale(&ctl, &eta, &eta_r);
             for k in 0..3 {
                 let u = f64::from(f32::from_bits(
@@ -433,6 +440,7 @@ fn c_fixed_point_matches_the_rust_module_and_its_error_bound() {
             same_as_rust(line, &rust_fixed(&spec.name, v), input);
             let m = |k: usize| f64::from(v[k]) * lsb;
             let exact = ctl.control(&[m(0), m(1), m(2)], &[m(3), m(4), m(5)]);
+            let exact = clamped(spec, exact, |v| (v / speed).floor() * speed);
             for k in 0..3 {
                 let u = line[1 + k].parse::<f64>().unwrap() * speed;
                 worst = worst.max((u - exact[k]).abs());

@@ -38,10 +38,14 @@ fn firmware_designs_lose_stability_on_an_arm_with_a_7_hz_mode() {
         let mode = simulate(name, &args);
         assert!(diverged(&mode), "{name} survived the mode: {mode}");
         assert_eq!(mode["dynamics"]["mode"]["frequency_hz"], 7.0);
-        // The P design's command leaves its certified 0.3 m/s bound: the state has left
-        // the Lyapunov ellipsoid the bound holds on.
+        // The P design's command leaves the bound its header certifies on the Lyapunov
+        // ellipsoid (so the state has left it) and reaches the clamp at the limit.
         if name == "firmware_line.toml" {
-            assert!(mode["max_tendon_speed"].as_f64().unwrap() > 0.3, "{mode}");
+            let bound = generated::firmware_line::TENDON_BOUND.unwrap();
+            let limit = f64::from(generated::firmware_line::MAX_TENDON_SPEED[0]);
+            let top = mode["max_tendon_speed"].as_f64().unwrap();
+            assert!(top > bound.iter().copied().fold(0.0, f64::max), "{mode}");
+            assert!(top <= limit, "{mode}");
         }
     }
 }
@@ -310,8 +314,9 @@ fn solve_says_the_certificate_does_not_cover_the_dynamics() {
     );
 }
 
-/// `synth certify` of a shipped design on a copy of its spec with a bending mode (the
-/// gains' spec hash left out, as a gains file may): the report's bending-mode line.
+/// `synth certify` of a shipped design, its gains file as shipped, on a copy of its spec
+/// with a bending mode (`[manipulator.dynamics]` is not in the design hash): the report's
+/// bending-mode line.
 fn mode_line(name: &str, mode: &str) -> String {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(spec(&format!("{name}.toml")))
@@ -321,14 +326,7 @@ fn mode_line(name: &str, mode: &str) -> String {
             &format!("[manipulator]\ndynamics = {mode}\n"),
         );
     let path = temp_spec(&dir, "mode.toml", &text);
-    let gains: String =
-        std::fs::read_to_string(root().join(format!("generated/gains/{name}.gains.toml")))
-            .unwrap()
-            .lines()
-            .filter(|l| !l.starts_with("spec_sha256"))
-            .map(|l| format!("{l}\n"))
-            .collect();
-    let g = temp_spec(&dir, "g.gains.toml", &gains);
+    let g = root().join(format!("generated/gains/{name}.gains.toml"));
     let run = synth(&["certify", s(&path), "--gains", s(&g)]);
     assert_eq!(run.code, exit::OK, "{}", run.stderr);
     run.stdout

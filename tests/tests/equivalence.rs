@@ -60,9 +60,11 @@ fn compare(
     let axes = spec.workspace.axes();
     let mut draw = || axes.map(|[lo, hi]| round(lo + (hi - lo) * rng.next_f64()));
     let (mut worst, mut worst_rel_u) = (0.0f64, 0.0f64);
+    // The module clamps to the spec's limit as it holds it.
+    let limit = spec.synthesis.max_tendon_speed.map(|l| l.map(&round));
     for n in 0..PAIRS {
         let (eta, eta_r) = (draw(), draw());
-        let want = ctl.control(&eta, &eta_r);
+        let want = synth::controller::clamp(ctl.control(&eta, &eta_r), limit.as_ref());
         let got = generated(&eta, &eta_r);
         let s = term_scale(&ctl, &eta, &eta_r);
         for k in 0..3 {
@@ -104,9 +106,11 @@ fn gain_error_within(
     let axes = spec.workspace.axes();
     let mut draw = || axes.map(|[lo, hi]| round(lo + (hi - lo) * rng.next_f64()));
     let mut worst = 0.0f64;
+    let limit = spec.synthesis.max_tendon_speed.map(|l| l.map(&round));
     for n in 0..PAIRS {
         let (eta, eta_r) = (draw(), draw());
-        let (want, got) = (ctl.control(&eta, &eta_r), generated(&eta, &eta_r));
+        let want = synth::controller::clamp(ctl.control(&eta, &eta_r), limit.as_ref());
+        let got = generated(&eta, &eta_r);
         let s = term_scale(&ctl, &eta, &eta_r);
         for k in 0..3 {
             let err = (got[k] - want[k]).abs();

@@ -27,11 +27,13 @@ fn units(v: f64) -> i32 {
     (v / fx::POSITION_LSB).round() as i32
 }
 
-/// The largest difference (m/s) between `control_fixed` and eq. (29) at the integer inputs.
+/// The largest difference (m/s) between `control_fixed` and eq. (29) at the integer inputs,
+/// clamped as the module clamps (to `MAX_TENDON_SPEED_LSB` speed units).
 fn error_at(ctl: &FuzzyController, eta: [i32; 3], eta_r: [i32; 3]) -> f64 {
     let u = fx::control_fixed(&eta, &eta_r);
     let m = |v: [i32; 3]| v.map(|x| f64::from(x) * fx::POSITION_LSB);
-    let exact = ctl.control(&m(eta), &m(eta_r));
+    let limit = fx::MAX_TENDON_SPEED_LSB.map(|l| f64::from(l) * fx::SPEED_LSB);
+    let exact = synth::controller::clamp(ctl.control(&m(eta), &m(eta_r)), Some(&limit));
     (0..3)
         .map(|k| (f64::from(u[k]) * fx::SPEED_LSB - exact[k]).abs())
         .fold(0.0, f64::max)

@@ -297,6 +297,27 @@ fn random_controller(terms: [usize; 3], scale: f64, float: Float, with_g: bool) 
         margin: 0.0189,
         rendered_check: "The gains as rendered */ were checked.".into(),
         integral: None,
+        // Both sides of every contract switch: a rate, a clamp and a bound with G, none
+        // without.
+        contract: codegen::Contract {
+            period: with_g.then_some(1.0 / 30.0),
+            limit: with_g.then_some([0.3, 0.25, 1e3 * scale]),
+            bound: with_g.then(|| codegen::CommandBound {
+                speed: [0.29, 0.2, 1e-9],
+                x: vec![
+                    vec![101.0, -1.0, 0.0],
+                    vec![-1.0, 100.0, 0.0],
+                    vec![0.0, 0.0, 1e4],
+                ],
+                level: 2.5e-7,
+                initial_error: 0.005,
+                invariance_proved: false,
+            }),
+            tendon_angles_deg: [90.0, 210.5, -30.0],
+            tendon_radius: 0.005,
+            reference_initial: [0.06, 0.06, 0.03],
+            schedule: vec![(0.0, vec![1.0]), (60.0, vec![-0.5]), (1e5, vec![0.0])],
+        },
     }
 }
 

@@ -64,9 +64,7 @@ fn controller(name: &str, float: FloatType) -> Controller {
 /// one program) and whether the strict conversion warnings apply (f32 and integers).
 fn flavours() -> Vec<(&'static str, Controller, bool)> {
     let mut pi_no_limit = controller("prototype_realistic_pi", FloatType::F32);
-    if let Some(i) = pi_no_limit.integral.as_mut() {
-        i.limit = None;
-    }
+    pi_no_limit.contract.limit = None;
     assert!(
         pi_no_limit.g.iter().flatten().flatten().all(|v| *v == 0.0),
         "A_r = 0: no G_j"

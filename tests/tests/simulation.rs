@@ -231,9 +231,10 @@ mod cli {
         ]);
         assert_eq!(run.code, synth::exit::INVALID_SPEC);
         assert!(run.stderr.contains("spec_name"), "{}", run.stderr);
-        // Gains for an edited spec: the hash no longer matches.
+        // Gains for a spec whose design was edited: the hash no longer matches (an edit of
+        // [simulation] alone keeps it: tests/tests/contract.rs).
         let dir = tempfile::tempdir().unwrap();
-        let text = arcsynth_tests::paper_line_with("duration = 100.0", "duration = 50.0");
+        let text = arcsynth_tests::paper_line_with("certify_grid = 21", "certify_grid = 11");
         let edited = arcsynth_tests::temp_spec(&dir, "paper_line.toml", &text);
         let gains = root().join("generated/gains/paper_line.gains.toml");
         let run = synth(&[

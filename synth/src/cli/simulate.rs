@@ -94,6 +94,16 @@ pub struct LoopArgs {
     /// the command.
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub actuator_lag: Option<f64>,
+    /// The plant's model error dJ (eq. 31), constant: one value for every entry or nine,
+    /// row by row, comma-separated; replaces the spec's simulation.model_error (its
+    /// sinusoidal part too). `--model-error 0` runs the exact kinematics.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "DJ",
+        allow_negative_numbers = true
+    )]
+    pub model_error: Option<Vec<f64>>,
     /// Run the paper's kinematic plant, without the spec's [manipulator.dynamics].
     #[arg(long, conflicts_with_all = ["mode_frequency", "mode_damping", "actuator_lag"])]
     pub no_dynamics: bool,
@@ -109,6 +119,29 @@ fn per_axis(flag: &str, v: &[f64]) -> Result<[f64; 3], CliError> {
             v.len()
         ))),
     }
+}
+
+/// `--model-error`: one value for every entry of `dJ` or nine, row by row, all finite.
+fn model_error(v: &[f64]) -> Result<crate::spec::ModelError, CliError> {
+    let d0 = match *v {
+        [a] => [[a; 3]; 3],
+        [a, b, c, d, e, f, g, h, i] => [[a, b, c], [d, e, f], [g, h, i]],
+        _ => {
+            return Err(CliError::Usage(format!(
+                "--model-error: expected one value (every entry of dJ) or nine (row by row), comma-separated, found {}",
+                v.len()
+            )));
+        }
+    };
+    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+        return Err(CliError::Usage(format!(
+            "--model-error: expected finite entries, found {x}"
+        )));
+    }
+    Ok(crate::spec::ModelError {
+        d0,
+        ..Default::default()
+    })
 }
 
 /// The spec's imperfections with the flags' overrides, checked.
@@ -183,6 +216,9 @@ fn setup(spec: &Spec, args: &LoopArgs, record: bool) -> Result<(Setup, Option<f6
     s.record = record;
     s.imperfections = imperfections(spec, args)?;
     s.dynamics = dynamics(spec, args)?;
+    if let Some(v) = &args.model_error {
+        s.model_error = model_error(v)?;
+    }
     // Imperfections and integral action need ticks: the spec's rate unless --rate.
     let rate = args.rate.or_else(|| {
         (!s.imperfections.is_none() || spec.synthesis.integral)

@@ -132,6 +132,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
     Some(Spec {
         file: path.to_path_buf(),
         source: source.to_string(),
+        design_sha256: String::new(),
         name: raw.name,
         description: raw.description,
         manipulator,
