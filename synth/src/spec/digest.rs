@@ -115,7 +115,8 @@ mod tests {
         let same = "name = 'a'\n[manipulator]\nd = 0.0050\n[synthesis]\nsigma2 = 0.1\nsigma1 = 1e-1 # same\n";
         assert_eq!(h(SPEC), h(same));
         // The same key in another table is another spec.
-        let moved = "[manipulator]\nd = 0.005\n[synthesis]\nsigma1 = 0.1\nsigma2 = 0.1\nname = 'a'\n";
+        let moved =
+            "[manipulator]\nd = 0.005\n[synthesis]\nsigma1 = 0.1\nsigma2 = 0.1\nname = 'a'\n";
         assert_ne!(h(SPEC), h(moved));
     }
 
