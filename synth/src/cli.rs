@@ -441,28 +441,14 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
     let c_dir = c_dir.as_deref();
     check_outputs(path, &spec, c_dir.is_some())?;
     check_solve_targets(path, &spec, out_dir, code_dir, c_dir)?;
-    let (size, solves, estimate) = synthesis::solve_plan(&spec);
-    crate::budget::check_planned(&size, solves, estimate)
-        .map_err(|e| CliError::TooLarge(format!("{}: {e}", crate::diag::shown(path))))?;
-    let started = Instant::now();
-    let settings = SolveSettings::default();
-    let outcome = if spec.synthesis.refine {
-        refine_design(&spec, path, &settings)
-    } else {
-        let problem = synthesis::problem_of(&spec);
-        let points: Vec<Vec3> = spec.model.local.iter().map(|m| m.point).collect();
-        synthesis::synthesize(&problem, &points, &settings)
-            .map_err(|error| CliError::Synthesis {
-                context: format!("spec `{}` ({})", spec.name, crate::diag::shown(path)),
-                error,
-            })
-            .and_then(|d| Ok((prove_design(&spec, path, &d)?, d)))
-            .map(|(p, d)| (d, p))
-    };
-    let elapsed_ms = started.elapsed().as_secs_f64() * 1e3;
-    let (design, proof) = match outcome {
-        Ok(d) => d,
-        Err(error) => {
+    let Solved {
+        design,
+        file,
+        proof,
+        elapsed_ms,
+    } = match solve_spec(&spec, path) {
+        Ok(s) => s,
+        Err((error, elapsed_ms)) => {
             if let (true, CliError::Synthesis { error, .. }) = (json, &error) {
                 let v = json::Unsolved {
                     status: error.status(),
@@ -474,13 +460,6 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
             return Err(error);
         }
     };
-    let mut file = GainsFile::from_design(&spec, &path.to_string_lossy(), &design);
-    if let (Some(c), Some((p, _))) = (file.certificate.as_mut(), &proof) {
-        c.proof = Some(p.clone());
-    }
-    rendered_certified(&spec, path, &file)?;
-    fixed_accurate(&spec, path, &file)?;
-    mode::certified(&spec, path, &mut file)?;
     let grid = file
         .certificate
         .as_ref()
@@ -544,6 +523,78 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
     };
     io.print(&text)?;
     Ok(Verdict::Success)
+}
+
+/// What `synth solve` computes before it writes anything: the certified design, its gains
+/// file (with the proof, the rendered check and the mode certificate) and how long the
+/// synthesis took. The Python package's `Spec.solve` calls this too.
+pub struct Solved {
+    /// The design.
+    pub design: synthesis::Design,
+    /// Its gains file, as `synth solve` writes it.
+    pub file: GainsFile,
+    /// The proof on the whole workspace and its time, where the spec asks for one.
+    pub proof: Option<(crate::prove::Proof, std::time::Duration)>,
+    /// The synthesis and proof time (ms).
+    pub elapsed_ms: f64,
+}
+
+/// `synth solve`'s work for `spec` (read from `path`), without writing: the work bound,
+/// the synthesis (with counterexample-guided rounds for `robust = "proved"`), the proof,
+/// and the checks of the gains as the module holds them. On failure, the error and the
+/// time spent (ms).
+pub fn solve_spec(spec: &Spec, path: &Path) -> Result<Solved, (CliError, f64)> {
+    let (size, solves, estimate) = synthesis::solve_plan(spec);
+    crate::budget::check_planned(&size, solves, estimate).map_err(|e| {
+        let shown = crate::diag::shown(path);
+        (CliError::TooLarge(format!("{shown}: {e}")), 0.0)
+    })?;
+    let started = Instant::now();
+    let settings = SolveSettings::default();
+    let outcome = if spec.synthesis.refine {
+        refine_design(spec, path, &settings)
+    } else {
+        let problem = synthesis::problem_of(spec);
+        let points: Vec<Vec3> = spec.model.local.iter().map(|m| m.point).collect();
+        synthesis::synthesize(&problem, &points, &settings)
+            .map_err(|error| CliError::Synthesis {
+                context: format!("spec `{}` ({})", spec.name, crate::diag::shown(path)),
+                error,
+            })
+            .and_then(|d| Ok((prove_design(spec, path, &d)?, d)))
+            .map(|(p, d)| (d, p))
+    };
+    let elapsed_ms = started.elapsed().as_secs_f64() * 1e3;
+    let (design, proof) = outcome.map_err(|e| (e, elapsed_ms))?;
+    let mut file = GainsFile::from_design(spec, &path.to_string_lossy(), &design);
+    if let (Some(c), Some((p, _))) = (file.certificate.as_mut(), &proof) {
+        c.proof = Some(p.clone());
+    }
+    let checked = rendered_certified(spec, path, &file)
+        .and_then(|()| fixed_accurate(spec, path, &file))
+        .and_then(|()| mode::certified(spec, path, &mut file));
+    checked.map_err(|e| (e, elapsed_ms))?;
+    Ok(Solved {
+        design,
+        file,
+        proof,
+        elapsed_ms,
+    })
+}
+
+/// Writes a solved design as `synth solve` does: the gains file to `out_dir`, the module
+/// and `lib.rs` to `code_dir`, the C module to `c_dir`, as one set, refusing to write over
+/// `path` (the spec) or to write one file twice.
+pub fn write_solved(
+    path: &Path,
+    spec: &Spec,
+    file: &GainsFile,
+    (out_dir, code_dir, c_dir): (&Path, Option<&Path>, Option<&Path>),
+) -> Result<(), CliError> {
+    check_outputs(path, spec, c_dir.is_some())?;
+    check_solve_targets(path, spec, out_dir, code_dir, c_dir)?;
+    let target = out_dir.join(GainsFile::file_name(&spec.name));
+    write_design(path, spec, file, &target, code_dir, c_dir)
 }
 
 /// A design is written only if its gains, as the spec's module holds them (rounded to its

@@ -1,0 +1,415 @@
+"""arcsynth from Python: certified fuzzy-model-based kinematic controllers for continuum robots.
+
+A thin layer over arcsynth's Rust library (the ``_arcsynth`` extension): every operation is
+the command line's own code, run in this process, so a result here is the one ``synth``
+gives. Arrays are NumPy arrays (float64). Errors are exceptions, one class per exit code of
+``synth`` (``SpecError`` for an invalid spec or gains file, ``InfeasibleError``,
+``NotCertifiedError``, ...), all subclasses of ``ArcsynthError``. See docs/python.md.
+
+    >>> import arcsynth
+    >>> spec = arcsynth.Spec.load("specs/paper_line.toml")
+    >>> design = spec.solve()
+    >>> design.certificate["status"]
+    'certified'
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _arcsynth
+
+__all__ = [
+    "ArcsynthError",
+    "FailureError",
+    "UsageError",
+    "SpecError",
+    "InfeasibleError",
+    "SolverError",
+    "NotCertifiedError",
+    "SimulationStoppedError",
+    "Fault",
+    "Spec",
+    "Design",
+    "Run",
+    "Controller",
+    "__version__",
+]
+
+__version__: str = _arcsynth.__version__
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+class ArcsynthError(Exception):
+    """An arcsynth failure; ``exit_code`` is what ``synth`` would exit with."""
+
+    exit_code: int = 1
+
+    def __init__(self, message: str, exit_code: Optional[int] = None) -> None:
+        super().__init__(message)
+        self.message = message
+        if exit_code is not None:
+            self.exit_code = exit_code
+
+
+class FailureError(ArcsynthError):
+    """Exit 1: an I/O or internal failure (an unreadable input, a failed write)."""
+
+    exit_code = 1
+
+
+class UsageError(ArcsynthError):
+    """Exit 2: a bad argument, or a write over an input."""
+
+    exit_code = 2
+
+
+class SpecError(ArcsynthError):
+    """Exit 3: an invalid spec or gains file, or work too large for the machine.
+
+    ``errors`` lists every problem as a dict with ``field``, ``line``, ``column`` (1-based,
+    ``None`` where the problem has no place in the file) and ``message``; ``path``,
+    ``field``, ``line``, ``column`` are the first one's.
+    """
+
+    exit_code = 3
+
+    def __init__(self, message: str, details: Optional[Dict[str, Any]] = None) -> None:
+        super().__init__(message)
+        details = details or {}
+        self.path: Optional[str] = details.get("file")
+        self.errors: List[Dict[str, Any]] = details.get("errors", [])
+        first = self.errors[0] if self.errors else {}
+        self.field: Optional[str] = first.get("field")
+        self.line: Optional[int] = first.get("line")
+        self.column: Optional[int] = first.get("column")
+
+
+class InfeasibleError(ArcsynthError):
+    """Exit 4: Theorem 1's LMIs (with the spec's conditions) have no solution."""
+
+    exit_code = 4
+
+
+class SolverError(ArcsynthError):
+    """Exit 5: the solver ran into numerical trouble."""
+
+    exit_code = 5
+
+
+class NotCertifiedError(ArcsynthError):
+    """Exit 6: the independent check or the proof rejects the design."""
+
+    exit_code = 6
+
+
+class SimulationStoppedError(ArcsynthError):
+    """Exit 7: a simulation stopped before its end (``Run.stopped`` says why)."""
+
+    exit_code = 7
+
+
+class Fault(ArcsynthError):
+    """A fault of the generated module's law: ``kind`` is its name (``NonFiniteInput``,
+    ``OutsideWorkspace``)."""
+
+    exit_code = 2
+
+    def __init__(self, message: str, kind: str) -> None:
+        super().__init__(message)
+        self.kind = kind
+
+
+_BY_CODE = {
+    1: FailureError,
+    2: UsageError,
+    3: SpecError,
+    4: InfeasibleError,
+    5: SolverError,
+    6: NotCertifiedError,
+    7: SimulationStoppedError,
+}
+
+
+def _typed(code: int, message: str, details: Optional[str]) -> ArcsynthError:
+    parsed = json.loads(details) if details else None
+    if isinstance(parsed, str):
+        return Fault(message, parsed)
+    cls = _BY_CODE.get(code, ArcsynthError)
+    if cls is SpecError:
+        return SpecError(message, parsed if isinstance(parsed, dict) else None)
+    return cls(message, code)
+
+
+def _call(f: Any, *args: Any, **kwargs: Any) -> Any:
+    try:
+        return f(*args, **kwargs)
+    except _arcsynth.NativeError as e:
+        raise _typed(*e.args) from None
+
+
+def _run(args: Sequence[str]) -> "tuple[int, str, str]":
+    return _arcsynth.run([str(a) for a in args])
+
+
+def _json_or_raise(args: Sequence[str], ok: Sequence[int] = (0,)) -> Any:
+    code, out, err = _run(args)
+    if code not in ok:
+        message = err.strip() or out.strip()
+        cls = _BY_CODE.get(code, ArcsynthError)
+        raise cls(message, code) if cls is not SpecError else SpecError(message)
+    return json.loads(out)
+
+
+class Spec:
+    """A validated task spec (specs/README.md): ``Spec.load(path)`` or
+    ``Spec.from_toml(text, name)``."""
+
+    def __init__(self, native: Any) -> None:
+        self._native = native
+
+    @staticmethod
+    def load(path: PathLike) -> "Spec":
+        """Reads and validates the spec at ``path``; ``SpecError`` names every problem."""
+        return Spec(_call(_arcsynth.Spec.load, os.fspath(path)))
+
+    @staticmethod
+    def from_toml(text: str, name: str = "spec.toml") -> "Spec":
+        """Validates spec text; ``name`` stands for its file in errors."""
+        return Spec(_call(_arcsynth.Spec.parse, text, name))
+
+    @property
+    def name(self) -> str:
+        """The spec's ``name``: its module's name."""
+        return self._native.name
+
+    @property
+    def path(self) -> Path:
+        """The file it was read from (or the name given to ``from_toml``)."""
+        return Path(self._native.path)
+
+    @property
+    def text(self) -> str:
+        """The spec's TOML text."""
+        return self._native.text
+
+    @property
+    def design_sha256(self) -> str:
+        """The hash of what the design depends on (specs/README.md)."""
+        return self._native.design_sha256
+
+    @property
+    def rules(self) -> int:
+        """The number of rules."""
+        return len(self._native.points)
+
+    @property
+    def points(self) -> np.ndarray:
+        """The operating points ``eta_j`` (m), ``rules x 3``."""
+        return np.array(self._native.points, dtype=np.float64)
+
+    @property
+    def local_models(self) -> np.ndarray:
+        """The local models ``B_j = J(eta_j)``, ``rules x 3 x 3``."""
+        return np.array(self._native.local_models, dtype=np.float64)
+
+    def _on_disk(self, folder: str) -> str:
+        """The spec's path, or a copy in ``folder`` for a spec not read from a file."""
+        if self.path.is_file() and self.path.read_text() == self.text:
+            return os.fspath(self.path)
+        copy = os.path.join(folder, self.path.name or "spec.toml")
+        Path(copy).write_text(self.text)
+        return copy
+
+    def check(self) -> Dict[str, Any]:
+        """What ``synth check --json`` prints, as Python objects."""
+        with tempfile.TemporaryDirectory() as d:
+            return _json_or_raise(["check", self._on_disk(d), "--json"])
+
+    def solve(
+        self,
+        out: Optional[PathLike] = None,
+        code: Optional[PathLike] = None,
+        c: Optional[PathLike] = None,
+    ) -> "Design":
+        """``synth solve``'s work: the certified design; with ``out`` also written there
+        (the module to ``code``, the C module to ``c``), as ``synth solve`` writes it."""
+        design = Design(_call(self._native.solve), self)
+        if out is not None:
+            design.write(out, code=code, c=c)
+        return design
+
+    def certify(
+        self, design: "Design", prove: bool = False, grid: Optional[int] = None
+    ) -> Dict[str, Any]:
+        """``synth certify --json`` of ``design``'s gains: a dict whose ``certified`` is
+        ``False`` (not an exception) when the gains do not carry the certificate."""
+        with tempfile.TemporaryDirectory() as d:
+            args = ["certify", self._on_disk(d), "--gains", design._on_disk(d), "--json"]
+            if prove:
+                args.append("--prove")
+            if grid is not None:
+                args += ["--grid", str(grid)]
+            return _json_or_raise(args, ok=(0, 6))
+
+    def simulate(
+        self,
+        design: Optional["Design"] = None,
+        controller: str = "fuzzy",
+        rate: Optional[float] = None,
+        model_error: Optional[Union[float, Sequence[float]]] = None,
+        **imperfections: Any,
+    ) -> "Run":
+        """``synth simulate --json`` (and ``--csv`` for the trajectory) of ``design``
+        (default: the spec's shipped gains file): ``rate`` in Hz, ``model_error`` one value
+        or nine; the imperfections and the arm's dynamics by their flag names
+        (``noise=1e-4``, ``latency=0.01``, ``max_speed=0.2``, ``mode_frequency=7``, ...)."""
+        with tempfile.TemporaryDirectory() as d:
+            csv = os.path.join(d, "run.csv")
+            args = ["simulate", self._on_disk(d), "--json", "--csv", csv]
+            args += ["--controller", controller]
+            if design is not None:
+                args += ["--gains", design._on_disk(d)]
+            if rate is not None:
+                args += ["--rate", repr(float(rate))]
+            if model_error is not None:
+                args += ["--model-error", _values(model_error)]
+            for key, value in imperfections.items():
+                flag = "--" + key.replace("_", "-")
+                args += [flag] if value is True else [flag, _values(value)]
+            result = _json_or_raise(args, ok=(0, 7))
+            return Run(result, np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2))
+
+
+def _values(v: Union[float, Sequence[float]]) -> str:
+    if isinstance(v, (int, float)):
+        return repr(float(v))
+    return ",".join(repr(float(x)) for x in v)
+
+
+class Design:
+    """A design: the gains of a spec (``Spec.solve()`` or ``Design.load(path, spec)``)."""
+
+    def __init__(self, native: Any, spec: Spec) -> None:
+        self._native = native
+        self.spec = spec
+
+    @staticmethod
+    def load(path: PathLike, spec: Spec) -> "Design":
+        """The gains file at ``path``, checked against ``spec`` (name, hash, rules)."""
+        return Design(_call(_arcsynth.Design.load, os.fspath(path), spec._native), spec)
+
+    @property
+    def path(self) -> Optional[Path]:
+        """Where the design was read from; ``None`` for one solved and not written."""
+        p = self._native.path
+        return Path(p) if p is not None else None
+
+    @property
+    def F(self) -> np.ndarray:
+        """``F_j``, ``rules x 3 x 3``."""
+        return np.array(self._native.F, dtype=np.float64)
+
+    @property
+    def G(self) -> np.ndarray:
+        """``G_j``, ``rules x 3 x 3``."""
+        return np.array(self._native.G, dtype=np.float64)
+
+    @property
+    def K(self) -> np.ndarray:
+        """``K_j`` of an integral design, ``rules x 3 x 3`` (``0 x 3 x 3`` otherwise)."""
+        return np.array(self._native.K, dtype=np.float64).reshape(-1, 3, 3)
+
+    @property
+    def points(self) -> np.ndarray:
+        """The rules' operating points, ``rules x 3``."""
+        return np.array(self._native.points, dtype=np.float64)
+
+    @property
+    def certificate(self) -> Optional[Dict[str, Any]]:
+        """``[certificate]`` of the gains file: status, margins, grid and proof reports, the
+        rendered check, ``X``; ``None`` for a file without one."""
+        text = _call(self._native.certificate_json)
+        return json.loads(text) if text is not None else None
+
+    @property
+    def X(self) -> Optional[np.ndarray]:
+        """The Lyapunov matrix ``X`` of the certificate."""
+        c = self.certificate
+        return np.array(c["X"], dtype=np.float64) if c is not None else None
+
+    def to_toml(self) -> str:
+        """The gains file's text, as ``synth solve`` writes it."""
+        return _call(self._native.to_toml)
+
+    def write(
+        self, out: PathLike, code: Optional[PathLike] = None, c: Optional[PathLike] = None
+    ) -> Path:
+        """Writes the gains file to the folder ``out`` (the module and ``lib.rs`` to ``code``,
+        the C module to ``c``) as ``synth solve`` does; returns the gains file's path."""
+        opt = lambda p: os.fspath(p) if p is not None else None  # noqa: E731
+        return Path(_call(self._native.write, os.fspath(out), opt(code), opt(c)))
+
+    def _on_disk(self, folder: str) -> str:
+        if self.path is not None:
+            return os.fspath(self.path)
+        copy = os.path.join(folder, f"{self.spec.name}.gains.toml")
+        Path(copy).write_text(self.to_toml())
+        return copy
+
+
+class Run:
+    """One simulated run: the indices of ``synth simulate --json`` and the trajectory."""
+
+    def __init__(self, result: Dict[str, Any], samples: np.ndarray) -> None:
+        self.result = result
+        self.t: np.ndarray = samples[:, 0]
+        self.eta: np.ndarray = samples[:, 1:4]
+        self.eta_r: np.ndarray = samples[:, 4:7]
+        self.u: np.ndarray = samples[:, 7:10]
+        self.u_dot: np.ndarray = samples[:, 10:13]
+
+    def __getattr__(self, key: str) -> Any:
+        # iae, itae, iav, final_error, max_error, max_tendon_speed, left_workspace_at,
+        # stopped, ... as synth simulate --json names them.
+        try:
+            return self.__dict__["result"][key]
+        except KeyError:
+            raise AttributeError(key) from None
+
+
+class Controller:
+    """A design's law as the generated module evaluates it, in f64: ``control(eta, eta_r)``
+    gives the tendon speeds (m/s) of eq. (29), clamped to the spec's tendon-speed limit; an
+    integral design keeps its integrator (``state``, ``reset()``) and advances it by one
+    control period per call. Faults of the module are ``Fault`` exceptions."""
+
+    def __init__(self, design: Design) -> None:
+        self._native = _arcsynth.Controller(design._native)
+
+    @property
+    def integral(self) -> bool:
+        """Whether the law has integral action."""
+        return self._native.integral
+
+    @property
+    def state(self) -> np.ndarray:
+        """The integrator ``z`` (m s)."""
+        return np.array(self._native.state, dtype=np.float64)
+
+    def reset(self) -> None:
+        """The integrator back to zero."""
+        self._native.reset()
+
+    def control(self, eta: Sequence[float], eta_r: Sequence[float]) -> np.ndarray:
+        """The tendon speeds for the measured tip ``eta`` and the reference ``eta_r`` (m)."""
+        e = [float(v) for v in eta]
+        r = [float(v) for v in eta_r]
+        return np.array(_call(self._native.control, e, r), dtype=np.float64)

@@ -1,0 +1,317 @@
+//! `arcsynth._arcsynth`: the Rust side of the Python package, a thin layer over the `synth`
+//! library. Every operation is the command line's own code: [`run`] is `synth` in this
+//! process, [`Spec::solve`] is `synth solve`'s work (`synth::cli::solve_spec`) and
+//! [`Design::write`] its writing (`synth::cli::write_solved`); [`Controller`] evaluates the
+//! law with `synth::controller`, as `synth simulate` does. The GIL is released while Rust
+//! works. Errors cross as one exception, `NativeError(exit_code, message, details_json)`,
+//! which the Python layer (`arcsynth/__init__.py`) turns into one class per exit code.
+//! Nothing here panics across the boundary: PyO3 turns a panic into `PanicException`, and
+//! the library reports bad input as values.
+
+// PyO3 hands the functions their arguments as owned values (a `PathBuf`, a `Vec`).
+#![allow(clippy::needless_pass_by_value)]
+
+use std::path::PathBuf;
+
+use pyo3::create_exception;
+use pyo3::prelude::*;
+
+use synth::cli::CliError;
+use synth::controller::FuzzyController;
+use synth::gains::GainsFile;
+use synth::mat3::Vec3;
+
+create_exception!(
+    _arcsynth,
+    NativeError,
+    pyo3::exceptions::PyException,
+    "An arcsynth failure: (exit code, message, details as JSON or None)."
+);
+
+fn native(code: i32, message: String, details: Option<String>) -> PyErr {
+    NativeError::new_err((code, message, details))
+}
+
+fn from_input(e: &synth::diag::InputError) -> PyErr {
+    native(e.exit_code(), e.to_string(), Some(e.to_json().to_string()))
+}
+
+fn from_cli(e: &CliError) -> PyErr {
+    match e {
+        CliError::Input(i) => from_input(i),
+        other => native(other.exit_code(), other.to_string(), None),
+    }
+}
+
+/// `synth ARGS...` in this process: (exit code, stdout, stderr).
+#[pyfunction]
+fn run(py: Python<'_>, args: Vec<String>) -> (i32, String, String) {
+    py.detach(|| {
+        let (mut out, mut err) = (Vec::new(), Vec::new());
+        let argv = std::iter::once("synth".to_string()).chain(args);
+        let code = synth::cli::run(argv, &mut out, &mut err);
+        (
+            code,
+            String::from_utf8_lossy(&out).into_owned(),
+            String::from_utf8_lossy(&err).into_owned(),
+        )
+    })
+}
+
+/// A validated task spec.
+#[pyclass(frozen, module = "arcsynth._arcsynth")]
+struct Spec {
+    spec: synth::spec::Spec,
+}
+
+#[pymethods]
+impl Spec {
+    /// Reads and validates the spec at `path`.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Spec> {
+        let spec = py.detach(|| synth::spec::Spec::load(&path));
+        spec.map(|spec| Spec { spec }).map_err(|e| from_input(&e))
+    }
+
+    /// Validates spec text; `name` stands for its file in errors.
+    #[staticmethod]
+    fn parse(py: Python<'_>, text: String, name: PathBuf) -> PyResult<Spec> {
+        let spec = py.detach(|| synth::spec::Spec::parse(&name, text));
+        spec.map(|spec| Spec { spec }).map_err(|e| from_input(&e))
+    }
+
+    /// The spec's name (its module's name).
+    #[getter]
+    fn name(&self) -> String {
+        self.spec.name.clone()
+    }
+
+    /// The file it was read from.
+    #[getter]
+    fn path(&self) -> PathBuf {
+        self.spec.file.clone()
+    }
+
+    /// Its text.
+    #[getter]
+    fn text(&self) -> String {
+        self.spec.source.clone()
+    }
+
+    /// The design hash its gains files carry.
+    #[getter]
+    fn design_sha256(&self) -> String {
+        self.spec.design_sha256.clone()
+    }
+
+    /// The operating points `eta_j` (m), one per rule.
+    #[getter]
+    fn points(&self) -> Vec<[f64; 3]> {
+        self.spec.model.local.iter().map(|m| m.point).collect()
+    }
+
+    /// The local models `B_j = J(eta_j)`, one per rule.
+    #[getter]
+    fn local_models(&self) -> Vec<[[f64; 3]; 3]> {
+        self.spec.model.local.iter().map(|m| m.b).collect()
+    }
+
+    /// `synth solve`'s work, nothing written.
+    fn solve(&self, py: Python<'_>) -> PyResult<Design> {
+        let spec = &self.spec;
+        let solved = py.detach(|| synth::cli::solve_spec(spec, &spec.file));
+        match solved {
+            Ok(s) => Ok(Design {
+                spec: spec.clone(),
+                file: s.file,
+                path: None,
+            }),
+            Err((e, _)) => Err(from_cli(&e)),
+        }
+    }
+}
+
+/// A design: the gains file of a spec.
+#[pyclass(frozen, module = "arcsynth._arcsynth")]
+struct Design {
+    spec: synth::spec::Spec,
+    file: GainsFile,
+    path: Option<PathBuf>,
+}
+
+#[pymethods]
+impl Design {
+    /// The gains file at `path`, checked against `spec` (name, hash, rules, points).
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf, spec: &Spec) -> PyResult<Design> {
+        let file = py.detach(|| GainsFile::load_for(&path, &spec.spec));
+        file.map(|file| Design {
+            spec: spec.spec.clone(),
+            file,
+            path: Some(path),
+        })
+        .map_err(|e| from_input(&e))
+    }
+
+    /// The file it was loaded from; `None` for a design solved and not written.
+    #[getter]
+    fn path(&self) -> Option<PathBuf> {
+        self.path.clone()
+    }
+
+    /// `F_j`, one per rule.
+    #[getter]
+    #[allow(non_snake_case)]
+    fn F(&self) -> Vec<[[f64; 3]; 3]> {
+        self.file.f()
+    }
+
+    /// `G_j`, one per rule.
+    #[getter]
+    #[allow(non_snake_case)]
+    fn G(&self) -> Vec<[[f64; 3]; 3]> {
+        self.file.g()
+    }
+
+    /// `K_j`, one per rule (integral designs; empty otherwise).
+    #[getter]
+    #[allow(non_snake_case)]
+    fn K(&self) -> Vec<[[f64; 3]; 3]> {
+        self.file.k()
+    }
+
+    /// The operating points of the rules.
+    #[getter]
+    fn points(&self) -> Vec<[f64; 3]> {
+        self.file.rule.iter().map(|r| r.point).collect()
+    }
+
+    /// `[certificate]` as JSON (`None` for a file without one).
+    fn certificate_json(&self) -> PyResult<Option<String>> {
+        self.file
+            .certificate
+            .as_ref()
+            .map(serde_json::to_string)
+            .transpose()
+            .map_err(|e| native(synth::exit::FAILURE, e.to_string(), None))
+    }
+
+    /// The gains file's text, as `synth solve` writes it.
+    fn to_toml(&self) -> PyResult<String> {
+        let command = format!("synth solve {}", self.spec.file.to_string_lossy());
+        self.file
+            .to_toml(&command)
+            .map_err(|e| native(synth::exit::FAILURE, e, None))
+    }
+
+    /// Writes the gains file to `out`, the module and `lib.rs` to `code`, the C module to
+    /// `c` (each optional but `out`), as `synth solve` does: one set, never over the spec.
+    #[pyo3(signature = (out, code=None, c=None))]
+    fn write(
+        &self,
+        py: Python<'_>,
+        out: PathBuf,
+        code: Option<PathBuf>,
+        c: Option<PathBuf>,
+    ) -> PyResult<PathBuf> {
+        let dirs = (out.as_path(), code.as_deref(), c.as_deref());
+        py.detach(|| synth::cli::write_solved(&self.spec.file, &self.spec, &self.file, dirs))
+            .map_err(|e| from_cli(&e))?;
+        Ok(out.join(GainsFile::file_name(&self.spec.name)))
+    }
+}
+
+/// The law of a design as the generated module evaluates it, in f64: eq. (29) (with the
+/// integrator for a PI design), clamped to the spec's tendon-speed limit.
+#[pyclass(module = "arcsynth._arcsynth")]
+struct Controller {
+    law: FuzzyController,
+    limit: Option<Vec3>,
+    period: Option<f64>,
+    workspace: synth::spec::Workspace,
+    z: Vec3,
+}
+
+fn finite(eta: &Vec3, eta_r: &Vec3) -> PyResult<()> {
+    if eta.iter().chain(eta_r).all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(native(
+            synth::exit::USAGE,
+            "an input was NaN or infinite (the module's NonFiniteInput fault)".into(),
+            Some("\"NonFiniteInput\"".into()),
+        ))
+    }
+}
+
+#[pymethods]
+impl Controller {
+    #[new]
+    fn new(design: &Design) -> Controller {
+        let spec = &design.spec;
+        Controller {
+            law: FuzzyController::new(spec.model.rules.clone(), &design.file),
+            limit: spec.synthesis.max_tendon_speed,
+            period: spec.synthesis.sample_rate_hz.map(|r| 1.0 / r),
+            workspace: spec.workspace,
+            z: [0.0; 3],
+        }
+    }
+
+    /// Whether the law has integral action (a state).
+    #[getter]
+    fn integral(&self) -> bool {
+        self.law.integral()
+    }
+
+    /// The integrator `z` (m s).
+    #[getter]
+    fn state(&self) -> Vec3 {
+        self.z
+    }
+
+    /// The integrator back to zero.
+    fn reset(&mut self) {
+        self.z = [0.0; 3];
+    }
+
+    /// One command: eq. (29) clamped (P), or one tick of the PI law with the integrator
+    /// (outside the workspace: zero speeds and the integrator holds, as the module's fault).
+    fn control(&mut self, eta: Vec3, eta_r: Vec3) -> PyResult<Vec3> {
+        finite(&eta, &eta_r)?;
+        if !self.law.integral() {
+            let u = self.law.control(&eta, &eta_r);
+            return Ok(synth::controller::clamp(u, self.limit.as_ref()));
+        }
+        if !self.workspace.contains(&eta) {
+            return Err(native(
+                synth::exit::USAGE,
+                format!(
+                    "the tip {eta:?} is outside the workspace the design is certified on (the module's OutsideWorkspace fault)"
+                ),
+                Some("\"OutsideWorkspace\"".into()),
+            ));
+        }
+        let period = self.period.unwrap_or(0.0);
+        let anti = synth::controller::AntiWindup::Conditional;
+        Ok(self.law.tick(
+            (&eta, &eta_r),
+            &mut self.z,
+            period,
+            self.limit.as_ref(),
+            anti,
+        ))
+    }
+}
+
+/// The Rust half of `arcsynth`.
+#[pymodule]
+fn _arcsynth(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("NativeError", m.py().get_type::<NativeError>())?;
+    m.add("__version__", synth::gains::ARCSYNTH_VERSION)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_class::<Spec>()?;
+    m.add_class::<Design>()?;
+    m.add_class::<Controller>()?;
+    Ok(())
+}

@@ -1,0 +1,199 @@
+"""The Python package against the command line it wraps (run from the repository root, with
+`target/release/synth` built: scripts/test does both)."""
+
+import ctypes
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import arcsynth
+
+ROOT = Path(__file__).resolve().parents[2]
+SYNTH = ROOT / "target" / "release" / "synth"
+SHIPPED = sorted(p.stem for p in (ROOT / "specs").glob("*.toml"))
+
+
+@pytest.fixture(autouse=True)
+def at_root(monkeypatch):
+    # The CLI's default paths (generated/gains/...) are relative to the repository.
+    monkeypatch.chdir(ROOT)
+
+
+def cli_json(*args, ok=(0,)):
+    out = subprocess.run([str(SYNTH), *args], capture_output=True, text=True)
+    assert out.returncode in ok, out.stderr
+    return json.loads(out.stdout)
+
+
+def spec_of(name):
+    return arcsynth.Spec.load(f"specs/{name}.toml")
+
+
+def test_spec_fields():
+    spec = spec_of("paper_line")
+    assert spec.name == "paper_line"
+    assert spec.rules == 6
+    assert spec.points.shape == (6, 3) and spec.points.dtype == np.float64
+    assert spec.local_models.shape == (6, 3, 3)
+    assert len(spec.design_sha256) == 64
+    same = arcsynth.Spec.from_toml(spec.text, "copy.toml")
+    assert same.design_sha256 == spec.design_sha256
+    assert np.array_equal(same.points, spec.points)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_check_is_synth_check(name):
+    assert spec_of(name).check() == cli_json("check", f"specs/{name}.toml", "--json")
+
+
+def test_solve_gives_the_shipped_gains_byte_for_byte(tmp_path):
+    spec = spec_of("paper_line")
+    design = spec.solve()
+    assert design.certificate["status"] == "certified"
+    assert design.path is None
+    shipped = arcsynth.Design.load("generated/gains/paper_line.gains.toml", spec)
+    assert np.array_equal(design.F, shipped.F) and np.array_equal(design.G, shipped.G)
+    assert design.K.shape == (0, 3, 3)
+    assert np.array_equal(design.X, shipped.X)
+    written = design.write(tmp_path)
+    assert written == tmp_path / "paper_line.gains.toml"
+    assert written.read_bytes() == (ROOT / "generated/gains/paper_line.gains.toml").read_bytes()
+    # Never over the spec: a spec saved where its gains file would go.
+    odd = tmp_path / "odd"
+    odd.mkdir()
+    (odd / "paper_line.gains.toml").write_text(spec.text)
+    there = arcsynth.Spec.load(odd / "paper_line.gains.toml")
+    with pytest.raises(arcsynth.UsageError) as e:
+        there.solve(out=odd)
+    assert e.value.exit_code == 2
+    assert (odd / "paper_line.gains.toml").read_text() == spec.text
+
+
+def test_integral_designs_have_k():
+    spec = spec_of("firmware_line_pi")
+    d = arcsynth.Design.load("generated/gains/firmware_line_pi.gains.toml", spec)
+    assert d.K.shape == (spec.rules, 3, 3) and d.X.shape == (6, 6)
+
+
+def test_certify_is_synth_certify():
+    spec = spec_of("paper_line")
+    d = arcsynth.Design.load("generated/gains/paper_line.gains.toml", spec)
+    got = spec.certify(d)
+    want = cli_json(
+        "certify", "specs/paper_line.toml", "--gains", "generated/gains/paper_line.gains.toml", "--json"
+    )
+    assert got == want and got["status"] == "certified"
+    # The paper's printed gains (with its F6 typo) are not certified: a result, not an error.
+    printed = arcsynth.Design.load("specs/gains/paper_printed_line.gains.toml", spec)
+    assert spec.certify(printed)["status"] != "certified"
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_simulate_is_synth_simulate(name):
+    spec = spec_of(name)
+    rate = ["--rate", "40"] if name.startswith("firmware") else []
+    run = spec.simulate(rate=40.0 if rate else None)
+    want = cli_json("simulate", f"specs/{name}.toml", "--json", *rate, ok=(0, 7))
+    assert run.result == want
+    assert run.iae == want["iae"] and run.final_error == want["final_error"]
+    assert run.t.ndim == 1 and run.eta.shape == (len(run.t), 3) and run.u.shape == run.eta.shape
+    assert run.t[0] == 0.0 and run.t[-1] == pytest.approx(want["t_end"])
+
+
+def test_simulate_flags():
+    spec = spec_of("firmware_line")
+    run = spec.simulate(rate=40, model_error=0.0, mode_frequency=7, mode_damping=0.27)
+    want = cli_json(
+        "simulate", "specs/firmware_line.toml", "--json", "--rate", "40", "--model-error", "0",
+        "--mode-frequency", "7", "--mode-damping", "0.27", ok=(0, 7),
+    )
+    assert run.result == want and run.left_workspace_at is not None
+
+
+def test_errors_are_typed():
+    with pytest.raises(arcsynth.FailureError):
+        arcsynth.Spec.load("specs/no_such_spec.toml")
+    text = spec_of("paper_line").text.replace("breaks = [-0.03, 0.03]", "breaks = [-0.03, 0.09]")
+    with pytest.raises(arcsynth.SpecError) as e:
+        arcsynth.Spec.from_toml(text, "bad.toml")
+    assert e.value.exit_code == 3
+    assert e.value.field == "fuzzy.y.breaks[1]" and e.value.path == "bad.toml"
+    assert e.value.line == 30 and e.value.column == 18
+    assert "strictly between" in e.value.errors[0]["message"]
+    # A norm-bound model error no controller survives (docs/synthesis.md): infeasible.
+    text = spec_of("paper_line").text.replace("certify_grid = 21", "model_error_bound = 0.6")
+    with pytest.raises(arcsynth.InfeasibleError) as e:
+        arcsynth.Spec.from_toml(text, "paper_line.toml").solve()
+    assert e.value.exit_code == 4 and "model_error_bound" in str(e.value)
+    # Gains for another spec.
+    other = spec_of("paper_linear_ellipse")
+    with pytest.raises(arcsynth.SpecError) as e:
+        arcsynth.Design.load("generated/gains/paper_line.gains.toml", other)
+    assert "spec_name" in str(e.value)
+    assert issubclass(arcsynth.NotCertifiedError, arcsynth.ArcsynthError)
+
+
+def c_module(name, tmp_path):
+    """generated/c/<name>.c as a shared library, through its contract."""
+    lib = tmp_path / f"lib{name}.so"
+    subprocess.run(
+        ["gcc", "-std=c99", "-O1", "-ffp-contract=off", "-shared", "-fPIC",
+         f"-I{ROOT}/generated/c", str(ROOT / f"generated/c/{name}.c"), "-o", str(lib)],
+        check=True,
+    )
+    m = ctypes.CDLL(str(lib))
+    assert ctypes.c_uint32.in_dll(m, f"{name}_real_size").value == 8
+    return m
+
+
+def test_controller_is_the_generated_f64_module(tmp_path):
+    # firmware_line_pi: the f64 C module (its integrator and clamp included) against the
+    # package's Controller, tick by tick.
+    name = "firmware_line_pi"
+    spec = spec_of(name)
+    ctl = arcsynth.Controller(arcsynth.Design.load(f"generated/gains/{name}.gains.toml", spec))
+    assert ctl.integral
+    m = c_module(name, tmp_path)
+    state = (ctypes.c_double * 3)()
+    m.firmware_line_pi_state_init(state)
+    vec = ctypes.c_double * 3
+    rng = np.random.default_rng(7)
+    box = np.array([[0.015, 0.075], [-0.075, 0.075], [0.015, 0.15]])
+    worst = 0.0
+    for k in range(10_000):
+        eta = box[:, 0] + (box[:, 1] - box[:, 0]) * rng.random(3)
+        eta_r = eta + rng.normal(0.0, 2e-3, 3)
+        u = vec()
+        code = m.firmware_line_pi_control(state, vec(*eta), vec(*eta_r), u)
+        assert code == 0
+        mine = ctl.control(eta, eta_r)
+        scale = 1.0 + np.abs(mine)
+        worst = max(worst, float(np.max(np.abs(np.array(u[:]) - mine) / scale)))
+        assert np.allclose(np.array(state[:]), ctl.state, rtol=1e-9, atol=1e-12), k
+    print(f"{name}: Controller vs the C module, 10,000 ticks: worst {worst:.2e}")
+    assert worst <= 1e-12
+    ctl.reset()
+    assert not ctl.state.any()
+    with pytest.raises(arcsynth.Fault) as e:
+        ctl.control([float("nan"), 0.0, 0.0], [0.0, 0.0, 0.0])
+    assert e.value.kind == "NonFiniteInput"
+    with pytest.raises(arcsynth.Fault) as e:
+        ctl.control([1.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+    assert e.value.kind == "OutsideWorkspace"
+
+
+def test_p_controller_clamps_as_the_module(tmp_path):
+    spec = spec_of("firmware_line")
+    ctl = arcsynth.Controller(arcsynth.Design.load("generated/gains/firmware_line.gains.toml", spec))
+    u = ctl.control([0.075, 0.075, 0.15], [0.015, -0.075, 0.015])
+    assert np.max(np.abs(u)) == 0.3
+
+
+def test_import_time_version():
+    assert arcsynth.__version__
+    assert sys.version_info >= (3, 9)
