@@ -288,6 +288,9 @@ class Spec:
             return Run(result, np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2))
 
 
+_array = np.array
+
+
 def _values(v: Union[float, Sequence[float]]) -> str:
     if isinstance(v, (int, float)):
         return repr(float(v))
@@ -410,6 +413,8 @@ class Controller:
 
     def control(self, eta: Sequence[float], eta_r: Sequence[float]) -> np.ndarray:
         """The tendon speeds for the measured tip ``eta`` and the reference ``eta_r`` (m)."""
-        e = [float(v) for v in eta]
-        r = [float(v) for v in eta_r]
-        return np.array(_call(self._native.control, e, r), dtype=np.float64)
+        # The hot path of a control loop: no copies beyond the argument extraction.
+        try:
+            return _array(self._native.control(eta, eta_r))
+        except _arcsynth.NativeError as e:
+            raise _typed(*e.args) from None

@@ -116,17 +116,44 @@ impl Spec {
         self.spec.model.local.iter().map(|m| m.b).collect()
     }
 
-    /// `synth solve`'s work, nothing written.
+    /// `synth solve`'s work, nothing written. It runs on a worker thread while this one
+    /// waits without the GIL and looks for signals every 50 ms, so that Ctrl-C raises
+    /// `KeyboardInterrupt` at once (the abandoned solve ends on its own and writes nothing).
     fn solve(&self, py: Python<'_>) -> PyResult<Design> {
-        let spec = &self.spec;
-        let solved = py.detach(|| synth::cli::solve_spec(spec, &spec.file));
-        match solved {
-            Ok(s) => Ok(Design {
-                spec: spec.clone(),
-                file: s.file,
-                path: None,
-            }),
-            Err((e, _)) => Err(from_cli(&e)),
+        let spec = self.spec.clone();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let solved = synth::cli::solve_spec(&spec, &spec.file);
+            // The receiver is gone after an interrupt: nothing to deliver.
+            let _ = tx.send(solved.map(|s| s.file).map_err(|(e, _)| from_cli(&e)));
+        });
+        let mut rx = Some(rx);
+        loop {
+            let wait = std::time::Duration::from_millis(50);
+            let waiting = rx.take();
+            // The receiver moves into the GIL-free wait and back out of it.
+            let (got, back) = py.detach(move || match waiting {
+                Some(r) => (r.recv_timeout(wait), Some(r)),
+                None => (Err(std::sync::mpsc::RecvTimeoutError::Disconnected), None),
+            });
+            rx = back;
+            match got {
+                Ok(file) => {
+                    return Ok(Design {
+                        spec: self.spec.clone(),
+                        file: file?,
+                        path: None,
+                    });
+                }
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => py.check_signals()?,
+                Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                    return Err(native(
+                        synth::exit::FAILURE,
+                        "the solve ended without a result (an internal failure)".into(),
+                        None,
+                    ));
+                }
+            }
         }
     }
 }

@@ -197,3 +197,27 @@ def test_p_controller_clamps_as_the_module(tmp_path):
 def test_import_time_version():
     assert arcsynth.__version__
     assert sys.version_info >= (3, 9)
+
+
+def test_ctrl_c_stops_a_solve_at_once():
+    import _thread
+    import threading
+    import time
+
+    spec = spec_of("firmware_line")
+    files = [p for p in (ROOT / "generated").rglob("*") if p.is_file()]
+    before = {p: p.stat().st_mtime_ns for p in files}
+    fired = {}
+
+    def interrupt():
+        time.sleep(0.5)
+        fired["t"] = time.perf_counter()
+        _thread.interrupt_main()  # what Ctrl-C does: SIGINT's handler raises
+
+    threading.Thread(target=interrupt).start()
+    with pytest.raises(KeyboardInterrupt):
+        spec.solve()
+    waited = time.perf_counter() - fired["t"]
+    print(f"KeyboardInterrupt {waited * 1e3:.0f} ms after Ctrl-C")
+    assert waited < 1.0
+    assert {p: p.stat().st_mtime_ns for p in files} == before
