@@ -199,6 +199,21 @@ def test_import_time_version():
     assert sys.version_info >= (3, 9)
 
 
+def test_the_sigma_sweep_example(tmp_path):
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "examples/python/sigma_sweep.py"), str(tmp_path), "0.1", "1.0"],
+        capture_output=True, text=True, check=True,
+    ).stdout
+    lines = [l for l in out.splitlines() if l.startswith("sigma = ")]
+    assert len(lines) == 2
+    # sigma = 0.1 is the shipped paper_line design: its margin and IAE.
+    shipped = arcsynth.Design.load("generated/gains/paper_line.gains.toml", spec_of("paper_line"))
+    want = cli_json("simulate", "specs/paper_line.toml", "--json")
+    assert f"margin {shipped.certificate['margin']:.3e}, IAE {want['iae']:.4f}" in lines[0]
+    svg = (tmp_path / "sigma_sweep.svg").read_text()
+    assert svg.startswith("<?xml") and "<svg" in svg
+
+
 def test_ctrl_c_stops_a_solve_at_once():
     import _thread
     import threading
