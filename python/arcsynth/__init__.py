@@ -270,7 +270,20 @@ class Spec:
         """``synth simulate --json`` (and ``--csv`` for the trajectory) of ``design``
         (default: the spec's shipped gains file): ``rate`` in Hz, ``model_error`` one value
         or nine; the imperfections and the arm's dynamics by their flag names
-        (``noise=1e-4``, ``latency=0.01``, ``max_speed=0.2``, ``mode_frequency=7``, ...)."""
+        (``noise=1e-4``, ``latency=0.01``, ``max_speed=0.2``, ``mode_frequency=7``, ...).
+
+        ``controller`` may also be a Python function ``law(t, eta, eta_r) -> u`` (tendon
+        speeds, m/s): the spec's plant then calls it once per tick at ``rate`` Hz (needed),
+        with the spec's own ``[simulation]``; an exception it raises stops the run and is
+        raised here. Such a run records no trajectory."""
+        if callable(controller):
+            if rate is None or design is not None or model_error is not None or imperfections:
+                raise UsageError(
+                    "a Python controller runs at a rate on the spec's own [simulation]: give "
+                    "rate=HZ and no design, model_error or flags"
+                )
+            text = _call(_arcsynth.simulate_law, self._native, controller, float(rate))
+            return Run(json.loads(text), np.empty((0, 13)))
         with tempfile.TemporaryDirectory() as d:
             csv = os.path.join(d, "run.csv")
             args = ["simulate", self._on_disk(d), "--json", "--csv", csv]

@@ -1,6 +1,6 @@
 import os
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Union
 
 import numpy as np
 
@@ -65,7 +65,7 @@ class Spec:
     def simulate(
         self,
         design: Optional[Design] = ...,
-        controller: str = ...,
+        controller: Union[str, Callable[[float, List[float], List[float]], Sequence[float]]] = ...,
         rate: Optional[float] = ...,
         model_error: Optional[Union[float, Sequence[float]]] = ...,
         **imperfections: Any,

@@ -331,12 +331,59 @@ impl Controller {
     }
 }
 
+/// A controller written in Python, `law(t, eta, eta_r) -> u`, called once per tick; an
+/// exception it raises stops the run and is raised again to the caller.
+struct PyLaw {
+    law: Py<PyAny>,
+    error: std::cell::RefCell<Option<PyErr>>,
+}
+
+impl synth::sim::Controller for PyLaw {
+    fn name(&self) -> String {
+        "python".into()
+    }
+
+    fn control(&self, m: &synth::sim::Measurement) -> Result<Vec3, synth::sim::ControlFault> {
+        Python::attach(|py| {
+            let u = self
+                .law
+                .call1(py, (m.t, m.eta, m.eta_r))
+                .and_then(|v| v.extract::<Vec3>(py));
+            u.map_err(|e| {
+                self.error.replace(Some(e));
+                synth::sim::ControlFault::External
+            })
+        })
+    }
+}
+
+/// The spec's plant (its `[simulation]`: model error, duration, tolerances, imperfections,
+/// arm) run at `rate` Hz with a controller written in Python: what `synth simulate --rate
+/// RATE --json` prints for it, as JSON.
+#[pyfunction]
+fn simulate_law(spec: &Spec, law: Py<PyAny>, rate: f64) -> PyResult<String> {
+    let mut setup = synth::sim::Setup::from_spec(&spec.spec);
+    let usage = |e: String| native(synth::exit::USAGE, e, None);
+    synth::sim::ticks(setup.duration, rate).map_err(|e| usage(format!("rate: {e}")))?;
+    setup.timing = synth::sim::Timing::Sampled { rate };
+    let controller = PyLaw {
+        law,
+        error: std::cell::RefCell::new(None),
+    };
+    let outcome = synth::sim::simulate(&setup, &controller).map_err(|e| usage(e.to_string()))?;
+    if let Some(e) = controller.error.take() {
+        return Err(e);
+    }
+    Ok(synth::cli::outcome_json(&outcome, Some(rate)).to_string())
+}
+
 /// The Rust half of `arcsynth`.
 #[pymodule]
 fn _arcsynth(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NativeError", m.py().get_type::<NativeError>())?;
     m.add("__version__", synth::gains::ARCSYNTH_VERSION)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_law, m)?)?;
     m.add_class::<Spec>()?;
     m.add_class::<Design>()?;
     m.add_class::<Controller>()?;

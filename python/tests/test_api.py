@@ -214,6 +214,37 @@ def test_the_sigma_sweep_example(tmp_path):
     assert svg.startswith("<?xml") and "<svg" in svg
 
 
+@pytest.mark.parametrize("name", ["firmware_line", "firmware_line_pi"])
+def test_a_python_control_loop_is_synth_simulate(name):
+    # The example's loop: the design's law from Python, called by the plant at 40 Hz.
+    sys.path.insert(0, str(ROOT / "examples/python"))
+    try:
+        import control_loop_40hz
+    finally:
+        sys.path.pop(0)
+    run = control_loop_40hz.main(name)
+    want = cli_json("simulate", f"specs/{name}.toml", "--json", "--rate", "40")
+    del want["controller"]
+    got = dict(run.result)
+    assert got.pop("controller") == "python"
+    want.pop("spec", None)
+    assert got == want
+
+
+def test_a_python_controller_that_raises_stops_the_run():
+    spec = spec_of("paper_line")
+
+    def law(t, eta, eta_r):
+        if t > 1.0:
+            raise RuntimeError("sensor lost")
+        return [0.0, 0.0, 0.0]
+
+    with pytest.raises(RuntimeError, match="sensor lost"):
+        spec.simulate(controller=law, rate=10.0)
+    with pytest.raises(arcsynth.UsageError):
+        spec.simulate(controller=law)
+
+
 def test_ctrl_c_stops_a_solve_at_once():
     import _thread
     import threading

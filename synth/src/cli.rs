@@ -14,6 +14,8 @@ mod mode;
 mod outcome;
 mod simulate;
 
+pub use simulate::outcome_json;
+
 use crate::gains::{self, GainsFile};
 use crate::lmi::SolveSettings;
 use crate::mat3::{self, Vec3};

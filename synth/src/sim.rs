@@ -64,12 +64,16 @@ pub trait Controller {
 pub enum ControlFault {
     /// The model `J(u)` a Jacobian controller inverts is singular at these tendon lengths.
     SingularJacobian(Vec3),
+    /// A controller from outside the library (a Python function, say) gave no command;
+    /// it keeps its own account of why.
+    External,
 }
 
 impl fmt::Display for ControlFault {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             ControlFault::SingularJacobian(u) => write!(f, "J(u) is singular at u = {u:?}"),
+            ControlFault::External => f.write_str("the external controller gave no command"),
         }
     }
 }

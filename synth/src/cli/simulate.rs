@@ -240,6 +240,12 @@ fn setup(spec: &Spec, args: &LoopArgs, record: bool) -> Result<(Setup, Option<f6
     Ok((s, rate))
 }
 
+/// One run as `synth simulate --json` prints it (without the spec's name), for callers of
+/// the library that run their own controller (the Python package).
+pub fn outcome_json(o: &Outcome, rate: Option<f64>) -> serde_json::Value {
+    serde_json::to_value(super::json::Run::new(o, rate)).unwrap_or(serde_json::Value::Null)
+}
+
 const CSV_HEADER: &str = "t,x,y,z,x_r,y_r,z_r,u1,u2,u3,du1,du2,du3\n";
 
 fn csv_row(p: &sim::Sample) -> String {
