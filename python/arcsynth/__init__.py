@@ -19,7 +19,7 @@ import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Union
 
 import numpy as np
 
@@ -37,6 +37,7 @@ __all__ = [
     "Fault",
     "Spec",
     "Design",
+    "Certificate",
     "Run",
     "Controller",
     "__version__",
@@ -238,26 +239,32 @@ class Spec:
         out: Optional[PathLike] = None,
         code: Optional[PathLike] = None,
         c: Optional[PathLike] = None,
+        progress: Optional[Callable[[Dict[str, Any]], None]] = None,
     ) -> "Design":
         """``synth solve``'s work: the certified design; with ``out`` also written there
-        (the module to ``code``, the C module to ``c``), as ``synth solve`` writes it."""
-        design = Design(_call(self._native.solve), self)
+        (the module to ``code``, the C module to ``c``), as ``synth solve`` writes it.
+
+        ``progress(event)`` is called after each round of a ``robust = "proved"`` solve with
+        ``{"stage": "round", "round", "proved_fraction", "certified", "points_added",
+        "proof_time_s"}``. Ctrl-C raises ``KeyboardInterrupt`` at once; nothing is written."""
+        design = Design(_call(self._native.solve, progress), self)
         if out is not None:
             design.write(out, code=code, c=c)
         return design
 
     def certify(
         self, design: "Design", prove: bool = False, grid: Optional[int] = None
-    ) -> Dict[str, Any]:
-        """``synth certify --json`` of ``design``'s gains: a dict whose ``certified`` is
-        ``False`` (not an exception) when the gains do not carry the certificate."""
+    ) -> "Certificate":
+        """``synth certify --json`` of ``design``'s gains, judged against this spec's levels:
+        a ``Certificate`` whose ``certified`` is ``False`` (not an exception) when the gains
+        do not carry it."""
         with tempfile.TemporaryDirectory() as d:
             args = ["certify", self._on_disk(d), "--gains", design._on_disk(d), "--json"]
             if prove:
                 args.append("--prove")
             if grid is not None:
                 args += ["--grid", str(grid)]
-            return _json_or_raise(args, ok=(0, 6))
+            return Certificate(_json_or_raise(args, ok=(0, 6)))
 
     def simulate(
         self,
@@ -302,6 +309,16 @@ class Spec:
 
 
 _array = np.array
+
+
+class Certificate(dict):  # type: ignore[type-arg]
+    """What ``synth certify --json`` prints (``status``, ``margin``, ``worst``, ``X``, the grid,
+    proof and rendered reports), as a dict."""
+
+    @property
+    def certified(self) -> bool:
+        """Whether the gains carry the certificate for the spec's levels."""
+        return self.get("status") == "certified"
 
 
 def _values(v: Union[float, Sequence[float]]) -> str:

@@ -58,10 +58,11 @@ class Spec:
         out: Optional[PathLike] = ...,
         code: Optional[PathLike] = ...,
         c: Optional[PathLike] = ...,
+        progress: Optional[Callable[[Dict[str, Any]], None]] = ...,
     ) -> Design: ...
     def certify(
         self, design: Design, prove: bool = ..., grid: Optional[int] = ...
-    ) -> Dict[str, Any]: ...
+    ) -> Certificate: ...
     def simulate(
         self,
         design: Optional[Design] = ...,
@@ -70,6 +71,10 @@ class Spec:
         model_error: Optional[Union[float, Sequence[float]]] = ...,
         **imperfections: Any,
     ) -> Run: ...
+
+class Certificate(Dict[str, Any]):
+    @property
+    def certified(self) -> bool: ...
 
 class Design:
     spec: Spec

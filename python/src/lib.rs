@@ -119,13 +119,24 @@ impl Spec {
     /// `synth solve`'s work, nothing written. It runs on a worker thread while this one
     /// waits without the GIL and looks for signals every 50 ms, so that Ctrl-C raises
     /// `KeyboardInterrupt` at once (the abandoned solve ends on its own and writes nothing).
-    fn solve(&self, py: Python<'_>) -> PyResult<Design> {
+    /// `progress`, if given, is called here with a dict after each round of a `robust =
+    /// "proved"` solve.
+    #[pyo3(signature = (progress=None))]
+    fn solve(&self, py: Python<'_>, progress: Option<Py<PyAny>>) -> PyResult<Design> {
         let spec = self.spec.clone();
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
-            let solved = synth::cli::solve_spec(&spec, &spec.file);
+            let rounds = tx.clone();
+            let mut observe = |r: &synth::refine::Round| {
+                let _ = rounds.send(Message::Round(*r));
+            };
+            let solved = synth::cli::solve_spec_observed(&spec, &spec.file, &mut observe);
             // The receiver is gone after an interrupt: nothing to deliver.
-            let _ = tx.send(solved.map(|s| s.file).map_err(|(e, _)| from_cli(&e)));
+            let _ = tx.send(Message::Done(
+                solved
+                    .map(|s| Box::new(s.file))
+                    .map_err(|(e, _)| from_cli(&e)),
+            ));
         });
         let mut rx = Some(rx);
         loop {
@@ -138,12 +149,17 @@ impl Spec {
             });
             rx = back;
             match got {
-                Ok(file) => {
+                Ok(Message::Done(file)) => {
                     return Ok(Design {
                         spec: self.spec.clone(),
-                        file: file?,
+                        file: *file?,
                         path: None,
                     });
+                }
+                Ok(Message::Round(r)) => {
+                    if let Some(f) = &progress {
+                        f.call1(py, (round_dict(py, &r)?,))?;
+                    }
                 }
                 Err(std::sync::mpsc::RecvTimeoutError::Timeout) => py.check_signals()?,
                 Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
@@ -156,6 +172,27 @@ impl Spec {
             }
         }
     }
+}
+
+/// What the solve's worker thread reports.
+enum Message {
+    Round(synth::refine::Round),
+    Done(PyResult<Box<GainsFile>>),
+}
+
+/// A refinement round as a dict.
+fn round_dict<'py>(
+    py: Python<'py>,
+    r: &synth::refine::Round,
+) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    let d = pyo3::types::PyDict::new(py);
+    d.set_item("stage", "round")?;
+    d.set_item("round", r.round)?;
+    d.set_item("proved_fraction", r.proved_fraction)?;
+    d.set_item("certified", r.certified)?;
+    d.set_item("points_added", r.points_added)?;
+    d.set_item("proof_time_s", r.proof_time_s)?;
+    Ok(d)
 }
 
 /// A design: the gains file of a spec.

@@ -87,10 +87,10 @@ def test_certify_is_synth_certify():
     want = cli_json(
         "certify", "specs/paper_line.toml", "--gains", "generated/gains/paper_line.gains.toml", "--json"
     )
-    assert got == want and got["status"] == "certified"
+    assert got == want and got["status"] == "certified" and got.certified
     # The paper's printed gains (with its F6 typo) are not certified: a result, not an error.
     printed = arcsynth.Design.load("specs/gains/paper_printed_line.gains.toml", spec)
-    assert spec.certify(printed)["status"] != "certified"
+    assert not spec.certify(printed).certified
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -136,6 +136,63 @@ def test_errors_are_typed():
         arcsynth.Design.load("generated/gains/paper_line.gains.toml", other)
     assert "spec_name" in str(e.value)
     assert issubclass(arcsynth.NotCertifiedError, arcsynth.ArcsynthError)
+
+
+# The bad-spec classes of tests/tests/bad_specs.rs, as mutations of paper_line: the
+# exception carries exactly the problems `synth check --json` reports.
+BAD_SPECS = [
+    ("[manipulator]", "[manipulator", None),
+    ("d = 0.005\n", "d = 0.005\nradius = 0.005\n", "manipulator.radius"),
+    ("sigma1 = 0.1", "sigma1 = \"small\"", "synthesis.sigma1"),
+    ("sigma2 = 0.1\n", "sigma2 = inf\n", "synthesis.sigma2"),
+    ("x = [0.015, 0.075]", "x = [0.075, 0.015]", "workspace.x"),
+    ("values = [0.015, 0.075]", "values = [0.015, 0.09]", "fuzzy.x.values[1]"),
+    ("d = 0.005\n", "d = 0.05\n", None),
+    ("breaks = [-0.03, 0.03]", "breaks = [-0.03, -0.04]", "fuzzy.y.breaks[1]"),
+    ("breaks = [0.045]", "breaks = [0.03, 0.06]", "fuzzy.x.breaks"),
+    ("widths = [0.0045]", "widths = [-0.0045]", "fuzzy.x.widths[0]"),
+    ("eps2 = 0.001", "eps2 = -0.001", "synthesis.eps2"),
+    ("certify_grid = 21", "certify_grid = 1", "synthesis.certify_grid"),
+    ('name = "paper_line"', 'name = "Paper Line"', "name"),
+    ("{ from = 0.0, r = [1.0] }", "{ from = 1.0, r = [1.0] }", None),
+]
+
+
+@pytest.mark.parametrize("old,new,field", BAD_SPECS)
+def test_bad_specs_raise_what_synth_check_reports(tmp_path, old, new, field):
+    text = (ROOT / "specs/paper_line.toml").read_text()
+    assert text.count(old) == 1, old
+    path = tmp_path / "paper_line.toml"
+    path.write_text(text.replace(old, new))
+    with pytest.raises(arcsynth.SpecError) as e:
+        arcsynth.Spec.load(path)
+    want = cli_json("check", str(path), "--json", ok=(3,))
+    assert e.value.errors == want["errors"] and e.value.path == want["file"]
+    assert e.value.exit_code == 3
+    if field is not None:
+        assert field in [x["field"] for x in e.value.errors], e.value.errors
+
+
+def test_bad_gains_raise_spec_errors(tmp_path):
+    spec = spec_of("paper_line")
+    text = (ROOT / "generated/gains/paper_line.gains.toml").read_text()
+    cases = [
+        ('spec_name = "paper_line"', 'spec_name = "other"', "design.spec_name"),
+        ("spec_sha256 = ", "spec_sha256 = \"00ff\" #", "design.spec_sha256"),
+        ("[[rule]]", "[[rule]]\nbogus = 1", "rule[0].bogus"),
+    ]
+    for old, new, field in cases:
+        path = tmp_path / "g.gains.toml"
+        path.write_text(text.replace(old, new, 1))
+        with pytest.raises(arcsynth.SpecError) as e:
+            arcsynth.Design.load(path, spec)
+        assert e.value.exit_code == 3
+        assert any(field in (x["field"] or "") for x in e.value.errors) or field in str(e.value), (
+            field,
+            e.value.errors,
+        )
+    with pytest.raises(arcsynth.FailureError):
+        arcsynth.Design.load(tmp_path / "missing.gains.toml", spec)
 
 
 def c_module(name, tmp_path):
@@ -243,6 +300,25 @@ def test_a_python_controller_that_raises_stops_the_run():
         spec.simulate(controller=law, rate=10.0)
     with pytest.raises(arcsynth.UsageError):
         spec.simulate(controller=law)
+
+
+def test_a_proved_solve_reports_its_rounds():
+    # firmware_line: counterexample-guided rounds until the proof covers the workspace.
+    spec = spec_of("firmware_line")
+    rounds = []
+    design = spec.solve(progress=rounds.append)
+    assert [r["round"] for r in rounds] == list(range(1, len(rounds) + 1))
+    assert all(r["stage"] == "round" for r in rounds)
+    assert rounds[-1]["proved_fraction"] == 1.0 and rounds[-1]["certified"]
+    assert all(r["proved_fraction"] < 1.0 or not r["certified"] for r in rounds[:-1])
+    # The same design as the shipped one, bit for bit.
+    shipped = arcsynth.Design.load("generated/gains/firmware_line.gains.toml", spec)
+    assert np.array_equal(design.F, shipped.F)
+    print(f"firmware_line: {len(rounds)} rounds: {rounds}")
+    # A solve without rounds reports none.
+    none = []
+    spec_of("paper_line").solve(progress=none.append)
+    assert none == []
 
 
 def test_ctrl_c_stops_a_solve_at_once():

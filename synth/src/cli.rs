@@ -546,6 +546,16 @@ pub struct Solved {
 /// and the checks of the gains as the module holds them. On failure, the error and the
 /// time spent (ms).
 pub fn solve_spec(spec: &Spec, path: &Path) -> Result<Solved, (CliError, f64)> {
+    solve_spec_observed(spec, path, &mut |_| {})
+}
+
+/// [`solve_spec`], calling `observe` after each round of a `robust = "proved"` solve (its
+/// proof's coverage; other solves have no rounds).
+pub fn solve_spec_observed(
+    spec: &Spec,
+    path: &Path,
+    observe: &mut dyn FnMut(&crate::refine::Round),
+) -> Result<Solved, (CliError, f64)> {
     let (size, solves, estimate) = synthesis::solve_plan(spec);
     crate::budget::check_planned(&size, solves, estimate).map_err(|e| {
         let shown = crate::diag::shown(path);
@@ -554,7 +564,7 @@ pub fn solve_spec(spec: &Spec, path: &Path) -> Result<Solved, (CliError, f64)> {
     let started = Instant::now();
     let settings = SolveSettings::default();
     let outcome = if spec.synthesis.refine {
-        refine_design(spec, path, &settings)
+        refine_design(spec, path, &settings, observe)
     } else {
         let problem = synthesis::problem_of(spec);
         let points: Vec<Vec3> = spec.model.local.iter().map(|m| m.point).collect();
@@ -783,6 +793,7 @@ fn refine_design(
     spec: &Spec,
     path: &Path,
     settings: &SolveSettings,
+    observe: &mut dyn FnMut(&crate::refine::Round),
 ) -> Result<
     (
         synthesis::Design,
@@ -799,7 +810,7 @@ fn refine_design(
         ..crate::prove::ProofSettings::default()
     };
     let context = format!("spec `{}` ({})", spec.name, crate::diag::shown(path));
-    match crate::refine::synthesize_proved(spec, settings, &proof_settings) {
+    match crate::refine::synthesize_proved_observed(spec, settings, &proof_settings, observe) {
         Ok((mut design, proof, refinement)) => {
             design.optimum.refinement = Some(refinement);
             Ok((design, Some(proof)))

@@ -77,6 +77,31 @@ pub fn synthesize_proved(
     settings: &SolveSettings,
     proof_settings: &ProofSettings,
 ) -> Result<(Design, (Proof, std::time::Duration), Refinement), RefineError> {
+    synthesize_proved_observed(spec, settings, proof_settings, &mut |_| {})
+}
+
+/// What one round of [`synthesize_proved_observed`] did, for a caller that shows progress.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Round {
+    /// The round, from 1.
+    pub round: usize,
+    /// The fraction of the workspace box its proof covered.
+    pub proved_fraction: f64,
+    /// Whether its design passed the independent check with the claimed levels.
+    pub certified: bool,
+    /// The counterexample points added so far.
+    pub points_added: usize,
+    /// The proof's time (s).
+    pub proof_time_s: f64,
+}
+
+/// [`synthesize_proved`], calling `observe` after each round's proof.
+pub fn synthesize_proved_observed(
+    spec: &Spec,
+    settings: &SolveSettings,
+    proof_settings: &ProofSettings,
+    observe: &mut dyn FnMut(&Round),
+) -> Result<(Design, (Proof, std::time::Duration), Refinement), RefineError> {
     let claimed = synthesis::judged_problem(spec, None);
     let backoff = if claimed.decay > 0.0 {
         DECAY_BACKOFF
@@ -122,6 +147,13 @@ pub fn synthesize_proved(
             proof_settings,
         )
         .map_err(RefineError::Prover)?;
+        observe(&Round {
+            round: refinement.rounds,
+            proved_fraction: proof.proved_fraction,
+            certified: design.certificate.certified,
+            points_added: refinement.points_added,
+            proof_time_s: time.as_secs_f64(),
+        });
         if proof.proved_fraction == 1.0 && design.certificate.certified {
             return Ok((design, (proof, time), refinement));
         }
