@@ -46,25 +46,22 @@ fn gcc(args: &[&str], dir: &Path) {
     );
 }
 
+/// The C99 flags with every warning an error, as the modules promise them.
+const STRICT: [&str; 5] = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"];
+
 /// The loader, built strictly, in `dir`.
 fn loader(dir: &Path) -> PathBuf {
     let src = root().join("firmware-c/loader/loader.c");
     let exe = dir.join("loader");
-    gcc(
-        &[
-            "-std=c99",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-            "-pedantic",
-            "-D_POSIX_C_SOURCE=200809L",
-            src.to_str().unwrap(),
-            "-ldl",
-            "-o",
-            exe.to_str().unwrap(),
-        ],
-        dir,
-    );
+    let mut args = STRICT.to_vec();
+    args.extend([
+        "-D_POSIX_C_SOURCE=200809L",
+        src.to_str().unwrap(),
+        "-ldl",
+        "-o",
+        exe.to_str().unwrap(),
+    ]);
+    gcc(&args, dir);
     exe
 }
 
@@ -73,24 +70,18 @@ fn shared_library(name: &str, dir: &Path) -> PathBuf {
     let c = root().join(format!("generated/c/{name}.c"));
     let lib = dir.join(format!("lib{name}.so"));
     let include = format!("-I{}", root().join("generated/c").display());
-    gcc(
-        &[
-            "-std=c99",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-            "-pedantic",
-            "-ffp-contract=off",
-            "-O1",
-            "-shared",
-            "-fPIC",
-            &include,
-            c.to_str().unwrap(),
-            "-o",
-            lib.to_str().unwrap(),
-        ],
-        dir,
-    );
+    let mut args = STRICT.to_vec();
+    args.extend([
+        "-ffp-contract=off",
+        "-O1",
+        "-shared",
+        "-fPIC",
+        &include,
+        c.to_str().unwrap(),
+        "-o",
+        lib.to_str().unwrap(),
+    ]);
+    gcc(&args, dir);
     lib
 }
 
