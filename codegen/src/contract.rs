@@ -115,7 +115,7 @@ struct Step {
 /// A double literal (Rust's `f64` and C's `double` read the same text): the shortest
 /// round-trip form.
 fn double(v: f64) -> String {
-    format!("{v:?}")
+    crate::Float::F64.literal(v)
 }
 
 /// The period in nanoseconds, rounded to the nearest (0 for none).
@@ -155,7 +155,7 @@ fn sentences(c: &Controller) -> (String, String, String) {
                 "assumed invariant"
             },
             if k.limit.is_some() {
-                ", and it lies below the limit the module clamps to"
+                ", and it lies below the spec's tendon-speed limit"
             } else {
                 ""
             }

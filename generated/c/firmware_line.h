@@ -93,7 +93,7 @@ extern const char firmware_line_spec_sha256[65];
 extern const double firmware_line_tendon_angles_deg[3];
 /* The tendons' distance d from the backbone (m). */
 extern const double firmware_line_tendon_radius;
-/* Certified bound: `|u'_k| <= [2.9655e-1, 2.6611e-1, 2.7763e-1]` m/s for every state `x` with `x' X^-1 x <= 2.5e-7` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.005 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the limit the module clamps to.
+/* Certified bound: `|u'_k| <= [2.9655e-1, 2.6611e-1, 2.7763e-1]` m/s for every state `x` with `x' X^-1 x <= 2.5e-7` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.005 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the spec's tendon-speed limit.
  * The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.3, 0.3, 0.3]` m/s (the spec's synthesis.max_tendon_speed). */
 extern const double firmware_line_tendon_bound[3];
 extern const double firmware_line_envelope_x[FIRMWARE_LINE_STATES][FIRMWARE_LINE_STATES];

@@ -103,7 +103,7 @@ extern const char prototype_realistic_pi_spec_sha256[65];
 extern const double prototype_realistic_pi_tendon_angles_deg[3];
 /* The tendons' distance d from the backbone (m). */
 extern const double prototype_realistic_pi_tendon_radius;
-/* Certified bound: `|u'_k| <= [1.7726e-2, 1.7200e-2, 1.7296e-2]` m/s for every state `x` with `x' X^-1 x <= 1e-8` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.001 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the limit the module clamps to.
+/* Certified bound: `|u'_k| <= [1.7726e-2, 1.7200e-2, 1.7296e-2]` m/s for every state `x` with `x' X^-1 x <= 1e-8` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.001 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the spec's tendon-speed limit.
  * The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.02, 0.02, 0.02]` m/s (the spec's synthesis.max_tendon_speed). */
 extern const double prototype_realistic_pi_tendon_bound[3];
 extern const double prototype_realistic_pi_envelope_x[PROTOTYPE_REALISTIC_PI_STATES][PROTOTYPE_REALISTIC_PI_STATES];

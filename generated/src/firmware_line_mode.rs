@@ -105,7 +105,7 @@ pub const TENDON_ANGLES_DEG: [f64; 3] = [90.0, 210.0, 330.0];
 pub const TENDON_RADIUS: f64 = 0.005;
 
 /// The command's certified bound per tendon (m/s), if the design claims one.
-/// Certified bound: `|u'_k| <= [2.9915e-1, 2.9512e-1, 2.9701e-1]` m/s for every state `x` with `x' X^-1 x <= 2.5e-7` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.005 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the limit the module clamps to. The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.3, 0.3, 0.3]` m/s (the spec's synthesis.max_tendon_speed).
+/// Certified bound: `|u'_k| <= [2.9915e-1, 2.9512e-1, 2.9701e-1]` m/s for every state `x` with `x' X^-1 x <= 2.5e-7` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.005 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the spec's tendon-speed limit. The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.3, 0.3, 0.3]` m/s (the spec's synthesis.max_tendon_speed).
 #[rustfmt::skip]
 pub const TENDON_BOUND: Option<[f64; 3]> = Some([0.2991499108737075, 0.295118003466714, 0.2970078080653269]);
 

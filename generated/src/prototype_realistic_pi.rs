@@ -113,7 +113,7 @@ pub const TENDON_ANGLES_DEG: [f64; 3] = [90.0, 210.0, 330.0];
 pub const TENDON_RADIUS: f64 = 0.0134;
 
 /// The command's certified bound per tendon (m/s), if the design claims one.
-/// Certified bound: `|u'_k| <= [1.7726e-2, 1.7200e-2, 1.7296e-2]` m/s for every state `x` with `x' X^-1 x <= 1e-8` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.001 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the limit the module clamps to. The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.02, 0.02, 0.02]` m/s (the spec's synthesis.max_tendon_speed).
+/// Certified bound: `|u'_k| <= [1.7726e-2, 1.7200e-2, 1.7296e-2]` m/s for every state `x` with `x' X^-1 x <= 1e-8` (ENVELOPE_X, ENVELOPE_LEVEL), an ellipsoid that holds every initial error up to 0.001 m and is proved invariant under the reference input; checked for the gains as the module holds them, and it lies below the spec's tendon-speed limit. The module clamps each tendon's command to `[-mu_k, mu_k]`, `mu = [0.02, 0.02, 0.02]` m/s (the spec's synthesis.max_tendon_speed).
 #[rustfmt::skip]
 pub const TENDON_BOUND: Option<[f64; 3]> = Some([0.017726192849359994, 0.01719977415189933, 0.017295516539122435]);
 

@@ -303,7 +303,10 @@ class Spec:
                 args += ["--model-error", _values(model_error)]
             for key, value in imperfections.items():
                 flag = "--" + key.replace("_", "-")
-                args += [flag] if value is True else [flag, _values(value)]
+                if value is True:
+                    args.append(flag)  # a switch: no_dynamics=True
+                elif value is not False and value is not None:
+                    args += [flag, _values(value)]
             result = _json_or_raise(args, ok=(0, 7))
             return Run(result, np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2))
 
