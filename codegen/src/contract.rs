@@ -13,6 +13,20 @@ use crate::Controller;
 /// an exported item or a signature changes meaning.
 pub const ABI_VERSION: u32 = 1;
 
+/// The version of a module whose control function also takes the reference input `r` (a
+/// design with feedforward, `control(eta, eta_r, r)`): a loader built for
+/// [`ABI_VERSION`] refuses it rather than call it with the wrong arguments.
+pub const ABI_VERSION_FEEDFORWARD: u32 = 2;
+
+/// The ABI version of `c`'s module.
+pub fn abi_version(c: &Controller) -> u32 {
+    if c.l.is_empty() {
+        ABI_VERSION
+    } else {
+        ABI_VERSION_FEEDFORWARD
+    }
+}
+
 /// What a module states about itself beyond its gains.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Contract {
@@ -48,9 +62,10 @@ pub struct CommandBound {
     pub level: f64,
     /// The largest initial error `r0` (m) the ellipsoid holds.
     pub initial_error: f64,
-    /// Whether the ellipsoid's invariance under the reference is proved (`A_r = 0`) or
-    /// assumed.
-    pub invariance_proved: bool,
+    /// How the ellipsoid's invariance under the reference stands: `"proved"` (`A_r = 0`, by
+    /// the decay rate), `"checked"` (with feedforward, eq. FF4 where the certificate checks
+    /// the loop) or `"assumed"`.
+    pub invariance: String,
 }
 
 /// The states of the loop: `e`, or `[e; z]` with integral action.
@@ -149,10 +164,11 @@ fn sentences(c: &Controller) -> (String, String, String) {
             b.speed.map(|v| format!("{v:.4e}")).join(", "),
             double(b.level),
             double(b.initial_error),
-            if b.invariance_proved {
-                "proved invariant"
-            } else {
-                "assumed invariant"
+            match b.invariance.as_str() {
+                "proved" => "proved invariant",
+                "checked" =>
+                    "invariant where the certificate checks the loop (the fuzzy model, the grid)",
+                _ => "assumed invariant",
             },
             if k.limit.is_some() {
                 ", and it lies below the spec's tendon-speed limit"
@@ -194,7 +210,7 @@ pub(crate) fn context(c: &Controller, units: (f64, f64)) -> Value {
         fixed => c.float == crate::Float::Fixed,
         reference_a_r => c.a_r.iter().map(|r| list(r)).collect::<Vec<_>>(),
         reference_b_r => c.b_r.iter().map(|r| list(r)).collect::<Vec<_>>(),
-        abi_version => ABI_VERSION,
+        abi_version => abi_version(c),
         position_unit => double(units.0),
         speed_unit => double(units.1),
         states => states(c),

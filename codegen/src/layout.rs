@@ -85,6 +85,19 @@ pub(crate) fn rule_matrices<T>(
         .collect()
 }
 
+/// The feedforward `L_j` of `c` (3 x m each), each row printed by `row`.
+pub(crate) fn feedforward_rows(c: &Controller, row: impl Fn(&[f64]) -> String) -> Vec<RuleMatrix> {
+    c.l.iter()
+        .zip(&c.points)
+        .enumerate()
+        .map(|(j, (l, p))| RuleMatrix {
+            rule: j + 1,
+            point: vec3(Float::F64, p),
+            rows: l.iter().map(|r| row(r)).collect(),
+        })
+        .collect()
+}
+
 fn matrices(c: &Controller, ms: &[Mat3]) -> Vec<RuleMatrix> {
     rule_matrices(c, ms, |r| vec3(c.float, r))
 }
@@ -345,6 +358,8 @@ pub(crate) fn module_context(c: &Controller) -> Value {
             example_eta => vec3(float, &c.points[0]),
             integral => c.integral.is_some(),
             k => ser(c.integral.as_ref().map(|i| matrices(c, &i.k))),
+            ff => !c.l.is_empty(),
+            l => ser(feedforward_rows(c, |r| vec3(float, r))),
             period => c.contract.period.map(|t| float.literal(t)),
             rate => c.contract.period.map(|t| Float::F64.literal(1.0 / t)),
             limit => c.contract.limit.map(|l| vec3(float, &l)),

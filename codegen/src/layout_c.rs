@@ -128,6 +128,8 @@ pub(crate) fn float_context(c: &Controller) -> Value {
             sigmoid_lines => sigmoid_lines,
             integral => c.integral.is_some(),
             k => ser(c.integral.as_ref().map(|i| matrices(c, &i.k, lit))),
+            ff => !c.l.is_empty(),
+            l => ser(layout::feedforward_rows(c, |r| vec(r))),
             period => c.contract.period.map(lit),
             rate => c.contract.period.map(|t| Float::F64.literal(1.0 / t)),
             limit => c.contract.limit.map(|l| vec(&l)),

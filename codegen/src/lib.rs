@@ -166,6 +166,9 @@ pub struct Controller {
     pub f: Vec<Mat3>,
     /// `G_j`.
     pub g: Vec<Mat3>,
+    /// `L_j`, the feedforward of `r`: 3 rows of `m` entries per rule (empty without; the P
+    /// law only).
+    pub l: Vec<[Vec<f64>; 3]>,
     /// Local models `B_j = J(eta_j)`.
     pub local_models: Vec<Mat3>,
     /// `A_r`.
@@ -296,6 +299,19 @@ fn check(c: &Controller) -> Result<(), RenderError> {
     let m = c.b_r[0].len();
     if m == 0 || c.b_r.iter().any(|row| row.len() != m) {
         return bad("B_r needs 3 rows of equal, non-zero length".into());
+    }
+    if !c.l.is_empty() {
+        if c.l.len() != rules || c.l.iter().flatten().any(|row| row.len() != m) {
+            return bad(format!(
+                "{rules} rules of 3 x {m} L, found {} L or rows of another length",
+                c.l.len()
+            ));
+        }
+        if c.integral.is_some() || c.float == Float::Fixed {
+            return bad(
+                "the feedforward of r is rendered for the P law in f32 and f64 only".into(),
+            );
+        }
     }
     contract::check(c).map_err(RenderError::Invalid)?;
     let sigmoids = c
@@ -515,6 +531,7 @@ mod tests {
                 .collect(),
             f: (0..6).map(gain).collect(),
             g: vec![[[0.0; 3]; 3]; 6],
+            l: Vec::new(),
             local_models: vec![[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]; 6],
             a_r: [[0.0; 3]; 3],
             b_r: [vec![-0.0005], vec![-0.002], vec![0.00175]],

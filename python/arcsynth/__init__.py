@@ -364,6 +364,14 @@ class Design:
         return np.array(self._native.K, dtype=np.float64).reshape(-1, 3, 3)
 
     @property
+    def L(self) -> np.ndarray:
+        """``L_j`` of a design with feedforward, ``rules x 3 x m`` (``0 x 3 x 0`` otherwise)."""
+        rows = self._native.L
+        if not rows:
+            return np.zeros((0, 3, 0), dtype=np.float64)
+        return np.array(rows, dtype=np.float64)
+
+    @property
     def points(self) -> np.ndarray:
         """The rules' operating points, ``rules x 3``."""
         return np.array(self._native.points, dtype=np.float64)
@@ -444,10 +452,19 @@ class Controller:
         """The integrator back to zero."""
         self._native.reset()
 
-    def control(self, eta: Sequence[float], eta_r: Sequence[float]) -> np.ndarray:
-        """The tendon speeds for the measured tip ``eta`` and the reference ``eta_r`` (m)."""
+    def control(
+        self,
+        eta: Sequence[float],
+        eta_r: Sequence[float],
+        r: Optional[Sequence[float]] = None,
+    ) -> np.ndarray:
+        """The tendon speeds for the measured tip ``eta`` and the reference ``eta_r`` (m).
+
+        A design with feedforward (``synthesis.feedforward``) also needs the reference
+        input ``r`` (one entry per column of ``B_r``); one without ignores it.
+        """
         # The hot path of a control loop: no copies beyond the argument extraction.
         try:
-            return _array(self._native.control(eta, eta_r))
+            return _array(self._native.control(eta, eta_r, r))
         except _arcsynth.NativeError as e:
             raise _typed(*e.args) from None

@@ -244,6 +244,17 @@ impl Design {
         self.file.k()
     }
 
+    /// `L_j`, one per rule, 3 rows of `m` (designs with feedforward; empty otherwise).
+    #[getter]
+    #[allow(non_snake_case)]
+    fn L(&self) -> Vec<Vec<Vec<f64>>> {
+        self.file
+            .l()
+            .iter()
+            .map(synth::dense::Dense::to_rows)
+            .collect()
+    }
+
     /// The operating points of the rules.
     #[getter]
     fn points(&self) -> Vec<[f64; 3]> {
@@ -341,10 +352,14 @@ impl Controller {
 
     /// One command: eq. (29) clamped (P), or one tick of the PI law with the integrator
     /// (outside the workspace: zero speeds and the integrator holds, as the module's fault).
-    fn control(&mut self, eta: Vec3, eta_r: Vec3) -> PyResult<Vec3> {
+    /// A design with feedforward needs the reference input `r` (one entry per column of
+    /// `B_r`); one without ignores it.
+    #[pyo3(signature = (eta, eta_r, r=None))]
+    fn control(&mut self, eta: Vec3, eta_r: Vec3, r: Option<Vec<f64>>) -> PyResult<Vec3> {
         finite(&eta, &eta_r)?;
+        let r = self.reference_input(r)?;
         if !self.law.integral() {
-            let u = self.law.control(&eta, &eta_r);
+            let u = self.law.control(&eta, &eta_r, &r);
             return Ok(synth::controller::clamp(u, self.limit.as_ref()));
         }
         if !self.workspace.contains(&eta) {
@@ -359,12 +374,31 @@ impl Controller {
         let period = self.period.unwrap_or(0.0);
         let anti = synth::controller::AntiWindup::Conditional;
         Ok(self.law.tick(
-            (&eta, &eta_r),
+            (&eta, &eta_r, &r),
             &mut self.z,
             period,
             self.limit.as_ref(),
             anti,
         ))
+    }
+}
+
+impl Controller {
+    /// `r` as the law reads it: required (and of the right size) with feedforward.
+    fn reference_input(&self, r: Option<Vec<f64>>) -> PyResult<Vec<f64>> {
+        let need = self.law.l.first().map(synth::dense::Dense::cols);
+        match (need, r) {
+            (None, r) => Ok(r.unwrap_or_default()),
+            (Some(m), Some(r)) if r.len() == m && r.iter().all(|v| v.is_finite()) => Ok(r),
+            (Some(m), r) => Err(native(
+                synth::exit::USAGE,
+                format!(
+                    "the design feeds the reference input forward: expected r with {m} finite entries, found {}",
+                    r.map_or("none".into(), |r| format!("{r:?}"))
+                ),
+                None,
+            )),
+        }
     }
 }
 

@@ -967,6 +967,8 @@ fn optimum_text(spec: &Spec, design: &synthesis::Design) -> String {
         });
         let invariance = if design.certificate.envelope_invariant == Some(false) {
             " (A_r != 0: that the error stays in E is assumed, not proved; eta_r in the workspace)"
+        } else if !design.l.is_empty() {
+            " (with the feedforward E's invariance is eq. FF4, checked on the fuzzy model and at the robust points)"
         } else {
             ""
         };
@@ -1056,8 +1058,7 @@ fn certify(
     let x_max = certify_x_max(&spec, x_max)?;
     let file = GainsFile::load_for(gains_path, &spec)?;
     // Every level from the spec (a max-decay design's claimed rate is checked, not trusted).
-    let claimed = file.certificate.as_ref().and_then(|c| c.decay_rate);
-    let problem = synthesis::judged_problem(&spec, claimed);
+    let problem = file.judged_problem(&spec);
     let grid_n = grid.or(spec.synthesis.certify_grid);
     check_grid_arg(&spec, grid_n).map_err(CliError::Usage)?;
     crate::budget::check_solve(&synthesis::dims_of_spec(&spec).size(), 1)

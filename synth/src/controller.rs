@@ -6,7 +6,8 @@
 //! ```
 //!
 //! Evaluated rule by rule, as the equation reads (the generated code blends the gain
-//! matrices first; the two agree to rounding).
+//! matrices first; the two agree to rounding). A design with feedforward adds
+//! `sum_j w_j L_j r` (docs/synthesis.md, "Feedforward").
 //!
 //! With integral action ([`FuzzyController::tick`], docs/synthesis.md) the law is
 //! `u' = sum_j w_j (F_j e + K_j z + G_j eta_r)` with the integrator `z[k+1] = z[k] + T e[k]`,
@@ -27,6 +28,8 @@ pub struct FuzzyController {
     pub k: Vec<Mat3>,
     /// `G_j`, in rule order.
     pub g: Vec<Mat3>,
+    /// `L_j` (3 x m), in rule order (empty without feedforward).
+    pub l: Vec<crate::dense::Dense>,
 }
 
 /// `u` with each component clamped to `[-mu_k, mu_k]`, as the generated module applies
@@ -59,7 +62,26 @@ impl FuzzyController {
             f: gains.f(),
             k: gains.k(),
             g: gains.g(),
+            l: gains.l(),
         }
+    }
+
+    /// `sum_j w_j L_j r`: the feedforward of the reference input `r` at `eta` (zero
+    /// without feedforward).
+    pub fn feedforward(&self, eta: &Vec3, r: &[f64]) -> Vec3 {
+        let mut u = [0.0; 3];
+        if self.l.is_empty() {
+            return u;
+        }
+        self.rules.for_each_weight(eta, |j, wj| {
+            if let Some(l) = self.l.get(j) {
+                for (k, uk) in u.iter_mut().enumerate() {
+                    let lr: f64 = r.iter().enumerate().map(|(c, rc)| l.at(k, c) * rc).sum();
+                    *uk += wj * lr;
+                }
+            }
+        });
+        u
     }
 
     /// Whether the law has integral action.
@@ -73,7 +95,7 @@ impl FuzzyController {
     /// holds it. Returns the clamped command.
     pub fn tick(
         &self,
-        (eta, eta_r): (&Vec3, &Vec3),
+        (eta, eta_r, r): (&Vec3, &Vec3, &[f64]),
         z: &mut Vec3,
         period: f64,
         limit: Option<&Vec3>,
@@ -95,6 +117,8 @@ impl FuzzyController {
                 kb = mat3::add_scaled(&kb, wj, k);
             }
         });
+        let ff = self.feedforward(eta, r);
+        let mut u = [0, 1, 2].map(|i| u[i] + ff[i]);
         let dz = e.map(|v| period * v);
         let du = mat3::mul_vec(&kb, &dz);
         let mut winds = false;
@@ -111,8 +135,9 @@ impl FuzzyController {
         u
     }
 
-    /// `u'`, eq. (29).
-    pub fn control(&self, eta: &Vec3, eta_r: &Vec3) -> Vec3 {
+    /// `u'`, eq. (29), with the feedforward of the reference input `r` when the design has
+    /// one (`r` is then read; otherwise ignored).
+    pub fn control(&self, eta: &Vec3, eta_r: &Vec3, r: &[f64]) -> Vec3 {
         let e = [eta[0] - eta_r[0], eta[1] - eta_r[1], eta[2] - eta_r[2]];
         let mut u = [0.0; 3];
         self.rules.for_each_weight(eta, |j, wj| {
@@ -124,7 +149,8 @@ impl FuzzyController {
                 }
             }
         });
-        u
+        let ff = self.feedforward(eta, r);
+        [0, 1, 2].map(|k| u[k] + ff[k])
     }
 }
 

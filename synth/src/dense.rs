@@ -261,6 +261,47 @@ impl Square {
     }
 }
 
+/// The lower Cholesky factor of a symmetric `n x n` matrix (as rows), or `None` if it is
+/// not (numerically) positive definite.
+#[allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)] // the textbook loops; NaN is not positive
+pub fn cholesky_n(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+    let n = a.len();
+    let mut l = vec![vec![0.0; n]; n];
+    for i in 0..n {
+        for j in 0..=i {
+            let s = a[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
+            if i == j {
+                if !(s > 0.0) {
+                    return None;
+                }
+                l[i][i] = s.sqrt();
+            } else {
+                l[i][j] = s / l[j][j];
+            }
+        }
+    }
+    Some(l)
+}
+
+/// The inverse of a lower-triangular matrix with a nonzero diagonal (forward
+/// substitution); any float result is a valid congruence as long as it is nonsingular,
+/// which a nonzero diagonal guarantees.
+#[allow(clippy::needless_range_loop)] // forward substitution, as written
+pub fn lower_inverse_n(c: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+    let n = c.len();
+    let mut inv = vec![vec![0.0; n]; n];
+    for col in 0..n {
+        for i in col..n {
+            let rhs = if i == col { 1.0 } else { 0.0 };
+            let s = rhs - (col..i).map(|k| c[i][k] * inv[k][col]).sum::<f64>();
+            inv[i][col] = s / c[i][i];
+        }
+    }
+    let ok = (0..n).all(|k| inv[k][k].is_finite() && inv[k][k] != 0.0)
+        && inv.iter().flatten().all(|v| v.is_finite());
+    ok.then_some(inv)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

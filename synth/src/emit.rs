@@ -36,6 +36,11 @@ pub fn controller(
         points: file.rule.iter().map(|r| r.point).collect(),
         f: file.f(),
         g: file.g(),
+        l: file
+            .l()
+            .iter()
+            .map(|l| [0, 1, 2].map(|r| (0..l.cols()).map(|c| l.at(r, c)).collect()))
+            .collect(),
         sigma,
         eps,
         margin,
@@ -67,7 +72,7 @@ fn command_bound(spec: &Spec, file: &GainsFile) -> Option<codegen::CommandBound>
             .collect(),
         level: initial_error * initial_error / crate::lmi::ENVELOPE_SCALE,
         initial_error,
-        invariance_proved: c.envelope_invariance.as_deref() == Some("proved"),
+        invariance: c.envelope_invariance.clone().unwrap_or_default(),
     })
 }
 
@@ -103,6 +108,7 @@ fn bare(spec: &Spec) -> Controller {
         points: spec.model.local.iter().map(|m| m.point).collect(),
         f: Vec::new(),
         g: Vec::new(),
+        l: Vec::new(),
         local_models: spec.model.local.iter().map(|m| m.b).collect(),
         a_r: spec.reference.a_r,
         b_r: spec.reference.b_r.clone(),

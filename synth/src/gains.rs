@@ -135,7 +135,8 @@ pub struct CertificateInfo {
     )]
     pub tendon_bound: Option<Vec3>,
     /// Whether the ellipsoid's invariance, on which the tendon bound rests, is `"proved"`
-    /// (`A_r = 0`, by the decay rate) or `"assumed"` (`A_r != 0`, docs/synthesis.md).
+    /// (`A_r = 0`, by the decay rate), `"checked"` (with feedforward: eq. FF4 on the fuzzy
+    /// model and at the robust points) or `"assumed"` (`A_r != 0`, docs/synthesis.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub envelope_invariance: Option<String>,
     /// With `synthesis.prove = true`: the proof on the whole workspace (`synth::prove`),
@@ -253,6 +254,7 @@ impl RenderedCheck {
         (f, k, g): (&[Mat3], &[Mat3], &[Mat3]),
     ) -> Result<RenderedCheck, String> {
         let held = crate::synthesis::module_gains(spec, f, k, g)?;
+        let problem = &crate::synthesis::held_problem(spec, problem);
         let c = crate::verify::verify(problem, x, &held.f, &held.k, &held.g);
         let fixed = spec.output.float == crate::spec::FloatType::Fixed;
         Ok(RenderedCheck {
@@ -342,6 +344,10 @@ pub struct RuleGains {
     /// `G_j`.
     #[serde(rename = "G", deserialize_with = "crate::exact::de")]
     pub g: Mat3,
+    /// `L_j`, the feedforward of the reference input (3 x m; designs with
+    /// `synthesis.feedforward = true` only, docs/synthesis.md).
+    #[serde(rename = "L", default, skip_serializing_if = "Option::is_none")]
+    pub l: Option<Dense>,
 }
 
 impl GainsFile {
@@ -392,9 +398,14 @@ impl GainsFile {
                 max_initial_error: s.max_initial_error,
                 max_tendon_speed: s.max_tendon_speed,
                 tendon_bound: c.tendon_bound,
-                envelope_invariance: c
-                    .envelope_invariant
-                    .map(|p| if p { "proved" } else { "assumed" }.to_string()),
+                envelope_invariance: c.envelope_invariant.map(|p| {
+                    match (p, problem.feedforward.is_empty()) {
+                        (true, true) => "proved",
+                        (true, false) => "checked",
+                        (false, _) => "assumed",
+                    }
+                    .to_string()
+                }),
                 proof: None,
                 rendered: RenderedCheck::of(spec, &problem, &d.x, (&d.f, &d.k, &d.g)).ok(),
                 max_bandwidth: s.max_bandwidth,
@@ -421,6 +432,7 @@ impl GainsFile {
                     f: *f,
                     k: d.k.get(j).copied(),
                     g: *g,
+                    l: d.l.get(j).copied(),
                 })
                 .collect(),
         }
@@ -466,6 +478,22 @@ impl GainsFile {
     /// `G_j`, in rule order.
     pub fn g(&self) -> Vec<Mat3> {
         self.rule.iter().map(|r| r.g).collect()
+    }
+
+    /// `L_j`, in rule order; empty when no rule has one (no feedforward).
+    pub fn l(&self) -> Vec<Dense> {
+        self.rule.iter().filter_map(|r| r.l).collect()
+    }
+
+    /// The problem the file's gains are judged against: every level from the spec
+    /// ([`crate::synthesis::judged_problem`]), the feedforward from the file (it is a gain,
+    /// part of what is judged).
+    pub fn judged_problem(&self, spec: &Spec) -> crate::lmi::Problem {
+        let claimed = self.certificate.as_ref().and_then(|c| c.decay_rate);
+        crate::lmi::Problem {
+            feedforward: self.l(),
+            ..crate::synthesis::judged_problem(spec, claimed)
+        }
     }
 
     /// Reads a gains file and checks it against `spec`: same name, same rule count, the
@@ -549,6 +577,19 @@ pub fn shape_mismatches(file: &GainsFile, spec: &Spec) -> Vec<(String, String)> 
                     format!("the spec's design has no integral action: expected no K in rule {}", j + 1)
                 },
             ));
+        }
+    }
+    let inputs = spec.reference.inputs();
+    for (j, r) in file.rule.iter().enumerate() {
+        let field = format!("rule[{j}].L");
+        match (&r.l, spec.synthesis.feedforward) {
+            (None, true) => out.push((field, format!("the spec's design feeds r forward (synthesis.feedforward = true): expected rule {}'s L", j + 1))),
+            (Some(_), false) => out.push((field, format!("the spec's design has no feedforward: expected no L in rule {}", j + 1))),
+            (Some(l), true) if l.rows() != 3 || l.cols() != inputs || !l.is_finite() => out.push((
+                field,
+                format!("expected 3 rows of {inputs} finite numbers (the reference inputs), found {} x {}", l.rows(), l.cols()),
+            )),
+            _ => {}
         }
     }
     if let Some(c) = &file.certificate {
@@ -659,7 +700,7 @@ pub fn not_certified_because(spec: &Spec, file: &GainsFile) -> Option<String> {
     let Some(c) = &file.certificate else {
         return Some("the gains file records no Lyapunov matrix X".into());
     };
-    let problem = crate::synthesis::judged_problem(spec, c.decay_rate);
+    let problem = file.judged_problem(spec);
     let cert = crate::verify::verify(&problem, &c.x, &file.f(), &file.k(), &file.g());
     (!cert.certified).then(|| {
         format!(

@@ -17,6 +17,7 @@ pub mod diag;
 pub mod dynamics;
 pub mod emit;
 pub mod exact;
+pub mod feedforward;
 pub mod fuzzy;
 pub mod gains;
 pub mod interval;

@@ -98,6 +98,11 @@ pub struct Problem {
     /// the robust points) at a real part `>= -lambda`, by `He(A X) + 2 lambda X >= 0`
     /// relaxed pairwise (`synthesis.max_bandwidth`, docs/synthesis.md); `None` for none.
     pub max_bandwidth: Option<f64>,
+    /// The feedforward of the reference input, `L_j` (3 x m), one per rule, fixed before the
+    /// solve: the law adds `sum_j w_j L_j r`, and the reference input drives the error
+    /// through `B_r - B_i L_j` instead of `B_r` (`synthesis.feedforward`, docs/synthesis.md,
+    /// "Feedforward"). Empty for none.
+    pub feedforward: Vec<Dense>,
 }
 
 impl Default for Problem {
@@ -120,6 +125,7 @@ impl Default for Problem {
             objective: Objective::Feasibility,
             integral: false,
             max_bandwidth: None,
+            feedforward: Vec::new(),
         }
     }
 }
@@ -209,6 +215,72 @@ impl Problem {
         state_dim(self.integral)
     }
 
+    /// `L_j`, or the zero 3 x m matrix without feedforward.
+    pub fn feedforward_of(&self, j: usize) -> Dense {
+        self.feedforward
+            .get(j)
+            .copied()
+            .unwrap_or_else(|| Dense::zeros(N, self.inputs()))
+    }
+
+    /// `sum_j w_j L_j` (3 x m): the feedforward the law applies where the weights are `w`.
+    pub fn feedforward_blend(&self, w: &[f64]) -> Dense {
+        w.iter()
+            .enumerate()
+            .fold(Dense::zeros(N, self.inputs()), |acc, (j, wj)| {
+                acc.add_scaled(*wj, &self.feedforward_of(j))
+            })
+    }
+
+    /// The matrix through which the reference input drives the error of the pair of plants
+    /// `B_i`, `B_j` with the feedforwards `L_i`, `L_j` (docs/synthesis.md, eq. FF2):
+    /// `D_ij = B_r - (B_i L_j + B_j L_i) / 2` (3 x m); `B_r` without feedforward.
+    pub fn drive(&self, b: [&Mat3; 2], l: [&Dense; 2]) -> Dense {
+        let ([bi, bj], [li, lj]) = (b, l);
+        let br = Dense::from_fn(N, self.inputs(), |r, c| self.b_r[r][c]);
+        let blj = Dense::from_mat3(bi).mul(lj);
+        let bli = Dense::from_mat3(bj).mul(li);
+        br.add_scaled(-0.5, &blj).add_scaled(-0.5, &bli)
+    }
+
+    /// [`Problem::drive`] for the rules `i`, `j` of the fuzzy model.
+    pub fn drive_pair(&self, i: usize, j: usize) -> Dense {
+        self.drive(
+            [&self.b[i], &self.b[j]],
+            [&self.feedforward_of(i), &self.feedforward_of(j)],
+        )
+    }
+
+    /// `|L_jk| r_max`: the most rule `j`'s feedforward asks of tendon `k` (m/s) for a
+    /// reference input within the envelope's `|r| <= r_max` (Cauchy-Schwarz); 0 without
+    /// feedforward or envelope.
+    pub fn feedforward_speed(&self, j: usize, k: usize) -> f64 {
+        let (Some(env), Some(l)) = (&self.envelope, self.feedforward.get(j)) else {
+            return 0.0;
+        };
+        let row: f64 = (0..l.cols()).map(|c| l.at(k, c) * l.at(k, c)).sum();
+        row.sqrt() * env.reference_input
+    }
+
+    /// Whether the ellipsoid's invariance is the feedforward's S-procedure condition (eq.
+    /// FF4): feedforward, an envelope with a reference input, a decay rate, and `A_r = 0`.
+    pub fn ff_invariance(&self) -> bool {
+        !self.feedforward.is_empty()
+            && self.a_r_is_zero()
+            && self.decay > 0.0
+            && self
+                .envelope
+                .as_ref()
+                .is_some_and(|e| e.reference_input > 0.0)
+    }
+
+    /// `s / r_max^2`, the level of eq. FF4's input block (0 without an envelope).
+    pub fn invariance_level(&self) -> f64 {
+        self.envelope
+            .as_ref()
+            .map_or(0.0, |e| e.level() / (e.reference_input * e.reference_input))
+    }
+
     /// `B_r B_r'` (3 x 3).
     pub fn b_r_outer(&self) -> Mat3 {
         [0, 1, 2].map(|r| {
@@ -282,6 +354,9 @@ pub struct Dims {
     pub integral: bool,
     /// Whether the bandwidth bound is imposed (one cone of size `n` per pair and point).
     pub bandwidth: bool,
+    /// Whether the law feeds the reference input forward: the invariance cone is then one per
+    /// reference channel (pair and robust point), not one.
+    pub feedforward: bool,
 }
 
 /// The size of an SDP: what Clarabel is handed.
@@ -332,6 +407,7 @@ impl Dims {
             }),
             integral: problem.integral,
             bandwidth: problem.max_bandwidth.is_some(),
+            feedforward: !problem.feedforward.is_empty(),
         }
     }
 
@@ -351,13 +427,21 @@ impl Dims {
         let tendon = if self.tendon_rows { 3 * p } else { 0 };
         let gain = if self.min_gain { p } else { 0 };
         let bound_d = n + c * N;
-        let invariance = usize::from(self.invariance);
+        // Without feedforward one cone X >= k B_r B_r'; with it eq. FF4's, one per pair and
+        // robust point, of size n + m (counted with the bandwidth-like families below).
+        let invariance = usize::from(self.invariance && !self.feedforward);
+        let ff_cones = if self.invariance && self.feedforward {
+            model
+        } else {
+            0
+        };
         let rows = [
-            svec(n) * (1 + invariance),
+            svec(n).saturating_mul(invariance.saturating_add(1)),
             pairs.saturating_mul(svec(d)),
             self.robust.saturating_mul(svec(d)),
             sampled_cones.saturating_mul(svec(2 * n + extra)),
             bandwidth_cones.saturating_mul(svec(n + extra)),
+            ff_cones.saturating_mul(svec(n + self.inputs + extra)),
             tendon.saturating_mul(svec(bound_d + 1)),
             gain.saturating_mul(svec(bound_d + N)),
         ]
@@ -382,6 +466,11 @@ impl Dims {
             } else {
                 0
             },
+            if ff_cones > 0 {
+                sampled_terms_of(pairs, self.robust, p, sq)
+            } else {
+                0
+            },
             tendon.saturating_mul(30 * sq),
             gain.saturating_mul(60 * sq),
             12 * sq,
@@ -392,6 +481,7 @@ impl Dims {
             model
                 .saturating_add(sampled_cones)
                 .saturating_add(bandwidth_cones)
+                .saturating_add(ff_cones)
         } else {
             0
         };
@@ -418,6 +508,12 @@ impl Dims {
                 block(pairs, svec(n + extra), v_pair) + block(self.robust, svec(n + extra), v_all)
             } else {
                 0.0
+            }
+            + if ff_cones > 0 {
+                let s = svec(n + self.inputs + extra);
+                block(pairs, s, v_pair) + block(self.robust, s, v_all)
+            } else {
+                0.0
             };
         SdpSize {
             variables,
@@ -426,6 +522,7 @@ impl Dims {
                 .saturating_add(model)
                 .saturating_add(sampled_cones)
                 .saturating_add(bandwidth_cones)
+                .saturating_add(ff_cones)
                 .saturating_add(tendon)
                 .saturating_add(gain),
             rows,
@@ -724,7 +821,7 @@ mod tests {
     #[test]
     fn counted_size_is_built_size() {
         let settings = SolveSettings::default();
-        for mask in 0u32..256 {
+        for mask in 0u32..512 {
             let mut prob = tiny();
             let rules = 1 + (mask % 3) as usize;
             for k in 1..rules {
@@ -764,6 +861,10 @@ mod tests {
             prob.integral = bit(7);
             if bit(1) && bit(0) {
                 prob.max_bandwidth = Some(20.0);
+            }
+            if bit(8) {
+                prob.feedforward =
+                    vec![Dense::from_fn(3, 1, |r, _| 1e-3 * (r as f64 + 1.0)); rules];
             }
             let sdp = build(&prob, Mode::Design, &settings);
             let size = Dims::of(&prob).size();

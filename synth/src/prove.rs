@@ -794,6 +794,12 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
     } else {
         target.vertices.to_vec()
     };
+    if !problem.feedforward.is_empty() {
+        // Its r column varies over a box with J(eta) L(eta): not enclosed yet.
+        return Err(ProofError::Unsupported(
+            "a feedforward of r (synthesis.feedforward) yet".into(),
+        ));
+    }
     if kinds.len() * offsets.len() > 64 {
         return Err(ProofError::Unsupported(format!(
             "more than 32 model-error vertices (found {})",

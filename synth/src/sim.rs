@@ -130,6 +130,9 @@ pub struct Fuzzy {
     /// Integral designs: the workspace outside which the generated module reports a fault
     /// (zero speeds, the integrator holding), as this controller does.
     pub workspace: Workspace,
+    /// The reference model, whose input `r(t)` a design with feedforward reads at each
+    /// measurement's time, as firmware reads its schedule.
+    pub reference: crate::spec::Reference,
 }
 
 impl Fuzzy {
@@ -150,6 +153,7 @@ impl Fuzzy {
             limit: spec.synthesis.max_tendon_speed,
             anti_windup: AntiWindup::Conditional,
             workspace: spec.workspace,
+            reference: spec.reference.clone(),
         }
     }
 }
@@ -160,7 +164,9 @@ impl Controller for Fuzzy {
     }
     fn control(&self, m: &Measurement) -> Result<Vec3, ControlFault> {
         // The clamp the generated module applies.
-        let u = self.controller.control(&m.eta, &m.eta_r);
+        let u = self
+            .controller
+            .control(&m.eta, &m.eta_r, self.reference.r_at(m.t));
         Ok(crate::controller::clamp(u, self.limit.as_ref()))
     }
     fn stateful(&self) -> bool {
@@ -175,7 +181,7 @@ impl Controller for Fuzzy {
             return Ok([0.0; 3]);
         }
         Ok(self.controller.tick(
-            (&m.eta, &m.eta_r),
+            (&m.eta, &m.eta_r, self.reference.r_at(m.t)),
             z,
             period,
             self.limit.as_ref(),

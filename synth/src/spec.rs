@@ -150,6 +150,10 @@ pub struct Synthesis {
     /// `[synthesis.mode]`: certify the loop with the arm's first bending mode over a range
     /// (docs/dynamics.md); `None` for none.
     pub mode: Option<ModeCertificate>,
+    /// `feedforward = true`: the law adds `sum_j w_j L_j r`, the `L_j` fitted along the
+    /// spec's reference and certified with every condition (docs/synthesis.md,
+    /// "Feedforward").
+    pub feedforward: bool,
 }
 
 /// `[synthesis.mode]`: the range of the arm's first bending mode a design is certified for,

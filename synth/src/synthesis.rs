@@ -50,6 +50,8 @@ pub struct Design {
     pub k: Vec<Mat3>,
     /// `G_j` (exactly 0 when `N_j` was dropped).
     pub g: Vec<Mat3>,
+    /// `L_j`, the feedforward of `r` (3 x m; empty without, docs/synthesis.md).
+    pub l: Vec<Dense>,
     /// Whether `N_j` and the `eta_r` block were dropped (`A_r = 0`).
     pub reduced: bool,
     /// The independent check.
@@ -145,7 +147,34 @@ fn base_problem(spec: &Spec) -> Problem {
         objective: spec.synthesis.objective,
         integral: spec.synthesis.integral,
         max_bandwidth: spec.synthesis.max_bandwidth,
+        feedforward: feedforward_of(spec),
     }
+}
+
+/// The spec's feedforward `L_j` (eq. FF3), or none. The spec's validation bounds the fit's
+/// size, and the local models are invertible (the fuzzy model's condition numbers are
+/// checked), so a fit that fails leaves the design without feedforward, which the gains file
+/// then shows.
+pub fn feedforward_of(spec: &Spec) -> Vec<crate::dense::Dense> {
+    if !spec.synthesis.feedforward {
+        return Vec::new();
+    }
+    let r = &spec.reference;
+    let task = crate::feedforward::Task {
+        a_r: &r.a_r,
+        b_r: &r.b_r,
+        initial: r.initial,
+        schedule: &r.schedule,
+    };
+    let b: Vec<Mat3> = spec.model.local.iter().map(|m| m.b).collect();
+    crate::feedforward::fit(
+        &spec.model.rules,
+        &b,
+        &spec.manipulator,
+        &spec.workspace,
+        &task,
+    )
+    .unwrap_or_default()
 }
 
 /// The robust points of `spec`: every point of its `certify_grid` grid, once per
@@ -699,6 +728,7 @@ fn synthesize_once(
             f,
             k,
             g,
+            l: problem.feedforward.clone(),
             reduced: !sdp.coupled(),
             certificate,
             solver,
@@ -901,6 +931,22 @@ pub fn module_gains(
     })
 }
 
+/// `problem` with its feedforward `L_j` as the spec's module holds them (rounded to `f32`
+/// for an f32 module; the integer module has no feedforward, which the spec's validation
+/// refuses).
+pub fn held_problem(spec: &Spec, problem: &Problem) -> Problem {
+    let round = |l: &Dense| match spec.output.float {
+        crate::spec::FloatType::F32 => {
+            Dense::from_fn(l.rows(), l.cols(), |r, c| f64::from(l.at(r, c) as f32))
+        }
+        _ => *l,
+    };
+    Problem {
+        feedforward: problem.feedforward.iter().map(round).collect(),
+        ..problem.clone()
+    }
+}
+
 /// Proves the design `(x, (f, k, g))` (`k` empty for a P design) on the spec's whole workspace with the manipulator's own
 /// `J(eta)` and every model-error vertex, for the gains as the spec's module holds them
 /// ([`module_gains`]); `problem` carries the levels (from [`judged_problem`]). Returns the
@@ -914,6 +960,7 @@ pub fn prove(
 ) -> Result<(crate::prove::Proof, std::time::Duration), crate::prove::ProofError> {
     let started = std::time::Instant::now();
     let held = module_gains(spec, f, k, g).map_err(crate::prove::ProofError::Module)?;
+    let problem = &held_problem(spec, problem);
     let target = crate::prove::Target {
         problem,
         manipulator: &spec.manipulator,

@@ -268,7 +268,8 @@ pub fn local_loop_abscissa(problem: &Problem, lp: &Loop) -> Vec<f64> {
 }
 
 /// `Xi_ij + Xi_ji` in full (size `n + 3 + m`; docs/lmi.md, and docs/synthesis.md for the
-/// augmented loop) with the decay term `4 alpha X` in the state block.
+/// augmented loop) with the decay term `4 alpha X` in the state block; with feedforward the
+/// `r` column is `B_i L_j + B_j L_i - 2 B_r` (docs/synthesis.md, eq. FF2).
 pub fn xi_pair(problem: &Problem, lp: &Loop, i: usize, j: usize) -> (Vec<f64>, usize) {
     let (n, m) = (lp.dim(), problem.inputs());
     let d = n + N + m;
@@ -276,6 +277,8 @@ pub fn xi_pair(problem: &Problem, lp: &Loop, i: usize, j: usize) -> (Vec<f64>, u
     let (bi, bj) = (&problem.b[i], &problem.b[j]);
     let ax = lp.closed_pair(bi, bj, i, j);
     let (b3i, b3j) = (Dense::from_mat3(bi), Dense::from_mat3(bj));
+    // The reference input's column, B_i L_j + B_j L_i - 2 B_r (eq. FF2).
+    let drive = problem.drive_pair(i, j);
     let c = b3i
         .mul(&lp.n(j))
         .add_scaled(1.0, &b3j.mul(&lp.n(i)))
@@ -299,7 +302,7 @@ pub fn xi_pair(problem: &Problem, lp: &Loop, i: usize, j: usize) -> (Vec<f64>, u
             put(r, n + k, c.at(r, k));
         }
         for k in 0..m {
-            put(r, n + N + k, -2.0 * problem.b_r[r][k]);
+            put(r, n + N + k, -2.0 * drive.at(r, k));
         }
     }
     for k in 0..N {
@@ -311,13 +314,16 @@ pub fn xi_pair(problem: &Problem, lp: &Loop, i: usize, j: usize) -> (Vec<f64>, u
     (s, d)
 }
 
-/// The `3 x (n + 3 + m)` matrix `Q = [M_i + M_j, N_i + N_j, 0]` through which a model
-/// error enters [`xi_pair`]: `Xi_ij + Xi_ji` becomes `... + He(E' dJ Q)`.
+/// The `3 x (n + 3 + m)` matrix `Q = [M_i + M_j, N_i + N_j, L_i + L_j]` through which a
+/// model error enters [`xi_pair`]: `Xi_ij + Xi_ji` becomes `... + He(E' dJ Q)`.
 pub fn xi_pair_coupling(problem: &Problem, lp: &Loop, i: usize, j: usize) -> Vec<f64> {
-    let n = lp.dim();
-    let d = n + N + problem.inputs();
+    let (n, m) = (lp.dim(), problem.inputs());
+    let d = n + N + m;
     let sm = lp.m(i).add_scaled(1.0, &lp.m(j));
     let sn = lp.n(i).add_scaled(1.0, &lp.n(j));
+    let sl = problem
+        .feedforward_of(i)
+        .add_scaled(1.0, &problem.feedforward_of(j));
     let mut q = vec![0.0; N * d];
     for r in 0..N {
         for c in 0..n {
@@ -325,6 +331,9 @@ pub fn xi_pair_coupling(problem: &Problem, lp: &Loop, i: usize, j: usize) -> Vec
         }
         for c in 0..N {
             q[r * d + n + c] = sn.at(r, c);
+        }
+        for c in 0..m {
+            q[r * d + n + N + c] = sl.at(r, c);
         }
     }
     q
@@ -462,6 +471,7 @@ pub fn verify(problem: &Problem, x: &Dense, f: &[Mat3], k: &[Mat3], g: &[Mat3]) 
         check_sampled_pairs(problem, &lp, &mut tally);
         check_robust_points(problem, &lp, &mut tally);
         check_bandwidth(problem, &lp, &mut tally);
+        check_ff_invariance(problem, &lp, &mut tally);
         check_envelope(problem, &lp, &mut tally)
     } else {
         EnvelopeBounds {
@@ -556,8 +566,14 @@ fn one_rule_points<'a>(
         ..problem.clone()
     };
     problem.robust.iter().enumerate().map(move |(k, pt)| {
+        let blend = problem.feedforward_blend(&pt.w);
         let one = Problem {
             b: vec![pt.b],
+            feedforward: if problem.feedforward.is_empty() {
+                Vec::new()
+            } else {
+                vec![blend]
+            },
             ..base.clone()
         };
         (k, pt, one, lp.blended(&pt.w))
@@ -627,6 +643,68 @@ fn check_bandwidth(problem: &Problem, lp: &Loop, tally: &mut Tally) {
     }
 }
 
+/// Eq. FF4's matrix for the plants `b_i`, `b_j` and the gains of rules `i`, `j` of `lp`
+/// (size `n + m`, as the builder emits it: the input rows scaled by `c = (2 beta s /
+/// r_max^2)^-1/2`), which must be `>= eps2 I`, and its `Q = [M_i + M_j, c (L_i + L_j)]`.
+pub fn invariance_pair(
+    problem: &Problem,
+    lp: &Loop,
+    i: usize,
+    j: usize,
+) -> (Vec<f64>, usize, Vec<f64>) {
+    let (n, m) = (lp.dim(), problem.inputs());
+    let d = n + m;
+    let beta = problem.decay;
+    let c = (2.0 * beta * problem.invariance_level()).sqrt().recip();
+    let ax = lp.closed_pair(&problem.b[i], &problem.b[j], i, j);
+    let drive = problem.drive_pair(i, j);
+    let l_sum = problem
+        .feedforward_of(i)
+        .add_scaled(1.0, &problem.feedforward_of(j));
+    let sm = lp.m(i).add_scaled(1.0, &lp.m(j));
+    let mut s = vec![0.0; d * d];
+    let mut q = vec![0.0; N * d];
+    for r in 0..n {
+        for k in 0..n {
+            s[r * d + k] = -(ax.at(r, k) + ax.at(k, r)) - 2.0 * beta * lp.x.at(r, k);
+        }
+    }
+    for k in 0..m {
+        for r in 0..N {
+            let v = 2.0 * c * drive.at(r, k);
+            s[r * d + n + k] = v;
+            s[(n + k) * d + r] = v;
+            q[r * d + n + k] = c * l_sum.at(r, k);
+        }
+        s[(n + k) * d + n + k] = 1.0;
+    }
+    for r in 0..N {
+        for k in 0..n {
+            q[r * d + k] = sm.at(r, k);
+        }
+    }
+    (s, d, q)
+}
+
+/// With feedforward, the ellipsoid's invariance (eq. FF4) for every pair and robust point.
+fn check_ff_invariance(problem: &Problem, lp: &Loop, tally: &mut Tally) {
+    if !problem.ff_invariance() {
+        return;
+    }
+    for j in 0..problem.rules() {
+        for i in 0..=j {
+            let (s, d, q) = invariance_pair(problem, lp, i, j);
+            let c = shifted(&s, d, 1.0, problem.eps2);
+            tally.matrix(problem, &c, d, &q, Worst::Invariance);
+        }
+    }
+    for (_, _, one, blended) in one_rule_points(problem, lp) {
+        let (s, d, q) = invariance_pair(&one, &blended, 0, 0);
+        let c = shifted(&s, d, 1.0, problem.eps2);
+        tally.matrix(problem, &c, d, &q, Worst::Invariance);
+    }
+}
+
 /// What the ellipsoid of initial errors bounds.
 struct EnvelopeBounds {
     gain_bound: Option<f64>,
@@ -680,12 +758,11 @@ fn check_envelope(problem: &Problem, lp: &Loop, tally: &mut Tally) -> EnvelopeBo
     let speed = |(qf, qg): &(Dense, Dense), k: usize, (s, sr): (f64, f64)| {
         (s * qf.at(k, k)).max(0.0).sqrt() + (sr * qg.at(k, k)).max(0.0).sqrt()
     };
+    // With feedforward rule j adds at most |L_jk| r_max to tendon k.
+    let speed_of =
+        |j: usize, k: usize, lv| speed(&quads[j], k, lv) + problem.feedforward_speed(j, k);
     let tendon_bound = levels.map(|lv| {
-        [0, 1, 2].map(|k| {
-            quads
-                .iter()
-                .fold(0.0, |acc, q| max_nan(acc, speed(q, k, lv)))
-        })
+        [0, 1, 2].map(|k| (0..quads.len()).fold(0.0, |acc, j| max_nan(acc, speed_of(j, k, lv))))
     });
     if let (Some(e), Some(lv)) = (env, levels) {
         let s = lv.0;
@@ -696,6 +773,8 @@ fn check_envelope(problem: &Problem, lp: &Loop, tally: &mut Tally) -> EnvelopeBo
         if !coupled {
             let slack = if e.reference_input == 0.0 {
                 0.0
+            } else if problem.decay > 0.0 && !problem.feedforward.is_empty() {
+                f64::INFINITY // eq. FF4, per pair and robust point: check_ff_invariance
             } else if problem.decay > 0.0 {
                 let k = (e.reference_input / problem.decay).powi(2);
                 let brr = problem.b_r_outer();
@@ -711,9 +790,9 @@ fn check_envelope(problem: &Problem, lp: &Loop, tally: &mut Tally) -> EnvelopeBo
             tally.add(slack, Worst::Invariance, TOLERANCE * scale_x);
         }
         if let Some(mu) = problem.max_tendon_speed {
-            for (j, q) in quads.iter().enumerate() {
+            for j in 0..quads.len() {
                 for (k, mu_k) in mu.iter().enumerate() {
-                    let v = speed(q, k, lv);
+                    let v = speed_of(j, k, lv);
                     tally.add(mu_k - v, Worst::Tendon(j + 1, k + 1), TOLERANCE * mu_k);
                 }
             }

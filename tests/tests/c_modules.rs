@@ -390,7 +390,9 @@ fn c_f32_matches_synth_and_the_rust_module() {
                 [0, 1, 2].map(|k| f64::from(v[k])),
                 [3, 4, 5].map(|k| f64::from(v[k])),
             );
-            let exact = clamped(spec, ctl.control(&eta, &eta_r), |v| f64::from(v as f32));
+            let exact = clamped(spec, ctl.control(&eta, &eta_r, &[]), |v| {
+                f64::from(v as f32)
+            });
             let scale = term_scale(&ctl, &eta, &eta_r);
             for k in 0..3 {
                 let u = f64::from(f32::from_bits(
@@ -439,7 +441,7 @@ fn c_fixed_point_matches_the_rust_module_and_its_error_bound() {
         for ((v, line), input) in inputs.iter().zip(&lines).zip(text.lines()) {
             same_as_rust(line, &rust_fixed(&spec.name, v), input);
             let m = |k: usize| f64::from(v[k]) * lsb;
-            let exact = ctl.control(&[m(0), m(1), m(2)], &[m(3), m(4), m(5)]);
+            let exact = ctl.control(&[m(0), m(1), m(2)], &[m(3), m(4), m(5)], &[]);
             let exact = clamped(spec, exact, |v| (v / speed).floor() * speed);
             for k in 0..3 {
                 let u = line[1 + k].parse::<f64>().unwrap() * speed;
@@ -601,7 +603,7 @@ fn c_f64_with_feedforward_matches_synth_and_the_rust_module() {
         use generated::paper_ellipse as m;
         let (eta, eta_r) = ([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
         let rust = m::try_control(&eta, &eta_r).unwrap();
-        let exact = ctl.control(&eta, &eta_r);
+        let exact = ctl.control(&eta, &eta_r, &[]);
         let scale = term_scale(&ctl, &eta, &eta_r);
         for k in 0..3 {
             let u = f64::from_bits(u64::from_str_radix(&line[1 + k], 16).unwrap());
@@ -636,7 +638,7 @@ fn c_fixed_point_with_feedforward_stays_within_its_error_bound() {
     let mut worst: f64 = 0.0;
     for (v, line) in inputs.iter().zip(&lines) {
         let m = |k: usize| f64::from(v[k]) * lsb;
-        let exact = ctl.control(&[m(0), m(1), m(2)], &[m(3), m(4), m(5)]);
+        let exact = ctl.control(&[m(0), m(1), m(2)], &[m(3), m(4), m(5)], &[]);
         for k in 0..3 {
             let u = line[1 + k].parse::<f64>().unwrap() * 2f64.powi(-d.speed_shift);
             worst = worst.max((u - exact[k]).abs());
@@ -706,7 +708,7 @@ fn three_premise_designs_match_synth_in_every_number_type() {
                     .map(|k| f64::from(f32::from_bits(u32::from_str_radix(&line[k], 16).unwrap())));
                 ([m(0), m(1), m(2)], [m(3), m(4), m(5)], u)
             };
-            let exact = ctl.control(&eta, &eta_r);
+            let exact = ctl.control(&eta, &eta_r, &[]);
             let scale = term_scale(&ctl, &eta, &eta_r);
             for k in 0..3 {
                 let err = (u[k] - exact[k]).abs();

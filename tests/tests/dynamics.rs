@@ -269,7 +269,7 @@ fn loop_poles_along_the_line(name: &str, t_end: f64) -> Vec<(f64, f64)> {
         for col in 0..3 {
             let mut eta_r = eta;
             eta_r[col] -= 1.0;
-            let u = c.control(&eta, &eta_r);
+            let u = c.control(&eta, &eta_r, &[]);
             for row in 0..3 {
                 f[row][col] = u[row];
             }

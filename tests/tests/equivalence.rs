@@ -64,7 +64,7 @@ fn compare(
     let limit = spec.synthesis.max_tendon_speed.map(|l| l.map(&round));
     for n in 0..PAIRS {
         let (eta, eta_r) = (draw(), draw());
-        let want = synth::controller::clamp(ctl.control(&eta, &eta_r), limit.as_ref());
+        let want = synth::controller::clamp(ctl.control(&eta, &eta_r, &[]), limit.as_ref());
         let got = generated(&eta, &eta_r);
         let s = term_scale(&ctl, &eta, &eta_r);
         for k in 0..3 {
@@ -109,7 +109,7 @@ fn gain_error_within(
     let limit = spec.synthesis.max_tendon_speed.map(|l| l.map(&round));
     for n in 0..PAIRS {
         let (eta, eta_r) = (draw(), draw());
-        let want = synth::controller::clamp(ctl.control(&eta, &eta_r), limit.as_ref());
+        let want = synth::controller::clamp(ctl.control(&eta, &eta_r, &[]), limit.as_ref());
         let got = generated(&eta, &eta_r);
         let s = term_scale(&ctl, &eta, &eta_r);
         for k in 0..3 {

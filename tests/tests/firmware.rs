@@ -326,7 +326,7 @@ fn fixed_point_firmware_on_a_cortex_m3_matches_the_host_and_eq_29() {
     let m = |v: [i32; 3]| v.map(|x| f64::from(x) * fx::POSITION_LSB);
     let mut worst: f64 = 0.0;
     for [e, r, u] in &target {
-        let exact = ctl.control(&m(*e), &m(*r));
+        let exact = ctl.control(&m(*e), &m(*r), &[]);
         for k in 0..3 {
             worst = worst.max((f64::from(u[k]) * fx::SPEED_LSB - exact[k]).abs());
         }

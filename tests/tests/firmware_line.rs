@@ -55,6 +55,7 @@ fn stable_at_40_hz_with_the_papers_model_error_and_better_than_the_jacobian_cont
         limit: None,
         anti_windup: synth::controller::AntiWindup::Conditional,
         workspace: s.workspace,
+        reference: s.reference.clone(),
     };
     let o = sim::simulate(&setup, &fuzzy).unwrap();
     assert!(o.stopped.is_none(), "{:?}", o.stopped);
@@ -117,6 +118,7 @@ fn initial_errors_up_to_the_stated_size_keep_the_tendons_within_the_limit() {
         limit: None,
         anti_windup: synth::controller::AntiWindup::Conditional,
         workspace: s.workspace,
+        reference: s.reference.clone(),
     };
     for axis in 0..3 {
         for sign in [-1.0, 1.0] {

@@ -33,7 +33,7 @@ fn error_at(ctl: &FuzzyController, eta: [i32; 3], eta_r: [i32; 3]) -> f64 {
     let u = fx::control_fixed(&eta, &eta_r);
     let m = |v: [i32; 3]| v.map(|x| f64::from(x) * fx::POSITION_LSB);
     let limit = fx::MAX_TENDON_SPEED_LSB.map(|l| f64::from(l) * fx::SPEED_LSB);
-    let exact = synth::controller::clamp(ctl.control(&m(eta), &m(eta_r)), Some(&limit));
+    let exact = synth::controller::clamp(ctl.control(&m(eta), &m(eta_r), &[]), Some(&limit));
     (0..3)
         .map(|k| (f64::from(u[k]) * fx::SPEED_LSB - exact[k]).abs())
         .fold(0.0, f64::max)
@@ -77,7 +77,7 @@ fn the_error_bound_is_a_tenth_of_a_percent_of_the_largest_command() {
     // lower bound of the largest over the workspace.
     let corner = |c: usize| [0, 1, 2].map(|k| axes[k][(c >> k) & 1]);
     let largest = (0..64)
-        .map(|i| ctl.control(&corner(i / 8), &corner(i % 8)))
+        .map(|i| ctl.control(&corner(i / 8), &corner(i % 8), &[]))
         .flat_map(|u| u.map(f64::abs))
         .fold(0.0, f64::max);
     let ratio = fx::ERROR_BOUND / largest;

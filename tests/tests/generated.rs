@@ -230,6 +230,17 @@ fn variable(n: usize, lo: f64, hi: f64, width: f64) -> Variable {
 }
 
 fn random_controller(terms: [usize; 3], scale: f64, float: Float, with_g: bool) -> Controller {
+    random_controller_ff(terms, scale, float, with_g, false)
+}
+
+/// [`random_controller`], with a feedforward `L_j` when `ff` (the P law in f32 and f64).
+fn random_controller_ff(
+    terms: [usize; 3],
+    scale: f64,
+    float: Float,
+    with_g: bool,
+    ff: bool,
+) -> Controller {
     let vars = [
         variable(terms[0], 0.015, 0.075, 0.0045),
         // Narrow sigmoids only for floats: the integer generator refuses widths its
@@ -285,6 +296,19 @@ fn random_controller(terms: [usize; 3], scale: f64, float: Float, with_g: bool) 
         variables: vars,
         f,
         g,
+        l: if ff && float != Float::Fixed {
+            (0..rules)
+                .map(|_| {
+                    [
+                        vec![next() * 1e-3],
+                        vec![next() * 1e-3],
+                        vec![next() * 1e-3],
+                    ]
+                })
+                .collect()
+        } else {
+            Vec::new()
+        },
         local_models: b,
         a_r: if with_g {
             [[-0.1, 1.0, 0.0], [-1.0, -0.1, 0.0], [0.0, 0.0, -0.5]]
@@ -311,7 +335,7 @@ fn random_controller(terms: [usize; 3], scale: f64, float: Float, with_g: bool) 
                 ],
                 level: 2.5e-7,
                 initial_error: 0.005,
-                invariance_proved: false,
+                invariance: "assumed".into(),
             }),
             tendon_angles_deg: [90.0, 210.5, -30.0],
             tendon_radius: 0.005,
@@ -330,10 +354,10 @@ proptest! {
     #[test]
     fn rendered_modules_are_rustfmt_clean(
         tx in 1usize..7, ty in 1usize..13, tz in 1usize..4,
-        exp in -12i32..7, float in 0usize..3, with_g in any::<bool>(),
+        exp in -12i32..7, float in 0usize..3, with_g in any::<bool>(), ff in any::<bool>(),
     ) {
         let float = [Float::F32, Float::F64, Float::Fixed][float];
-        let c = random_controller([tx, ty, tz], 10f64.powi(exp), float, with_g);
+        let c = random_controller_ff([tx, ty, tz], 10f64.powi(exp), float, with_g, ff);
         let text = codegen::render_module(&c).unwrap();
         prop_assert!(rustfmt_clean(&text).is_ok(), "{:?}\n{}", rustfmt_clean(&text), text);
         prop_assert_eq!(codegen::render_module(&c).unwrap(), text, "deterministic");
@@ -396,10 +420,10 @@ proptest! {
     #[test]
     fn rendered_c_compiles_cleanly(
         tx in 1usize..5, ty in 1usize..6, tz in 1usize..4,
-        exp in -6i32..3, float in 0usize..3, with_g in any::<bool>(),
+        exp in -6i32..3, float in 0usize..3, with_g in any::<bool>(), ff in any::<bool>(),
     ) {
         let float = [Float::F32, Float::F64, Float::Fixed][float];
-        let mut c = random_controller([tx, ty, tz], 10f64.powi(exp), float, with_g);
+        let mut c = random_controller_ff([tx, ty, tz], 10f64.powi(exp), float, with_g, ff);
         c.description = "ends a comment */ int evil; /* and a trigraph ??/".into();
         c.spec_file = "specs/a*/b.toml".into();
         prop_assert!(c_compiles(&c).is_ok(), "{:?}", c_compiles(&c));

@@ -216,7 +216,7 @@ fn follows_the_law(
         let eta_r = eta.map(|v| v + error * (next() - 0.5));
         let before = z;
         let want = law.tick(
-            (&eta, &eta_r),
+            (&eta, &eta_r, &[]),
             &mut z,
             period,
             Some(&limit),

@@ -233,11 +233,13 @@ impl<'a> Builder<'a> {
             self.em.psd(&upper);
         }
         let decay = self.problem.decay;
+        let plain = self.problem.feedforward.is_empty();
         if let Some(env) =
-            envelope.filter(|e| !self.coupled && e.reference_input > 0.0 && decay > 0.0)
+            envelope.filter(|e| plain && !self.coupled && e.reference_input > 0.0 && decay > 0.0)
         {
             let k = (env.reference_input / decay).powi(2) / env.level() * f;
-            // X >= k E' B_r B_r' E: the reference input drives the e rows only.
+            // X >= k E' B_r B_r' E: the reference input drives the e rows only. With
+            // feedforward the drive varies with the plant: [`Builder::invariance`].
             let brr = self.problem.b_r_outer();
             let c0 = Dense::from_fn(n, n, |r, c| {
                 if r < N && c < N {
@@ -273,7 +275,17 @@ impl<'a> Builder<'a> {
     /// `N_j` (rows and columns: the state `n`, `eta_r` (3, when coupled), `r`), and
     /// `Q = [M_i + M_j, N_i + N_j, 0]`, through which a model error enters as
     /// `-He(E' dJ Q)` (`E` picks the `e` rows, the first three).
-    fn xi_cone(&self, b: [&Mat3; 2], m: [&AffMat; 2], n: [&AffMat; 2]) -> ModelCone {
+    ///
+    /// The reference input enters through `D = B_r - (B_i L_j + B_j L_i) / 2` (`drive`; `B_r`
+    /// without feedforward) and, with a model error, through `Q`'s `r` columns `L_i + L_j`
+    /// (`l_sum`).
+    fn xi_cone(
+        &self,
+        b: [&Mat3; 2],
+        m: [&AffMat; 2],
+        n: [&AffMat; 2],
+        (drive, l_sum): (&Dense, &Dense),
+    ) -> ModelCone {
         let p = self.problem;
         let (dim, inputs) = (self.dim, p.inputs());
         // First index of the eta_r and r blocks.
@@ -296,10 +308,10 @@ impl<'a> Builder<'a> {
                 s.set_sym(r, c, e);
             }
         }
-        // (e, r) block: +2 B_r; r block: 2 sigma2^2 I - margin I
+        // (e, r) block: +2 D; r block: 2 sigma2^2 I - margin I
         for r in 0..N {
             for c in 0..inputs {
-                s.set_sym(r, rr + c, Affine::constant(2.0 * p.b_r[r][c]));
+                s.set_sym(r, rr + c, Affine::constant(2.0 * drive.at(r, c)));
             }
         }
         for c in 0..inputs {
@@ -309,6 +321,11 @@ impl<'a> Builder<'a> {
         }
         let mut q = AffMat::zeros(N, d);
         q.put(0, 0, &mi.sum_scaled(mj, 1.0));
+        for r in 0..N {
+            for c in 0..inputs {
+                *q.at_mut(r, rr + c) = Affine::constant(l_sum.at(r, c));
+            }
+        }
         if self.coupled {
             // (e, eta_r) block: -(B_i N_j + B_j N_i - 2 A_r X_e); eta_r block: 2 sigma1^2 I - margin I
             for r in 0..N {
@@ -335,10 +352,12 @@ impl<'a> Builder<'a> {
         let p = self.problem;
         for j in 0..p.rules() {
             for i in 0..=j {
+                let l_sum = p.feedforward_of(i).add_scaled(1.0, &p.feedforward_of(j));
                 let cone = self.xi_cone(
                     [&p.b[i], &p.b[j]],
                     [&self.m[i], &self.m[j]],
                     [&self.n[i], &self.n[j]],
+                    (&p.drive_pair(i, j), &l_sum),
                 );
                 self.model_cone(&cone);
             }
@@ -351,7 +370,14 @@ impl<'a> Builder<'a> {
         let p = self.problem;
         for pt in &p.robust {
             let (mb, nb) = (AffMat::blend(&self.m, &pt.w), AffMat::blend(&self.n, &pt.w));
-            let cone = self.xi_cone([&pt.b, &pt.b], [&mb, &mb], [&nb, &nb]);
+            let l = p.feedforward_blend(&pt.w);
+            let drive = p.drive([&pt.b, &pt.b], [&l, &l]);
+            let cone = self.xi_cone(
+                [&pt.b, &pt.b],
+                [&mb, &mb],
+                [&nb, &nb],
+                (&drive, &l.add_scaled(1.0, &l)),
+            );
             self.model_cone(&cone);
         }
     }
@@ -455,6 +481,89 @@ impl<'a> Builder<'a> {
         }
     }
 
+    /// `-[[He(A_ij X + A_ji X) + 2 beta X, 2 E' D_ij], [*, -2 beta s / r_max^2 I]]` after the
+    /// congruence `diag(I, c I)`, `c = (2 beta s / r_max^2)^-1/2` (which makes the input block
+    /// `I`: the level `s` is tiny), minus `margin I`, and `Q = [M_i + M_j, c (L_i + L_j)]`
+    /// (a model error enters as `-He(E' dJ Q)`; the drive's sign does not matter, a
+    /// congruence flips it).
+    fn invariance_cone(
+        &self,
+        beta: f64,
+        b: [&Mat3; 2],
+        m: [&AffMat; 2],
+        (d, l_sum): (&Dense, &Dense),
+    ) -> ModelCone {
+        let (n, inputs) = (self.dim, self.problem.inputs());
+        let level = self.problem.invariance_level() / self.settings.margin_factor;
+        let scale = (2.0 * beta * level).sqrt().recip();
+        let [mi, mj] = m;
+        let ax = self.closed_pair(b, m);
+        let mut s = AffMat::zeros(n + inputs, n + inputs);
+        for r in 0..n {
+            for c in r..n {
+                let mut e = Affine::default();
+                e.add_scaled(-1.0, ax.at(r, c));
+                e.add_scaled(-1.0, ax.at(c, r));
+                e.add_scaled(-2.0 * beta, self.x.at(r, c));
+                if r == c {
+                    e.add_scaled(-1.0, &self.margin());
+                }
+                s.set_sym(r, c, e);
+            }
+        }
+        for c in 0..inputs {
+            for r in 0..N {
+                s.set_sym(r, n + c, Affine::constant(2.0 * scale * d.at(r, c)));
+            }
+            let mut e = Affine::constant(1.0);
+            e.add_scaled(-1.0, &self.margin());
+            s.set_sym(n + c, n + c, e);
+        }
+        let mut q = AffMat::zeros(N, n + inputs);
+        q.put(0, 0, &mi.sum_scaled(mj, 1.0));
+        for r in 0..N {
+            for c in 0..inputs {
+                *q.at_mut(r, n + c) = Affine::constant(scale * l_sum.at(r, c));
+            }
+        }
+        ModelCone { s, q }
+    }
+
+    /// With feedforward, the invariance of the ellipsoid `E` under the reference input by the
+    /// S-procedure (docs/synthesis.md, eq. FF4): `V' <= -beta V + beta s |r|^2 / r_max^2`
+    /// with `beta` the decay rate, relaxed pairwise like Theorem 1 and at every robust point
+    /// with its plant, so that `V' <= 0` on `E`'s boundary for every `|r| <= r_max`. It uses
+    /// the loop's own speed in the drive's direction, where `X >= k B_r B_r'` assumes only
+    /// the guaranteed rate.
+    fn invariance(&mut self) {
+        let p = self.problem;
+        let beta = p.decay;
+        if !p.ff_invariance() {
+            return;
+        }
+        for j in 0..p.rules() {
+            for i in 0..=j {
+                let l_sum = p.feedforward_of(i).add_scaled(1.0, &p.feedforward_of(j));
+                let drive = p.drive_pair(i, j);
+                let cone = self.invariance_cone(
+                    beta,
+                    [&p.b[i], &p.b[j]],
+                    [&self.m[i], &self.m[j]],
+                    (&drive, &l_sum),
+                );
+                self.model_cone(&cone);
+            }
+        }
+        for pt in &p.robust {
+            let mb = AffMat::blend(&self.m, &pt.w);
+            let l = p.feedforward_blend(&pt.w);
+            let drive = p.drive([&pt.b, &pt.b], [&l, &l]);
+            let l2 = l.add_scaled(1.0, &l);
+            let cone = self.invariance_cone(beta, [&pt.b, &pt.b], [&mb, &mb], (&drive, &l2));
+            self.model_cone(&cone);
+        }
+    }
+
     /// `[[X, 0, A'], [0, X_e, B'], [A, B, R]] >= 0` (the `X_e` block only when coupled):
     /// `A X^-1 A' + B X_e^-1 B' <= R`, for `rows x n` `A` and `rows x 3` `B`.
     fn bound_cone(&mut self, a: &AffMat, b: &AffMat, rhs: &AffMat) {
@@ -482,6 +591,7 @@ impl<'a> Builder<'a> {
     }
 
     /// Tendon-speed limit: `|u'_k| = |F_jk e| <= sqrt(s F_jk X F_jk') <= mu_k` on `E` (with
+    /// feedforward `mu_k - |L_jk| r_max` on the right, [`Problem::feedforward_speed`]; with
     /// the integrator `[F_jk K_jk]` and the augmented state), i.e.
     /// `s M_jk X^-1 M_jk' <= mu_k^2`, rows scaled by `sqrt(s) / mu_k`; with `N_j`,
     /// `(s + s_r) (M_jk X^-1 M_jk' + N_jk X^-1 N_jk') <= mu_k^2`.
@@ -493,8 +603,10 @@ impl<'a> Builder<'a> {
         let one = AffMat::from_fn(1, 1, |_, _| Affine::constant(1.0));
         for j in 0..self.problem.rules() {
             for (k, mu_k) in mu.iter().enumerate() {
-                let a = self.m[j].row(k).scaled(root_s / mu_k);
-                let b = self.n[j].row(k).scaled(root_s / mu_k);
+                // The feedback's share: the feedforward takes |L_jk r| <= |L_jk| r_max.
+                let mu_fb = mu_k - self.problem.feedforward_speed(j, k);
+                let a = self.m[j].row(k).scaled(root_s / mu_fb);
+                let b = self.n[j].row(k).scaled(root_s / mu_fb);
                 self.bound_cone(&a, &b, &one);
             }
         }
@@ -560,6 +672,7 @@ pub fn build(problem: &Problem, mode: Mode<'_>, settings: &SolveSettings) -> Sdp
     b.robust_conditions();
     b.sampled_data();
     b.bandwidth();
+    b.invariance();
     b.tendon_rows();
     let gain_var = b.gain_bound();
     b.finish(gain_var)

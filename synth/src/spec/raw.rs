@@ -149,6 +149,7 @@ pub(super) struct RawSynthesis {
     pub(super) integral: Option<bool>,
     pub(super) max_bandwidth: Option<f64>,
     pub(super) mode: Option<RawModeCertificate>,
+    pub(super) feedforward: Option<bool>,
 }
 
 /// `[synthesis.mode]`: the range of the arm's first bending mode the design is certified

@@ -82,6 +82,9 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
             "the integer controller has no integral action yet: with synthesis.integral = true choose float = \"f32\" or \"f64\"",
         );
     }
+    if synthesis.feedforward {
+        feedforward_fits(&synthesis, &raw, r.b_r.first().map_or(0, Vec::len), p);
+    }
     if let Some(v) = raw.output.max_relative_error {
         if raw.output.float != crate::spec::FloatType::Fixed {
             p.add(
@@ -452,6 +455,56 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
         integral,
         max_bandwidth,
         mode,
+        feedforward: s.feedforward.unwrap_or(false),
+    }
+}
+
+/// `synthesis.feedforward`: what it needs and what it does not combine with yet.
+fn feedforward_fits(s: &Synthesis, raw: &RawSpec, inputs: usize, p: &mut Problems) {
+    let not_yet = |what: &str| format!("the feedforward of r is not yet built for {what}");
+    if s.integral {
+        p.add(
+            "synthesis.feedforward",
+            not_yet("integral action (synthesis.integral = true)"),
+        );
+    }
+    if s.mode.is_some() {
+        p.add(
+            "synthesis.feedforward",
+            not_yet("the certificate with the mode ([synthesis.mode])"),
+        );
+    }
+    if s.refine || s.prove.is_some() {
+        p.add("synthesis.feedforward", not_yet("the whole-workspace prover (robust = \"proved\", prove = true): choose robust = \"grid\""));
+    }
+    if inputs > crate::dense::MAX_SIDE {
+        p.add(
+            "synthesis.feedforward",
+            not_yet(&format!(
+                "more than {} reference inputs (b_r has {inputs} columns)",
+                crate::dense::MAX_SIDE
+            )),
+        );
+    }
+    if raw.output.float == crate::spec::FloatType::Fixed {
+        p.add(
+            "output.float",
+            not_yet("the integer controller: choose float = \"f32\" or \"f64\""),
+        );
+    }
+    let rules: usize = [&raw.fuzzy.x, &raw.fuzzy.y, &raw.fuzzy.z]
+        .iter()
+        .map(|v| v.values.len().max(1))
+        .product();
+    let unknowns = 3 * inputs.max(1) * rules;
+    if unknowns > crate::feedforward::MAX_UNKNOWNS {
+        p.add(
+            "synthesis.feedforward",
+            format!(
+                "at most {} feedforward entries (3 x inputs x rules) are fitted, this spec has {unknowns}",
+                crate::feedforward::MAX_UNKNOWNS
+            ),
+        );
     }
 }
 
