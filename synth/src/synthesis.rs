@@ -935,16 +935,22 @@ pub fn module_gains(
 /// for an f32 module; the integer module has no feedforward, which the spec's validation
 /// refuses).
 pub fn held_problem(spec: &Spec, problem: &Problem) -> Problem {
+    Problem {
+        feedforward: held_feedforward(spec, &problem.feedforward),
+        ..problem.clone()
+    }
+}
+
+/// The feedforward `L_j` as the spec's module holds them (rounded to `f32` for an f32
+/// module).
+pub fn held_feedforward(spec: &Spec, l: &[Dense]) -> Vec<Dense> {
     let round = |l: &Dense| match spec.output.float {
         crate::spec::FloatType::F32 => {
             Dense::from_fn(l.rows(), l.cols(), |r, c| f64::from(l.at(r, c) as f32))
         }
         _ => *l,
     };
-    Problem {
-        feedforward: problem.feedforward.iter().map(round).collect(),
-        ..problem.clone()
-    }
+    l.iter().map(round).collect()
 }
 
 /// Proves the design `(x, (f, k, g))` (`k` empty for a P design) on the spec's whole workspace with the manipulator's own

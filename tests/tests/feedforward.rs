@@ -11,13 +11,10 @@ fn s(p: &std::path::Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// `firmware_line_mode.toml` certified on its grid (the prover and the mode certificate do
-/// not take a feedforward yet), named `name`, with `extra` added to `[synthesis]`.
+/// `firmware_line_mode.toml` certified on its grid (the prover does not take a feedforward
+/// yet) and with its mode range, named `name`, with `extra` added to `[synthesis]`.
 fn line_spec(name: &str, extra: &str) -> String {
     let src = std::fs::read_to_string(spec("firmware_line_mode.toml")).unwrap();
-    let start = src.find("[synthesis.mode]").unwrap();
-    let end = src.find("[simulation]").unwrap();
-    let src = format!("{}{}", &src[..start], &src[end..]);
     src.replace(
         "name = \"firmware_line_mode\"",
         &format!("name = \"{name}\""),
@@ -96,6 +93,15 @@ fn the_feedforward_cuts_the_ramps_lag_tenfold_on_the_kinematic_plant_and_with_th
     let without = solve(&dir, "line_plain", &line_spec("line_plain", ""));
     let file = std::fs::read_to_string(&with.1).unwrap();
     assert!(file.contains("L = "), "the gains file records L_j:\n{file}");
+    // Certified with the mode too: every mode in 6 to 12 Hz at 0.2 to 1, the reference's
+    // channel B_r - B L in the commanded pose's rows.
+    let gains: toml::Table = toml::from_str(&file).unwrap();
+    let mode = &gains["certificate"]["mode"];
+    assert!(mode["margin"].as_float().unwrap() > 0.0, "{mode}");
+    assert_eq!(
+        gains["certificate"]["envelope_invariance"].as_str(),
+        Some("checked")
+    );
     let mut report = Vec::new();
     // The exact kinematics (no model error), without and with the spec's 7-Hz mode.
     for plant in [
@@ -123,7 +129,6 @@ fn the_feedforward_cuts_the_ramps_lag_tenfold_on_the_kinematic_plant_and_with_th
     let (_, lag) = run(&dir, (&without.0, &without.1), &[]);
     assert!(lag_ff < lag, "{lag_ff} >= {lag}");
     assert!(v["final_error"].as_f64().unwrap() < 1e-3, "{v}");
-    let gains: toml::Table = toml::from_str(&file).unwrap();
     let bound = gains["certificate"]["rendered"]["tendon_bound"]
         .as_array()
         .unwrap();
@@ -188,11 +193,12 @@ fn what_the_feedforward_does_not_combine_with_yet_is_refused_at_its_field() {
             "integer",
         ),
         (
-            format!(
-                "{base}\n[synthesis.mode]\nfrequency_hz = [6.0, 12.0]\ndamping_ratio = [0.2, 1.0]\n"
+            base.replace(
+                "sample_rate_hz = 40.0",
+                "sample_rate_hz = 40.0\nintegral = true",
             ),
             "synthesis.feedforward",
-            "mode",
+            "integral",
         ),
     ];
     for (k, (text, field, word)) in cases.iter().enumerate() {

@@ -65,10 +65,10 @@ pub(super) fn judged(
     file: &GainsFile,
 ) -> Option<Result<(ModeCertificateInfo, &'static str), String>> {
     spec.synthesis.mode?;
-    let (f, k, g) = (file.f(), file.k(), file.g());
+    let (f, k, g, l) = (file.f(), file.k(), file.g(), file.l());
     let recorded = file.certificate.as_ref().and_then(|c| c.mode.as_ref());
     if let Some(info) = recorded
-        && let Ok(checks) = modal::recheck(spec, info, (&f, &k, &g))
+        && let Ok(checks) = modal::recheck(spec, info, (&f, &k, &g, &l))
         && checks.iter().all(|c| c.certified)
     {
         let worst = checks.iter().min_by(|a, b| a.margin.total_cmp(&b.margin))?;
@@ -79,7 +79,7 @@ pub(super) fn judged(
         return Some(Ok((info, "the file's Lyapunov matrices")));
     }
     Some(
-        match modal::certificate(spec, (&f, &k, &g), &SolveSettings::default())? {
+        match modal::certificate(spec, (&f, &k, &g, &l), &SolveSettings::default())? {
             Ok(info) => Ok((info, "Lyapunov matrices found by a new search")),
             Err(Failure::NotCertified(cell, c)) => Err(format!(
                 "no Lyapunov matrix for the cell {} ({}; the whole range and its quarters tried)",

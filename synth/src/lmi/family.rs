@@ -32,8 +32,9 @@ pub struct Family {
     pub continuous: Vec<Square>,
     /// Sampled pairs' one-tick `S_k` (eq. D8).
     pub discrete: Vec<Square>,
-    /// `B_in`, row-major.
-    pub input: Vec<f64>,
+    /// `B_in`, row-major, one per continuous condition (with feedforward it varies with the
+    /// loop).
+    pub input: Vec<Vec<f64>>,
     /// Columns of `B_in`.
     pub inputs: usize,
     /// `sigma2`.
@@ -89,7 +90,7 @@ fn times_x(a: &Square, x: &AffMat) -> AffMat {
     })
 }
 
-fn continuous_cone(f: &Family, a: &Square, x: &AffMat, t: &Affine) -> AffMat {
+fn continuous_cone(f: &Family, (a, input): (&Square, &[f64]), x: &AffMat, t: &Affine) -> AffMat {
     let (n, m) = (f.n, f.inputs);
     let ax = times_x(a, x);
     let mut s = AffMat::zeros(n + m, n + m);
@@ -106,7 +107,7 @@ fn continuous_cone(f: &Family, a: &Square, x: &AffMat, t: &Affine) -> AffMat {
             s.set_sym(r, c, e);
         }
         for k in 0..m {
-            s.set_sym(r, n + k, Affine::constant(-2.0 * f.input[r * m + k]));
+            s.set_sym(r, n + k, Affine::constant(-2.0 * input[r * m + k]));
         }
     }
     for k in 0..m {
@@ -154,8 +155,8 @@ pub fn solve(f: &Family, settings: &SolveSettings) -> Result<FamilySolution, Sol
     };
     em.psd(&bound(-f.floor, 1.0));
     em.psd(&bound(f.x_max, -1.0));
-    for a in &f.continuous {
-        em.psd(&continuous_cone(f, a, &x, &t));
+    for (a, input) in f.continuous.iter().zip(&f.input) {
+        em.psd(&continuous_cone(f, (a, input), &x, &t));
     }
     for a in &f.discrete {
         em.psd(&discrete_cone(n, a, &x, &t));
@@ -198,7 +199,7 @@ mod tests {
             n,
             continuous: vec![Square::identity(n, -4.0)],
             discrete: vec![Square::identity(n, 1.0)],
-            input: vec![0.0; n],
+            input: vec![vec![0.0; n]],
             inputs: 1,
             sigma2: 10.0,
             decay: 0.0,

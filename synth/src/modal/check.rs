@@ -23,7 +23,7 @@
 //! and `X >= eps1 I`. One `X` for all of them: one witness behind every claim.
 
 use super::{Gain, ModeRange, continuous, discrete, input, order};
-use crate::dense::Square;
+use crate::dense::{Dense, Square};
 use crate::diag::Num;
 use crate::dynamics::Mode;
 use crate::mat3::Mat3;
@@ -39,6 +39,11 @@ pub struct ModalProblem {
     pub gains: Vec<Gain>,
     /// `B_r` (3 rows of `m`).
     pub b_r: [Vec<f64>; 3],
+    /// The feedforward `L_j` (3 x m), one per rule; empty for none (docs/synthesis.md,
+    /// "Feedforward"): the commanded pose's error is then driven by `B_r - B L`.
+    pub feedforward: Vec<Dense>,
+    /// The feedforward blended at each robust point (empty for none).
+    pub point_feedforward: Vec<Dense>,
     /// `sigma2`.
     pub sigma2: f64,
     /// The decay rate `alpha` (1/s).
@@ -155,9 +160,34 @@ impl ModalProblem {
         out
     }
 
-    /// The reference input's matrix `B_in` (`order x m`).
+    /// The reference input's matrix `B_in` (`order x m`) without feedforward.
     pub fn input(&self) -> Vec<f64> {
         input(&self.b_r, self.integral())
+    }
+
+    /// The reference input's matrix at a site: `-B_r` in the `q` rows, and in the `p` rows
+    /// `-D` with the feedforward's channel `D_ij = B_r - (B_i L_j + B_j L_i) / 2` at a pair
+    /// and `B_r - B L(eta)` at a point (eq. FF2), `-B_r` without feedforward.
+    pub fn input_at(&self, site: Site) -> Vec<f64> {
+        let mut out = self.input();
+        let m = self.b_r[0].len();
+        let fed: Vec<(&Mat3, &Dense, f64)> = match site {
+            _ if self.feedforward.is_empty() => Vec::new(),
+            Site::Pair(i, j) => vec![
+                (&self.rules[i], &self.feedforward[j], 0.5),
+                (&self.rules[j], &self.feedforward[i], 0.5),
+            ],
+            Site::Point(k) => vec![(&self.points[k].1, &self.point_feedforward[k], 1.0)],
+        };
+        for (b, l, w) in fed {
+            for (r, row) in b.iter().enumerate() {
+                for c in 0..m {
+                    let bl: f64 = (0..3).map(|q| row[q] * l.at(q, c)).sum();
+                    out[r * m + c] += w * bl;
+                }
+            }
+        }
+        out
     }
 
     /// A condition in words: `continuous, rules (1, 3), 6 Hz at damping ratio 0.2`.
@@ -180,11 +210,17 @@ impl ModalProblem {
     }
 }
 
-/// The symmetric matrix of eq. (D7) (without its margin) at `X` for a pair's `S`:
-/// `-[[S X + X S' + 2 I + 4 alpha X, 2 B_in], [2 B_in', -2 sigma2^2 I]]`, size `n + m`.
-pub fn continuous_matrix(problem: &ModalProblem, a: &Square, x: &Square) -> (Vec<f64>, usize) {
+/// The symmetric matrix of eq. (D7) (without its margin) at `X` for a site's `S`:
+/// `-[[S X + X S' + 2 I + 4 alpha X, 2 B_in], [2 B_in', -2 sigma2^2 I]]`, size `n + m`,
+/// with the site's input ([`ModalProblem::input_at`]).
+pub fn continuous_matrix(
+    problem: &ModalProblem,
+    site: Site,
+    a: &Square,
+    x: &Square,
+) -> (Vec<f64>, usize) {
     let n = a.n;
-    let b_in = problem.input();
+    let b_in = problem.input_at(site);
     let m = b_in.len() / n.max(1);
     let d = n + m;
     let ax = a.mul(x);
@@ -265,7 +301,7 @@ pub fn check(problem: &ModalProblem, x: &Square) -> ModalCertificate {
     if symmetric {
         for (cond, a) in problem.loops() {
             let (s, d) = match cond {
-                Condition::Continuous { .. } => continuous_matrix(problem, &a, x),
+                Condition::Continuous { at, .. } => continuous_matrix(problem, at, &a, x),
                 Condition::Sampled { .. } => sampled_matrix(&a, x),
             };
             let scale = s.iter().fold(1.0f64, |acc, v| acc.max(v.abs()));

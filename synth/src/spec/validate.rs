@@ -468,12 +468,6 @@ fn feedforward_fits(s: &Synthesis, raw: &RawSpec, inputs: usize, p: &mut Problem
             not_yet("integral action (synthesis.integral = true)"),
         );
     }
-    if s.mode.is_some() {
-        p.add(
-            "synthesis.feedforward",
-            not_yet("the certificate with the mode ([synthesis.mode])"),
-        );
-    }
     if s.refine || s.prove.is_some() {
         p.add("synthesis.feedforward", not_yet("the whole-workspace prover (robust = \"proved\", prove = true): choose robust = \"grid\""));
     }

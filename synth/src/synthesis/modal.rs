@@ -35,7 +35,7 @@ pub const GRID: usize = 0;
 /// for the sampled condition.
 pub fn problem(
     spec: &Spec,
-    fbar: &[Dense],
+    (fbar, l): (&[Dense], &[Dense]),
     range: ModeRange,
     n: usize,
     samples: usize,
@@ -50,7 +50,20 @@ pub fn problem(
     } else {
         Vec::new()
     };
-    let points = super::robust_points_at(spec, grid)
+    let robust = super::robust_points_at(spec, grid);
+    let blend = |w: &[f64]| {
+        w.iter()
+            .zip(l)
+            .fold(Dense::zeros(3, spec.reference.inputs()), |acc, (wj, lj)| {
+                acc.add_scaled(*wj, lj)
+            })
+    };
+    let point_feedforward = if l.is_empty() {
+        Vec::new()
+    } else {
+        robust.iter().map(|pt| blend(&pt.w)).collect()
+    };
+    let points = robust
         .into_iter()
         .enumerate()
         .map(|(k, pt)| {
@@ -80,6 +93,8 @@ pub fn problem(
         points,
         gains: fbar.iter().map(gain).collect(),
         b_r: spec.reference.b_r.clone(),
+        feedforward: l.to_vec(),
+        point_feedforward,
         sigma2: spec.synthesis.sigma2,
         decay: spec.synthesis.decay_rate,
         eps1: spec.synthesis.eps1,
@@ -92,10 +107,13 @@ pub fn problem(
 
 /// The SDP of `problem`'s conditions.
 pub fn family_of(problem: &ModalProblem, settings: &SolveSettings) -> Family {
-    let (mut continuous, mut discrete) = (Vec::new(), Vec::new());
+    let (mut continuous, mut discrete, mut input) = (Vec::new(), Vec::new(), Vec::new());
     for (cond, a) in problem.loops() {
         match cond {
-            Condition::Continuous { .. } => continuous.push(a),
+            Condition::Continuous { at, .. } => {
+                continuous.push(a);
+                input.push(problem.input_at(at));
+            }
             Condition::Sampled { .. } => discrete.push(a),
         }
     }
@@ -103,7 +121,7 @@ pub fn family_of(problem: &ModalProblem, settings: &SolveSettings) -> Family {
         n: problem.order(),
         continuous,
         discrete,
-        input: problem.input(),
+        input,
         inputs: problem.b_r[0].len(),
         sigma2: problem.sigma2,
         decay: problem.decay,
@@ -236,7 +254,7 @@ impl Failure {
 /// searched cell by cell ([`search`]), each cell's `X` checked independently.
 pub fn certificate(
     spec: &Spec,
-    (f, k, g): (&[Mat3], &[Mat3], &[Mat3]),
+    (f, k, g, l): (&[Mat3], &[Mat3], &[Mat3], &[Dense]),
     settings: &SolveSettings,
 ) -> Option<Result<ModeCertificateInfo, Failure>> {
     let mc = spec.synthesis.mode?;
@@ -245,7 +263,8 @@ pub fn certificate(
         Err(e) => return Some(Err(Failure::Gains(e))),
     };
     let fbar = feedback_rows(&held.f, &held.k);
-    let make = |cell| problem(spec, &fbar, cell, mc.grid, mc.samples);
+    let l = super::held_feedforward(spec, l);
+    let make = |cell| problem(spec, (&fbar, &l), cell, mc.grid, mc.samples);
     let found = match search(make, mc.range, settings) {
         Ok(s) => s,
         Err(e) => return Some(Err(Failure::Solver(e))),
@@ -319,7 +338,7 @@ pub fn tiles(range: &ModeRange, cells: &[ModeRange]) -> bool {
 pub fn recheck(
     spec: &Spec,
     info: &ModeCertificateInfo,
-    (f, k, g): (&[Mat3], &[Mat3], &[Mat3]),
+    (f, k, g, l): (&[Mat3], &[Mat3], &[Mat3], &[Dense]),
 ) -> Result<Vec<ModalCertificate>, String> {
     let mc = spec
         .synthesis
@@ -341,6 +360,7 @@ pub fn recheck(
     }
     let held = super::module_gains(spec, f, k, g)?;
     let fbar = feedback_rows(&held.f, &held.k);
+    let l = super::held_feedforward(spec, l);
     let order = crate::modal::order(!held.k.is_empty());
     let mut out = Vec::new();
     for (cell, rec) in cells.iter().zip(&info.cell) {
@@ -354,7 +374,7 @@ pub fn recheck(
                 x.set(r, c, *v);
             }
         }
-        let p = problem(spec, &fbar, *cell, mc.grid, mc.samples);
+        let p = problem(spec, (&fbar, &l), *cell, mc.grid, mc.samples);
         out.push(check(&p, &x));
     }
     Ok(out)
@@ -368,8 +388,8 @@ pub fn attach(
     file: &mut crate::gains::GainsFile,
     settings: &SolveSettings,
 ) -> Result<(), Failure> {
-    let (f, k, g) = (file.f(), file.k(), file.g());
-    match certificate(spec, (&f, &k, &g), settings) {
+    let (f, k, g, l) = (file.f(), file.k(), file.g(), file.l());
+    match certificate(spec, (&f, &k, &g, &l), settings) {
         None => Ok(()),
         Some(Ok(info)) => {
             if let Some(c) = file.certificate.as_mut() {
