@@ -232,6 +232,16 @@ impl Problem {
             })
     }
 
+    /// The feedforward of a one-rule problem at weights `w`: `[sum_j w_j L_j]`, or none
+    /// without feedforward.
+    pub fn feedforward_at(&self, w: &[f64]) -> Vec<Dense> {
+        if self.feedforward.is_empty() {
+            Vec::new()
+        } else {
+            vec![self.feedforward_blend(w)]
+        }
+    }
+
     /// The matrix through which the reference input drives the error of the pair of plants
     /// `B_i`, `B_j` with the feedforwards `L_i`, `L_j` (docs/synthesis.md, eq. FF2):
     /// `D_ij = B_r - (B_i L_j + B_j L_i) / 2` (3 x m); `B_r` without feedforward.

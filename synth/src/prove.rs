@@ -193,11 +193,31 @@ impl std::error::Error for ProofError {}
 enum Kind {
     Theorem1,
     Sampled,
+    /// The ellipsoid's invariance with feedforward (eq. FF4).
+    Invariance,
 }
+
+impl Kind {
+    /// The condition's name, as the reports give it.
+    fn name(self, problem: &Problem) -> String {
+        let grid = crate::verify::grid_conditions(problem);
+        match self {
+            Kind::Theorem1 => grid[0].clone(),
+            Kind::Sampled => grid.get(1).cloned().unwrap_or_default(),
+            Kind::Invariance => INVARIANCE.to_string(),
+        }
+    }
+}
+
+/// The name of eq. FF4's condition in reports.
+pub const INVARIANCE: &str = "the ellipsoid's invariance under the reference input (eq. FF4)";
 
 /// The names of the conditions a proof covers for `problem`, as the grid reports name them.
 pub fn condition_names(problem: &Problem) -> Vec<String> {
     let mut names = crate::verify::grid_conditions(problem);
+    if problem.ff_invariance() {
+        names.push(INVARIANCE.to_string());
+    }
     names.push(floor_name(problem));
     if let Some(delta) = problem.model_error_bound.filter(|d| *d > 0.0) {
         names.push(format!(
@@ -232,6 +252,8 @@ struct Shared<'a> {
     congruence: (Mat3, Mat3, Mat3),
     /// Whether the design has integral action (gains `K_j`).
     integral: bool,
+    /// The feedforward `L_j` as 3 x 3 matrices (columns past `m` zero); empty for none.
+    l3: Vec<Mat3>,
 }
 
 /// Scratch space of one number type, allocated once per proof.
@@ -262,7 +284,7 @@ impl Shared<'_> {
 
     /// The radii of the module's gain error over the box: `gain_error sum_j w_j |F_j|`
     /// entrywise (and for `G`, `K`), with the weights enclosed over the box.
-    fn gain_radius(&self, s: &mut Scratch<Interval>, b: &Box3) -> [IMat3; 3] {
+    fn gain_radius(&self, s: &mut Scratch<Interval>, b: &Box3) -> [IMat3; 4] {
         enclose::weights(self.target.rules, b, &mut s.grades, &mut s.w);
         let radius = |gains: &[Mat3], abs: &Mat3| {
             let mut out = imat::ZERO;
@@ -282,6 +304,7 @@ impl Shared<'_> {
             radius(self.target.f, abs_f),
             radius(self.target.g, abs_g),
             radius(self.target.k, &mat3::ZERO),
+            radius(&self.l3, &mat3::ZERO),
         ]
     }
 
@@ -301,7 +324,7 @@ impl Shared<'_> {
         &self,
         s: &mut Scratch<T>,
         b: &[T; 3],
-        radius: &[IMat3; 3],
+        radius: &[IMat3; 4],
         pending: u64,
         ball: bool,
     ) {
@@ -338,6 +361,12 @@ impl Shared<'_> {
         } else {
             [[T::constant(Interval::ZERO); 3]; 3]
         };
+        // With feedforward, L(eta) = sum_j w_j L_j (as 3 x 3, columns past m zero).
+        let lff = if self.l3.is_empty() {
+            [[T::constant(Interval::ZERO); 3]; 3]
+        } else {
+            blend(&self.l3, &radius[3])
+        };
         let j = self.kin.jacobian(b);
         // A~ = L (J + D_k) F X L' = L J (F X L') + (L D_k) (F X L'): one product of two
         // varying matrices for all vertices; the same for each right factor P_i.
@@ -367,6 +396,11 @@ impl Shared<'_> {
             } else {
                 g
             };
+            let bl = if self.l3.is_empty() {
+                lff
+            } else {
+                imat::mul(&imat::add(&j, &imat::constant(&imat::point(d))), &lff)
+            };
             let losses = match self.target.problem.model_error_bound {
                 Some(delta) if ball && delta > 0.0 => {
                     let (g_norm, c0_norm) = if self.coupled {
@@ -391,8 +425,9 @@ impl Shared<'_> {
                     None
                 } else {
                     let (m, loss) = match kind {
-                        Kind::Theorem1 => (Some(self.red.theorem1(lb, &bg)), losses[0]),
+                        Kind::Theorem1 => (Some(self.red.theorem1(lb, &bg, &bl)), losses[0]),
                         Kind::Sampled => (self.red.sampled(lb), losses[1]),
+                        Kind::Invariance => (self.red.invariance(lb, &bl), losses[0]),
                     };
                     m.map(|mut m| {
                         if loss > 0.0 {
@@ -473,7 +508,7 @@ impl Prover<'_> {
     fn check_at(&mut self, eta: &[f64; 3], pending: u64) -> (u64, f64) {
         let c = eta.map(Interval::point);
         self.shared
-            .evaluate(&mut self.plain, &c, &[imat::ZERO; 3], pending, false);
+            .evaluate(&mut self.plain, &c, &[imat::ZERO; 4], pending, false);
         let (mut failing, mut worst) = (0u64, f64::INFINITY);
         for (i, p) in self.plain.out.iter().enumerate() {
             let Some(p) = p else { continue };
@@ -794,11 +829,16 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
     } else {
         target.vertices.to_vec()
     };
-    if !problem.feedforward.is_empty() {
-        // Its r column varies over a box with J(eta) L(eta): not enclosed yet.
+    if !problem.feedforward.is_empty()
+        && (problem.model_error_bound.is_some_and(|d| d > 0.0) || problem.inputs() > 3)
+    {
         return Err(ProofError::Unsupported(
-            "a feedforward of r (synthesis.feedforward) yet".into(),
+            "a feedforward of r with a norm-bound model error or more than 3 reference inputs yet"
+                .into(),
         ));
+    }
+    if problem.ff_invariance() {
+        kinds.push(Kind::Invariance);
     }
     if kinds.len() * offsets.len() > 64 {
         return Err(ProofError::Unsupported(format!(
@@ -819,6 +859,14 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
             offsets,
             congruence,
             integral,
+            l3: problem
+                .feedforward
+                .iter()
+                .map(|l| {
+                    [0, 1, 2]
+                        .map(|r| [0, 1, 2].map(|c| if c < l.cols() { l.at(r, c) } else { 0.0 }))
+                })
+                .collect(),
         },
         plain: Scratch::new(target.rules, conditions),
         model: Scratch::new(target.rules, conditions),
@@ -832,7 +880,6 @@ fn counterexamples(
     prover: &Prover<'_>,
     found: &[(f64, [f64; 3], u64)],
 ) -> Vec<Counterexample> {
-    let names = crate::verify::grid_conditions(target.problem);
     let kinds = prover.shared.kinds.len();
     let mut out = Vec::new();
     for (_, eta, bits) in found {
@@ -857,16 +904,17 @@ fn counterexamples(
             let d = target.vertices.get(k).copied().unwrap_or(mat3::ZERO);
             let plant = mat3::add_scaled(&j, 1.0, &d);
             let one_rule = crate::verify::Loop::new(&target.x, &[fb], &kb, &[gb]);
-            let margins = crate::verify::point_margins(target.problem, &plant, &one_rule);
-            let margin = if q == 0 {
-                margins.0
-            } else {
-                margins.1.unwrap_or(f64::NAN)
+            let margins = crate::verify::point_margins(target.problem, &plant, &one_rule, &w);
+            let kind = prover.shared.kinds[q];
+            let margin = match kind {
+                Kind::Theorem1 => margins.0,
+                Kind::Sampled => margins.1.unwrap_or(f64::NAN),
+                Kind::Invariance => margins.2.unwrap_or(f64::NAN),
             };
             out.push(Counterexample {
                 point: *eta,
                 vertex: if target.vertices.is_empty() { 0 } else { k + 1 },
-                condition: names[q].clone(),
+                condition: kind.name(target.problem),
                 margin,
             });
         }

@@ -384,10 +384,16 @@ pub fn phi_pair_coupling(lp: &Loop, period: f64, i: usize, j: usize) -> Vec<f64>
 /// of the gains blended there (`Loop::blended`): Theorem 1's `-eps2 - lambda_max(2 Xi)`
 /// and, with a sample rate, the sampled-data condition's `lambda_min(Phi) - eps2`
 /// (negative where they fail).
-pub fn point_margins(problem: &Problem, b: &Mat3, one_rule: &Loop) -> (f64, Option<f64>) {
+pub fn point_margins(
+    problem: &Problem,
+    b: &Mat3,
+    one_rule: &Loop,
+    w: &[f64],
+) -> (f64, Option<f64>, Option<f64>) {
     let one = Problem {
         b: vec![*b],
         robust: Vec::new(),
+        feedforward: problem.feedforward_at(w),
         ..problem.clone()
     };
     let (s, d) = xi_pair(&one, one_rule, 0, 0);
@@ -396,7 +402,11 @@ pub fn point_margins(problem: &Problem, b: &Mat3, one_rule: &Loop) -> (f64, Opti
         let (s, d) = phi_pair(&one, one_rule, t, 0, 0);
         lambda_min(&s, d) - problem.eps2
     });
-    (theorem1, sampled)
+    let invariance = problem.ff_invariance().then(|| {
+        let (s, d, _) = invariance_pair(&one, one_rule, 0, 0);
+        lambda_min(&s, d) - problem.eps2
+    });
+    (theorem1, sampled, invariance)
 }
 
 /// The tightest condition so far, and whether all hold.
@@ -566,14 +576,9 @@ fn one_rule_points<'a>(
         ..problem.clone()
     };
     problem.robust.iter().enumerate().map(move |(k, pt)| {
-        let blend = problem.feedforward_blend(&pt.w);
         let one = Problem {
             b: vec![pt.b],
-            feedforward: if problem.feedforward.is_empty() {
-                Vec::new()
-            } else {
-                vec![blend]
-            },
+            feedforward: problem.feedforward_at(&pt.w),
             ..base.clone()
         };
         (k, pt, one, lp.blended(&pt.w))
@@ -878,7 +883,10 @@ pub fn grid_check(
     };
     let mut matrices = Vec::new();
     for eta in workspace.grid(n) {
-        let blended = design.blended(&rules.weights(&eta));
+        let w = rules.weights(&eta);
+        let blended = design.blended(&w);
+        // The feedforward blended there, as the gains.
+        one.feedforward = problem.feedforward_at(&w);
         let zero = [mat3::ZERO];
         let offsets: &[Mat3] = if vertices.is_empty() { &zero } else { vertices };
         for dj in offsets {

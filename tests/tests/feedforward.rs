@@ -26,6 +26,15 @@ fn line_spec(name: &str, extra: &str) -> String {
     )
 }
 
+/// `text` without its `[synthesis.mode]` table.
+fn without_mode(text: &str) -> String {
+    let (start, end) = (
+        text.find("[synthesis.mode]").unwrap(),
+        text.find("[simulation]").unwrap(),
+    );
+    format!("{}{}", &text[..start], &text[end..])
+}
+
 /// Solves `text` into `dir` (gains only) and returns the spec's and the gains' paths.
 fn solve(
     dir: &tempfile::TempDir,
@@ -183,7 +192,12 @@ fn what_the_feedforward_does_not_combine_with_yet_is_refused_at_its_field() {
     let base = line_spec("line_ff", "feedforward = true");
     let cases = [
         (
-            base.replace("robust = \"grid\"", "robust = \"proved\""),
+            without_mode(&base)
+                .replace("robust = \"grid\"", "robust = \"proved\"")
+                .replace(
+                    "certify_grid = 5",
+                    "certify_grid = 5\nmodel_error_bound = 0.01",
+                ),
             "synthesis.feedforward",
             "prover",
         ),
@@ -420,4 +434,57 @@ fn run_c(
             .arg(&cbin),
     );
     parse(&checked(&mut Command::new(&cbin)))
+}
+
+#[test]
+fn the_prover_covers_the_feedforward_and_finds_a_wrong_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = line_spec("line_ff", "feedforward = true")
+        .replace("robust = \"grid\"", "robust = \"proved\"");
+    let (path, gains) = solve(&dir, "line_ff", &text);
+    let file: toml::Table = toml::from_str(&std::fs::read_to_string(&gains).unwrap()).unwrap();
+    let c = &file["certificate"];
+    assert_eq!(c["proof"]["proved_fraction"].as_float(), Some(1.0), "{c}");
+    let names: Vec<&str> = c["proof"]["conditions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert!(names.contains(&synth::prove::INVARIANCE), "{names:?}");
+    assert_eq!(c["envelope_invariance"].as_str(), Some("proved"));
+    // L_j three times larger: the proof finds where the invariance fails.
+    let text = std::fs::read_to_string(&gains).unwrap();
+    let tampered: String = text
+        .lines()
+        .map(|l| match l.strip_prefix("L = ") {
+            Some(rest) => {
+                let v: Vec<Vec<f64>> = toml::from_str::<toml::Table>(&format!("v = {rest}"))
+                    .unwrap()["v"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|row| {
+                        row.as_array()
+                            .unwrap()
+                            .iter()
+                            .map(|x| 3.0 * x.as_float().unwrap())
+                            .collect()
+                    })
+                    .collect();
+                format!("L = {v:?}")
+            }
+            None => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let bad = dir.path().join("tampered.gains.toml");
+    std::fs::write(&bad, tampered).unwrap();
+    let r = synth(&["certify", s(&path), "--gains", s(&bad), "--prove"]);
+    assert_eq!(r.code, exit::NOT_CERTIFIED, "{}", r.stderr);
+    let out = format!("{}{}", r.stdout, r.stderr);
+    assert!(
+        out.contains("counterexample: the ellipsoid's invariance"),
+        "{out}"
+    );
 }

@@ -316,7 +316,8 @@ fn an_integral_design_with_a_norm_bound_holds_for_every_sampled_model_error() {
         let norm = raw.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
         let dj = raw.map(|row| row.map(|v| 0.1 * v / norm));
         let plant = mat3::add_scaled(&b, 1.0, &dj);
-        let (theorem1, sampled) = synth::verify::point_margins(&nominal, &plant, &d.gains());
+        let (theorem1, sampled, _) =
+            synth::verify::point_margins(&nominal, &plant, &d.gains(), &[]);
         worst = worst.min(theorem1).min(sampled.unwrap());
         let a = largest_real_part(&augmented(&plant, &d.f[0], &d.k[0]));
         assert!(a < -0.1, "with dJ {dj:?} the augmented loop has Re eig {a}");

@@ -211,10 +211,11 @@ fn the_prover_finds_a_failure_between_grid_points() {
         let w = b.rules.weights(&c.point);
         let fb = mat3::weighted_sum(&w, &b.f);
         let j = m.jacobian(&c.point).unwrap();
-        let (margin, _) = synth::verify::point_margins(
+        let (margin, _, _) = synth::verify::point_margins(
             &b.problem,
             &j,
             &synth::verify::Loop::p(&mat3::IDENTITY, &[fb], &[mat3::ZERO]),
+            &[],
         );
         assert!(
             margin < 0.0 && (margin - c.margin).abs() <= 1e-9 * margin.abs(),
@@ -270,7 +271,7 @@ fn paper_line_counterexamples_fail_with_the_true_jacobian() {
         let fb = mat3::weighted_sum(&w, &f);
         let j = spec.manipulator.jacobian(&p).unwrap();
         let one = synth::verify::Loop::p(&x, &[fb], &[mat3::ZERO]);
-        let (margin, _) = synth::verify::point_margins(&problem, &j, &one);
+        let (margin, _, _) = synth::verify::point_margins(&problem, &j, &one, &[]);
         let reported = c["margin"].as_f64().unwrap();
         assert!(margin < 0.0, "{c}: margin {margin}");
         assert!(
@@ -633,7 +634,7 @@ fn norm_bound_case(extra: &str, delta: f64) {
         let d = d.map(|row| row.map(|v| delta * v / norm));
         let one = gains.blended(&spec.model.rules.weights(&p));
         let plant = mat3::add_scaled(&spec.manipulator.jacobian(&p).unwrap(), 1.0, &d);
-        let (margin, sampled) = synth::verify::point_margins(&problem, &plant, &one);
+        let (margin, sampled, _) = synth::verify::point_margins(&problem, &plant, &one, &[]);
         assert!(
             margin > 0.0 && sampled.is_none_or(|m| m > 0.0),
             "{extra}: at {p:?} with dJ {d:?}: {margin} {sampled:?}"
@@ -705,8 +706,12 @@ fn the_reductions_decide_as_the_full_matrices_do() {
             let one = gains.blended(&spec.model.rules.weights(&eta));
             let j = spec.manipulator.jacobian(&eta).unwrap();
             for (v, d) in spec.synthesis.model_error_vertices.iter().enumerate() {
-                let (t1, sampled) =
-                    synth::verify::point_margins(&problem, &mat3::add_scaled(&j, 1.0, d), &one);
+                let (t1, sampled, _) = synth::verify::point_margins(
+                    &problem,
+                    &mat3::add_scaled(&j, 1.0, d),
+                    &one,
+                    &[],
+                );
                 for (q, margin) in [t1, sampled.unwrap()].into_iter().enumerate() {
                     // Too close to 0 for float eigenvalues to decide.
                     if margin.abs() < 1e-3 {
@@ -786,7 +791,7 @@ fn an_integral_design_is_proved_on_the_whole_box() {
         let p = ws.map(|[lo, hi]| lo + (hi - lo) * rng.next_f64());
         let one = gains_loop.blended(&spec.model.rules.weights(&p));
         let j = spec.manipulator.jacobian(&p).unwrap();
-        let (t1, sampled) = synth::verify::point_margins(&problem, &j, &one);
+        let (t1, sampled, _) = synth::verify::point_margins(&problem, &j, &one, &[]);
         assert!(
             t1 > 0.0 && sampled.unwrap() > 0.0,
             "at {p:?}: {t1} {sampled:?}"
@@ -803,7 +808,7 @@ fn an_integral_design_is_proved_on_the_whole_box() {
             sample_period: Some(t),
             ..problem.clone()
         })
-        .find(|p| synth::verify::point_margins(p, &j, &one).1.unwrap() < 0.0)
+        .find(|p| synth::verify::point_margins(p, &j, &one, &[]).1.unwrap() < 0.0)
         .expect("a rate slow enough to fail");
     let (p, _) = synth::synthesis::prove(
         &spec,

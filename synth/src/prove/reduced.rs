@@ -53,6 +53,23 @@ pub struct Reduced {
     /// With integral action: the integrator's part ([`Augmented`]); `X` above is then
     /// `X11`, and the sampled-data condition is the augmented one.
     augmented: Option<Augmented>,
+    /// With feedforward: what the `r` column needs, which varies over a box.
+    feedforward: Option<Feedforward>,
+}
+
+/// The feedforward's parts (docs/synthesis.md, "Feedforward"): the reference's channel
+/// `D = B_r - B L` at a point varies with the plant and the blended `L`, so Theorem 1's `r`
+/// block is Schur-complemented over the box, `w2 (L D)(L D)'` with `w2 = 4 / (2 sigma2^2 -
+/// eps2)`, and the ellipsoid's invariance (eq. FF4) is a condition of its own.
+#[derive(Debug, Clone)]
+struct Feedforward {
+    /// `B_r` as a 3 x 3 matrix (columns past `m` zero).
+    b_r: IMat3,
+    /// `4 / (2 sigma2^2 - eps2)`.
+    w2: Interval,
+    /// Eq. FF4: `L (2 beta X + eps2 I) L'` and the weight `4 c^2 / (1 - eps2)`, `c^2 = 1 /
+    /// (2 beta s / r_max^2)`; `None` when the invariance is not the feedforward's.
+    invariance: Option<(IMat3, Interval)>,
 }
 
 /// An upper bound on the Frobenius norm (hence the spectral norm) of every matrix of an
@@ -136,9 +153,13 @@ impl Reduced {
         if !coupled && !(block.lo >= 0.0) {
             return Err(NotReducible("2 sigma1^2 < eps2: the eta_r block fails"));
         }
+        let fed = !problem.feedforward.is_empty();
+        // Without feedforward the r block is constant, 4 B_r B_r' / (2 sigma2^2 - eps2); with
+        // it, it varies over a box ([`Reduced::theorem1`]).
+        let r_block = if fed { 0.0 } else { 1.0 };
         let k0 = imat::add(
             &imat::add(&eye(eps2 + 2.0), &imat::scale(&xi, 4.0 * problem.decay)),
-            &br.map(|row| row.map(|v| v * (sq(problem.sigma2).recip() * 4.0))),
+            &br.map(|row| row.map(|v| v * (sq(problem.sigma2).recip() * 4.0 * r_block))),
         );
         let congruent = |m: &IMat3| imat::mul(&imat::mul(&l, m), &l_t);
         let x_s = congruent(&xi);
@@ -173,7 +194,9 @@ impl Reduced {
             norm_bound(&x_s),
             sampled.as_ref().map_or(0.0, |s| norm_bound(&s.w_inv)),
         ];
+        let feedforward = fed.then(|| feedforward_part(problem, &l, &xi, eps2, sq(problem.sigma2)));
         Ok(Reduced {
+            feedforward,
             norms,
             x: xi,
             l,
@@ -207,10 +230,16 @@ impl Reduced {
     /// Theorem 1's reduced matrix after the congruence, negated: positive definite
     /// exactly when the condition holds strictly (with integral action: when it does, see
     /// [`Augmented`]). `lb` are the products `L B P_i` of [`Reduced::factors`], the first
-    /// the closed loop `L B F X L'`; `bg` is `B G`.
-    pub fn theorem1<T: Num>(&self, lb: &[M3<T>], bg: &M3<T>) -> M3<T> {
+    /// the closed loop `L B F X L'`; `bg` is `B G`, `bl` is `B L` (with feedforward).
+    pub fn theorem1<T: Num>(&self, lb: &[M3<T>], bg: &M3<T>, bl: &M3<T>) -> M3<T> {
         let a = &lb[0];
         let mut r = imat::add(&imat::scale(&imat::he(a), 2.0), &imat::constant(&self.k0_s));
+        if let Some(ff) = &self.feedforward {
+            // L D D' L' w2 with D = B_r - B L.
+            let ld = self.channel(ff, bl);
+            let dd = imat::mul(&ld, &imat::transpose(&ld));
+            r = imat::add(&r, &dd.map(|row| row.map(|v| v.mul_const(ff.w2))));
+        }
         if let Some(wc) = self.c_weight {
             // L C = 2 L (B G - A_r) X.
             let lc = imat::scale(
@@ -228,6 +257,27 @@ impl Reduced {
             Some(aug) => aug.theorem1(&t1, lb),
             None => t1,
         }
+    }
+
+    /// `L (B_r - B L_ff)` for `bl = B L_ff`.
+    fn channel<T: Num>(&self, ff: &Feedforward, bl: &M3<T>) -> M3<T> {
+        imat::mul_const_left(&self.l, &imat::sub(&imat::constant(&ff.b_r), bl))
+    }
+
+    /// Eq. FF4's reduced matrix after the congruence, negated: `-(2 He(A~) + L (2 beta X +
+    /// eps2 I) L' + 4 c^2 / (1 - eps2) (L D)(L D)')`, positive definite exactly when the
+    /// invariance holds strictly at the point (the input block `1 - eps2` is checked once);
+    /// `None` unless the design has the feedforward's invariance.
+    pub fn invariance<T: Num>(&self, lb: &[M3<T>], bl: &M3<T>) -> Option<M3<T>> {
+        let ff = self.feedforward.as_ref()?;
+        let (k, weight) = ff.invariance.as_ref()?;
+        let ld = self.channel(ff, bl);
+        let dd = imat::mul(&ld, &imat::transpose(&ld));
+        let r = imat::add(
+            &imat::add(&imat::scale(&imat::he(&lb[0]), 2.0), &imat::constant(k)),
+            &dd.map(|row| row.map(|v| v.mul_const(*weight))),
+        );
+        Some(imat::scale(&r, -1.0))
     }
 
     /// The sampled-data condition's reduced matrix after the congruence: positive definite
@@ -307,6 +357,42 @@ impl Reduced {
     /// `L W L'`, with a sample rate (positive definite exactly when `W` is).
     pub fn w(&self) -> Option<&IMat3> {
         self.sampled.as_ref().map(|s| &s.w)
+    }
+}
+
+/// The feedforward's constant parts for `problem` with the congruence `l` and `X` (`xi`);
+/// `sq2 = 2 sigma2^2 - eps2` (NaN when not positive, so that nothing is proved).
+fn feedforward_part(
+    problem: &Problem,
+    l: &IMat3,
+    xi: &IMat3,
+    eps2: Interval,
+    sq2: Interval,
+) -> Feedforward {
+    let mut b_r = imat::ZERO;
+    for (r, row) in b_r.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = Interval::point(problem.b_r[r].get(c).copied().unwrap_or(0.0));
+        }
+    }
+    let congruent = |m: &IMat3| imat::mul(&imat::mul(l, m), &imat::transpose(l));
+    let invariance = problem.ff_invariance().then(|| {
+        let beta = Interval::point(problem.decay);
+        let k = imat::add(&imat::scale(xi, 2.0 * problem.decay), &eye(eps2));
+        // 4 c^2 / (1 - eps2), c^2 = 1 / (2 beta s / r_max^2); NaN unless 1 - eps2 > 0.
+        let level = Interval::point(problem.invariance_level());
+        let block = Interval::point(1.0) - eps2;
+        let weight = if block.lo > 0.0 {
+            (beta * level * 2.0).recip() * 4.0 * block.recip()
+        } else {
+            Interval::new(f64::NAN, f64::NAN)
+        };
+        (congruent(&k), weight)
+    });
+    Feedforward {
+        b_r,
+        w2: sq2.recip() * 4.0,
+        invariance,
     }
 }
 

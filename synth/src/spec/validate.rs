@@ -468,8 +468,9 @@ fn feedforward_fits(s: &Synthesis, raw: &RawSpec, inputs: usize, p: &mut Problem
             not_yet("integral action (synthesis.integral = true)"),
         );
     }
-    if s.refine || s.prove.is_some() {
-        p.add("synthesis.feedforward", not_yet("the whole-workspace prover (robust = \"proved\", prove = true): choose robust = \"grid\""));
+    let proved = s.refine || s.prove.is_some();
+    if proved && (s.model_error_bound.is_some() || inputs > 3) {
+        p.add("synthesis.feedforward", not_yet("the whole-workspace prover (robust = \"proved\", prove = true) with a norm-bound model error or more than 3 reference inputs: choose robust = \"grid\""));
     }
     if inputs > crate::dense::MAX_SIDE {
         p.add(
