@@ -18,7 +18,7 @@ use std::fmt;
 
 use minijinja::{Environment, context};
 
-pub use contract::{ABI_VERSION, CommandBound, Contract};
+pub use contract::{ABI_VERSION, ABI_VERSION_FEEDFORWARD, CommandBound, Contract};
 
 pub mod contract;
 pub mod fixed;

@@ -22,6 +22,7 @@
 )]
 
 pub mod firmware_line;
+pub mod firmware_line_ff;
 pub mod firmware_line_fixed;
 pub mod firmware_line_mode;
 pub mod firmware_line_pi;

@@ -124,12 +124,26 @@ fn harness(spec: &Spec) -> String {
             format!("{n}_control(&st, in, in + 3, u)"),
             "for (i = 0; i < 3; i++) put(st.z[i]);".to_string(),
         )
+    } else if spec.synthesis.feedforward {
+        // A module with feedforward also takes r: the line's input, 1, in every entry.
+        (
+            format!("static {real} ff_r[{upper}_REFERENCE_INPUTS];"),
+            format!("({n}_fill_r(), {n}_control(in, in + 3, ff_r, u))"),
+            String::new(),
+        )
     } else {
         (
             String::new(),
             format!("{n}_control(in, in + 3, u)"),
             String::new(),
         )
+    };
+    let state = if spec.synthesis.feedforward {
+        format!(
+            "{state}\nstatic void {n}_fill_r(void) {{ int k; for (k = 0; k < {upper}_REFERENCE_INPUTS; k++) ff_r[k] = 1; }}"
+        )
+    } else {
+        state
     };
     format!(
         r#"#include <stdio.h>
@@ -255,12 +269,22 @@ fn pairs(spec: &Spec, seed: u64) -> Vec<[f64; 6]> {
 type Outputs = (i32, Vec<String>, bool);
 
 /// The Rust f32 module `$m` on one input: `(code, u and w as bits, in_workspace)`.
+/// `try_control` of module `m`, with `r = 1` in every entry for a module with feedforward.
+macro_rules! try_control {
+    ($m:ident, , $eta:expr, $eta_r:expr) => {
+        $m::try_control($eta, $eta_r)
+    };
+    ($m:ident, ff, $eta:expr, $eta_r:expr) => {
+        $m::try_control($eta, $eta_r, &[1.0; $m::REFERENCE_INPUTS])
+    };
+}
+
 macro_rules! rust_f32_module {
-    ($m:ident, $v:expr) => {{
+    ($m:ident, $v:expr $(, $ff:ident)?) => {{
         use generated::$m as m;
         let v: &[f32; 6] = $v;
         let (eta, eta_r) = ([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
-        let (code, u) = match m::try_control(&eta, &eta_r) {
+        let (code, u) = match try_control!(m, $($ff)?, &eta, &eta_r) {
             Ok(u) => (0, u),
             Err(m::Fault::NonFiniteInput) => (1, [0.0; 3]),
             Err(m::Fault::Overflow) => (2, [0.0; 3]),
@@ -279,6 +303,7 @@ fn rust_f32(name: &str, v: &[f32; 6]) -> Outputs {
     match name {
         "firmware_line" => rust_f32_module!(firmware_line, v),
         "firmware_line_mode" => rust_f32_module!(firmware_line_mode, v),
+        "firmware_line_ff" => rust_f32_module!(firmware_line_ff, v, ff),
         "paper_line" => rust_f32_module!(paper_line, v),
         _ => panic!("a new f32 spec with C output, `{name}`: add its Rust module here"),
     }
@@ -390,10 +415,19 @@ fn c_f32_matches_synth_and_the_rust_module() {
                 [0, 1, 2].map(|k| f64::from(v[k])),
                 [3, 4, 5].map(|k| f64::from(v[k])),
             );
-            let exact = clamped(spec, ctl.control(&eta, &eta_r, &[]), |v| {
-                f64::from(v as f32)
-            });
-            let scale = term_scale(&ctl, &eta, &eta_r);
+            // A module with feedforward ran with r = 1 in every entry (the harness).
+            let r = vec![
+                1.0;
+                if spec.synthesis.feedforward {
+                    spec.reference.inputs()
+                } else {
+                    0
+                }
+            ];
+            let exact = clamped(spec, ctl.control(&eta, &eta_r, &r), |v| f64::from(v as f32));
+            let ff = ctl.feedforward(&eta, &r);
+            let scale =
+                term_scale(&ctl, &eta, &eta_r).map(|s| s + ff.iter().map(|v| v.abs()).sum::<f64>());
             for k in 0..3 {
                 let u = f64::from(f32::from_bits(
                     u32::from_str_radix(&line[1 + k], 16).unwrap(),

@@ -127,6 +127,23 @@ fn the_loader_checks_every_shipped_c_modules_contract_before_calling_it() {
             .sample_rate_hz
             .map_or(0, |r| (1e9 / r).round() as u64);
         let (right, wrong) = types(spec);
+        if spec.synthesis.feedforward {
+            // Its control function also takes r: version 2, which this loader (built for
+            // version 1) refuses before calling anything.
+            let bad = load(&exe, &lib, &spec.name, right, &sha, period);
+            assert_eq!(bad.code, 3, "{}: {}", spec.name, bad.stderr);
+            assert!(
+                bad.stderr.contains("version") && !bad.stdout.contains("u = "),
+                "{}: {}",
+                spec.name,
+                bad.stderr
+            );
+            println!(
+                "{}: ABI version 2 (takes r), refused by a version-1 loader",
+                spec.name
+            );
+            continue;
+        }
         let ok = load(&exe, &lib, &spec.name, right, &sha, period);
         assert_eq!(ok.code, 0, "{}: {}{}", spec.name, ok.stdout, ok.stderr);
         let u: Vec<f64> = ok
@@ -190,7 +207,13 @@ macro_rules! rust_contract {
         use generated::$module as m;
         let spec =
             Spec::load(&root().join(concat!("specs/", stringify!($module), ".toml"))).unwrap();
-        assert_eq!(m::ABI_VERSION, codegen::ABI_VERSION);
+        // A module whose control function also takes r (feedforward) is version 2.
+        let abi = if spec.synthesis.feedforward {
+            codegen::ABI_VERSION_FEEDFORWARD
+        } else {
+            codegen::ABI_VERSION
+        };
+        assert_eq!(m::ABI_VERSION, abi, "{}", spec.name);
         let size = match spec.output.float {
             FloatType::F32 | FloatType::Fixed => 4,
             FloatType::F64 => 8,
@@ -230,6 +253,7 @@ macro_rules! rust_contract {
 fn the_rust_modules_state_the_same_contract() {
     let checked = [
         rust_contract!(firmware_line),
+        rust_contract!(firmware_line_ff),
         rust_contract!(firmware_line_fixed),
         rust_contract!(firmware_line_mode),
         rust_contract!(firmware_line_pi),

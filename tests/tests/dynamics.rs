@@ -367,3 +367,25 @@ fn certify_reports_where_the_frozen_loop_survives_the_mode() {
         .contains("(100.0 %)")
     );
 }
+
+#[test]
+fn firmware_line_ff_s_loop_poles_stay_within_its_bandwidth_bound_and_it_tracks_with_the_mode() {
+    // The redesign with the feedforward: every pole along the line within 12 1/s (the spec's
+    // max_bandwidth, below the 6-Hz mode's 15.1 1/s at a damping ratio of 0.2), stable.
+    let poles = loop_poles_along_the_line("firmware_line_ff.toml", 60.0);
+    let fastest = poles.iter().map(|p| -p.0).fold(0.0, f64::max);
+    let slowest = poles.iter().map(|p| -p.0).fold(f64::INFINITY, f64::min);
+    let imag = poles.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
+    println!(
+        "firmware_line_ff: -Re(lambda) from {slowest:.3} to {fastest:.3} 1/s, |Im| <= {imag:.3}"
+    );
+    assert!(slowest > 0.0 && fastest <= 12.0, "{slowest} {fastest}");
+    // At 40 Hz with the spec's model error and its 7-Hz mode: tracks the line, ends within
+    // 1 mm, tendons within the certified bound; today's firmware_line leaves the workspace.
+    let v = simulate("firmware_line_ff.toml", &["--rate", "40"]);
+    assert!(!diverged(&v), "{v}");
+    assert!(v["final_error"].as_f64().unwrap() < 1e-3, "{v}");
+    let bound = generated::firmware_line_ff::TENDON_BOUND.unwrap();
+    let top = bound.iter().copied().fold(0.0, f64::max);
+    assert!(v["max_tendon_speed"].as_f64().unwrap() <= top, "{v}");
+}

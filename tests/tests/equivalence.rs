@@ -49,7 +49,7 @@ fn term_scale(ctl: &FuzzyController, eta: &Vec3, eta_r: &Vec3) -> Vec3 {
 /// its type with `round`) and through synth; returns the worst error relative to
 /// `|u_k| + s_k` and to `|u_k|` alone (for the record).
 fn compare(
-    name: &str,
+    (name, r): (&str, &[f64]),
     generated: impl Fn(&Vec3, &Vec3) -> Vec3,
     round: impl Fn(f64) -> f64,
     rel: f64,
@@ -64,9 +64,10 @@ fn compare(
     let limit = spec.synthesis.max_tendon_speed.map(|l| l.map(&round));
     for n in 0..PAIRS {
         let (eta, eta_r) = (draw(), draw());
-        let want = synth::controller::clamp(ctl.control(&eta, &eta_r, &[]), limit.as_ref());
+        let want = synth::controller::clamp(ctl.control(&eta, &eta_r, r), limit.as_ref());
         let got = generated(&eta, &eta_r);
-        let s = term_scale(&ctl, &eta, &eta_r);
+        let ff = ctl.feedforward(&eta, r);
+        let s = term_scale(&ctl, &eta, &eta_r).map(|v| v + ff.iter().map(|x| x.abs()).sum::<f64>());
         for k in 0..3 {
             let err = (got[k] - want[k]).abs();
             let allowed = rel * want[k].abs() + floor * s[k];
@@ -177,7 +178,7 @@ macro_rules! f64_module {
         fn $test() {
             assert_eq!(generated::$m::RULES, load(stringify!($m)).1.f.len());
             compare(
-                stringify!($m),
+                (stringify!($m), &[]),
                 |e, r| generated::$m::control(e, r),
                 |v| v,
                 1e-12,
@@ -194,7 +195,7 @@ macro_rules! f32_module {
             assert_eq!(generated::$m::RULES, load(stringify!($m)).1.f.len());
             let to32 = |v: &Vec3| v.map(|x| x as f32);
             compare(
-                stringify!($m),
+                (stringify!($m), &[]),
                 |e, r| generated::$m::control(&to32(e), &to32(r)).map(f64::from),
                 |v| f64::from(v as f32),
                 1e-5,
@@ -206,6 +207,19 @@ macro_rules! f32_module {
 
 f32_module!(firmware_line_agrees, firmware_line);
 f32_module!(firmware_line_mode_agrees, firmware_line_mode);
+
+/// A module with feedforward: the same comparison with `r = 1`, the line's input.
+#[test]
+fn firmware_line_ff_agrees() {
+    let to32 = |v: &Vec3| v.map(|x| x as f32);
+    compare(
+        ("firmware_line_ff", &[1.0]),
+        |e, r| generated::firmware_line_ff::control(&to32(e), &to32(r), &[1.0]).map(f64::from),
+        |v| f64::from(v as f32),
+        1e-5,
+        1e-5,
+    );
+}
 f32_module!(paper_line_agrees, paper_line);
 f64_module!(paper_line_sigma100_agrees, paper_line_sigma100);
 f64_module!(paper_ellipse_agrees, paper_ellipse);
@@ -220,6 +234,7 @@ fn every_shipped_spec_is_compared() {
     // tests/tests/integral.rs.
     let tested = [
         "firmware_line",
+        "firmware_line_ff",
         "firmware_line_fixed",
         "firmware_line_mode",
         "firmware_line_pi",
@@ -243,7 +258,7 @@ fn the_comparison_can_fail() {
     // A controller off by one part in 1e9 fails the f64 tolerance.
     let r = std::panic::catch_unwind(|| {
         compare(
-            "paper_ellipse",
+            ("paper_ellipse", &[]),
             |e, r| generated::paper_ellipse::control(e, r).map(|u| u * (1.0 + 1e-9)),
             |v| v,
             1e-12,
