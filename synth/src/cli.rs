@@ -497,8 +497,12 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
         .chain(c_files.into_iter().flatten())
         .map(|p| crate::diag::shown(&p).clone())
         .collect();
+    let invariance = file
+        .certificate
+        .as_ref()
+        .and_then(|c| c.envelope_invariance.as_deref());
     let text = solved_text(&spec, &design, &written.join(", "), elapsed_ms)
-        + &optimum_text(&spec, &design);
+        + &optimum_text(&spec, &design, invariance);
     let text = match &grid {
         Some(r) => text + &grid_text(r, ""),
         None => text,
@@ -938,7 +942,7 @@ fn write_design(
 }
 
 /// The objective's line of `synth solve`'s report, and the tendon bound when there is one.
-fn optimum_text(spec: &Spec, design: &synthesis::Design) -> String {
+fn optimum_text(spec: &Spec, design: &synthesis::Design, invariance: Option<&str>) -> String {
     let o = &design.optimum;
     let mut out = String::new();
     match o.objective {
@@ -974,6 +978,8 @@ fn optimum_text(spec: &Spec, design: &synthesis::Design) -> String {
         });
         let invariance = if design.certificate.envelope_invariant == Some(false) {
             " (A_r != 0: that the error stays in E is assumed, not proved; eta_r in the workspace)"
+        } else if !design.l.is_empty() && invariance == Some("proved") {
+            " (with the feedforward E's invariance is eq. FF4, proved on the whole workspace with the rest)"
         } else if !design.l.is_empty() {
             " (with the feedforward E's invariance is eq. FF4, checked on the fuzzy model and at the robust points)"
         } else {

@@ -95,6 +95,12 @@ const fn case(
 /// field cannot act and is refused.
 const CASES: &[Case] = &[
     case(
+        "synthesis.feedforward",
+        &[],
+        &[("synthesis.feedforward", Some("true"))],
+        Changes,
+    ),
+    case(
         "synthesis.max_bandwidth",
         &[],
         &[("synthesis.max_bandwidth", Some("5.0"))],

@@ -20,8 +20,13 @@ fn gains_path() -> std::path::PathBuf {
 }
 
 fn load() -> (synth::spec::Spec, synth::gains::GainsFile) {
-    let sp = synth::spec::Spec::load(&spec(&format!("{NAME}.toml"))).unwrap();
-    let g = synth::gains::GainsFile::load_for(&gains_path(), &sp).unwrap();
+    load_named(NAME)
+}
+
+fn load_named(name: &str) -> (synth::spec::Spec, synth::gains::GainsFile) {
+    let sp = synth::spec::Spec::load(&spec(&format!("{name}.toml"))).unwrap();
+    let path = root().join(format!("generated/gains/{name}.gains.toml"));
+    let g = synth::gains::GainsFile::load_for(&path, &sp).unwrap();
     (sp, g)
 }
 
@@ -170,10 +175,17 @@ fn lambda_min(m: &[f64], n: usize) -> f64 {
 /// At every rule pair, every corner of every recorded cell: each rule's own loop is Hurwitz
 /// (continuous) and Schur (one 40-Hz tick), and the cell's `X` is a common Lyapunov matrix
 /// of every pair's `A_ij + A_ji` in both senses: `-(S X + X S') > 0` and `[[2X, S_d X],
-/// [X S_d', 2X]] > 0`. No solver, no arcsynth matrix: this file builds the loops.
+/// [X S_d', 2X]] > 0`. No solver, no arcsynth matrix: this file builds the loops. For the
+/// redesign and for its variant with the feedforward of `r`.
 #[test]
 fn the_recorded_mode_certificate_holds_without_the_solver() {
-    let (sp, g) = load();
+    for name in [NAME, "firmware_line_ff"] {
+        recorded_mode_certificate_holds(name);
+    }
+}
+
+fn recorded_mode_certificate_holds(name: &str) {
+    let (sp, g) = load_named(name);
     let mode = g.certificate.as_ref().unwrap().mode.clone().unwrap();
     assert_eq!(
         (mode.frequency_hz, mode.damping_ratio),
@@ -239,7 +251,7 @@ fn the_recorded_mode_certificate_holds_without_the_solver() {
         }
     }
     println!(
-        "{} cell(s): local loops' abscissa at most {slowest:.4} 1/s, spectral radius of a tick at most {radius:.4}; lambda_min of -(S X + X S') at least {worst_c:.4e}, of the sampled pair at least {worst_d:.4e}",
+        "{name}: {} cell(s): local loops' abscissa at most {slowest:.4} 1/s, spectral radius of a tick at most {radius:.4}; lambda_min of -(S X + X S') at least {worst_c:.4e}, of the sampled pair at least {worst_d:.4e}",
         mode.cell.len()
     );
     assert!(slowest < 0.0 && radius < 1.0);
