@@ -584,14 +584,7 @@ pub fn solve_spec_observed(
     let (design, proof) = outcome.map_err(|e| (e, elapsed_ms))?;
     let mut file = GainsFile::from_design(spec, &path.to_string_lossy(), &design);
     if let (Some(c), Some((p, _))) = (file.certificate.as_mut(), &proof) {
-        c.proof = Some(p.clone());
-        // With feedforward the invariance (eq. FF4) is proved when the proof covers it on
-        // the whole workspace.
-        let covers =
-            p.proved_fraction >= 1.0 && p.conditions.iter().any(|n| n == crate::prove::INVARIANCE);
-        if covers && c.envelope_invariance.as_deref() == Some("checked") {
-            c.envelope_invariance = Some("proved".into());
-        }
+        c.attach_proof(p.clone());
     }
     let checked = rendered_certified(spec, path, &file)
         .and_then(|()| fixed_accurate(spec, path, &file))

@@ -244,6 +244,22 @@ pub struct RenderedCheck {
     pub gain_error: Option<f64>,
 }
 
+impl CertificateInfo {
+    /// Records the whole-workspace proof. With feedforward the ellipsoid's invariance (eq.
+    /// FF4) is then `"proved"` when the proof covers it on the whole workspace.
+    pub fn attach_proof(&mut self, proof: crate::prove::Proof) {
+        let covers = proof.proved_fraction >= 1.0
+            && proof
+                .conditions
+                .iter()
+                .any(|n| n == crate::prove::INVARIANCE);
+        if covers && self.envelope_invariance.as_deref() == Some("checked") {
+            self.envelope_invariance = Some("proved".into());
+        }
+        self.proof = Some(proof);
+    }
+}
+
 impl RenderedCheck {
     /// Checks the gains `spec`'s module holds for the design `(x, f, g)` against
     /// `problem` (the spec's levels).

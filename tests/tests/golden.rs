@@ -93,7 +93,7 @@ fn fresh_gains(spec: &Spec, source: &str) -> GainsFile {
                 .unwrap_or_else(|e| panic!("{source}: {e:?}"));
         design.optimum.refinement = Some(refinement);
         let mut file = GainsFile::from_design(spec, source, &design);
-        file.certificate.as_mut().unwrap().proof = Some(proof);
+        file.certificate.as_mut().unwrap().attach_proof(proof);
         return with_mode(spec, file, &settings);
     }
     let points: Vec<_> = spec.model.local.iter().map(|m| m.point).collect();
