@@ -299,6 +299,9 @@ pub struct Spec {
     pub fuzzy: FuzzySettings,
     /// The fuzzy model: memberships and local models `B_i`.
     pub model: FuzzyModel,
+    /// The feedforward `L_j` (3 x m), one per rule, fitted along the reference with
+    /// `synthesis.feedforward = true` (docs/synthesis.md, eq. FF3); empty without.
+    pub feedforward: Vec<crate::dense::Dense>,
     /// The reference model.
     pub reference: Reference,
     /// Synthesis parameters.

@@ -147,34 +147,8 @@ fn base_problem(spec: &Spec) -> Problem {
         objective: spec.synthesis.objective,
         integral: spec.synthesis.integral,
         max_bandwidth: spec.synthesis.max_bandwidth,
-        feedforward: feedforward_of(spec),
+        feedforward: spec.feedforward.clone(),
     }
-}
-
-/// The spec's feedforward `L_j` (eq. FF3), or none. The spec's validation bounds the fit's
-/// size, and the local models are invertible (the fuzzy model's condition numbers are
-/// checked), so a fit that fails leaves the design without feedforward, which the gains file
-/// then shows.
-pub fn feedforward_of(spec: &Spec) -> Vec<crate::dense::Dense> {
-    if !spec.synthesis.feedforward {
-        return Vec::new();
-    }
-    let r = &spec.reference;
-    let task = crate::feedforward::Task {
-        a_r: &r.a_r,
-        b_r: &r.b_r,
-        initial: r.initial,
-        schedule: &r.schedule,
-    };
-    let b: Vec<Mat3> = spec.model.local.iter().map(|m| m.b).collect();
-    crate::feedforward::fit(
-        &spec.model.rules,
-        &b,
-        &spec.manipulator,
-        &spec.workspace,
-        &task,
-    )
-    .unwrap_or_default()
 }
 
 /// The robust points of `spec`: every point of its `certify_grid` grid, once per

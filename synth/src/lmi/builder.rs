@@ -603,8 +603,10 @@ impl<'a> Builder<'a> {
         let one = AffMat::from_fn(1, 1, |_, _| Affine::constant(1.0));
         for j in 0..self.problem.rules() {
             for (k, mu_k) in mu.iter().enumerate() {
-                // The feedback's share: the feedforward takes |L_jk r| <= |L_jk| r_max.
-                let mu_fb = mu_k - self.problem.feedforward_speed(j, k);
+                // The feedback's share: the feedforward takes |L_jk r| <= |L_jk| r_max. Where it
+                // takes all of it the row is (nearly) infeasible, kept finite: the check then
+                // finds the limit broken.
+                let mu_fb = (mu_k - self.problem.feedforward_speed(j, k)).max(1e-9 * mu_k);
                 let a = self.m[j].row(k).scaled(root_s / mu_fb);
                 let b = self.n[j].row(k).scaled(root_s / mu_fb);
                 self.bound_cone(&a, &b, &one);

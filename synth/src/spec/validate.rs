@@ -132,6 +132,16 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         initial: r.initial,
         schedule,
     };
+    let feedforward = feedforward_fit(
+        &synthesis,
+        &model,
+        (&manipulator, &workspace),
+        &reference,
+        p,
+    );
+    if !p.is_empty() {
+        return None;
+    }
     Some(Spec {
         file: path.to_path_buf(),
         source: source.to_string(),
@@ -143,11 +153,47 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         workspace,
         fuzzy,
         model,
+        feedforward,
         reference,
         synthesis,
         simulation,
         output: raw.output,
     })
+}
+
+/// With `synthesis.feedforward`, the `L_j` of eq. FF3 fitted along the reference (none
+/// without); a fit that cannot be made is an error at the field, never a design without it.
+fn feedforward_fit(
+    s: &Synthesis,
+    model: &FuzzyModel,
+    (manipulator, workspace): (&Manipulator, &Workspace),
+    r: &Reference,
+    p: &mut Problems,
+) -> Vec<crate::dense::Dense> {
+    if !s.feedforward {
+        return Vec::new();
+    }
+    let task = crate::feedforward::Task {
+        a_r: &r.a_r,
+        b_r: &r.b_r,
+        initial: r.initial,
+        schedule: &r.schedule,
+    };
+    let b: Vec<_> = model.local.iter().map(|m| m.b).collect();
+    match crate::feedforward::fit(&model.rules, &b, manipulator, workspace, &task) {
+        Ok(l) => l,
+        Err(e) => {
+            let why = match e {
+                crate::feedforward::FitError::TooLarge(n) => format!(
+                    "at most {} feedforward entries (3 x inputs x rules) are fitted, this spec has {n}",
+                    crate::feedforward::MAX_UNKNOWNS
+                ),
+                crate::feedforward::FitError::Singular => "the fit of L_j along the reference (docs/synthesis.md, eq. FF3) has no unique solution: a local model is singular".into(),
+            };
+            p.add("synthesis.feedforward", why);
+            Vec::new()
+        }
+    }
 }
 
 /// `[manipulator.dynamics]`: a mode needs its frequency and its damping ratio.
@@ -485,20 +531,6 @@ fn feedforward_fits(s: &Synthesis, raw: &RawSpec, inputs: usize, p: &mut Problem
         p.add(
             "output.float",
             not_yet("the integer controller: choose float = \"f32\" or \"f64\""),
-        );
-    }
-    let rules: usize = [&raw.fuzzy.x, &raw.fuzzy.y, &raw.fuzzy.z]
-        .iter()
-        .map(|v| v.values.len().max(1))
-        .product();
-    let unknowns = 3 * inputs.max(1) * rules;
-    if unknowns > crate::feedforward::MAX_UNKNOWNS {
-        p.add(
-            "synthesis.feedforward",
-            format!(
-                "at most {} feedforward entries (3 x inputs x rules) are fitted, this spec has {unknowns}",
-                crate::feedforward::MAX_UNKNOWNS
-            ),
         );
     }
 }
