@@ -7,11 +7,12 @@
 
 use std::path::Path;
 
-use codegen::{Controller, Float, RenderError, Sigmoid, Term, Variable};
+use codegen::{Controller, RenderError};
 
-use crate::gains::{self, GainsFile};
-use crate::membership;
-use crate::spec::{FloatType, Spec};
+use crate::blueprint::bare;
+pub use crate::blueprint::fixed_design;
+use crate::gains::GainsFile;
+use crate::spec::Spec;
 
 /// The renderer's input for `spec` with the gains of `file`.
 ///
@@ -76,67 +77,6 @@ fn command_bound(spec: &Spec, file: &GainsFile) -> Option<codegen::CommandBound>
     })
 }
 
-/// What the renderer's input takes from the spec alone: no gains (empty `f`, `g`), the
-/// spec's operating points, its levels, no provenance beyond its name and hash.
-fn bare(spec: &Spec) -> Controller {
-    let term = |t: &membership::Term| Term {
-        rise: t.rise.map(|s| Sigmoid {
-            at: s.at,
-            width: s.width,
-        }),
-        fall: t.fall.map(|s| Sigmoid {
-            at: s.at,
-            width: s.width,
-        }),
-    };
-    let variables = spec.model.rules.vars.clone().map(|p| Variable {
-        terms: p.terms.iter().map(term).collect(),
-        values: p.values,
-    });
-    let s = &spec.synthesis;
-    Controller {
-        name: spec.name.clone(),
-        description: spec.description.clone(),
-        spec_file: String::new(),
-        spec_sha256: spec.design_sha256.clone(),
-        gains_file: String::new(),
-        command: String::new(),
-        arcsynth_version: gains::ARCSYNTH_VERSION.to_string(),
-        float: float_of(spec.output.float),
-        workspace: spec.workspace.axes(),
-        variables,
-        points: spec.model.local.iter().map(|m| m.point).collect(),
-        f: Vec::new(),
-        g: Vec::new(),
-        l: Vec::new(),
-        local_models: spec.model.local.iter().map(|m| m.b).collect(),
-        a_r: spec.reference.a_r,
-        b_r: spec.reference.b_r.clone(),
-        sigma: [s.sigma1, s.sigma2],
-        eps: [s.eps1, s.eps2],
-        margin: f64::NAN,
-        rendered_check: String::new(),
-        integral: None,
-        contract: codegen::Contract {
-            period: s.sample_rate_hz.map(|r| 1.0 / r),
-            limit: s.max_tendon_speed,
-            bound: None,
-            tendon_angles_deg: spec.manipulator.psi_deg(),
-            tendon_radius: spec.manipulator.d(),
-            reference_initial: spec.reference.initial,
-            schedule: spec.reference.schedule.clone(),
-        },
-    }
-}
-
-fn float_of(t: FloatType) -> Float {
-    match t {
-        FloatType::F32 => Float::F32,
-        FloatType::F64 => Float::F64,
-        FloatType::Fixed => Float::Fixed,
-    }
-}
-
 /// The header's line on the independent check of the gains as the module holds them.
 fn rendered_check(file: &GainsFile) -> String {
     let cert = file.certificate.as_ref();
@@ -158,22 +98,6 @@ fn rendered_check(file: &GainsFile) -> String {
         text.push_str(&m.sentence());
     }
     text
-}
-
-/// The fixed-point design the generator makes for `spec` with gains `f`, `g` (the
-/// integer gains, formats and error bound of its `control_fixed`).
-pub fn fixed_design(
-    spec: &Spec,
-    f: &[codegen::Mat3],
-    g: &[codegen::Mat3],
-) -> Result<codegen::fixed::FixedDesign, String> {
-    let c = Controller {
-        f: f.to_vec(),
-        g: g.to_vec(),
-        float: Float::Fixed,
-        ..bare(spec)
-    };
-    codegen::fixed::design(&c).map_err(|e| e.to_string())
 }
 
 /// The rendered files of one controller.
@@ -217,6 +141,6 @@ pub fn render(c: &Controller, code_dir: &Path) -> Result<Rendered, String> {
     let mut names = generated_modules(code_dir)
         .map_err(|e| format!("cannot list {}: {e}", crate::diag::shown(code_dir)))?;
     names.push(c.name.clone());
-    let lib = codegen::render_lib(&names, gains::ARCSYNTH_VERSION).map_err(|e| e.to_string())?;
+    let lib = codegen::render_lib(&names, crate::ARCSYNTH_VERSION).map_err(|e| e.to_string())?;
     Ok(Rendered { module, lib })
 }

@@ -19,8 +19,8 @@ use crate::mat3::{Mat3, Vec3};
 use crate::spec::Spec;
 use crate::synthesis::Design;
 
-/// arcsynth's version.
-pub const ARCSYNTH_VERSION: &str = env!("CARGO_PKG_VERSION");
+pub use crate::ARCSYNTH_VERSION;
+pub use crate::synthesis::modal::{ModeCellInfo, ModeCertificateInfo};
 /// Clarabel's version, from `Cargo.lock` at build time.
 pub const CLARABEL_VERSION: &str = env!("SYNTH_CLARABEL_VERSION");
 
@@ -157,61 +157,6 @@ pub struct CertificateInfo {
     /// mode over a range (docs/dynamics.md), for the gains as the module holds them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mode: Option<ModeCertificateInfo>,
-}
-
-/// `[certificate.mode]`: eqs. (D7) and (D8) of docs/dynamics.md hold for every mode in the
-/// range, cell by cell, each cell with its own Lyapunov matrix, checked independently of
-/// the solver for the gains as the module holds them.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ModeCertificateInfo {
-    /// The range's frequencies (Hz).
-    pub frequency_hz: [f64; 2],
-    /// The range's damping ratios.
-    pub damping_ratio: [f64; 2],
-    /// What was checked, in words.
-    pub conditions: Vec<String>,
-    /// `"f32"`, `"f64"` or `"fixed"`: the precision of the gains checked.
-    pub precision: String,
-    /// The smallest slack over every cell and condition.
-    pub margin: f64,
-    /// Where it is.
-    pub worst: String,
-    /// The cells, in the order of their low corners.
-    pub cell: Vec<ModeCellInfo>,
-}
-
-impl ModeCertificateInfo {
-    /// One sentence for a module's header.
-    pub fn sentence(&self) -> String {
-        let range = crate::modal::ModeRange {
-            frequency_hz: self.frequency_hz,
-            damping_ratio: self.damping_ratio,
-        };
-        format!(
-            "With the arm's first bending mode anywhere in {} between the commanded pose and the tip, the loop is certified too, for the gains as held in {} ({}; {} cell(s) of the range, one Lyapunov matrix each; docs/dynamics.md), worst margin {:.3e}.",
-            range.describe(),
-            self.precision,
-            self.conditions.join("; "),
-            self.cell.len(),
-            self.margin
-        )
-    }
-}
-
-/// `[[certificate.mode.cell]]`: one cell of the range and its Lyapunov matrix.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ModeCellInfo {
-    /// Frequencies (Hz).
-    pub frequency_hz: [f64; 2],
-    /// Damping ratios.
-    pub damping_ratio: [f64; 2],
-    /// Smallest slack in the cell.
-    pub margin: f64,
-    /// `X` (`V = x' X^-1 x` on `x = [p; q; w; z]`, 9 x 9 or 12 x 12), by rows.
-    #[serde(rename = "X")]
-    pub x: Vec<Vec<f64>>,
 }
 
 /// `[certificate.rendered]`: Theorem 1's conditions checked again (`verify`, independent of
@@ -367,6 +312,27 @@ pub struct RuleGains {
 }
 
 impl GainsFile {
+    /// With `[synthesis.mode]`, searches the certificate with the mode for the file's gains
+    /// (as the module holds them) and records it in the file's certificate; without, does
+    /// nothing. `synth solve` writes nothing when this fails.
+    pub fn attach_mode(
+        &mut self,
+        spec: &Spec,
+        settings: &SolveSettings,
+    ) -> Result<(), crate::synthesis::modal::Failure> {
+        let (f, k, g, l) = (self.f(), self.k(), self.g(), self.l());
+        match crate::synthesis::modal::certificate(spec, (&f, &k, &g, &l), settings) {
+            None => Ok(()),
+            Some(Ok(info)) => {
+                if let Some(c) = self.certificate.as_mut() {
+                    c.mode = Some(info);
+                }
+                Ok(())
+            }
+            Some(Err(e)) => Err(e),
+        }
+    }
+
     /// The gains file for a certified design of `spec` (read from `spec_file`); with the
     /// true-Jacobian grid check when the spec asks for it (`synthesis.certify_grid`).
     pub fn from_design(spec: &Spec, spec_file: &str, d: &Design) -> Self {

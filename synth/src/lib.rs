@@ -9,27 +9,22 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+// The spec-free mathematics, under the names the rest of the crate and its users know.
+pub use arcmath::{
+    dense, dynamics, exact, feedforward, fuzzy, interval, kinematics, lmi, mat3, membership, modal,
+    ode, prove, verify,
+};
+
+pub mod blueprint;
 pub mod budget;
 pub mod cli;
 pub mod controller;
-pub mod dense;
 pub mod diag;
-pub mod dynamics;
 pub mod emit;
-pub mod exact;
-pub mod feedforward;
-pub mod fuzzy;
 pub mod gains;
-pub mod interval;
-pub mod kinematics;
-pub mod lmi;
-pub mod mat3;
-pub mod membership;
-pub mod modal;
-pub mod ode;
+pub mod imperfections;
 pub mod output;
 pub mod plot;
-pub mod prove;
 pub mod refine;
 pub mod report;
 pub mod reproduction;
@@ -37,7 +32,9 @@ pub mod scenario;
 pub mod sim;
 pub mod spec;
 pub mod synthesis;
-pub mod verify;
+
+/// arcsynth's version, recorded in every gains file and generated module.
+pub const ARCSYNTH_VERSION: &str = env!("CARGO_PKG_VERSION");
 
 /// Process exit codes of `synth`, one per outcome.
 pub mod exit {

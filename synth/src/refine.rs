@@ -16,40 +16,18 @@
 //! positive definite wherever the closed loop `A` is nonsingular (docs/certification.md,
 //! "The prover").
 
-use serde::{Deserialize, Serialize};
-
 use crate::lmi::{Problem, SolveSettings};
 use crate::mat3::Vec3;
 use crate::prove::{Proof, ProofError, ProofSettings};
 use crate::spec::Spec;
 use crate::synthesis::{self, Design, SynthesisError};
-
-/// Most solve-and-prove rounds.
-pub const MAX_ROUNDS: usize = 8;
+pub use crate::synthesis::{MAX_ROUNDS, Refinement};
 
 /// The fraction by which a stated decay rate is raised for the synthesis.
 pub const DECAY_BACKOFF: f64 = 0.1;
 
 /// The fraction by which a stated sample period is lengthened for the synthesis.
 pub const SAMPLE_BACKOFF: f64 = 0.1;
-
-/// What the rounds did, recorded in the gains file (`[optimum.refinement]`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Refinement {
-    /// Solve-and-prove rounds run.
-    pub rounds: usize,
-    /// Counterexample (or weakest unproved) points added to the synthesis, each once per
-    /// vertex.
-    pub points_added: usize,
-    /// The decay rate the LMIs were solved for, over the one claimed (`1 + backoff`); 0
-    /// without a decay rate.
-    pub decay_backoff: f64,
-    /// The sample period the LMIs were solved for, over the one claimed (`1 + backoff`); 0
-    /// without a sample rate.
-    #[serde(default)]
-    pub sample_backoff: f64,
-}
 
 /// Why no proved design came out.
 #[derive(Debug)]

@@ -169,6 +169,17 @@ pub struct ModeCertificate {
     pub samples: usize,
 }
 
+impl ModeCertificate {
+    /// Samples per axis of a cell of the mode's range for the sampled condition (eq. D8),
+    /// unless the spec says: its corners.
+    pub const SAMPLES: usize = 2;
+
+    /// Points per axis of the workspace grid where the loop with the mode is imposed with
+    /// the manipulator's own `J(eta)` and every model-error vertex, unless the spec says:
+    /// none (the fuzzy model only, as Theorem 1).
+    pub const GRID: usize = 0;
+}
+
 /// Additive model error of the simulated plant, `dJ(t) = D0 + D1 sin(omega t)`, eq. (31).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -217,7 +228,7 @@ pub struct Simulation {
     pub jacobian_gain: Vec3,
     /// The real loop's imperfections (`[simulation.sensor]`, `[simulation.actuator]`,
     /// `seed`; docs/simulation.md, "The real loop").
-    pub imperfections: crate::sim::Imperfections,
+    pub imperfections: crate::imperfections::Imperfections,
 }
 
 /// Number type of the generated code.

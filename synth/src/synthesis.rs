@@ -21,6 +21,27 @@ use crate::mat3::{Mat3, Vec3, ZERO};
 use crate::spec::Spec;
 use crate::verify::{self, Certificate};
 
+/// Most solve-and-prove rounds of counterexample-guided synthesis (`crate::refine`).
+pub const MAX_ROUNDS: usize = 8;
+
+/// What the rounds of `crate::refine` did, recorded in the gains file (`[optimum.refinement]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Refinement {
+    /// Solve-and-prove rounds run.
+    pub rounds: usize,
+    /// Counterexample (or weakest unproved) points added to the synthesis, each once per
+    /// vertex.
+    pub points_added: usize,
+    /// The decay rate the LMIs were solved for, over the one claimed (`1 + backoff`); 0
+    /// without a decay rate.
+    pub decay_backoff: f64,
+    /// The sample period the LMIs were solved for, over the one claimed (`1 + backoff`); 0
+    /// without a sample rate.
+    #[serde(default)]
+    pub sample_backoff: f64,
+}
+
 /// How the solver run went.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolverRun {
@@ -103,7 +124,7 @@ pub struct Optimum {
     pub solves: usize,
     /// `robust = "proved"`: the solve-and-prove rounds.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub refinement: Option<crate::refine::Refinement>,
+    pub refinement: Option<Refinement>,
 }
 
 /// The problem a validated spec poses: the glue from the input format to the solver's
@@ -282,11 +303,7 @@ pub fn judged_problem(spec: &Spec, claimed_decay: Option<f64>) -> Problem {
 /// grid counted in full, an upper bound on its reachable points; with `robust = "proved"`
 /// every point the rounds can add).
 pub fn dims_of_spec(spec: &Spec) -> lmi::Dims {
-    let rounds = if spec.synthesis.refine {
-        crate::refine::MAX_ROUNDS
-    } else {
-        1
-    };
+    let rounds = if spec.synthesis.refine { MAX_ROUNDS } else { 1 };
     dims_of_round(spec, rounds - 1)
 }
 
@@ -313,16 +330,12 @@ fn dims_of_round(spec: &Spec, round: usize) -> lmi::Dims {
 
 /// What `synth solve` will ask of the solver for `spec`: the largest SDP's size (the last
 /// round's with `robust = "proved"`), the number of solves, and the estimate of them all
-/// (each refinement round at its own size, at most [`crate::refine::MAX_ROUNDS`] rounds;
+/// (each refinement round at its own size, at most [`MAX_ROUNDS`] rounds;
 /// the peak memory is the largest one's). The proofs between rounds are bounded by the box
 /// budget, not here.
 pub fn solve_plan(spec: &Spec) -> (lmi::SdpSize, usize, crate::budget::SolveEstimate) {
     let per_round = crate::budget::solves_for(spec.synthesis.objective);
-    let rounds = if spec.synthesis.refine {
-        crate::refine::MAX_ROUNDS
-    } else {
-        1
-    };
+    let rounds = if spec.synthesis.refine { MAX_ROUNDS } else { 1 };
     let mut total = crate::budget::SolveEstimate {
         seconds: 0.0,
         bytes: 0.0,
@@ -891,7 +904,7 @@ pub fn module_gains(
             if !k.is_empty() {
                 return Err("the integer controller has no integral action yet".into());
             }
-            let d = crate::emit::fixed_design(spec, f, g)?;
+            let d = crate::blueprint::fixed_design(spec, f, g)?;
             let (f, g) = d.real_gains();
             ModuleGains {
                 f,

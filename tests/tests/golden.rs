@@ -109,7 +109,7 @@ fn fresh_gains(spec: &Spec, source: &str) -> GainsFile {
 
 /// The certificate with the arm's mode, as `synth solve` adds it (`[synthesis.mode]`).
 fn with_mode(spec: &Spec, mut file: GainsFile, settings: &synth::lmi::SolveSettings) -> GainsFile {
-    synth::synthesis::modal::attach(spec, &mut file, settings)
+    file.attach_mode(spec, settings)
         .unwrap_or_else(|e| panic!("{}: the certificate with the mode: {e:?}", spec.name));
     file
 }

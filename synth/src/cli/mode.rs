@@ -15,7 +15,7 @@ use crate::synthesis::modal::{self, Failure};
 /// module holds them and records it in `file`; a design without one is not written (exit
 /// 6), as a design whose rendered gains fail.
 pub(super) fn certified(spec: &Spec, path: &Path, file: &mut GainsFile) -> Result<(), CliError> {
-    let found = modal::attach(spec, file, &SolveSettings::default());
+    let found = file.attach_mode(spec, &SolveSettings::default());
     let shown = crate::diag::shown(path);
     match found {
         Ok(()) => Ok(()),

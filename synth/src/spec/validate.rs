@@ -641,8 +641,12 @@ fn mode_certificate(s: &RawSynthesis, p: &mut Problems) -> Option<ModeCertificat
         }
         n
     };
-    let grid = count("grid", raw.grid, crate::synthesis::modal::GRID);
-    let samples = count("samples", raw.samples, crate::synthesis::modal::SAMPLES);
+    let grid = count("grid", raw.grid, crate::spec::ModeCertificate::GRID);
+    let samples = count(
+        "samples",
+        raw.samples,
+        crate::spec::ModeCertificate::SAMPLES,
+    );
     if raw.samples.is_some() && s.sample_rate_hz.is_none() {
         p.add(
             "synthesis.mode.samples",
@@ -769,9 +773,9 @@ fn simulation(
 
 /// `[simulation.sensor]`, `[simulation.actuator]` and `seed`, each within what a real loop
 /// can mean (`imperfection_problem`).
-fn imperfections(sim: &RawSimulation, p: &mut Problems) -> crate::sim::Imperfections {
+fn imperfections(sim: &RawSimulation, p: &mut Problems) -> crate::imperfections::Imperfections {
     let (s, a) = (&sim.sensor, &sim.actuator);
-    let i = crate::sim::Imperfections {
+    let i = crate::imperfections::Imperfections {
         noise: s.noise,
         latency: s.latency,
         backlash: a.backlash,
@@ -788,7 +792,7 @@ fn imperfections(sim: &RawSimulation, p: &mut Problems) -> crate::sim::Imperfect
 /// What is wrong with imperfections for a run of `duration` s, field by field (the names
 /// under `simulation.`; the same checks serve the command-line flags).
 pub fn imperfection_problems(
-    i: &crate::sim::Imperfections,
+    i: &crate::imperfections::Imperfections,
     duration: f64,
 ) -> Vec<(String, String)> {
     let mut out = Vec::new();

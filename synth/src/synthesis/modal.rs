@@ -2,18 +2,15 @@
 //! gains to [`crate::modal`]'s plain data, and the search for its Lyapunov matrix
 //! (docs/dynamics.md, "A certificate with the mode").
 
+use serde::{Deserialize, Serialize};
+
 use crate::dense::{Dense, Square};
 use crate::diag::Num;
-use crate::gains::{ModeCellInfo, ModeCertificateInfo};
 use crate::lmi::family::{self, Family, FamilySolution};
 use crate::lmi::{SolveSettings, SolverRejected};
 use crate::mat3::Mat3;
 use crate::modal::{Condition, Gain, ModalCertificate, ModalProblem, ModeRange, check};
 use crate::spec::{ModeCertificate, Spec};
-
-/// Samples per axis of a cell of the mode's range for the sampled condition (eq. D8),
-/// unless the spec says: its corners.
-pub const SAMPLES: usize = 2;
 
 /// How often a cell whose Lyapunov matrix is not found is halved in both axes: at most
 /// `4^MAX_DEPTH` cells, `(4^(MAX_DEPTH + 1) - 1) / 3` solves (5: the work of each is bounded
@@ -22,11 +19,6 @@ pub const MAX_DEPTH: u32 = 1;
 
 /// Upper bound on `X` in the search (it normalises the margin).
 pub const X_MAX: f64 = 1e4;
-
-/// Points per axis of the workspace grid where the loop with the mode is imposed with the
-/// manipulator's own `J(eta)` and every model-error vertex, unless the spec says: none (the
-/// fuzzy model only, as Theorem 1).
-pub const GRID: usize = 0;
 
 /// The certificate's data for gains `[F_j K_j]` (3 x 3 or 3 x 6 rows, rule order) on
 /// `spec`'s fuzzy model, levels and sample rate, for `range`: the fuzzy model's pairs, and
@@ -380,23 +372,57 @@ pub fn recheck(
     Ok(out)
 }
 
-/// With `[synthesis.mode]`, searches the certificate with the mode for `file`'s gains (as
-/// the module holds them) and records it in `file`'s certificate; without, does nothing.
-/// `synth solve` writes nothing when this fails.
-pub fn attach(
-    spec: &Spec,
-    file: &mut crate::gains::GainsFile,
-    settings: &SolveSettings,
-) -> Result<(), Failure> {
-    let (f, k, g, l) = (file.f(), file.k(), file.g(), file.l());
-    match certificate(spec, (&f, &k, &g, &l), settings) {
-        None => Ok(()),
-        Some(Ok(info)) => {
-            if let Some(c) = file.certificate.as_mut() {
-                c.mode = Some(info);
-            }
-            Ok(())
-        }
-        Some(Err(e)) => Err(e),
+/// `[certificate.mode]`: eqs. (D7) and (D8) of docs/dynamics.md hold for every mode in the
+/// range, cell by cell, each cell with its own Lyapunov matrix, checked independently of
+/// the solver for the gains as the module holds them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeCertificateInfo {
+    /// The range's frequencies (Hz).
+    pub frequency_hz: [f64; 2],
+    /// The range's damping ratios.
+    pub damping_ratio: [f64; 2],
+    /// What was checked, in words.
+    pub conditions: Vec<String>,
+    /// `"f32"`, `"f64"` or `"fixed"`: the precision of the gains checked.
+    pub precision: String,
+    /// The smallest slack over every cell and condition.
+    pub margin: f64,
+    /// Where it is.
+    pub worst: String,
+    /// The cells, in the order of their low corners.
+    pub cell: Vec<ModeCellInfo>,
+}
+
+impl ModeCertificateInfo {
+    /// One sentence for a module's header.
+    pub fn sentence(&self) -> String {
+        let range = crate::modal::ModeRange {
+            frequency_hz: self.frequency_hz,
+            damping_ratio: self.damping_ratio,
+        };
+        format!(
+            "With the arm's first bending mode anywhere in {} between the commanded pose and the tip, the loop is certified too, for the gains as held in {} ({}; {} cell(s) of the range, one Lyapunov matrix each; docs/dynamics.md), worst margin {:.3e}.",
+            range.describe(),
+            self.precision,
+            self.conditions.join("; "),
+            self.cell.len(),
+            self.margin
+        )
     }
+}
+
+/// `[[certificate.mode.cell]]`: one cell of the range and its Lyapunov matrix.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeCellInfo {
+    /// Frequencies (Hz).
+    pub frequency_hz: [f64; 2],
+    /// Damping ratios.
+    pub damping_ratio: [f64; 2],
+    /// Smallest slack in the cell.
+    pub margin: f64,
+    /// `X` (`V = x' X^-1 x` on `x = [p; q; w; z]`, 9 x 9 or 12 x 12), by rows.
+    #[serde(rename = "X")]
+    pub x: Vec<Vec<f64>>,
 }

@@ -296,7 +296,7 @@ impl std::fmt::Display for GeometryError {
             GeometryError::Distance(d) => write!(
                 f,
                 "tendon distance d must be positive and finite, found {}",
-                crate::diag::Num(*d)
+                crate::text::Num(*d)
             ),
             GeometryError::Angles(a) => write!(
                 f,

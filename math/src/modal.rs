@@ -32,9 +32,9 @@ mod check;
 pub use check::{Condition, ModalCertificate, ModalProblem, Site, check};
 
 use crate::dense::Square;
-use crate::diag::Num;
 use crate::dynamics::Mode;
 use crate::mat3::{self, Mat3};
+use crate::text::Num;
 
 /// `exp(A)` by scaling and squaring a Taylor series (degree 20 after halving `A` until its
 /// norm is at most 1/2: the truncation error is below `0.5^21 / 21!`, far under f64's

@@ -12,8 +12,8 @@
 //!
 //! and the tendon speeds `v` follow the command `c` through `tau v' = c - v` (eq. D2).
 
-use crate::diag::Num;
 use crate::mat3::{Mat3, Vec3};
+use crate::text::Num;
 
 /// The first bending mode: natural frequency and damping ratio.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -82,7 +82,7 @@ impl ArmDynamics {
     pub fn problems(&self) -> Vec<(&'static str, String)> {
         let mut out = Vec::new();
         let mut within = |field, v: f64, range: (f64, f64), what: &str| {
-            if let Some(message) = crate::diag::out_of_range(v, range, what) {
+            if let Some(message) = crate::text::out_of_range(v, range, what) {
                 out.push((field, message));
             }
         };

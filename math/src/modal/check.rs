@@ -24,9 +24,9 @@
 
 use super::{Gain, ModeRange, continuous, discrete, input, order};
 use crate::dense::{Dense, Square};
-use crate::diag::Num;
 use crate::dynamics::Mode;
 use crate::mat3::Mat3;
+use crate::text::Num;
 
 /// What a certificate with the mode is stated for: plain data, no spec.
 #[derive(Debug, Clone, PartialEq)]
