@@ -187,6 +187,74 @@ impl<'de> Deserialize<'de> for Dense {
     }
 }
 
+/// A matrix of any shape on the heap, row-major: the arms of several sections and many
+/// tendons (`crate::arm`), whose matrices outgrow [`Dense`]'s fixed capacity.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Matrix {
+    rows: usize,
+    cols: usize,
+    v: Vec<f64>,
+}
+
+impl Matrix {
+    /// Entry `(r, c)` from `f(r, c)`.
+    pub fn from_fn(rows: usize, cols: usize, mut f: impl FnMut(usize, usize) -> f64) -> Self {
+        let mut v = Vec::with_capacity(rows * cols);
+        for r in 0..rows {
+            for c in 0..cols {
+                v.push(f(r, c));
+            }
+        }
+        Matrix { rows, cols, v }
+    }
+
+    /// Rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Columns.
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// Entry `(r, c)`.
+    pub fn at(&self, r: usize, c: usize) -> f64 {
+        self.v[r * self.cols + c]
+    }
+
+    /// The entries, row-major.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.v
+    }
+
+    /// `self * other` (sums in index order).
+    pub fn mul(&self, other: &Matrix) -> Matrix {
+        Matrix::from_fn(self.rows, other.cols, |r, c| {
+            (0..self.cols.min(other.rows))
+                .map(|k| self.at(r, k) * other.at(k, c))
+                .sum()
+        })
+    }
+
+    /// `self x` for `x` of the column count (a shorter `x` counts as padded with zeros).
+    pub fn apply(&self, x: &[f64]) -> Vec<f64> {
+        (0..self.rows)
+            .map(|r| (0..self.cols).zip(x).map(|(c, v)| self.at(r, c) * v).sum())
+            .collect()
+    }
+
+    /// `self'`.
+    pub fn transpose(&self) -> Matrix {
+        Matrix::from_fn(self.cols, self.rows, |r, c| self.at(c, r))
+    }
+
+    /// Largest `|entry|`.
+    pub fn max_abs(&self) -> f64 {
+        self.v.iter().fold(0.0, |a, v| a.max(v.abs()))
+    }
+}
+
 /// A square matrix of any order, row-major.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Square {

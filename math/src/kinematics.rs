@@ -202,6 +202,84 @@ fn bend_of_eta(eta: &Vec3) -> Option<Bend> {
     })
 }
 
+/// Tip position of one section in the frame of its base, from its bending coordinates
+/// `m = (l, a, b)` (eq. 4 in the coordinates the module docs use; smooth through the
+/// straight arm).
+pub fn tip_of_bend(m: &Vec3) -> Vec3 {
+    eta_of_bend(Bend {
+        l: m[0],
+        a: m[1],
+        b: m[2],
+    })
+}
+
+/// `d tip / d (l, a, b)` of [`tip_of_bend`], smooth everywhere.
+pub fn tip_jacobian_of_bend(m: &Vec3) -> Mat3 {
+    eta_bend_jacobian(Bend {
+        l: m[0],
+        a: m[1],
+        b: m[2],
+    })
+}
+
+/// The bending coordinates `(l, a, b)` of the arc from the base to `tip` (the inverse of
+/// [`tip_of_bend`]); `None` where no arc reaches it.
+pub fn bend_of_tip(tip: &Vec3) -> Option<Vec3> {
+    bend_of_eta(tip).map(Bend::as_vec)
+}
+
+/// The orientation of a section's end in the frame of its base: the rotation by the
+/// bending angle `rho = |(a, b)|` about the axis `(-b, a, 0) / rho`, no twist (Rodrigues:
+/// `R = I + s0 [w]x + f0 [w]x^2` with `w = (-b, a, 0)`, smooth through the straight arm).
+pub fn rotation_of_bend(m: &Vec3) -> Mat3 {
+    let w = [-m[2], m[1], 0.0];
+    let sh = shape_sq(m[1] * m[1] + m[2] * m[2]);
+    let k = cross_matrix(&w);
+    let k2 = mat3::mul(&k, &k);
+    let mut r = mat3::IDENTITY;
+    for i in 0..3 {
+        for j in 0..3 {
+            r[i][j] += sh.s0 * k[i][j] + sh.f0 * k2[i][j];
+        }
+    }
+    r
+}
+
+/// `d (R v) / d a` and `d (R v) / d b` for `R =` [`rotation_of_bend`]`(m)` and a fixed `v`
+/// (`R` does not depend on `l`): with `w = (-b, a, 0)`, `d/da = d/dw_y` and `d/db =
+/// -d/dw_x`, and `d (R v) / d w_i = s1 w_i (w x v) + s0 (e_i x v) + f1 w_i (w x (w x v)) +
+/// f0 (e_i x (w x v) + w x (e_i x v))`.
+pub fn rotation_derivatives(m: &Vec3, v: &Vec3) -> [Vec3; 2] {
+    let w = [-m[2], m[1], 0.0];
+    let sh = shape_sq(m[1] * m[1] + m[2] * m[2]);
+    let wv = cross(&w, v);
+    let wwv = cross(&w, &wv);
+    let along = |i: usize| -> Vec3 {
+        let mut e = [0.0; 3];
+        e[i] = 1.0;
+        let ev = cross(&e, v);
+        let a = cross(&e, &wv);
+        let b = cross(&w, &ev);
+        [0, 1, 2].map(|r| {
+            sh.s1 * w[i] * wv[r] + sh.s0 * ev[r] + sh.f1 * w[i] * wwv[r] + sh.f0 * (a[r] + b[r])
+        })
+    };
+    let (dy, dx) = (along(1), along(0));
+    [dy, dx.map(|x| -x)]
+}
+
+fn cross(a: &Vec3, b: &Vec3) -> Vec3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn cross_matrix(w: &Vec3) -> Mat3 {
+    [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]
+}
+
 /// Forward map `h`, eq. (4): tip position from `q = (k, phi, l)`.
 pub fn h(q: &Config) -> Vec3 {
     eta_of_bend(Bend::from_config(q))

@@ -4,6 +4,7 @@
 //! line) builds on it and re-exports its modules under the same names.
 //!
 //! - [`kinematics::Manipulator`]: the constant-curvature section, `h`, `h^-1`, `J(eta)`
+//!   (docs/conventions.md); [`arm::Arm`]: any number of sections and tendons
 //!   (docs/kinematics.md);
 //! - [`membership`] and [`fuzzy::FuzzyModel`]: the sigmoid memberships and the local models
 //!   `B_i = J(eta_i)` (eqs. 20-27);
@@ -18,6 +19,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod arm;
 pub mod dense;
 pub mod dynamics;
 pub mod exact;

@@ -101,40 +101,54 @@ fn held(m: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
     m.map(|row| row.map(|v| f64::from(v as f32)))
 }
 
-/// The continuous loop of eq. (D5), state `[p; q; eta'/omega]`, with `B F` (this file's own
-/// construction).
-fn loop_matrix(bf: &[[f64; 3]; 3], f_hz: f64, zeta: f64) -> Vec<f64> {
+/// The loop's order: `[p; q; eta'/omega]`, and `z` with integral action.
+fn order(bk: Option<&[[f64; 3]; 3]>) -> usize {
+    if bk.is_some() { 12 } else { 9 }
+}
+
+/// The continuous loop of eq. (D5), state `[p; q; eta'/omega; z]`, with `B F` and, with
+/// integral action, `B K` (this file's own construction).
+fn loop_matrix(bf: &[[f64; 3]; 3], bk: Option<&[[f64; 3]; 3]>, f_hz: f64, zeta: f64) -> Vec<f64> {
+    let n = order(bk);
     let w = 2.0 * std::f64::consts::PI * f_hz;
-    let mut a = vec![0.0; 81];
+    let mut a = vec![0.0; n * n];
     for i in 0..3 {
         for j in 0..3 {
-            a[i * 9 + 3 + j] = bf[i][j];
+            a[i * n + 3 + j] = bf[i][j];
+            if let Some(bk) = bk {
+                a[i * n + 9 + j] = bk[i][j];
+            }
         }
-        a[(3 + i) * 9 + 6 + i] = w;
-        a[(6 + i) * 9 + i] = w;
-        a[(6 + i) * 9 + 3 + i] = -w;
-        a[(6 + i) * 9 + 6 + i] = -2.0 * zeta * w;
+        a[(3 + i) * n + 6 + i] = w;
+        a[(6 + i) * n + i] = w;
+        a[(6 + i) * n + 3 + i] = -w;
+        a[(6 + i) * n + 6 + i] = -2.0 * zeta * w;
+        if bk.is_some() {
+            a[(9 + i) * n + 3 + i] = 1.0; // z' = q
+        }
     }
     a
 }
 
 /// One tick `T` of the loop with the command held (eq. D6), by a fine Runge-Kutta
-/// integration, column by column.
-fn tick(bf: &[[f64; 3]; 3], f_hz: f64, zeta: f64, t: f64) -> Vec<f64> {
-    let a = loop_matrix(bf, f_hz, zeta);
-    let mut out = vec![0.0; 81];
-    for col in 0..9 {
-        let mut x = [0.0; 9];
+/// integration, column by column; the integrator steps by `T q` after the command used it.
+fn tick(bf: &[[f64; 3]; 3], bk: Option<&[[f64; 3]; 3]>, f_hz: f64, zeta: f64, t: f64) -> Vec<f64> {
+    let n = order(bk);
+    let a = loop_matrix(bf, bk, f_hz, zeta);
+    let mut out = vec![0.0; n * n];
+    for col in 0..n {
+        let mut x = vec![0.0; n];
         x[col] = 1.0;
-        // The p rows' rate B F q(0) is held over the tick.
+        // The p rows' rate B F q(0) + B K z(0) is held over the tick; z(0) and q(0) kept.
         let held: Vec<f64> = (0..3)
-            .map(|i| (3..6).map(|k| a[i * 9 + k] * x[k]).sum())
+            .map(|i| (3..n).map(|k| a[i * n + k] * x[k]).sum())
             .collect();
-        let rate = |x: &[f64; 9]| {
-            let mut d = [0.0; 9];
+        let (q0, z0): (Vec<f64>, Vec<f64>) = (x[3..6].to_vec(), x[9.min(n)..].to_vec());
+        let rate = |x: &[f64]| {
+            let mut d = vec![0.0; n];
             d[..3].copy_from_slice(&held);
             for r in 3..9 {
-                d[r] = (0..9).map(|k| a[r * 9 + k] * x[k]).sum();
+                d[r] = (0..9).map(|k| a[r * n + k] * x[k]).sum();
             }
             d
         };
@@ -142,15 +156,18 @@ fn tick(bf: &[[f64; 3]; 3], f_hz: f64, zeta: f64, t: f64) -> Vec<f64> {
         let h = t / f64::from(steps);
         for _ in 0..steps {
             let k1 = rate(&x);
-            let k2 = rate(&std::array::from_fn(|k| x[k] + 0.5 * h * k1[k]));
-            let k3 = rate(&std::array::from_fn(|k| x[k] + 0.5 * h * k2[k]));
-            let k4 = rate(&std::array::from_fn(|k| x[k] + h * k3[k]));
+            let k2 = rate(&(0..n).map(|k| x[k] + 0.5 * h * k1[k]).collect::<Vec<_>>());
+            let k3 = rate(&(0..n).map(|k| x[k] + 0.5 * h * k2[k]).collect::<Vec<_>>());
+            let k4 = rate(&(0..n).map(|k| x[k] + h * k3[k]).collect::<Vec<_>>());
             for k in 0..9 {
                 x[k] += h / 6.0 * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k]);
             }
         }
-        for r in 0..9 {
-            out[r * 9 + col] = x[r];
+        for (i, z) in z0.iter().enumerate() {
+            x[9 + i] = z + t * q0[i];
+        }
+        for r in 0..n {
+            out[r * n + col] = x[r];
         }
     }
     out
@@ -203,48 +220,58 @@ fn recorded_mode_certificate_holds(name: &str) {
         "the cells cover the range: {area}"
     );
     let b: Vec<_> = sp.model.local.iter().map(|m| m.b).collect();
-    let f: Vec<_> = g.f().iter().map(held).collect();
+    // As the module holds them: f32 for an f32 module, f64 as written otherwise.
+    let f32_module = sp.output.float == synth::spec::FloatType::F32;
+    let as_held = |m: &[[f64; 3]; 3]| if f32_module { held(m) } else { *m };
+    let f: Vec<_> = g.f().iter().map(as_held).collect();
+    let k: Vec<_> = g.k().iter().map(as_held).collect();
+    let n = if k.is_empty() { 9 } else { 12 };
+    let bk = |i: usize, j: usize| k.get(j).map(|kj| mul(&b[i], kj));
     let period = 1.0 / sp.synthesis.sample_rate_hz.unwrap();
     let (mut worst_c, mut worst_d, mut slowest) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     let mut radius = 0.0f64;
     for cell in &mode.cell {
         let x: Vec<f64> = cell.x.iter().flatten().copied().collect();
-        assert_eq!(x.len(), 81);
+        assert_eq!(x.len(), n * n);
         for fz in cell.frequency_hz {
             for zeta in cell.damping_ratio {
                 for j in 0..b.len() {
-                    let own = loop_matrix(&mul(&b[j], &f[j]), fz, zeta);
-                    slowest = slowest.max(linalg::hqr::spectral_abscissa(&own, 9).unwrap());
-                    let d = tick(&mul(&b[j], &f[j]), fz, zeta, period);
-                    let e = linalg::hqr::eigenvalues(&d, 9).unwrap();
+                    let bfj = mul(&b[j], &f[j]);
+                    let own = loop_matrix(&bfj, bk(j, j).as_ref(), fz, zeta);
+                    slowest = slowest.max(linalg::hqr::spectral_abscissa(&own, n).unwrap());
+                    let d = tick(&bfj, bk(j, j).as_ref(), fz, zeta, period);
+                    let e = linalg::hqr::eigenvalues(&d, n).unwrap();
                     radius = radius.max(e.iter().map(|(re, im)| re.hypot(*im)).fold(0.0, f64::max));
                     for i in 0..=j {
-                        let sc: Vec<f64> = loop_matrix(&mul(&b[i], &f[j]), fz, zeta)
+                        let (bij, bji) = (mul(&b[i], &f[j]), mul(&b[j], &f[i]));
+                        let (kij, kji) = (bk(i, j), bk(j, i));
+                        let sc: Vec<f64> = loop_matrix(&bij, kij.as_ref(), fz, zeta)
                             .iter()
-                            .zip(loop_matrix(&mul(&b[j], &f[i]), fz, zeta))
+                            .zip(loop_matrix(&bji, kji.as_ref(), fz, zeta))
                             .map(|(p, q)| p + q)
                             .collect();
-                        let sx = times(&sc, &x, 9);
-                        let lyap: Vec<f64> = (0..81)
-                            .map(|k| -(sx[k] + sx[(k % 9) * 9 + k / 9]))
+                        let sx = times(&sc, &x, n);
+                        let lyap: Vec<f64> = (0..n * n)
+                            .map(|e| -(sx[e] + sx[(e % n) * n + e / n]))
                             .collect();
-                        worst_c = worst_c.min(lambda_min(&lyap, 9));
-                        let sd: Vec<f64> = tick(&mul(&b[i], &f[j]), fz, zeta, period)
+                        worst_c = worst_c.min(lambda_min(&lyap, n));
+                        let sd: Vec<f64> = tick(&bij, kij.as_ref(), fz, zeta, period)
                             .iter()
-                            .zip(tick(&mul(&b[j], &f[i]), fz, zeta, period))
+                            .zip(tick(&bji, kji.as_ref(), fz, zeta, period))
                             .map(|(p, q)| p + q)
                             .collect();
-                        let sdx = times(&sd, &x, 9);
-                        let mut big = vec![0.0; 324];
-                        for r in 0..9 {
-                            for c in 0..9 {
-                                big[r * 18 + c] = 2.0 * x[r * 9 + c];
-                                big[(9 + r) * 18 + 9 + c] = 2.0 * x[r * 9 + c];
-                                big[r * 18 + 9 + c] = sdx[r * 9 + c];
-                                big[(9 + c) * 18 + r] = sdx[r * 9 + c];
+                        let sdx = times(&sd, &x, n);
+                        let w = 2 * n;
+                        let mut big = vec![0.0; w * w];
+                        for r in 0..n {
+                            for c in 0..n {
+                                big[r * w + c] = 2.0 * x[r * n + c];
+                                big[(n + r) * w + n + c] = 2.0 * x[r * n + c];
+                                big[r * w + n + c] = sdx[r * n + c];
+                                big[(n + c) * w + r] = sdx[r * n + c];
                             }
                         }
-                        worst_d = worst_d.min(lambda_min(&big, 18));
+                        worst_d = worst_d.min(lambda_min(&big, w));
                     }
                 }
             }

@@ -1,0 +1,304 @@
+//! Any arm's kinematics (`arcmath::arm`, docs/kinematics.md) against identities and an
+//! independent construction: for 1 to 3 sections of 3 to 5 tendons, the tendon lengths
+//! against each tendon's path as chords through spacer disks along the arcs (built here
+//! with textbook trigonometry, not the module's shape functions), `J` against central
+//! differences of the forward map, and the inverse round trip.
+
+#![allow(clippy::needless_range_loop)] // matrix loops read as the math does
+
+use arcmath::arm::{Arm, ArmError, MAX_SECTIONS, MAX_TENDONS, Section};
+use arcmath::kinematics::Manipulator;
+use arcmath::mat3::{self, Mat3, Vec3};
+use proptest::prelude::*;
+
+/// `n` tendons spread around the backbone, turned by `offset` degrees.
+fn angles(n: usize, offset: f64) -> Vec<f64> {
+    (0..n)
+        .map(|k| offset + 360.0 * k as f64 / n as f64)
+        .collect()
+}
+
+fn arm(tendons: &[usize]) -> Arm {
+    let sections = tendons
+        .iter()
+        .enumerate()
+        .map(|(s, &n)| Section {
+            d: 0.005 - 0.001 * s as f64,
+            tendon_angles_deg: angles(n, 90.0 + 17.0 * s as f64),
+        })
+        .collect();
+    Arm::new(sections).unwrap()
+}
+
+/// A bent configuration per section: length about 0.1 m, bending angle up to 1.4 rad.
+fn bends(sections: usize, seed: f64) -> Vec<Vec3> {
+    (0..sections)
+        .map(|s| {
+            let t = seed + 1.3 * s as f64;
+            let rho = 0.3 + 0.5 * (1.0 + t.sin());
+            let phi = 2.1 * t + 0.4;
+            [
+                0.08 + 0.02 * (0.7 * t).cos(),
+                rho * phi.cos(),
+                rho * phi.sin(),
+            ]
+        })
+        .collect()
+}
+
+fn rot_z(phi: f64) -> Mat3 {
+    let (s, c) = phi.sin_cos();
+    [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+}
+
+fn rot_y(theta: f64) -> Mat3 {
+    let (s, c) = theta.sin_cos();
+    [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]
+}
+
+/// The point and frame at arc length `sigma` of a section with curvature `k` in the plane
+/// at angle `phi`, in the frame of its base (Webster and Jones' arc, written out).
+fn arc(k: f64, phi: f64, sigma: f64) -> (Vec3, Mat3) {
+    let th = k * sigma;
+    let r = (1.0 - th.cos()) / k;
+    let p = [r * phi.cos(), r * phi.sin(), th.sin() / k];
+    let f = mat3::mul(&mat3::mul(&rot_z(phi), &rot_y(th)), &rot_z(-phi));
+    (p, f)
+}
+
+/// Every tendon's length as the sum of straight chords between the holes of `disks + 1`
+/// spacer disks per section (both ends included), and every section's end, both in the
+/// base frame.
+fn chords(arm: &Arm, m: &[Vec3], disks: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut lengths = Vec::new();
+    let mut ends = Vec::new();
+    for (s, sec) in arm.sections().iter().enumerate() {
+        for psi in sec.tendon_angles_deg.iter().map(|a| a.to_radians()) {
+            let hole = [sec.d * psi.cos(), sec.d * psi.sin(), 0.0];
+            let (mut base, mut frame) = ([0.0; 3], mat3::IDENTITY);
+            let mut total = 0.0;
+            for ms in &m[..=s] {
+                let (l, k, phi) = (ms[0], ms[1].hypot(ms[2]) / ms[0], ms[2].atan2(ms[1]));
+                let at = |j: usize| {
+                    let (p, f) = arc(k, phi, l * j as f64 / disks as f64);
+                    let (p, f) = (mat3::mul_vec(&frame, &p), mat3::mul(&frame, &f));
+                    let h = mat3::mul_vec(&f, &hole);
+                    [0, 1, 2].map(|i| base[i] + p[i] + h[i])
+                };
+                let mut prev = at(0);
+                for j in 1..=disks {
+                    let next = at(j);
+                    total += (0..3)
+                        .map(|i| (next[i] - prev[i]).powi(2))
+                        .sum::<f64>()
+                        .sqrt();
+                    prev = next;
+                }
+                let (p, f) = arc(k, phi, l);
+                let p = mat3::mul_vec(&frame, &p);
+                base = [0, 1, 2].map(|i| base[i] + p[i]);
+                frame = mat3::mul(&frame, &f);
+            }
+            lengths.push(total);
+            if ends.len() < 3 * (s + 1) {
+                ends.extend_from_slice(&base);
+            }
+        }
+    }
+    (lengths, ends)
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn chords_through_spacer_disks_converge_to_the_closed_form() {
+    for sections in 1..=3 {
+        for n in 3..=5 {
+            let a = arm(&vec![n; sections]);
+            let m = bends(sections, 0.3 * n as f64);
+            let exact = a.tendon_lengths_of(&m);
+            let errors: Vec<f64> = [2_500, 5_000, 10_000]
+                .iter()
+                .map(|&disks| max_diff(&chords(&a, &m, disks).0, &exact))
+                .collect();
+            let (_, ends) = chords(&a, &m, 1);
+            let end_error = max_diff(&ends, &a.forward(&m));
+            println!(
+                "S = {sections}, n = {n}: chord error {:.2e} / {:.2e} / {:.2e} m at 2,500 / 5,000 / 10,000 disks (ratios {:.2}, {:.2}); ends {end_error:.1e} m",
+                errors[0],
+                errors[1],
+                errors[2],
+                errors[0] / errors[1],
+                errors[1] / errors[2]
+            );
+            assert!(errors[2] < 1e-9, "{errors:?}");
+            // Second order: halving the spacing quarters the error.
+            for w in errors.windows(2) {
+                assert!((3.5..4.5).contains(&(w[0] / w[1])), "{errors:?}");
+            }
+            assert!(end_error < 1e-12, "{end_error}");
+        }
+    }
+}
+
+#[test]
+fn one_section_of_three_tendons_is_the_paper_section() {
+    let a = Arm::new(vec![Section {
+        d: 0.005,
+        tendon_angles_deg: vec![90.0, 210.0, 330.0],
+    }])
+    .unwrap();
+    let old = Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
+    for eta in [
+        [0.03, -0.06, 0.135],
+        [0.06, 0.06, 0.03],
+        [0.015, 0.0, 0.1],
+        [0.0, 0.0, 0.1],
+    ] {
+        let j = a.jacobian(&eta).unwrap();
+        let jo = old.jacobian(&eta).unwrap();
+        let scale = mat3::max_abs(&jo);
+        for r in 0..3 {
+            for c in 0..3 {
+                assert!((j.at(r, c) - jo[r][c]).abs() <= 1e-12 * scale, "{eta:?}");
+            }
+        }
+        let (l, lo) = (
+            a.tendon_lengths(&eta).unwrap(),
+            old.tendon_lengths(&eta).unwrap(),
+        );
+        assert!(max_diff(&l, &lo) < 1e-15, "{eta:?}");
+    }
+}
+
+#[test]
+fn four_tendons_at_90_degrees_command_in_the_range() {
+    let a = Arm::new(vec![Section {
+        d: 0.005,
+        tendon_angles_deg: vec![0.0, 90.0, 180.0, 270.0],
+    }])
+    .unwrap();
+    assert_eq!((a.tendons(), a.state_dim()), (4, 3));
+    // Every configuration's lengths satisfy l1 + l3 = l2 + l4 (both are 2 l).
+    let l = a.tendon_lengths_of(&bends(1, 0.7));
+    assert!((l[0] + l[2] - l[1] - l[3]).abs() < 1e-15);
+    // A command outside the range is projected onto it; one inside is kept.
+    let u = a.project(&[0.01, -0.02, 0.005, 0.03]);
+    assert!((u[0] + u[2] - u[1] - u[3]).abs() < 1e-17, "{u:?}");
+    assert!(max_diff(&a.project(&u), &u) < 1e-17);
+    // J C = d eta / d m: lengths' rates in the range map to the modal rates exactly.
+    let m = bends(1, 0.7);
+    let eta = a.forward(&m);
+    let j = a.jacobian(&eta).unwrap().mul(a.routing());
+    let jm = a.jacobian_of_bend(&m);
+    for r in 0..3 {
+        for c in 0..3 {
+            assert!((j.at(r, c) - jm.at(r, c)).abs() < 1e-12 * jm.max_abs());
+        }
+    }
+}
+
+#[test]
+fn bad_arms_are_refused() {
+    let sec = |d: f64, a: Vec<f64>| Section {
+        d,
+        tendon_angles_deg: a,
+    };
+    assert_eq!(Arm::new(vec![]).unwrap_err(), ArmError::Sections(0));
+    let four = vec![sec(0.005, angles(3, 0.0)); MAX_SECTIONS + 1];
+    assert_eq!(Arm::new(four).unwrap_err(), ArmError::Sections(4));
+    let e = Arm::new(vec![
+        sec(0.005, angles(3, 0.0)),
+        sec(0.004, vec![0.0, 90.0]),
+    ])
+    .unwrap_err();
+    assert_eq!(
+        e,
+        ArmError::Tendons {
+            section: 1,
+            count: 2
+        }
+    );
+    assert_eq!(e.to_string(), "section 2: expected 3 to 8 tendons, found 2");
+    let many = Arm::new(vec![sec(0.005, angles(MAX_TENDONS + 1, 0.0))]).unwrap_err();
+    assert!(matches!(many, ArmError::Tendons { count: 9, .. }));
+    for d in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(matches!(
+            Arm::new(vec![sec(d, angles(3, 0.0))]),
+            Err(ArmError::Radius { section: 0, .. })
+        ));
+    }
+    for bad in [
+        vec![0.0, 360.0, 90.0],
+        vec![10.0, 10.0, 200.0, 300.0],
+        vec![0.0, f64::NAN, 90.0],
+    ] {
+        let e = Arm::new(vec![sec(0.005, bad)]).unwrap_err();
+        assert!(matches!(e, ArmError::Angles { section: 0, .. }), "{e:?}");
+        assert!(e.to_string().contains("do not determine the bending"));
+    }
+    // Three distinct angles always determine the bending, even two opposite ones.
+    assert!(Arm::new(vec![sec(0.005, vec![0.0, 180.0, 90.0])]).is_ok());
+}
+
+fn arm_strategy() -> impl Strategy<Value = (Vec<usize>, f64)> {
+    (prop::collection::vec(3usize..=5, 1..=3), 0.0..10.0f64)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// The inverse round trip, both ways, to 1e-12.
+    #[test]
+    fn the_inverse_round_trips((tendons, seed) in arm_strategy()) {
+        let a = arm(&tendons);
+        let m = bends(tendons.len(), seed);
+        let eta = a.forward(&m);
+        let back = a.inverse(&eta).unwrap();
+        for (x, y) in back.iter().zip(&m) {
+            for i in 0..3 {
+                prop_assert!((x[i] - y[i]).abs() <= 1e-12 * (1.0 + y[i].abs()), "{back:?} {m:?}");
+            }
+        }
+        prop_assert!(max_diff(&a.forward(&back), &eta) <= 1e-15);
+        let lengths = a.tendon_lengths(&eta).unwrap();
+        let again = a.bend_of_lengths(&lengths);
+        prop_assert!(max_diff(&a.forward(&again), &eta) <= 1e-12);
+    }
+
+    /// `d eta / d m` against central differences of the forward map (1e-7 of the largest
+    /// entry), and `J = (d eta / d m) C^+`.
+    #[test]
+    fn the_jacobian_matches_central_differences((tendons, seed) in arm_strategy()) {
+        let a = arm(&tendons);
+        let m = bends(tendons.len(), seed);
+        let j = a.jacobian_of_bend(&m);
+        let n = a.state_dim();
+        let h = 1e-6;
+        for c in 0..n {
+            let shift = |s: f64| {
+                let mut mm = m.clone();
+                mm[c / 3][c % 3] += s;
+                a.forward(&mm)
+            };
+            let (plus, minus) = (shift(h), shift(-h));
+            for r in 0..n {
+                let fd = (plus[r] - minus[r]) / (2.0 * h);
+                prop_assert!((fd - j.at(r, c)).abs() <= 1e-7 * j.max_abs(), "({r}, {c}): {fd} vs {}", j.at(r, c));
+            }
+        }
+        let ju = a.jacobian(&a.forward(&m)).unwrap();
+        let again = ju.mul(a.routing());
+        for r in 0..n {
+            for c in 0..n {
+                prop_assert!((again.at(r, c) - j.at(r, c)).abs() <= 1e-12 * j.max_abs());
+            }
+        }
+    }
+}
