@@ -29,6 +29,8 @@ use crate::kinematics::{
 };
 use crate::mat3::{self, Mat3, Vec3};
 
+pub mod fuzzy;
+
 /// Most sections an arm may have.
 pub const MAX_SECTIONS: usize = 3;
 /// Fewest tendons a section needs (its bending and length have three coordinates).
@@ -314,6 +316,24 @@ impl Arm {
             out.push(ms);
         }
         Some(out)
+    }
+
+    /// Every section's end in the frame of its base, `R_{s-1}' (P_s - P_{s-1})`: the
+    /// coordinates a section's memberships act on (the paper's `x, y, z` for `S = 1`).
+    /// `None` where `eta` has the wrong size or no arc reaches one end.
+    pub fn local_ends(&self, eta: &[f64]) -> Option<Vec<Vec3>> {
+        let m = self.inverse(eta)?;
+        Some(m.iter().map(tip_of_bend).collect())
+    }
+
+    /// `eta` from every section's end in the frame of its base (the inverse of
+    /// [`Arm::local_ends`]); `None` where no arc reaches one of them.
+    pub fn from_local_ends(&self, ends: &[Vec3]) -> Option<Vec<f64>> {
+        if ends.len() != self.sections.len() {
+            return None;
+        }
+        let m: Option<Vec<Vec3>> = ends.iter().map(bend_of_tip).collect();
+        Some(self.forward(&m?))
     }
 
     /// `d eta / d m` (`3 S` x `3 S`, block lower triangular; eq. K3).

@@ -302,3 +302,163 @@ proptest! {
         }
     }
 }
+
+mod fuzzy_model {
+    use super::*;
+    use arcmath::arm::fuzzy::{ArmModel, MAX_RULES, ModelError};
+    use arcmath::fuzzy::FuzzyModel;
+    use arcmath::kinematics::Workspace;
+    use arcmath::membership::{Partition, RuleBase};
+
+    /// The paper's memberships (eqs. 20-24, erratum 2 of docs/conventions.md).
+    fn paper_rules() -> RuleBase {
+        RuleBase {
+            vars: [
+                Partition::from_breaks(vec![0.015, 0.075], &[0.045], &[0.0045]),
+                Partition::from_breaks(vec![-0.075, 0.0, 0.075], &[-0.03, 0.03], &[0.0075, 0.0075]),
+                Partition::from_breaks(vec![0.075], &[], &[]),
+            ],
+        }
+    }
+
+    /// A section's rules on its local box `x [0.015, 0.06], y [-0.05, 0.05], z [0.05, 0.1]`
+    /// (the example), with `ny` terms in y.
+    fn section_rules(ny: usize) -> RuleBase {
+        let y = match ny {
+            1 => Partition::from_breaks(vec![0.0], &[], &[]),
+            _ => Partition::from_breaks(vec![-0.05, 0.0, 0.05], &[-0.025, 0.025], &[0.005, 0.005]),
+        };
+        RuleBase {
+            vars: [
+                Partition::from_breaks(vec![0.015, 0.06], &[0.0375], &[0.0045]),
+                y,
+                Partition::from_breaks(vec![0.075], &[], &[]),
+            ],
+        }
+    }
+
+    fn local_box() -> Workspace {
+        Workspace {
+            x: [0.015, 0.06],
+            y: [-0.05, 0.05],
+            z: [0.05, 0.1],
+        }
+    }
+
+    #[test]
+    fn one_section_is_the_paper_model() {
+        let a = Arm::new(vec![Section {
+            d: 0.005,
+            tendon_angles_deg: vec![90.0, 210.0, 330.0],
+        }])
+        .unwrap();
+        let model = ArmModel::new(a, vec![paper_rules()]).unwrap();
+        let old = Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
+        let reference = FuzzyModel::new(&old, paper_rules()).unwrap();
+        assert_eq!(model.len(), 6);
+        for (m, r) in model.local.iter().zip(&reference.local) {
+            assert!(max_diff(&m.point, &r.point) < 1e-15);
+            assert!(max_diff(m.b.as_slice(), r.b.as_flattened()) < 1e-12 * mat3::max_abs(&r.b));
+        }
+        let ws = Workspace {
+            x: [0.015, 0.075],
+            y: [-0.075, 0.075],
+            z: [0.015, 0.15],
+        };
+        for eta in ws.grid(5) {
+            let (b, r) = (model.blend(&eta).unwrap(), reference.blend(&eta));
+            assert!(max_diff(b.as_slice(), r.as_flattened()) < 1e-12 * mat3::max_abs(&r));
+        }
+        let (f, fr) = (
+            model.fidelity(&[ws], 11, 1e9).unwrap(),
+            reference.fidelity(&old, &ws, 11),
+        );
+        assert_eq!((f.points, f.skipped), (fr.points, fr.skipped));
+        assert!(max_diff(f.mae.as_slice(), fr.mae.as_flattened()) < 1e-12);
+        assert!(max_diff(f.max.as_slice(), fr.max.as_flattened()) < 1e-12);
+    }
+
+    fn two_sections(ny: usize) -> ArmModel {
+        ArmModel::new(arm(&[3, 3]), vec![section_rules(ny), section_rules(ny)]).unwrap()
+    }
+
+    #[test]
+    fn two_sections_of_36_rules() {
+        let model = two_sections(3);
+        assert_eq!(model.len(), 36);
+        for (i, m) in model.local.iter().enumerate() {
+            // The operating point's local coordinates are the rule's values, and B_i = J.
+            let ends = model.arm.local_ends(&m.point).unwrap();
+            for (e, l) in ends.iter().zip(&m.local) {
+                assert!(max_diff(e, l) < 1e-12, "rule {i}");
+            }
+            let j = model.arm.jacobian(&m.point).unwrap();
+            assert_eq!(j.as_slice(), m.b.as_slice());
+            assert_eq!((m.b.rows(), m.b.cols()), (6, 6));
+        }
+        let fine = model.fidelity(&[local_box(), local_box()], 3, 1e9).unwrap();
+        let coarse = two_sections(1)
+            .fidelity(&[local_box(), local_box()], 3, 1e9)
+            .unwrap();
+        let total = |m: &Matrix| m.as_slice().iter().sum::<f64>();
+        println!(
+            "two sections, 3^6 points: mean |J - B~| summed over entries {:.4e} with 36 rules, {:.4e} with 4; unity defect {:.1e}",
+            total(&fine.mae),
+            total(&coarse.mae),
+            fine.unity_defect
+        );
+        assert_eq!((fine.points, fine.skipped), (729, 0));
+        assert!(total(&fine.mae) < total(&coarse.mae));
+        assert!(fine.unity_defect < 1e-12);
+        // The work is bounded before it starts.
+        assert!(
+            model
+                .fidelity(&[local_box(), local_box()], 9, 1e6)
+                .is_none()
+        );
+    }
+
+    use arcmath::dense::Matrix;
+
+    #[test]
+    fn oversized_models_are_refused_before_any_work() {
+        let big = RuleBase {
+            vars: [
+                Partition::from_breaks(
+                    vec![0.015, 0.03, 0.045, 0.06, 0.075],
+                    &[0.02, 0.04, 0.05, 0.07],
+                    &[0.002; 4],
+                ),
+                Partition::from_breaks(
+                    vec![-0.05, -0.025, 0.0, 0.025, 0.05],
+                    &[-0.04, -0.01, 0.01, 0.04],
+                    &[0.002; 4],
+                ),
+                Partition::from_breaks(vec![0.075], &[], &[]),
+            ],
+        };
+        let e = ArmModel::new(arm(&[3, 3, 3]), vec![big.clone(), big.clone(), big]).unwrap_err();
+        assert_eq!(e, ModelError::TooManyRules(15_625));
+        assert!(e.to_string().contains(&MAX_RULES.to_string()));
+        let e = ArmModel::new(arm(&[3, 3]), vec![section_rules(1)]).unwrap_err();
+        assert_eq!(e, ModelError::Sections { arm: 2, rules: 1 });
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        /// The products of each section's weights sum to 1 (each section's do).
+        #[test]
+        fn the_weights_are_a_partition_of_unity(
+            ends in prop::collection::vec((0.015..0.06f64, -0.05..0.05f64, 0.05..0.1f64), 2)
+        ) {
+            let model = two_sections(3);
+            let local: Vec<Vec3> = ends.iter().map(|&(x, y, z)| [x, y, z]).collect();
+            let w = model.weights_at_local(&local);
+            prop_assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            let eta = model.arm.from_local_ends(&local).unwrap();
+            let again = model.weights(&eta).unwrap();
+            prop_assert!(max_diff(&w, &again) < 1e-9);
+        }
+    }
+}
