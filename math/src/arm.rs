@@ -282,10 +282,11 @@ impl Arm {
 
     /// The frames along the chain: `(P_s, R_s)` for `s = 0..S` (eq. K1), `P_0 = 0`,
     /// `R_0 = I` first.
+    /// Entries of `m` past the arm's sections are ignored.
     fn chain(&self, m: &[Vec3]) -> Vec<(Vec3, Mat3)> {
         let (mut p, mut r) = ([0.0; 3], mat3::IDENTITY);
         let mut out = vec![(p, r)];
-        for ms in m {
+        for ms in m.iter().take(self.sections.len()) {
             let tip = mat3::mul_vec(&r, &tip_of_bend(ms));
             p = [0, 1, 2].map(|i| p[i] + tip[i]);
             r = mat3::mul(&r, &rotation_of_bend(ms));
@@ -338,6 +339,8 @@ impl Arm {
 
     /// `d eta / d m` (`3 S` x `3 S`, block lower triangular; eq. K3).
     pub fn jacobian_of_bend(&self, m: &[Vec3]) -> Matrix {
+        // One entry per section: extra entries are ignored, missing ones leave zero rows.
+        let m = &m[..m.len().min(self.sections.len())];
         let chain = self.chain(m);
         let n = self.state_dim();
         let mut j = vec![0.0; n * n];

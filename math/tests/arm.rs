@@ -243,6 +243,13 @@ fn bad_arms_are_refused() {
         assert!(matches!(e, ArmError::Angles { section: 0, .. }), "{e:?}");
         assert!(e.to_string().contains("do not determine the bending"));
     }
+    // Inputs of the wrong size give no answer or ignore the excess; none panics.
+    let two = arm(&[3, 4]);
+    assert!(two.inverse(&[0.0; 3]).is_none() && two.jacobian(&[0.1; 9]).is_none());
+    assert!(two.from_local_ends(&[[0.01, 0.0, 0.08]]).is_none());
+    let m = bends(3, 0.2);
+    assert_eq!(two.jacobian_of_bend(&m), two.jacobian_of_bend(&m[..2]));
+    assert_eq!(two.forward(&m), two.forward(&m[..2]));
     // Three distinct angles always determine the bending, even two opposite ones.
     assert!(Arm::new(vec![sec(0.005, vec![0.0, 180.0, 90.0])]).is_ok());
 }
