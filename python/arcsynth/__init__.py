@@ -40,6 +40,7 @@ __all__ = [
     "Certificate",
     "Run",
     "Controller",
+    "Arm",
     "__version__",
 ]
 
@@ -468,3 +469,60 @@ class Controller:
             return _array(self._native.control(eta, eta_r, r))
         except _arcsynth.NativeError as e:
             raise _typed(*e.args) from None
+
+
+def _floats(v: Any) -> List[float]:
+    return [float(x) for x in np.asarray(v, dtype=np.float64).ravel()]
+
+
+class Arm:
+    """An arm of 1 to 3 constant-curvature sections, each moved by 3 to 8 tendons
+    (docs/kinematics.md): ``Arm([(d, [angles in degrees]), ...])``, sections from the base
+    outwards. The state ``eta`` stacks every section's end in the base frame (3 S values);
+    bending coordinates ``m`` are one ``(l, a, b)`` per section. Kinematics only: the
+    synthesis, the prover and the modules take the single three-tendon section today.
+    A bad arm, an input of the wrong size and a point no arc reaches raise ``UsageError``."""
+
+    def __init__(self, sections: Sequence[Any]) -> None:
+        spec = [(float(d), [float(a) for a in angles]) for d, angles in sections]
+        self._native = _call(_arcsynth.Arm, spec)
+
+    @property
+    def state_dim(self) -> int:
+        """``3 S``."""
+        return self._native.state_dim
+
+    @property
+    def tendons(self) -> int:
+        """Tendons in all, in section order."""
+        return self._native.tendons
+
+    @property
+    def routing(self) -> np.ndarray:
+        """The routing matrix ``C`` (tendons x 3 S): tendon lengths ``= C m`` (eq. K2)."""
+        return _array(self._native.routing, dtype=np.float64)
+
+    def forward(self, m: Any) -> np.ndarray:
+        """``eta`` from bending coordinates (eq. K1)."""
+        rows = np.asarray(m, dtype=np.float64).reshape(-1, 3).tolist()
+        return _array(_call(self._native.forward, rows), dtype=np.float64)
+
+    def inverse(self, eta: Any) -> np.ndarray:
+        """The bending coordinates (S x 3) that put every section's end at ``eta``."""
+        return _array(_call(self._native.inverse, _floats(eta)), dtype=np.float64)
+
+    def local_ends(self, eta: Any) -> np.ndarray:
+        """Every section's end in the frame of its base (S x 3): what its memberships act on."""
+        return _array(_call(self._native.local_ends, _floats(eta)), dtype=np.float64)
+
+    def jacobian(self, eta: Any) -> np.ndarray:
+        """``J(eta) = (d eta / d m) C^+`` (3 S x tendons), eq. K3."""
+        return _array(_call(self._native.jacobian, _floats(eta)), dtype=np.float64)
+
+    def tendon_lengths(self, eta: Any) -> np.ndarray:
+        """The tendon lengths (m) that put every section's end at ``eta``."""
+        return _array(_call(self._native.tendon_lengths, _floats(eta)), dtype=np.float64)
+
+    def project(self, u: Any) -> np.ndarray:
+        """``u`` projected onto the range of ``C``: the consistent command nearest ``u``."""
+        return _array(_call(self._native.project, _floats(u)), dtype=np.float64)

@@ -434,7 +434,6 @@ impl synth::sim::Controller for PyLaw {
 #[pyfunction]
 fn simulate_law(spec: &Spec, law: Py<PyAny>, rate: f64) -> PyResult<String> {
     let mut setup = synth::sim::Setup::from_spec(&spec.spec);
-    let usage = |e: String| native(synth::exit::USAGE, e, None);
     synth::sim::ticks(setup.duration, rate).map_err(|e| usage(format!("rate: {e}")))?;
     setup.timing = synth::sim::Timing::Sampled { rate };
     let controller = PyLaw {
@@ -448,6 +447,111 @@ fn simulate_law(spec: &Spec, law: Py<PyAny>, rate: f64) -> PyResult<String> {
     Ok(synth::cli::outcome_json(&outcome, Some(rate)).to_string())
 }
 
+/// An arm of several sections and any number of tendons (`synth::arm`,
+/// docs/kinematics.md): its kinematics, for scripts; the pipeline does not take it yet.
+#[pyclass(frozen, module = "arcsynth._arcsynth")]
+struct Arm {
+    arm: synth::arm::Arm,
+}
+
+fn usage(message: String) -> PyErr {
+    native(synth::exit::USAGE, message, None)
+}
+
+impl Arm {
+    fn sized(&self, v: &[f64], n: usize, what: &str) -> PyResult<()> {
+        if v.len() != n || v.iter().any(|x| !x.is_finite()) {
+            return Err(usage(format!(
+                "expected {what}: {n} finite values, found {v:?}"
+            )));
+        }
+        Ok(())
+    }
+
+    fn state(&self, eta: &[f64]) -> PyResult<Vec<Vec3>> {
+        self.sized(eta, self.arm.state_dim(), "eta")?;
+        self.arm.inverse(eta).ok_or_else(|| {
+            usage(format!(
+                "no constant-curvature arc reaches a section end of eta = {eta:?}"
+            ))
+        })
+    }
+}
+
+fn rows(m: &synth::dense::Matrix) -> Vec<Vec<f64>> {
+    (0..m.rows())
+        .map(|r| (0..m.cols()).map(|c| m.at(r, c)).collect())
+        .collect()
+}
+
+#[pymethods]
+impl Arm {
+    /// Sections from the base outwards, each `(d, tendon_angles_deg)`.
+    #[new]
+    fn new(sections: Vec<(f64, Vec<f64>)>) -> PyResult<Arm> {
+        let sections = sections
+            .into_iter()
+            .map(|(d, tendon_angles_deg)| synth::arm::Section {
+                d,
+                tendon_angles_deg,
+            })
+            .collect();
+        let arm = synth::arm::Arm::new(sections).map_err(|e| usage(e.to_string()))?;
+        Ok(Arm { arm })
+    }
+
+    #[getter]
+    fn state_dim(&self) -> usize {
+        self.arm.state_dim()
+    }
+
+    #[getter]
+    fn tendons(&self) -> usize {
+        self.arm.tendons()
+    }
+
+    #[getter]
+    fn routing(&self) -> Vec<Vec<f64>> {
+        rows(self.arm.routing())
+    }
+
+    fn forward(&self, m: Vec<Vec3>) -> PyResult<Vec<f64>> {
+        let flat: Vec<f64> = m.iter().flatten().copied().collect();
+        self.sized(
+            &flat,
+            self.arm.state_dim(),
+            "bending coordinates (l, a, b) per section",
+        )?;
+        Ok(self.arm.forward(&m))
+    }
+
+    fn inverse(&self, eta: Vec<f64>) -> PyResult<Vec<Vec3>> {
+        self.state(&eta)
+    }
+
+    fn local_ends(&self, eta: Vec<f64>) -> PyResult<Vec<Vec3>> {
+        let m = self.state(&eta)?;
+        Ok(m.iter().map(synth::kinematics::tip_of_bend).collect())
+    }
+
+    fn jacobian(&self, eta: Vec<f64>) -> PyResult<Vec<Vec<f64>>> {
+        let m = self.state(&eta)?;
+        Ok(rows(
+            &self.arm.jacobian_of_bend(&m).mul(self.arm.pseudo_inverse()),
+        ))
+    }
+
+    fn tendon_lengths(&self, eta: Vec<f64>) -> PyResult<Vec<f64>> {
+        let m = self.state(&eta)?;
+        Ok(self.arm.tendon_lengths_of(&m))
+    }
+
+    fn project(&self, u: Vec<f64>) -> PyResult<Vec<f64>> {
+        self.sized(&u, self.arm.tendons(), "one tendon speed per tendon")?;
+        Ok(self.arm.project(&u))
+    }
+}
+
 /// The Rust half of `arcsynth`.
 #[pymodule]
 fn _arcsynth(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -458,5 +562,6 @@ fn _arcsynth(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Spec>()?;
     m.add_class::<Design>()?;
     m.add_class::<Controller>()?;
+    m.add_class::<Arm>()?;
     Ok(())
 }

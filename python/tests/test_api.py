@@ -343,3 +343,55 @@ def test_ctrl_c_stops_a_solve_at_once():
     print(f"KeyboardInterrupt {waited * 1e3:.0f} ms after Ctrl-C")
     assert waited < 1.0
     assert {p: p.stat().st_mtime_ns for p in files} == before
+
+
+def test_an_arm_of_one_section_is_the_spec_s_manipulator():
+    # The paper's section: J(eta) at every rule's operating point is the spec's local model.
+    spec = arcsynth.Spec.load(ROOT / "specs" / "paper_line.toml")
+    arm = arcsynth.Arm([(0.005, [90.0, 210.0, 330.0])])
+    assert (arm.state_dim, arm.tendons) == (3, 3)
+    for point, b in zip(spec.points, spec.local_models):
+        assert np.allclose(arm.jacobian(point), b, rtol=0, atol=1e-12 * np.abs(b).max())
+
+
+def test_two_sections_round_trip_and_the_jacobian():
+    arm = arcsynth.Arm([(0.005, [90.0, 210.0, 330.0]), (0.004, [0.0, 120.0, 240.0])])
+    m = np.array([[0.1, 0.4, -0.3], [0.08, -0.2, 0.6]])
+    eta = arm.forward(m)
+    assert eta.shape == (6,)
+    assert np.allclose(arm.inverse(eta), m, rtol=0, atol=1e-12)
+    # J C is d eta / d m: against central differences of the forward map.
+    jc = arm.jacobian(eta) @ arm.routing
+    h = 1e-6
+    for k in range(6):
+        dm = np.zeros(6)
+        dm[k] = h
+        fd = (arm.forward(m.ravel() + dm) - arm.forward(m.ravel() - dm)) / (2 * h)
+        assert np.allclose(jc[:, k], fd, rtol=0, atol=1e-7 * np.abs(jc).max())
+    # The second section's end in the frame of its base is its own arc's tip.
+    assert np.allclose(arm.local_ends(eta)[1], arcsynth.Arm([(0.004, [0.0, 120.0, 240.0])]).forward(m[1]))
+
+
+def test_four_tendons_command_in_the_range():
+    arm = arcsynth.Arm([(0.005, [0.0, 90.0, 180.0, 270.0])])
+    assert arm.routing.shape == (4, 3)
+    u = arm.project([0.01, -0.02, 0.005, 0.03])
+    assert abs(u[0] + u[2] - u[1] - u[3]) < 1e-17
+    lengths = arm.tendon_lengths([0.02, 0.01, 0.09])
+    assert abs(lengths[0] + lengths[2] - lengths[1] - lengths[3]) < 1e-15
+
+
+def test_bad_arms_and_points_raise_usage_errors():
+    with pytest.raises(arcsynth.UsageError, match="expected 3 to 8 tendons, found 2"):
+        arcsynth.Arm([(0.005, [0.0, 90.0])])
+    with pytest.raises(arcsynth.UsageError, match="do not determine the bending"):
+        arcsynth.Arm([(0.005, [0.0, 360.0, 90.0])])
+    with pytest.raises(arcsynth.UsageError, match="sections"):
+        arcsynth.Arm([])
+    arm = arcsynth.Arm([(0.005, [90.0, 210.0, 330.0])])
+    with pytest.raises(arcsynth.UsageError, match="no constant-curvature arc"):
+        arm.jacobian([0.0, 0.0, -0.1])
+    with pytest.raises(arcsynth.UsageError, match="3 finite values"):
+        arm.jacobian([0.0, 0.1])
+    with pytest.raises(arcsynth.UsageError, match="finite"):
+        arm.project([0.0, float("nan"), 0.0])

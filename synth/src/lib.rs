@@ -11,8 +11,8 @@
 
 // The spec-free mathematics, under the names the rest of the crate and its users know.
 pub use arcmath::{
-    dense, dynamics, exact, feedforward, fuzzy, interval, kinematics, lmi, mat3, membership, modal,
-    ode, prove, verify,
+    arm, dense, dynamics, exact, feedforward, fuzzy, interval, kinematics, lmi, mat3, membership,
+    modal, ode, prove, verify,
 };
 
 pub mod blueprint;
