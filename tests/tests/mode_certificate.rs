@@ -15,6 +15,12 @@ fn s(p: &std::path::Path) -> &str {
 
 const NAME: &str = "firmware_line_mode";
 
+type M3 = [[f64; 3]; 3];
+/// One loop of a site's combination: its weight, `B F` and `B K` (integral action).
+type Term = (f64, M3, Option<M3>);
+/// A loop's matrix from `B F` and `B K`.
+type Make<'a> = &'a dyn Fn(&M3, Option<&M3>) -> Vec<f64>;
+
 fn gains_path() -> std::path::PathBuf {
     root().join(format!("generated/gains/{NAME}.gains.toml"))
 }
@@ -189,9 +195,9 @@ fn lambda_min(m: &[f64], n: usize) -> f64 {
     linalg::eigh::eigenvalues(m, n).unwrap()[0]
 }
 
-/// At every rule pair, every corner of every recorded cell: each rule's own loop is Hurwitz
-/// (continuous) and Schur (one 40-Hz tick), and the cell's `X` is a common Lyapunov matrix
-/// of every pair's `A_ij + A_ji` in both senses: `-(S X + X S') > 0` and `[[2X, S_d X],
+/// At every rule and ordered rule pair, every corner of every recorded cell: each rule's own
+/// loop is Hurwitz (continuous) and Schur (one 40-Hz tick), and the cell's `X` is a common
+/// Lyapunov matrix of every site's `S` (Tuan's relaxation) in both senses: `-(S X + X S') > 0` and `[[2X, S_d X],
 /// [X S_d', 2X]] > 0`. No solver, no arcsynth matrix: this file builds the loops. For the
 /// redesign and for its variant with the feedforward of `r`.
 #[test]
@@ -242,24 +248,36 @@ fn recorded_mode_certificate_holds(name: &str) {
                     let d = tick(&bfj, bk(j, j).as_ref(), fz, zeta, period);
                     let e = linalg::hqr::eigenvalues(&d, n).unwrap();
                     radius = radius.max(e.iter().map(|(re, im)| re.hypot(*im)).fold(0.0, f64::max));
-                    for i in 0..=j {
-                        let (bij, bji) = (mul(&b[i], &f[j]), mul(&b[j], &f[i]));
-                        let (kij, kji) = (bk(i, j), bk(j, i));
-                        let sc: Vec<f64> = loop_matrix(&bij, kij.as_ref(), fz, zeta)
-                            .iter()
-                            .zip(loop_matrix(&bji, kji.as_ref(), fz, zeta))
-                            .map(|(p, q)| p + q)
-                            .collect();
+                    for i in 0..b.len() {
+                        // Tuan's relaxation: Xi_jj for the rule, and for an ordered pair
+                        // c Xi_ii + Xi_ij + Xi_ji (c = 2 / (r - 1)), scaled to S's form.
+                        let c = 2.0 / (b.len() as f64 - 1.0);
+                        let terms: Vec<Term> = if i == j {
+                            vec![(2.0, bfj, bk(j, j))]
+                        } else {
+                            let w = 2.0 / (c + 2.0);
+                            vec![
+                                (c * w, mul(&b[i], &f[i]), bk(i, i)),
+                                (w, mul(&b[i], &f[j]), bk(i, j)),
+                                (w, mul(&b[j], &f[i]), bk(j, i)),
+                            ]
+                        };
+                        let weigh = |make: Make<'_>| {
+                            let mut s = vec![0.0; n * n];
+                            for (w, bf, kk) in &terms {
+                                for (x, y) in s.iter_mut().zip(make(bf, kk.as_ref())) {
+                                    *x += w * y;
+                                }
+                            }
+                            s
+                        };
+                        let sc = weigh(&|bf, kk| loop_matrix(bf, kk, fz, zeta));
                         let sx = times(&sc, &x, n);
                         let lyap: Vec<f64> = (0..n * n)
                             .map(|e| -(sx[e] + sx[(e % n) * n + e / n]))
                             .collect();
                         worst_c = worst_c.min(lambda_min(&lyap, n));
-                        let sd: Vec<f64> = tick(&bij, kij.as_ref(), fz, zeta, period)
-                            .iter()
-                            .zip(tick(&bji, kji.as_ref(), fz, zeta, period))
-                            .map(|(p, q)| p + q)
-                            .collect();
+                        let sd = weigh(&|bf, kk| tick(bf, kk, fz, zeta, period));
                         let sdx = times(&sd, &x, n);
                         let w = 2 * n;
                         let mut big = vec![0.0; w * w];

@@ -3,11 +3,15 @@
 //!
 //! With `V = x' X^-1 x` on the loop's state `x = [p; q; w; z]` (eq. D5) and the plant's
 //! rules weighed as the controller's (the premises at the tip: the assumption of
-//! docs/dynamics.md), the double sum over rules is relaxed pairwise as in Theorem 1. With
-//! `S = A_ij + A_ji` (`A_ij` the loop of plant `B_i` and gains `j`) at every pair `i <= j`,
-//! and `S = 2 A` at every robust point (the manipulator's `J(eta) + D_k` with the gains
-//! blended there), at every corner of the mode's range (continuous control), Theorem 1's
-//! condition with the decay rate, the reference input entering the `p` and `q` rows:
+//! docs/dynamics.md), the double sum `sum_ij w_i w_j Xi_ij` over `r` rules is relaxed as
+//! Tuan et al. do (IEEE TFS 9(2), 2001, Theorem 2.2; less conservative than Theorem 1's
+//! pairwise sums, which imply it): `Xi_ii < 0` for every rule and
+//! `2/(r - 1) Xi_ii + Xi_ij + Xi_ji < 0` for every ordered pair `i != j`. Scaled to the form
+//! below, `S = 2 A_ii` for a rule and `S = 2 (c A_ii + A_ij + A_ji) / (c + 2)`, `c = 2/(r - 1)`,
+//! for a pair (`A_ij` the loop of plant `B_i` and gains `j`), and `S = 2 A` at every robust
+//! point (the manipulator's `J(eta) + D_k` with the gains blended there). At every corner of
+//! the mode's range (continuous control), Theorem 1's condition with the decay rate, the
+//! reference input entering the `p` and `q` rows:
 //!
 //! ```text
 //! -[[S X + X S' + 2 I + 4 alpha X, 2 B_in], [2 B_in', -2 sigma2^2 I]] >= eps2 I   (eq. D7)
@@ -82,7 +86,8 @@ pub enum Condition {
 /// The loop a condition is stated for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Site {
-    /// The fuzzy model's rule pair `(i, j)`, `i <= j`, from 0.
+    /// The fuzzy model's rule `i` (`i == j`) or ordered pair `(i, j)`, `i != j`, from 0: the
+    /// condition on `Xi_ii`, or on `2/(r - 1) Xi_ii + Xi_ij + Xi_ji`.
     Pair(usize, usize),
     /// Index into [`ModalProblem::points`].
     Point(usize),
@@ -111,7 +116,7 @@ impl ModalProblem {
     /// The loops: every rule pair, then every robust point.
     pub fn sites(&self) -> Vec<Site> {
         let p = self.rules.len();
-        let pairs = (0..p).flat_map(|j| (0..=j).map(move |i| Site::Pair(i, j)));
+        let pairs = (0..p).flat_map(|i| (0..p).map(move |j| Site::Pair(i, j)));
         pairs
             .chain((0..self.points.len()).map(Site::Point))
             .collect()
@@ -123,21 +128,40 @@ impl ModalProblem {
         (4 * loops, self.modes_sampled().len() * loops)
     }
 
-    /// `S` of a site: `A_ij + A_ji` for a pair, `2 A` for a point, by `make` (the continuous
-    /// loop or one tick's).
+    /// Tuan's weights of a site's loops `(own, ij, ji)`: `S = own A_ii + ij A_ij + ji A_ji`
+    /// (`(1, 0, 0)` doubled for a rule), summing to 2 (see the module docs).
+    fn weights(&self, site: Site) -> (f64, f64, f64) {
+        match site {
+            Site::Pair(i, j) if i != j => {
+                let c = 2.0 / (self.rules.len() as f64 - 1.0);
+                (2.0 * c / (c + 2.0), 2.0 / (c + 2.0), 2.0 / (c + 2.0))
+            }
+            _ => (2.0, 0.0, 0.0),
+        }
+    }
+
+    /// `S` of a site (see [`ModalProblem::weights`]); `2 A` for a point, by `make` (the
+    /// continuous loop or one tick's).
     fn sum(&self, site: Site, make: impl Fn(&Mat3, &Gain) -> Square) -> Square {
-        let (mut s, other) = match site {
-            Site::Pair(i, j) => (
-                make(&self.rules[i], &self.gains[j]),
-                make(&self.rules[j], &self.gains[i]),
-            ),
+        let terms: Vec<(f64, Square)> = match site {
+            Site::Pair(i, j) => {
+                let (own, ij, ji) = self.weights(site);
+                let mut t = vec![(own, make(&self.rules[i], &self.gains[i]))];
+                if i != j {
+                    t.push((ij, make(&self.rules[i], &self.gains[j])));
+                    t.push((ji, make(&self.rules[j], &self.gains[i])));
+                }
+                t
+            }
             Site::Point(k) => {
                 let (_, b, g) = &self.points[k];
-                let a = make(b, g);
-                (a.clone(), a)
+                vec![(2.0, make(b, g))]
             }
         };
-        s.v.iter_mut().zip(&other.v).for_each(|(a, b)| *a += b);
+        let mut s = Square::zeros(terms[0].1.n);
+        for (w, a) in &terms {
+            s.v.iter_mut().zip(&a.v).for_each(|(x, y)| *x += w * y);
+        }
         s
     }
 
@@ -166,17 +190,23 @@ impl ModalProblem {
     }
 
     /// The reference input's matrix at a site: `-B_r` in the `q` rows, and in the `p` rows
-    /// `-D` with the feedforward's channel `D_ij = B_r - (B_i L_j + B_j L_i) / 2` at a pair
-    /// and `B_r - B L(eta)` at a point (eq. FF2), `-B_r` without feedforward.
+    /// `-D` with the feedforward's channel `D = B_r - sum (w / 2) B L` over the site's loops
+    /// with Tuan's weights `w` ([`ModalProblem::weights`]: `B_i L_i` for a rule) and
+    /// `B_r - B L(eta)` at a point (eq. FF2), `-B_r` without feedforward.
     pub fn input_at(&self, site: Site) -> Vec<f64> {
         let mut out = self.input();
         let m = self.b_r[0].len();
         let fed: Vec<(&Mat3, &Dense, f64)> = match site {
             _ if self.feedforward.is_empty() => Vec::new(),
-            Site::Pair(i, j) => vec![
-                (&self.rules[i], &self.feedforward[j], 0.5),
-                (&self.rules[j], &self.feedforward[i], 0.5),
-            ],
+            Site::Pair(i, j) => {
+                let (own, ij, ji) = self.weights(site);
+                let mut t = vec![(&self.rules[i], &self.feedforward[i], own / 2.0)];
+                if i != j {
+                    t.push((&self.rules[i], &self.feedforward[j], ij / 2.0));
+                    t.push((&self.rules[j], &self.feedforward[i], ji / 2.0));
+                }
+                t
+            }
             Site::Point(k) => vec![(&self.points[k].1, &self.point_feedforward[k], 1.0)],
         };
         for (b, l, w) in fed {
@@ -318,5 +348,86 @@ pub fn check(problem: &ModalProblem, x: &Square) -> ModalCertificate {
         worst: best.1,
         lambda_min_x,
         counts: problem.counts(),
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::needless_range_loop)] // the double sum reads as the math does
+mod tests {
+    use super::lambda_min;
+
+    fn lambda_max(m: &[f64], n: usize) -> f64 {
+        -lambda_min(&m.iter().map(|v| -v).collect::<Vec<_>>(), n)
+    }
+
+    /// Tuan's relaxation (the module docs) on random symmetric 3 x 3 matrices made to meet
+    /// it with almost no slack: the double sum `sum_ij h_i h_j Q_ij` is negative definite at
+    /// 20,000 weight vectors of the simplex (vertices, edges and the interior), for 2, 3 and
+    /// 6 rules. Evidence for the implementation's reading of the theorem, not its proof.
+    #[test]
+    fn tuans_conditions_make_the_double_sum_negative() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let sym = |next: &mut dyn FnMut() -> f64| {
+            let mut m = [0.0; 9];
+            for r in 0..3 {
+                for c in r..3 {
+                    let v = 2.0 * next() - 1.0;
+                    (m[r * 3 + c], m[c * 3 + r]) = (v, v);
+                }
+            }
+            m
+        };
+        for r in [2usize, 3, 6] {
+            let c = 2.0 / (r as f64 - 1.0);
+            let mut q: Vec<Vec<[f64; 9]>> = (0..r)
+                .map(|_| (0..r).map(|_| sym(&mut next)).collect())
+                .collect();
+            // Q_ii = R_i - kappa_i I with the smallest kappa_i that meets every condition.
+            for i in 0..r {
+                let mut need = lambda_max(&q[i][i], 3);
+                for j in (0..r).filter(|&j| j != i) {
+                    let m: Vec<f64> = (0..9)
+                        .map(|k| c * q[i][i][k] + q[i][j][k] + q[j][i][k])
+                        .collect();
+                    need = need.max(lambda_max(&m, 3) / c);
+                }
+                for d in [0, 4, 8] {
+                    q[i][i][d] -= need + 1e-9;
+                }
+            }
+            let mut worst = f64::NEG_INFINITY;
+            for trial in 0..20_000 {
+                let mut h: Vec<f64> = (0..r).map(|_| next()).collect();
+                // Some on the vertices and edges of the simplex.
+                match trial % 4 {
+                    0 => h
+                        .iter_mut()
+                        .enumerate()
+                        .for_each(|(k, v)| *v = f64::from(u8::from(k == trial % r))),
+                    1 => h
+                        .iter_mut()
+                        .enumerate()
+                        .for_each(|(k, v)| *v *= f64::from(u8::from(k < 2))),
+                    _ => {}
+                }
+                let total: f64 = h.iter().sum();
+                let mut s = [0.0; 9];
+                for i in 0..r {
+                    for j in 0..r {
+                        for k in 0..9 {
+                            s[k] += h[i] * h[j] / (total * total) * q[i][j][k];
+                        }
+                    }
+                }
+                worst = worst.max(lambda_max(&s, 3));
+            }
+            assert!(worst < 0.0, "{r} rules: lambda_max {worst}");
+        }
     }
 }

@@ -566,9 +566,12 @@ fn bandwidth(s: &RawSynthesis, p: &mut Problems) -> Option<f64> {
 
 /// The most work one cell of `[synthesis.mode]` may pose, in units of a sampled P
 /// condition (a PSD cone of size 18, `svec` 171): each condition weighs `(svec(d) /
-/// 171)^2`. At 92 units (`firmware_line_mode`) a cell's solve takes about 7 s on this
-/// machine, and a search has at most 5 (`synthesis::modal::MAX_DEPTH`).
-pub const MAX_MODE_WORK: f64 = 400.0;
+/// 171)^2`. Measured on this machine, 0.08 to 0.14 s a unit (92 units, `firmware_line_mode`
+/// under Theorem 1's pairwise relaxation: about 7 s; 484 units, a PI design of 6 rules
+/// under Tuan's relaxation, 36 loops of order 12: about 65 s with another solve beside it),
+/// so a cell takes at most about 85 s, and a search has at most 5
+/// (`synthesis::modal::MAX_DEPTH`).
+pub const MAX_MODE_WORK: f64 = 600.0;
 
 /// The certificate with the mode poses, per cell, every rule pair and grid point at the
 /// four corners and at every sample: refused before any work when that is too much.
@@ -579,7 +582,8 @@ fn check_mode_work(s: &Synthesis, rules: usize, inputs: usize, p: &mut Problems)
         let v = (d * (d + 1) / 2) as f64 / 171.0;
         v * v
     };
-    let pairs = rules * (rules + 1) / 2;
+    // Tuan's relaxation: every rule and every ordered pair (crate::modal).
+    let pairs = rules * rules;
     let points = if m.grid >= 2 { m.grid.pow(3) } else { 0 } * s.model_error_vertices.len().max(1);
     let samples = if s.sample_rate_hz.is_some() {
         m.samples * m.samples
@@ -592,7 +596,7 @@ fn check_mode_work(s: &Synthesis, rules: usize, inputs: usize, p: &mut Problems)
         p.add(
             "synthesis.mode",
             format!(
-                "expected at most {} units of work a cell (conditions weighted by size, a sampled 9 x 9 one counting 1, about 0.14 s of solve each), found ({pairs} rule pairs + {points} grid points) x {per_loop:.2} = {work:.0}: a smaller grid or fewer samples",
+                "expected at most {} units of work a cell (conditions weighted by size, a sampled 9 x 9 one counting 1, about 0.14 s of solve each), found ({pairs} rules and ordered rule pairs + {points} grid points) x {per_loop:.2} = {work:.0}: a smaller grid or fewer samples",
                 Num(MAX_MODE_WORK)
             ),
         );

@@ -209,7 +209,10 @@ pub fn conditions(spec: &Spec, mc: &ModeCertificate) -> Vec<String> {
             mc.samples
         ));
     }
-    out.push("on the fuzzy model's rule pairs, the plant's premises taken at the tip".into());
+    out.push(
+        "on the fuzzy model's rules and ordered rule pairs (Tuan's relaxation), the plant's premises taken at the tip"
+            .into(),
+    );
     if mc.grid >= 2 {
         out.push(format!(
             "and with the manipulator's own J(eta) plus each model-error vertex at the points of a {}^3 grid (samples of the workspace)",
