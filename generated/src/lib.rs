@@ -26,6 +26,7 @@ pub mod firmware_line_ff;
 pub mod firmware_line_fixed;
 pub mod firmware_line_mode;
 pub mod firmware_line_pi;
+pub mod firmware_line_pi_mode;
 pub mod paper_ellipse;
 pub mod paper_line;
 pub mod paper_line_sigma100;

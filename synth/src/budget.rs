@@ -32,8 +32,10 @@
 use crate::diag::Num;
 use crate::lmi::SdpSize;
 
-/// Largest estimated time of one `synth solve` (s).
-pub const MAX_SOLVE_SECONDS: f64 = 300.0;
+/// Largest estimated time of one `synth solve` (s): six minutes. `firmware_line_pi_mode`'s
+/// plan of 8 refinement rounds on its 4^3 grid is estimated at 315 s (measured: 182 s in
+/// the 4 rounds it took, its proofs and the certificate with the mode included).
+pub const MAX_SOLVE_SECONDS: f64 = 360.0;
 /// Largest estimated memory of one SDP solve (bytes).
 pub const MAX_SOLVE_BYTES: f64 = 16e9;
 /// Interior-point iterations the estimate assumes per solve (Clarabel takes 5 to 40 on

@@ -490,32 +490,35 @@ fn c_fixed_point_matches_the_rust_module_and_its_error_bound() {
     }
 }
 
-/// The f64 PI module `firmware_line_pi` in C: bit for bit the Rust module, its `State`
-/// carried from input to input in both (the Rust module against the simulator's f64 law:
-/// tests/tests/integral.rs).
+/// The f64 PI modules `firmware_line_pi` and `firmware_line_pi_mode` in C: bit for bit the
+/// Rust modules, their `State` carried from input to input in both (the Rust modules against
+/// the simulator's f64 law: tests/tests/integral.rs).
 #[test]
 fn c_f64_pi_matches_the_rust_module() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = Spec::load(&root().join("specs/firmware_line_pi.toml")).unwrap();
-    assert!(spec.output.c && spec.output.float == FloatType::F64 && spec.synthesis.integral);
-    let mut inputs = pairs(&spec, 0xf64);
-    // One tick in ten outside the workspace (a tracker glitch): the fault, bit for bit.
-    for v in inputs.iter_mut().step_by(10) {
-        v[2] += 10.0;
+    for name in ["firmware_line_pi", "firmware_line_pi_mode"] {
+        let spec = Spec::load(&root().join(format!("specs/{name}.toml"))).unwrap();
+        assert!(spec.output.c && spec.output.float == FloatType::F64 && spec.synthesis.integral);
+        let mut inputs = pairs(&spec, 0xf64);
+        // One tick in ten outside the workspace (a tracker glitch): the fault, bit for bit.
+        for v in inputs.iter_mut().step_by(10) {
+            v[2] += 10.0;
+        }
+        let text: String = inputs
+            .iter()
+            .map(|v| v.map(|x| format!("{:x}", x.to_bits())).join(" ") + "\n")
+            .collect();
+        let lines = run_harness(&spec, dir.path(), &[], &text);
+        assert_eq!(lines.len(), PAIRS);
+        let rust = match name {
+            "firmware_line_pi" => rust_pi!(firmware_line_pi, inputs),
+            _ => rust_pi!(firmware_line_pi_mode, inputs),
+        };
+        for ((line, r), input) in lines.iter().zip(&rust).zip(text.lines()) {
+            same_as_rust(line, r, input);
+        }
+        println!("{name} (C, f64, PI): {PAIRS} ticks, bit for bit the Rust module and its State");
     }
-    let text: String = inputs
-        .iter()
-        .map(|v| v.map(|x| format!("{:x}", x.to_bits())).join(" ") + "\n")
-        .collect();
-    let lines = run_harness(&spec, dir.path(), &[], &text);
-    assert_eq!(lines.len(), PAIRS);
-    let rust = rust_pi!(firmware_line_pi, inputs);
-    for ((line, r), input) in lines.iter().zip(&rust).zip(text.lines()) {
-        same_as_rust(line, r, input);
-    }
-    println!(
-        "firmware_line_pi (C, f64, PI): {PAIRS} ticks, bit for bit the Rust module and its State"
-    );
 }
 
 #[test]

@@ -257,6 +257,7 @@ fn the_rust_modules_state_the_same_contract() {
         rust_contract!(firmware_line_fixed),
         rust_contract!(firmware_line_mode),
         rust_contract!(firmware_line_pi),
+        rust_contract!(firmware_line_pi_mode),
         rust_contract!(paper_ellipse),
         rust_contract!(paper_line),
         rust_contract!(paper_line_sigma100),

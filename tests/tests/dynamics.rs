@@ -389,3 +389,41 @@ fn firmware_line_ff_s_loop_poles_stay_within_its_bandwidth_bound_and_it_tracks_w
     let top = bound.iter().copied().fold(0.0, f64::max);
     assert!(v["max_tendon_speed"].as_f64().unwrap() <= top, "{v}");
 }
+
+/// The PI redesign's augmented loop `[[J F, J K], [I, 0]]` (`F`, `K` blended at the tip)
+/// along the line: every pole stable and within its 8 1/s bandwidth bound (samples of the
+/// line; the bound is imposed on the fuzzy model and the robust points).
+#[test]
+fn firmware_line_pi_mode_s_loop_poles_stay_within_its_bandwidth_bound() {
+    let sp = synth::spec::Spec::load(&spec("firmware_line_pi_mode.toml")).unwrap();
+    let path = root().join("generated/gains/firmware_line_pi_mode.gains.toml");
+    let gains = synth::gains::GainsFile::load_for(&path, &sp).unwrap();
+    let c = synth::controller::FuzzyController::new(sp.model.rules.clone(), &gains);
+    let r = &sp.reference;
+    let (mut fast, mut slow, mut imag) = (0.0f64, f64::INFINITY, 0.0f64);
+    for k in 0..=60 {
+        let eta: [f64; 3] = [0, 1, 2].map(|i| r.initial[i] + r.b_r[i][0] * f64::from(k));
+        let w = c.rules.weights(&eta);
+        let (f, kk) = (
+            synth::mat3::weighted_sum(&w, &c.f),
+            synth::mat3::weighted_sum(&w, &c.k),
+        );
+        let j = sp.manipulator.jacobian(&eta).unwrap();
+        let (jf, jk) = (synth::mat3::mul(&j, &f), synth::mat3::mul(&j, &kk));
+        let mut a = vec![0.0; 36];
+        for row in 0..3 {
+            for col in 0..3 {
+                a[row * 6 + col] = jf[row][col];
+                a[row * 6 + 3 + col] = jk[row][col];
+            }
+            a[(3 + row) * 6 + row] = 1.0;
+        }
+        for (re, im) in linalg::hqr::eigenvalues(&a, 6).unwrap() {
+            (fast, slow, imag) = (fast.max(-re), slow.min(-re), imag.max(im.abs()));
+        }
+    }
+    println!(
+        "firmware_line_pi_mode along the line (61 points): -Re(lambda) from {slow:.4} to {fast:.3} 1/s, |Im| <= {imag:.3}"
+    );
+    assert!(slow > 0.0 && fast <= 8.0, "{slow} {fast}");
+}

@@ -230,14 +230,15 @@ f32_module!(prototype_realistic_agrees, prototype_realistic);
 #[test]
 fn every_shipped_spec_is_compared() {
     // firmware_line_fixed, the integer-only module: tests/tests/fixed_point.rs;
-    // firmware_line_pi and prototype_realistic_pi, the PI modules with their State:
-    // tests/tests/integral.rs.
+    // firmware_line_pi, firmware_line_pi_mode and prototype_realistic_pi, the PI modules
+    // with their State: tests/tests/integral.rs.
     let tested = [
         "firmware_line",
         "firmware_line_ff",
         "firmware_line_fixed",
         "firmware_line_mode",
         "firmware_line_pi",
+        "firmware_line_pi_mode",
         "paper_ellipse",
         "paper_line",
         "paper_line_sigma100",

@@ -245,12 +245,18 @@ fn follows_the_law(
 
 #[test]
 fn the_generated_pi_modules_follow_the_simulators_law() {
-    use generated::{firmware_line_pi, prototype_realistic_pi};
-    // firmware_line_pi is an f64 module, prototype_realistic_pi an f32 one (its inputs
-    // rounded to f32).
+    use generated::{firmware_line_pi, firmware_line_pi_mode, prototype_realistic_pi};
+    // firmware_line_pi and firmware_line_pi_mode are f64 modules, prototype_realistic_pi an
+    // f32 one (its inputs rounded to f32).
     let mut a = firmware_line_pi::State::new();
     follows_the_law("firmware_line_pi", 0.05, |e, r| {
         (a.control(e, r), a.integral())
+    });
+    // The redesign's loop is slower (poles within 8 1/s): errors of up to 0.4 m make some of
+    // its commands pass the limit.
+    let mut m = firmware_line_pi_mode::State::new();
+    follows_the_law("firmware_line_pi_mode", 0.4, |e, r| {
+        (m.control(e, r), m.integral())
     });
     let mut b = prototype_realistic_pi::State::new();
     let to32 = |v: &[f64; 3]| v.map(|x| x as f32);

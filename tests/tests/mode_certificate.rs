@@ -41,8 +41,17 @@ fn simulate(name: &str, extra: &[&str]) -> Value {
 }
 
 #[test]
-fn the_redesign_tracks_on_the_arm_the_old_design_loses() {
-    let (_, g) = load();
+fn the_redesigns_track_on_the_arm_the_old_designs_lose() {
+    for (new, old) in [
+        (NAME, "firmware_line"),
+        ("firmware_line_pi_mode", "firmware_line_pi"),
+    ] {
+        redesign_tracks(new, old);
+    }
+}
+
+fn redesign_tracks(name: &str, old_name: &str) {
+    let (_, g) = load_named(name);
     let bound = g.certificate.as_ref().unwrap().tendon_bound.unwrap();
     let limit = bound.iter().copied().fold(f64::INFINITY, f64::min);
     // The spec's arm (7 Hz at 0.27) and the corners of the certified range, at the
@@ -55,8 +64,8 @@ fn the_redesign_tracks_on_the_arm_the_old_design_loses() {
     ] {
         let mut args = vec!["--rate", "40"];
         args.extend_from_slice(mode);
-        let v = simulate(NAME, &args);
-        let label = format!("{mode:?}: {v}");
+        let v = simulate(name, &args);
+        let label = format!("{name} {mode:?}: {v}");
         assert!(
             v["left_workspace_at"].is_null() && v["stopped"].is_null(),
             "{label}"
@@ -66,7 +75,7 @@ fn the_redesign_tracks_on_the_arm_the_old_design_loses() {
         if mode.is_empty() {
             assert!(v["dynamics"].to_string().contains("7.0"), "{label}");
             println!(
-                "{NAME} at 40 Hz on the 7-Hz arm: IAE {:.4}, largest error {:.4} mm, final {:.2e} m, fastest tendon {:.4} mm/s",
+                "{name} at 40 Hz on the 7-Hz arm: IAE {:.4}, largest error {:.4} mm, final {:.2e} m, fastest tendon {:.4} mm/s",
                 v["iae"].as_f64().unwrap(),
                 1e3 * v["max_error"].as_f64().unwrap(),
                 v["final_error"].as_f64().unwrap(),
@@ -74,9 +83,9 @@ fn the_redesign_tracks_on_the_arm_the_old_design_loses() {
             );
         }
     }
-    // firmware_line on the same arm leaves the workspace.
+    // The old design on the same arm leaves the workspace or stops.
     let old = simulate(
-        "firmware_line",
+        old_name,
         &[
             "--rate",
             "40",
@@ -88,7 +97,7 @@ fn the_redesign_tracks_on_the_arm_the_old_design_loses() {
     );
     assert!(
         !old["left_workspace_at"].is_null() || !old["stopped"].is_null(),
-        "{old}"
+        "{old_name}: {old}"
     );
 }
 
@@ -202,7 +211,7 @@ fn lambda_min(m: &[f64], n: usize) -> f64 {
 /// redesign and for its variant with the feedforward of `r`.
 #[test]
 fn the_recorded_mode_certificate_holds_without_the_solver() {
-    for name in [NAME, "firmware_line_ff"] {
+    for name in [NAME, "firmware_line_ff", "firmware_line_pi_mode"] {
         recorded_mode_certificate_holds(name);
     }
 }
