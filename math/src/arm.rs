@@ -23,7 +23,7 @@
 
 #![allow(clippy::neg_cmp_op_on_partial_ord)] // NaN-safe tests, see `crate::interval`
 
-use crate::dense::Matrix;
+use crate::dense::{Matrix, cholesky_n, lower_inverse_n};
 use crate::kinematics::{
     bend_of_tip, rotation_derivatives, rotation_of_bend, tip_jacobian_of_bend, tip_of_bend,
 };
@@ -74,6 +74,9 @@ pub enum ArmError {
         /// The angles (degrees).
         angles: Vec<f64>,
     },
+    /// Every section's own tendons determine its bending, but the whole routing matrix is
+    /// numerically singular (radii of very different scales, e.g. one near underflow).
+    Routing,
 }
 
 impl std::fmt::Display for ArmError {
@@ -95,6 +98,9 @@ impl std::fmt::Display for ArmError {
                 f,
                 "section {}: tendon angles {angles:?} do not determine the bending (angles that coincide, or a singular routing matrix)",
                 section + 1
+            ),
+            ArmError::Routing => f.write_str(
+                "the routing matrix C' C is numerically singular: tendon radii of very different scales",
             ),
         }
     }
@@ -132,41 +138,21 @@ fn routing_matrix(sections: &[Section]) -> Matrix {
     })
 }
 
-/// `(C' C)^-1 C'` by Gauss-Jordan elimination with partial pivoting on `C' C` (at most
-/// 9 x 9); `None` when a pivot vanishes against the matrix's scale.
+/// `(C' C)^-1 C'`, with `(C' C)^-1 = L^-T L^-1` from the Cholesky factor `L` of `C' C` (at
+/// most 9 x 9, `dense::cholesky_n`); `None` when `C' C` is not numerically positive
+/// definite.
 fn pseudo_inverse(c: &Matrix) -> Option<Matrix> {
     let ct = c.transpose();
     let g = ct.mul(c);
     let n = g.rows();
-    let mut a: Vec<Vec<f64>> = (0..n)
+    let rows: Vec<Vec<f64>> = (0..n)
         .map(|r| (0..n).map(|k| g.at(r, k)).collect())
         .collect();
-    let mut inv: Vec<Vec<f64>> = (0..n)
-        .map(|r| (0..n).map(|k| f64::from(u8::from(r == k))).collect())
-        .collect();
-    let scale = g.max_abs();
-    for col in 0..n {
-        let pivot = (col..n).max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))?;
-        if !(a[pivot][col].abs() > 1e-14 * scale) {
-            return None;
-        }
-        a.swap(col, pivot);
-        inv.swap(col, pivot);
-        let p = a[col][col];
-        for k in 0..n {
-            a[col][k] /= p;
-            inv[col][k] /= p;
-        }
-        for r in (0..n).filter(|&r| r != col) {
-            let factor = a[r][col];
-            for k in 0..n {
-                a[r][k] -= factor * a[col][k];
-                inv[r][k] -= factor * inv[col][k];
-            }
-        }
-    }
-    let inv = Matrix::from_fn(n, n, |r, k| inv[r][k]);
-    Some(inv.mul(&ct))
+    let l_inv = Matrix::from_fn(n, n, {
+        let li = lower_inverse_n(&cholesky_n(&rows)?)?;
+        move |r, k| li[r][k]
+    });
+    Some(l_inv.transpose().mul(&l_inv).mul(&ct))
 }
 
 /// Checks one section's sizes and angles; its own block of the routing matrix must have
@@ -224,10 +210,7 @@ impl Arm {
             check_section(s, sec)?;
         }
         let routing = routing_matrix(&sections);
-        let pseudo_inverse = pseudo_inverse(&routing).ok_or_else(|| ArmError::Angles {
-            section: 0,
-            angles: sections[0].tendon_angles_deg.clone(),
-        })?;
+        let pseudo_inverse = pseudo_inverse(&routing).ok_or(ArmError::Routing)?;
         Ok(Arm {
             sections,
             routing,

@@ -468,9 +468,11 @@ impl Arm {
         Ok(())
     }
 
-    fn state(&self, eta: &[f64]) -> PyResult<Vec<Vec3>> {
+    /// `eta` checked for its size, then `f(eta)` of the library, `None` meaning that no arc
+    /// reaches a section end.
+    fn at<T>(&self, eta: &[f64], f: impl FnOnce(&[f64]) -> Option<T>) -> PyResult<T> {
         self.sized(eta, self.arm.state_dim(), "eta")?;
-        self.arm.inverse(eta).ok_or_else(|| {
+        f(eta).ok_or_else(|| {
             usage(format!(
                 "no constant-curvature arc reaches a section end of eta = {eta:?}"
             ))
@@ -526,24 +528,19 @@ impl Arm {
     }
 
     fn inverse(&self, eta: Vec<f64>) -> PyResult<Vec<Vec3>> {
-        self.state(&eta)
+        self.at(&eta, |e| self.arm.inverse(e))
     }
 
     fn local_ends(&self, eta: Vec<f64>) -> PyResult<Vec<Vec3>> {
-        let m = self.state(&eta)?;
-        Ok(m.iter().map(synth::kinematics::tip_of_bend).collect())
+        self.at(&eta, |e| self.arm.local_ends(e))
     }
 
     fn jacobian(&self, eta: Vec<f64>) -> PyResult<Vec<Vec<f64>>> {
-        let m = self.state(&eta)?;
-        Ok(rows(
-            &self.arm.jacobian_of_bend(&m).mul(self.arm.pseudo_inverse()),
-        ))
+        self.at(&eta, |e| self.arm.jacobian(e)).map(|j| rows(&j))
     }
 
     fn tendon_lengths(&self, eta: Vec<f64>) -> PyResult<Vec<f64>> {
-        let m = self.state(&eta)?;
-        Ok(self.arm.tendon_lengths_of(&m))
+        self.at(&eta, |e| self.arm.tendon_lengths(e))
     }
 
     fn project(&self, u: Vec<f64>) -> PyResult<Vec<f64>> {
