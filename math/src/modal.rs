@@ -29,7 +29,7 @@
 
 mod check;
 
-pub use check::{Condition, ModalCertificate, ModalProblem, Site, check};
+pub use check::{Condition, ModalCertificate, ModalProblem, Site, check, margins};
 
 use crate::dense::Square;
 use crate::dynamics::Mode;

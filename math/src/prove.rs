@@ -24,6 +24,7 @@
 pub mod augmented;
 pub mod enclose;
 pub mod imat;
+pub mod mode;
 pub mod model;
 pub mod num;
 pub mod reduced;
@@ -286,19 +287,8 @@ impl Shared<'_> {
     /// entrywise (and for `G`, `K`), with the weights enclosed over the box.
     fn gain_radius(&self, s: &mut Scratch<Interval>, b: &Box3) -> [IMat3; 4] {
         enclose::weights(self.target.rules, b, &mut s.grades, &mut s.w);
-        let radius = |gains: &[Mat3], abs: &Mat3| {
-            let mut out = imat::ZERO;
-            for (r, row) in out.iter_mut().enumerate() {
-                for (c, v) in row.iter_mut().enumerate() {
-                    let mag = s.w.iter().zip(gains).fold(Interval::ZERO, |acc, (wj, gj)| {
-                        acc + Interval::point(wj.mag()) * gj[r][c].abs()
-                    });
-                    let rel = mag * self.target.gain_error;
-                    *v = Interval::symmetric((rel + Interval::point(abs[r][c])).hi);
-                }
-            }
-            out
-        };
+        let radius =
+            |gains: &[Mat3], abs: &Mat3| gain_radius(&s.w, gains, self.target.gain_error, abs);
         let [abs_f, abs_g] = &self.target.gain_error_abs;
         [
             radius(self.target.f, abs_f),
@@ -331,24 +321,7 @@ impl Shared<'_> {
         enclose::weights(self.target.rules, b, &mut s.grades, &mut s.w);
         let unity = self.unity;
         let (w, coef) = (&s.w, &mut s.coef);
-        let mut blend = |gains: &[Mat3], rad: &IMat3| -> M3<T> {
-            let centre = if unity {
-                w.iter().zip(gains).fold(mat3::ZERO, |acc, (wj, gj)| {
-                    mat3::add_scaled(&acc, wj.centre().mid(), gj)
-                })
-            } else {
-                mat3::ZERO
-            };
-            [0, 1, 2].map(|r| {
-                [0, 1, 2].map(|c| {
-                    let bar = Interval::point(centre[r][c]);
-                    for (k, gk) in coef.iter_mut().zip(gains) {
-                        *k = Interval::point(gk[r][c]) - bar;
-                    }
-                    T::lincomb(w, coef) + T::constant(rad[r][c] + bar)
-                })
-            })
-        };
+        let mut blend = |gains: &[Mat3], rad: &IMat3| blend(w, coef, gains, rad, unity);
         let f = blend(self.target.f, &radius[0]);
         let k = if self.integral {
             blend(self.target.k, &radius[2])
@@ -443,6 +416,50 @@ impl Shared<'_> {
     }
 }
 
+/// The radii of a module's gain error over a box, the weights `w` enclosed there:
+/// `rel sum_j w_j |G_j| + abs` entrywise, rounded up.
+fn gain_radius(w: &[Interval], gains: &[Mat3], rel: f64, abs: &Mat3) -> IMat3 {
+    let mut out = imat::ZERO;
+    for (r, row) in out.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            let mag = w.iter().zip(gains).fold(Interval::ZERO, |acc, (wj, gj)| {
+                acc + Interval::point(wj.mag()) * gj[r][c].abs()
+            });
+            *v = Interval::symmetric((mag * rel + Interval::point(abs[r][c])).hi);
+        }
+    }
+    out
+}
+
+/// The blend `sum_j w_j G_j + D`, `|D| <= rad`, of the weights `w` (`coef` scratch, one per
+/// rule). When the weights sum to 1 exactly (`unity`) it is written `G~ + sum_j w_j (G_j -
+/// G~)`, `G~` the float blend at the centre: the same function, but the weights' remainders
+/// (whose sum's is not that of the constant 1) multiply the gains' differences.
+fn blend<T: Num>(
+    w: &[T],
+    coef: &mut [Interval],
+    gains: &[Mat3],
+    rad: &IMat3,
+    unity: bool,
+) -> M3<T> {
+    let centre = if unity {
+        w.iter().zip(gains).fold(mat3::ZERO, |acc, (wj, gj)| {
+            mat3::add_scaled(&acc, wj.centre().mid(), gj)
+        })
+    } else {
+        mat3::ZERO
+    };
+    [0, 1, 2].map(|r| {
+        [0, 1, 2].map(|c| {
+            let bar = Interval::point(centre[r][c]);
+            for (k, gk) in coef.iter_mut().zip(gains) {
+                *k = Interval::point(gk[r][c]) - bar;
+            }
+            T::lincomb(w, coef) + T::constant(rad[r][c] + bar)
+        })
+    })
+}
+
 /// Everything a box evaluation needs, allocated once per proof.
 struct Prover<'a> {
     shared: Shared<'a>,
@@ -457,49 +474,14 @@ impl Prover<'_> {
         self.shared.conditions()
     }
 
-    /// Which of the `pending` conditions hold on the whole box (a bit mask). Over the box
-    /// each reduced matrix is enclosed by a Taylor model ([`model::Model`]), entrywise
-    /// `P(eta) = C0 + sum_k D_k t_k + Q(t) + E`, `t = eta - c` (`c` the centre), with `Q`
-    /// the terms of degree 2 and 3 and `|E| <= rem`. `Q(t) + E` lies in a constant interval matrix
-    /// over the box, and `C0 + sum_k D_k t_k` is affine in `t`, so over the box it is a
-    /// convex combination of its values at the 8 vertices: if at each vertex every
-    /// symmetric matrix within the constant part is positive definite
-    /// ([`imat::positive_definite`]), so is every convex combination, hence every `P(eta)`
-    /// on the box. (The upper triangle's models are used for both triangles: the true
-    /// matrix is symmetric.)
+    /// Which of the `pending` conditions hold on the whole box (a bit mask): every reduced
+    /// matrix as a Taylor model over the box ([`model::Model`]), decided by [`decided_on`].
     fn proved_on(&mut self, b: &Box3, centre: &[f64; 3], pending: u64) -> u64 {
         let radius = self.shared.gain_radius(&mut self.plain, b);
         let tb = Model::variables(b.map(|v| v.lo), *centre, b.map(|v| v.hi));
         self.shared
             .evaluate(&mut self.model, &tb, &radius, pending, true);
-        let off = [0, 1, 2]
-            .map(|k| [b[k].lo, b[k].hi].map(|e| Interval::point(e) - Interval::point(centre[k])));
-        let mut proved = 0u64;
-        for (i, p) in self.model.out.iter().enumerate() {
-            let Some(p) = p else { continue };
-            // Per entry (the upper triangle's): the constant and linear coefficients, and
-            // the range of the rest over the box.
-            let mut parts = [[(0.0, [0.0; 3], Interval::ZERO); 3]; 3];
-            for r in 0..3 {
-                for c in 0..3 {
-                    let e = if r <= c { &p[r][c] } else { &p[c][r] };
-                    parts[r][c] = (e.c[0], [e.c[1], e.c[2], e.c[3]], e.nonlinear());
-                }
-            }
-            let vertex_holds = |v: usize| {
-                let t = [0, 1, 2].map(|k| off[k][(v >> k) & 1]);
-                let m = parts.map(|row| {
-                    row.map(|(c0, lin, rest)| {
-                        (0..3).fold(Interval::point(c0), |acc, k| acc + t[k] * lin[k]) + rest
-                    })
-                });
-                imat::positive_definite(&m)
-            };
-            if (0..8).all(vertex_holds) {
-                proved |= 1u64 << i;
-            }
-        }
-        proved
+        decided_on(&self.model.out, b, centre)
     }
 
     /// The pending conditions that fail at the point `eta` with the module's nominal gains
@@ -509,17 +491,87 @@ impl Prover<'_> {
         let c = eta.map(Interval::point);
         self.shared
             .evaluate(&mut self.plain, &c, &[imat::ZERO; 4], pending, false);
-        let (mut failing, mut worst) = (0u64, f64::INFINITY);
-        for (i, p) in self.plain.out.iter().enumerate() {
-            let Some(p) = p else { continue };
-            let m = imat::mid_symmetric(p);
-            let lmin = imat::lambda_min_sym(&m) / mat3::max_abs(&m).max(1.0);
-            if !(lmin > -1e-9) {
-                failing |= 1u64 << i;
+        failing_among(&self.plain.out)
+    }
+}
+
+/// Which of the reduced matrices `out` (Taylor models over the box `b` about `centre`; `None`:
+/// not pending) are proved positive definite on the whole box, as a bit mask. Entrywise
+/// `P(eta) = C0 + sum_k D_k t_k + Q(t) + E`, `t = eta - c`, with `Q` the terms of degree 2
+/// and 3 and `|E| <= rem`: `Q(t) + E` lies in a constant interval matrix over the box, and
+/// `C0 + sum_k D_k t_k` is affine in `t`, so over the box a convex combination of its values
+/// at the 8 vertices. If at each vertex every symmetric matrix within the constant part is
+/// positive definite ([`imat::positive_definite`]), so is every convex combination, hence
+/// every `P(eta)` on the box. (The upper triangle's models are used for both triangles: the
+/// true matrix is symmetric.)
+fn decided_on(out: &[Option<M3<Model>>], b: &Box3, centre: &[f64; 3]) -> u64 {
+    let off = [0, 1, 2]
+        .map(|k| [b[k].lo, b[k].hi].map(|e| Interval::point(e) - Interval::point(centre[k])));
+    let mut proved = 0u64;
+    for (i, p) in out.iter().enumerate() {
+        let Some(p) = p else { continue };
+        // Per entry (the upper triangle's): the constant and linear coefficients, and
+        // the range of the rest over the box.
+        let mut parts = [[(0.0, [0.0; 3], Interval::ZERO); 3]; 3];
+        for r in 0..3 {
+            for c in 0..3 {
+                let e = if r <= c { &p[r][c] } else { &p[c][r] };
+                parts[r][c] = (e.c[0], [e.c[1], e.c[2], e.c[3]], e.nonlinear());
             }
-            worst = if lmin.is_nan() { lmin } else { worst.min(lmin) };
         }
-        (failing, worst)
+        let vertex_holds = |v: usize| {
+            let t = [0, 1, 2].map(|k| off[k][(v >> k) & 1]);
+            let m = parts.map(|row| {
+                row.map(|(c0, lin, rest)| {
+                    (0..3).fold(Interval::point(c0), |acc, k| acc + t[k] * lin[k]) + rest
+                })
+            });
+            imat::positive_definite(&m)
+        };
+        if (0..8).all(vertex_holds) {
+            proved |= 1u64 << i;
+        }
+    }
+    proved
+}
+
+/// The float verdict at a point from the reduced matrices `out` (point intervals; `None`:
+/// not pending): the conditions whose matrix has a negative eigenvalue (relative to its
+/// scale, beyond `-1e-9`), and the least relative eigenvalue.
+fn failing_among<T: Num>(out: &[Option<M3<T>>]) -> (u64, f64) {
+    let (mut failing, mut worst) = (0u64, f64::INFINITY);
+    for (i, p) in out.iter().enumerate() {
+        let Some(p) = p else { continue };
+        let m = imat::mid_symmetric(&p.map(|row| row.map(T::value)));
+        let lmin = imat::lambda_min_sym(&m) / mat3::max_abs(&m).max(1.0);
+        if !(lmin > -1e-9) {
+            failing |= 1u64 << i;
+        }
+        worst = if lmin.is_nan() { lmin } else { worst.min(lmin) };
+    }
+    (failing, worst)
+}
+
+/// What the branch and bound asks of a prover: how many conditions, which hold on a whole
+/// box, and which fail at a point.
+trait BoxProver {
+    fn conditions(&self) -> usize;
+    /// The `pending` conditions proved on the box `b` (centre `centre`), as a bit mask.
+    fn proved_on(&mut self, b: &Box3, centre: &[f64; 3], pending: u64) -> u64;
+    /// The `pending` conditions failing at `eta` (float eigenvalues: a finding, not a
+    /// proof), and the least relative eigenvalue there.
+    fn check_at(&mut self, eta: &[f64; 3], pending: u64) -> (u64, f64);
+}
+
+impl BoxProver for Prover<'_> {
+    fn conditions(&self) -> usize {
+        Prover::conditions(self)
+    }
+    fn proved_on(&mut self, b: &Box3, centre: &[f64; 3], pending: u64) -> u64 {
+        Prover::proved_on(self, b, centre, pending)
+    }
+    fn check_at(&mut self, eta: &[f64; 3], pending: u64) -> (u64, f64) {
+        Prover::check_at(self, eta, pending)
     }
 }
 
@@ -557,11 +609,45 @@ struct Tally {
 /// machine.
 pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, ProofError> {
     let prover = setup(target)?;
-    let parts = partition(target.workspace);
+    let all = branch_and_bound(|| setup(target), target.workspace, settings)?;
+    let complete = all.failing == 0 && all.unproved == 0;
+    Ok(Proof {
+        proved_fraction: if complete {
+            1.0
+        } else {
+            all.proved_volume.min(1.0 - f64::EPSILON)
+        },
+        boxes: all.boxes,
+        conditions: condition_names(target.problem),
+        counterexample_boxes: all.failing,
+        unproved_boxes: all.unproved,
+        counterexamples: counterexamples(target, &prover, &all.found),
+        unproved_points: all.weak.iter().map(|w| w.1).collect(),
+        gain_error: target.gain_error,
+        gain_error_abs: target
+            .gain_error_abs
+            .iter()
+            .flatten()
+            .flatten()
+            .fold(0.0, |m: f64, v| m.max(*v)),
+        precision: target.precision.to_string(),
+        budget_exhausted: all.exhausted,
+    })
+}
+
+/// The branch and bound of [`prove`] for any [`BoxProver`] (`make` builds one per thread):
+/// the workspace cut into [`PARTS`] parts, each with an equal share of the box budget, on as
+/// many threads as the machine offers, the parts' tallies merged in their order.
+fn branch_and_bound<P: BoxProver>(
+    make: impl Fn() -> Result<P, ProofError> + Sync,
+    workspace: [[f64; 2]; 3],
+    settings: &ProofSettings,
+) -> Result<Tally, ProofError> {
+    let parts = partition(workspace);
     let next = std::sync::atomic::AtomicUsize::new(0);
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(PARTS));
     let worker = || -> Result<Vec<(usize, Tally)>, ProofError> {
-        let mut prover = setup(target)?;
+        let mut prover = make()?;
         let mut done = Vec::new();
         loop {
             let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -572,7 +658,7 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
             let budget = settings.max_boxes / PARTS + usize::from(i < settings.max_boxes % PARTS);
             done.push((
                 i,
-                prove_part(&mut prover, *part, target.workspace, budget, settings),
+                prove_part(&mut prover, *part, workspace, budget, settings),
             ));
         }
     };
@@ -602,29 +688,7 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
             keep_worst(&mut all.weak, w);
         }
     }
-    let complete = all.failing == 0 && all.unproved == 0;
-    Ok(Proof {
-        proved_fraction: if complete {
-            1.0
-        } else {
-            all.proved_volume.min(1.0 - f64::EPSILON)
-        },
-        boxes: all.boxes,
-        conditions: condition_names(target.problem),
-        counterexample_boxes: all.failing,
-        unproved_boxes: all.unproved,
-        counterexamples: counterexamples(target, &prover, &all.found),
-        unproved_points: all.weak.iter().map(|w| w.1).collect(),
-        gain_error: target.gain_error,
-        gain_error_abs: target
-            .gain_error_abs
-            .iter()
-            .flatten()
-            .flatten()
-            .fold(0.0, |m: f64, v| m.max(*v)),
-        precision: target.precision.to_string(),
-        budget_exhausted: all.exhausted,
-    })
+    Ok(all)
 }
 
 /// Which conditions fail at the point `eta` by the prover's own reduced matrices, with the
@@ -664,7 +728,7 @@ fn partition(ws: [[f64; 2]; 3]) -> Vec<[[f64; 2]; 3]> {
 /// Branch and bound over one part of the workspace `ws`, largest boxes first, within
 /// `budget` boxes.
 fn prove_part(
-    prover: &mut Prover<'_>,
+    prover: &mut impl BoxProver,
     part: [[f64; 2]; 3],
     ws: [[f64; 2]; 3],
     budget: usize,

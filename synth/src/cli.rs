@@ -1113,13 +1113,13 @@ fn certify(
     // The gains as the spec's module would hold them (rounded to f32 or to integers).
     let rendered = crate::gains::RenderedCheck::of(&spec, &problem, &j.x, (&f, &k, &g))
         .map_err(|e| CliError::Failure(format!("{}: {e}", crate::diag::shown(path))))?;
-    let modal = mode::judged(&spec, &file);
+    let modal = mode::verdict(&spec, &file, proof)?;
     let verdict = if c.certified
         && rendered.certified
         && proved
             .as_ref()
             .is_none_or(|(p, _)| p.proved_fraction == 1.0)
-        && modal.as_ref().is_none_or(Result::is_ok)
+        && modal.as_ref().is_none_or(mode::Judged::holds)
     {
         Verdict::Success
     } else {
@@ -1134,7 +1134,7 @@ fn certify(
             grid: grid.as_ref(),
             proved: proved.as_ref(),
             rendered: &rendered,
-            mode: modal.as_ref().map(mode::Judged::of),
+            mode: modal.clone(),
         };
         io.json(&certify_json(&spec, gains_path, verdict, &report))?;
         return Ok(verdict);
@@ -1152,7 +1152,7 @@ fn certify(
         text.push_str(&proof_text(p, *time));
     }
     if let Some(m) = &modal {
-        text.push_str(&mode::Judged::of(m).line());
+        text.push_str(&m.line());
     }
     io.print(&text)?;
     Ok(verdict)

@@ -163,10 +163,14 @@ pub struct ModeCertificate {
     /// Frequencies and damping ratios.
     pub range: crate::modal::ModeRange,
     /// Points per axis of the workspace grid where the manipulator's own `J(eta)` is
-    /// imposed with every model-error vertex.
+    /// imposed (without the model error).
     pub grid: usize,
     /// Samples per axis of the range for the sampled condition.
     pub samples: usize,
+    /// Whether each cell's conditions are proved on the whole workspace with the
+    /// manipulator's own `J(eta)` (`crate::prove::mode`), each cell's `X` searched again with
+    /// the proof's counterexamples added (docs/dynamics.md).
+    pub prove: bool,
 }
 
 impl ModeCertificate {
@@ -175,9 +179,14 @@ impl ModeCertificate {
     pub const SAMPLES: usize = 2;
 
     /// Points per axis of the workspace grid where the loop with the mode is imposed with
-    /// the manipulator's own `J(eta)` and every model-error vertex, unless the spec says:
-    /// none (the fuzzy model only, as Theorem 1).
+    /// the manipulator's own `J(eta)`, unless the spec says: none (the fuzzy model only, as
+    /// Theorem 1).
     pub const GRID: usize = 0;
+
+    /// Rounds of the counterexample-guided search of a cell's `X` with `prove`: each adds the
+    /// proof's counterexamples (at most `crate::prove::MAX_COUNTEREXAMPLES`) as points with
+    /// the manipulator's own `J(eta)` and searches again.
+    pub const PROOF_ROUNDS: usize = 3;
 }
 
 /// Additive model error of the simulated plant, `dJ(t) = D0 + D1 sin(omega t)`, eq. (31).

@@ -531,3 +531,186 @@ fn solve_records_the_mode_certificate() {
         run.stdout
     );
 }
+
+/// The mode prover's exact reductions (`synth::prove::mode`: a Schur complement on a
+/// constant block, and for eq. D8 a congruence that gathers the variation into three rows)
+/// decide every condition as the full 18 x 18 and 9 x 9 matrices of `synth::modal::margins`
+/// do, at random points of the workspace, for every recorded cell's `X` on every cell's
+/// range (an `X` on another cell's range fails often), at the spec's rate and at half of it.
+#[test]
+fn the_mode_provers_reductions_decide_as_the_full_matrices_do() {
+    use synth::modal::{Gain, ModeRange};
+    let (sp, g) = load();
+    let mode = g.certificate.as_ref().unwrap().mode.clone().unwrap();
+    let (f, k) = (g.f(), g.k());
+    let fbar: Vec<synth::dense::Dense> = f
+        .iter()
+        .enumerate()
+        .map(|(j, fj)| synth::dense::Dense::feedback(fj, k.get(j)))
+        .collect();
+    let ws = sp.workspace.axes();
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut unit = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (mut decisions, mut failures) = (0usize, 0usize);
+    let ranges: Vec<ModeRange> = mode
+        .cell
+        .iter()
+        .map(|c| ModeRange {
+            frequency_hz: c.frequency_hz,
+            damping_ratio: c.damping_ratio,
+        })
+        .collect();
+    for (cell, range) in mode
+        .cell
+        .iter()
+        .flat_map(|c| ranges.iter().map(move |r| (c, *r)))
+    {
+        let n = cell.x.len();
+        let mut x = synth::dense::Square::zeros(n);
+        for (r, row) in cell.x.iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                x.set(r, c, *v);
+            }
+        }
+        for slow in [1.0, 2.0] {
+            let mut p = synth::synthesis::modal::problem(&sp, (&fbar, &[]), range, 0, 2);
+            p.period = p.period.map(|t| t * slow);
+            let target = synth::prove::mode::ModeTarget {
+                problem: &p,
+                manipulator: &sp.manipulator,
+                rules: &sp.model.rules,
+                workspace: ws,
+                vertices: &[],
+                x: &x,
+                gain_error: 0.0,
+                precision: "f64",
+            };
+            for _ in 0..20 {
+                let eta = ws.map(|[lo, hi]| lo + (hi - lo) * unit());
+                let reduced = synth::prove::mode::failing_at(&target, &eta).unwrap();
+                let w = sp.model.rules.weights(&eta);
+                let mut one = p.clone();
+                one.rules.clear();
+                let gain = Gain {
+                    f: synth::mat3::weighted_sum(&w, &f),
+                    k: None,
+                };
+                one.points = vec![("eta".into(), sp.manipulator.jacobian(&eta).unwrap(), gain)];
+                let full: Vec<bool> = synth::modal::margins(&one, &x)
+                    .iter()
+                    .map(|(_, m)| *m < 0.0)
+                    .collect();
+                assert_eq!(reduced, full, "at {eta:?}, cell {}", range.describe());
+                decisions += full.len();
+                failures += full.iter().filter(|b| **b).count();
+            }
+        }
+    }
+    println!("{decisions} decisions agree, {failures} of them failures");
+    assert!(failures > decisions / 20 && failures < decisions);
+}
+
+/// `[synthesis.mode] prove` is refused with a feedforward (the reduction does not cover its
+/// varying input yet) and with more samples than the prover's 64 conditions hold.
+#[test]
+fn bad_mode_proof_fields_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let ff = std::fs::read_to_string(spec("firmware_line_ff.toml"))
+        .unwrap()
+        .replace(
+            "damping_ratio = [0.2, 1.0]\n\n[simulation]",
+            "damping_ratio = [0.2, 1.0]\nprove = true\n\n[simulation]",
+        );
+    let many = std::fs::read_to_string(spec(&format!("{NAME}.toml")))
+        .unwrap()
+        .replace("prove = true\n", "prove = true\nsamples = 8\n");
+    for (text, field, expected) in [
+        (ff, "synthesis.mode.prove", "does not cover a feedforward"),
+        (
+            many,
+            "synthesis.mode.samples",
+            "with prove, expected at most 7",
+        ),
+    ] {
+        let path = temp_spec(&dir, "bad.toml", &text);
+        let run = synth(&["check", s(&path)]);
+        assert_eq!(run.code, exit::INVALID_SPEC, "{field}: {}", run.stderr);
+        assert!(
+            run.stderr.contains(field) && run.stderr.contains(expected),
+            "{field}: {}",
+            run.stderr
+        );
+    }
+}
+
+/// `synth certify --prove` proves each recorded cell of `firmware_line_mode` again on the
+/// whole workspace with the manipulator's own `J(eta)` and finds what the file records
+/// (three cells on all of it, the slowest least damped one not); a record that claims more
+/// than the proof covers is refused (exit 6).
+#[test]
+fn certify_proves_the_mode_again_and_holds_the_file_to_its_record() {
+    let (_, g) = load();
+    let cells = g.certificate.as_ref().unwrap().mode.clone().unwrap().cell;
+    let recorded: Vec<f64> = cells
+        .iter()
+        .map(|c| c.proof.as_ref().unwrap().proved_fraction)
+        .collect();
+    assert_eq!(
+        recorded.iter().filter(|f| **f == 1.0).count(),
+        3,
+        "{recorded:?}"
+    );
+    let spec_path = spec(&format!("{NAME}.toml"));
+    let run = synth(&[
+        "certify",
+        s(&spec_path),
+        "--gains",
+        s(&gains_path()),
+        "--prove",
+        "--json",
+    ]);
+    assert_eq!(run.code, exit::OK, "{}\n{}", run.stdout, run.stderr);
+    let v: Value = serde_json::from_str(&run.stdout).unwrap();
+    let proofs = v["mode"]["proofs"].as_array().unwrap();
+    assert_eq!(proofs.len(), cells.len());
+    for (p, r) in proofs.iter().zip(&recorded) {
+        assert_eq!(p["proof"]["proved_fraction"].as_f64().unwrap(), *r, "{p}");
+        assert_eq!(p["holds"], Value::Bool(true));
+    }
+    // The same file claiming all of the first cell: the proof covers less, so it fails.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(gains_path()).unwrap();
+    let claimed = format!("proved_fraction = {:?}", recorded[0]);
+    assert!(recorded[0] < 1.0 && text.contains(&claimed));
+    let tampered = temp_spec(
+        &dir,
+        "tampered.gains.toml",
+        &text.replacen(&claimed, "proved_fraction = 1.0", 1),
+    );
+    let run = synth(&[
+        "certify",
+        s(&spec_path),
+        "--gains",
+        s(&tampered),
+        "--prove",
+        "--prove-boxes",
+        "20000",
+    ]);
+    assert_eq!(
+        run.code,
+        exit::NOT_CERTIFIED,
+        "{}\n{}",
+        run.stdout,
+        run.stderr
+    );
+    assert!(
+        run.stdout.contains("NOT what the file records: 100.00 %"),
+        "{}",
+        run.stdout
+    );
+}

@@ -313,6 +313,32 @@ fn lambda_min(s: &[f64], d: usize) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// Every condition's slack `lambda_min - eps2` by dense eigenvalues, with its matrix's scale
+/// (largest entry, at least 1).
+fn slacks(problem: &ModalProblem, x: &Square) -> Vec<(Condition, f64, f64)> {
+    problem
+        .loops()
+        .into_iter()
+        .map(|(cond, a)| {
+            let (s, d) = match cond {
+                Condition::Continuous { at, .. } => continuous_matrix(problem, at, &a, x),
+                Condition::Sampled { .. } => sampled_matrix(&a, x),
+            };
+            let scale = s.iter().fold(1.0f64, |acc, v| acc.max(v.abs()));
+            (cond, lambda_min(&s, d) - problem.eps2, scale)
+        })
+        .collect()
+}
+
+/// Every condition's margin `lambda_min - eps2` for `x` (dense eigenvalues, independent of
+/// the solver and of the prover's reductions; NaN for a matrix that is not symmetric).
+pub fn margins(problem: &ModalProblem, x: &Square) -> Vec<(Condition, f64)> {
+    slacks(problem, x)
+        .into_iter()
+        .map(|(c, m, _)| (c, m))
+        .collect()
+}
+
 /// Checks `X` against every condition of `problem` by dense eigenvalues (`linalg::eigh`),
 /// rebuilding each matrix from the gains and the plant: no solver involved.
 pub fn check(problem: &ModalProblem, x: &Square) -> ModalCertificate {
@@ -329,13 +355,7 @@ pub fn check(problem: &ModalProblem, x: &Square) -> ModalCertificate {
     let mut ok = lambda_min_x - problem.eps1 >= -TOLERANCE * scale_x;
     let mut best = (lambda_min_x - problem.eps1, "X >= eps1 I".to_string());
     if symmetric {
-        for (cond, a) in problem.loops() {
-            let (s, d) = match cond {
-                Condition::Continuous { at, .. } => continuous_matrix(problem, at, &a, x),
-                Condition::Sampled { .. } => sampled_matrix(&a, x),
-            };
-            let scale = s.iter().fold(1.0f64, |acc, v| acc.max(v.abs()));
-            let slack = lambda_min(&s, d) - problem.eps2;
+        for (cond, slack, scale) in slacks(problem, x) {
             ok &= slack >= -TOLERANCE * scale;
             if slack.is_nan() || slack < best.0 {
                 best = (slack, problem.describe(&cond));

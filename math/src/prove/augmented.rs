@@ -97,9 +97,9 @@ struct Sampled {
 }
 
 /// An interval matrix as rows.
-type Rows = Vec<Vec<Interval>>;
+pub(super) type Rows = Vec<Vec<Interval>>;
 
-fn rows_mul(a: &[Vec<Interval>], b: &[Vec<Interval>]) -> Rows {
+pub(super) fn rows_mul(a: &[Vec<Interval>], b: &[Vec<Interval>]) -> Rows {
     let cols = b.first().map_or(0, Vec::len);
     a.iter()
         .map(|row| {
@@ -114,14 +114,14 @@ fn rows_mul(a: &[Vec<Interval>], b: &[Vec<Interval>]) -> Rows {
         .collect()
 }
 
-fn rows_transpose(a: &[Vec<Interval>]) -> Rows {
+pub(super) fn rows_transpose(a: &[Vec<Interval>]) -> Rows {
     let cols = a.first().map_or(0, Vec::len);
     (0..cols)
         .map(|j| a.iter().map(|row| row[j]).collect())
         .collect()
 }
 
-fn rows_point(a: &[Vec<f64>]) -> Rows {
+pub(super) fn rows_point(a: &[Vec<f64>]) -> Rows {
     a.iter()
         .map(|row| row.iter().map(|v| Interval::point(*v)).collect())
         .collect()

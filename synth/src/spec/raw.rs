@@ -161,6 +161,8 @@ pub(super) struct RawModeCertificate {
     pub(super) damping_ratio: [f64; 2],
     pub(super) grid: Option<usize>,
     pub(super) samples: Option<usize>,
+    #[serde(default)]
+    pub(super) prove: bool,
 }
 
 /// `synthesis.robust`.

@@ -584,12 +584,30 @@ fn check_mode_work(s: &Synthesis, rules: usize, inputs: usize, p: &mut Problems)
     };
     // Tuan's relaxation: every rule and every ordered pair (crate::modal).
     let pairs = rules * rules;
-    let points = if m.grid >= 2 { m.grid.pow(3) } else { 0 } * s.model_error_vertices.len().max(1);
-    let samples = if s.sample_rate_hz.is_some() {
-        m.samples * m.samples
+    // With prove, the counterexample-guided rounds add at most MAX_COUNTEREXAMPLES points
+    // each (`synthesis::modal`'s counterexample-guided search).
+    let added = if m.prove {
+        crate::prove::MAX_COUNTEREXAMPLES * ModeCertificate::PROOF_ROUNDS
     } else {
         0
     };
+    let points = if m.grid >= 2 { m.grid.pow(3) } else { 0 } + added;
+    if m.prove {
+        if s.feedforward {
+            p.add(
+                "synthesis.mode.prove",
+                "the proof of the mode on the whole workspace does not cover a feedforward of r yet: drop synthesis.feedforward or prove",
+            );
+        }
+        let conditions = 4 + samples_of(s, m);
+        if conditions > 64 {
+            p.add(
+                "synthesis.mode.samples",
+                format!("with prove, expected at most 7 samples per axis (4 corners + samples^2 conditions, at most 64), found {}", m.samples),
+            );
+        }
+    }
+    let samples = samples_of(s, m);
     let per_loop = 4.0 * weight(n + inputs) + samples as f64 * weight(2 * n);
     let work = (pairs + points) as f64 * per_loop;
     if work > MAX_MODE_WORK {
@@ -600,6 +618,15 @@ fn check_mode_work(s: &Synthesis, rules: usize, inputs: usize, p: &mut Problems)
                 Num(MAX_MODE_WORK)
             ),
         );
+    }
+}
+
+/// The sampled condition's samples of a cell (none without a sample rate).
+fn samples_of(s: &Synthesis, m: &ModeCertificate) -> usize {
+    if s.sample_rate_hz.is_some() {
+        m.samples * m.samples
+    } else {
+        0
     }
 }
 
@@ -670,6 +697,7 @@ fn mode_certificate(s: &RawSynthesis, p: &mut Problems) -> Option<ModeCertificat
         },
         grid,
         samples,
+        prove: raw.prove,
     })
 }
 

@@ -8,7 +8,7 @@ use crate::dense::{Dense, Square};
 use crate::diag::Num;
 use crate::lmi::family::{self, Family, FamilySolution};
 use crate::lmi::{SolveSettings, SolverRejected};
-use crate::mat3::Mat3;
+use crate::mat3::{Mat3, Vec3};
 use crate::modal::{Condition, Gain, ModalCertificate, ModalProblem, ModeRange, check};
 use crate::spec::{ModeCertificate, Spec};
 
@@ -22,8 +22,8 @@ pub const X_MAX: f64 = 1e4;
 
 /// The certificate's data for gains `[F_j K_j]` (3 x 3 or 3 x 6 rows, rule order) on
 /// `spec`'s fuzzy model, levels and sample rate, for `range`: the fuzzy model's pairs, and
-/// the points of an `n^3` workspace grid with `J(eta) + D_k` for every model-error vertex
-/// (as Theorem 1's robust points), the gains blended there; `samples` per axis of the range
+/// the points of an `n^3` workspace grid with the manipulator's own `J(eta)`, the gains
+/// blended there; `samples` per axis of the range
 /// for the sampled condition.
 pub fn problem(
     spec: &Spec,
@@ -32,58 +32,16 @@ pub fn problem(
     n: usize,
     samples: usize,
 ) -> ModalProblem {
-    let gain = |fb: &Dense| Gain {
-        f: fb.block3(0, 0),
-        k: (fb.cols() == 6).then(|| fb.block3(0, 3)),
-    };
-    let vertices = spec.synthesis.model_error_vertices.len();
     let grid: Vec<_> = if n >= 2 {
         spec.workspace.grid(n).collect()
     } else {
         Vec::new()
     };
-    let robust = super::robust_points_at(spec, grid);
-    let blend = |w: &[f64]| {
-        w.iter()
-            .zip(l)
-            .fold(Dense::zeros(3, spec.reference.inputs()), |acc, (wj, lj)| {
-                acc.add_scaled(*wj, lj)
-            })
-    };
-    let point_feedforward = if l.is_empty() {
-        Vec::new()
-    } else {
-        robust.iter().map(|pt| blend(&pt.w)).collect()
-    };
-    let points = robust
-        .into_iter()
-        .enumerate()
-        .map(|(k, pt)| {
-            let blended = fbar
-                .iter()
-                .zip(&pt.w)
-                .fold(Dense::zeros(3, fbar[0].cols()), |acc, (fb, w)| {
-                    acc.add_scaled(*w, fb)
-                });
-            let e = pt.eta;
-            let name = if vertices > 1 {
-                format!(
-                    "J at [{}, {}, {}] + model-error vertex {}",
-                    Num(e[0]),
-                    Num(e[1]),
-                    Num(e[2]),
-                    k % vertices + 1
-                )
-            } else {
-                format!("J at [{}, {}, {}]", Num(e[0]), Num(e[1]), Num(e[2]))
-            };
-            (name, pt.b, gain(&blended))
-        })
-        .collect();
+    let (points, point_feedforward) = points_at(spec, (fbar, l), grid);
     ModalProblem {
         rules: spec.model.local.iter().map(|m| m.b).collect(),
         points,
-        gains: fbar.iter().map(gain).collect(),
+        gains: fbar.iter().map(gain_of).collect(),
         b_r: spec.reference.b_r.clone(),
         feedforward: l.to_vec(),
         point_feedforward,
@@ -95,6 +53,46 @@ pub fn problem(
         range,
         samples,
     }
+}
+
+/// A gain set from a row `[F K]` (3 x 3 or 3 x 6).
+fn gain_of(fb: &Dense) -> Gain {
+    Gain {
+        f: fb.block3(0, 0),
+        k: (fb.cols() == 6).then(|| fb.block3(0, 3)),
+    }
+}
+
+/// The robust points at `etas`: the manipulator's own `J(eta)`, without the model error (the
+/// kinematic certificate's: with `dJ = 0.2` ones no `X` exists for the shipped designs at
+/// the workspace's corners, docs/dynamics.md), the gains and the feedforward (empty for
+/// none) blended there.
+#[allow(clippy::type_complexity)]
+fn points_at(
+    spec: &Spec,
+    (fbar, l): (&[Dense], &[Dense]),
+    etas: impl IntoIterator<Item = Vec3>,
+) -> (Vec<(String, Mat3, Gain)>, Vec<Dense>) {
+    let blend = |w: &[f64], m: &[Dense], rows: (usize, usize)| {
+        w.iter()
+            .zip(m)
+            .fold(Dense::zeros(rows.0, rows.1), |acc, (wj, mj)| {
+                acc.add_scaled(*wj, mj)
+            })
+    };
+    let (mut points, mut fed) = (Vec::new(), Vec::new());
+    for e in etas {
+        let Some(j) = spec.manipulator.jacobian(&e) else {
+            continue;
+        };
+        let w = spec.model.rules.weights(&e);
+        let name = format!("J at [{}, {}, {}]", Num(e[0]), Num(e[1]), Num(e[2]));
+        points.push((name, j, gain_of(&blend(&w, fbar, (3, fbar[0].cols())))));
+        if !l.is_empty() {
+            fed.push(blend(&w, l, (3, spec.reference.inputs())));
+        }
+    }
+    (points, fed)
 }
 
 /// The SDP of `problem`'s conditions.
@@ -213,9 +211,15 @@ pub fn conditions(spec: &Spec, mc: &ModeCertificate) -> Vec<String> {
         "on the fuzzy model's rules and ordered rule pairs (Tuan's relaxation), the plant's premises taken at the tip"
             .into(),
     );
+    if mc.prove {
+        out.push(
+            "each cell's conditions proved on the whole workspace box with the manipulator's own J(eta), the model error not included, the plant's premises at the tip (the share of the volume per cell is recorded; synth certify --prove proves it again)"
+                .into(),
+        );
+    }
     if mc.grid >= 2 {
         out.push(format!(
-            "and with the manipulator's own J(eta) plus each model-error vertex at the points of a {}^3 grid (samples of the workspace)",
+            "and with the manipulator's own J(eta) at the points of a {}^3 grid (samples of the workspace; the model error not included)",
             mc.grid
         ));
     }
@@ -231,6 +235,8 @@ pub enum Failure {
     Solver(SolverRejected),
     /// A cell at the deepest level is not certified: its range and where it fails.
     NotCertified(ModeRange, ModalCertificate),
+    /// The proof on the whole workspace could not be run.
+    Prover(String),
 }
 
 impl Failure {
@@ -238,7 +244,7 @@ impl Failure {
     /// rejected a problem (`None` for [`Failure::NotCertified`]).
     pub fn trouble(&self) -> Option<String> {
         match self {
-            Failure::Gains(e) => Some(e.clone()),
+            Failure::Gains(e) | Failure::Prover(e) => Some(e.clone()),
             Failure::Solver(e) => Some(e.to_string()),
             Failure::NotCertified(..) => None,
         }
@@ -253,19 +259,26 @@ pub fn certificate(
     settings: &SolveSettings,
 ) -> Option<Result<ModeCertificateInfo, Failure>> {
     let mc = spec.synthesis.mode?;
-    let held = match super::module_gains(spec, f, k, g) {
+    let (fbar, l, relative) = match held_rows(spec, (f, k, g, l)) {
         Ok(h) => h,
         Err(e) => return Some(Err(Failure::Gains(e))),
     };
-    let fbar = feedback_rows(&held.f, &held.k);
-    let l = super::held_feedforward(spec, l);
     let make = |cell| problem(spec, (&fbar, &l), cell, mc.grid, mc.samples);
-    let found = match search(make, mc.range, settings) {
+    let mut found = match search(make, mc.range, settings) {
         Ok(s) => s,
         Err(e) => return Some(Err(Failure::Solver(e))),
     };
     if let Some(c) = found.failed {
         return Some(Err(Failure::NotCertified(c.range, c.check)));
+    }
+    let mut proofs = Vec::new();
+    if mc.prove {
+        for cell in &mut found.cells {
+            match proved_cell(spec, (&fbar, &l, relative), cell, settings) {
+                Ok(p) => proofs.push(p),
+                Err(e) => return Some(Err(e)),
+            }
+        }
     }
     let worst = found
         .cells
@@ -281,13 +294,15 @@ pub fn certificate(
         cell: found
             .cells
             .iter()
-            .map(|c| ModeCellInfo {
+            .enumerate()
+            .map(|(i, c)| ModeCellInfo {
                 frequency_hz: c.range.frequency_hz,
                 damping_ratio: c.range.damping_ratio,
                 margin: c.check.margin,
                 x: (0..c.x.n)
                     .map(|r| (0..c.x.n).map(|col| c.x.at(r, col)).collect())
                     .collect(),
+                proof: proofs.get(i).cloned(),
             })
             .collect(),
     }))
@@ -404,8 +419,32 @@ impl ModeCertificateInfo {
             frequency_hz: self.frequency_hz,
             damping_ratio: self.damping_ratio,
         };
+        let proofs: Vec<String> = self
+            .cell
+            .iter()
+            .filter_map(|c| {
+                let p = c.proof.as_ref()?;
+                let cell = ModeRange {
+                    frequency_hz: c.frequency_hz,
+                    damping_ratio: c.damping_ratio,
+                };
+                Some(format!(
+                    "{}: {:.2} %",
+                    cell.describe(),
+                    100.0 * p.proved_fraction
+                ))
+            })
+            .collect();
+        let proved = if proofs.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " Proved on the whole workspace with the manipulator's own J(eta) (no model error) on this share of its volume: {}.",
+                proofs.join("; ")
+            )
+        };
         format!(
-            "With the arm's first bending mode anywhere in {} between the commanded pose and the tip, the loop is certified too, for the gains as held in {} ({}; {} cell(s) of the range, one Lyapunov matrix each; docs/dynamics.md), worst margin {:.3e}.",
+            "With the arm's first bending mode anywhere in {} between the commanded pose and the tip, the loop is certified too, for the gains as held in {} ({}; {} cell(s) of the range, one Lyapunov matrix each; docs/dynamics.md), worst margin {:.3e}.{proved}",
             range.describe(),
             self.precision,
             self.conditions.join("; "),
@@ -428,4 +467,181 @@ pub struct ModeCellInfo {
     /// `X` (`V = x' X^-1 x` on `x = [p; q; w; z]`, 9 x 9 or 12 x 12), by rows.
     #[serde(rename = "X")]
     pub x: Vec<Vec<f64>>,
+    /// With `[synthesis.mode] prove`: the proof on the whole workspace.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub proof: Option<ModeProofInfo>,
+}
+
+/// Rounds of the counterexample-guided search of a cell's `X` with `[synthesis.mode] prove`.
+pub const MAX_PROOF_ROUNDS: usize = ModeCertificate::PROOF_ROUNDS;
+
+/// The mode proof's box budget: the spec's `prove_boxes`, or the default.
+pub fn proof_settings(spec: &Spec) -> crate::prove::ProofSettings {
+    crate::prove::ProofSettings {
+        max_boxes: spec
+            .synthesis
+            .prove
+            .unwrap_or(crate::budget::DEFAULT_PROOF_BOXES),
+        ..crate::prove::ProofSettings::default()
+    }
+}
+
+/// The gains as the module holds them, as `[F K]` rows and the feedforward, with the
+/// module's relative blended-gain error.
+fn held_rows(
+    spec: &Spec,
+    (f, k, g, l): (&[Mat3], &[Mat3], &[Mat3], &[Dense]),
+) -> Result<(Vec<Dense>, Vec<Dense>, f64), String> {
+    let held = super::module_gains(spec, f, k, g)?;
+    Ok((
+        feedback_rows(&held.f, &held.k),
+        super::held_feedforward(spec, l),
+        held.relative,
+    ))
+}
+
+/// Proves one cell's conditions with its `x` on the spec's whole workspace with the
+/// manipulator's own `J(eta)` (no model error), the plant's premises at the tip
+/// ([`crate::prove::mode`]).
+fn prove_x(
+    spec: &Spec,
+    (fbar, l, relative): (&[Dense], &[Dense], f64),
+    range: ModeRange,
+    x: &Square,
+    settings: &crate::prove::ProofSettings,
+) -> Result<crate::prove::Proof, crate::prove::ProofError> {
+    let samples = spec.synthesis.mode.map_or(1, |m| m.samples);
+    let p = problem(spec, (fbar, l), range, 0, samples);
+    let target = crate::prove::mode::ModeTarget {
+        problem: &p,
+        manipulator: &spec.manipulator,
+        rules: &spec.model.rules,
+        workspace: spec.workspace.axes(),
+        vertices: &[],
+        x,
+        gain_error: relative,
+        precision: spec.output.float.name(),
+    };
+    crate::prove::mode::prove(&target, settings)
+}
+
+/// A cell's `X` searched again with the proof's counterexamples added, up to
+/// [`MAX_PROOF_ROUNDS`] times, keeping the `X` proved on the most volume (each checked on
+/// the spec's own conditions); returns its proof's record.
+fn proved_cell(
+    spec: &Spec,
+    held: (&[Dense], &[Dense], f64),
+    cell: &mut Cell,
+    settings: &SolveSettings,
+) -> Result<ModeProofInfo, Failure> {
+    let mc = spec
+        .synthesis
+        .mode
+        .ok_or_else(|| Failure::Prover("no [synthesis.mode]".into()))?;
+    let ps = proof_settings(spec);
+    let range = cell.range;
+    let prover =
+        |x: &Square| prove_x(spec, held, range, x, &ps).map_err(|e| Failure::Prover(e.to_string()));
+    let mut proof = prover(&cell.x)?;
+    let mut added: Vec<Vec3> = Vec::new();
+    for _ in 0..MAX_PROOF_ROUNDS {
+        if proof.proved_fraction == 1.0 || proof.counterexamples.is_empty() {
+            break;
+        }
+        for c in &proof.counterexamples {
+            if !added.contains(&c.point) {
+                added.push(c.point);
+            }
+        }
+        let own = problem(spec, (held.0, held.1), range, mc.grid, mc.samples);
+        let mut more = own.clone();
+        let (pts, fed) = points_at(spec, (held.0, held.1), added.iter().copied());
+        more.points.extend(pts);
+        more.point_feedforward.extend(fed);
+        let (_, sol) = certify(&more, settings).map_err(Failure::Solver)?;
+        let checked = check(&own, &sol.x);
+        if !checked.certified {
+            break;
+        }
+        let next = prover(&sol.x)?;
+        if next.proved_fraction < proof.proved_fraction {
+            break;
+        }
+        *cell = Cell {
+            range,
+            check: checked,
+            x: sol.x,
+        };
+        proof = next;
+    }
+    Ok(ModeProofInfo::of(&proof, added.len()))
+}
+
+/// Proves each cell of `info` (the verdict's Lyapunov matrices) as [`proved_cell`] does, for
+/// `synth certify --prove`: one report per cell, in the file's order.
+pub fn prove_cells(
+    spec: &Spec,
+    info: &ModeCertificateInfo,
+    gains: (&[Mat3], &[Mat3], &[Mat3], &[Dense]),
+    settings: &crate::prove::ProofSettings,
+) -> Result<Vec<(ModeRange, crate::prove::Proof)>, crate::prove::ProofError> {
+    let (fbar, l, relative) = held_rows(spec, gains).map_err(crate::prove::ProofError::Module)?;
+    let mut out = Vec::new();
+    for rec in &info.cell {
+        let cell = ModeRange {
+            frequency_hz: rec.frequency_hz,
+            damping_ratio: rec.damping_ratio,
+        };
+        let x = square_of(&rec.x)
+            .ok_or_else(|| crate::prove::ProofError::Invalid("a cell's X is not square".into()))?;
+        out.push((
+            cell,
+            prove_x(spec, (&fbar, &l, relative), cell, &x, settings)?,
+        ));
+    }
+    Ok(out)
+}
+
+/// A square matrix from rows; `None` when they are not square.
+fn square_of(rows: &[Vec<f64>]) -> Option<Square> {
+    let n = rows.len();
+    if rows.iter().any(|r| r.len() != n) {
+        return None;
+    }
+    let mut x = Square::zeros(n);
+    for (r, row) in rows.iter().enumerate() {
+        for (c, v) in row.iter().enumerate() {
+            x.set(r, c, *v);
+        }
+    }
+    Some(x)
+}
+
+/// `[certificate.mode.cell.proof]`: the cell's conditions proved on the whole workspace box
+/// with the manipulator's own `J(eta)` (no model error), with the cell's `X`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeProofInfo {
+    /// Share of the workspace's volume proved (1.0 exactly when all of it).
+    pub proved_fraction: f64,
+    /// Boxes examined.
+    pub boxes: usize,
+    /// Boxes whose centre fails a condition.
+    pub counterexample_boxes: usize,
+    /// Boxes neither proved nor failing (smallest width or budget).
+    pub unproved_boxes: usize,
+    /// Counterexample points added to the cell's search of `X`.
+    pub points_added: usize,
+}
+
+impl ModeProofInfo {
+    fn of(p: &crate::prove::Proof, points_added: usize) -> Self {
+        ModeProofInfo {
+            proved_fraction: p.proved_fraction,
+            boxes: p.boxes,
+            counterexample_boxes: p.counterexample_boxes,
+            unproved_boxes: p.unproved_boxes,
+            points_added,
+        }
+    }
 }
