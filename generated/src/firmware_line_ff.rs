@@ -2,7 +2,7 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/firmware_line_ff.toml` from
 //!
-//! - the spec `specs/firmware_line_ff.toml`, SHA-256 `57a183c10a750c28a98ec7753aab7d31964aef395e623837a928c03a4ef43e9d`;
+//! - the spec `specs/firmware_line_ff.toml`, SHA-256 `edc86ec221b27d577c9821e0bcaeca7f09aa5c3cbaf68ac07201a535d32f5aaf`;
 //! - the certified gains `generated/gains/firmware_line_ff.gains.toml`.
 //!
 //! firmware_line_mode with a feedforward of the reference input: poles within 12 1/s, the loop with a 6-12 Hz mode certified, proved on the whole workspace, the ramp's lag 47 times smaller
@@ -26,7 +26,7 @@
 //! 3 x 3 product per gain set. The design is certified (Theorem 1, checked independently of
 //! the solver) for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3, eps2 = 1e-3; worst
 //! margin 2.513e-4.
-//! The gains as the generated module holds them (rounded to f32) were checked again, independently of the solver: certified, worst margin 2.513e-4. Every pole of the loop lies at a real part of at least -12 1/s (the fuzzy model's rule pairs and the robust grid points). With the arm's first bending mode anywhere in 6 to 12 Hz, damping ratio 0.2 to 1 between the commanded pose and the tip, the loop is certified too, for the gains as held in f32 (Theorem 1 (eq. D7) with decay rate 0.01 1/s for the loop with the mode under continuous control, at the four corners of each cell (eq. D7 is affine in omega and 2 zeta omega: the whole cell); the sampled loop at 40 Hz with the exact hold of the mode (eq. D8) at 2^2 samples of each cell (samples: not affine in the mode); on the fuzzy model's rules and ordered rule pairs (Tuan's relaxation), the plant's premises taken at the tip; 1 cell(s) of the range, one Lyapunov matrix each; docs/dynamics.md), worst margin 1.900e-2.
+//! The gains as the generated module holds them (rounded to f32) were checked again, independently of the solver: certified, worst margin 2.513e-4. Every pole of the loop lies at a real part of at least -12 1/s (the fuzzy model's rule pairs and the robust grid points). With the arm's first bending mode anywhere in 6 to 12 Hz, damping ratio 0.2 to 1 between the commanded pose and the tip, the loop is certified too, for the gains as held in f32 (Theorem 1 (eq. D7) with decay rate 0.01 1/s for the loop with the mode under continuous control, at the four corners of each cell (eq. D7 is affine in omega and 2 zeta omega: the whole cell); the sampled loop at 40 Hz with the exact hold of the mode (eq. D8) at 2^2 samples of each cell (samples: not affine in the mode); on the fuzzy model's rules and ordered rule pairs (Tuan's relaxation), the plant's premises taken at the tip; each cell's conditions proved on the whole workspace box with the manipulator's own J(eta), the model error not included, the plant's premises at the tip (the share of the volume per cell is recorded; synth certify --prove proves it again); and with the manipulator's own J(eta) at the points of a 2^3 grid (samples of the workspace; the model error not included); 4 cell(s) of the range, one Lyapunov matrix each; docs/dynamics.md), worst margin 1.900e-2. Proved on the whole workspace with the manipulator's own J(eta) (no model error) on this share of its volume: 6 to 9 Hz, damping ratio 0.2 to 0.6: 100.00 %; 6 to 9 Hz, damping ratio 0.6 to 1: 100.00 %; 9 to 12 Hz, damping ratio 0.2 to 0.6: 100.00 %; 9 to 12 Hz, damping ratio 0.6 to 1: 100.00 %.
 //!
 //! # Contract
 //!
@@ -95,7 +95,7 @@ pub const STATES: usize = 3;
 /// SHA-256 of what the design depends on in the spec: all of it but `[simulation]` and
 /// `[manipulator.dynamics]`, in a canonical form (arcsynth's specs/README.md); the gains
 /// file carries the same.
-pub const SPEC_SHA256: &str = "57a183c10a750c28a98ec7753aab7d31964aef395e623837a928c03a4ef43e9d";
+pub const SPEC_SHA256: &str = "edc86ec221b27d577c9821e0bcaeca7f09aa5c3cbaf68ac07201a535d32f5aaf";
 
 /// The control period (ns) the certificate assumes, rounded to the nearest; 0 for none.
 /// The certificate assumes a control period of 0.025 s (40.0 Hz, the spec's synthesis.sample_rate_hz): call the control function at that rate.

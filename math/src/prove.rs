@@ -460,6 +460,11 @@ fn blend<T: Num>(
     })
 }
 
+/// A feedforward `L_j` (3 x m, m <= 3) as a 3 x 3 matrix, the columns past `m` zero.
+fn padded(l: &Dense) -> Mat3 {
+    [0, 1, 2].map(|r| [0, 1, 2].map(|c| if c < l.cols() { l.at(r, c) } else { 0.0 }))
+}
+
 /// Everything a box evaluation needs, allocated once per proof.
 struct Prover<'a> {
     shared: Shared<'a>,
@@ -923,14 +928,7 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
             offsets,
             congruence,
             integral,
-            l3: problem
-                .feedforward
-                .iter()
-                .map(|l| {
-                    [0, 1, 2]
-                        .map(|r| [0, 1, 2].map(|c| if c < l.cols() { l.at(r, c) } else { 0.0 }))
-                })
-                .collect(),
+            l3: problem.feedforward.iter().map(padded).collect(),
         },
         plain: Scratch::new(target.rules, conditions),
         model: Scratch::new(target.rules, conditions),

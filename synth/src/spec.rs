@@ -171,6 +171,8 @@ pub struct ModeCertificate {
     /// manipulator's own `J(eta)` (`crate::prove::mode`), each cell's `X` searched again with
     /// the proof's counterexamples added (docs/dynamics.md).
     pub prove: bool,
+    /// The proof's box budget per cell (`synthesis.prove_boxes`, or the default).
+    pub boxes: usize,
 }
 
 impl ModeCertificate {

@@ -125,6 +125,15 @@ const CASES: &[Case] = &[
         Changes,
     ),
     case(
+        "synthesis.mode.prove",
+        MODE_CERTIFICATE,
+        &[
+            ("synthesis.mode.prove", Some("true")),
+            ("synthesis.prove_boxes", Some("2000")),
+        ],
+        Changes,
+    ),
+    case(
         "synthesis.mode.samples",
         MODE_SAMPLED,
         &[("synthesis.mode.samples", Some("3"))],

@@ -536,19 +536,11 @@ fn solve_records_the_mode_certificate() {
 /// constant block, and for eq. D8 a congruence that gathers the variation into three rows)
 /// decide every condition as the full 18 x 18 and 9 x 9 matrices of `synth::modal::margins`
 /// do, at random points of the workspace, for every recorded cell's `X` on every cell's
-/// range (an `X` on another cell's range fails often), at the spec's rate and at half of it.
+/// range (an `X` on another cell's range fails often), at the spec's rate and at half of it;
+/// for `firmware_line_mode` and for `firmware_line_ff`, whose feedforward makes the
+/// reference input vary over the workspace.
 #[test]
 fn the_mode_provers_reductions_decide_as_the_full_matrices_do() {
-    use synth::modal::{Gain, ModeRange};
-    let (sp, g) = load();
-    let mode = g.certificate.as_ref().unwrap().mode.clone().unwrap();
-    let (f, k) = (g.f(), g.k());
-    let fbar: Vec<synth::dense::Dense> = f
-        .iter()
-        .enumerate()
-        .map(|(j, fj)| synth::dense::Dense::feedback(fj, k.get(j)))
-        .collect();
-    let ws = sp.workspace.axes();
     let mut seed = 0x2545_f491_4f6c_dd1du64;
     let mut unit = move || {
         seed ^= seed << 13;
@@ -556,29 +548,40 @@ fn the_mode_provers_reductions_decide_as_the_full_matrices_do() {
         seed ^= seed << 17;
         (seed >> 11) as f64 / (1u64 << 53) as f64
     };
-    let (mut decisions, mut failures) = (0usize, 0usize);
+    for (name, points) in [(NAME, 20), ("firmware_line_ff", 80)] {
+        let (decisions, failures) = reductions_agree(name, points, &mut unit);
+        println!("{name}: {decisions} decisions agree, {failures} of them failures");
+        assert!(failures > decisions / 20 && failures < decisions);
+    }
+}
+
+/// [`the_mode_provers_reductions_decide_as_the_full_matrices_do`] for one shipped design:
+/// `(decisions, failures)`.
+fn reductions_agree(name: &str, points: usize, unit: &mut impl FnMut() -> f64) -> (usize, usize) {
+    use synth::modal::{Gain, ModeRange};
+    let (sp, g) = load_named(name);
+    let mode = g.certificate.as_ref().unwrap().mode.clone().unwrap();
+    let (f, k, l) = (g.f(), g.k(), g.l());
+    let fbar: Vec<synth::dense::Dense> = f
+        .iter()
+        .enumerate()
+        .map(|(j, fj)| synth::dense::Dense::feedback(fj, k.get(j)))
+        .collect();
+    let ws = sp.workspace.axes();
     let ranges: Vec<ModeRange> = mode
         .cell
         .iter()
-        .map(|c| ModeRange {
-            frequency_hz: c.frequency_hz,
-            damping_ratio: c.damping_ratio,
-        })
+        .map(synth::gains::ModeCellInfo::range)
         .collect();
+    let (mut decisions, mut failures) = (0usize, 0usize);
     for (cell, range) in mode
         .cell
         .iter()
         .flat_map(|c| ranges.iter().map(move |r| (c, *r)))
     {
-        let n = cell.x.len();
-        let mut x = synth::dense::Square::zeros(n);
-        for (r, row) in cell.x.iter().enumerate() {
-            for (c, v) in row.iter().enumerate() {
-                x.set(r, c, *v);
-            }
-        }
+        let x = cell.x_square().unwrap();
         for slow in [1.0, 2.0] {
-            let mut p = synth::synthesis::modal::problem(&sp, (&fbar, &[]), range, 0, 2);
+            let mut p = synth::synthesis::modal::problem(&sp, (&fbar, &l), range, 0, 2);
             p.period = p.period.map(|t| t * slow);
             let target = synth::prove::mode::ModeTarget {
                 problem: &p,
@@ -590,7 +593,7 @@ fn the_mode_provers_reductions_decide_as_the_full_matrices_do() {
                 gain_error: 0.0,
                 precision: "f64",
             };
-            for _ in 0..20 {
+            for _ in 0..points {
                 let eta = ws.map(|[lo, hi]| lo + (hi - lo) * unit());
                 let reduced = synth::prove::mode::failing_at(&target, &eta).unwrap();
                 let w = sp.model.rules.weights(&eta);
@@ -601,51 +604,44 @@ fn the_mode_provers_reductions_decide_as_the_full_matrices_do() {
                     k: None,
                 };
                 one.points = vec![("eta".into(), sp.manipulator.jacobian(&eta).unwrap(), gain)];
+                one.point_feedforward = synth::prove::mode::blended_feedforward(&l, &w)
+                    .into_iter()
+                    .collect();
                 let full: Vec<bool> = synth::modal::margins(&one, &x)
                     .iter()
                     .map(|(_, m)| *m < 0.0)
                     .collect();
-                assert_eq!(reduced, full, "at {eta:?}, cell {}", range.describe());
+                assert_eq!(
+                    reduced,
+                    full,
+                    "{name} at {eta:?}, cell {}",
+                    range.describe()
+                );
                 decisions += full.len();
                 failures += full.iter().filter(|b| **b).count();
             }
         }
     }
-    println!("{decisions} decisions agree, {failures} of them failures");
-    assert!(failures > decisions / 20 && failures < decisions);
+    (decisions, failures)
 }
 
-/// `[synthesis.mode] prove` is refused with a feedforward (the reduction does not cover its
-/// varying input yet) and with more samples than the prover's 64 conditions hold.
+/// `[synthesis.mode] prove` is refused with more samples than the prover's 64 conditions
+/// hold.
 #[test]
 fn bad_mode_proof_fields_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let ff = std::fs::read_to_string(spec("firmware_line_ff.toml"))
-        .unwrap()
-        .replace(
-            "damping_ratio = [0.2, 1.0]\n\n[simulation]",
-            "damping_ratio = [0.2, 1.0]\nprove = true\n\n[simulation]",
-        );
     let many = std::fs::read_to_string(spec(&format!("{NAME}.toml")))
         .unwrap()
         .replace("prove = true\n", "prove = true\nsamples = 8\n");
-    for (text, field, expected) in [
-        (ff, "synthesis.mode.prove", "does not cover a feedforward"),
-        (
-            many,
-            "synthesis.mode.samples",
-            "with prove, expected at most 7",
-        ),
-    ] {
-        let path = temp_spec(&dir, "bad.toml", &text);
-        let run = synth(&["check", s(&path)]);
-        assert_eq!(run.code, exit::INVALID_SPEC, "{field}: {}", run.stderr);
-        assert!(
-            run.stderr.contains(field) && run.stderr.contains(expected),
-            "{field}: {}",
-            run.stderr
-        );
-    }
+    let path = temp_spec(&dir, "bad.toml", &many);
+    let run = synth(&["check", s(&path)]);
+    assert_eq!(run.code, exit::INVALID_SPEC, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("synthesis.mode.samples")
+            && run.stderr.contains("with prove, expected at most 7"),
+        "{}",
+        run.stderr
+    );
 }
 
 /// `synth certify --prove` proves each recorded cell of `firmware_line_mode` again on the

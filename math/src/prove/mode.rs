@@ -13,7 +13,9 @@
 //!   Only the `p` rows of `A X` vary (`(A X)_p = N`), so with `r` the other `n - 3`
 //!   coordinates `M_rr` is constant, and `M >= 0` when `M_rr > 0` and
 //!   `M_pp - M_pr M_rr^-1 M_rp > 0`, `M_pp = M0_pp - 2 He(B (F X_qp + K X_zp))`,
-//!   `M_pr = M0_pr - 2 B (F X_qr + K X_zr)`.
+//!   `M_pr = M0_pr - 2 B (F X_qr + K X_zr)`. With a feedforward of `r` the `p` rows of `B_in`
+//!   add `B L` (eq. FF2), which adds `-(4 / beta) (He(B L B_in0,p') + (B L)(B L)')` to `M_pp`
+//!   and `-(4 / beta) B L B_in0,r'` to `M_pr`: still only in the `p` rows and columns.
 //! - **Eq. D8** (one tick, `S = 2 A_d`): `[[W, 2 A_d X], [2 X A_d', W]] >= 0`, `W = 2X - eps2
 //!   I`, with `A_d X = C + G N`, `G = gamma (x) I_3` in the `p, q, w` rows (eq. D6). A
 //!   congruence by `diag(U, I)`, `U = U~ (x) I_3 (+) I_z` with `U~ gamma = gamma_a e_1`
@@ -23,8 +25,9 @@
 //!
 //! In both, with `L` such that `L S L' = I + E` for the constant block `S`
 //! ([`super::augmented::whitening`], which proves `S > 0`), the reduced matrix is bounded
-//! below by `H0 + He(B (F Q_F + K Q_K)) - gamma sum_b Z_b Z_b'`, `Z_b = C1_b + B (F P_F,b + K
-//! P_K,b)` over blocks of three columns of `(the varying rows) L'`; every constant is
+//! below by `H0 + He(B (F Q_F + K Q_K + L Q_L)) - gamma sum_b Z_b Z_b' - (4 / beta) (B L)(B
+//! L)'`, `Z_b = C1_b + B (F P_F,b + K P_K,b + L P_L,b)` over blocks of three columns of `(the
+//! varying rows) L'` (the terms in `L` with a feedforward only); every constant is
 //! enclosed in interval arithmetic once. The hold's `Phi` and `gamma` are taken as computed
 //! ([`crate::modal::hold`]): eq. D8 is stated at samples of the mode's range.
 
@@ -33,7 +36,7 @@ use super::enclose::{self, Box3, Kinematics};
 use super::imat::{self, IMat3, M3};
 use super::model::Model;
 use super::num::Num;
-use super::{BoxProver, Counterexample, Proof, ProofError, ProofSettings, Tally};
+use super::{BoxProver, Counterexample, Proof, ProofError, ProofSettings, Scratch, Tally};
 use crate::dense::Square;
 use crate::dynamics::Mode;
 use crate::interval::Interval;
@@ -69,35 +72,57 @@ pub struct ModeTarget<'a> {
 #[derive(Debug, Clone)]
 struct Reduction {
     h0: IMat3,
-    /// `Q_F`, `Q_K` of the `He` term (eq. D7 only).
-    q: Option<[IMat3; 2]>,
-    /// Per block of three columns: `C1_b`, `P_F,b`, `P_K,b`.
-    blocks: Vec<[IMat3; 3]>,
+    /// `Q_F`, `Q_K`, `Q_L` of the `He` term (eq. D7 only).
+    q: Option<[IMat3; 3]>,
+    /// Per block of three columns: `C1_b`, `P_F,b`, `P_K,b`, `P_L,b`.
+    blocks: Vec<[IMat3; 4]>,
     gamma: Interval,
+    /// With a feedforward, eq. D7's `4 / beta` of the term `(B L)(B L)'` the reference
+    /// block's complement subtracts.
+    ll: Option<Interval>,
 }
 
 impl Reduction {
-    /// The lower bound for plant `b` and blended gains `f`, `k`.
-    fn at<T: Num>(&self, b: &M3<T>, f: &M3<T>, k: &M3<T>) -> M3<T> {
-        let fk = |pf: &IMat3, pk: &IMat3| {
-            imat::add(&imat::mul_const_right(f, pf), &imat::mul_const_right(k, pk))
+    /// The lower bound for plant `b` and blended gains `f`, `k` and feedforward `l` (3 x 3,
+    /// columns past the inputs zero).
+    fn at<T: Num>(&self, b: &M3<T>, [f, k, l]: [&M3<T>; 3]) -> M3<T> {
+        let fkl = |pf: &IMat3, pk: &IMat3, pl: &IMat3| {
+            let fk = imat::add(&imat::mul_const_right(f, pf), &imat::mul_const_right(k, pk));
+            imat::add(&fk, &imat::mul_const_right(l, pl))
         };
         let mut out = imat::constant(&self.h0);
-        if let Some([qf, qk]) = &self.q {
-            out = imat::add(&out, &imat::he(&imat::mul(b, &fk(qf, qk))));
+        if let Some([qf, qk, ql]) = &self.q {
+            out = imat::add(&out, &imat::he(&imat::mul(b, &fkl(qf, qk, ql))));
         }
-        let g = self.gamma;
-        for [c1, pf, pk] in &self.blocks {
-            let z = imat::add(&imat::constant(c1), &imat::mul(b, &fk(pf, pk)));
-            let zz = imat::mul(&z, &imat::transpose(&z));
+        let mut lower = |m: &M3<T>, g: Interval| {
+            let mm = imat::mul(m, &imat::transpose(m));
             for r in 0..3 {
                 for c in 0..3 {
-                    out[r][c] = out[r][c] - zz[r][c].mul_const(g);
+                    out[r][c] = out[r][c] - mm[r][c].mul_const(g);
                 }
             }
+        };
+        for [c1, pf, pk, pl] in &self.blocks {
+            let z = imat::add(&imat::constant(c1), &imat::mul(b, &fkl(pf, pk, pl)));
+            lower(&z, self.gamma);
+        }
+        if let Some(g) = self.ll {
+            lower(&imat::mul(b, l), g);
         }
         out
     }
+}
+
+/// `a` (at most 3 rows) padded with zero rows to 3.
+fn three_rows(a: &[Vec<Interval>]) -> Rows {
+    let cols = a.first().map_or(0, Vec::len);
+    (0..3)
+        .map(|r| {
+            a.get(r)
+                .cloned()
+                .unwrap_or_else(|| vec![Interval::ZERO; cols])
+        })
+        .collect()
 }
 
 /// `rows[r0..r1][c0..c1]`.
@@ -147,11 +172,11 @@ fn q_and_z_rows(x: &[Vec<Interval>], integral: bool) -> (Rows, Rows) {
     (xq, xz)
 }
 
-/// The blocks `C1_b`, `P_F,b`, `P_K,b` from the varying rows' constant part `c1` (3 rows)
-/// and the factors `pf`, `pk` (3 rows), both already multiplied by `L'`.
-fn blocks_of(c1: &[Vec<Interval>], pf: &[Vec<Interval>], pk: &[Vec<Interval>]) -> Vec<[IMat3; 3]> {
-    let (c, f, k) = (column_blocks(c1), column_blocks(pf), column_blocks(pk));
-    (0..c.len()).map(|b| [c[b], f[b], k[b]]).collect()
+/// The blocks `C1_b`, `P_F,b`, `P_K,b`, `P_L,b` from the varying rows' constant part `c1`
+/// and the factors `pf`, `pk`, `pl` (3 rows each), all already multiplied by `L'`.
+fn blocks_of(c1: &[Vec<Interval>], [pf, pk, pl]: [&[Vec<Interval>]; 3]) -> Vec<[IMat3; 4]> {
+    let [c, f, k, l] = [c1, pf, pk, pl].map(column_blocks);
+    (0..c.len()).map(|b| [c[b], f[b], k[b], l[b]]).collect()
 }
 
 /// Eq. D7's reduction at `mode` (see the module docs); `None` when `beta <= 0` or `M_rr` is
@@ -204,12 +229,34 @@ fn continuous(p: &ModalProblem, x: &[Vec<Interval>], mode: &Mode) -> Option<Redu
     let c1 = rows_mul(&sub(&m0, (0, 3), (3, n)), &lt);
     let pf = scaled(&rows_mul(&sub(&xq, (0, 3), (3, n)), &lt), minus2);
     let pk = scaled(&rows_mul(&sub(&xz, (0, 3), (3, n)), &lt), minus2);
-    let q = [first3(&scaled(&xq, minus2)), first3(&scaled(&xz, minus2))];
+    // With a feedforward the p rows of B_in add B L (eq. FF2): the terms in L.
+    let ff = !p.feedforward.is_empty();
+    let minus4b = -four_over_beta;
+    let pl = if ff {
+        let bin_r = rows_transpose(&sub(&bin, (3, n), (0, m)));
+        three_rows(&scaled(&rows_mul(&bin_r, &lt), minus4b))
+    } else {
+        vec![vec![Interval::ZERO; n - 3]; 3]
+    };
+    let ql = if ff {
+        first3(&three_rows(&scaled(
+            &rows_transpose(&sub(&bin, (0, 3), (0, m))),
+            minus4b,
+        )))
+    } else {
+        imat::ZERO
+    };
+    let q = [
+        first3(&scaled(&xq, minus2)),
+        first3(&scaled(&xz, minus2)),
+        ql,
+    ];
     Some(Reduction {
         h0: first3(&m0),
         q: Some(q),
-        blocks: blocks_of(&c1, &pf, &pk),
+        blocks: blocks_of(&c1, [&pf, &pk, &pl]),
         gamma,
+        ll: ff.then_some(four_over_beta),
     })
 }
 
@@ -283,11 +330,13 @@ fn sampled(p: &ModalProblem, x: &[Vec<Interval>], mode: &Mode, t: f64) -> Option
     let c1 = rows_mul(&sub(&full, (0, 3), (3, 2 * n)), &lt);
     let pf = scaled(&rows_mul(&xq, &lt_b), two_c);
     let pk = scaled(&rows_mul(&xz, &lt_b), two_c);
+    let pl = vec![vec![Interval::ZERO; 2 * n - 3]; 3];
     Some(Reduction {
         h0: first3(&full),
         q: None,
-        blocks: blocks_of(&c1, &pf, &pk),
+        blocks: blocks_of(&c1, [&pf, &pk, &pl]),
         gamma,
+        ll: None,
     })
 }
 
@@ -327,25 +376,6 @@ fn conditions(p: &ModalProblem, x: &Square) -> Vec<Condition> {
     out
 }
 
-/// Scratch of one number type.
-struct Scratch<T> {
-    grades: [Vec<T>; 3],
-    w: Vec<T>,
-    coef: Vec<Interval>,
-    out: Vec<Option<M3<T>>>,
-}
-
-impl<T: Num> Scratch<T> {
-    fn new(rules: &RuleBase, conditions: usize) -> Self {
-        Scratch {
-            grades: enclose::grade_space(rules),
-            w: vec![T::constant(Interval::ZERO); rules.len()],
-            coef: vec![Interval::ZERO; rules.len()],
-            out: vec![None; conditions],
-        }
-    }
-}
-
 /// The prover of one cell.
 struct ModeProver<'a> {
     target: ModeTarget<'a>,
@@ -354,6 +384,8 @@ struct ModeProver<'a> {
     offsets: Vec<Mat3>,
     f: Vec<Mat3>,
     k: Vec<Mat3>,
+    /// The feedforward `L_j` as 3 x 3 (columns past the inputs zero; zero without).
+    l: Vec<Mat3>,
     unity: bool,
     plain: Scratch<Interval>,
     model: Scratch<Model>,
@@ -361,11 +393,12 @@ struct ModeProver<'a> {
 
 impl ModeProver<'_> {
     /// Every pending condition's lower bound over `b` into `s.out`, gains widened by
-    /// `radius` (for `F`, `K`).
-    fn evaluate<T: Num>(&self, s: &mut Scratch<T>, b: &[T; 3], radius: &[IMat3; 2], pending: u64) {
+    /// `radius` (for `F`, `K`, `L`).
+    fn evaluate<T: Num>(&self, s: &mut Scratch<T>, b: &[T; 3], radius: &[IMat3; 3], pending: u64) {
         enclose::weights(self.target.rules, b, &mut s.grades, &mut s.w);
         let f = super::blend(&s.w, &mut s.coef, &self.f, &radius[0], self.unity);
         let k = super::blend(&s.w, &mut s.coef, &self.k, &radius[1], self.unity);
+        let l = super::blend(&s.w, &mut s.coef, &self.l, &radius[2], self.unity);
         let j = self.kin.jacobian(b);
         let kinds = self.conditions.len();
         for (v, d) in self.offsets.iter().enumerate() {
@@ -373,7 +406,7 @@ impl ModeProver<'_> {
             for (q, cond) in self.conditions.iter().enumerate() {
                 let c = v * kinds + q;
                 s.out[c] = (pending >> c & 1 == 1).then(|| match &cond.reduction {
-                    Some(r) => r.at(&plant, &f, &k),
+                    Some(r) => r.at(&plant, [&f, &k, &l]),
                     // Fails everywhere: a matrix no test calls positive definite.
                     None => imat::constant(&imat::point(&mat3::add_scaled(
                         &mat3::ZERO,
@@ -385,7 +418,7 @@ impl ModeProver<'_> {
         }
     }
 
-    fn radius(&mut self, b: &Box3) -> [IMat3; 2] {
+    fn radius(&mut self, b: &Box3) -> [IMat3; 3] {
         enclose::weights(
             self.target.rules,
             b,
@@ -393,7 +426,7 @@ impl ModeProver<'_> {
             &mut self.plain.w,
         );
         let rel = self.target.gain_error;
-        [&self.f, &self.k].map(|g| super::gain_radius(&self.plain.w, g, rel, &mat3::ZERO))
+        [&self.f, &self.k, &self.l].map(|g| super::gain_radius(&self.plain.w, g, rel, &mat3::ZERO))
     }
 }
 
@@ -415,7 +448,7 @@ impl BoxProver for ModeProver<'_> {
     fn check_at(&mut self, eta: &[f64; 3], pending: u64) -> (u64, f64) {
         let c = eta.map(Interval::point);
         let mut plain = std::mem::replace(&mut self.plain, Scratch::new(self.target.rules, 0));
-        self.evaluate(&mut plain, &c, &[imat::ZERO; 2], pending);
+        self.evaluate(&mut plain, &c, &[imat::ZERO; 3], pending);
         let found = super::failing_among(&plain.out);
         self.plain = plain;
         found
@@ -431,10 +464,11 @@ fn setup<'a>(target: &ModeTarget<'a>) -> Result<ModeProver<'a>, ProofError> {
             target.x.n, target.x.n
         )));
     }
-    if !p.feedforward.is_empty() {
-        return Err(ProofError::Unsupported(
-            "the certificate with the mode on the whole workspace with a feedforward of r".into(),
-        ));
+    let inputs = p.b_r[0].len();
+    if !p.feedforward.is_empty() && (inputs > 3 || p.feedforward.len() != p.gains.len()) {
+        return Err(ProofError::Unsupported(format!(
+            "the certificate with the mode on the whole workspace with a feedforward of {inputs} reference inputs (at most 3, one L_j per rule)"
+        )));
     }
     if p.gains.len() != target.rules.len() {
         return Err(ProofError::Invalid("one gain per rule".into()));
@@ -465,6 +499,9 @@ fn setup<'a>(target: &ModeTarget<'a>) -> Result<ModeProver<'a>, ProofError> {
         offsets,
         f: p.gains.iter().map(|g| g.f).collect(),
         k: p.gains.iter().map(|g| g.k.unwrap_or(mat3::ZERO)).collect(),
+        l: (0..p.gains.len())
+            .map(|j| p.feedforward.get(j).map_or(mat3::ZERO, super::padded))
+            .collect(),
         unity: target.rules.is_partition_of_unity(),
         plain: Scratch::new(target.rules, count),
         model: Scratch::new(target.rules, count),
@@ -525,6 +562,9 @@ fn counterexamples(
             let mut at = target.problem.clone();
             // One site: the point (no rule pairs); the gains stay for the loop's order.
             at.rules.clear();
+            at.point_feedforward = blended_feedforward(&target.problem.feedforward, &w)
+                .into_iter()
+                .collect();
             at.points = vec![(
                 "the manipulator's J(eta)".to_string(),
                 mat3::add_scaled(&j, 1.0, d),
@@ -557,4 +597,13 @@ pub fn failing_at(target: &ModeTarget<'_>, eta: &[f64; 3]) -> Result<Vec<bool>, 
     let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
     let (bits, _) = prover.check_at(eta, all);
     Ok((0..n).map(|c| bits >> c & 1 == 1).collect())
+}
+
+/// `sum_j w_j L_j`; `None` without a feedforward.
+pub fn blended_feedforward(l: &[crate::dense::Dense], w: &[f64]) -> Option<crate::dense::Dense> {
+    let first = l.first()?;
+    Some(l.iter().zip(w).fold(
+        crate::dense::Dense::zeros(first.rows(), first.cols()),
+        |acc, (lj, wj)| acc.add_scaled(*wj, lj),
+    ))
 }

@@ -591,12 +591,13 @@ fn check_mode_work(s: &Synthesis, rules: usize, inputs: usize, p: &mut Problems)
     } else {
         0
     };
-    let points = if m.grid >= 2 { m.grid.pow(3) } else { 0 } + added;
+    let grid = if m.grid >= 2 { m.grid.pow(3) } else { 0 };
+    let points = grid + added;
     if m.prove {
-        if s.feedforward {
+        if s.feedforward && inputs > 3 {
             p.add(
                 "synthesis.mode.prove",
-                "the proof of the mode on the whole workspace does not cover a feedforward of r yet: drop synthesis.feedforward or prove",
+                format!("the proof of the mode on the whole workspace covers a feedforward of at most 3 reference inputs, found {inputs}"),
             );
         }
         let conditions = 4 + samples_of(s, m);
@@ -614,7 +615,7 @@ fn check_mode_work(s: &Synthesis, rules: usize, inputs: usize, p: &mut Problems)
         p.add(
             "synthesis.mode",
             format!(
-                "expected at most {} units of work a cell (conditions weighted by size, a sampled 9 x 9 one counting 1, about 0.14 s of solve each), found ({pairs} rules and ordered rule pairs + {points} grid points) x {per_loop:.2} = {work:.0}: a smaller grid or fewer samples",
+                "expected at most {} units of work a cell (conditions weighted by size, a sampled 9 x 9 one counting 1, about 0.14 s of solve each), found ({pairs} rules and ordered rule pairs + {grid} grid points + {added} counterexample points of prove) x {per_loop:.2} = {work:.0}: a smaller grid, fewer samples or no prove",
                 Num(MAX_MODE_WORK)
             ),
         );
@@ -698,6 +699,7 @@ fn mode_certificate(s: &RawSynthesis, p: &mut Problems) -> Option<ModeCertificat
         grid,
         samples,
         prove: raw.prove,
+        boxes: s.prove_boxes.unwrap_or(crate::budget::DEFAULT_PROOF_BOXES),
     })
 }
 
@@ -748,11 +750,13 @@ fn integral_mode(s: &RawSynthesis, p: &mut Problems) -> bool {
 /// `synthesis.prove` and `synthesis.prove_boxes`: the prover's box budget, when it runs.
 fn prove_budget(s: &RawSynthesis, p: &mut Problems) -> Option<usize> {
     let on = s.prove == Some(true) || s.robust == Some(Robust::Proved);
+    // The proof of the mode (synthesis.mode.prove) takes the same budget.
+    let mode_on = s.mode.as_ref().is_some_and(|m| m.prove);
     if let Some(n) = s.prove_boxes {
-        if !on {
+        if !on && !mode_on {
             p.add(
                 "synthesis.prove_boxes",
-                "a box budget needs prove = true".to_string(),
+                "a box budget needs prove = true (or synthesis.mode.prove)".to_string(),
             );
         } else if !(1..=crate::budget::MAX_PROOF_BOXES).contains(&n) {
             p.add(

@@ -354,14 +354,7 @@ pub fn recheck(
         .synthesis
         .mode
         .ok_or("the spec has no [synthesis.mode]")?;
-    let cells: Vec<ModeRange> = info
-        .cell
-        .iter()
-        .map(|c| ModeRange {
-            frequency_hz: c.frequency_hz,
-            damping_ratio: c.damping_ratio,
-        })
-        .collect();
+    let cells: Vec<ModeRange> = info.cell.iter().map(ModeCellInfo::range).collect();
     if !tiles(&mc.range, &cells) {
         return Err(format!(
             "the file's cells do not tile the spec's range ({})",
@@ -424,13 +417,9 @@ impl ModeCertificateInfo {
             .iter()
             .filter_map(|c| {
                 let p = c.proof.as_ref()?;
-                let cell = ModeRange {
-                    frequency_hz: c.frequency_hz,
-                    damping_ratio: c.damping_ratio,
-                };
                 Some(format!(
                     "{}: {:.2} %",
-                    cell.describe(),
+                    c.range().describe(),
                     100.0 * p.proved_fraction
                 ))
             })
@@ -472,6 +461,21 @@ pub struct ModeCellInfo {
     pub proof: Option<ModeProofInfo>,
 }
 
+impl ModeCellInfo {
+    /// The cell.
+    pub fn range(&self) -> ModeRange {
+        ModeRange {
+            frequency_hz: self.frequency_hz,
+            damping_ratio: self.damping_ratio,
+        }
+    }
+
+    /// Its `X` as a square matrix; `None` when the rows are not square.
+    pub fn x_square(&self) -> Option<Square> {
+        square_of(&self.x)
+    }
+}
+
 /// Rounds of the counterexample-guided search of a cell's `X` with `[synthesis.mode] prove`.
 pub const MAX_PROOF_ROUNDS: usize = ModeCertificate::PROOF_ROUNDS;
 
@@ -480,8 +484,8 @@ pub fn proof_settings(spec: &Spec) -> crate::prove::ProofSettings {
     crate::prove::ProofSettings {
         max_boxes: spec
             .synthesis
-            .prove
-            .unwrap_or(crate::budget::DEFAULT_PROOF_BOXES),
+            .mode
+            .map_or(crate::budget::DEFAULT_PROOF_BOXES, |m| m.boxes),
         ..crate::prove::ProofSettings::default()
     }
 }
@@ -588,11 +592,9 @@ pub fn prove_cells(
     let (fbar, l, relative) = held_rows(spec, gains).map_err(crate::prove::ProofError::Module)?;
     let mut out = Vec::new();
     for rec in &info.cell {
-        let cell = ModeRange {
-            frequency_hz: rec.frequency_hz,
-            damping_ratio: rec.damping_ratio,
-        };
-        let x = square_of(&rec.x)
+        let cell = rec.range();
+        let x = rec
+            .x_square()
             .ok_or_else(|| crate::prove::ProofError::Invalid("a cell's X is not square".into()))?;
         out.push((
             cell,
