@@ -11,8 +11,9 @@ fn s(p: &std::path::Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// `firmware_line_mode.toml` certified on its grid (the prover does not take a feedforward
-/// yet) and with its mode range, named `name`, with `extra` added to `[synthesis]`.
+/// `firmware_line_mode.toml` certified on its grid (one solve, no proof) and with its mode
+/// range on the fuzzy model (no grid, no proof of the mode), named `name`, with `extra` added
+/// to `[synthesis]`.
 fn line_spec(name: &str, extra: &str) -> String {
     let src = std::fs::read_to_string(spec("firmware_line_mode.toml")).unwrap();
     src.replace(
@@ -20,6 +21,7 @@ fn line_spec(name: &str, extra: &str) -> String {
         &format!("name = \"{name}\""),
     )
     .replace("robust = \"proved\"", "robust = \"grid\"")
+    .replace("grid = 2\nprove = true\n", "")
     .replace(
         "max_bandwidth = 12.0",
         &format!("max_bandwidth = 12.0\n{extra}"),
