@@ -34,14 +34,20 @@ impl PartialEq for Dense {
 }
 
 impl Dense {
-    /// The zero matrix (clipped to [`MAX`] entries: callers use 3 and 6).
+    /// The zero matrix (at most [`MAX`] entries, as [`Dense::from_fn`]).
     pub fn zeros(rows: usize, cols: usize) -> Self {
         Dense::from_fn(rows, cols, |_, _| 0.0)
     }
 
-    /// Entry `(r, c)` from `f(r, c)`. Shapes beyond [`MAX`] entries are clipped to fit (no
-    /// caller asks for one; a file's array larger than [`MAX_SIDE`] is refused on reading).
+    /// Entry `(r, c)` from `f(r, c)`. A shape beyond [`MAX`] entries is a caller's bug (a
+    /// file's array larger than [`MAX_SIDE`] is refused on reading; larger matrices are
+    /// [`Square`] or [`Matrix`]): the tests' builds stop on it, a release build clips it to
+    /// fit rather than panic.
     pub fn from_fn(rows: usize, cols: usize, mut f: impl FnMut(usize, usize) -> f64) -> Self {
+        debug_assert!(
+            rows * cols <= MAX,
+            "a {rows} x {cols} Dense: at most {MAX} entries"
+        );
         let cols = cols.min(MAX);
         let rows = rows.min(MAX.checked_div(cols).unwrap_or(MAX));
         let mut v = [0.0; MAX];

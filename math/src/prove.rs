@@ -607,6 +607,19 @@ struct Tally {
     weak: Vec<(f64, [f64; 3], u64)>,
 }
 
+impl Tally {
+    /// The share of the workspace proved: 1 exactly when no box failed or was left
+    /// unproved, otherwise the proved volume, kept below 1 (a partial proof never reads as a
+    /// complete one after rounding).
+    fn fraction(&self) -> f64 {
+        if self.failing == 0 && self.unproved == 0 {
+            1.0
+        } else {
+            self.proved_volume.min(1.0 - f64::EPSILON)
+        }
+    }
+}
+
 /// Proves every condition `target.problem` claims with the true `J(eta) + D_k` on the whole
 /// workspace box (see the module docs); `settings` bound the work. The workspace is cut
 /// into [`PARTS`] parts (halving its longest side in metres), each with an equal share of
@@ -615,13 +628,8 @@ struct Tally {
 pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, ProofError> {
     let prover = setup(target)?;
     let all = branch_and_bound(|| setup(target), target.workspace, settings)?;
-    let complete = all.failing == 0 && all.unproved == 0;
     Ok(Proof {
-        proved_fraction: if complete {
-            1.0
-        } else {
-            all.proved_volume.min(1.0 - f64::EPSILON)
-        },
+        proved_fraction: all.fraction(),
         boxes: all.boxes,
         conditions: condition_names(target.problem),
         counterexample_boxes: all.failing,

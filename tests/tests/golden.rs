@@ -8,7 +8,6 @@ use std::path::Path;
 
 use arcsynth_tests::{root, shipped_specs};
 use synth::gains::GainsFile;
-use synth::lmi::SolveSettings;
 use synth::spec::Spec;
 use toml::Value;
 
@@ -79,87 +78,96 @@ fn linear_algebra(file: &Value) -> String {
         .to_string()
 }
 
-/// The gains file `synth solve` writes for `spec`: one solve, or with `robust = "proved"`
-/// the counterexample-guided rounds and their proof.
-fn fresh_gains(spec: &Spec, source: &str) -> GainsFile {
-    let settings = SolveSettings::default();
-    if spec.synthesis.refine {
-        let proof_settings = synth::prove::ProofSettings {
-            max_boxes: spec.synthesis.prove.unwrap(),
-            ..synth::prove::ProofSettings::default()
-        };
-        let (mut design, (proof, _), refinement) =
-            synth::refine::synthesize_proved(spec, &settings, &proof_settings)
-                .unwrap_or_else(|e| panic!("{source}: {e:?}"));
-        design.optimum.refinement = Some(refinement);
-        let mut file = GainsFile::from_design(spec, source, &design);
-        file.certificate.as_mut().unwrap().attach_proof(proof);
-        return with_mode(spec, file, &settings);
-    }
-    let points: Vec<_> = spec.model.local.iter().map(|m| m.point).collect();
-    let design =
-        synth::synthesis::synthesize(&synth::synthesis::problem_of(spec), &points, &settings)
-            .unwrap_or_else(|e| panic!("{source}: {e}"));
-    with_mode(
-        spec,
-        GainsFile::from_design(spec, source, &design),
-        &settings,
-    )
+/// The gains file `synth solve specs/<name>.toml` writes, from the command line's own
+/// pipeline (`synth::cli::solve_spec`: the synthesis, the counterexample-guided rounds and
+/// proofs a spec asks for, the rendered and mode certificates), so that this test cannot
+/// drift from what users run.
+fn fresh_gains(spec: &Spec, rel: &Path) -> GainsFile {
+    synth::cli::solve_spec(spec, rel)
+        .unwrap_or_else(|(e, _)| panic!("{}: {e}", rel.display()))
+        .file
 }
 
-/// The certificate with the arm's mode, as `synth solve` adds it (`[synthesis.mode]`).
-fn with_mode(spec: &Spec, mut file: GainsFile, settings: &synth::lmi::SolveSettings) -> GainsFile {
-    file.attach_mode(spec, settings)
-        .unwrap_or_else(|e| panic!("{}: the certificate with the mode: {e:?}", spec.name));
-    file
+/// The failure for one shipped spec, if its fresh solve is not the checked-in file.
+fn judge(file: &Path) -> Option<String> {
+    let rel = Path::new("specs").join(file.file_name().unwrap());
+    let spec = Spec::load(file).unwrap();
+    let fresh_file = fresh_gains(&spec, &rel);
+    let fresh: Value = toml::from_str(&toml::to_string(&fresh_file).unwrap()).unwrap();
+    let golden_path = root()
+        .join("generated/gains")
+        .join(format!("{}.gains.toml", spec.name));
+    let Ok(text) = std::fs::read_to_string(&golden_path) else {
+        return Some(format!(
+            "{}: missing; run `{REGENERATE}`",
+            golden_path.display()
+        ));
+    };
+    let golden: Value = toml::from_str(&text).unwrap();
+    let mut worst = None;
+    let failure = match compare("", &fresh, &golden, &mut worst) {
+        Err(e) => Some(e),
+        Ok(()) => worst.map(|(entry, got, want, dev)| {
+            format!(
+                "largest deviation {dev:.3e} at `{entry}`: fresh solve {got:e}, checked in {want:e}"
+            )
+        }),
+    };
+    // Within tolerance, the bytes must agree too: the files are the same on every x86-64
+    // processor (README, "Determinism"), so a difference is a change of the code or of a
+    // dependency, never of the machine.
+    let text_now = fresh_file.to_toml(&format!("synth solve {}", rel.display()));
+    let failure = failure.or_else(|| match text_now {
+        Ok(t) if t == text => None,
+        Ok(_) => Some("within tolerance, but not byte-identical".into()),
+        Err(e) => Some(e),
+    });
+    failure.map(|e| {
+        format!(
+            "{}: {e}\n    checked in with: {}\n    this build:      {}",
+            golden_path.display(),
+            linear_algebra(&golden),
+            linalg::DESCRIPTION
+        )
+    })
 }
 
+/// Every shipped spec solves and certifies, and its gains are the checked-in ones. This is
+/// the suite's one solve of every shipped spec (the determinism across runs follows: the
+/// checked-in files were written by an earlier run, on some machine); the specs are shared
+/// among as many threads as the machine has processors, the slowest first.
 #[test]
 fn checked_in_gains_match_a_fresh_solve() {
-    let mut failures = Vec::new();
-    for file in shipped_specs() {
-        let rel = Path::new("specs").join(file.file_name().unwrap());
-        let spec = Spec::load(&file).unwrap();
-        let fresh_file = fresh_gains(&spec, &rel.display().to_string());
-        let fresh: Value = toml::from_str(&toml::to_string(&fresh_file).unwrap()).unwrap();
-        let golden_path = root()
-            .join("generated/gains")
-            .join(format!("{}.gains.toml", spec.name));
-        let Ok(text) = std::fs::read_to_string(&golden_path) else {
-            failures.push(format!(
-                "{}: missing; run `{REGENERATE}`",
-                golden_path.display()
-            ));
-            continue;
-        };
-        let golden: Value = toml::from_str(&text).unwrap();
-        let mut worst = None;
-        let failure = match compare("", &fresh, &golden, &mut worst) {
-            Err(e) => Some(e),
-            Ok(()) => worst.map(|(entry, got, want, dev)| {
-                format!(
-                    "largest deviation {dev:.3e} at `{entry}`: fresh solve {got:e}, checked in {want:e}"
-                )
-            }),
-        };
-        // Within tolerance, the bytes must agree too: the files are the same on every
-        // x86-64 processor (README, "Determinism"), so a difference is a change of the code
-        // or of a dependency, never of the machine.
-        let text_now = fresh_file.to_toml(&format!("synth solve {}", rel.display()));
-        let failure = failure.or_else(|| match text_now {
-            Ok(t) if t == text => None,
-            Ok(_) => Some("within tolerance, but not byte-identical".into()),
-            Err(e) => Some(e),
-        });
-        if let Some(e) = failure {
-            failures.push(format!(
-                "{}: {e}\n    checked in with: {}\n    this build:      {}",
-                golden_path.display(),
-                linear_algebra(&golden),
-                linalg::DESCRIPTION
-            ));
+    let mut specs = shipped_specs();
+    // The slowest solves first (the ones with the mode, then the proved ones), so that two
+    // workers end together.
+    let cost = |p: &std::path::PathBuf| {
+        let text = std::fs::read_to_string(p).unwrap();
+        (
+            text.contains("[synthesis.mode]"),
+            text.contains("robust = \"proved\""),
+        )
+    };
+    specs.sort_by_key(|p| std::cmp::Reverse(cost(p)));
+    let queue = std::sync::Mutex::new(specs.into_iter());
+    let failures = std::sync::Mutex::new(Vec::new());
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|| {
+                loop {
+                    let Some(file) = queue.lock().unwrap().next() else {
+                        break;
+                    };
+                    if let Some(e) = judge(&file) {
+                        failures.lock().unwrap().push(e);
+                    }
+                }
+            });
         }
-    }
+    });
+    let mut failures = failures.into_inner().unwrap();
+    failures.sort();
     assert!(
         failures.is_empty(),
         "the gains changed:\n  {}\nIf the change is intended, regenerate with `{REGENERATE}` and review the diff.",

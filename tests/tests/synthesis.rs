@@ -1,7 +1,8 @@
-//! `synth solve`: every shipped spec certifies, outcomes are typed, output is
-//! deterministic, and nothing is written for an uncertified design.
+//! `synth solve`: its JSON has the design's shape, outcomes are typed, output is
+//! deterministic, and nothing is written for an uncertified design. (That every shipped spec
+//! solves, certifies and gives its checked-in gains is `golden.rs`.)
 
-use arcsynth_tests::{paper_line_with, shipped_specs, spec, synth, temp_spec};
+use arcsynth_tests::{paper_line_with, spec, synth, temp_spec};
 use serde_json::Value;
 use synth::exit;
 
@@ -16,35 +17,6 @@ fn solve_json(spec_path: &std::path::Path, out: &std::path::Path) -> (i32, Value
     ]);
     let v: Value = serde_json::from_str(&run.stdout).unwrap_or(Value::Null);
     (run.code, v, run.stderr)
-}
-
-#[test]
-fn every_shipped_spec_solves_and_certifies() {
-    let dir = tempfile::tempdir().unwrap();
-    for file in shipped_specs() {
-        let (code, v, err) = solve_json(&file, dir.path());
-        assert_eq!(code, 0, "{}: {err}", file.display());
-        assert_eq!(v["status"], "certified");
-        assert!(v["margin"].as_f64().unwrap() >= 0.0);
-        assert!(v["solve_time_ms"].as_f64().unwrap() > 0.0);
-        let rules = v["rules"].as_u64().unwrap() as usize;
-        let gains = v["gains"].as_array().unwrap();
-        assert_eq!(gains.len(), rules);
-        let integral = synth::spec::Spec::load(&file).unwrap().synthesis.integral;
-        for g in gains {
-            assert_eq!(g["point"].as_array().unwrap().len(), 3);
-            assert_eq!(g["F"].as_array().unwrap().len(), 3);
-            assert_eq!(g["G"].as_array().unwrap().len(), 3);
-            assert_eq!(g.get("K").is_some(), integral, "{}", file.display());
-        }
-        // X is n x n: 3 x 3, or 6 x 6 with integral action.
-        let n = if integral { 6 } else { 3 };
-        let x = v["X"].as_array().unwrap();
-        assert_eq!(x.len(), n);
-        assert!(x.iter().all(|r| r.as_array().unwrap().len() == n));
-        let name = v["spec"].as_str().unwrap();
-        assert!(dir.path().join(format!("{name}.gains.toml")).is_file());
-    }
 }
 
 #[test]
@@ -93,11 +65,52 @@ fn line_specs_have_g_at_round_off_and_say_why() {
     assert!(v["gains"][0]["G"][0][0].as_f64().unwrap().abs() > 1e-3);
 }
 
+/// Specs whose solves are quick and cover the shapes of a design: P without and with
+/// `N_j`, PI (`K_j`, a 6 x 6 `X`), and the counterexample-guided rounds with their proof.
+/// (Every shipped spec is solved once, and matched to its checked-in gains byte for byte,
+/// by `golden.rs`.)
+const SHAPES: [&str; 4] = [
+    "paper_line.toml",
+    "paper_ellipse.toml",
+    "prototype_realistic_pi.toml",
+    "firmware_line.toml",
+];
+
+#[test]
+fn solve_json_has_the_designs_shape() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in SHAPES {
+        let file = spec(name);
+        let (code, v, err) = solve_json(&file, dir.path());
+        assert_eq!(code, 0, "{}: {err}", file.display());
+        assert_eq!(v["status"], "certified");
+        assert!(v["margin"].as_f64().unwrap() >= 0.0);
+        assert!(v["solve_time_ms"].as_f64().unwrap() > 0.0);
+        let rules = v["rules"].as_u64().unwrap() as usize;
+        let gains = v["gains"].as_array().unwrap();
+        assert_eq!(gains.len(), rules);
+        let integral = synth::spec::Spec::load(&file).unwrap().synthesis.integral;
+        for g in gains {
+            assert_eq!(g["point"].as_array().unwrap().len(), 3);
+            assert_eq!(g["F"].as_array().unwrap().len(), 3);
+            assert_eq!(g["G"].as_array().unwrap().len(), 3);
+            assert_eq!(g.get("K").is_some(), integral, "{}", file.display());
+        }
+        // X is n x n: 3 x 3, or 6 x 6 with integral action.
+        let n = if integral { 6 } else { 3 };
+        let x = v["X"].as_array().unwrap();
+        assert_eq!(x.len(), n);
+        assert!(x.iter().all(|r| r.as_array().unwrap().len() == n));
+        let name = v["spec"].as_str().unwrap();
+        assert!(dir.path().join(format!("{name}.gains.toml")).is_file());
+    }
+}
+
 #[test]
 fn gains_and_code_are_byte_identical_across_runs() {
     // Two runs into the same folder (the header names the paths it was given).
     let d = tempfile::tempdir().unwrap();
-    for file in shipped_specs() {
+    for file in SHAPES.map(spec) {
         let name = file.file_stem().unwrap().to_str().unwrap();
         let mut runs = Vec::new();
         for _ in 0..2 {

@@ -36,7 +36,7 @@ use super::enclose::{self, Box3, Kinematics};
 use super::imat::{self, IMat3, M3};
 use super::model::Model;
 use super::num::Num;
-use super::{BoxProver, Counterexample, Proof, ProofError, ProofSettings, Scratch, Tally};
+use super::{BoxProver, Counterexample, Proof, ProofError, ProofSettings, Scratch};
 use crate::dense::Square;
 use crate::dynamics::Mode;
 use crate::interval::Interval;
@@ -516,7 +516,7 @@ pub fn prove(target: &ModeTarget<'_>, settings: &ProofSettings) -> Result<Proof,
     let all = super::branch_and_bound(|| setup(target), target.workspace, settings)?;
     let names: Vec<String> = prover.conditions.iter().map(|c| c.name.clone()).collect();
     Ok(Proof {
-        proved_fraction: fraction(&all),
+        proved_fraction: all.fraction(),
         boxes: all.boxes,
         conditions: names,
         counterexample_boxes: all.failing,
@@ -528,14 +528,6 @@ pub fn prove(target: &ModeTarget<'_>, settings: &ProofSettings) -> Result<Proof,
         precision: target.precision.to_string(),
         budget_exhausted: all.exhausted,
     })
-}
-
-fn fraction(all: &Tally) -> f64 {
-    if all.failing == 0 && all.unproved == 0 {
-        1.0
-    } else {
-        all.proved_volume.min(1.0 - f64::EPSILON)
-    }
 }
 
 /// The kept counterexamples: at each, the full matrices of eqs. D7 and D8 with `J(eta) +
