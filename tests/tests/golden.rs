@@ -151,7 +151,7 @@ fn checked_in_gains_match_a_fresh_solve() {
     specs.sort_by_key(|p| std::cmp::Reverse(cost(p)));
     let queue = std::sync::Mutex::new(specs.into_iter());
     let failures = std::sync::Mutex::new(Vec::new());
-    let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let workers = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
     std::thread::scope(|s| {
         for _ in 0..workers {
             s.spawn(|| {
