@@ -341,6 +341,10 @@ impl Problem {
 /// `synth solve` refuses a problem that would not fit the machine before allocating it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Dims {
+    /// Task variables `3 S` (the error's size; 3 for one section).
+    pub task: usize,
+    /// Tendons: one tendon-speed row per tendon and rule.
+    pub tendons: usize,
     /// Rules `p`.
     pub rules: usize,
     /// Reference inputs `m`.
@@ -360,7 +364,7 @@ pub struct Dims {
     pub min_gain: bool,
     /// Whether the ellipsoid's invariance cone is imposed.
     pub invariance: bool,
-    /// Whether the state carries the integrator (`n = 6`).
+    /// Whether the state carries the integrator (`n = 2 task`).
     pub integral: bool,
     /// Whether the bandwidth bound is imposed (one cone of size `n` per pair and point).
     pub bandwidth: bool,
@@ -401,6 +405,8 @@ impl Dims {
     /// The dimensions of `problem` in design mode.
     pub fn of(problem: &Problem) -> Self {
         Dims {
+            task: N,
+            tendons: N,
             rules: problem.rules(),
             inputs: problem.inputs(),
             coupled: !problem.a_r_is_zero(),
@@ -422,21 +428,32 @@ impl Dims {
     }
 
     /// The design-mode SDP's size, counted cone family by cone family as [`build`] emits
-    /// them (saturating, so that absurd dimensions give a huge count, not an overflow).
+    /// them (saturating, so that absurd dimensions give a huge count, not an overflow). The
+    /// counts of terms were fitted for one section (`task = 3`, `n = 3` or 6); for an arm
+    /// of `S` sections they are extrapolated with the state's size (`n = 3 S` or `6 S`), an
+    /// estimate no solve has calibrated yet (docs/performance.md).
     pub fn size(&self) -> SdpSize {
-        let (p, c) = (self.rules, usize::from(self.coupled));
-        let n = state_dim(self.integral);
+        let (p, c, t) = (self.rules, usize::from(self.coupled), self.task);
+        let n = if self.integral {
+            2usize.saturating_mul(t)
+        } else {
+            t
+        };
         // Entries per gain block grow with n: every count below is for n = 3 times this.
-        let wide = n / N;
+        let wide = (n / N).max(1);
         let pairs = p.saturating_mul(p.saturating_add(1)) / 2;
-        let extra = if self.norm_bound { N } else { 0 };
-        let d = n + c * N + self.inputs + extra;
+        let extra = if self.norm_bound { t } else { 0 };
+        let d = n + c * t + self.inputs + extra;
         let model = pairs.saturating_add(self.robust);
         let sampled_cones = if self.sampled { model } else { 0 };
         let bandwidth_cones = if self.bandwidth { model } else { 0 };
-        let tendon = if self.tendon_rows { 3 * p } else { 0 };
+        let tendon = if self.tendon_rows {
+            self.tendons.saturating_mul(p)
+        } else {
+            0
+        };
         let gain = if self.min_gain { p } else { 0 };
-        let bound_d = n + c * N;
+        let bound_d = n + c * t;
         // Without feedforward one cone X >= k B_r B_r'; with it eq. FF4's, one per pair and
         // robust point, of size n + m (counted with the bandwidth-like families below).
         let invariance = usize::from(self.invariance && !self.feedforward);
@@ -453,7 +470,7 @@ impl Dims {
             bandwidth_cones.saturating_mul(svec(n + extra)),
             ff_cones.saturating_mul(svec(n + self.inputs + extra)),
             tendon.saturating_mul(svec(bound_d + 1)),
-            gain.saturating_mul(svec(bound_d + N)),
+            gain.saturating_mul(svec(bound_d + t)),
         ]
         .iter()
         .fold(0usize, |a, b| a.saturating_add(*b));
@@ -495,7 +512,8 @@ impl Dims {
         } else {
             0
         };
-        let per_rule = 3 * n + 9 * c;
+        // M_j (t x n) and N_j (t x t) per rule.
+        let per_rule = t * n + t * t * c;
         let variables = svec(n)
             .saturating_add(p.saturating_mul(per_rule))
             .saturating_add(multipliers)

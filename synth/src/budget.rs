@@ -68,9 +68,16 @@ pub const DEFAULT_PROOF_BOXES: usize = 200_000;
 /// The point checks of the grid reports for an `n^3` grid with `vertices` model-error
 /// vertices (at least one), with the `(3n)^3` validation grid of a robust design.
 pub fn grid_points(n: usize, vertices: usize, robust: bool) -> f64 {
+    grid_points_in(3, n, vertices, robust)
+}
+
+/// [`grid_points`] for a workspace of `dims` dimensions (`3 S` for an arm of `S`
+/// sections): `n^dims` points per vertex, and the `(3n)^dims` validation grid.
+pub fn grid_points_in(dims: usize, n: usize, vertices: usize, robust: bool) -> f64 {
     let per_grid = vertices.max(1) as f64;
-    let grids = if robust { 1.0 + 27.0 } else { 1.0 };
-    (n as f64).powi(3) * per_grid * grids
+    let dims = dims.min(64) as i32;
+    let grids = if robust { 1.0 + 3f64.powi(dims) } else { 1.0 };
+    (n as f64).powi(dims) * per_grid * grids
 }
 
 /// What one SDP solve is estimated to cost.

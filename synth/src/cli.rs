@@ -390,7 +390,13 @@ impl Io<'_> {
 }
 
 fn check(path: &Path, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> {
-    let spec = match Spec::load(path) {
+    let source = crate::diag::read_input(path, "spec");
+    if let Ok(text) = &source
+        && crate::spec::arm::has_sections(text)
+    {
+        return check_arm(path, text.clone(), json, io);
+    }
+    let spec = match source.and_then(|text| Spec::parse(path, text)) {
         Ok(s) => s,
         Err(e) => {
             // With --json the errors are also the output, for tools that read stdout.
@@ -407,33 +413,84 @@ fn check(path: &Path, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> 
         return Err(e);
     }
     let report = CheckReport::new(&spec);
-    let (size, solves, estimate) = synthesis::solve_plan(&spec);
+    let text = report.to_text();
+    check_output(&report, text, "", synthesis::solve_plan(&spec), json, io)
+}
+
+/// What `synth check` prints: the report (as JSON, or its `text`), and the LMI problem a
+/// solve would build with its estimate (`plan`), followed by `note`.
+fn check_output(
+    report: &impl serde::Serialize,
+    text: String,
+    note: &str,
+    (size, solves, estimate): (crate::lmi::SdpSize, usize, crate::budget::SolveEstimate),
+    json: bool,
+    io: &mut Io<'_>,
+) -> Result<Verdict, CliError> {
     let refused = crate::budget::check_planned(&size, solves, estimate).err();
     if json {
         let v = json::Check {
-            report: &report,
+            report,
             lmi: json::Lmi::new(&size, solves, &estimate, refused),
         };
         io.json(&v)?;
     } else {
-        let mut text = report.to_text();
-        text.push_str(&format!(
-            "LMI problem of synth solve: {} variables, {} PSD cones, {} rows, at most {} nonzeros; estimated {:.3} s and {:.3} GB{}\n",
-            size.variables,
-            size.cones,
-            size.rows,
-            size.nonzeros,
-            estimate.seconds,
-            estimate.bytes / 1e9,
-            if refused.is_some() {
-                " (too large: synth solve refuses it)"
-            } else {
-                ""
-            }
-        ));
-        io.print(&text)?;
+        io.print(&(text + &lmi_text(&size, &estimate, refused.is_some()) + note))?;
     }
     Ok(Verdict::Success)
+}
+
+/// The line of `synth check` on the LMI problem a solve would build.
+fn lmi_text(
+    size: &crate::lmi::SdpSize,
+    estimate: &crate::budget::SolveEstimate,
+    refused: bool,
+) -> String {
+    format!(
+        "LMI problem of synth solve: {} variables, {} PSD cones, {} rows, at most {} nonzeros; estimated {:.3} s and {:.3} GB{}\n",
+        size.variables,
+        size.cones,
+        size.rows,
+        size.nonzeros,
+        estimate.seconds,
+        estimate.bytes / 1e9,
+        if refused {
+            " (too large: synth solve refuses it)"
+        } else {
+            ""
+        }
+    )
+}
+
+/// `synth check` of an arm given by `[[section]]`: the arm, its fuzzy model and fidelity,
+/// and the LMI problem a solve of it would build (an estimate: `synth solve` designs for
+/// one section of three tendons so far).
+fn check_arm(
+    path: &Path,
+    source: String,
+    json: bool,
+    io: &mut Io<'_>,
+) -> Result<Verdict, CliError> {
+    let spec = match crate::spec::ArmSpec::parse(path, source) {
+        Ok(s) => s,
+        Err(e) => {
+            if json {
+                io.json(&e.to_json())?;
+            }
+            return Err(CliError::Input(e));
+        }
+    };
+    let report = crate::report::arm::ArmCheckReport::new(&spec);
+    let note = "  (synth solve designs for one section of three tendons so far: this is the solve it would make, estimated by the model fitted on one section of three)\n";
+    let text = report.to_text();
+    check_output(
+        &report,
+        text,
+        note,
+        synthesis::arm_solve_plan(&spec),
+        json,
+        io,
+    )
 }
 
 fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> {

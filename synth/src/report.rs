@@ -2,6 +2,8 @@
 
 use std::fmt::Write as _;
 
+pub mod arm;
+
 use serde::Serialize;
 
 use crate::fuzzy::Fidelity;

@@ -10,10 +10,12 @@
 
 use std::path::{Path, PathBuf};
 
+pub mod arm;
 pub mod digest;
 mod raw;
 mod validate;
 
+pub use arm::ArmSpec;
 pub use digest::SIMULATION_ONLY;
 
 pub use validate::imperfection_problems;
@@ -98,9 +100,11 @@ impl Reference {
     }
 }
 
-/// H-infinity levels and LMI margins of Theorem 1.
+/// H-infinity levels and LMI margins of Theorem 1, and the conditions added to them. `V` is
+/// a model-error vertex and `S` the tendon-speed limit: 3 x 3 and 3 for a spec of one
+/// section of three tendons, rows and entries of the arm's sizes in an [`ArmSpec`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct Synthesis {
+pub struct Synthesis<V = Mat3, S = Vec3> {
     /// `sigma1` (> 0).
     pub sigma1: f64,
     /// `sigma2` (> 0).
@@ -120,7 +124,7 @@ pub struct Synthesis {
     pub robust_grid: bool,
     /// Vertices `D_k` of the additive model-error polytope `dJ in conv{D_k}` (the conditions
     /// are affine in `dJ`, so the vertices cover the polytope); empty for none.
-    pub model_error_vertices: Vec<Mat3>,
+    pub model_error_vertices: Vec<V>,
     /// What the synthesis optimises (`"feasibility"`, `"max-decay"`, `"min-gain"`).
     pub objective: crate::lmi::Objective,
     /// Imposed decay rate `alpha` (1/s), `V' <= -2 alpha V`; 0 for none.
@@ -128,7 +132,7 @@ pub struct Synthesis {
     /// Largest initial error `r0` (m) the tendon-speed limit and the gain bound hold for.
     pub max_initial_error: Option<f64>,
     /// Tendon-speed limit `mu_k` (m/s) per tendon.
-    pub max_tendon_speed: Option<Vec3>,
+    pub max_tendon_speed: Option<S>,
     /// Norm bound `delta` on an additive model error `dJ` (`||dJ||_2 <= delta`).
     pub model_error_bound: Option<f64>,
     /// `robust = "proved"`: counterexample-guided synthesis (`synth::synthesis::
@@ -154,6 +158,38 @@ pub struct Synthesis {
     /// spec's reference and certified with every condition (docs/synthesis.md,
     /// "Feedforward").
     pub feedforward: bool,
+}
+
+impl<V, S> Synthesis<V, S> {
+    /// The same parameters with each model-error vertex mapped by `f` (dropped where it
+    /// gives `None`).
+    pub fn map_vertices<W>(self, f: impl FnMut(V) -> Option<W>) -> Synthesis<W, S> {
+        Synthesis {
+            model_error_vertices: self
+                .model_error_vertices
+                .into_iter()
+                .filter_map(f)
+                .collect(),
+            sigma1: self.sigma1,
+            sigma2: self.sigma2,
+            eps1: self.eps1,
+            eps2: self.eps2,
+            certify_grid: self.certify_grid,
+            sample_rate_hz: self.sample_rate_hz,
+            robust_grid: self.robust_grid,
+            objective: self.objective,
+            decay_rate: self.decay_rate,
+            max_initial_error: self.max_initial_error,
+            max_tendon_speed: self.max_tendon_speed,
+            model_error_bound: self.model_error_bound,
+            refine: self.refine,
+            prove: self.prove,
+            integral: self.integral,
+            max_bandwidth: self.max_bandwidth,
+            mode: self.mode,
+            feedforward: self.feedforward,
+        }
+    }
 }
 
 /// `[synthesis.mode]`: the range of the arm's first bending mode a design is certified for,
@@ -343,6 +379,13 @@ impl Spec {
 
     /// Parses and validates spec text; `path` names it in errors.
     pub fn parse(path: &Path, source: String) -> Result<Spec, InputError> {
+        if arm::has_sections(&source) {
+            let problem = (
+                "section".to_string(),
+                "an arm given by [[section]] is read by `synth check` (its model, fidelity and budget); `synth solve`, `certify`, `simulate` and `emit` take one section of three tendons ([manipulator], [workspace], [fuzzy]) so far".to_string(),
+            );
+            return Err(InputError::at_fields(path, &source, vec![problem]));
+        }
         let raw: RawSpec = match diag::parse_toml(path, &source) {
             Ok(raw) => raw,
             Err(e) => return Err(e.with_source(source)),

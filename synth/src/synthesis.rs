@@ -18,7 +18,7 @@ use crate::dense::Dense;
 use crate::exit;
 use crate::lmi::{self, Mode, Objective, Problem, SolveSettings};
 use crate::mat3::{Mat3, Vec3, ZERO};
-use crate::spec::Spec;
+use crate::spec::{ArmSpec, Spec};
 use crate::verify::{self, Certificate};
 
 /// Most solve-and-prove rounds of counterexample-guided synthesis (`crate::refine`).
@@ -334,18 +334,78 @@ fn dims_of_round(spec: &Spec, round: usize) -> lmi::Dims {
 /// the peak memory is the largest one's). The proofs between rounds are bounded by the box
 /// budget, not here.
 pub fn solve_plan(spec: &Spec) -> (lmi::SdpSize, usize, crate::budget::SolveEstimate) {
-    let per_round = crate::budget::solves_for(spec.synthesis.objective);
-    let rounds = if spec.synthesis.refine { MAX_ROUNDS } else { 1 };
+    plan(spec.synthesis.objective, spec.synthesis.refine, |round| {
+        dims_of_round(spec, round)
+    })
+}
+
+/// [`solve_plan`] from the SDP of each round: one round, or [`MAX_ROUNDS`] with
+/// `refine` (`robust = "proved"`), each of the objective's solves.
+pub fn plan(
+    objective: lmi::Objective,
+    refine: bool,
+    dims_of_round: impl Fn(usize) -> lmi::Dims,
+) -> (lmi::SdpSize, usize, crate::budget::SolveEstimate) {
+    let per_round = crate::budget::solves_for(objective);
+    let rounds = if refine { MAX_ROUNDS } else { 1 };
     let mut total = crate::budget::SolveEstimate {
         seconds: 0.0,
         bytes: 0.0,
     };
     for round in 0..rounds {
-        let e = crate::budget::solve_estimate(&dims_of_round(spec, round).size(), per_round);
+        let e = crate::budget::solve_estimate(&dims_of_round(round).size(), per_round);
         total.seconds += e.seconds;
         total.bytes = total.bytes.max(e.bytes);
     }
-    (dims_of_spec(spec).size(), rounds * per_round, total)
+    (dims_of_round(rounds - 1).size(), rounds * per_round, total)
+}
+
+/// The SDP of round `round` of a solve of the arm of `spec` (`robust = "proved"` adds up to
+/// [`crate::prove::MAX_COUNTEREXAMPLES`] points a round, once per model-error vertex).
+pub fn arm_dims_of_round(spec: &ArmSpec, round: usize) -> lmi::Dims {
+    let s = &spec.synthesis;
+    let vertices = s.model_error_vertices.len().max(1);
+    let robust = match s.certify_grid.filter(|_| s.robust_grid) {
+        Some(n) => n
+            .saturating_pow(spec.task() as u32)
+            .saturating_mul(vertices),
+        None => 0,
+    };
+    let refined = if s.refine {
+        round * crate::prove::MAX_COUNTEREXAMPLES * vertices
+    } else {
+        0
+    };
+    let envelope = s.max_initial_error.is_some();
+    let a_r_zero = spec.reference.a_r.max_abs() == 0.0;
+    let objective = s.objective;
+    lmi::Dims {
+        task: spec.task(),
+        tendons: spec.model.arm.tendons(),
+        rules: spec.model.len(),
+        inputs: spec.reference.b_r.cols(),
+        coupled: !a_r_zero,
+        robust: robust.saturating_add(refined),
+        sampled: s.sample_rate_hz.is_some(),
+        norm_bound: s.model_error_bound.is_some_and(|d| d > 0.0),
+        tendon_rows: s.max_tendon_speed.is_some() && envelope,
+        min_gain: objective == lmi::Objective::MinGain,
+        invariance: envelope
+            && a_r_zero
+            && spec.reference.b_r.max_abs() > 0.0
+            && (s.decay_rate > 0.0 || objective == lmi::Objective::MaxDecay),
+        integral: s.integral,
+        bandwidth: s.max_bandwidth.is_some(),
+        feedforward: false,
+    }
+}
+
+/// What a solve of the arm of `spec` would ask of the solver: the largest SDP, the solves, and
+/// the estimate of them all ([`plan`]).
+pub fn arm_solve_plan(spec: &ArmSpec) -> (lmi::SdpSize, usize, crate::budget::SolveEstimate) {
+    plan(spec.synthesis.objective, spec.synthesis.refine, |r| {
+        arm_dims_of_round(spec, r)
+    })
 }
 
 /// Largest decay rate (1/s) the max-decay bisection tries.

@@ -13,9 +13,9 @@ use crate::verify::GridReport;
 
 /// `synth check --json`: the report, and the LMI problem `synth solve` would build.
 #[derive(Serialize)]
-pub(super) struct Check<'a> {
+pub(super) struct Check<'a, R: Serialize> {
     #[serde(flatten)]
-    pub(super) report: &'a crate::report::CheckReport,
+    pub(super) report: &'a R,
     pub(super) lmi: Lmi,
 }
 

@@ -6,6 +6,7 @@ use serde::Deserialize;
 use super::{
     DEFAULT_FIDELITY_GRID, DEFAULT_MAX_CONDITION, DEFAULT_TENDON_ANGLES_DEG, ModelError, Output,
 };
+use crate::exact::Exact;
 use crate::mat3::{Mat3, Vec3};
 
 #[derive(Debug, Deserialize)]
@@ -106,14 +107,17 @@ pub(super) struct RawSigmoid {
     pub(super) width: f64,
 }
 
+/// `[reference]`: `A` is the type of `A_r` and `V` of `eta_r(0)`, 3 x 3 and 3 for one
+/// section of three tendons ([`RawSpec`]), any size for an arm ([`RawArmSpec`], checked
+/// against its `3 S` task variables).
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(super) struct RawReference {
+#[serde(deny_unknown_fields, bound(deserialize = "A: Exact, V: Exact"))]
+pub(super) struct RawReference<A = Mat3, V = Vec3> {
     #[serde(default, deserialize_with = "crate::exact::de")]
-    pub(super) a_r: Option<Mat3>,
+    pub(super) a_r: Option<A>,
     pub(super) b_r: Vec<Vec<f64>>,
     #[serde(deserialize_with = "crate::exact::de")]
-    pub(super) initial: Vec3,
+    pub(super) initial: V,
     pub(super) schedule: Option<Vec<RawSegment>>,
 }
 
@@ -124,9 +128,12 @@ pub(super) struct RawSegment {
     pub(super) r: Vec<f64>,
 }
 
+/// `[synthesis]`: `V` is the type of a model-error vertex and `S` of the tendon-speed limit,
+/// 3 x 3 and 3 for one section of three tendons, any size for an arm (checked against its
+/// `3 S` task variables and its tendons).
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(super) struct RawSynthesis {
+#[serde(deny_unknown_fields, bound(deserialize = "V: Exact, S: Exact"))]
+pub(super) struct RawSynthesis<V = [[f64; 3]; 3], S = [f64; 3]> {
     pub(super) sigma1: f64,
     pub(super) sigma2: f64,
     #[serde(default = "default_eps")]
@@ -137,12 +144,12 @@ pub(super) struct RawSynthesis {
     pub(super) sample_rate_hz: Option<f64>,
     pub(super) robust: Option<Robust>,
     #[serde(default, deserialize_with = "crate::exact::de")]
-    pub(super) model_error_vertices: Vec<[[f64; 3]; 3]>,
+    pub(super) model_error_vertices: Vec<V>,
     pub(super) objective: Option<crate::lmi::Objective>,
     pub(super) decay_rate: Option<f64>,
     pub(super) max_initial_error: Option<f64>,
     #[serde(default, deserialize_with = "crate::exact::de")]
-    pub(super) max_tendon_speed: Option<[f64; 3]>,
+    pub(super) max_tendon_speed: Option<S>,
     pub(super) model_error_bound: Option<f64>,
     pub(super) prove: Option<bool>,
     pub(super) prove_boxes: Option<usize>,
@@ -231,4 +238,66 @@ pub(super) struct RawActuator {
     #[serde(deserialize_with = "crate::exact::de")]
     pub(super) max_speed: Option<Vec3>,
     pub(super) start_delay: f64,
+}
+
+/// A spec of any arm: `[[section]]` instead of `[manipulator]`, `[workspace]` and the
+/// variables of `[fuzzy]` (specs/README.md, "Any arm"). `[simulation]` is read as a table
+/// only to refuse it with a message (the simulator takes one section of three tendons).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawArmSpec {
+    pub(super) name: String,
+    #[serde(default)]
+    pub(super) description: String,
+    pub(super) section: Vec<RawSection>,
+    #[serde(default)]
+    pub(super) fuzzy: RawFuzzySettings,
+    pub(super) reference: RawReference<Vec<Vec<f64>>, Vec<f64>>,
+    pub(super) synthesis: RawSynthesis<Vec<Vec<f64>>, Vec<f64>>,
+    pub(super) simulation: Option<toml::Table>,
+    #[serde(default)]
+    pub(super) output: Output,
+}
+
+/// One `[[section]]`: its tendons, its end's box and memberships in the frame of its base.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSection {
+    pub(super) d: f64,
+    #[serde(default = "default_angle_list")]
+    pub(super) tendon_angles_deg: Vec<f64>,
+    pub(super) workspace: RawWorkspace,
+    pub(super) fuzzy: RawSectionFuzzy,
+}
+
+fn default_angle_list() -> Vec<f64> {
+    DEFAULT_TENDON_ANGLES_DEG.to_vec()
+}
+
+/// A section's memberships, on its end's `x, y, z` in the frame of its base.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSectionFuzzy {
+    pub(super) x: RawVariable,
+    pub(super) y: RawVariable,
+    pub(super) z: RawVariable,
+}
+
+/// `[fuzzy]` of an arm: the settings only (the variables are each section's).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(super) struct RawFuzzySettings {
+    pub(super) fidelity_grid: Option<usize>,
+    pub(super) max_condition: f64,
+    pub(super) allow_label_mismatch: bool,
+}
+
+impl Default for RawFuzzySettings {
+    fn default() -> Self {
+        RawFuzzySettings {
+            fidelity_grid: None,
+            max_condition: DEFAULT_MAX_CONDITION,
+            allow_label_mismatch: false,
+        }
+    }
 }

@@ -41,11 +41,11 @@ pub const MAX_RULES: usize = 1024;
 pub(super) struct Problems(pub(super) Vec<(String, String)>);
 
 impl Problems {
-    fn add(&mut self, field: impl Into<String>, message: impl Into<String>) {
+    pub(super) fn add(&mut self, field: impl Into<String>, message: impl Into<String>) {
         self.0.push((field.into(), message.into()));
     }
 
-    fn positive(&mut self, field: &str, v: f64) {
+    pub(super) fn positive(&mut self, field: &str, v: f64) {
         if !(v > 0.0 && v.is_finite()) {
             self.add(
                 field,
@@ -62,15 +62,18 @@ impl Problems {
 pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems) -> Option<Spec> {
     check_name(&raw.name, p);
     let manipulator = manipulator(&raw.manipulator, p);
-    let workspace = workspace(&raw.workspace, p);
+    let workspace = workspace("workspace", &raw.workspace, p);
     // The intervals are sound: points can be tested against the box.
     let ws = p.is_empty().then_some(&workspace);
     let f = &raw.fuzzy;
-    check_fuzzy_settings(f, p);
+    check_fuzzy_settings(f.fidelity_grid, f.max_condition, p);
     let vars = [&f.x, &f.y, &f.z];
     check_fidelity_work(vars, f.fidelity_grid, p);
     let partitions: Vec<Option<Partition>> = (0..3)
-        .map(|k| partition(VARIABLES[k], vars[k], ws.map(|w| w.axes()[k]), p))
+        .map(|k| {
+            let var = format!("fuzzy.{}", VARIABLES[k]);
+            partition(&var, vars[k], ws.map(|w| w.axes()[k]), p)
+        })
         .collect();
     let r = &raw.reference;
     let schedule = reference_schedule(r, ws, p);
@@ -231,7 +234,7 @@ fn dynamics(raw: Option<&RawDynamics>, p: &mut Problems) -> ArmDynamics {
 }
 
 /// `name`: a module name ([`codegen::is_module_name`]).
-fn check_name(name: &str, p: &mut Problems) {
+pub(super) fn check_name(name: &str, p: &mut Problems) {
     if !codegen::is_module_name(name) {
         p.add(
             "name",
@@ -262,7 +265,8 @@ fn manipulator(raw: &RawManipulator, p: &mut Problems) -> Option<Manipulator> {
 }
 
 /// `[workspace]`: non-empty intervals, the tip above the base plane.
-fn workspace(raw: &RawWorkspace, p: &mut Problems) -> Workspace {
+/// The box `table` (`workspace`, or a section's).
+pub(super) fn workspace(table: &str, raw: &RawWorkspace, p: &mut Problems) -> Workspace {
     let workspace = Workspace {
         x: raw.x,
         y: raw.y,
@@ -271,14 +275,14 @@ fn workspace(raw: &RawWorkspace, p: &mut Problems) -> Workspace {
     for (v, [lo, hi]) in VARIABLES.iter().zip(workspace.axes()) {
         if lo >= hi {
             p.add(
-                format!("workspace.{v}"),
+                format!("{table}.{v}"),
                 format!("expected an interval [lo, hi] with lo < hi, found [{}, {}] (empty or inverted)", Num(lo), Num(hi)),
             );
         }
     }
     if workspace.z[0] <= 0.0 {
         p.add(
-            "workspace.z",
+            format!("{table}.z"),
             format!("expected z > 0 over the workspace (tip above the base plane), found lower bound {}", workspace.z[0]),
         );
     }
@@ -286,22 +290,22 @@ fn workspace(raw: &RawWorkspace, p: &mut Problems) -> Workspace {
 }
 
 /// `[fuzzy]` besides the variables.
-fn check_fuzzy_settings(f: &RawFuzzy, p: &mut Problems) {
-    if !(2..=MAX_FIDELITY_GRID).contains(&f.fidelity_grid) {
+pub(super) fn check_fuzzy_settings(fidelity_grid: usize, max_condition: f64, p: &mut Problems) {
+    if !(2..=MAX_FIDELITY_GRID).contains(&fidelity_grid) {
         p.add(
             "fuzzy.fidelity_grid",
             format!(
                 "expected 2 to {MAX_FIDELITY_GRID} points per axis, found {}",
-                f.fidelity_grid
+                fidelity_grid
             ),
         );
     }
-    if f.max_condition < 1.0 {
+    if max_condition < 1.0 {
         p.add(
             "fuzzy.max_condition",
             format!(
                 "expected a condition-number bound >= 1, found {}",
-                Num(f.max_condition)
+                Num(max_condition)
             ),
         );
     }
@@ -314,12 +318,32 @@ fn reference_schedule(
     ws: Option<&Workspace>,
     p: &mut Problems,
 ) -> Vec<(f64, Vec<f64>)> {
+    let schedule = reference_shape(r, 3, p);
+    if ws.is_some_and(|w| !w.contains(&r.initial)) {
+        p.add(
+            "reference.initial",
+            format!(
+                "expected a point inside the workspace, found {:?}",
+                r.initial
+            ),
+        );
+    }
+    schedule
+}
+
+/// `B_r` of `rows` rows (the task variables) and the schedule of `r(t)`, whose entries
+/// match `B_r`'s columns; returns the schedule.
+pub(super) fn reference_shape<A, V>(
+    r: &RawReference<A, V>,
+    rows: usize,
+    p: &mut Problems,
+) -> Vec<(f64, Vec<f64>)> {
     let m = r.b_r.first().map_or(0, Vec::len);
-    if r.b_r.len() != 3 {
+    if r.b_r.len() != rows {
         p.add(
             "reference.b_r",
             format!(
-                "expected 3 rows (one per task variable), found {}",
+                "expected {rows} rows (one per task variable), found {}",
                 r.b_r.len()
             ),
         );
@@ -371,21 +395,15 @@ fn reference_schedule(
             );
         }
     }
-    if ws.is_some_and(|w| !w.contains(&r.initial)) {
-        p.add(
-            "reference.initial",
-            format!(
-                "expected a point inside the workspace, found {:?}",
-                r.initial
-            ),
-        );
-    }
-
     schedule
 }
 
 /// `[synthesis]`: levels, margins and the conditions added to Theorem 1's.
-fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
+pub(super) fn synthesis<V: Clone, S: Clone + AsRef<[f64]>>(
+    s: &RawSynthesis<V, S>,
+    a_r_zero: bool,
+    p: &mut Problems,
+) -> Synthesis<V, S> {
     p.positive("synthesis.sigma1", s.sigma1);
     p.positive("synthesis.sigma2", s.sigma2);
     p.positive("synthesis.eps1", s.eps1);
@@ -422,17 +440,7 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
     if let Some(r0) = s.max_initial_error {
         p.positive("synthesis.max_initial_error", r0);
     }
-    if let Some(mu) = s.max_tendon_speed {
-        for (k, v) in mu.iter().enumerate() {
-            p.positive(&format!("synthesis.max_tendon_speed[{k}]"), *v);
-        }
-        if s.max_initial_error.is_none() {
-            p.add(
-                "synthesis.max_tendon_speed",
-                "the tendon-speed limit holds for errors up to synthesis.max_initial_error (m): set it too",
-            );
-        }
-    }
+    tendon_limit(s, p);
     if s.max_initial_error.is_some()
         && a_r_zero
         && objective != Objective::MaxDecay
@@ -494,7 +502,7 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
         objective,
         decay_rate: s.decay_rate.unwrap_or(0.0),
         max_initial_error: s.max_initial_error,
-        max_tendon_speed: s.max_tendon_speed,
+        max_tendon_speed: s.max_tendon_speed.clone(),
         model_error_bound: s.model_error_bound,
         refine,
         prove,
@@ -502,6 +510,21 @@ fn synthesis(s: &RawSynthesis, a_r_zero: bool, p: &mut Problems) -> Synthesis {
         max_bandwidth,
         mode,
         feedforward: s.feedforward.unwrap_or(false),
+    }
+}
+
+/// `synthesis.max_tendon_speed`: positive speeds, on the ellipsoid of initial errors.
+fn tendon_limit<V, S: AsRef<[f64]>>(s: &RawSynthesis<V, S>, p: &mut Problems) {
+    if let Some(mu) = &s.max_tendon_speed {
+        for (k, v) in mu.as_ref().iter().enumerate() {
+            p.positive(&format!("synthesis.max_tendon_speed[{k}]"), *v);
+        }
+        if s.max_initial_error.is_none() {
+            p.add(
+                "synthesis.max_tendon_speed",
+                "the tendon-speed limit holds for errors up to synthesis.max_initial_error (m): set it too",
+            );
+        }
     }
 }
 
@@ -540,7 +563,7 @@ pub const MAX_BANDWIDTH: f64 = 1e6;
 
 /// `synthesis.max_bandwidth`: a positive rate (1/s), above the decay rate it must coexist
 /// with.
-fn bandwidth(s: &RawSynthesis, p: &mut Problems) -> Option<f64> {
+fn bandwidth<V, S>(s: &RawSynthesis<V, S>, p: &mut Problems) -> Option<f64> {
     let b = s.max_bandwidth?;
     if !(b > 0.0 && b <= MAX_BANDWIDTH) {
         p.add(
@@ -636,7 +659,7 @@ pub const MAX_MODE_GRID: usize = 9;
 
 /// `[synthesis.mode]`: ranges within what `[manipulator.dynamics]` accepts, low ends first;
 /// the grid and the samples bounded (the SDP grows with their cubes and squares).
-fn mode_certificate(s: &RawSynthesis, p: &mut Problems) -> Option<ModeCertificate> {
+fn mode_certificate<V, S>(s: &RawSynthesis<V, S>, p: &mut Problems) -> Option<ModeCertificate> {
     let raw = s.mode.as_ref()?;
     let mut range_of = |field: &str, v: [f64; 2], bounds: (f64, f64), what: &str| {
         for (k, x) in v.iter().enumerate() {
@@ -705,7 +728,7 @@ fn mode_certificate(s: &RawSynthesis, p: &mut Problems) -> Option<ModeCertificat
 
 /// `synthesis.robust`: whether the synthesis is refined by the prover (`"proved"`) and
 /// whether it imposes the `certify_grid` grid (`"grid"`, and `"proved"` with a grid).
-fn robust_mode(s: &RawSynthesis, p: &mut Problems) -> (bool, bool) {
+fn robust_mode<V, S>(s: &RawSynthesis<V, S>, p: &mut Problems) -> (bool, bool) {
     let refine = s.robust == Some(Robust::Proved);
     let robust_grid = s.robust == Some(Robust::Grid) || (refine && s.certify_grid.is_some());
     if s.robust == Some(Robust::Grid) && s.certify_grid.is_none() {
@@ -726,7 +749,7 @@ fn robust_mode(s: &RawSynthesis, p: &mut Problems) -> (bool, bool) {
 /// `synthesis.model_error_vertices` acts only where the true `J(eta)` is used (the grid,
 /// the proof, the robust synthesis); without any of them nothing would read it, and the
 /// design and every report would be the same without it: refused.
-fn vertices_are_read(s: &RawSynthesis, proved: bool, p: &mut Problems) {
+fn vertices_are_read<V, S>(s: &RawSynthesis<V, S>, proved: bool, p: &mut Problems) {
     if !s.model_error_vertices.is_empty() && s.certify_grid.is_none() && !proved {
         p.add(
             "synthesis.model_error_vertices",
@@ -736,7 +759,7 @@ fn vertices_are_read(s: &RawSynthesis, proved: bool, p: &mut Problems) {
 }
 
 /// `synthesis.integral`: integral action, which steps at the control rate.
-fn integral_mode(s: &RawSynthesis, p: &mut Problems) -> bool {
+fn integral_mode<V, S>(s: &RawSynthesis<V, S>, p: &mut Problems) -> bool {
     let integral = s.integral.unwrap_or(false);
     if integral && s.sample_rate_hz.is_none() {
         p.add(
@@ -748,7 +771,7 @@ fn integral_mode(s: &RawSynthesis, p: &mut Problems) -> bool {
 }
 
 /// `synthesis.prove` and `synthesis.prove_boxes`: the prover's box budget, when it runs.
-fn prove_budget(s: &RawSynthesis, p: &mut Problems) -> Option<usize> {
+fn prove_budget<V, S>(s: &RawSynthesis<V, S>, p: &mut Problems) -> Option<usize> {
     let on = s.prove == Some(true) || s.robust == Some(Robust::Proved);
     // The proof of the mode (synthesis.mode.prove) takes the same budget.
     let mode_on = s.mode.as_ref().is_some_and(|m| m.prove);
@@ -902,7 +925,7 @@ fn fuzzy_model(
         max_condition: f.max_condition,
         allow_label_mismatch: f.allow_label_mismatch,
     };
-    check_memberships(&rules, workspace, &fuzzy, vars, p);
+    check_memberships("fuzzy", &rules, workspace, &fuzzy, vars, p);
     let model = match FuzzyModel::new(manipulator, rules) {
         Ok(m) => m,
         Err(u) => {
@@ -1012,7 +1035,7 @@ fn check_tolerances(rtol: f64, atol: f64, p: &mut Problems) {
 }
 
 /// Builds one variable's partition, checking values, breaks, widths or explicit terms.
-fn partition(
+pub(super) fn partition(
     var: &str,
     raw: &RawVariable,
     interval: Option<[f64; 2]>,
@@ -1034,8 +1057,13 @@ fn partition(
 
 /// `values`: 1 to [`MAX_TERMS`], strictly increasing, inside the workspace interval;
 /// false when their count is wrong (nothing else can be checked then).
-fn check_values(var: &str, v: &[f64], interval: Option<[f64; 2]>, p: &mut Problems) -> bool {
-    let field = format!("fuzzy.{var}.values");
+pub(super) fn check_values(
+    var: &str,
+    v: &[f64],
+    interval: Option<[f64; 2]>,
+    p: &mut Problems,
+) -> bool {
+    let field = format!("{var}.values");
     let n = v.len();
     if n == 0 || n > MAX_TERMS {
         p.add(
@@ -1070,7 +1098,7 @@ fn check_values(var: &str, v: &[f64], interval: Option<[f64; 2]>, p: &mut Proble
 }
 
 /// A sigmoid width: positive, and at most the workspace interval's length `span`.
-fn check_width(var: &str, field: String, w: f64, span: f64, p: &mut Problems) {
+pub(super) fn check_width(var: &str, field: String, w: f64, span: f64, p: &mut Problems) {
     if w <= 0.0 {
         p.add(
             field,
@@ -1080,7 +1108,8 @@ fn check_width(var: &str, field: String, w: f64, span: f64, p: &mut Problems) {
         p.add(
             field,
             format!(
-                "expected a sigmoid width of at most the workspace's {var} extent {} m, found {}",
+                "expected a sigmoid width of at most the workspace's {} extent {} m, found {}",
+                var.rsplit('.').next().unwrap_or(var),
                 Num(span),
                 Num(w)
             ),
@@ -1089,14 +1118,14 @@ fn check_width(var: &str, field: String, w: f64, span: f64, p: &mut Problems) {
 }
 
 /// `terms`: each written out as `{ rise, fall }`.
-fn explicit_terms(
+pub(super) fn explicit_terms(
     var: &str,
     raw: &RawVariable,
     terms: &[RawTerm],
     span: f64,
     p: &mut Problems,
 ) -> Partition {
-    let at = format!("fuzzy.{var}.terms");
+    let at = format!("{var}.terms");
     let n = raw.values.len();
     if raw.breaks.is_some() || raw.widths.is_some() {
         p.add(
@@ -1145,14 +1174,14 @@ fn explicit_terms(
 
 /// `breaks` and `widths` (defaults: the midpoints, a tenth of the spacing); `None` when
 /// their counts are wrong or the variable already has problems (more than `before`).
-fn break_terms(
+pub(super) fn break_terms(
     var: &str,
     raw: &RawVariable,
     span: f64,
     before: usize,
     p: &mut Problems,
 ) -> Option<Partition> {
-    let at = |f: &str| format!("fuzzy.{var}.{f}");
+    let at = |f: &str| format!("{var}.{f}");
     let v = &raw.values;
     let n = v.len();
     let breaks = raw
@@ -1206,7 +1235,8 @@ fn break_terms(
 
 /// Partition of unity and grades in [0, 1] on the grid, and the label lint: every term is
 /// the largest at its own operating value (docs/conventions.md erratum 2, eqs. 23/24).
-fn check_memberships(
+pub(super) fn check_memberships(
+    table: &str,
     rules: &RuleBase,
     ws: &Workspace,
     fuzzy: &FuzzySettings,
@@ -1216,9 +1246,9 @@ fn check_memberships(
     for (k, part) in rules.vars.iter().enumerate() {
         let var = VARIABLES[k];
         let field = if raw[k].terms.is_some() {
-            format!("fuzzy.{var}.terms")
+            format!("{table}.{var}.terms")
         } else {
-            format!("fuzzy.{var}")
+            format!("{table}.{var}")
         };
         let points = ws
             .axis_grid(k, fuzzy.fidelity_grid)
