@@ -41,6 +41,7 @@ __all__ = [
     "Run",
     "Controller",
     "Arm",
+    "check",
     "__version__",
 ]
 
@@ -168,6 +169,22 @@ def _json_or_raise(args: Sequence[str], ok: Sequence[int] = (0,)) -> Any:
         cls = _BY_CODE.get(code, ArcsynthError)
         raise cls(message, code) if cls is not SpecError else SpecError(message)
     return json.loads(out)
+
+
+def check(path: PathLike) -> Dict[str, Any]:
+    """What ``synth check --json`` prints for the spec at ``path``, as Python objects: a spec
+    of one section, or of any arm (``[[section]]``, specs/README.md "Any arm": the arm, its
+    fuzzy model, the fidelity and the budget of a solve), which ``Spec.load`` refuses while
+    the synthesis takes one section of three tendons. An invalid spec raises ``SpecError``
+    with every problem ``synth check`` reports."""
+    code, out, err = _run(["check", os.fspath(path), "--json"])
+    if code == SpecError.exit_code:
+        details = json.loads(out) if out.strip() else None
+        raise SpecError(err.strip(), details if isinstance(details, dict) else None)
+    if code != 0:
+        raise _BY_CODE.get(code, ArcsynthError)(err.strip() or out.strip(), code)
+    result: Dict[str, Any] = json.loads(out)
+    return result
 
 
 class Spec:

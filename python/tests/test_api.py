@@ -395,3 +395,31 @@ def test_bad_arms_and_points_raise_usage_errors():
         arm.jacobian([0.0, 0.1])
     with pytest.raises(arcsynth.UsageError, match="finite"):
         arm.project([0.0, float("nan"), 0.0])
+
+
+def test_check_reads_any_arm_as_synth_check_does(tmp_path):
+    path = "examples/arms/two_section.toml"
+    report = arcsynth.check(path)
+    assert report == cli_json("check", path, "--json")
+    assert report["rules"] == 36 and report["task_variables"] == 6 and report["tendons"] == 6
+    # Every rule's operating point, mapped back by Arm, puts each section's end at one of
+    # that section's operating values.
+    arm = arcsynth.Arm([(0.005, [90.0, 210.0, 330.0]), (0.004, [30.0, 150.0, 270.0])])
+    for model in report["local_models"]:
+        ends = arm.local_ends(model["point"])
+        for s, end in enumerate(ends):
+            values = report["sections"][s]["operating_values"]
+            for k in range(3):
+                assert min(abs(end[k] - v) for v in values[k]) < 1e-12, (model, s, k)
+    bad = tmp_path / "bad.toml"
+    bad.write_text(Path(path).read_text().replace("[30.0, 150.0, 270.0]", "[30.0, 150.0]"))
+    with pytest.raises(arcsynth.SpecError) as e:
+        arcsynth.check(bad)
+    assert e.value.field == "section[1].tendon_angles_deg"
+    assert "expected 3 to 8 tendon angles, found 2" in e.value.errors[0]["message"]
+    # The synthesis takes one section of three tendons so far: Spec.load refuses the arm.
+    with pytest.raises(arcsynth.SpecError) as e:
+        arcsynth.Spec.load(path)
+    assert e.value.field == "section"
+    # A spec of one section checks as Spec.check does.
+    assert arcsynth.check("specs/paper_line.toml") == spec_of("paper_line").check()
