@@ -116,6 +116,8 @@ pub struct Arm {
     routing: Matrix,
     /// `C^+ = (C' C)^-1 C'`.
     pseudo_inverse: Matrix,
+    /// An orthonormal basis of the range of `C` (tendons x `3 S`).
+    consistent: Matrix,
 }
 
 /// The routing matrix's rows for section `s`'s tendons: `(1, -d cos psi, -d sin psi)` in
@@ -138,10 +140,11 @@ fn routing_matrix(sections: &[Section]) -> Matrix {
     })
 }
 
-/// `(C' C)^-1 C'`, with `(C' C)^-1 = L^-T L^-1` from the Cholesky factor `L` of `C' C` (at
-/// most 9 x 9, `dense::cholesky_n`); `None` when `C' C` is not numerically positive
-/// definite.
-fn pseudo_inverse(c: &Matrix) -> Option<Matrix> {
+/// `(C' C)^-1 C'` and `C L^-T`, with `(C' C)^-1 = L^-T L^-1` from the Cholesky factor `L`
+/// of `C' C` (at most 9 x 9, `dense::cholesky_n`); `None` when `C' C` is not numerically
+/// positive definite. `C L^-T` has orthonormal columns (`L^-1 C' C L^-T = I`) spanning the
+/// range of `C`: the consistent commands.
+fn pseudo_inverse(c: &Matrix) -> Option<(Matrix, Matrix)> {
     let ct = c.transpose();
     let g = ct.mul(c);
     let n = g.rows();
@@ -152,7 +155,8 @@ fn pseudo_inverse(c: &Matrix) -> Option<Matrix> {
         let li = lower_inverse_n(&cholesky_n(&rows)?)?;
         move |r, k| li[r][k]
     });
-    Some(l_inv.transpose().mul(&l_inv).mul(&ct))
+    let l_inv_t = l_inv.transpose();
+    Some((l_inv_t.mul(&l_inv).mul(&ct), c.mul(&l_inv_t)))
 }
 
 /// Checks one section's sizes and angles; its own block of the routing matrix must have
@@ -210,11 +214,12 @@ impl Arm {
             check_section(s, sec)?;
         }
         let routing = routing_matrix(&sections);
-        let pseudo_inverse = pseudo_inverse(&routing).ok_or(ArmError::Routing)?;
+        let (pseudo_inverse, consistent) = pseudo_inverse(&routing).ok_or(ArmError::Routing)?;
         Ok(Arm {
             sections,
             routing,
             pseudo_inverse,
+            consistent,
         })
     }
 
@@ -241,6 +246,16 @@ impl Arm {
     /// `C^+ = (C' C)^-1 C'` (`3 S` x tendons).
     pub fn pseudo_inverse(&self) -> &Matrix {
         &self.pseudo_inverse
+    }
+
+    /// `R = C L^-T` (tendons x `3 S`, `L L' = C' C`): orthonormal columns (`R' R = I`)
+    /// spanning the range of `C`. Every `u = R v` is a consistent command, and the arm's
+    /// response to any command is that of its consistent part, `J u = J R R' u` (`C^+ R R' =
+    /// C^+`): a law may decide `v` (`3 S` values) against the square `J R` and command
+    /// `R v` (docs/kinematics.md, "Commands in the range of C"). With three tendons a
+    /// section every command is consistent and `R` is orthogonal.
+    pub fn consistent_basis(&self) -> &Matrix {
+        &self.consistent
     }
 
     /// Tendon lengths of bending coordinates `m` (one `(l, a, b)` per section).

@@ -192,6 +192,15 @@ fn four_tendons_at_90_degrees_command_in_the_range() {
     let u = a.project(&[0.01, -0.02, 0.005, 0.03]);
     assert!((u[0] + u[2] - u[1] - u[3]).abs() < 1e-17, "{u:?}");
     assert!(max_diff(&a.project(&u), &u) < 1e-17);
+    // The consistent basis: each of its three columns satisfies the same relation.
+    let r = a.consistent_basis();
+    for c in 0..3 {
+        let col = |k: usize| r.at(k, c);
+        assert!(
+            (col(0) + col(2) - col(1) - col(3)).abs() < 1e-15,
+            "column {c}"
+        );
+    }
     // J C = d eta / d m: lengths' rates in the range map to the modal rates exactly.
     let m = bends(1, 0.7);
     let eta = a.forward(&m);
@@ -307,6 +316,38 @@ proptest! {
                 prop_assert!((again.at(r, c) - j.at(r, c)).abs() <= 1e-12 * j.max_abs());
             }
         }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// `R = consistent_basis()`: orthonormal columns (`R' R = I` to 1e-12), in the range of
+    /// `C` (`C C^+ R = R`), as many as the range's dimension, and `J R R' = J` (the arm
+    /// responds to a command's consistent part only), with `J R` square and invertible.
+    #[test]
+    fn the_consistent_basis_is_orthonormal_and_spans_the_range((tendons, seed) in arm_strategy()) {
+        let a = arm(&tendons);
+        let r = a.consistent_basis();
+        let n = a.state_dim();
+        prop_assert_eq!((r.rows(), r.cols()), (a.tendons(), n));
+        let rtr = r.transpose().mul(r);
+        for i in 0..n {
+            for k in 0..n {
+                let want = if i == k { 1.0 } else { 0.0 };
+                prop_assert!((rtr.at(i, k) - want).abs() <= 1e-12, "R'R ({i}, {k}) = {}", rtr.at(i, k));
+            }
+        }
+        let kept = a.routing().mul(&a.pseudo_inverse().mul(r));
+        prop_assert!(max_diff(kept.as_slice(), r.as_slice()) <= 1e-12);
+        let j = a.jacobian(&a.forward(&bends(tendons.len(), seed))).unwrap();
+        let jr = j.mul(r);
+        let back = jr.mul(&r.transpose());
+        prop_assert!(max_diff(back.as_slice(), j.as_slice()) <= 1e-12 * j.max_abs());
+        // J R is invertible: its Gram matrix is positive definite.
+        let g = jr.transpose().mul(&jr);
+        let rows: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|k| g.at(i, k)).collect()).collect();
+        prop_assert!(arcmath::dense::cholesky_n(&rows).is_some());
     }
 }
 
