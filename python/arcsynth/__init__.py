@@ -519,6 +519,13 @@ class Arm:
         """The routing matrix ``C`` (tendons x 3 S): tendon lengths ``= C m`` (eq. K2)."""
         return _array(self._native.routing, dtype=np.float64)
 
+    @property
+    def consistent_basis(self) -> np.ndarray:
+        """``R`` (tendons x 3 S): orthonormal columns spanning the range of ``C``; every
+        ``R v`` is a consistent command and ``J R R' = J`` (docs/kinematics.md, "Commands in
+        the range of C")."""
+        return _array(self._native.consistent_basis, dtype=np.float64)
+
     def forward(self, m: Any) -> np.ndarray:
         """``eta`` from bending coordinates (eq. K1)."""
         rows = np.asarray(m, dtype=np.float64).reshape(-1, 3).tolist()

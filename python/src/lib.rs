@@ -517,6 +517,11 @@ impl Arm {
         rows(self.arm.routing())
     }
 
+    #[getter]
+    fn consistent_basis(&self) -> Vec<Vec<f64>> {
+        rows(self.arm.consistent_basis())
+    }
+
     fn forward(&self, m: Vec<Vec3>) -> PyResult<Vec<f64>> {
         let flat: Vec<f64> = m.iter().flatten().copied().collect();
         self.sized(

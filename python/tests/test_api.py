@@ -379,6 +379,13 @@ def test_four_tendons_command_in_the_range():
     assert abs(u[0] + u[2] - u[1] - u[3]) < 1e-17
     lengths = arm.tendon_lengths([0.02, 0.01, 0.09])
     assert abs(lengths[0] + lengths[2] - lengths[1] - lengths[3]) < 1e-15
+    # The consistent basis: orthonormal, its commands consistent, and J R R' = J.
+    r = arm.consistent_basis
+    assert r.shape == (4, 3)
+    assert np.allclose(r.T @ r, np.eye(3), rtol=0, atol=1e-12)
+    assert np.allclose(r[0] + r[2] - r[1] - r[3], 0.0, rtol=0, atol=1e-15)
+    j = arm.jacobian([0.02, 0.01, 0.09])
+    assert np.allclose(j @ r @ r.T, j, rtol=0, atol=1e-12 * np.abs(j).max())
 
 
 def test_bad_arms_and_points_raise_usage_errors():
