@@ -5,7 +5,7 @@
 //! here with this file's own matrices and integrator, without the solver; and `synth
 //! certify` judges it against the spec.
 
-use arcsynth_tests::{root, spec, synth, temp_spec};
+use arcsynth_tests::{Run, root, spec, synth, temp_spec};
 use serde_json::Value;
 use synth::exit;
 
@@ -353,20 +353,30 @@ fn the_poles_lie_within_the_bandwidth() {
     assert!(fast <= bound && slow > 0.0);
 }
 
+/// `synth certify SPEC --gains GAINS EXTRA...`, which must exit with `code`.
+fn certify(spec: &std::path::Path, gains: &std::path::Path, extra: &[&str], code: i32) -> Run {
+    let args: Vec<&str> = ["certify", s(spec), "--gains", s(gains)]
+        .into_iter()
+        .chain(extra.iter().copied())
+        .collect();
+    let run = synth(&args);
+    assert_eq!(run.code, code, "{args:?}:\n{}\n{}", run.stdout, run.stderr);
+    run
+}
+
 /// `synth certify` checks the file's Lyapunov matrices against the spec; with a broken one
 /// it searches again; gains made without the mode in mind are not certified with it.
 #[test]
 fn certify_judges_the_mode_against_the_spec() {
     let path = spec(&format!("{NAME}.toml"));
-    let run = synth(&["certify", s(&path), "--gains", s(&gains_path())]);
-    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    let run = certify(&path, &gains_path(), &[], exit::OK);
     assert!(
         run.stdout.contains("6 to 12 Hz, damping ratio 0.2 to 1")
             && run.stdout.contains("the file's Lyapunov matrices"),
         "{}",
         run.stdout
     );
-    let json = synth(&["certify", s(&path), "--gains", s(&gains_path()), "--json"]);
+    let json = certify(&path, &gains_path(), &["--json"], exit::OK);
     let v: Value = serde_json::from_str(&json.stdout).unwrap();
     assert_eq!(v["mode"]["certified"], true, "{v}");
 
@@ -386,8 +396,7 @@ fn certify_judges_the_mode_against_the_spec() {
         .collect();
     file["certificate"]["mode"]["cell"][0]["X"] = toml::Value::Array(eye);
     let broken = temp_spec(&dir, "broken.gains.toml", &toml::to_string(&file).unwrap());
-    let run = synth(&["certify", s(&path), "--gains", s(&broken)]);
-    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    let run = certify(&path, &broken, &[], exit::OK);
     assert!(
         run.stdout.contains("found by a new search"),
         "{}",
@@ -410,14 +419,7 @@ fn certify_judges_the_mode_against_the_spec() {
             .map(|l| format!("{l}\n"))
             .collect();
     let old = temp_spec(&dir, "old.gains.toml", &old);
-    let run = synth(&["certify", s(&copy), "--gains", s(&old)]);
-    assert_eq!(
-        run.code,
-        exit::NOT_CERTIFIED,
-        "{}\n{}",
-        run.stdout,
-        run.stderr
-    );
+    let run = certify(&copy, &old, &[], exit::NOT_CERTIFIED);
     assert!(
         run.stdout
             .contains("with the arm's bending mode: NOT certified"),
@@ -662,15 +664,7 @@ fn certify_proves_the_mode_again_and_holds_the_file_to_its_record() {
         "{recorded:?}"
     );
     let spec_path = spec(&format!("{NAME}.toml"));
-    let run = synth(&[
-        "certify",
-        s(&spec_path),
-        "--gains",
-        s(&gains_path()),
-        "--prove",
-        "--json",
-    ]);
-    assert_eq!(run.code, exit::OK, "{}\n{}", run.stdout, run.stderr);
+    let run = certify(&spec_path, &gains_path(), &["--prove", "--json"], exit::OK);
     let v: Value = serde_json::from_str(&run.stdout).unwrap();
     let proofs = v["mode"]["proofs"].as_array().unwrap();
     assert_eq!(proofs.len(), cells.len());
@@ -688,22 +682,8 @@ fn certify_proves_the_mode_again_and_holds_the_file_to_its_record() {
         "tampered.gains.toml",
         &text.replacen(&claimed, "proved_fraction = 1.0", 1),
     );
-    let run = synth(&[
-        "certify",
-        s(&spec_path),
-        "--gains",
-        s(&tampered),
-        "--prove",
-        "--prove-boxes",
-        "20000",
-    ]);
-    assert_eq!(
-        run.code,
-        exit::NOT_CERTIFIED,
-        "{}\n{}",
-        run.stdout,
-        run.stderr
-    );
+    let extra = ["--prove", "--prove-boxes", "20000"];
+    let run = certify(&spec_path, &tampered, &extra, exit::NOT_CERTIFIED);
     assert!(
         run.stdout.contains("NOT what the file records: 100.00 %"),
         "{}",
