@@ -216,7 +216,7 @@ fn bad_arm_fields_are_located() {
             "fidelity_grid = 5",
             "fidelity_grid = 41",
             "fuzzy.fidelity_grid",
-            "41^6 points",
+            "at most 2000000 points, found 41^6",
         ),
         (
             "[[section]]\nd = 0.004\ntendon_angles_deg = [30.0, 150.0, 270.0]\nworkspace = { x = [0.015, 0.06]",

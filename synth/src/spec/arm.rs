@@ -25,6 +25,10 @@ pub const ARM_FIDELITY_GRID: usize = 7;
 /// Points at most of the grid on which tendon lengths are checked (the product of the
 /// sections' boxes, with the same count per axis).
 const TENDON_POINTS: f64 = 1e6;
+/// Points at most of an arm's fidelity grid: each costs the arm's `J` and the blend of
+/// every rule's `B_i`, 7 us for two sections of 36 rules (release build), so this bounds
+/// the fidelity to about 15 s (11^6 points for two sections, 5^9 for three).
+pub const MAX_ARM_FIDELITY_POINTS: f64 = 2e6;
 /// Points per axis of that grid at most (a one-section spec's own).
 const TENDON_GRID: usize = 21;
 
@@ -142,10 +146,15 @@ fn validate_arm(path: &Path, raw: RawArmSpec, p: &mut Problems) -> Option<ArmSpe
         return None;
     }
     check_work(&rules, &fuzzy, &synthesis, p);
+    // The memberships are checked on each axis alone: as finely as one section's are.
+    let axis = FuzzySettings {
+        fidelity_grid: fidelity_grid.max(super::DEFAULT_FIDELITY_GRID),
+        ..fuzzy.clone()
+    };
     for (s, (r, sec)) in rules.iter().zip(&raw.section).enumerate() {
         let vars = [&sec.fuzzy.x, &sec.fuzzy.y, &sec.fuzzy.z];
         let table = format!("section[{s}].fuzzy");
-        validate::check_memberships(&table, r, &workspaces[s], &fuzzy, vars, p);
+        validate::check_memberships(&table, r, &workspaces[s], &axis, vars, p);
     }
     if !p.is_empty() {
         return None;
@@ -362,8 +371,19 @@ fn check_work(
         return;
     }
     let dims = 3 * rules.len() as i32;
-    let work = (fuzzy.fidelity_grid as f64).powi(dims) * count;
-    if work > crate::budget::MAX_FIDELITY_WORK {
+    let points = (fuzzy.fidelity_grid as f64).powi(dims);
+    let work = points * count;
+    if points > MAX_ARM_FIDELITY_POINTS {
+        p.add(
+            "fuzzy.fidelity_grid",
+            format!(
+                "expected a fidelity grid of at most {} points, found {}^{dims} = {} (a smaller fidelity_grid)",
+                Num(MAX_ARM_FIDELITY_POINTS),
+                fuzzy.fidelity_grid,
+                Num(points)
+            ),
+        );
+    } else if work > crate::budget::MAX_FIDELITY_WORK {
         p.add(
             "fuzzy.fidelity_grid",
             format!(
