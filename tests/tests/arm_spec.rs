@@ -141,102 +141,112 @@ sigma2 = 0.1
     assert_eq!(a["lmi"]["variables"], p["lmi"]["variables"], "{}", a["lmi"]);
 }
 
+/// Bad fields of `examples/arms/two_section.toml`: (text in the example, its replacement,
+/// the field the error names, what its message says).
+const BAD_FIELDS: &[(&str, &str, &str, &str)] = &[
+    (
+        "tendon_angles_deg = [30.0, 150.0, 270.0]",
+        "tendon_angles_deg = [30.0, 150.0]",
+        "section[1].tendon_angles_deg",
+        "expected 3 to 8 tendon angles, found 2",
+    ),
+    (
+        "tendon_angles_deg = [90.0, 210.0, 330.0]",
+        "tendon_angles_deg = [90.0, 90.0, 330.0]",
+        "section[0].tendon_angles_deg",
+        "do not determine the bending",
+    ),
+    (
+        "d = 0.004",
+        "d = -0.004",
+        "section[1].d",
+        "positive tendon radius",
+    ),
+    (
+        "d = 0.004",
+        "d = 0.1",
+        "section[1]",
+        "expected positive tendon lengths over the sections' boxes, but tendon 1 of section 2",
+    ),
+    (
+        "b_r = [[0.0], [0.0], [0.0], [0.0], [0.0], [0.0]]",
+        "b_r = [[0.0], [0.0], [0.0]]",
+        "reference.b_r",
+        "expected 6 rows",
+    ),
+    (
+        "initial = [0.03, 0.0, 0.075, 0.10344827586206896, 0.0, 0.10862068965517241]",
+        "initial = [0.03, 0.0, 0.075]",
+        "reference.initial",
+        "expected 6 values",
+    ),
+    (
+        "initial = [0.03, 0.0, 0.075, 0.10344827586206896, 0.0, 0.10862068965517241]",
+        "initial = [0.03, 0.0, 0.075, 0.2, 0.0, 0.1]",
+        "reference.initial",
+        "inside its box",
+    ),
+    (
+        "max_tendon_speed = [0.3, 0.3, 0.3, 0.3, 0.3, 0.3]",
+        "max_tendon_speed = [0.3, 0.3, 0.3]",
+        "synthesis.max_tendon_speed",
+        "expected one speed per tendon (6",
+    ),
+    (
+        "max_tendon_speed = [0.3, 0.3, 0.3, 0.3, 0.3, 0.3]",
+        "max_tendon_speed = [0.3, 0.3, 0.3, 0.3, -0.3, 0.3]",
+        "synthesis.max_tendon_speed[4]",
+        "positive",
+    ),
+    (
+        "sample_rate_hz = 40.0",
+        "sample_rate_hz = 40.0\ncertify_grid = 5\nmodel_error_vertices = [[[0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1]]]",
+        "synthesis.model_error_vertices[0]",
+        "expected a 6 x 6 matrix",
+    ),
+    (
+        "sample_rate_hz = 40.0",
+        "sample_rate_hz = 40.0\ncertify_grid = 21",
+        "synthesis.certify_grid",
+        "21^6 points",
+    ),
+    (
+        "sample_rate_hz = 40.0",
+        "sample_rate_hz = 40.0\nmode = { frequency_hz = [6.0, 12.0], damping_ratio = [0.2, 1.0] }",
+        "synthesis.mode",
+        "not built yet for an arm",
+    ),
+    (
+        "fidelity_grid = 5",
+        "fidelity_grid = 41",
+        "fuzzy.fidelity_grid",
+        "at most 2000000 points, found 41^6",
+    ),
+    (
+        "[[section]]\nd = 0.004\ntendon_angles_deg = [30.0, 150.0, 270.0]\nworkspace = { x = [0.015, 0.06]",
+        "[[section]]\nd = 0.004\ntendon_angles_deg = [30.0, 150.0, 270.0]\nworkspace = { x = [0.06, 0.015]",
+        "section[1].workspace.x",
+        "lo < hi",
+    ),
+    (
+        "fuzzy = { x = { values = [0.015, 0.06] }, y = { values = [-0.05, 0.0, 0.05] }, z = { values = [0.075] } }\n\n# The second",
+        "fuzzy = { x = { values = [0.015, 0.08] }, y = { values = [-0.05, 0.0, 0.05] }, z = { values = [0.075] } }\n\n# The second",
+        "section[0].fuzzy.x.values[1]",
+        "inside the workspace interval",
+    ),
+    (
+        "[reference]",
+        "[simulation]\nduration = 10.0\n\n[reference]",
+        "simulation",
+        "not simulated yet",
+    ),
+];
+
 /// Each bad field of an arm's spec is an error at that field (exit 3).
 #[test]
 fn bad_arm_fields_are_located() {
     let base = text("two_section.toml");
-    let cases: &[(&str, &str, &str, &str)] = &[
-        (
-            "tendon_angles_deg = [30.0, 150.0, 270.0]",
-            "tendon_angles_deg = [30.0, 150.0]",
-            "section[1].tendon_angles_deg",
-            "expected 3 to 8 tendon angles, found 2",
-        ),
-        (
-            "tendon_angles_deg = [90.0, 210.0, 330.0]",
-            "tendon_angles_deg = [90.0, 90.0, 330.0]",
-            "section[0].tendon_angles_deg",
-            "do not determine the bending",
-        ),
-        (
-            "d = 0.004",
-            "d = -0.004",
-            "section[1].d",
-            "positive tendon radius",
-        ),
-        (
-            "b_r = [[0.0], [0.0], [0.0], [0.0], [0.0], [0.0]]",
-            "b_r = [[0.0], [0.0], [0.0]]",
-            "reference.b_r",
-            "expected 6 rows",
-        ),
-        (
-            "initial = [0.03, 0.0, 0.075, 0.10344827586206896, 0.0, 0.10862068965517241]",
-            "initial = [0.03, 0.0, 0.075]",
-            "reference.initial",
-            "expected 6 values",
-        ),
-        (
-            "initial = [0.03, 0.0, 0.075, 0.10344827586206896, 0.0, 0.10862068965517241]",
-            "initial = [0.03, 0.0, 0.075, 0.2, 0.0, 0.1]",
-            "reference.initial",
-            "inside its box",
-        ),
-        (
-            "max_tendon_speed = [0.3, 0.3, 0.3, 0.3, 0.3, 0.3]",
-            "max_tendon_speed = [0.3, 0.3, 0.3]",
-            "synthesis.max_tendon_speed",
-            "expected one speed per tendon (6",
-        ),
-        (
-            "max_tendon_speed = [0.3, 0.3, 0.3, 0.3, 0.3, 0.3]",
-            "max_tendon_speed = [0.3, 0.3, 0.3, 0.3, -0.3, 0.3]",
-            "synthesis.max_tendon_speed[4]",
-            "positive",
-        ),
-        (
-            "sample_rate_hz = 40.0",
-            "sample_rate_hz = 40.0\ncertify_grid = 5\nmodel_error_vertices = [[[0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1]]]",
-            "synthesis.model_error_vertices[0]",
-            "expected a 6 x 6 matrix",
-        ),
-        (
-            "sample_rate_hz = 40.0",
-            "sample_rate_hz = 40.0\ncertify_grid = 21",
-            "synthesis.certify_grid",
-            "21^6 points",
-        ),
-        (
-            "sample_rate_hz = 40.0",
-            "sample_rate_hz = 40.0\nmode = { frequency_hz = [6.0, 12.0], damping_ratio = [0.2, 1.0] }",
-            "synthesis.mode",
-            "not built yet for an arm",
-        ),
-        (
-            "fidelity_grid = 5",
-            "fidelity_grid = 41",
-            "fuzzy.fidelity_grid",
-            "at most 2000000 points, found 41^6",
-        ),
-        (
-            "[[section]]\nd = 0.004\ntendon_angles_deg = [30.0, 150.0, 270.0]\nworkspace = { x = [0.015, 0.06]",
-            "[[section]]\nd = 0.004\ntendon_angles_deg = [30.0, 150.0, 270.0]\nworkspace = { x = [0.06, 0.015]",
-            "section[1].workspace.x",
-            "lo < hi",
-        ),
-        (
-            "fuzzy = { x = { values = [0.015, 0.06] }, y = { values = [-0.05, 0.0, 0.05] }, z = { values = [0.075] } }\n\n# The second",
-            "fuzzy = { x = { values = [0.015, 0.08] }, y = { values = [-0.05, 0.0, 0.05] }, z = { values = [0.075] } }\n\n# The second",
-            "section[0].fuzzy.x.values[1]",
-            "inside the workspace interval",
-        ),
-        (
-            "[reference]",
-            "[simulation]\nduration = 10.0\n\n[reference]",
-            "simulation",
-            "not simulated yet",
-        ),
-    ];
+    let cases = BAD_FIELDS;
     let dir = tempfile::tempdir().unwrap();
     for (from, to, field, message) in cases {
         assert!(base.contains(from), "the example has `{from}`");

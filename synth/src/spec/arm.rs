@@ -490,11 +490,20 @@ fn check_tendons(arm: &Arm, boxes: &[Workspace], p: &mut Problems) -> usize {
         }
     }
     if let Some((len, t, local)) = worst {
+        // Tendons are numbered in section order: find the tendon's own section.
+        let (mut s, mut k) = (0, t);
+        while let Some(sec) = arm.sections().get(s)
+            && k >= sec.tendon_angles_deg.len()
+        {
+            k -= sec.tendon_angles_deg.len();
+            s += 1;
+        }
         p.add(
-            "section",
+            format!("section[{s}]"),
             format!(
-                "expected positive tendon lengths over the sections' boxes, but tendon {} would be {len:.6} m with the ends at {local:?} (curvature too high for its d: shrink the boxes or d)",
-                t + 1
+                "expected positive tendon lengths over the sections' boxes, but tendon {} of section {} would be {len:.6} m with the ends at {local:?} (curvature too high for its d: shrink the boxes or d)",
+                k + 1,
+                s + 1
             ),
         );
     }
