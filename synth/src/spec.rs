@@ -379,7 +379,11 @@ impl Spec {
 
     /// Parses and validates spec text; `path` names it in errors.
     pub fn parse(path: &Path, source: String) -> Result<Spec, InputError> {
-        if arm::has_sections(&source) {
+        let table: toml::Table = match diag::parse_toml(path, &source) {
+            Ok(t) => t,
+            Err(e) => return Err(e.with_source(source)),
+        };
+        if table.contains_key("section") {
             let problem = (
                 "section".to_string(),
                 "an arm given by [[section]] is read by `synth check` (its model, fidelity and budget); `synth solve`, `certify`, `simulate` and `emit` take one section of three tendons ([manipulator], [workspace], [fuzzy]) so far".to_string(),
@@ -388,10 +392,6 @@ impl Spec {
         }
         let raw: RawSpec = match diag::parse_toml(path, &source) {
             Ok(raw) => raw,
-            Err(e) => return Err(e.with_source(source)),
-        };
-        let table: toml::Table = match diag::parse_toml(path, &source) {
-            Ok(t) => t,
             Err(e) => return Err(e.with_source(source)),
         };
         let mut p = Problems::default();

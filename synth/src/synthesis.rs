@@ -310,22 +310,28 @@ pub fn dims_of_spec(spec: &Spec) -> lmi::Dims {
 /// The SDP of round `round` (from 0) of a spec's solve: `robust = "proved"` adds up to
 /// [`crate::prove::MAX_COUNTEREXAMPLES`] points a round, once per model-error vertex.
 fn dims_of_round(spec: &Spec, round: usize) -> lmi::Dims {
-    let s = &spec.synthesis;
-    let robust = match s.certify_grid.filter(|_| s.robust_grid) {
-        Some(n) => n
-            .saturating_pow(3)
-            .saturating_mul(s.model_error_vertices.len().max(1)),
+    lmi::Dims {
+        robust: robust_count(&spec.synthesis, 3, round),
+        ..lmi::Dims::of(&base_problem(spec))
+    }
+}
+
+/// The robust points of round `round` (from 0) on a workspace of `dims` dimensions: the
+/// `certify_grid^dims` grid with `robust = "grid"`, plus up to
+/// [`crate::prove::MAX_COUNTEREXAMPLES`] counterexamples a round with `robust = "proved"`,
+/// each once per model-error vertex.
+fn robust_count<V, S>(s: &crate::spec::Synthesis<V, S>, dims: u32, round: usize) -> usize {
+    let vertices = s.model_error_vertices.len().max(1);
+    let grid = match s.certify_grid.filter(|_| s.robust_grid) {
+        Some(n) => n.saturating_pow(dims).saturating_mul(vertices),
         None => 0,
     };
     let refined = if s.refine {
-        round * crate::prove::MAX_COUNTEREXAMPLES * s.model_error_vertices.len().max(1)
+        round * crate::prove::MAX_COUNTEREXAMPLES * vertices
     } else {
         0
     };
-    lmi::Dims {
-        robust: robust.saturating_add(refined),
-        ..lmi::Dims::of(&base_problem(spec))
-    }
+    grid.saturating_add(refined)
 }
 
 /// What `synth solve` will ask of the solver for `spec`: the largest SDP's size (the last
@@ -360,22 +366,10 @@ pub fn plan(
     (dims_of_round(rounds - 1).size(), rounds * per_round, total)
 }
 
-/// The SDP of round `round` of a solve of the arm of `spec` (`robust = "proved"` adds up to
-/// [`crate::prove::MAX_COUNTEREXAMPLES`] points a round, once per model-error vertex).
+/// The SDP of round `round` of a solve of the arm of `spec` ([`robust_count`] on its
+/// `3 S`-dimensional workspace).
 pub fn arm_dims_of_round(spec: &ArmSpec, round: usize) -> lmi::Dims {
     let s = &spec.synthesis;
-    let vertices = s.model_error_vertices.len().max(1);
-    let robust = match s.certify_grid.filter(|_| s.robust_grid) {
-        Some(n) => n
-            .saturating_pow(spec.task() as u32)
-            .saturating_mul(vertices),
-        None => 0,
-    };
-    let refined = if s.refine {
-        round * crate::prove::MAX_COUNTEREXAMPLES * vertices
-    } else {
-        0
-    };
     let envelope = s.max_initial_error.is_some();
     let a_r_zero = spec.reference.a_r.max_abs() == 0.0;
     let objective = s.objective;
@@ -385,7 +379,7 @@ pub fn arm_dims_of_round(spec: &ArmSpec, round: usize) -> lmi::Dims {
         rules: spec.model.len(),
         inputs: spec.reference.b_r.cols(),
         coupled: !a_r_zero,
-        robust: robust.saturating_add(refined),
+        robust: robust_count(s, spec.task() as u32, round),
         sampled: s.sample_rate_hz.is_some(),
         norm_bound: s.model_error_bound.is_some_and(|d| d > 0.0),
         tendon_rows: s.max_tendon_speed.is_some() && envelope,

@@ -112,6 +112,17 @@ fn split(counts: &[usize], mut i: usize) -> Vec<usize> {
     out
 }
 
+/// Point `k` of the product of one grid per section (section 1 outermost): each section's
+/// end at its grid's point of `k`'s digits. `grids` must be non-empty lists.
+pub fn product_point(grids: &[Vec<Vec3>], k: usize) -> Vec<Vec3> {
+    let counts: Vec<usize> = grids.iter().map(Vec::len).collect();
+    split(&counts, k)
+        .iter()
+        .zip(grids)
+        .map(|(i, g)| g[*i])
+        .collect()
+}
+
 impl ArmModel {
     /// The model of `arm` with one rule base per section; refuses more than [`MAX_RULES`]
     /// rules before building any local model.
@@ -210,14 +221,9 @@ impl ArmModel {
         let (rows, cols) = (self.arm.state_dim(), self.arm.tendons());
         let (mut sum, mut max) = (vec![0.0; rows * cols], vec![0.0f64; rows * cols]);
         let grids: Vec<Vec<Vec3>> = boxes.iter().map(|b| b.grid(n).collect()).collect();
-        let counts: Vec<usize> = grids.iter().map(Vec::len).collect();
         let (mut evaluated, mut skipped, mut unity_defect) = (0usize, 0usize, 0.0f64);
-        for k in 0..counts.iter().product::<usize>() {
-            let local: Vec<Vec3> = split(&counts, k)
-                .iter()
-                .zip(&grids)
-                .map(|(i, g)| g[*i])
-                .collect();
+        for k in 0..grids.iter().map(Vec::len).product::<usize>() {
+            let local = product_point(&grids, k);
             let w = self.weights_at_local(&local);
             unity_defect = unity_defect.max((w.iter().sum::<f64>() - 1.0).abs());
             let Some(j) = self

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use super::raw::{RawArmSpec, RawSection};
 use super::validate::{self, Problems};
 use super::{FuzzySettings, Output, Synthesis, Workspace};
-use crate::arm::fuzzy::{ArmModel, MAX_RULES as MAX_ARM_RULES, ModelError};
+use crate::arm::fuzzy::{ArmModel, MAX_RULES as MAX_ARM_RULES, ModelError, product_point};
 use crate::arm::{self as geometry, Arm, ArmError, MAX_SECTIONS, MAX_TENDONS, MIN_TENDONS};
 use crate::dense::Matrix;
 use crate::diag::{self, InputError, Num};
@@ -25,12 +25,12 @@ pub const ARM_FIDELITY_GRID: usize = 7;
 /// Points at most of the grid on which tendon lengths are checked (the product of the
 /// sections' boxes, with the same count per axis).
 const TENDON_POINTS: f64 = 1e6;
+/// Points per axis of that grid at most (a one-section spec's own).
+const TENDON_GRID: usize = 21;
 /// Points at most of an arm's fidelity grid: each costs the arm's `J` and the blend of
 /// every rule's `B_i`, 7 us for two sections of 36 rules (release build), so this bounds
 /// the fidelity to about 15 s (11^6 points for two sections, 5^9 for three).
 pub const MAX_ARM_FIDELITY_POINTS: f64 = 2e6;
-/// Points per axis of that grid at most (a one-section spec's own).
-const TENDON_GRID: usize = 21;
 
 /// The reference model of an arm: `eta_r' = A_r eta_r + B_r r(t)` in `3 S` variables.
 #[derive(Debug, Clone, PartialEq)]
@@ -259,13 +259,17 @@ fn arm_of(raw: &[RawSection], p: &mut Problems) -> Option<Arm> {
         .ok()
 }
 
+/// Whether `m` is `n x n`.
+fn is_square(m: &[Vec<f64>], n: usize) -> bool {
+    m.len() == n && m.iter().all(|row| row.len() == n)
+}
+
 /// `[reference]` in `task` variables.
 fn reference(raw: &RawArmSpec, task: usize, p: &mut Problems) -> Option<ArmReference> {
     let r = &raw.reference;
     let schedule = validate::reference_shape(r, task, p);
-    let square = |m: &Vec<Vec<f64>>| m.len() == task && m.iter().all(|row| row.len() == task);
     if let Some(a) = &r.a_r
-        && !square(a)
+        && !is_square(a, task)
     {
         p.add(
             "reference.a_r",
@@ -311,7 +315,7 @@ fn arm_synthesis(
     p: &mut Problems,
 ) -> Synthesis<Matrix, Vec<f64>> {
     for (k, v) in s.model_error_vertices.iter().enumerate() {
-        if v.len() != task || v.iter().any(|row| row.len() != task) {
+        if !is_square(v, task) {
             p.add(
                 format!("synthesis.model_error_vertices[{k}]"),
                 format!("expected a {task} x {task} matrix (an error of J in the arm's {task} task variables), found {} rows", v.len()),
@@ -342,8 +346,8 @@ fn arm_synthesis(
             format!("the feedforward of r {not_yet}: remove it"),
         );
     }
-    let square = |v: &Vec<Vec<f64>>| v.len() == task && v.iter().all(|row| row.len() == task);
-    let s = s.map_vertices(|v| square(&v).then(|| Matrix::from_fn(task, task, |i, j| v[i][j])));
+    let s = s
+        .map_vertices(|v| is_square(&v, task).then(|| Matrix::from_fn(task, task, |i, j| v[i][j])));
     Synthesis {
         mode: None,
         feedforward: false,
@@ -467,12 +471,7 @@ fn check_tendons(arm: &Arm, boxes: &[Workspace], p: &mut Problems) -> usize {
     let total: usize = grids.iter().map(Vec::len).product();
     let mut worst: Option<(f64, usize, Vec<Vec3>)> = None;
     for k in 0..total {
-        // Point k of the product, section 1 outermost.
-        let (mut local, mut rest) = (vec![[0.0; 3]; grids.len()], k);
-        for (slot, g) in local.iter_mut().zip(&grids).rev() {
-            *slot = g[rest % g.len()];
-            rest /= g.len();
-        }
+        let local = product_point(&grids, k);
         let lengths = arm
             .from_local_ends(&local)
             .and_then(|eta| arm.tendon_lengths(&eta));

@@ -264,8 +264,8 @@ fn manipulator(raw: &RawManipulator, p: &mut Problems) -> Option<Manipulator> {
     }
 }
 
-/// `[workspace]`: non-empty intervals, the tip above the base plane.
-/// The box `table` (`workspace`, or a section's).
+/// The box `table` (`workspace`, or a section's): non-empty intervals, the tip above the
+/// base plane.
 pub(super) fn workspace(table: &str, raw: &RawWorkspace, p: &mut Problems) -> Workspace {
     let workspace = Workspace {
         x: raw.x,
@@ -1034,7 +1034,8 @@ fn check_tolerances(rtol: f64, atol: f64, p: &mut Problems) {
     }
 }
 
-/// Builds one variable's partition, checking values, breaks, widths or explicit terms.
+/// Builds one variable's partition, checking values, breaks, widths or explicit terms;
+/// `var` is its table (`fuzzy.x`, or a section's `section[s].fuzzy.x`).
 pub(super) fn partition(
     var: &str,
     raw: &RawVariable,
