@@ -79,6 +79,26 @@ pub fn paper_line_with(from: &str, to: &str) -> String {
     src.replacen(from, to, 1)
 }
 
+/// `paper_line`'s arm, workspace, memberships, reference and levels written as one
+/// `[[section]]` of three tendons (specs/README.md, "Any arm").
+pub const PAPER_LINE_SECTION: &str = r#"name = "paper_line_section"
+
+[[section]]
+d = 0.005
+tendon_angles_deg = [90.0, 210.0, 330.0]
+workspace = { x = [0.015, 0.075], y = [-0.075, 0.075], z = [0.015, 0.15] }
+fuzzy = { x = { values = [0.015, 0.075], breaks = [0.045], widths = [0.0045] }, y = { values = [-0.075, 0.0, 0.075], breaks = [-0.03, 0.03], widths = [0.0075, 0.0075] }, z = { values = [0.075] } }
+
+[reference]
+b_r = [[-0.0005], [-0.002], [0.00175]]
+initial = [0.06, 0.06, 0.03]
+schedule = [{ from = 0.0, r = [1.0] }, { from = 60.0, r = [0.0] }]
+
+[synthesis]
+sigma1 = 0.1
+sigma2 = 0.1
+"#;
+
 /// Writes `text` to a fresh file in a fresh temporary directory; returns the file.
 pub fn temp_spec(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
     let p = dir.path().join(name);

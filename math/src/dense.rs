@@ -1,10 +1,10 @@
 //! Dense matrices of explicit dimensions, for what is not 3 x 3: the Lyapunov matrix `X` of
-//! a design (3 x 3 for a P design, 6 x 6 with integral action, docs/synthesis.md) and the
-//! state-feedback row `[F_j K_j]` (3 x n). Stored row-major in place (at most [`MAX`]
-//! entries, so the checks' loops over grid points allocate nothing); factorisations go
-//! through `linalg`. A gains file writes one as an array of rows, the same TOML a
-//! `[[f64; 3]; 3]` gives; a larger array is an error there. [`Square`] holds a square matrix
-//! of any order on the heap: the loop with the arm's mode (9 x 9, 12 x 12, `crate::modal`).
+//! a design (`t x t` for a P design of an arm of `t = 3 S` task coordinates, `2t x 2t` with
+//! integral action, docs/synthesis.md), the state-feedback row `[F_j K_j]` (`t x n`) and an
+//! arm's local models. Stored row-major on the heap; factorisations go through `linalg`. A
+//! gains file writes one as an array of rows, the same TOML a `[[f64; 3]; 3]` gives; an
+//! array larger than [`MAX_READ_SIDE`] is an error there. [`Square`] holds a square matrix
+//! of any order: the loop with the arm's mode (9 x 9, 12 x 12, `crate::modal`).
 
 use linalg::blas::Uplo;
 use linalg::factor;
@@ -13,18 +13,21 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::mat3::Mat3;
 
-/// The most entries a [`Dense`] holds: 6 x 6.
-pub const MAX: usize = 36;
-
-/// Longest side a [`Dense`] read from a file may have.
+/// Most reference inputs, and longest side of a one-section design's matrices.
 pub const MAX_SIDE: usize = 6;
 
-/// A `rows x cols` matrix, row-major, `rows * cols <= MAX`.
-#[derive(Debug, Clone, Copy)]
+/// Longest side a [`Dense`] read from a file may have: `X` of three sections with integral
+/// action.
+pub const MAX_READ_SIDE: usize = 18;
+
+/// A `rows x cols` matrix, row-major, on the heap (one allocation of `rows * cols`
+/// entries: a fixed capacity large enough for three sections would cost every small
+/// matrix of a grid check that many entries' traffic).
+#[derive(Debug, Clone)]
 pub struct Dense {
     rows: usize,
     cols: usize,
-    v: [f64; MAX],
+    v: Vec<f64>,
 }
 
 impl PartialEq for Dense {
@@ -34,26 +37,18 @@ impl PartialEq for Dense {
 }
 
 impl Dense {
-    /// The zero matrix (at most [`MAX`] entries, as [`Dense::from_fn`]).
+    /// The zero matrix.
     pub fn zeros(rows: usize, cols: usize) -> Self {
         Dense::from_fn(rows, cols, |_, _| 0.0)
     }
 
-    /// Entry `(r, c)` from `f(r, c)`. A shape beyond [`MAX`] entries is a caller's bug (a
-    /// file's array larger than [`MAX_SIDE`] is refused on reading; larger matrices are
-    /// [`Square`] or [`Matrix`]): the tests' builds stop on it, a release build clips it to
-    /// fit rather than panic.
+    /// Entry `(r, c)` from `f(r, c)`, row by row. The sizes are the callers' (a spec's and a
+    /// gains file's are bounded on reading: [`MAX_READ_SIDE`]).
     pub fn from_fn(rows: usize, cols: usize, mut f: impl FnMut(usize, usize) -> f64) -> Self {
-        debug_assert!(
-            rows * cols <= MAX,
-            "a {rows} x {cols} Dense: at most {MAX} entries"
-        );
-        let cols = cols.min(MAX);
-        let rows = rows.min(MAX.checked_div(cols).unwrap_or(MAX));
-        let mut v = [0.0; MAX];
+        let mut v = Vec::with_capacity(rows * cols);
         for r in 0..rows {
             for c in 0..cols {
-                v[r * cols + c] = f(r, c);
+                v.push(f(r, c));
             }
         }
         Dense { rows, cols, v }
@@ -62,6 +57,21 @@ impl Dense {
     /// `s I_n`.
     pub fn scaled_identity(n: usize, s: f64) -> Self {
         Dense::from_fn(n, n, |r, c| if r == c { s } else { 0.0 })
+    }
+
+    /// Sets entry `(r, c)` (inside the shape).
+    pub fn set(&mut self, r: usize, c: usize, v: f64) {
+        if r < self.rows && c < self.cols {
+            self.v[r * self.cols + c] = v;
+        }
+    }
+
+    /// The matrix of these rows (each as long as the first; missing entries are zero).
+    pub fn from_rows(rows: &[Vec<f64>]) -> Self {
+        let cols = rows.first().map_or(0, Vec::len);
+        Dense::from_fn(rows.len(), cols, |r, c| {
+            rows[r].get(c).copied().unwrap_or(0.0)
+        })
     }
 
     /// A 3 x 3 matrix.
@@ -75,6 +85,31 @@ impl Dense {
             Some(k) => Dense::from_fn(3, 6, |r, c| if c < 3 { f[r][c] } else { k[r][c - 3] }),
             None => Dense::from_mat3(f),
         }
+    }
+
+    /// `[self other]`, or `self` when there is no `other` (the rows `[F_j K_j]` of a law
+    /// with integral action). `other` must have `self`'s rows.
+    pub fn hcat(&self, other: Option<&Dense>) -> Self {
+        match other {
+            Some(k) => Dense::from_fn(self.rows, self.cols + k.cols, |r, c| {
+                if c < self.cols {
+                    self.at(r, c)
+                } else {
+                    k.at(r, c - self.cols)
+                }
+            }),
+            None => self.clone(),
+        }
+    }
+
+    /// The `rows x cols` block at `(r0, c0)`.
+    pub fn block(&self, r0: usize, c0: usize, rows: usize, cols: usize) -> Self {
+        Dense::from_fn(rows, cols, |r, c| self.at(r0 + r, c0 + c))
+    }
+
+    /// Whether every entry is zero.
+    pub fn is_zero(&self) -> bool {
+        self.as_slice().iter().all(|v| *v == 0.0)
     }
 
     /// Rows.
@@ -121,6 +156,14 @@ impl Dense {
         })
     }
 
+    /// `self <- self + s other` in place (entry by entry, the arithmetic of
+    /// [`Dense::add_scaled`]).
+    pub fn accumulate(&mut self, s: f64, other: &Dense) {
+        for (a, b) in self.v.iter_mut().zip(&other.v) {
+            *a += s * b;
+        }
+    }
+
     /// Largest `|entry|`.
     pub fn max_abs(&self) -> f64 {
         self.as_slice().iter().fold(0.0, |a, v| a.max(v.abs()))
@@ -147,8 +190,8 @@ impl Dense {
         }
         // F = Y X^-1  <=>  X F' = Y' (X symmetric). Column-major X is row-major X; the
         // columns of F' are the rows of Y.
-        let mut xl = x.v;
-        let mut ft = self.v;
+        let mut xl = x.v.clone();
+        let mut ft = self.v.clone();
         let mut xm = MatMut::new(&mut xl[..n * n], n, n, n)?;
         factor::cholesky(Uplo::Lower, &mut xm).ok()?;
         let mut fm = MatMut::new(&mut ft[..n * self.rows], n, self.rows, n)?;
@@ -183,9 +226,9 @@ impl<'de> Deserialize<'de> for Dense {
                 rows[bad].len()
             )));
         }
-        if rows.len() > MAX_SIDE || cols > MAX_SIDE {
+        if rows.len() > MAX_READ_SIDE || cols > MAX_READ_SIDE {
             return Err(serde::de::Error::custom(format!(
-                "expected at most {MAX_SIDE} x {MAX_SIDE} (a design's X is 3 x 3, or 6 x 6 with integral action), found {} x {cols}",
+                "expected at most {MAX_READ_SIDE} x {MAX_READ_SIDE} (a design's X is 3 x 3 for one section, 3 S x 3 S for S sections, twice that with integral action), found {} x {cols}",
                 rows.len()
             )));
         }
@@ -397,10 +440,12 @@ mod tests {
         struct W {
             m: Dense,
         }
-        let text = toml::to_string(&W { m }).unwrap();
+        let text = toml::to_string(&W { m: m.clone() }).unwrap();
         assert_eq!(toml::from_str::<W>(&text).unwrap().m, m);
         assert!(toml::from_str::<W>("m = [[1.0, 2.0], [3.0]]").is_err());
-        let seven = format!("m = [{}]", ["[0.0]"; 7].join(", "));
-        assert!(toml::from_str::<W>(&seven).is_err());
+        // An arm's X is read up to 18 x 18 (three sections with integral action).
+        let rows = |n: usize| format!("m = [{}]", vec!["[0.0]"; n].join(", "));
+        assert_eq!(toml::from_str::<W>(&rows(18)).unwrap().m.rows(), 18);
+        assert!(toml::from_str::<W>(&rows(19)).is_err());
     }
 }

@@ -43,25 +43,29 @@ use clarabel::solver::{
 use serde::{Deserialize, Serialize};
 
 use crate::dense::Dense;
-use crate::mat3::{self, Mat3, Vec3, ZERO};
+use crate::mat3::Vec3;
 
-/// Number of task-space states (and tendons).
+/// Number of task-space states (and tendons) of one section of three tendons.
 pub const N: usize = 3;
 
-/// The state dimension `n` of a loop: 3 for `e`, 6 for `[e; z]` with integral action.
+/// The state dimension `n` of a loop of one section: 3 for `e`, 6 for `[e; z]` with
+/// integral action ([`Problem::state_dim`] for any arm).
 pub fn state_dim(integral: bool) -> usize {
     if integral { 2 * N } else { N }
 }
 
-/// The data of Theorem 1 for one fuzzy model and reference model.
+/// The data of Theorem 1 for one fuzzy model and reference model, of any task size `t`
+/// (3 for one section, `3 S` for an arm of `S` sections; docs/kinematics.md): the error
+/// `e` has `t` entries and the law commands `t` consistent tendon rates `v`, the tendons'
+/// speeds being `u = R v` ([`Problem::tendon_map`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Problem {
-    /// Local models `B_i`, one per rule.
-    pub b: Vec<Mat3>,
-    /// `A_r`.
-    pub a_r: Mat3,
-    /// `B_r`: 3 rows of `m` entries.
-    pub b_r: [Vec<f64>; 3],
+    /// Local models `B_i` (`t x t`), one per rule: `J(eta_i) R`.
+    pub b: Vec<Dense>,
+    /// `A_r` (`t x t`).
+    pub a_r: Dense,
+    /// `B_r` (`t x m`).
+    pub b_r: Dense,
     /// H-infinity level `sigma1`.
     pub sigma1: f64,
     /// H-infinity level `sigma2`.
@@ -84,7 +88,11 @@ pub struct Problem {
     pub envelope: Option<Envelope>,
     /// Tendon-speed limit `mu_k` (m/s), one per tendon: `|u'_k| <= mu_k` for every error in
     /// the ellipsoid (`synthesis.max_tendon_speed`).
-    pub max_tendon_speed: Option<Vec3>,
+    pub max_tendon_speed: Option<Vec<f64>>,
+    /// `R` (`tendons x t`): the tendons' speeds are `u = R v` for the law's `t` rates `v`, so
+    /// that every command lies in the range of the routing matrix (docs/kinematics.md,
+    /// "Commands in the range of C"); `None` for `R = I` (as many tendons as coordinates).
+    pub tendon_map: Option<Dense>,
     /// Norm bound `delta` on an additive model error: the conditions hold for every `dJ`
     /// with `||dJ||_2 <= delta` added to the plant (`synthesis.model_error_bound`).
     pub model_error_bound: Option<f64>,
@@ -110,8 +118,8 @@ impl Default for Problem {
     fn default() -> Self {
         Problem {
             b: Vec::new(),
-            a_r: ZERO,
-            b_r: [vec![0.0], vec![0.0], vec![0.0]],
+            a_r: Dense::zeros(N, N),
+            b_r: Dense::zeros(N, 1),
             sigma1: 1.0,
             sigma2: 1.0,
             eps1: 1e-3,
@@ -121,6 +129,7 @@ impl Default for Problem {
             decay: 0.0,
             envelope: None,
             max_tendon_speed: None,
+            tendon_map: None,
             model_error_bound: None,
             objective: Objective::Feasibility,
             integral: false,
@@ -191,12 +200,13 @@ impl Envelope {
 /// One robust condition: `Xi` with plant `b` and the gains blended by `w`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobustPoint {
-    /// Where (for reports).
+    /// Where, for reports: the point, or an arm's tip (`eta`'s last three entries); the
+    /// point's index tells points with one tip apart.
     pub eta: Vec3,
     /// Rule weights there.
     pub w: Vec<f64>,
-    /// The plant matrix, `J(eta) + D_k`.
-    pub b: Mat3,
+    /// The plant matrix, `(J(eta) + D_k) R` (`t x t`).
+    pub b: Dense,
 }
 
 impl Problem {
@@ -207,29 +217,56 @@ impl Problem {
 
     /// Number of reference inputs `m`.
     pub fn inputs(&self) -> usize {
-        self.b_r[0].len()
+        self.b_r.cols()
     }
 
-    /// The state dimension `n`: 3, or 6 with integral action.
+    /// The task size `t`: the error's entries and the law's rates (3 for one section).
+    pub fn task(&self) -> usize {
+        self.b_r.rows()
+    }
+
+    /// The law's outputs: the columns of the plants `B_i` (`t` for the square plants the
+    /// builder takes; one per tendon when the check reads gains in tendon space).
+    pub fn outputs(&self) -> usize {
+        self.b.first().map_or(self.task(), Dense::cols)
+    }
+
+    /// Number of tendons: the rows of [`Problem::tendon_map`], the law's outputs without one.
+    pub fn tendons(&self) -> usize {
+        self.tendon_map.as_ref().map_or(self.outputs(), Dense::rows)
+    }
+
+    /// The tendons' rows of a `t`-row matrix `m` of the law's rates: `R m`, or `m` itself.
+    pub fn to_tendons(&self, m: &Dense) -> Dense {
+        self.tendon_map
+            .as_ref()
+            .map_or_else(|| m.clone(), |r| r.mul(m))
+    }
+
+    /// The state dimension `n`: `t`, or `2 t` with integral action.
     pub fn state_dim(&self) -> usize {
-        state_dim(self.integral)
+        if self.integral {
+            2 * self.task()
+        } else {
+            self.task()
+        }
     }
 
-    /// `L_j`, or the zero 3 x m matrix without feedforward.
+    /// `L_j`, or the zero outputs x `m` matrix without feedforward.
     pub fn feedforward_of(&self, j: usize) -> Dense {
         self.feedforward
             .get(j)
-            .copied()
-            .unwrap_or_else(|| Dense::zeros(N, self.inputs()))
+            .cloned()
+            .unwrap_or_else(|| Dense::zeros(self.outputs(), self.inputs()))
     }
 
-    /// `sum_j w_j L_j` (3 x m): the feedforward the law applies where the weights are `w`.
+    /// `sum_j w_j L_j` (outputs x `m`): the feedforward the law applies where the weights are
+    /// `w`.
     pub fn feedforward_blend(&self, w: &[f64]) -> Dense {
-        w.iter()
-            .enumerate()
-            .fold(Dense::zeros(N, self.inputs()), |acc, (j, wj)| {
-                acc.add_scaled(*wj, &self.feedforward_of(j))
-            })
+        w.iter().enumerate().fold(
+            Dense::zeros(self.outputs(), self.inputs()),
+            |acc, (j, wj)| acc.add_scaled(*wj, &self.feedforward_of(j)),
+        )
     }
 
     /// The feedforward of a one-rule problem at weights `w`: `[sum_j w_j L_j]`, or none
@@ -244,13 +281,12 @@ impl Problem {
 
     /// The matrix through which the reference input drives the error of the pair of plants
     /// `B_i`, `B_j` with the feedforwards `L_i`, `L_j` (docs/synthesis.md, eq. FF2):
-    /// `D_ij = B_r - (B_i L_j + B_j L_i) / 2` (3 x m); `B_r` without feedforward.
-    pub fn drive(&self, b: [&Mat3; 2], l: [&Dense; 2]) -> Dense {
+    /// `D_ij = B_r - (B_i L_j + B_j L_i) / 2` (`t x m`); `B_r` without feedforward.
+    pub fn drive(&self, b: [&Dense; 2], l: [&Dense; 2]) -> Dense {
         let ([bi, bj], [li, lj]) = (b, l);
-        let br = Dense::from_fn(N, self.inputs(), |r, c| self.b_r[r][c]);
-        let blj = Dense::from_mat3(bi).mul(lj);
-        let bli = Dense::from_mat3(bj).mul(li);
-        br.add_scaled(-0.5, &blj).add_scaled(-0.5, &bli)
+        let blj = bi.mul(lj);
+        let bli = bj.mul(li);
+        self.b_r.add_scaled(-0.5, &blj).add_scaled(-0.5, &bli)
     }
 
     /// [`Problem::drive`] for the rules `i`, `j` of the fuzzy model.
@@ -268,6 +304,7 @@ impl Problem {
         let (Some(env), Some(l)) = (&self.envelope, self.feedforward.get(j)) else {
             return 0.0;
         };
+        let l = self.to_tendons(l);
         let row: f64 = (0..l.cols()).map(|c| l.at(k, c) * l.at(k, c)).sum();
         row.sqrt() * env.reference_input
     }
@@ -291,16 +328,11 @@ impl Problem {
             .map_or(0.0, |e| e.level() / (e.reference_input * e.reference_input))
     }
 
-    /// `B_r B_r'` (3 x 3).
-    pub fn b_r_outer(&self) -> Mat3 {
-        [0, 1, 2].map(|r| {
-            [0, 1, 2].map(|c| {
-                self.b_r[r]
-                    .iter()
-                    .zip(&self.b_r[c])
-                    .map(|(a, b)| a * b)
-                    .sum()
-            })
+    /// `B_r B_r'` (`t x t`).
+    pub fn b_r_outer(&self) -> Dense {
+        let (t, m) = (self.task(), self.inputs());
+        Dense::from_fn(t, t, |r, c| {
+            (0..m).map(|k| self.b_r.at(r, k) * self.b_r.at(c, k)).sum()
         })
     }
 
@@ -327,13 +359,13 @@ impl Problem {
             eps1
         };
         (0..self.state_dim())
-            .map(|k| if k < N { e } else { eps1 })
+            .map(|k| if k < self.task() { e } else { eps1 })
             .collect()
     }
 
     /// Whether `A_r = 0`.
     pub fn a_r_is_zero(&self) -> bool {
-        mat3::is_zero(&self.a_r)
+        self.a_r.is_zero()
     }
 }
 
@@ -405,8 +437,8 @@ impl Dims {
     /// The dimensions of `problem` in design mode.
     pub fn of(problem: &Problem) -> Self {
         Dims {
-            task: N,
-            tendons: N,
+            task: problem.task(),
+            tendons: problem.tendons(),
             rules: problem.rules(),
             inputs: problem.inputs(),
             coupled: !problem.a_r_is_zero(),
@@ -566,12 +598,12 @@ pub enum Mode<'a> {
     Design,
     /// Gains fixed: decide `X` and the margin `t`, maximising `t`.
     Certify {
-        /// `F_j`, one per rule.
-        f: &'a [Mat3],
-        /// `K_j`, one per rule with integral action; empty without.
-        k: &'a [Mat3],
-        /// `G_j`, one per rule.
-        g: &'a [Mat3],
+        /// `F_j` (`t x t`), one per rule.
+        f: &'a [Dense],
+        /// `K_j` (`t x t`), one per rule with integral action; empty without.
+        k: &'a [Dense],
+        /// `G_j` (`t x t`), one per rule.
+        g: &'a [Dense],
         /// Upper bound on `X` (normalises the margin, which otherwise grows with `X`).
         x_max: f64,
     },
@@ -659,12 +691,14 @@ impl SolveSettings {
 }
 
 /// Where each unknown lives in Clarabel's `x`: `X` (its upper triangle by columns), then
-/// every `M_j` (3 x n, row-major), then every `N_j` (3 x 3).
+/// every `M_j` (`t x n`, row-major), then every `N_j` (`t x t`).
 #[derive(Debug, Clone, Copy)]
 struct Layout {
     rules: usize,
     /// Whether the `eta_r` block (and, in design mode, `N_j`) is present.
     coupled: bool,
+    /// The task size `t`.
+    t: usize,
     /// The state dimension `n`.
     n: usize,
 }
@@ -682,15 +716,17 @@ impl Layout {
     }
 
     fn m(&self, j: usize, r: usize, c: usize) -> usize {
-        self.x_vars() + N * self.n * j + self.n * r + c
+        self.x_vars() + self.t * self.n * j + self.n * r + c
     }
 
     fn n(&self, j: usize, r: usize, c: usize) -> usize {
-        self.x_vars() + N * self.n * self.rules + 9 * j + 3 * r + c
+        let t = self.t;
+        self.x_vars() + t * self.n * self.rules + t * t * j + t * r + c
     }
 
     fn design_vars(&self) -> usize {
-        self.x_vars() + self.rules * (N * self.n + if self.coupled { 9 } else { 0 })
+        let t = self.t;
+        self.x_vars() + self.rules * (t * self.n + if self.coupled { t * t } else { 0 })
     }
 }
 
@@ -745,10 +781,10 @@ pub struct Solution {
     pub solve_time: f64,
     /// `X` (`n x n`).
     pub x: Dense,
-    /// `M_j` (`3 x n`; design mode; empty when certifying).
+    /// `M_j` (`t x n`; design mode; empty when certifying).
     pub m: Vec<Dense>,
-    /// `N_j` (design mode; zero when dropped).
-    pub n: Vec<Mat3>,
+    /// `N_j` (`t x t`; design mode; zero when dropped).
+    pub n: Vec<Dense>,
     /// The margin `t` (certify mode).
     pub t: Option<f64>,
     /// `gamma^2`, the solver's optimum (min-gain).
@@ -789,16 +825,19 @@ pub fn solve(sdp: &Sdp, settings: &SolveSettings) -> Result<Solution, SolverReje
     let (m, n, t) = if sdp.certify {
         (Vec::new(), Vec::new(), Some(v[lay.x_vars()]))
     } else {
+        let t = lay.t;
         let m = (0..lay.rules)
-            .map(|j| Dense::from_fn(N, lay.n, |r, c| v[lay.m(j, r, c)]))
+            .map(|j| Dense::from_fn(t, lay.n, |r, c| v[lay.m(j, r, c)]))
             .collect();
         let n = (0..lay.rules)
             .map(|j| {
-                if lay.coupled {
-                    [0, 1, 2].map(|r| [0, 1, 2].map(|c| v[lay.n(j, r, c)]))
-                } else {
-                    ZERO
-                }
+                Dense::from_fn(
+                    t,
+                    t,
+                    |r, c| {
+                        if lay.coupled { v[lay.n(j, r, c)] } else { 0.0 }
+                    },
+                )
             })
             .collect();
         (m, n, None)
@@ -821,8 +860,12 @@ mod tests {
 
     fn tiny() -> Problem {
         Problem {
-            b: vec![[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 0.5]]],
-            b_r: [vec![0.001], vec![0.0], vec![-0.002]],
+            b: vec![Dense::from_mat3(&[
+                [1.0, 0.0, 0.0],
+                [0.0, 2.0, 0.0],
+                [0.0, 0.0, 0.5],
+            ])],
+            b_r: Dense::from_rows(&[vec![0.001], vec![0.0], vec![-0.002]]),
             sigma1: 0.1,
             sigma2: 0.1,
             ..Problem::default()
@@ -832,13 +875,13 @@ mod tests {
     #[test]
     fn sizes_follow_the_reduction() {
         let mut prob = tiny();
-        prob.b.push(prob.b[0]);
+        prob.b.push(prob.b[0].clone());
         let s = build(&prob, Mode::Design, &SolveSettings::default());
         assert_eq!(s.variables(), 6 + 9 * 2);
         assert_eq!(s.cones(), 1 + 3);
         assert!(!s.coupled());
         assert_eq!(s.b.len(), 6 + 3 * 10);
-        prob.a_r[0][1] = 0.1;
+        prob.a_r.set(0, 1, 0.1);
         let s = build(&prob, Mode::Design, &SolveSettings::default());
         assert_eq!(s.variables(), 6 + 18 * 2);
         assert!(s.coupled());
@@ -853,13 +896,13 @@ mod tests {
             let mut prob = tiny();
             let rules = 1 + (mask % 3) as usize;
             for k in 1..rules {
-                let mut b = prob.b[0];
-                b[0][1] = 0.1 * k as f64;
+                let mut b = prob.b[0].clone();
+                b.set(0, 1, 0.1 * k as f64);
                 prob.b.push(b);
             }
             let bit = |k: u32| mask & (1 << k) != 0;
             if bit(2) {
-                prob.a_r[0][0] = -0.1;
+                prob.a_r.set(0, 0, -0.1);
             }
             if bit(3) {
                 prob.sample_period = Some(0.025);
@@ -872,7 +915,7 @@ mod tests {
                     .map(|k| RobustPoint {
                         eta: [0.0, 0.0, 0.1 * f64::from(k)],
                         w: vec![1.0 / rules as f64; rules],
-                        b: prob.b[0],
+                        b: prob.b[0].clone(),
                     })
                     .collect();
             }
@@ -883,7 +926,7 @@ mod tests {
                     reference_input: 1.0,
                     reference_reach: 0.2,
                 });
-                prob.max_tendon_speed = Some([0.3; 3]);
+                prob.max_tendon_speed = Some(vec![0.3; 3]);
                 prob.objective = Objective::MinGain;
             }
             prob.integral = bit(7);

@@ -124,6 +124,11 @@ pub fn is_zero(a: &Mat3) -> bool {
     a.iter().flatten().all(|v| *v == 0.0)
 }
 
+/// The vector of a slice of three entries, `None` for another length.
+pub fn vec3(v: &[f64]) -> Option<Vec3> {
+    v.try_into().ok()
+}
+
 /// Whether every entry is finite.
 pub fn is_finite(a: &Mat3) -> bool {
     a.iter().flatten().all(|v| v.is_finite())

@@ -69,7 +69,7 @@ pub struct Target<'a> {
     /// Model-error vertices `D_k` (the plant is `J(eta) + D_k`); empty for none.
     pub vertices: &'a [Mat3],
     /// The Lyapunov matrix: 3 x 3, or 6 x 6 with integral action.
-    pub x: Dense,
+    pub x: &'a Dense,
     /// `F_j`, as the module holds them.
     pub f: &'a [Mat3],
     /// `K_j`, as the module holds them, with integral action (empty without).
@@ -377,7 +377,8 @@ impl Shared<'_> {
             let losses = match self.target.problem.model_error_bound {
                 Some(delta) if ball && delta > 0.0 => {
                     let (g_norm, c0_norm) = if self.coupled {
-                        let a_r = imat::constant(&imat::point(&self.target.problem.a_r));
+                        let a_r =
+                            imat::constant(&imat::point(&self.target.problem.a_r.block3(0, 0)));
                         (
                             reduced::norm_bound(&g),
                             reduced::norm_bound(&imat::sub(&bg, &a_r)),
@@ -863,10 +864,17 @@ fn keep_worst(found: &mut Vec<(f64, [f64; 3], u64)>, item: (f64, [f64; 3], u64))
 /// definite (at the level the problem asks) and, with a sample rate, `W`.
 fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
     let problem = target.problem;
+    if problem.task() != crate::lmi::N || problem.tendon_map.is_some() {
+        return Err(ProofError::Unsupported(format!(
+            "an arm of {} task coordinates and {} tendons yet (one section of three tendons)",
+            problem.task(),
+            problem.tendons()
+        )));
+    }
     let kin = Kinematics::new(&target.manipulator.t(), &target.manipulator.t_inv())
         .ok_or_else(|| ProofError::Invalid("T^-1 could not be enclosed".into()))?;
     let coupled = !problem.a_r_is_zero() || target.g.iter().any(|g| !mat3::is_zero(g));
-    let red = Reduced::new(problem, &target.x, coupled)
+    let red = Reduced::new(problem, target.x, coupled)
         .map_err(|e| ProofError::Invalid(e.0.to_string()))?;
     let integral = target.x.rows() == 6;
     if integral == target.k.is_empty() || (integral && target.k.len() != target.f.len()) {
@@ -876,7 +884,7 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
     }
     let floor = problem.x_floor_diag(1.0);
     if integral {
-        if !augmented::at_least(&target.x, &floor) {
+        if !augmented::at_least(target.x, &floor) {
             return Err(ProofError::Invalid(format!(
                 "{} does not hold",
                 floor_name(problem)
@@ -973,7 +981,8 @@ fn counterexamples(
             let (k, q) = (c / kinds, c % kinds);
             let d = target.vertices.get(k).copied().unwrap_or(mat3::ZERO);
             let plant = mat3::add_scaled(&j, 1.0, &d);
-            let one_rule = crate::verify::Loop::new(&target.x, &[fb], &kb, &[gb]);
+            let one_rule = crate::verify::Loop::new(target.x, &[fb], &kb, &[gb]);
+            let plant = crate::dense::Dense::from_mat3(&plant);
             let margins = crate::verify::point_margins(target.problem, &plant, &one_rule, &w);
             let kind = prover.shared.kinds[q];
             let margin = match kind {

@@ -21,8 +21,8 @@
 use serde::Serialize;
 
 use crate::dense::Dense;
-use crate::lmi::{N, Problem};
-use crate::mat3::{self, Mat3, Vec3};
+use crate::lmi::Problem;
+use crate::mat3::Mat3;
 
 /// Relative tolerance of the eigenvalue checks.
 pub const TOLERANCE: f64 = 1e-9;
@@ -103,8 +103,9 @@ pub struct Certificate {
     /// with the error in `E` (and `eta_r` in the workspace); `||F_j||_2 <= gamma / r0`.
     pub gain_bound: Option<f64>,
     /// With an envelope, per tendon `max_j (sqrt(s (F_j X F_j')_kk) + sqrt(s_r (G_j X
-    /// G_j')_kk))`: the largest speed `|u'_k|` asked for there.
-    pub tendon_bound: Option<Vec3>,
+    /// G_j')_kk))` (with a tendon map `R`, of `R F_j` and `R G_j`): the largest speed
+    /// `|u'_k|` asked for there.
+    pub tendon_bound: Option<Vec<f64>>,
     /// With an envelope, whether the invariance of `E` is proved (`A_r = 0`, by the decay
     /// rate) or assumed (`A_r != 0`).
     pub envelope_invariant: Option<bool>,
@@ -125,23 +126,24 @@ fn scale(m: &[f64]) -> f64 {
 }
 
 /// `max over lambda > 0 of lambda_min(C - lambda delta^2 E'E - Q'Q / lambda)` with
-/// `E = [I_3 0]` (`C` `d x d`, `Q` `3 x d`, row-major): non-negative exactly when
+/// `E = [I_t 0]` (`C` `d x d`, `Q` `t x d`, row-major): non-negative exactly when
 /// `C + He(E' dJ Q) >= 0` for every `||dJ||_2 <= delta` (Petersen's lemma). The function of
 /// `lambda` is concave, so a golden-section search over `ln lambda` finds its maximum.
 pub fn worst_case_slack(c: &[f64], d: usize, q: &[f64], delta: f64) -> f64 {
     if delta == 0.0 {
         return lambda_min(c, d);
     }
+    let rows = q.len() / d.max(1);
     let at = |t: f64| {
         let lam = t.exp();
         let mut s = c.to_vec();
         for r in 0..d {
             for col in 0..d {
-                let qq: f64 = (0..N).map(|k| q[k * d + r] * q[k * d + col]).sum();
+                let qq: f64 = (0..rows).map(|k| q[k * d + r] * q[k * d + col]).sum();
                 s[r * d + col] -= qq / lam;
             }
         }
-        for k in 0..N {
+        for k in 0..rows {
             s[k * d + k] -= lam * delta * delta;
         }
         lambda_min(&s, d)
@@ -168,8 +170,9 @@ pub fn worst_case_slack(c: &[f64], d: usize, q: &[f64], delta: f64) -> f64 {
     f1.max(f2)
 }
 
-/// A design as the checks read it: `X` (`n x n`), the state feedback `[F_j K_j]` (`3 x n`,
-/// `F_j` alone without integral action) and the feedforward `G_j`, one per rule.
+/// A design as the checks read it: `X` (`n x n`), the state feedback `[F_j K_j]` (`t x n`,
+/// `F_j` alone without integral action) and the feedforward `G_j` (`t x t`), one per rule,
+/// in the law's `t` rates (a tendon map turns them into tendon speeds).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Loop {
     /// `X`.
@@ -177,21 +180,45 @@ pub struct Loop {
     /// `[F_j K_j]`.
     pub fbar: Vec<Dense>,
     /// `G_j`.
-    pub g: Vec<Mat3>,
+    pub g: Vec<Dense>,
 }
 
 impl Loop {
-    /// The loop of gains `F_j`, `K_j` (empty for a P design) and `G_j` with `X`.
+    /// The loop of one section's gains `F_j`, `K_j` (empty for a P design) and `G_j` with
+    /// `X`.
     pub fn new(x: &Dense, f: &[Mat3], k: &[Mat3], g: &[Mat3]) -> Self {
         Loop {
-            x: *x,
+            x: x.clone(),
             fbar: f
                 .iter()
                 .enumerate()
                 .map(|(j, fj)| Dense::feedback(fj, k.get(j)))
                 .collect(),
+            g: g.iter().map(Dense::from_mat3).collect(),
+        }
+    }
+
+    /// The loop of gains of any size: `F_j`, `K_j` (empty for a P design), `G_j`.
+    pub fn of(x: &Dense, f: &[Dense], k: &[Dense], g: &[Dense]) -> Self {
+        Loop {
+            x: x.clone(),
+            fbar: f
+                .iter()
+                .enumerate()
+                .map(|(j, fj)| fj.hcat(k.get(j)))
+                .collect(),
             g: g.to_vec(),
         }
+    }
+
+    /// The task size `t`: the columns of `G_j` (which multiplies `eta_r`).
+    pub fn task(&self) -> usize {
+        self.g.first().map_or(self.x.rows(), Dense::cols)
+    }
+
+    /// The law's outputs: the rows of the gains (`t` in the law's rates, or one per tendon).
+    pub fn outputs(&self) -> usize {
+        self.fbar.first().map_or(self.task(), Dense::rows)
     }
 
     /// The loop of a P design: `X` 3 x 3, gains `F_j`, `G_j`.
@@ -206,43 +233,47 @@ impl Loop {
 
     /// `X_e`, the error block of `X` (all of it without integral action).
     pub fn xe(&self) -> Dense {
-        Dense::from_mat3(&self.x.block3(0, 0))
+        let t = self.task();
+        self.x.block(0, 0, t, t)
     }
 
     /// The one-rule loop of the gains blended by `w`: `sum_j w_j [F_j K_j]`, `sum_j w_j G_j`.
     pub fn blended(&self, w: &[f64]) -> Loop {
-        let n = self.dim();
-        let fb = w
-            .iter()
-            .zip(&self.fbar)
-            .fold(Dense::zeros(N, n), |acc, (wj, fj)| acc.add_scaled(*wj, fj));
+        let (n, t, rows) = (self.dim(), self.task(), self.outputs());
+        let blend = |ys: &[Dense], cols: usize| {
+            let mut acc = Dense::zeros(rows, cols);
+            for (wj, yj) in w.iter().zip(ys) {
+                acc.accumulate(*wj, yj);
+            }
+            acc
+        };
         Loop {
-            x: self.x,
-            fbar: vec![fb],
-            g: vec![mat3::weighted_sum(w, &self.g)],
+            x: self.x.clone(),
+            fbar: vec![blend(&self.fbar, n)],
+            g: vec![blend(&self.g, t)],
         }
     }
 
-    /// `M_j = [F_j K_j] X` (3 x n).
+    /// `M_j = [F_j K_j] X` (outputs x `n`).
     fn m(&self, j: usize) -> Dense {
         self.fbar[j].mul(&self.x)
     }
 
-    /// `N_j = G_j X_e` (3 x 3).
+    /// `N_j = G_j X_e` (outputs x `t`).
     fn n(&self, j: usize) -> Dense {
-        Dense::from_mat3(&self.g[j]).mul(&self.xe())
+        self.g[j].mul(&self.xe())
     }
 
     /// `A_ij X + A_ji X` (`n x n`) for plants `b_i`, `b_j`: `B_i M_j + B_j M_i` in the `e`
     /// rows, and with the integrator `2 [I 0] X` (from `z' = e`) below.
-    fn closed_pair(&self, bi: &Mat3, bj: &Mat3, i: usize, j: usize) -> Dense {
-        let (bi, bj) = (Dense::from_mat3(bi), Dense::from_mat3(bj));
+    fn closed_pair(&self, bi: &Dense, bj: &Dense, i: usize, j: usize) -> Dense {
+        let t = self.task();
         let top = bi.mul(&self.m(j)).add_scaled(1.0, &bj.mul(&self.m(i)));
         Dense::from_fn(self.dim(), self.dim(), |r, c| {
-            if r < N {
+            if r < t {
                 top.at(r, c)
             } else {
-                2.0 * self.x.at(r - N, c)
+                2.0 * self.x.at(r - t, c)
             }
         })
     }
@@ -253,13 +284,13 @@ impl Loop {
 /// B_j K_j], [I, 0]]` with integral action. Negative exactly when the local loop is
 /// Hurwitz; NaN where the eigensolver fails.
 pub fn local_loop_abscissa(problem: &Problem, lp: &Loop) -> Vec<f64> {
-    let n = lp.dim();
+    let (n, t) = (lp.dim(), problem.task());
     (0..problem.rules())
         .map(|j| {
-            let bf = Dense::from_mat3(&problem.b[j]).mul(&lp.fbar[j]);
-            let a = Dense::from_fn(n, n, |r, c| match (r < N, c < N) {
+            let bf = problem.b[j].mul(&lp.fbar[j]);
+            let a = Dense::from_fn(n, n, |r, c| match (r < t, c < t) {
                 (true, _) => bf.at(r, c),
-                (false, true) => f64::from(u8::from(r - N == c)),
+                (false, true) => f64::from(u8::from(r - t == c)),
                 (false, false) => 0.0,
             });
             a.spectral_abscissa()
@@ -267,22 +298,21 @@ pub fn local_loop_abscissa(problem: &Problem, lp: &Loop) -> Vec<f64> {
         .collect()
 }
 
-/// `Xi_ij + Xi_ji` in full (size `n + 3 + m`; docs/lmi.md, and docs/synthesis.md for the
+/// `Xi_ij + Xi_ji` in full (size `n + t + m`; docs/lmi.md, and docs/synthesis.md for the
 /// augmented loop) with the decay term `4 alpha X` in the state block; with feedforward the
 /// `r` column is `B_i L_j + B_j L_i - 2 B_r` (docs/synthesis.md, eq. FF2).
 pub fn xi_pair(problem: &Problem, lp: &Loop, i: usize, j: usize) -> (Vec<f64>, usize) {
-    let (n, m) = (lp.dim(), problem.inputs());
-    let d = n + N + m;
+    let (n, m, t) = (lp.dim(), problem.inputs(), problem.task());
+    let d = n + t + m;
     let mut s = vec![0.0; d * d];
     let (bi, bj) = (&problem.b[i], &problem.b[j]);
     let ax = lp.closed_pair(bi, bj, i, j);
-    let (b3i, b3j) = (Dense::from_mat3(bi), Dense::from_mat3(bj));
     // The reference input's column, B_i L_j + B_j L_i - 2 B_r (eq. FF2).
     let drive = problem.drive_pair(i, j);
-    let c = b3i
+    let c = bi
         .mul(&lp.n(j))
-        .add_scaled(1.0, &b3j.mul(&lp.n(i)))
-        .add_scaled(-2.0, &Dense::from_mat3(&problem.a_r).mul(&lp.xe()));
+        .add_scaled(1.0, &bj.mul(&lp.n(i)))
+        .add_scaled(-2.0, &problem.a_r.mul(&lp.xe()));
     let mut put = |r: usize, col: usize, v: f64| {
         s[r * d + col] = v;
         s[col * d + r] = v;
@@ -297,43 +327,43 @@ pub fn xi_pair(problem: &Problem, lp: &Loop, i: usize, j: usize) -> (Vec<f64>, u
             );
         }
     }
-    for r in 0..N {
-        for k in 0..N {
+    for r in 0..t {
+        for k in 0..t {
             put(r, n + k, c.at(r, k));
         }
         for k in 0..m {
-            put(r, n + N + k, -2.0 * drive.at(r, k));
+            put(r, n + t + k, -2.0 * drive.at(r, k));
         }
     }
-    for k in 0..N {
+    for k in 0..t {
         put(n + k, n + k, -2.0 * problem.sigma1 * problem.sigma1);
     }
     for k in 0..m {
-        put(n + N + k, n + N + k, -2.0 * problem.sigma2 * problem.sigma2);
+        put(n + t + k, n + t + k, -2.0 * problem.sigma2 * problem.sigma2);
     }
     (s, d)
 }
 
-/// The `3 x (n + 3 + m)` matrix `Q = [M_i + M_j, N_i + N_j, L_i + L_j]` through which a
+/// The `t x (n + t + m)` matrix `Q = [M_i + M_j, N_i + N_j, L_i + L_j]` through which a
 /// model error enters [`xi_pair`]: `Xi_ij + Xi_ji` becomes `... + He(E' dJ Q)`.
 pub fn xi_pair_coupling(problem: &Problem, lp: &Loop, i: usize, j: usize) -> Vec<f64> {
-    let (n, m) = (lp.dim(), problem.inputs());
-    let d = n + N + m;
+    let (n, m, t) = (lp.dim(), problem.inputs(), problem.task());
+    let d = n + t + m;
     let sm = lp.m(i).add_scaled(1.0, &lp.m(j));
     let sn = lp.n(i).add_scaled(1.0, &lp.n(j));
     let sl = problem
         .feedforward_of(i)
         .add_scaled(1.0, &problem.feedforward_of(j));
-    let mut q = vec![0.0; N * d];
-    for r in 0..N {
+    let mut q = vec![0.0; t * d];
+    for r in 0..t {
         for c in 0..n {
             q[r * d + c] = sm.at(r, c);
         }
-        for c in 0..N {
+        for c in 0..t {
             q[r * d + n + c] = sn.at(r, c);
         }
         for c in 0..m {
-            q[r * d + n + N + c] = sl.at(r, c);
+            q[r * d + n + t + c] = sl.at(r, c);
         }
     }
     q
@@ -365,14 +395,14 @@ pub fn phi_pair(
     (s, d)
 }
 
-/// The `3 x 2n` matrix `Q = [0, T (M_i + M_j)]` through which a model error enters
+/// The `t x 2n` matrix `Q = [0, T (M_i + M_j)]` through which a model error enters
 /// [`phi_pair`]: `Phi_ij + Phi_ji` becomes `... + He(E' dJ Q)`.
 pub fn phi_pair_coupling(lp: &Loop, period: f64, i: usize, j: usize) -> Vec<f64> {
-    let n = lp.dim();
+    let (n, t) = (lp.dim(), lp.task());
     let d = 2 * n;
     let sm = lp.m(i).add_scaled(1.0, &lp.m(j));
-    let mut q = vec![0.0; N * d];
-    for r in 0..N {
+    let mut q = vec![0.0; t * d];
+    for r in 0..t {
         for c in 0..n {
             q[r * d + n + c] = period * sm.at(r, c);
         }
@@ -386,12 +416,12 @@ pub fn phi_pair_coupling(lp: &Loop, period: f64, i: usize, j: usize) -> Vec<f64>
 /// (negative where they fail).
 pub fn point_margins(
     problem: &Problem,
-    b: &Mat3,
+    b: &Dense,
     one_rule: &Loop,
     w: &[f64],
 ) -> (f64, Option<f64>, Option<f64>) {
     let one = Problem {
-        b: vec![*b],
+        b: vec![b.clone()],
         robust: Vec::new(),
         feedforward: problem.feedforward_at(w),
         ..problem.clone()
@@ -446,13 +476,39 @@ fn shifted(s: &[f64], d: usize, sign: f64, shift: f64) -> Vec<f64> {
 /// and every condition the problem adds (sampled data, robust points, decay rate,
 /// model-error bound, tendon-speed envelope).
 pub fn verify(problem: &Problem, x: &Dense, f: &[Mat3], k: &[Mat3], g: &[Mat3]) -> Certificate {
-    let lp = Loop::new(x, f, k, g);
-    let shape_ok = x.rows() == problem.state_dim()
-        && x.cols() == x.rows()
-        && f.len() == problem.rules()
-        && g.len() == problem.rules()
-        && (k.is_empty() != problem.integral)
-        && (k.is_empty() || k.len() == problem.rules());
+    let integral_ok = (k.is_empty() != problem.integral) && (k.is_empty() || k.len() == f.len());
+    let c = verify_loop(problem, &Loop::new(x, f, k, g));
+    if integral_ok {
+        c
+    } else {
+        Certificate {
+            certified: false,
+            margin: f64::NAN,
+            lambda_min_x: f64::NAN,
+            ..c
+        }
+    }
+}
+
+/// [`verify`] for a loop of any size: one rule per gain, `X` of the problem's state size,
+/// the gains with one row per column of the plants `B_i` (`t x t` in the law's rates, `R`
+/// mapping them to the tendons as the problem states; or, with `B_i = J(eta_i)` of one
+/// column per tendon, the gains in tendon space themselves).
+pub fn verify_loop(problem: &Problem, lp: &Loop) -> Certificate {
+    let x = &lp.x;
+    let (n, t) = (problem.state_dim(), problem.task());
+    let shape_ok = x.rows() == n
+        && x.cols() == n
+        && lp.fbar.len() == problem.rules()
+        && lp.g.len() == problem.rules()
+        && lp
+            .fbar
+            .iter()
+            .all(|f| f.rows() == problem.outputs() && f.cols() == n)
+        && lp
+            .g
+            .iter()
+            .all(|g| g.rows() == problem.outputs() && g.cols() == t);
     let lambda_min_x = if shape_ok {
         eigenvalues(x.as_slice(), x.rows())
             .first()
@@ -473,16 +529,16 @@ pub fn verify(problem: &Problem, x: &Dense, f: &[Mat3], k: &[Mat3], g: &[Mat3]) 
         TOLERANCE * scale_x,
     );
     let (lambda_max_xi, worst_pair) = if shape_ok {
-        check_pairs(problem, &lp, &mut tally)
+        check_pairs(problem, lp, &mut tally)
     } else {
         (f64::NAN, (1, 1))
     };
     let bounds = if shape_ok {
-        check_sampled_pairs(problem, &lp, &mut tally);
-        check_robust_points(problem, &lp, &mut tally);
-        check_bandwidth(problem, &lp, &mut tally);
-        check_ff_invariance(problem, &lp, &mut tally);
-        check_envelope(problem, &lp, &mut tally)
+        check_sampled_pairs(problem, lp, &mut tally);
+        check_robust_points(problem, lp, &mut tally);
+        check_bandwidth(problem, lp, &mut tally);
+        check_ff_invariance(problem, lp, &mut tally);
+        check_envelope(problem, lp, &mut tally)
     } else {
         EnvelopeBounds {
             gain_bound: None,
@@ -577,7 +633,7 @@ fn one_rule_points<'a>(
     };
     problem.robust.iter().enumerate().map(move |(k, pt)| {
         let one = Problem {
-            b: vec![pt.b],
+            b: vec![pt.b.clone()],
             feedforward: problem.feedforward_at(&pt.w),
             ..base.clone()
         };
@@ -607,7 +663,7 @@ fn check_robust_points(problem: &Problem, lp: &Loop, tally: &mut Tally) {
     }
 }
 
-/// `He(A_ij X + A_ji X) + 4 lambda X` (size `n`) and `Q = M_i + M_j` (3 x n), the
+/// `He(A_ij X + A_ji X) + 4 lambda X` (size `n`) and `Q = M_i + M_j` (`t x n`), the
 /// bandwidth bound's pair (docs/synthesis.md, "Bandwidth").
 pub fn bandwidth_pair(
     problem: &Problem,
@@ -657,7 +713,7 @@ pub fn invariance_pair(
     i: usize,
     j: usize,
 ) -> (Vec<f64>, usize, Vec<f64>) {
-    let (n, m) = (lp.dim(), problem.inputs());
+    let (n, m, t) = (lp.dim(), problem.inputs(), problem.task());
     let d = n + m;
     let beta = problem.decay;
     let c = (2.0 * beta * problem.invariance_level()).sqrt().recip();
@@ -668,14 +724,14 @@ pub fn invariance_pair(
         .add_scaled(1.0, &problem.feedforward_of(j));
     let sm = lp.m(i).add_scaled(1.0, &lp.m(j));
     let mut s = vec![0.0; d * d];
-    let mut q = vec![0.0; N * d];
+    let mut q = vec![0.0; t * d];
     for r in 0..n {
         for k in 0..n {
             s[r * d + k] = -(ax.at(r, k) + ax.at(k, r)) - 2.0 * beta * lp.x.at(r, k);
         }
     }
     for k in 0..m {
-        for r in 0..N {
+        for r in 0..t {
             let v = 2.0 * c * drive.at(r, k);
             s[r * d + n + k] = v;
             s[(n + k) * d + r] = v;
@@ -683,7 +739,7 @@ pub fn invariance_pair(
         }
         s[(n + k) * d + n + k] = 1.0;
     }
-    for r in 0..N {
+    for r in 0..t {
         for k in 0..n {
             q[r * d + k] = sm.at(r, k);
         }
@@ -713,7 +769,7 @@ fn check_ff_invariance(problem: &Problem, lp: &Loop, tally: &mut Tally) {
 /// What the ellipsoid of initial errors bounds.
 struct EnvelopeBounds {
     gain_bound: Option<f64>,
-    tendon_bound: Option<Vec3>,
+    tendon_bound: Option<Vec<f64>>,
     /// Whether the `eta_r` channel is present (`A_r != 0` or some `G_j != 0`).
     coupled: bool,
 }
@@ -740,7 +796,7 @@ fn check_envelope(problem: &Problem, lp: &Loop, tally: &mut Tally) -> EnvelopeBo
     // The ellipsoid E = {xi' X^-1 xi <= s} and what is bounded on it: |Fbar_jk xi| <=
     // sqrt(s (Fbar_j X Fbar_j')_kk) there, and |G_jk eta_r| <= sqrt(s_r (G_j X_e G_j')_kk)
     // for eta_r in the workspace (eta_r' X_e^-1 eta_r <= R^2 / lambda_min(X) <= s_r).
-    let coupled = !problem.a_r_is_zero() || lp.g.iter().any(|gj| mat3::max_abs(gj) != 0.0);
+    let coupled = !problem.a_r_is_zero() || lp.g.iter().any(|gj| !gj.is_zero());
     let largest = |m: &Dense| {
         eigenvalues(m.as_slice(), m.rows())
             .last()
@@ -748,11 +804,15 @@ fn check_envelope(problem: &Problem, lp: &Loop, tally: &mut Tally) -> EnvelopeBo
             .unwrap_or(f64::NAN)
             .max(0.0)
     };
+    // In tendon speeds: R [F_j K_j] and R G_j with a tendon map.
     let quads: Vec<(Dense, Dense)> = lp
         .fbar
         .iter()
         .zip(&lp.g)
-        .map(|(fj, gj)| (quad(fj, x), quad(&Dense::from_mat3(gj), &xe)))
+        .map(|(fj, gj)| {
+            let (ft, gt) = (problem.to_tendons(fj), problem.to_tendons(gj));
+            (quad(&ft, x), quad(&gt, &xe))
+        })
         .collect();
     let levels = env.map(|e| (e.level(), if coupled { e.reach_level() } else { 0.0 }));
     let gain_bound = levels.map(|(s, sr)| {
@@ -767,7 +827,9 @@ fn check_envelope(problem: &Problem, lp: &Loop, tally: &mut Tally) -> EnvelopeBo
     let speed_of =
         |j: usize, k: usize, lv| speed(&quads[j], k, lv) + problem.feedforward_speed(j, k);
     let tendon_bound = levels.map(|lv| {
-        [0, 1, 2].map(|k| (0..quads.len()).fold(0.0, |acc, j| max_nan(acc, speed_of(j, k, lv))))
+        (0..problem.tendons())
+            .map(|k| (0..quads.len()).fold(0.0, |acc, j| max_nan(acc, speed_of(j, k, lv))))
+            .collect::<Vec<f64>>()
     });
     if let (Some(e), Some(lv)) = (env, levels) {
         let s = lv.0;
@@ -784,8 +846,9 @@ fn check_envelope(problem: &Problem, lp: &Loop, tally: &mut Tally) -> EnvelopeBo
                 let k = (e.reference_input / problem.decay).powi(2);
                 let brr = problem.b_r_outer();
                 let n = lp.dim();
+                let t = problem.task();
                 let v = Dense::from_fn(n, n, |r, c| {
-                    let b = if r < N && c < N { brr[r][c] } else { 0.0 };
+                    let b = if r < t && c < t { brr.at(r, c) } else { 0.0 };
                     (0.0 + s * x.at(r, c)) + -k * b
                 });
                 lambda_min(v.as_slice(), n) / s
@@ -794,7 +857,7 @@ fn check_envelope(problem: &Problem, lp: &Loop, tally: &mut Tally) -> EnvelopeBo
             };
             tally.add(slack, Worst::Invariance, TOLERANCE * scale_x);
         }
-        if let Some(mu) = problem.max_tendon_speed {
+        if let Some(mu) = &problem.max_tendon_speed {
             for j in 0..quads.len() {
                 for (k, mu_k) in mu.iter().enumerate() {
                     let v = speed_of(j, k, lv);
@@ -875,74 +938,121 @@ pub fn grid_check(
     design: &Loop,
     n: usize,
 ) -> GridReport {
-    // Pass/fail at every point by a Cholesky factorisation of -(2 Xi) - eps2 I (cheap);
-    // eigenvalues, for the margins, only where it fails, or everywhere if nothing fails.
-    let mut one = Problem {
-        b: vec![mat3::ZERO],
-        ..problem.clone()
-    };
-    let mut matrices = Vec::new();
-    for eta in workspace.grid(n) {
-        let w = rules.weights(&eta);
-        let blended = design.blended(&w);
-        // The feedforward blended there, as the gains.
-        one.feedforward = problem.feedforward_at(&w);
-        let zero = [mat3::ZERO];
-        let offsets: &[Mat3] = if vertices.is_empty() { &zero } else { vertices };
-        for dj in offsets {
-            let Some(j) = plant(&eta) else {
-                matrices.push((eta, None));
-                continue;
-            };
-            one.b[0] = mat3::add_scaled(&j, 1.0, dj);
-            // Theorem 1's condition, with the decay rate the problem claims:
-            // -(2 Xi) - eps2 I > 0.
-            let (s, d) = xi_pair(&one, &blended, 0, 0);
-            matrices.push((eta, Some(condition(s, d, problem.eps2))));
-            // The sampled-data condition at the claimed rate: Phi - eps2 I > 0, written as
-            // -(-Phi) - eps2 I > 0.
-            if let Some(period) = problem.sample_period {
-                let (s, d) = phi_pair(&one, &blended, period, 0, 0);
-                let neg: Vec<f64> = s.iter().map(|v| -v).collect();
-                matrices.push((eta, Some(condition(neg, d, problem.eps2))));
-            }
-        }
-    }
-    // A point holds when every condition holds there at every vertex.
-    let per_point = vertices.len().max(1)
-        * if problem.sample_period.is_some() {
-            2
-        } else {
-            1
-        };
-    let points = matrices.len() / per_point;
-    let holds = matrices
-        .chunks(per_point)
-        .filter(|c| c.iter().all(|(_, e)| e.as_ref().is_some_and(|m| m.3)))
-        .count();
-    let all_hold = holds == points;
-    let mut worst = ([f64::NAN; 3], f64::INFINITY);
-    for (eta, entry) in &matrices {
-        let margin = match entry {
-            None => f64::NEG_INFINITY,
-            Some((_, _, _, true)) if !all_hold => continue,
-            Some((s, d, _, _)) => {
-                -problem.eps2 - eigenvalues(s, *d).last().copied().unwrap_or(f64::NAN)
-            }
-        };
-        if margin.is_nan() || margin < worst.1 {
-            worst = (*eta, margin);
-        }
-    }
+    let zero = [crate::mat3::ZERO];
+    let offsets: &[Mat3] = if vertices.is_empty() { &zero } else { vertices };
+    let points = workspace.grid(n).map(|eta| GridPoint {
+        w: rules.weights(&eta),
+        plants: offsets
+            .iter()
+            .map(|dj| plant(&eta).map(|j| Dense::from_mat3(&crate::mat3::add_scaled(&j, 1.0, dj))))
+            .collect(),
+        eta: eta.to_vec(),
+    });
+    let t = check_points(problem, design, points);
+    let worst = |k: usize| t.worst_point.get(k).copied().unwrap_or(f64::NAN);
     GridReport {
         n,
-        points,
-        holds,
-        fraction: holds as f64 / points.max(1) as f64,
-        worst_point: worst.0,
-        worst_margin: worst.1,
+        points: t.points,
+        holds: t.holds,
+        fraction: t.holds as f64 / t.points.max(1) as f64,
+        worst_point: [worst(0), worst(1), worst(2)],
+        worst_margin: t.worst_margin,
         conditions: grid_conditions(problem),
         model_error_vertices: vertices.len(),
+    }
+}
+
+/// One point of a grid check: where it is (for the report), the rule weights there, and the
+/// plant at each model-error vertex (`None` where it cannot be evaluated: the point fails).
+#[derive(Debug, Clone)]
+pub struct GridPoint {
+    /// The point.
+    pub eta: Vec<f64>,
+    /// The rule weights there.
+    pub w: Vec<f64>,
+    /// The plant `J(eta) + D_k` at each vertex.
+    pub plants: Vec<Option<Dense>>,
+}
+
+/// What [`check_points`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridTally {
+    /// Points checked.
+    pub points: usize,
+    /// Points where every condition holds at every vertex.
+    pub holds: usize,
+    /// The point of the smallest margin (among the failing points when some fail).
+    pub worst_point: Vec<f64>,
+    /// Its margin (negative where a condition fails; `-inf` where the plant fails).
+    pub worst_margin: f64,
+}
+
+/// Theorem 1's condition (with the decay rate claimed) and, with a sample rate, the
+/// sampled-data condition at each of `points` with its plants and the gains blended by its
+/// weights: `lambda_max(2 Xi(eta)) <= -eps2` and `lambda_min(Phi(eta)) >= eps2`, each decided
+/// by a Cholesky factorisation within [`TOLERANCE`], its margin by the eigenvalues. One
+/// point at a time: the memory does not grow with the grid.
+pub fn check_points(
+    problem: &Problem,
+    design: &Loop,
+    points: impl Iterator<Item = GridPoint>,
+) -> GridTally {
+    // The one-rule problem of a point: its plant, the feedforward blended there.
+    let mut one = Problem {
+        b: vec![Dense::zeros(problem.task(), problem.outputs())],
+        robust: Vec::new(),
+        ..problem.clone()
+    };
+    let (mut count, mut holds) = (0, 0);
+    let mut worst_all = (Vec::new(), f64::INFINITY);
+    let mut worst_failing = (Vec::new(), f64::INFINITY);
+    for pt in points {
+        let blended = design.blended(&pt.w);
+        one.feedforward = problem.feedforward_at(&pt.w);
+        let mut ok = true;
+        for plant in &pt.plants {
+            let Some(b) = plant else {
+                ok = false;
+                keep_least(&mut worst_failing, &pt.eta, f64::NEG_INFINITY);
+                continue;
+            };
+            one.b[0] = b.clone();
+            let (s, d) = xi_pair(&one, &blended, 0, 0);
+            let mut matrices = vec![(s, d)];
+            if let Some(period) = problem.sample_period {
+                let (s, d) = phi_pair(&one, &blended, period, 0, 0);
+                matrices.push((s.iter().map(|v| -v).collect(), d));
+            }
+            for (s, d) in matrices {
+                let (s, d, _, holds_here) = condition(s, d, problem.eps2);
+                let margin = -problem.eps2 - eigenvalues(&s, d).last().copied().unwrap_or(f64::NAN);
+                keep_least(&mut worst_all, &pt.eta, margin);
+                if !holds_here {
+                    ok = false;
+                    keep_least(&mut worst_failing, &pt.eta, margin);
+                }
+            }
+        }
+        count += 1;
+        holds += usize::from(ok);
+    }
+    let (worst_point, worst_margin) = if holds == count {
+        worst_all
+    } else {
+        worst_failing
+    };
+    GridTally {
+        points: count,
+        holds,
+        worst_point,
+        worst_margin,
+    }
+}
+
+/// Keeps `(eta, margin)` in `worst` when its margin is smaller (or NaN).
+fn keep_least(worst: &mut (Vec<f64>, f64), eta: &[f64], margin: f64) {
+    if margin.is_nan() || margin < worst.1 {
+        *worst = (eta.to_vec(), margin);
     }
 }
 

@@ -424,7 +424,8 @@ def test_check_reads_any_arm_as_synth_check_does(tmp_path):
         arcsynth.check(bad)
     assert e.value.field == "section[1].tendon_angles_deg"
     assert "expected 3 to 8 tendon angles, found 2" in e.value.errors[0]["message"]
-    # The synthesis takes one section of three tendons so far: Spec.load refuses the arm.
+    # Spec (solve, certify, simulate) takes one section of three tendons so far: Spec.load
+    # refuses the arm; `synth solve` designs it.
     with pytest.raises(arcsynth.SpecError) as e:
         arcsynth.Spec.load(path)
     assert e.value.field == "section"

@@ -35,7 +35,7 @@ fn whole(root: &Path, name: &str) {
     let (spec, file) = load(root, name);
     let claimed = file.certificate.as_ref().and_then(|c| c.decay_rate);
     let problem = synth::synthesis::judged_problem(&spec, claimed);
-    let x = file.certificate.as_ref().unwrap().x;
+    let x = file.certificate.as_ref().unwrap().x.clone();
     let (f, g) = (file.f(), file.g());
     let settings = ProofSettings::default();
     let (mut times, mut last) = (Vec::new(), None);
@@ -61,7 +61,7 @@ fn main() {
     whole(root, "paper_line");
     let (spec, file) = load(root, "paper_line");
     let problem = synth::synthesis::judged_problem(&spec, None);
-    let x = file.certificate.as_ref().unwrap().x;
+    let x = &file.certificate.as_ref().unwrap().x;
     let (f, g) = (file.f(), file.g());
     let held = synth::synthesis::module_gains(&spec, &f, &[], &g).unwrap();
     let eta = [0.045, 0.0, 0.08];

@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 
 use crate::emit;
 
+mod arm;
 mod json;
 mod mode;
 mod outcome;
@@ -97,6 +98,10 @@ it defaults to the --out folder when --out is given). The files are written as o
 exclusive temporaries renamed together once all are written, under a lock on the output
 folders; no output may be the spec itself. A problem estimated too large for the machine
 is refused before it is built (specs/README.md, \"Limits\").
+
+A spec of any arm ([[section]]: several sections, four or more tendons) is solved in the
+law's consistent rates and its gains file holds the law in tendon space, checked there as
+written (docs/synthesis.md, \"Any arm\"); no module is rendered for it yet.
 
 Outcomes: certified (exit 0), infeasible (4: says which sigma/eps were used and what to
 relax), solver trouble (5), not certified (6), too large or invalid (3).")]
@@ -463,8 +468,7 @@ fn lmi_text(
 }
 
 /// `synth check` of an arm given by `[[section]]`: the arm, its fuzzy model and fidelity,
-/// and the LMI problem a solve of it would build (an estimate: `synth solve` designs for
-/// one section of three tendons so far).
+/// and the LMI problem a solve of it would build, with its estimate.
 fn check_arm(
     path: &Path,
     source: String,
@@ -481,7 +485,7 @@ fn check_arm(
         }
     };
     let report = crate::report::arm::ArmCheckReport::new(&spec);
-    let note = "  (synth solve designs for one section of three tendons so far: this is the solve it would make, estimated by the model fitted on one section of three)\n";
+    let note = "  (the estimate is the model fitted on one section of three tendons; docs/performance.md has measured solves of arms)\n";
     let text = report.to_text();
     check_output(
         &report,
@@ -494,7 +498,11 @@ fn check_arm(
 }
 
 fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<Verdict, CliError> {
-    let spec = Spec::load(path)?;
+    let source = crate::diag::read_input(path, "spec")?;
+    if crate::spec::arm::has_sections(&source) {
+        return arm::solve(path, &source, dirs, json, io);
+    }
+    let spec = Spec::parse(path, source)?;
     let out_dir = dirs.out.as_path();
     let (code_dir, c_dir) = (dirs.code.as_deref(), dirs.c_for(&spec));
     let c_dir = c_dir.as_deref();
@@ -1020,7 +1028,7 @@ fn optimum_text(spec: &Spec, design: &synthesis::Design, invariance: Option<&str
         _ => {}
     }
     if let (Some(b), Some(r0)) = (
-        design.certificate.tendon_bound,
+        design.certificate.tendon_bound.as_deref(),
         spec.synthesis.max_initial_error,
     ) {
         let limit = spec.synthesis.max_tendon_speed.map_or(String::new(), |mu| {
@@ -1128,7 +1136,7 @@ fn certify(
         .map_err(|e| CliError::TooLarge(format!("{}: {e}", crate::diag::shown(path))))?;
     let (f, k, g) = (file.f(), file.k(), file.g());
     // One witness X behind every claim (the file's, when it carries the certificate).
-    let file_x = file.certificate.as_ref().map(|c| c.x);
+    let file_x = file.certificate.as_ref().map(|c| c.x.clone());
     let judged = synthesis::judge(
         &problem,
         (&f, &k, &g),
@@ -1343,7 +1351,7 @@ fn certify_json<'a>(
             .map(synthesis::SynthesisError::for_given_gains),
         eps2: spec.synthesis.eps2,
         x_max: r.x_max,
-        x: j.x,
+        x: j.x.clone(),
         margin: c.margin,
         worst: c.worst.to_string(),
         lambda_min_x: c.lambda_min_x,

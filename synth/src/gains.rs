@@ -8,6 +8,8 @@
 //! temporary file renamed into place) and deterministic: the same design gives the same
 //! bytes.
 
+pub mod arm;
+
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -223,7 +225,7 @@ impl RenderedCheck {
             certified: c.certified,
             margin: c.margin,
             worst: c.worst.to_string(),
-            tendon_bound: c.tendon_bound,
+            tendon_bound: c.tendon_bound.as_deref().and_then(crate::mat3::vec3),
             error_bound: held.command_error,
             gain_error: fixed.then(|| {
                 held.absolute
@@ -366,7 +368,7 @@ impl GainsFile {
                 lambda_min_x: c.lambda_min_x,
                 lambda_max_xi: c.lambda_max_xi,
                 tolerance: c.tolerance,
-                x: d.x,
+                x: d.x.clone(),
                 sample_rate_hz: s.sample_rate_hz,
                 true_jacobian: s
                     .certify_grid
@@ -379,7 +381,7 @@ impl GainsFile {
                 model_error_bound: s.model_error_bound,
                 max_initial_error: s.max_initial_error,
                 max_tendon_speed: s.max_tendon_speed,
-                tendon_bound: c.tendon_bound,
+                tendon_bound: c.tendon_bound.as_deref().and_then(crate::mat3::vec3),
                 envelope_invariance: c.envelope_invariant.map(|p| {
                     match (p, problem.feedforward.is_empty()) {
                         (true, true) => "proved",
@@ -414,7 +416,7 @@ impl GainsFile {
                     f: *f,
                     k: d.k.get(j).copied(),
                     g: *g,
-                    l: d.l.get(j).copied(),
+                    l: d.l.get(j).cloned(),
                 })
                 .collect(),
         }
@@ -464,7 +466,7 @@ impl GainsFile {
 
     /// `L_j`, in rule order; empty when no rule has one (no feedforward).
     pub fn l(&self) -> Vec<Dense> {
-        self.rule.iter().filter_map(|r| r.l).collect()
+        self.rule.iter().filter_map(|r| r.l.clone()).collect()
     }
 
     /// The problem the file's gains are judged against: every level from the spec

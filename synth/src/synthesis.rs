@@ -6,6 +6,7 @@
 //! other outcome is a typed [`SynthesisError`] with its own message and exit code.
 //! [`certify`] decides whether given gains carry the certificate.
 
+pub mod arm;
 pub mod modal;
 
 use std::fmt;
@@ -58,19 +59,49 @@ pub struct SolverRun {
     pub cones: usize,
 }
 
-/// A certified design.
+/// A gain matrix as a design holds it: [`Mat3`] for one section of three tendons, [`Dense`]
+/// (`t x t`, in the law's rates) for any arm.
+pub trait GainMatrix: Clone {
+    /// From a `t x t` gain.
+    fn from_dense(d: &Dense) -> Self;
+    /// As a `t x t` gain.
+    fn to_dense(&self) -> Dense;
+}
+
+impl GainMatrix for Mat3 {
+    fn from_dense(d: &Dense) -> Self {
+        d.block3(0, 0)
+    }
+
+    fn to_dense(&self) -> Dense {
+        Dense::from_mat3(self)
+    }
+}
+
+impl GainMatrix for Dense {
+    fn from_dense(d: &Dense) -> Self {
+        d.clone()
+    }
+
+    fn to_dense(&self) -> Dense {
+        self.clone()
+    }
+}
+
+/// A certified design: gains `G` ([`Mat3`] for one section, [`Dense`] for any arm) at
+/// operating points `P` ([`Vec3`] for one section, the arm's `3 S` coordinates otherwise).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Design {
+pub struct Design<G = Mat3, P = Vec3> {
     /// Operating points, one per rule.
-    pub points: Vec<Vec3>,
-    /// Lyapunov matrix `X` (`n x n`: 3 x 3, or 6 x 6 with integral action).
+    pub points: Vec<P>,
+    /// Lyapunov matrix `X` (`n x n`: `t x t`, or `2t x 2t` with integral action).
     pub x: Dense,
     /// `F_j`.
-    pub f: Vec<Mat3>,
+    pub f: Vec<G>,
     /// `K_j`, the integral gains (integral action; empty without).
-    pub k: Vec<Mat3>,
+    pub k: Vec<G>,
     /// `G_j` (exactly 0 when `N_j` was dropped).
-    pub g: Vec<Mat3>,
+    pub g: Vec<G>,
     /// `L_j`, the feedforward of `r` (3 x m; empty without, docs/synthesis.md).
     pub l: Vec<Dense>,
     /// Whether `N_j` and the `eta_r` block were dropped (`A_r = 0`).
@@ -85,12 +116,15 @@ pub struct Design {
     pub optimum: Optimum,
 }
 
-impl Design {
+impl<G: GainMatrix, P> Design<G, P> {
     /// The loop the checks read.
     pub fn gains(&self) -> verify::Loop {
-        verify::Loop::new(&self.x, &self.f, &self.k, &self.g)
+        let dense = |ms: &[G]| ms.iter().map(G::to_dense).collect::<Vec<_>>();
+        verify::Loop::of(&self.x, &dense(&self.f), &dense(&self.k), &dense(&self.g))
     }
+}
 
+impl Design {
     /// `X` as a 3 x 3 matrix, for a P design (`None` with integral action).
     pub fn x3(&self) -> Option<Mat3> {
         (self.x.rows() == 3).then(|| self.x.block3(0, 0))
@@ -139,9 +173,16 @@ pub fn problem_of(spec: &Spec) -> Problem {
 /// [`problem_of`] without the robust points (cheap: nothing is evaluated on the grid).
 fn base_problem(spec: &Spec) -> Problem {
     Problem {
-        b: spec.model.local.iter().map(|m| m.b).collect(),
-        a_r: spec.reference.a_r,
-        b_r: spec.reference.b_r.clone(),
+        b: spec
+            .model
+            .local
+            .iter()
+            .map(|m| Dense::from_mat3(&m.b))
+            .collect(),
+        a_r: Dense::from_mat3(&spec.reference.a_r),
+        b_r: Dense::from_fn(3, spec.reference.b_r[0].len(), |r, c| {
+            spec.reference.b_r[r][c]
+        }),
         sigma1: spec.synthesis.sigma1,
         sigma2: spec.synthesis.sigma2,
         eps1: spec.synthesis.eps1,
@@ -163,7 +204,8 @@ fn base_problem(spec: &Spec) -> Problem {
                 .map(|v| v.iter().map(|a| a * a).sum::<f64>().sqrt())
                 .fold(0.0, f64::max),
         }),
-        max_tendon_speed: spec.synthesis.max_tendon_speed,
+        max_tendon_speed: spec.synthesis.max_tendon_speed.map(|m| m.to_vec()),
+        tendon_map: None,
         model_error_bound: spec.synthesis.model_error_bound,
         objective: spec.synthesis.objective,
         integral: spec.synthesis.integral,
@@ -207,7 +249,7 @@ pub fn robust_points_at(
             out.push(lmi::RobustPoint {
                 eta,
                 w: w.clone(),
-                b: crate::mat3::add_scaled(&j, 1.0, d),
+                b: Dense::from_mat3(&crate::mat3::add_scaled(&j, 1.0, d)),
             });
         }
     }
@@ -369,37 +411,28 @@ pub fn plan(
 /// The SDP of round `round` of a solve of the arm of `spec` ([`robust_count`] on its
 /// `3 S`-dimensional workspace).
 pub fn arm_dims_of_round(spec: &ArmSpec, round: usize) -> lmi::Dims {
-    let s = &spec.synthesis;
-    let envelope = s.max_initial_error.is_some();
-    let a_r_zero = spec.reference.a_r.max_abs() == 0.0;
-    let objective = s.objective;
     lmi::Dims {
-        task: spec.task(),
-        tendons: spec.model.arm.tendons(),
-        rules: spec.model.len(),
-        inputs: spec.reference.b_r.cols(),
-        coupled: !a_r_zero,
-        robust: robust_count(s, spec.task() as u32, round),
-        sampled: s.sample_rate_hz.is_some(),
-        norm_bound: s.model_error_bound.is_some_and(|d| d > 0.0),
-        tendon_rows: s.max_tendon_speed.is_some() && envelope,
-        min_gain: objective == lmi::Objective::MinGain,
-        invariance: envelope
-            && a_r_zero
-            && spec.reference.b_r.max_abs() > 0.0
-            && (s.decay_rate > 0.0 || objective == lmi::Objective::MaxDecay),
-        integral: s.integral,
-        bandwidth: s.max_bandwidth.is_some(),
-        feedforward: false,
+        robust: robust_count(&spec.synthesis, spec.task() as u32, round),
+        ..lmi::Dims::of(&arm::base_problem(spec))
     }
 }
 
+/// The memory of an arm's solve over the model fitted on one section: measured 2.4 and 2.65
+/// times the estimate for two sections of 36 and 64 rules (docs/performance.md), so the
+/// estimate is scaled by this before the budget judges it.
+pub const ARM_BYTES_FACTOR: f64 = 3.0;
+
 /// What a solve of the arm of `spec` would ask of the solver: the largest SDP, the solves, and
-/// the estimate of them all ([`plan`]).
+/// the estimate of them all ([`plan`]; the memory scaled by [`ARM_BYTES_FACTOR`]).
 pub fn arm_solve_plan(spec: &ArmSpec) -> (lmi::SdpSize, usize, crate::budget::SolveEstimate) {
-    plan(spec.synthesis.objective, spec.synthesis.refine, |r| {
+    let (size, solves, estimate) = plan(spec.synthesis.objective, spec.synthesis.refine, |r| {
         arm_dims_of_round(spec, r)
-    })
+    });
+    let estimate = crate::budget::SolveEstimate {
+        bytes: estimate.bytes * ARM_BYTES_FACTOR,
+        ..estimate
+    };
+    (size, solves, estimate)
 }
 
 /// Largest decay rate (1/s) the max-decay bisection tries.
@@ -484,7 +517,7 @@ impl Levels {
                 "the norm-bound model error ||dJ||_2 <= {delta} (synthesis.model_error_bound: a smaller bound relaxes it; no controller is robust to a dJ as large as the smallest singular value of J)"
             ));
         }
-        if let (Some(mu), Some(e)) = (p.max_tendon_speed, p.envelope.as_ref()) {
+        if let (Some(mu), Some(e)) = (&p.max_tendon_speed, p.envelope.as_ref()) {
             added.push(format!(
                 "the tendon-speed limit {:?} m/s for initial errors up to {} m (synthesis.max_tendon_speed, max_initial_error: a higher limit or a smaller initial error relaxes it)",
                 mu, e.initial_error
@@ -628,13 +661,23 @@ fn solved(
     }
 }
 
-/// Synthesises certified gains for `problem` with its objective: one solve for
-/// feasibility and min-gain, a bisection on the decay rate for max-decay.
+/// Synthesises certified gains for `problem` (one section) with its objective: one solve
+/// for feasibility and min-gain, a bisection on the decay rate for max-decay.
 pub fn synthesize(
     problem: &Problem,
     points: &[Vec3],
     settings: &SolveSettings,
 ) -> Result<Design, SynthesisError> {
+    synthesize_as(problem, points, settings)
+}
+
+/// [`synthesize`] for a problem of any size, its gains held as `G` (`Dense` for an arm) and
+/// its operating points as `P`.
+pub fn synthesize_as<G: GainMatrix, P: Clone>(
+    problem: &Problem,
+    points: &[P],
+    settings: &SolveSettings,
+) -> Result<Design<G, P>, SynthesisError> {
     match problem.objective {
         Objective::Feasibility | Objective::MinGain => {
             let (mut design, gamma2) = synthesize_once(problem, points, settings)?;
@@ -650,11 +693,11 @@ pub fn synthesize(
 /// of docs/synthesis.md). Brackets from `alpha = 1` by factors of 4, then halves the
 /// bracket until `hi - lo <= decay_rel_tol * lo`. A step that gives no certified design
 /// (infeasible, solver trouble, or not certified) counts as above the optimum.
-fn max_decay(
+fn max_decay<G: GainMatrix, P: Clone>(
     problem: &Problem,
-    points: &[Vec3],
+    points: &[P],
     settings: &SolveSettings,
-) -> Result<Design, SynthesisError> {
+) -> Result<Design<G, P>, SynthesisError> {
     let solves = std::cell::Cell::new(0usize);
     // One feasibility solve at a fixed rate.
     let at = |alpha: f64| {
@@ -666,7 +709,7 @@ fn max_decay(
         };
         synthesize_once(&p, points, settings).map(|(d, _)| d)
     };
-    let attempt = |alpha: f64| -> Result<Option<Design>, SynthesisError> {
+    let attempt = |alpha: f64| -> Result<Option<Design<G, P>>, SynthesisError> {
         match at(alpha) {
             Ok(d) => Ok(Some(d)),
             Err(SynthesisError::Setup(e)) => Err(SynthesisError::Setup(e)),
@@ -724,28 +767,35 @@ fn max_decay(
 
 /// One solve of `problem`'s LMIs (its decay rate fixed; min-gain minimises `gamma^2`) and
 /// the independent check; with the solver's `gamma^2` for min-gain.
-fn synthesize_once(
+fn synthesize_once<G: GainMatrix, P: Clone>(
     problem: &Problem,
-    points: &[Vec3],
+    points: &[P],
     settings: &SolveSettings,
-) -> Result<(Design, Option<f64>), SynthesisError> {
+) -> Result<(Design<G, P>, Option<f64>), SynthesisError> {
     let sdp = lmi::build(problem, Mode::Design, settings);
     let (sol, solver) = solved(problem, &sdp, settings)?;
-    let Some((f, k, g)) = gains_of(problem, &sol, sdp.coupled()) else {
+    let Some((f, k, g)) = dense_gains_of(problem, &sol, sdp.coupled()) else {
         // X is not positive definite: the check below would say so too.
-        let zeros = vec![ZERO; problem.rules()];
+        let t = problem.task();
+        let zeros = vec![Dense::zeros(t, t); problem.rules()];
         let k = if problem.integral {
             zeros.clone()
         } else {
             Vec::new()
         };
-        let certificate = verify::verify(problem, &sol.x, &zeros, &k, &zeros);
+        let certificate =
+            verify::verify_loop(problem, &verify::Loop::of(&sol.x, &zeros, &k, &zeros));
         return Err(SynthesisError::NotCertified {
             solver,
             certificate: Box::new(certificate),
         });
     };
-    let certificate = verify::verify(problem, &sol.x, &f, &k, &g);
+    // The gains as the design holds them, and the check of exactly those.
+    let held = |ms: Vec<Dense>| ms.iter().map(G::from_dense).collect::<Vec<G>>();
+    let (f, k, g) = (held(f), held(k), held(g));
+    let dense = |ms: &[G]| ms.iter().map(G::to_dense).collect::<Vec<_>>();
+    let lp = verify::Loop::of(&sol.x, &dense(&f), &dense(&k), &dense(&g));
+    let certificate = verify::verify_loop(problem, &lp);
     if !certificate.certified {
         return Err(SynthesisError::NotCertified {
             solver,
@@ -780,31 +830,32 @@ fn synthesize_once(
     ))
 }
 
-/// The gains of a solution: `[F_j K_j] = M_j X^-1` (split after the third column with
-/// integral action, `K_j` empty without) and `G_j = N_j X_e^-1` (0 when `N_j` was dropped);
-/// `None` unless `X` is positive definite.
-fn gains_of(
+/// The gains of a solution of any task size `t`: `[F_j K_j] = M_j X^-1` (split after the
+/// `t`-th column with integral action, `K_j` empty without) and `G_j = N_j X_e^-1` (0 when
+/// `N_j` was dropped), each `t x t`; `None` unless `X` is positive definite.
+pub fn dense_gains_of(
     problem: &Problem,
     sol: &lmi::Solution,
     coupled: bool,
-) -> Option<(Vec<Mat3>, Vec<Mat3>, Vec<Mat3>)> {
+) -> Option<(Vec<Dense>, Vec<Dense>, Vec<Dense>)> {
+    let t = problem.task();
     let mut f = Vec::with_capacity(problem.rules());
     let mut k = Vec::new();
     for m in &sol.m {
         let fbar = m.right_divide(&sol.x)?;
-        f.push(fbar.block3(0, 0));
+        f.push(fbar.block(0, 0, t, t));
         if problem.integral {
-            k.push(fbar.block3(0, 3));
+            k.push(fbar.block(0, t, t, t));
         }
     }
     let g = if coupled {
-        let xe = sol.x.block3(0, 0);
+        let xe = sol.x.block(0, 0, t, t);
         sol.n
             .iter()
-            .map(|n| right_divide(n, &xe))
-            .collect::<Option<Vec<Mat3>>>()?
+            .map(|n| n.right_divide(&xe))
+            .collect::<Option<Vec<Dense>>>()?
     } else {
-        vec![ZERO; problem.rules()]
+        vec![Dense::zeros(t, t); problem.rules()]
     };
     Some((f, k, g))
 }
@@ -836,7 +887,15 @@ pub fn certify(
     x_max: f64,
     settings: &SolveSettings,
 ) -> Result<CertifyReport, SynthesisError> {
-    let sdp = lmi::build(problem, Mode::Certify { f, k, g, x_max }, settings);
+    let dense = |ms: &[Mat3]| ms.iter().map(Dense::from_mat3).collect::<Vec<_>>();
+    let (fd, kd, gd) = (dense(f), dense(k), dense(g));
+    let mode = Mode::Certify {
+        f: &fd,
+        k: &kd,
+        g: &gd,
+        x_max,
+    };
+    let sdp = lmi::build(problem, mode, settings);
     let (sol, solver) = solved(problem, &sdp, settings)?;
     let certificate = verify::verify(problem, &sol.x, f, k, g);
     Ok(CertifyReport {
@@ -885,14 +944,16 @@ pub fn judge(
     let (f, k, g) = gains;
     let own = file_x
         .filter(|x| x.rows() == problem.state_dim() && x.cols() == x.rows() && x.is_finite())
-        .map(|x| (*x, verify::verify(problem, x, f, k, g)));
+        .map(|x| (x.clone(), verify::verify(problem, x, f, k, g)));
     let search = certify(problem, gains, x_max, settings);
     let (x, witness, certificate) = match (own, &search) {
         (Some((x, c)), _) if c.certified => (x, Witness::File, c),
-        (_, Ok(r)) if r.certificate.certified => (r.x, Witness::Search, r.certificate.clone()),
+        (_, Ok(r)) if r.certificate.certified => {
+            (r.x.clone(), Witness::Search, r.certificate.clone())
+        }
         // Nothing certified: the file's X, whose failures are the file's own claims.
         (Some((x, c)), _) => (x, Witness::File, c),
-        (None, Ok(r)) => (r.x, Witness::Search, r.certificate.clone()),
+        (None, Ok(r)) => (r.x.clone(), Witness::Search, r.certificate.clone()),
         (None, Err(e)) => return Err(e.clone()),
     };
     Ok(Judgement {
@@ -989,7 +1050,7 @@ pub fn held_feedforward(spec: &Spec, l: &[Dense]) -> Vec<Dense> {
         crate::spec::FloatType::F32 => {
             Dense::from_fn(l.rows(), l.cols(), |r, c| f64::from(l.at(r, c) as f32))
         }
-        _ => *l,
+        _ => l.clone(),
     };
     l.iter().map(round).collect()
 }
@@ -1014,7 +1075,7 @@ pub fn prove(
         rules: &spec.model.rules,
         workspace: spec.workspace.axes(),
         vertices: &spec.synthesis.model_error_vertices,
-        x: *x,
+        x,
         f: &held.f,
         k: &held.k,
         g: &held.g,

@@ -6,6 +6,7 @@
 use faer::{Mat, Side};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+use synth::dense::Dense;
 use synth::kinematics::Manipulator;
 use synth::lmi::{Envelope, Objective, Problem, SolveSettings};
 use synth::mat3::{self, Mat3, Vec3};
@@ -14,10 +15,10 @@ use synth::verify;
 
 const B_R: [f64; 3] = [-0.0005, -0.002, 0.00175];
 
-fn problem(b: Vec<Mat3>) -> Problem {
+fn problem(b: &[Mat3]) -> Problem {
     Problem {
-        b,
-        b_r: B_R.map(|v| vec![v]),
+        b: b.iter().map(Dense::from_mat3).collect(),
+        b_r: Dense::from_rows(&B_R.map(|v| vec![v])),
         sigma1: 0.1,
         sigma2: 0.1,
         ..Problem::default()
@@ -61,7 +62,10 @@ fn holds_for_sampled_model_errors(p: &Problem, d: &Design, delta: f64, draws: &[
     for k in 0..draws.len() / 9 {
         let dj = with_norm(&draws[9 * k..9 * k + 9], delta);
         let perturbed = Problem {
-            b: p.b.iter().map(|b| mat3::add_scaled(b, 1.0, &dj)).collect(),
+            b: p.b
+                .iter()
+                .map(|b| Dense::from_mat3(&mat3::add_scaled(&b.block3(0, 0), 1.0, &dj)))
+                .collect(),
             model_error_bound: None,
             ..p.clone()
         };
@@ -72,7 +76,7 @@ fn holds_for_sampled_model_errors(p: &Problem, d: &Design, delta: f64, draws: &[
                     return false;
                 }
             }
-            let a = mat3::spectral_abscissa(&mat3::mul(&perturbed.b[j], &d.f[j]));
+            let a = mat3::spectral_abscissa(&mat3::mul(&perturbed.b[j].block3(0, 0), &d.f[j]));
             if a > -p.decay * (1.0 - 1e-6) {
                 return false;
             }
@@ -100,7 +104,7 @@ fn designs_with_a_decay_rate_and_a_norm_bound_hold_for_random_model_errors() {
             let p = Problem {
                 decay: alpha,
                 model_error_bound: Some(delta),
-                ..problem(b)
+                ..problem(&b)
             };
             match synthesize(&p, &points, &SolveSettings::default()) {
                 Ok(d) => {
@@ -151,8 +155,8 @@ fn designs_with_a_tendon_limit_keep_it_on_the_ellipsoid() {
             let p = Problem {
                 decay: alpha,
                 envelope: Some(env),
-                max_tendon_speed: Some([mu, mu, 0.5 * mu]),
-                ..problem(b)
+                max_tendon_speed: Some(vec![mu, mu, 0.5 * mu]),
+                ..problem(&b)
             };
             match synthesize(&p, &points, &SolveSettings::default()) {
                 Ok(d) => {
@@ -210,8 +214,8 @@ fn a_too_tight_tendon_limit_is_infeasible_and_named() {
             reference_input: 1.0,
             reference_reach: 0.2,
         }),
-        max_tendon_speed: Some([1e-4; 3]),
-        ..problem(b)
+        max_tendon_speed: Some(vec![1e-4; 3]),
+        ..problem(&b)
     };
     infeasible_naming(
         &p,
@@ -237,7 +241,7 @@ fn a_too_large_norm_bound_is_infeasible_and_named() {
     let (points, b) = two_rule_line();
     let p = Problem {
         model_error_bound: Some(0.6),
-        ..problem(b)
+        ..problem(&b)
     };
     infeasible_naming(
         &p,
@@ -255,7 +259,7 @@ fn max_decay_brackets_the_optimum() {
     let p = Problem {
         objective: Objective::MaxDecay,
         sample_period: Some(1.0 / 40.0),
-        ..problem(b)
+        ..problem(&b)
     };
     let settings = SolveSettings::default();
     let d = synthesize(&p, &points, &settings).unwrap();
@@ -286,7 +290,7 @@ fn max_decay_brackets_the_optimum() {
     assert!(synthesize(&above, &points, &settings).is_err());
     // Each local loop decays at least at lo.
     for (bj, fj) in p.b.iter().zip(&d.f) {
-        assert!(mat3::spectral_abscissa(&mat3::mul(bj, fj)) <= -lo * (1.0 - 1e-6));
+        assert!(mat3::spectral_abscissa(&mat3::mul(&bj.block3(0, 0), fj)) <= -lo * (1.0 - 1e-6));
     }
 }
 
@@ -303,7 +307,7 @@ fn min_gain_is_no_larger_than_feasibility() {
     let base = Problem {
         decay: 0.3,
         envelope: Some(env),
-        ..problem(b)
+        ..problem(&b)
     };
     let settings = SolveSettings::default();
     let feas = synthesize(&base, &points, &settings).unwrap();
@@ -344,12 +348,12 @@ fn with_a_reference_state_the_feedforward_counts_in_the_tendon_limit() {
     let s = env.level();
     let mu = 2.0;
     let p = Problem {
-        a_r: [[0.0, -0.1, 0.0], [0.1, 0.0, 0.0], [0.0, 0.0, -0.1]],
+        a_r: Dense::from_mat3(&[[0.0, -0.1, 0.0], [0.1, 0.0, 0.0], [0.0, 0.0, -0.1]]),
         sigma1: 1.0,
         sigma2: 1.0,
         envelope: Some(env),
-        max_tendon_speed: Some([mu; 3]),
-        ..problem(b)
+        max_tendon_speed: Some(vec![mu; 3]),
+        ..problem(&b)
     };
     let d = synthesize(&p, &points, &SolveSettings::default()).unwrap();
     assert_eq!(d.certificate.envelope_invariant, Some(false));

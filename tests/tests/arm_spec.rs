@@ -3,7 +3,7 @@
 //! tendons written so means what `[manipulator]` means, every bad field is located, and
 //! the commands that design refuse them.
 
-use arcsynth_tests::{root, spec, synth, temp_spec};
+use arcsynth_tests::{PAPER_LINE_SECTION, root, spec, synth, temp_spec};
 use serde_json::Value;
 use synth::exit;
 
@@ -43,14 +43,15 @@ fn a_two_section_arm_is_checked_and_its_solve_estimated() {
     }
     let lmi = &v["lmi"];
     // The cones counted by hand for n = 6, A_r = 0 (no N_j), one reference input, 40 Hz and
-    // the tendon limit: X >= eps1 I (6 x 6); per pair i <= j (666 of them) Xi (6 + 1) and
+    // the tendon limit: X >= eps1 I and the ellipsoid's invariance X >= k B_r B_r' (6 x 6
+    // each: a decay rate, r = 1 by default); per pair i <= j (666 of them) Xi (6 + 1) and
     // the sampled-data condition (2 n = 12); per rule and tendon a row bound (6 + 1).
     let svec = |d: u64| d * (d + 1) / 2;
     let (pairs, rows_per_limit) = (36 * 37 / 2, 36 * 6);
-    assert_eq!(lmi["cones"], 1 + 2 * pairs + rows_per_limit, "{lmi}");
+    assert_eq!(lmi["cones"], 2 + 2 * pairs + rows_per_limit, "{lmi}");
     assert_eq!(
         lmi["rows"],
-        svec(6) + pairs * (svec(7) + svec(12)) + rows_per_limit * svec(7),
+        2 * svec(6) + pairs * (svec(7) + svec(12)) + rows_per_limit * svec(7),
         "{lmi}"
     );
     assert!(lmi["estimated_seconds"].as_f64().unwrap() > 0.0, "{lmi}");
@@ -87,27 +88,8 @@ fn four_tendons_at_right_angles_are_checked() {
 #[test]
 fn one_section_of_three_tendons_means_what_manipulator_means() {
     let dir = tempfile::tempdir().unwrap();
-    let arm = r#"name = "paper_line_section"
-
-[fuzzy]
-fidelity_grid = 41
-
-[[section]]
-d = 0.005
-tendon_angles_deg = [90.0, 210.0, 330.0]
-workspace = { x = [0.015, 0.075], y = [-0.075, 0.075], z = [0.015, 0.15] }
-fuzzy = { x = { values = [0.015, 0.075], breaks = [0.045], widths = [0.0045] }, y = { values = [-0.075, 0.0, 0.075], breaks = [-0.03, 0.03], widths = [0.0075, 0.0075] }, z = { values = [0.075] } }
-
-[reference]
-b_r = [[-0.0005], [-0.002], [0.00175]]
-initial = [0.06, 0.06, 0.03]
-schedule = [{ from = 0.0, r = [1.0] }, { from = 60.0, r = [0.0] }]
-
-[synthesis]
-sigma1 = 0.1
-sigma2 = 0.1
-"#;
-    let a = check_json(&temp_spec(&dir, "arm.toml", arm));
+    // One section's fidelity grid is 41 per axis by default, as paper_line's.
+    let a = check_json(&temp_spec(&dir, "arm.toml", PAPER_LINE_SECTION));
     let p = check_json(&spec("paper_line.toml"));
     assert_eq!(a["rules"], p["rules"]);
     let (am, pm) = (
@@ -273,27 +255,55 @@ fn bad_arm_fields_are_located() {
     );
 }
 
-/// The commands that design, certify or simulate refuse an arm given by `[[section]]`,
-/// naming it, and write nothing.
+/// The commands that certify, simulate or compare refuse an arm given by `[[section]]`, naming
+/// it; `synth solve` refuses what it does not build for arms yet (the prover, the C module)
+/// at its field, and writes nothing.
 #[test]
-fn the_designing_commands_refuse_an_arm_and_write_nothing() {
+fn what_is_not_built_for_arms_is_refused_and_nothing_written() {
     let dir = tempfile::tempdir().unwrap();
     let path = temp_spec(&dir, "two.toml", &text("two_section.toml"));
     let out = dir.path().join("out");
+    for (args, field) in [
+        (vec!["simulate"], "field `section`"),
+        (vec!["compare"], "field `section`"),
+        (
+            vec!["certify", "--gains", "none.gains.toml"],
+            "field `section`",
+        ),
+    ] {
+        let mut all = vec![args[0], path.to_str().unwrap()];
+        all.extend(&args[1..]);
+        let run = synth(&all);
+        assert_eq!(run.code, exit::INVALID_SPEC, "{args:?}: {}", run.stderr);
+        assert!(run.stderr.contains(field), "{}", run.stderr);
+    }
+    let proved = temp_spec(
+        &dir,
+        "proved.toml",
+        &(text("two_section.toml") + "robust = \"proved\"\ncertify_grid = 2\n"),
+    );
+    let run = synth(&[
+        "solve",
+        proved.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.code, exit::INVALID_SPEC, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("synthesis.robust") && run.stderr.contains("not built yet"),
+        "{}",
+        run.stderr
+    );
+    let c_dir = dir.path().join("c");
     let run = synth(&[
         "solve",
         path.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
+        "--c",
+        c_dir.to_str().unwrap(),
     ]);
-    assert_eq!(run.code, exit::INVALID_SPEC, "{}", run.stdout);
-    assert!(
-        run.stderr.contains("field `section`")
-            && run.stderr.contains("one section of three tendons"),
-        "{}",
-        run.stderr
-    );
-    assert!(!out.exists());
-    let run = synth(&["simulate", path.to_str().unwrap()]);
-    assert_eq!(run.code, exit::INVALID_SPEC, "{}", run.stderr);
+    assert_eq!(run.code, exit::USAGE, "{}", run.stderr);
+    assert!(run.stderr.contains("--c: the C module"), "{}", run.stderr);
+    assert!(!out.exists() && !c_dir.exists());
 }

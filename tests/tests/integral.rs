@@ -6,6 +6,7 @@
 use arcsynth_tests::root;
 use faer::Mat;
 use synth::controller::AntiWindup;
+use synth::dense::Dense;
 use synth::gains::GainsFile;
 use synth::mat3::{self, Mat3};
 use synth::sim::{self, Fuzzy, Outcome, Setup, Timing};
@@ -297,8 +298,8 @@ fn an_integral_design_with_a_norm_bound_holds_for_every_sampled_model_error() {
     let point = [0.045, 0.0, 0.075];
     let b = m.jacobian(&point).unwrap();
     let problem = Problem {
-        b: vec![b],
-        b_r: [vec![-0.0005], vec![-0.002], vec![0.00175]],
+        b: vec![Dense::from_mat3(&b)],
+        b_r: Dense::from_rows(&[vec![-0.0005], vec![-0.002], vec![0.00175]]),
         sigma1: 0.1,
         sigma2: 0.1,
         sample_period: Some(0.025),
@@ -323,7 +324,7 @@ fn an_integral_design_with_a_norm_bound_holds_for_every_sampled_model_error() {
         let dj = raw.map(|row| row.map(|v| 0.1 * v / norm));
         let plant = mat3::add_scaled(&b, 1.0, &dj);
         let (theorem1, sampled, _) =
-            synth::verify::point_margins(&nominal, &plant, &d.gains(), &[]);
+            synth::verify::point_margins(&nominal, &Dense::from_mat3(&plant), &d.gains(), &[]);
         worst = worst.min(theorem1).min(sampled.unwrap());
         let a = largest_real_part(&augmented(&plant, &d.f[0], &d.k[0]));
         assert!(a < -0.1, "with dJ {dj:?} the augmented loop has Re eig {a}");
@@ -338,8 +339,11 @@ fn max_decay_and_min_gain_work_on_the_augmented_loop() {
     let m = synth::kinematics::Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
     let points = [[0.03, -0.03, 0.075], [0.06, 0.03, 0.075]];
     let base = Problem {
-        b: points.iter().map(|p| m.jacobian(p).unwrap()).collect(),
-        b_r: [vec![-0.0005], vec![-0.002], vec![0.00175]],
+        b: points
+            .iter()
+            .map(|p| Dense::from_mat3(&m.jacobian(p).unwrap()))
+            .collect(),
+        b_r: Dense::from_rows(&[vec![-0.0005], vec![-0.002], vec![0.00175]]),
         sigma1: 0.1,
         sigma2: 0.1,
         sample_period: Some(0.025),
@@ -362,7 +366,7 @@ fn max_decay_and_min_gain_work_on_the_augmented_loop() {
             reference_input: 1.0,
             reference_reach: 0.2,
         }),
-        max_tendon_speed: Some([1.0; 3]),
+        max_tendon_speed: Some(vec![1.0; 3]),
         ..base
     };
     let d = synth::synthesis::synthesize(&smallest, &points, &SolveSettings::default()).unwrap();

@@ -4,17 +4,18 @@
 
 use faer::{Mat, Side};
 use proptest::prelude::*;
+use synth::dense::Dense;
 use synth::kinematics::Manipulator;
 use synth::lmi::{Problem, SolveSettings};
 use synth::mat3::{Mat3, Vec3};
 use synth::synthesis::{SynthesisError, synthesize};
 use synth::verify;
 
-fn problem(b: Vec<Mat3>, a_r: Mat3, sigma: f64) -> Problem {
+fn problem(b: &[Mat3], a_r: Mat3, sigma: f64) -> Problem {
     Problem {
-        b,
-        a_r,
-        b_r: [vec![-0.0005], vec![-0.002], vec![0.0018]],
+        b: b.iter().map(Dense::from_mat3).collect(),
+        a_r: Dense::from_mat3(&a_r),
+        b_r: Dense::from_rows(&[vec![-0.0005], vec![-0.002], vec![0.0018]]),
         sigma1: sigma,
         sigma2: sigma,
         eps1: 1e-3,
@@ -102,7 +103,7 @@ fn random_models_that_solve_pass_the_check() {
             };
             let prob = Problem {
                 integral,
-                ..problem(b, a_r, if ellipse { 1.0 } else { 0.1 })
+                ..problem(&b, a_r, if ellipse { 1.0 } else { 0.1 })
             };
             match synthesize(&prob, &points, &SolveSettings::default()) {
                 Ok(d) => {
@@ -114,7 +115,7 @@ fn random_models_that_solve_pass_the_check() {
                     prop_assert_eq!(d.x.rows(), if integral { 6 } else { 3 });
                     prop_assert_eq!(d.k.len(), if integral { prob.rules() } else { 0 });
                     for (j, b) in prob.b.iter().enumerate() {
-                        let a = abscissa(b, &d.f[j], d.k.get(j));
+                        let a = abscissa(&b.block3(0, 0), &d.f[j], d.k.get(j));
                         prop_assert!(a < 0.0, "local loop with max Re eig {a}");
                     }
                     if !ellipse {
@@ -157,7 +158,7 @@ fn a_rank_deficient_local_model_is_infeasible() {
     let points = [[0.015, 0.0, 0.075], [0.075, 0.0, 0.075]];
     let mut b: Vec<Mat3> = points.iter().map(|p| m.jacobian(p).unwrap()).collect();
     b[1][2] = [0.0; 3]; // B_2 loses rank: z cannot be driven under rule 2
-    let prob = problem(b, [[0.0; 3]; 3], 0.1);
+    let prob = problem(&b, [[0.0; 3]; 3], 0.1);
     let e = synthesize(&prob, &points, &SolveSettings::default()).unwrap_err();
     assert!(matches!(e, SynthesisError::Infeasible { .. }), "{e}");
     assert_eq!(e.exit_code(), synth::exit::INFEASIBLE);
@@ -172,7 +173,7 @@ fn a_rank_deficient_local_model_is_infeasible() {
 fn sigma_too_small_is_infeasible_and_says_why() {
     let m = Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
     let points = [[0.04, 0.0, 0.075]];
-    let prob = problem(vec![m.jacobian(&points[0]).unwrap()], [[0.0; 3]; 3], 0.01);
+    let prob = problem(&[m.jacobian(&points[0]).unwrap()], [[0.0; 3]; 3], 0.01);
     let e = synthesize(&prob, &points, &SolveSettings::default()).unwrap_err();
     assert!(matches!(e, SynthesisError::Infeasible { .. }), "{e}");
     assert!(
@@ -185,9 +186,9 @@ fn sigma_too_small_is_infeasible_and_says_why() {
 fn an_iteration_limit_is_solver_trouble() {
     let m = Manipulator::new(0.005, [90.0, 210.0, 330.0]).unwrap();
     let points = [[0.015, -0.075, 0.075], [0.075, 0.075, 0.075]];
-    let b = points.iter().map(|p| m.jacobian(p).unwrap()).collect();
+    let b: Vec<Mat3> = points.iter().map(|p| m.jacobian(p).unwrap()).collect();
     let prob = problem(
-        b,
+        &b,
         [[0.0, -0.1, 0.0], [0.1, 0.0, 0.0], [0.2, 0.0, -0.1]],
         1.0,
     );
@@ -227,7 +228,7 @@ fn sampled_designs_have_schur_stable_local_loops() {
     runner
         .run(&strategy, |(points, period)| {
             let b: Vec<Mat3> = points.iter().map(|p| m.jacobian(p).unwrap()).collect();
-            let mut prob = problem(b.clone(), [[0.0; 3]; 3], 0.1);
+            let mut prob = problem(&b, [[0.0; 3]; 3], 0.1);
             prob.sample_period = Some(period);
             if let Ok(d) = synthesize(&prob, &points, &SolveSettings::default()) {
                 for (bj, fj) in b.iter().zip(&d.f) {

@@ -70,10 +70,13 @@ fn with_the_printed_local_models_every_corrected_loop_is_stable_yet_uncertified(
     )
     .unwrap();
     let mut prob = synth::synthesis::problem_of(&s);
-    prob.b = PRINTED_B.to_vec();
+    prob.b = PRINTED_B
+        .iter()
+        .map(synth::dense::Dense::from_mat3)
+        .collect();
     let f = gains.f();
     for (j, (b, fj)) in prob.b.iter().zip(&f).enumerate() {
-        let a = synth::mat3::spectral_abscissa(&synth::mat3::mul(b, fj));
+        let a = synth::mat3::spectral_abscissa(&synth::mat3::mul(&b.block3(0, 0), fj));
         assert!(a < 0.0, "printed B{} F{} abscissa {a}", j + 1, j + 1);
     }
     let r = synth::synthesis::certify(&prob, (&f, &[], &gains.g()), 1e3, &SolveSettings::default())

@@ -105,6 +105,8 @@ struct Bump {
     f: Vec<Mat3>,
     problem: Problem,
     manipulator: Manipulator,
+    /// `X = I`.
+    x: synth::dense::Dense,
 }
 
 fn bump(x0: f64, half: f64, width: f64, middle: f64) -> Bump {
@@ -136,7 +138,7 @@ fn bump(x0: f64, half: f64, width: f64, middle: f64) -> Bump {
     let problem = Problem {
         sigma1: 10.0,
         sigma2: 10.0,
-        b_r: [vec![1e-3], vec![1e-3], vec![1e-3]],
+        b_r: synth::dense::Dense::from_rows(&[vec![1e-3], vec![1e-3], vec![1e-3]]),
         ..Problem::default()
     };
     Bump {
@@ -145,6 +147,7 @@ fn bump(x0: f64, half: f64, width: f64, middle: f64) -> Bump {
         f,
         problem,
         manipulator: paper(),
+        x: synth::dense::Dense::from_mat3(&mat3::IDENTITY),
     }
 }
 
@@ -155,7 +158,7 @@ fn target<'a>(b: &'a Bump, g: &'a [Mat3]) -> Target<'a> {
         rules: &b.rules,
         workspace: b.workspace.axes(),
         vertices: &[],
-        x: synth::dense::Dense::from_mat3(&mat3::IDENTITY),
+        x: &b.x,
         f: &b.f,
         k: &[],
         g,
@@ -213,7 +216,7 @@ fn the_prover_finds_a_failure_between_grid_points() {
         let j = m.jacobian(&c.point).unwrap();
         let (margin, _, _) = synth::verify::point_margins(
             &b.problem,
-            &j,
+            &synth::dense::Dense::from_mat3(&j),
             &synth::verify::Loop::p(&mat3::IDENTITY, &[fb], &[mat3::ZERO]),
             &[],
         );
@@ -271,7 +274,8 @@ fn paper_line_counterexamples_fail_with_the_true_jacobian() {
         let fb = mat3::weighted_sum(&w, &f);
         let j = spec.manipulator.jacobian(&p).unwrap();
         let one = synth::verify::Loop::p(&x, &[fb], &[mat3::ZERO]);
-        let (margin, _, _) = synth::verify::point_margins(&problem, &j, &one, &[]);
+        let (margin, _, _) =
+            synth::verify::point_margins(&problem, &synth::dense::Dense::from_mat3(&j), &one, &[]);
         let reported = c["margin"].as_f64().unwrap();
         assert!(margin < 0.0, "{c}: margin {margin}");
         assert!(
@@ -559,7 +563,7 @@ fn proof_reports_are_deterministic() {
     )
     .unwrap();
     let problem = synth::synthesis::judged_problem(&spec, None);
-    let x = file.certificate.as_ref().unwrap().x;
+    let x = file.certificate.as_ref().unwrap().x.clone();
     let settings = ProofSettings {
         max_boxes: 3000,
         ..ProofSettings::default()
@@ -610,7 +614,7 @@ fn norm_bound_case(extra: &str, delta: f64) {
     let file =
         synth::gains::GainsFile::load_for(&out.join("tiny_proved.gains.toml"), &spec).unwrap();
     let problem = synth::synthesis::judged_problem(&spec, None);
-    let x = file.certificate.as_ref().unwrap().x;
+    let x = file.certificate.as_ref().unwrap().x.clone();
     let (f, k, g) = (file.f(), file.k(), file.g());
     let gains = synth::verify::Loop::new(&x, &f, &k, &g);
     let mut rng = 0x2545_f491_4f6c_dd1du64;
@@ -634,7 +638,12 @@ fn norm_bound_case(extra: &str, delta: f64) {
         let d = d.map(|row| row.map(|v| delta * v / norm));
         let one = gains.blended(&spec.model.rules.weights(&p));
         let plant = mat3::add_scaled(&spec.manipulator.jacobian(&p).unwrap(), 1.0, &d);
-        let (margin, sampled, _) = synth::verify::point_margins(&problem, &plant, &one, &[]);
+        let (margin, sampled, _) = synth::verify::point_margins(
+            &problem,
+            &synth::dense::Dense::from_mat3(&plant),
+            &one,
+            &[],
+        );
         assert!(
             margin > 0.0 && sampled.is_none_or(|m| m > 0.0),
             "{extra}: at {p:?} with dJ {d:?}: {margin} {sampled:?}"
@@ -680,7 +689,7 @@ fn the_reductions_decide_as_the_full_matrices_do() {
         if harder {
             problem.sample_period = problem.sample_period.map(|t| 2.0 * t);
         }
-        let x = file.certificate.as_ref().unwrap().x;
+        let x = file.certificate.as_ref().unwrap().x.clone();
         let held = synth::synthesis::module_gains(&spec, &file.f(), &file.k(), &file.g()).unwrap();
         let target = Target {
             problem: &problem,
@@ -688,7 +697,7 @@ fn the_reductions_decide_as_the_full_matrices_do() {
             rules: &spec.model.rules,
             workspace: spec.workspace.axes(),
             vertices: &spec.synthesis.model_error_vertices,
-            x,
+            x: &x,
             f: &held.f,
             k: &held.k,
             g: &held.g,
@@ -708,7 +717,7 @@ fn the_reductions_decide_as_the_full_matrices_do() {
             for (v, d) in spec.synthesis.model_error_vertices.iter().enumerate() {
                 let (t1, sampled, _) = synth::verify::point_margins(
                     &problem,
-                    &mat3::add_scaled(&j, 1.0, d),
+                    &synth::dense::Dense::from_mat3(&mat3::add_scaled(&j, 1.0, d)),
                     &one,
                     &[],
                 );
@@ -781,7 +790,7 @@ fn an_integral_design_is_proved_on_the_whole_box() {
     let spec = synth::spec::Spec::load(&spec_path).unwrap();
     let file = synth::gains::GainsFile::load_for(&gains, &spec).unwrap();
     let problem = synth::synthesis::judged_problem(&spec, None);
-    let x = file.certificate.as_ref().unwrap().x;
+    let x = file.certificate.as_ref().unwrap().x.clone();
     assert_eq!((x.rows(), x.cols()), (6, 6));
     let (f, k, g) = (file.f(), file.k(), file.g());
     let gains_loop = synth::verify::Loop::new(&x, &f, &k, &g);
@@ -791,7 +800,8 @@ fn an_integral_design_is_proved_on_the_whole_box() {
         let p = ws.map(|[lo, hi]| lo + (hi - lo) * rng.next_f64());
         let one = gains_loop.blended(&spec.model.rules.weights(&p));
         let j = spec.manipulator.jacobian(&p).unwrap();
-        let (t1, sampled, _) = synth::verify::point_margins(&problem, &j, &one, &[]);
+        let (t1, sampled, _) =
+            synth::verify::point_margins(&problem, &synth::dense::Dense::from_mat3(&j), &one, &[]);
         assert!(
             t1 > 0.0 && sampled.unwrap() > 0.0,
             "at {p:?}: {t1} {sampled:?}"
@@ -808,7 +818,12 @@ fn an_integral_design_is_proved_on_the_whole_box() {
             sample_period: Some(t),
             ..problem.clone()
         })
-        .find(|p| synth::verify::point_margins(p, &j, &one, &[]).1.unwrap() < 0.0)
+        .find(|p| {
+            synth::verify::point_margins(p, &synth::dense::Dense::from_mat3(&j), &one, &[])
+                .1
+                .unwrap()
+                < 0.0
+        })
         .expect("a rate slow enough to fail");
     let (p, _) = synth::synthesis::prove(
         &spec,

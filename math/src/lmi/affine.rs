@@ -3,7 +3,6 @@
 //! Clarabel's `A x + s = b`.
 
 use crate::dense::Dense;
-use crate::mat3::Mat3;
 
 /// An affine expression `c + sum coeff_k x_k` (terms in the order they were added, which
 /// fixes the order of `A`'s triplets and so the solver's arithmetic).
@@ -131,23 +130,19 @@ impl AffMat {
         })
     }
 
-    /// Entry `(r, c)` of the constant matrix `b` (3 x 3) times `self` (3 rows): `sum_k
-    /// b[r][k] self[k][c]`.
-    pub(super) fn left_mul_at(&self, b: &Mat3, r: usize, c: usize) -> Affine {
-        let mut e = Affine::default();
-        for (k, bk) in b[r].iter().enumerate() {
-            e.add_scaled(*bk, self.at(k, c));
-        }
-        e
-    }
-
-    /// Entry `(r, c)` of the constant matrix `b` (`rows x k`) times `self` (`k x cols`).
-    pub(super) fn left_mul_dense_at(&self, b: &Dense, r: usize, c: usize) -> Affine {
+    /// Entry `(r, c)` of the constant matrix `b` (`rows x k`) times `self` (`k x cols`):
+    /// `sum_k b[r][k] self[k][c]`, in index order.
+    pub(super) fn left_mul_at(&self, b: &Dense, r: usize, c: usize) -> Affine {
         let mut e = Affine::default();
         for k in 0..b.cols() {
             e.add_scaled(b.at(r, k), self.at(k, c));
         }
         e
+    }
+
+    /// Columns.
+    pub(super) fn cols(&self) -> usize {
+        self.cols
     }
 
     /// The `rows x cols` block at `(r0, c0)`.

@@ -17,9 +17,8 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
 
 use super::affine::{AffMat, Affine};
-use super::{Layout, Mode, N, Objective, Problem, Sdp, SolveSettings};
+use super::{Layout, Mode, Objective, Problem, Sdp, SolveSettings};
 use crate::dense::Dense;
-use crate::mat3::{self, Mat3};
 
 /// Emits rows for `S >= 0` (`S` dense symmetric of affine expressions).
 #[derive(Default)]
@@ -59,14 +58,14 @@ impl Emitter {
         self.cones.push(SupportedConeT::PSDTriangleConeT(d));
     }
 
-    /// `S(dJ) = S - He(E' dJ Q) >= 0` for every `||dJ||_2 <= delta` (`E = [I_3 0]`, `Q`
-    /// `3 x d`): by Young's inequality with the multiplier `lambda` (variable `lam`),
-    /// `[[S - lambda delta^2 E'E, Q'], [Q, lambda I_3]] >= 0` (docs/synthesis.md).
+    /// `S(dJ) = S - He(E' dJ Q) >= 0` for every `||dJ||_2 <= delta` (`E = [I_t 0]`, `Q`
+    /// `t x d`): by Young's inequality with the multiplier `lambda` (variable `lam`),
+    /// `[[S - lambda delta^2 E'E, Q'], [Q, lambda I_t]] >= 0` (docs/synthesis.md).
     fn psd_robust(&mut self, s: &AffMat, q: &AffMat, delta: f64, lam: usize) {
-        let d = s.rows();
-        let mut big = AffMat::zeros(d + N, d + N);
+        let (d, t) = (s.rows(), q.rows());
+        let mut big = AffMat::zeros(d + t, d + t);
         big.put(0, 0, s);
-        for k in 0..N {
+        for k in 0..t {
             big.at_mut(k, k)
                 .add_scaled(-delta * delta, &Affine::var(lam));
             *big.at_mut(d + k, d + k) = Affine::var(lam);
@@ -96,10 +95,12 @@ struct Builder<'a> {
     coupled: bool,
     certify: bool,
     layout: Layout,
-    /// The state dimension `n` (3, or 6 with integral action).
+    /// The task size `t` (3 for one section).
+    t: usize,
+    /// The state dimension `n` (`t`, or `2 t` with integral action).
     dim: usize,
-    /// `X` (`n x n`), its error block `X_e` (3 x 3), `M_j` (3 x n) and `N_j` (3 x 3) as
-    /// affine expressions (in certify mode `M_j = [F_j K_j] X`, `N_j = G_j X_e`).
+    /// `X` (`n x n`), its error block `X_e` (`t x t`), `M_j` (`t x n`) and `N_j` (`t x t`)
+    /// as affine expressions (in certify mode `M_j = [F_j K_j] X`, `N_j = G_j X_e`).
     x: AffMat,
     xe: AffMat,
     m: Vec<AffMat>,
@@ -108,28 +109,29 @@ struct Builder<'a> {
 
 impl<'a> Builder<'a> {
     fn new(problem: &'a Problem, mode: Mode<'a>, settings: &'a SolveSettings) -> Self {
-        let p = problem.rules();
+        let (p, t) = (problem.rules(), problem.task());
         let dim = problem.state_dim();
         let a_r_zero = problem.a_r_is_zero();
         let (coupled, certify) = match mode {
             Mode::Design => (!a_r_zero, false),
-            Mode::Certify { g, .. } => (!a_r_zero || g.iter().any(|gj| !mat3::is_zero(gj)), true),
+            Mode::Certify { g, .. } => (!a_r_zero || g.iter().any(|gj| !gj.is_zero()), true),
         };
         let layout = Layout {
             rules: p,
             coupled,
+            t,
             n: dim,
         };
         let x = AffMat::from_fn(dim, dim, |r, c| Affine::var(Layout::x(r, c)));
-        let xe = x.block(0, 0, N, N);
+        let xe = x.block(0, 0, t, t);
         let (m, n): (Vec<AffMat>, Vec<AffMat>) = match mode {
             Mode::Design => (
                 (0..p)
-                    .map(|j| AffMat::from_fn(N, dim, |r, c| Affine::var(layout.m(j, r, c))))
+                    .map(|j| AffMat::from_fn(t, dim, |r, c| Affine::var(layout.m(j, r, c))))
                     .collect(),
                 (0..p)
                     .map(|j| {
-                        AffMat::from_fn(N, N, |r, c| {
+                        AffMat::from_fn(t, t, |r, c| {
                             if coupled {
                                 Affine::var(layout.n(j, r, c))
                             } else {
@@ -144,12 +146,12 @@ impl<'a> Builder<'a> {
                 f.iter()
                     .enumerate()
                     .map(|(j, fj)| {
-                        let fb = Dense::feedback(fj, k.get(j));
-                        AffMat::from_fn(N, dim, |r, c| x.left_mul_dense_at(&fb, r, c))
+                        let fb = fj.hcat(k.get(j));
+                        AffMat::from_fn(t, dim, |r, c| x.left_mul_at(&fb, r, c))
                     })
                     .collect(),
                 g.iter()
-                    .map(|gj| AffMat::from_fn(N, N, |r, c| xe.left_mul_at(gj, r, c)))
+                    .map(|gj| AffMat::from_fn(t, t, |r, c| xe.left_mul_at(gj, r, c)))
                     .collect(),
             ),
         };
@@ -166,6 +168,7 @@ impl<'a> Builder<'a> {
             coupled,
             certify,
             layout,
+            t,
             dim,
             x,
             xe,
@@ -241,9 +244,10 @@ impl<'a> Builder<'a> {
             // X >= k E' B_r B_r' E: the reference input drives the e rows only. With
             // feedforward the drive varies with the plant: [`Builder::invariance`].
             let brr = self.problem.b_r_outer();
+            let t = self.t;
             let c0 = Dense::from_fn(n, n, |r, c| {
-                if r < N && c < N {
-                    0.0 - k * brr[r][c]
+                if r < t && c < t {
+                    0.0 - k * brr.at(r, c)
                 } else {
                     0.0
                 }
@@ -253,43 +257,44 @@ impl<'a> Builder<'a> {
         }
     }
 
-    /// `A_ij X` (`n x n`) for plant `b` and `M_j` (3 x n): `B_i M_j`, and with the
+    /// `A_ij X` (`n x n`) for plant `b` and `M_j` (`t x n`): `B_i M_j`, and with the
     /// integrator the rows `[I 0] X` of `z' = e` below it.
-    fn closed(&self, b: &Mat3, m: &AffMat) -> AffMat {
+    fn closed(&self, b: &Dense, m: &AffMat) -> AffMat {
+        let t = self.t;
         AffMat::from_fn(self.dim, self.dim, |r, c| {
-            if r < N {
+            if r < t {
                 m.left_mul_at(b, r, c)
             } else {
-                self.x.at(r - N, c).clone()
+                self.x.at(r - t, c).clone()
             }
         })
     }
 
     /// `A_ij X + A_ji X` (`n x n`).
-    fn closed_pair(&self, b: [&Mat3; 2], m: [&AffMat; 2]) -> AffMat {
+    fn closed_pair(&self, b: [&Dense; 2], m: [&AffMat; 2]) -> AffMat {
         let ([bi, bj], [mi, mj]) = (b, m);
         self.closed(bi, mj).sum_scaled(&self.closed(bj, mi), 1.0)
     }
 
     /// `-(Xi_ij + Xi_ji) - margin I` for plants `B_i`, `B_j` and gains `M_i`, `M_j`, `N_i`,
-    /// `N_j` (rows and columns: the state `n`, `eta_r` (3, when coupled), `r`), and
+    /// `N_j` (rows and columns: the state `n`, `eta_r` (`t`, when coupled), `r`), and
     /// `Q = [M_i + M_j, N_i + N_j, 0]`, through which a model error enters as
-    /// `-He(E' dJ Q)` (`E` picks the `e` rows, the first three).
+    /// `-He(E' dJ Q)` (`E` picks the `e` rows, the first `t`).
     ///
     /// The reference input enters through `D = B_r - (B_i L_j + B_j L_i) / 2` (`drive`; `B_r`
     /// without feedforward) and, with a model error, through `Q`'s `r` columns `L_i + L_j`
     /// (`l_sum`).
     fn xi_cone(
         &self,
-        b: [&Mat3; 2],
+        b: [&Dense; 2],
         m: [&AffMat; 2],
         n: [&AffMat; 2],
         (drive, l_sum): (&Dense, &Dense),
     ) -> ModelCone {
         let p = self.problem;
-        let (dim, inputs) = (self.dim, p.inputs());
+        let (dim, inputs, t) = (self.dim, p.inputs(), self.t);
         // First index of the eta_r and r blocks.
-        let (er, rr) = (dim, if self.coupled { dim + N } else { dim });
+        let (er, rr) = (dim, if self.coupled { dim + t } else { dim });
         let d = rr + inputs;
         let ([bi, bj], [mi, mj], [ni, nj]) = (b, m, n);
         let ax = self.closed_pair(b, m);
@@ -309,7 +314,7 @@ impl<'a> Builder<'a> {
             }
         }
         // (e, r) block: +2 D; r block: 2 sigma2^2 I - margin I
-        for r in 0..N {
+        for r in 0..t {
             for c in 0..inputs {
                 s.set_sym(r, rr + c, Affine::constant(2.0 * drive.at(r, c)));
             }
@@ -319,17 +324,17 @@ impl<'a> Builder<'a> {
             e.add_scaled(-1.0, &self.margin());
             s.set_sym(rr + c, rr + c, e);
         }
-        let mut q = AffMat::zeros(N, d);
+        let mut q = AffMat::zeros(t, d);
         q.put(0, 0, &mi.sum_scaled(mj, 1.0));
-        for r in 0..N {
+        for r in 0..t {
             for c in 0..inputs {
                 *q.at_mut(r, rr + c) = Affine::constant(l_sum.at(r, c));
             }
         }
         if self.coupled {
             // (e, eta_r) block: -(B_i N_j + B_j N_i - 2 A_r X_e); eta_r block: 2 sigma1^2 I - margin I
-            for r in 0..N {
-                for c in 0..N {
+            for r in 0..t {
+                for c in 0..t {
                     let mut e = Affine::default();
                     e.add_scaled(-1.0, &nj.left_mul_at(bi, r, c));
                     e.add_scaled(-1.0, &ni.left_mul_at(bj, r, c));
@@ -337,7 +342,7 @@ impl<'a> Builder<'a> {
                     s.set_sym(r, er + c, e);
                 }
             }
-            for c in 0..N {
+            for c in 0..t {
                 let mut e = Affine::constant(2.0 * p.sigma1 * p.sigma1);
                 e.add_scaled(-1.0, &self.margin());
                 s.set_sym(er + c, er + c, e);
@@ -383,7 +388,7 @@ impl<'a> Builder<'a> {
     }
 
     /// `[[2X, 2X + T (A_ij X + A_ji X)], [*, 2X]] - margin I` and `Q = [0, T (M_i + M_j)]`.
-    fn phi_cone(&self, period: f64, b: [&Mat3; 2], m: [&AffMat; 2]) -> ModelCone {
+    fn phi_cone(&self, period: f64, b: [&Dense; 2], m: [&AffMat; 2]) -> ModelCone {
         let n = self.dim;
         let [mi, mj] = m;
         let ax = self.closed_pair(b, m);
@@ -404,7 +409,7 @@ impl<'a> Builder<'a> {
                 s.set_sym(r, n + c, off);
             }
         }
-        let mut q = AffMat::zeros(N, 2 * n);
+        let mut q = AffMat::zeros(self.t, 2 * n);
         q.put(0, n, &mi.sum_scaled(mj, period));
         ModelCone { s, q }
     }
@@ -435,7 +440,7 @@ impl<'a> Builder<'a> {
     /// `He(A_ij X + A_ji X) + 4 lambda X - margin I` and `Q = M_i + M_j` (a model error
     /// enters as `+He(E' dJ Q)`; the norm ball is symmetric, so the emitter's `-He` form
     /// covers it).
-    fn bandwidth_cone(&self, lambda: f64, b: [&Mat3; 2], m: [&AffMat; 2]) -> ModelCone {
+    fn bandwidth_cone(&self, lambda: f64, b: [&Dense; 2], m: [&AffMat; 2]) -> ModelCone {
         let n = self.dim;
         let [mi, mj] = m;
         let ax = self.closed_pair(b, m);
@@ -489,11 +494,11 @@ impl<'a> Builder<'a> {
     fn invariance_cone(
         &self,
         beta: f64,
-        b: [&Mat3; 2],
+        b: [&Dense; 2],
         m: [&AffMat; 2],
         (d, l_sum): (&Dense, &Dense),
     ) -> ModelCone {
-        let (n, inputs) = (self.dim, self.problem.inputs());
+        let (n, inputs, t) = (self.dim, self.problem.inputs(), self.t);
         let level = self.problem.invariance_level() / self.settings.margin_factor;
         let scale = (2.0 * beta * level).sqrt().recip();
         let [mi, mj] = m;
@@ -512,16 +517,16 @@ impl<'a> Builder<'a> {
             }
         }
         for c in 0..inputs {
-            for r in 0..N {
+            for r in 0..t {
                 s.set_sym(r, n + c, Affine::constant(2.0 * scale * d.at(r, c)));
             }
             let mut e = Affine::constant(1.0);
             e.add_scaled(-1.0, &self.margin());
             s.set_sym(n + c, n + c, e);
         }
-        let mut q = AffMat::zeros(N, n + inputs);
+        let mut q = AffMat::zeros(t, n + inputs);
         q.put(0, 0, &mi.sum_scaled(mj, 1.0));
-        for r in 0..N {
+        for r in 0..t {
             for c in 0..inputs {
                 *q.at_mut(r, n + c) = Affine::constant(scale * l_sum.at(r, c));
             }
@@ -565,7 +570,7 @@ impl<'a> Builder<'a> {
     }
 
     /// `[[X, 0, A'], [0, X_e, B'], [A, B, R]] >= 0` (the `X_e` block only when coupled):
-    /// `A X^-1 A' + B X_e^-1 B' <= R`, for `rows x n` `A` and `rows x 3` `B`.
+    /// `A X^-1 A' + B X_e^-1 B' <= R`, for `rows x n` `A` and `rows x t` `B`.
     fn bound_cone(&mut self, a: &AffMat, b: &AffMat, rhs: &AffMat) {
         let rows = a.rows();
         let blocks: Vec<(&AffMat, &AffMat)> = if self.coupled {
@@ -596,19 +601,26 @@ impl<'a> Builder<'a> {
     /// `s M_jk X^-1 M_jk' <= mu_k^2`, rows scaled by `sqrt(s) / mu_k`; with `N_j`,
     /// `(s + s_r) (M_jk X^-1 M_jk' + N_jk X^-1 N_jk') <= mu_k^2`.
     fn tendon_rows(&mut self) {
-        let (Some(mu), Some(env)) = (self.problem.max_tendon_speed, &self.problem.envelope) else {
+        let p = self.problem;
+        let (Some(mu), Some(env)) = (p.max_tendon_speed.as_ref(), &p.envelope) else {
             return;
         };
         let root_s = env.bound_level(self.coupled).sqrt();
         let one = AffMat::from_fn(1, 1, |_, _| Affine::constant(1.0));
-        for j in 0..self.problem.rules() {
+        // The tendons' rows R M_j, R N_j (the law's own rows without a tendon map).
+        let tendon_rows = |y: &AffMat| match &p.tendon_map {
+            Some(r) => AffMat::from_fn(r.rows(), y.cols(), |k, c| y.left_mul_at(r, k, c)),
+            None => y.clone(),
+        };
+        for j in 0..p.rules() {
+            let (mt, nt) = (tendon_rows(&self.m[j]), tendon_rows(&self.n[j]));
             for (k, mu_k) in mu.iter().enumerate() {
                 // The feedback's share: the feedforward takes |L_jk r| <= |L_jk| r_max. Where it
                 // takes all of it the row is (nearly) infeasible, kept finite: the check then
                 // finds the limit broken.
-                let mu_fb = (mu_k - self.problem.feedforward_speed(j, k)).max(1e-9 * mu_k);
-                let a = self.m[j].row(k).scaled(root_s / mu_fb);
-                let b = self.n[j].row(k).scaled(root_s / mu_fb);
+                let mu_fb = (mu_k - p.feedforward_speed(j, k)).max(1e-9 * mu_k);
+                let a = mt.row(k).scaled(root_s / mu_fb);
+                let b = nt.row(k).scaled(root_s / mu_fb);
                 self.bound_cone(&a, &b, &one);
             }
         }
@@ -628,7 +640,8 @@ impl<'a> Builder<'a> {
             .envelope
             .as_ref()
             .map_or(1.0, |e| e.bound_level(coupled).sqrt());
-        let rhs = AffMat::from_fn(N, N, |r, c| {
+        let t = self.t;
+        let rhs = AffMat::from_fn(t, t, |r, c| {
             if r == c {
                 Affine::var(g)
             } else {

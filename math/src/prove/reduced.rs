@@ -141,10 +141,9 @@ impl Reduced {
         let mut br = imat::ZERO;
         for (r, row) in br.iter_mut().enumerate() {
             for (c, v) in row.iter_mut().enumerate() {
-                *v = problem.b_r[r]
-                    .iter()
-                    .zip(&problem.b_r[c])
-                    .fold(Interval::ZERO, |acc, (a, b)| acc + Interval::point(*a) * *b);
+                *v = (0..problem.inputs()).fold(Interval::ZERO, |acc, k| {
+                    acc + Interval::point(problem.b_r.at(r, k)) * problem.b_r.at(c, k)
+                });
             }
         }
         // Without C the eta_r block stands alone and must not be positive: 2 sigma1^2 >=
@@ -203,7 +202,7 @@ impl Reduced {
             l_t,
             k0_s: congruent(&k0),
             c_weight: coupled.then(|| sq(problem.sigma1).recip()),
-            a_r: imat::point(&problem.a_r),
+            a_r: imat::point(&problem.a_r.block3(0, 0)),
             sampled,
             augmented,
         })
@@ -372,7 +371,8 @@ fn feedforward_part(
     let mut b_r = imat::ZERO;
     for (r, row) in b_r.iter_mut().enumerate() {
         for (c, v) in row.iter_mut().enumerate() {
-            *v = Interval::point(problem.b_r[r].get(c).copied().unwrap_or(0.0));
+            let inside = c < problem.inputs();
+            *v = Interval::point(if inside { problem.b_r.at(r, c) } else { 0.0 });
         }
     }
     let congruent = |m: &IMat3| imat::mul(&imat::mul(l, m), &imat::transpose(l));

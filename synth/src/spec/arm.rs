@@ -70,6 +70,8 @@ pub struct ArmSpec {
     pub synthesis: Synthesis<Matrix, Vec<f64>>,
     /// Output options.
     pub output: Output,
+    /// SHA-256 of what the design depends on (`super::digest`), as a gains file records it.
+    pub design_sha256: String,
 }
 
 /// Whether spec text describes an arm by `[[section]]` (then [`ArmSpec`] reads it, not
@@ -93,7 +95,12 @@ impl ArmSpec {
         };
         let mut p = Problems::default();
         match validate_arm(path, raw, &mut p) {
-            Some(spec) if p.is_empty() => Ok(spec),
+            Some(spec) if p.is_empty() => Ok(ArmSpec {
+                design_sha256: toml::from_str(&source)
+                    .map(super::digest::design_sha256)
+                    .unwrap_or_default(),
+                ..spec
+            }),
             _ => Err(InputError::at_fields(path, &source, p.0)),
         }
     }
@@ -175,6 +182,7 @@ fn validate_arm(path: &Path, raw: RawArmSpec, p: &mut Problems) -> Option<ArmSpe
         reference,
         synthesis,
         output: raw.output,
+        design_sha256: String::new(),
     })
 }
 

@@ -1,0 +1,191 @@
+//! `synth solve` of an arm given by `[[section]]`: the design solved in the law's
+//! coordinates, its gains mapped to tendon space and checked there as the gains file holds
+//! them, and the file written only when that check certifies them. No module is rendered
+//! yet (the templates take one section of three tendons).
+
+use std::path::Path;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::{CliError, Io, SolveDirs, Verdict, json};
+use crate::diag::InputError;
+use crate::gains::GainsFile;
+use crate::gains::arm::ArmGainsFile;
+use crate::lmi::SolveSettings;
+use crate::spec::ArmSpec;
+use crate::synthesis::{self, SynthesisError, arm};
+
+/// `synth solve --json` of an arm.
+#[derive(Serialize)]
+struct ArmSolved<'a> {
+    spec: &'a str,
+    status: &'static str,
+    gains_file: String,
+    sections: usize,
+    tendons: usize,
+    rules: usize,
+    margin: f64,
+    worst: String,
+    tendon_bound: Option<&'a [f64]>,
+    robust_points: Option<usize>,
+    true_jacobian: Option<&'a arm::ArmGridReport>,
+    solve_time_ms: f64,
+}
+
+/// `synth solve` of the arm spec at `path` (its text `source`).
+pub(super) fn solve(
+    path: &Path,
+    source: &str,
+    dirs: &SolveDirs,
+    json: bool,
+    io: &mut Io<'_>,
+) -> Result<Verdict, CliError> {
+    let spec = match ArmSpec::parse(path, source.to_string()) {
+        Ok(s) => s,
+        Err(e) => {
+            if json {
+                io.json(&e.to_json())?;
+            }
+            return Err(CliError::Input(e));
+        }
+    };
+    if let Some((field, why)) = arm::unsupported(&spec) {
+        let problem = (field.to_string(), why.to_string());
+        return Err(InputError::at_fields(path, source, vec![problem]).into());
+    }
+    if dirs.c.is_some() {
+        return Err(CliError::Usage(
+            "--c: the C module of an arm given by [[section]] is not rendered yet (the templates take one section of three tendons); synth solve writes its gains file only".into(),
+        ));
+    }
+    let target = dirs.out.join(GainsFile::file_name(&spec.name));
+    crate::output::check_targets([target.as_path()], &[path.to_path_buf()])?;
+    let (size, solves, estimate) = synthesis::arm_solve_plan(&spec);
+    crate::budget::check_planned(&size, solves, estimate)
+        .map_err(|e| CliError::TooLarge(format!("{}: {e}", crate::diag::shown(path))))?;
+    let started = Instant::now();
+    let outcome = design_file(&spec, path);
+    let elapsed_ms = started.elapsed().as_secs_f64() * 1e3;
+    let (file, text) = match outcome {
+        Ok(done) => done,
+        Err(error) => {
+            if let (true, CliError::Synthesis { error, .. }) = (json, &error) {
+                io.json(&json::Unsolved {
+                    status: error.status(),
+                    message: error.to_string(),
+                    solve_time_ms: elapsed_ms,
+                })?;
+            }
+            return Err(error);
+        }
+    };
+    let _lock = crate::output::DirLock::acquire_all([crate::output::parent_dir(&target)])?;
+    let mut set = crate::output::OutputSet::new();
+    set.protect(path).add(&target, text);
+    set.commit()?;
+    report(&spec, &file, &target, elapsed_ms, json, io)?;
+    Ok(Verdict::Success)
+}
+
+/// The design of `spec`, its gains in tendon space checked as written, and the file's text;
+/// nothing written.
+fn design_file(spec: &ArmSpec, path: &Path) -> Result<(ArmGainsFile, String), CliError> {
+    let context = format!("spec `{}` ({})", spec.name, crate::diag::shown(path));
+    let failed = |error| CliError::Synthesis {
+        context: context.clone(),
+        error,
+    };
+    let design = arm::solve(spec, &SolveSettings::default()).map_err(failed)?;
+    let gains = arm::tendon_gains(spec, &design);
+    let certificate = arm::check_in_tendons(spec, &design.x, &gains);
+    if !certificate.certified {
+        return Err(failed(SynthesisError::NotCertified {
+            solver: design.solver.clone(),
+            certificate: Box::new(certificate),
+        }));
+    }
+    let robust = arm::robust_points(spec, arm::Coordinates::Tendons).len();
+    let mut file = ArmGainsFile::new(
+        spec,
+        &path.to_string_lossy(),
+        &design,
+        &gains,
+        (&certificate, robust),
+    );
+    file.certificate.true_jacobian = spec
+        .synthesis
+        .certify_grid
+        .map(|n| arm::grid_report(spec, &design.x, &gains, n));
+    let command = format!("synth solve {}", path.to_string_lossy());
+    // to_toml parses the text back and compares: the file holds the numbers checked above.
+    let text = file.to_toml(&command).map_err(CliError::Failure)?;
+    Ok((file, text))
+}
+
+/// `"s"` unless `n` is 1.
+fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
+}
+
+/// What `synth solve` prints for an arm's design.
+fn report(
+    spec: &ArmSpec,
+    file: &ArmGainsFile,
+    target: &Path,
+    elapsed_ms: f64,
+    json: bool,
+    io: &mut Io<'_>,
+) -> Result<(), CliError> {
+    let c = &file.certificate;
+    let shown = crate::diag::shown(target);
+    if json {
+        return io.json(&ArmSolved {
+            spec: &spec.name,
+            status: "certified",
+            gains_file: target.to_string_lossy().into_owned(),
+            sections: file.arm.sections,
+            tendons: file.arm.tendons,
+            rules: file.rule.len(),
+            margin: c.margin,
+            worst: c.worst.clone(),
+            tendon_bound: c.tendon_bound.as_deref(),
+            robust_points: c.robust_points,
+            true_jacobian: c.true_jacobian.as_ref(),
+            solve_time_ms: elapsed_ms,
+        });
+    }
+    let mut text = format!(
+        "arm spec `{}`: certified ({} section{}, {} task variables, {} tendons, {} rule{})\n  margin {:.4e} at {}; lambda_min(X) = {:.4e}\n  checked: {}\n",
+        spec.name,
+        file.arm.sections,
+        plural(file.arm.sections),
+        file.arm.task_variables,
+        file.arm.tendons,
+        file.rule.len(),
+        plural(file.rule.len()),
+        c.margin,
+        c.worst,
+        c.lambda_min_x,
+        c.checked,
+    );
+    if let Some(r) = &c.true_jacobian {
+        text += &format!(
+            "  true J(eta): the conditions hold at {} of {} sampled points ({}^{} grid, {} model-error vertices); worst margin {:.4e}\n",
+            r.holds, r.points, r.n, file.arm.task_variables, r.model_error_vertices, r.worst_margin
+        );
+    }
+    if let Some(n) = c.robust_points {
+        text += &format!(
+            "  robust grid: imposed and checked with the arm's own J(eta) at {n} sampled point-vertex pairs; not proved between them\n"
+        );
+    }
+    if let (Some(b), Some(r0)) = (&c.tendon_bound, c.max_initial_error) {
+        text += &format!("  tendon speeds at most {b:.4?} m/s for initial errors up to {r0} m\n");
+    }
+    text += &format!(
+        "  Clarabel {}: {} iterations, {:.1} ms in all\n  wrote {shown}\n  no module: the templates render one section of three tendons so far\n",
+        file.solver.status, file.solver.iterations, elapsed_ms
+    );
+    io.print(&text)
+}
