@@ -548,7 +548,7 @@ pub fn verify_loop(problem: &Problem, lp: &Loop) -> Certificate {
     };
     let Tally { ok, best } = tally;
     Certificate {
-        certified: ok && best.0.is_finite(),
+        certified: shape_ok && ok && best.0.is_finite(),
         margin: best.0,
         worst: best.1,
         lambda_min_x,
@@ -1095,6 +1095,32 @@ fn definite(s: &[f64], d: usize, shift: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A loop whose gains do not have the problem's shape proves nothing, whatever `X`
+    /// satisfies (here an integral problem with an ellipsoid, whose floor on `X` is not one
+    /// number, given no `K_j`).
+    #[test]
+    fn a_loop_of_another_shape_is_not_certified() {
+        let problem = Problem {
+            b: vec![Dense::from_mat3(&crate::mat3::IDENTITY)],
+            integral: true,
+            envelope: Some(crate::lmi::Envelope {
+                initial_error: 0.005,
+                reference_input: 0.0,
+                reference_reach: 0.1,
+            }),
+            ..Problem::default()
+        };
+        let x = Dense::scaled_identity(6, 200.0);
+        let f = Dense::scaled_identity(3, -1.0);
+        let g = Dense::zeros(3, 3);
+        let c = verify_loop(
+            &problem,
+            &Loop::of(&x, std::slice::from_ref(&f), &[], std::slice::from_ref(&g)),
+        );
+        assert!(!c.certified, "{c:?}");
+        assert!(!verify(&problem, &x, &[f.block3(0, 0)], &[], &[g.block3(0, 0)]).certified);
+    }
 
     #[test]
     fn cholesky_test_agrees_with_the_eigenvalues() {

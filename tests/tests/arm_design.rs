@@ -139,6 +139,9 @@ fn four_tendons_command_consistent_speeds() {
     assert!(!arm::check_in_tendons(&spec, &design.x, &loud).certified);
     let (end, inconsistency) = closed_loop(&spec, &design, &[0.003, -0.003, 0.002], 40.0);
     let start = (0.003f64 * 0.003 * 2.0 + 0.002 * 0.002).sqrt();
+    eprintln!(
+        "four tendons: |e| {start:.3e} m -> {end:.3e} m in 40 s, |u1 + u3 - u2 - u4| <= {inconsistency:.1e} of max |u|"
+    );
     assert!(end < 0.05 * start, "|e| {start:e} -> {end:e}");
     assert!(inconsistency <= 1e-12, "{inconsistency:e}");
 }
@@ -203,6 +206,7 @@ fn a_two_section_design_is_certified_and_converges() {
     let e0 = [0.002, -0.002, 0.001, -0.002, 0.002, 0.001];
     let start = e0.iter().map(|v| v * v).sum::<f64>().sqrt();
     let (end, _) = closed_loop(&spec, &design, &e0, 40.0);
+    eprintln!("two sections: |e| {start:.3e} m -> {end:.3e} m in 40 s");
     assert!(end < 0.05 * start, "|e| {start:e} -> {end:e}");
 }
 
@@ -233,6 +237,7 @@ fn one_section_as_an_arm_gives_the_manipulators_gains() {
             }
         }
     }
+    eprintln!("one section as an arm: gains differ by {worst:.1e} of the largest");
     assert!(worst <= 1e-6, "gains differ by {worst:e} of the largest");
 }
 
@@ -306,4 +311,29 @@ fn an_infeasible_arm_writes_nothing() {
     assert_eq!(run.code, exit::INFEASIBLE, "{}", run.stderr);
     assert!(run.stderr.contains("sigma1 = 1"), "{}", run.stderr);
     assert!(!out.exists());
+}
+
+/// Integral action for an arm: the state `[e; z]` of `2 t` entries, `K_j` of one row per
+/// tendon in the file, every gain's columns consistent, and the check in tendon space
+/// certifying the augmented loop.
+#[test]
+fn integral_action_for_four_tendons() {
+    let source =
+        example("catheter4.toml").replace("decay_rate = 0.1", "decay_rate = 0.1\nintegral = true");
+    let spec = arm_spec("catheter4_pi.toml", &source);
+    let design = arm::solve(&spec, &SolveSettings::default()).expect("certified");
+    assert_eq!((design.x.rows(), design.k.len()), (6, 6));
+    let gains = arm::tendon_gains(&spec, &design);
+    let c = arm::check_in_tendons(&spec, &design.x, &gains);
+    assert!(c.certified, "{c:?}");
+    for m in gains.iter().flatten() {
+        assert_eq!((m.rows(), m.cols()), (4, 3));
+        for col in 0..3 {
+            let d = m.at(0, col) + m.at(2, col) - m.at(1, col) - m.at(3, col);
+            assert!(d.abs() <= 1e-12 * m.max_abs().max(1e-300), "{d:e}");
+        }
+    }
+    // Without the integrator's gains the check refuses the shape.
+    let [f, _, g] = gains;
+    assert!(!arm::check_in_tendons(&spec, &design.x, &[f, Vec::new(), g]).certified);
 }

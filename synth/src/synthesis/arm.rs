@@ -146,18 +146,7 @@ pub fn robust_points(spec: &ArmSpec, coordinates: Coordinates) -> Vec<RobustPoin
         return Vec::new();
     };
     let r = tendon_map(&spec.model.arm);
-    let t = spec.task();
-    let zero = [in_coordinates(&Dense::zeros(t, t), r.as_ref(), coordinates)];
-    let vertices: Vec<Dense> = s
-        .model_error_vertices
-        .iter()
-        .map(|d| in_coordinates(&dense_of(d), r.as_ref(), coordinates))
-        .collect();
-    let vertices: &[Dense] = if vertices.is_empty() {
-        &zero
-    } else {
-        &vertices
-    };
+    let vertices = vertices_in(spec, coordinates);
     let mut out = Vec::new();
     for (local, eta) in product_grid(spec, n) {
         let Some(j) = spec.model.arm.jacobian(&eta) else {
@@ -165,7 +154,7 @@ pub fn robust_points(spec: &ArmSpec, coordinates: Coordinates) -> Vec<RobustPoin
         };
         let b = plant_in(&j, r.as_ref(), coordinates);
         let w = spec.model.weights_at_local(&local);
-        for d in vertices {
+        for d in &vertices {
             out.push(RobustPoint {
                 eta: tip(&eta),
                 w: w.clone(),
@@ -184,11 +173,20 @@ fn plant_in(j: &Matrix, r: Option<&Dense>, coordinates: Coordinates) -> Dense {
     }
 }
 
-/// A model-error vertex `D` (`t x t`, in the law's rates) in `coordinates`: `D`, or `D R'`.
-fn in_coordinates(d: &Dense, r: Option<&Dense>, coordinates: Coordinates) -> Dense {
-    match (coordinates, r) {
+/// The spec's model-error vertices `D_k` (`t x t`, in the law's rates) in `coordinates`:
+/// `D_k`, or `D_k R'`; the one vertex `0` when there are none.
+fn vertices_in(spec: &ArmSpec, coordinates: Coordinates) -> Vec<Dense> {
+    let r = tendon_map(&spec.model.arm);
+    let of = |d: Dense| match (coordinates, &r) {
         (Coordinates::Tendons, Some(r)) => d.mul(&r.transpose()),
-        _ => d.clone(),
+        _ => d,
+    };
+    let t = spec.task();
+    let given = &spec.synthesis.model_error_vertices;
+    if given.is_empty() {
+        vec![of(Dense::zeros(t, t))]
+    } else {
+        given.iter().map(|d| of(dense_of(d))).collect()
     }
 }
 
@@ -198,8 +196,15 @@ fn in_coordinates(d: &Dense, r: Option<&Dense>, coordinates: Coordinates) -> Den
 /// arm has as many tendons as coordinates.
 pub fn tendon_problem(spec: &ArmSpec) -> Problem {
     Problem {
-        b: spec.model.local.iter().map(|l| dense_of(&l.b)).collect(),
         robust: robust_points(spec, Coordinates::Tendons),
+        ..tendon_base(spec)
+    }
+}
+
+/// [`tendon_problem`] without the robust points.
+fn tendon_base(spec: &ArmSpec) -> Problem {
+    Problem {
+        b: spec.model.local.iter().map(|l| dense_of(&l.b)).collect(),
         tendon_map: None,
         ..base_problem(spec)
     }
@@ -283,26 +288,8 @@ pub struct ArmGridReport {
 pub fn grid_report(spec: &ArmSpec, x: &Dense, gains: &[Vec<Dense>; 3], n: usize) -> ArmGridReport {
     let [f, k, g] = gains;
     let lp = verify::Loop::of(x, f, k, g);
-    let problem = Problem {
-        b: spec.model.local.iter().map(|l| dense_of(&l.b)).collect(),
-        tendon_map: None,
-        ..base_problem(spec)
-    };
-    let r = tendon_map(&spec.model.arm);
-    let t = spec.task();
-    let vertices: Vec<Dense> = if spec.synthesis.model_error_vertices.is_empty() {
-        vec![in_coordinates(
-            &Dense::zeros(t, t),
-            r.as_ref(),
-            Coordinates::Tendons,
-        )]
-    } else {
-        spec.synthesis
-            .model_error_vertices
-            .iter()
-            .map(|d| in_coordinates(&dense_of(d), r.as_ref(), Coordinates::Tendons))
-            .collect()
-    };
+    let problem = tendon_base(spec);
+    let vertices = vertices_in(spec, Coordinates::Tendons);
     let points = product_grid(spec, n).map(|(local, eta)| {
         let j = spec.model.arm.jacobian(&eta).map(|j| dense_of(&j));
         verify::GridPoint {
