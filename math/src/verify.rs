@@ -126,10 +126,11 @@ fn scale(m: &[f64]) -> f64 {
 }
 
 /// `max over lambda > 0 of lambda_min(C - lambda delta^2 E'E - Q'Q / lambda)` with
-/// `E = [I_t 0]` (`C` `d x d`, `Q` `t x d`, row-major): non-negative exactly when
-/// `C + He(E' dJ Q) >= 0` for every `||dJ||_2 <= delta` (Petersen's lemma). The function of
+/// `E = [I_t 0]` (`C` `d x d`, `Q` of one row per output of the law and `d` columns,
+/// row-major; `t` the error's rows): non-negative exactly when `C + He(E' dJ Q) >= 0` for
+/// every `dJ` (`t` x outputs) with `||dJ||_2 <= delta` (Petersen's lemma). The function of
 /// `lambda` is concave, so a golden-section search over `ln lambda` finds its maximum.
-pub fn worst_case_slack(c: &[f64], d: usize, q: &[f64], delta: f64) -> f64 {
+pub fn worst_case_slack(c: &[f64], d: usize, (q, task): (&[f64], usize), delta: f64) -> f64 {
     if delta == 0.0 {
         return lambda_min(c, d);
     }
@@ -143,7 +144,7 @@ pub fn worst_case_slack(c: &[f64], d: usize, q: &[f64], delta: f64) -> f64 {
                 s[r * d + col] -= qq / lam;
             }
         }
-        for k in 0..rows {
+        for k in 0..task.min(d) {
             s[k * d + k] -= lam * delta * delta;
         }
         lambda_min(&s, d)
@@ -458,7 +459,8 @@ impl Tally {
     /// delta` when the problem has a norm bound.
     fn matrix(&mut self, problem: &Problem, c: &[f64], d: usize, q: &[f64], worst: Worst) {
         let tol = TOLERANCE * scale(c).max(scale(q));
-        let slack = worst_case_slack(c, d, q, problem.model_error_bound.unwrap_or(0.0));
+        let delta = problem.model_error_bound.unwrap_or(0.0);
+        let slack = worst_case_slack(c, d, (q, problem.task()), delta);
         self.add(slack, worst, tol);
     }
 }

@@ -46,12 +46,8 @@ fn plant(j: &Matrix, r: Option<&Dense>) -> Dense {
 
 /// The tip of an arm's `eta` (its last three entries), the label a robust point reports.
 fn tip(eta: &[f64]) -> Vec3 {
-    let n = eta.len();
-    [0, 1, 2].map(|k| {
-        eta.get((n + k).wrapping_sub(3))
-            .copied()
-            .unwrap_or(f64::NAN)
-    })
+    let start = eta.len().saturating_sub(3);
+    [0, 1, 2].map(|k| eta.get(start + k).copied().unwrap_or(f64::NAN))
 }
 
 /// The problem `spec` poses, with its robust points (`robust = "grid"`).
