@@ -11,7 +11,7 @@ use crate::{Controller, Float, Mat3};
 /// `text` safe inside a C block comment: no `*/` or `/*` (which `-Wcomment` rejects), and
 /// no two `?` in a row, so no trigraph (`??/` would splice lines): a backslash goes between
 /// every pair, in runs of any length.
-fn comment(text: &str) -> String {
+pub(crate) fn comment(text: &str) -> String {
     let text = text.replace("*/", "*\\/").replace("/*", "/\\*");
     let mut out = String::with_capacity(text.len());
     let mut chars = text.chars().peekable();

@@ -20,6 +20,7 @@ use minijinja::{Environment, context};
 
 pub use contract::{ABI_VERSION, ABI_VERSION_FEEDFORWARD, CommandBound, Contract};
 
+pub mod arm;
 pub mod contract;
 pub mod fixed;
 mod layout;
@@ -38,9 +39,10 @@ pub const C_SOURCE_TEMPLATE: &str = include_str!("../../templates/controller.c.j
 pub const FIXED_C_HEADER_TEMPLATE: &str = include_str!("../../templates/controller_fixed.h.j2");
 /// The integer-only C source template.
 pub const FIXED_C_SOURCE_TEMPLATE: &str = include_str!("../../templates/controller_fixed.c.j2");
-/// The contract's partials, included by the module templates: Rust constants, C
-/// declarations, C definitions.
-pub const CONTRACT_PARTIALS: [(&str, &str); 3] = [
+/// The partials the module templates include: the contract's Rust constants, C
+/// declarations and C definitions, the Rust logistic and exponential, and the C
+/// exponential.
+pub const PARTIALS: [(&str, &str); 5] = [
     (
         "contract.rs.j2",
         include_str!("../../templates/contract.rs.j2"),
@@ -53,6 +55,8 @@ pub const CONTRACT_PARTIALS: [(&str, &str); 3] = [
         "contract.c.j2",
         include_str!("../../templates/contract.c.j2"),
     ),
+    ("exp.rs.j2", include_str!("../../templates/exp.rs.j2")),
+    ("exp.c.j2", include_str!("../../templates/exp.c.j2")),
 ];
 /// The crate-root template.
 pub const LIB_TEMPLATE: &str = include_str!("../../templates/lib.rs.j2");
@@ -434,7 +438,11 @@ pub fn render_reproduction(ctx: &impl serde::Serialize) -> Result<String, Render
     )
 }
 
-fn render(source: &str, name: &str, ctx: minijinja::Value) -> Result<String, RenderError> {
+pub(crate) fn render(
+    source: &str,
+    name: &str,
+    ctx: minijinja::Value,
+) -> Result<String, RenderError> {
     let mut env = Environment::new();
     let syntax = minijinja::syntax::SyntaxConfig::builder()
         .trim_blocks(true)
@@ -444,7 +452,7 @@ fn render(source: &str, name: &str, ctx: minijinja::Value) -> Result<String, Ren
         .map_err(|e| RenderError::Template(e.to_string()))?;
     env.set_syntax(syntax);
     env.set_undefined_behavior(minijinja::UndefinedBehavior::Strict);
-    for (partial, text) in CONTRACT_PARTIALS {
+    for (partial, text) in PARTIALS {
         env.add_template(partial, text)
             .map_err(|e| RenderError::Template(e.to_string()))?;
     }

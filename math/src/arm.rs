@@ -258,6 +258,40 @@ impl Arm {
         &self.consistent
     }
 
+    /// An orthonormal basis of the commands no arm can follow, the complement of the range
+    /// of `C` (`tendons - 3 S` vectors of `tendons` entries, orthogonal to every column of
+    /// [`Arm::consistent_basis`]): `u - N N' u` is `u`'s consistent part. Empty with three
+    /// tendons a section. Built by Gram-Schmidt, twice, on `e_k - R R' e_k` in tendon order,
+    /// keeping each residual longer than `1/(2 sqrt(tendons))`: while the basis is
+    /// incomplete, the projector `Q` onto what remains has trace at least 1, so some `e_k`
+    /// has `|Q e_k| >= 1/sqrt(tendons)`, and it was kept when its turn came.
+    pub fn inconsistent_basis(&self) -> Vec<Vec<f64>> {
+        let (n, r) = (self.tendons(), &self.consistent);
+        let want = n - self.state_dim();
+        let mut basis: Vec<Vec<f64>> = Vec::with_capacity(want);
+        for k in 0..n {
+            if basis.len() == want {
+                break;
+            }
+            let mut v: Vec<f64> = (0..n).map(|i| if i == k { 1.0 } else { 0.0 }).collect();
+            for _ in 0..2 {
+                for c in 0..r.cols() {
+                    let dot: f64 = (0..n).map(|i| r.at(i, c) * v[i]).sum();
+                    (0..n).for_each(|i| v[i] -= dot * r.at(i, c));
+                }
+                for b in &basis {
+                    let dot: f64 = b.iter().zip(&v).map(|(x, y)| x * y).sum();
+                    v.iter_mut().zip(b).for_each(|(x, y)| *x -= dot * y);
+                }
+            }
+            let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if norm > 1.0 / (2.0 * (n as f64).sqrt()) {
+                basis.push(v.iter().map(|x| x / norm).collect());
+            }
+        }
+        basis
+    }
+
     /// Tendon lengths of bending coordinates `m` (one `(l, a, b)` per section).
     pub fn tendon_lengths_of(&self, m: &[Vec3]) -> Vec<f64> {
         let flat: Vec<f64> = m.iter().flatten().copied().collect();

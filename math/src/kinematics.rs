@@ -245,6 +245,30 @@ pub fn rotation_of_bend(m: &Vec3) -> Mat3 {
     r
 }
 
+/// The orientation of a section's end in the frame of its base from the end's position
+/// alone: `R = I + (2 / |p|^2) (z [w]x + [w]x^2)` with `w = (-y, x, 0)` (docs/kinematics.md,
+/// "The end frame from the tip"). It equals [`rotation_of_bend`]`(`[`bend_of_tip`]`(p))`
+/// (the chord makes half the bending angle with the base tangent, so `cos(rho/2) = z/|p|`
+/// and `sin(rho/2) = r/|p|`), but takes no square root and no trigonometry: what a generated
+/// module computes. `None` at the base (`p = 0`) or for a non-finite `p`.
+pub fn rotation_of_tip(p: &Vec3) -> Option<Mat3> {
+    let [x, y, z] = *p;
+    let n2 = x * x + y * y + z * z;
+    if !(n2 > 0.0 && n2.is_finite()) {
+        return None;
+    }
+    let s = 2.0 / n2;
+    let k = cross_matrix(&[-y, x, 0.0]);
+    let k2 = mat3::mul(&k, &k);
+    let mut r = mat3::IDENTITY;
+    for i in 0..3 {
+        for j in 0..3 {
+            r[i][j] += s * (z * k[i][j] + k2[i][j]);
+        }
+    }
+    Some(r)
+}
+
 /// `d (R v) / d a` and `d (R v) / d b` for `R =` [`rotation_of_bend`]`(m)` and a fixed `v`
 /// (`R` does not depend on `l`): with `w = (-b, a, 0)`, `d/da = d/dw_y` and `d/db =
 /// -d/dw_x`, and `d (R v) / d w_i = s1 w_i (w x v) + s0 (e_i x v) + f1 w_i (w x (w x v)) +

@@ -288,6 +288,30 @@ proptest! {
         prop_assert!(max_diff(&a.forward(&again), &eta) <= 1e-12);
     }
 
+    /// The end frame from the tip alone (`rotation_of_tip`, no trigonometry) is the arc's
+    /// own `Rot(m)` (to 1e-12) and a rotation, for bends up to 1.4 rad and the straight
+    /// section.
+    #[test]
+    fn the_end_frame_from_the_tip_is_the_arcs((tendons, seed) in arm_strategy()) {
+        use arcmath::kinematics::{rotation_of_bend, rotation_of_tip, tip_of_bend};
+        let mut m = bends(tendons.len(), seed);
+        m.push([0.1, 0.0, 0.0]);
+        for ms in &m {
+            let r = rotation_of_tip(&tip_of_bend(ms)).unwrap();
+            let want = rotation_of_bend(ms);
+            let rr = mat3::mul(&mat3::transpose(&r), &r);
+            for i in 0..3 {
+                for j in 0..3 {
+                    prop_assert!((r[i][j] - want[i][j]).abs() <= 1e-12, "{r:?} vs {want:?}");
+                    let id = if i == j { 1.0 } else { 0.0 };
+                    prop_assert!((rr[i][j] - id).abs() <= 1e-12);
+                }
+            }
+        }
+        prop_assert!(rotation_of_tip(&[0.0; 3]).is_none());
+        prop_assert!(rotation_of_tip(&[f64::NAN, 0.0, 0.1]).is_none());
+    }
+
     /// `d eta / d m` against central differences of the forward map (1e-7 of the largest
     /// entry), and `J = (d eta / d m) C^+`.
     #[test]
@@ -348,6 +372,22 @@ proptest! {
         let g = jr.transpose().mul(&jr);
         let rows: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|k| g.at(i, k)).collect()).collect();
         prop_assert!(arcmath::dense::cholesky_n(&rows).is_some());
+        // The complement: orthonormal, orthogonal to R and to every column of C.
+        let nb = a.inconsistent_basis();
+        prop_assert_eq!(nb.len(), a.tendons() - n);
+        let c = a.routing();
+        for (i, v) in nb.iter().enumerate() {
+            for (k, w) in nb.iter().enumerate() {
+                let dot: f64 = v.iter().zip(w).map(|(x, y)| x * y).sum();
+                let want = if i == k { 1.0 } else { 0.0 };
+                prop_assert!((dot - want).abs() <= 1e-12);
+            }
+            for col in 0..n {
+                let on_r: f64 = (0..a.tendons()).map(|t| v[t] * r.at(t, col)).sum();
+                let on_c: f64 = (0..a.tendons()).map(|t| v[t] * c.at(t, col)).sum();
+                prop_assert!(on_r.abs() <= 1e-12 && on_c.abs() <= 1e-12 * c.max_abs());
+            }
+        }
     }
 }
 

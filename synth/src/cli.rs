@@ -101,7 +101,9 @@ is refused before it is built (specs/README.md, \"Limits\").
 
 A spec of any arm ([[section]]: several sections, four or more tendons) is solved in the
 law's consistent rates and its gains file holds the law in tendon space, checked there as
-written (docs/synthesis.md, \"Any arm\"); no module is rendered for it yet.
+written and again as the module holds it; its Rust and C modules take every section's end
+and give one speed per tendon (docs/synthesis.md, \"Any arm\"; docs/controller.md, \"Any
+arm's module\").
 
 Outcomes: certified (exit 0), infeasible (4: says which sigma/eps were used and what to
 relax), solver trouble (5), not certified (6), too large or invalid (3).")]
@@ -504,7 +506,7 @@ fn solve(path: &Path, dirs: &SolveDirs, json: bool, io: &mut Io<'_>) -> Result<V
     }
     let spec = Spec::parse(path, source)?;
     let out_dir = dirs.out.as_path();
-    let (code_dir, c_dir) = (dirs.code.as_deref(), dirs.c_for(&spec));
+    let (code_dir, c_dir) = (dirs.code.as_deref(), dirs.c_for(spec.output.c));
     let c_dir = c_dir.as_deref();
     check_outputs(path, &spec, c_dir.is_some())?;
     check_solve_targets(path, &spec, out_dir, code_dir, c_dir)?;
@@ -805,11 +807,11 @@ impl SolveDirs {
         }
     }
 
-    /// The C module's folder for `spec`, if any.
-    fn c_for(&self, spec: &Spec) -> Option<PathBuf> {
+    /// The C module's folder for a spec whose `output.c` is `wants_c`, if any.
+    fn c_for(&self, wants_c: bool) -> Option<PathBuf> {
         match &self.c {
             Some(c) => Some(c.clone()),
-            None if self.no_code || !spec.output.c => None,
+            None if self.no_code || !wants_c => None,
             None if self.out_given => Some(self.out.clone()),
             None => Some(PathBuf::from("generated/c")),
         }
@@ -852,7 +854,7 @@ fn check_outputs(path: &Path, spec: &Spec, c: bool) -> Result<(), CliError> {
 }
 
 /// `<dir>/<name>.h` and `<dir>/<name>.c`.
-fn c_files(dir: &Path, name: &str) -> [PathBuf; 2] {
+pub(super) fn c_files(dir: &Path, name: &str) -> [PathBuf; 2] {
     [dir.join(format!("{name}.h")), dir.join(format!("{name}.c"))]
 }
 

@@ -14,6 +14,8 @@ pub use crate::blueprint::fixed_design;
 use crate::gains::GainsFile;
 use crate::spec::Spec;
 
+pub mod arm;
+
 /// The renderer's input for `spec` with the gains of `file`.
 ///
 /// `spec_file`, `gains_file` and `command` are written into the header as given, so that
@@ -138,9 +140,16 @@ pub fn generated_modules(dir: &Path) -> std::io::Result<Vec<String>> {
 /// Renders `c` and the crate root of `code_dir` (its existing generated modules plus `c`).
 pub fn render(c: &Controller, code_dir: &Path) -> Result<Rendered, String> {
     let module = codegen::render_module(c).map_err(|e: RenderError| e.to_string())?;
+    Ok(Rendered {
+        module,
+        lib: lib_with(code_dir, &c.name)?,
+    })
+}
+
+/// The crate root of `code_dir` declaring its existing generated modules and `name`.
+pub fn lib_with(code_dir: &Path, name: &str) -> Result<String, String> {
     let mut names = generated_modules(code_dir)
         .map_err(|e| format!("cannot list {}: {e}", crate::diag::shown(code_dir)))?;
-    names.push(c.name.clone());
-    let lib = codegen::render_lib(&names, crate::ARCSYNTH_VERSION).map_err(|e| e.to_string())?;
-    Ok(Rendered { module, lib })
+    names.push(name.to_string());
+    codegen::render_lib(&names, crate::ARCSYNTH_VERSION).map_err(|e| e.to_string())
 }

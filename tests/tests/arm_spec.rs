@@ -256,8 +256,8 @@ fn bad_arm_fields_are_located() {
 }
 
 /// The commands that certify, simulate or compare refuse an arm given by `[[section]]`, naming
-/// it; `synth solve` refuses what it does not build for arms yet (the prover, the C module)
-/// at its field, and writes nothing.
+/// it; `synth solve` refuses what it does not build for arms yet (the prover, the integer
+/// module) at its field, and writes nothing.
 #[test]
 fn what_is_not_built_for_arms_is_refused_and_nothing_written() {
     let dir = tempfile::tempdir().unwrap();
@@ -294,16 +294,23 @@ fn what_is_not_built_for_arms_is_refused_and_nothing_written() {
         "{}",
         run.stderr
     );
-    let c_dir = dir.path().join("c");
+    // The integer-only module takes one section of three tendons: refused before any solve.
+    let fixed = temp_spec(
+        &dir,
+        "fixed.toml",
+        &(text("two_section.toml") + "\n[output]\nfloat = \"fixed\"\nc = true\n"),
+    );
     let run = synth(&[
         "solve",
-        path.to_str().unwrap(),
+        fixed.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
-        "--c",
-        c_dir.to_str().unwrap(),
     ]);
-    assert_eq!(run.code, exit::USAGE, "{}", run.stderr);
-    assert!(run.stderr.contains("--c: the C module"), "{}", run.stderr);
-    assert!(!out.exists() && !c_dir.exists());
+    assert_eq!(run.code, exit::INVALID_SPEC, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("output.float") && run.stderr.contains("not built yet"),
+        "{}",
+        run.stderr
+    );
+    assert!(!out.exists());
 }

@@ -1,20 +1,23 @@
 //! `synth solve` of an arm given by `[[section]]`: the design solved in the law's
 //! coordinates, its gains mapped to tendon space and checked there as the gains file holds
-//! them, and the file written only when that check certifies them. No module is rendered
-//! yet (the templates take one section of three tendons).
+//! them and again as the module holds them (rounded to its precision); the gains file, the
+//! Rust module (and `lib.rs`) and the C module are written, as one set, only when both
+//! checks certify them.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde::Serialize;
 
 use super::{CliError, Io, SolveDirs, Verdict, json};
 use crate::diag::InputError;
+use crate::emit;
 use crate::gains::GainsFile;
 use crate::gains::arm::ArmGainsFile;
 use crate::lmi::SolveSettings;
 use crate::spec::ArmSpec;
 use crate::synthesis::{self, SynthesisError, arm};
+use crate::verify::Certificate;
 
 /// `synth solve --json` of an arm.
 #[derive(Serialize)]
@@ -30,6 +33,10 @@ struct ArmSolved<'a> {
     tendon_bound: Option<&'a [f64]>,
     robust_points: Option<usize>,
     true_jacobian: Option<&'a arm::ArmGridReport>,
+    /// The worst margin of the check of the gains as the module holds them.
+    rendered_margin: f64,
+    /// The module files written (Rust module, `lib.rs`, C header and source).
+    modules: Vec<String>,
     solve_time_ms: f64,
 }
 
@@ -54,13 +61,10 @@ pub(super) fn solve(
         let problem = (field.to_string(), why.to_string());
         return Err(InputError::at_fields(path, source, vec![problem]).into());
     }
-    if dirs.c.is_some() {
-        return Err(CliError::Usage(
-            "--c: the C module of an arm given by [[section]] is not rendered yet (the templates take one section of three tendons); synth solve writes its gains file only".into(),
-        ));
-    }
+    let c_dir = dirs.c_for(spec.output.c);
     let target = dirs.out.join(GainsFile::file_name(&spec.name));
-    crate::output::check_targets([target.as_path()], &[path.to_path_buf()])?;
+    let targets = targets(&spec, &target, dirs.code.as_deref(), c_dir.as_deref());
+    crate::output::check_targets(targets.iter().map(PathBuf::as_path), &[path.to_path_buf()])?;
     let (size, solves, estimate) = synthesis::arm_solve_plan(&spec);
     crate::budget::check_planned(&size, solves, estimate)
         .map_err(|e| CliError::TooLarge(format!("{}: {e}", crate::diag::shown(path))))?;
@@ -80,12 +84,66 @@ pub(super) fn solve(
             return Err(error);
         }
     };
-    let _lock = crate::output::DirLock::acquire_all([crate::output::parent_dir(&target)])?;
+    let rendered = emit::arm::rendered_check(&spec, &file);
+    if !rendered.certified {
+        return Err(CliError::NotCertified(format!(
+            "arm spec `{}` ({}): certified, but not for the gains as the {} module holds them (worst margin {:.3e} at {}), so nothing was written: choose larger margins or output.float = \"f64\"",
+            spec.name,
+            crate::diag::shown(path),
+            spec.output.float.name(),
+            rendered.margin,
+            rendered.worst
+        )));
+    }
+    let command = format!("synth solve {}", path.to_string_lossy());
+    let names = (
+        path.to_string_lossy().into_owned(),
+        target.to_string_lossy().into_owned(),
+    );
+    let controller = emit::arm::controller(&spec, (&names.0, &names.1, &command), &file, &rendered);
+    let dirs_locked = std::iter::once(crate::output::parent_dir(&target))
+        .chain(dirs.code.as_deref())
+        .chain(c_dir.as_deref());
+    let _lock = crate::output::DirLock::acquire_all(dirs_locked)?;
     let mut set = crate::output::OutputSet::new();
     set.protect(path).add(&target, text);
+    let render_failed = |e: codegen::RenderError| CliError::Failure(e.to_string());
+    if let Some(dir) = dirs.code.as_deref() {
+        let module = codegen::arm::render_arm_module(&controller).map_err(render_failed)?;
+        let lib = emit::lib_with(dir, &spec.name).map_err(CliError::Failure)?;
+        set.add(&dir.join(format!("{}.rs", spec.name)), module)
+            .add(&dir.join("lib.rs"), lib);
+    }
+    if let Some(dir) = c_dir.as_deref() {
+        let m = codegen::arm::render_arm_c(&controller).map_err(render_failed)?;
+        let [h, src] = super::c_files(dir, &spec.name);
+        set.add(&h, m.header).add(&src, m.source);
+    }
     set.commit()?;
-    report(&spec, &file, &target, elapsed_ms, json, io)?;
+    let written: Vec<PathBuf> = targets.into_iter().skip(1).collect();
+    report(
+        &spec,
+        &file,
+        (&target, &written),
+        (&rendered, elapsed_ms),
+        json,
+        io,
+    )?;
     Ok(Verdict::Success)
+}
+
+/// Every file `synth solve` of an arm writes: the gains file first, then the Rust module
+/// and `lib.rs` in `code`, then the C module in `c`.
+fn targets(spec: &ArmSpec, gains: &Path, code: Option<&Path>, c: Option<&Path>) -> Vec<PathBuf> {
+    let mut out = vec![gains.to_path_buf()];
+    if let Some(d) = code {
+        out.push(d.join(format!("{}.rs", spec.name)));
+        out.push(d.join("lib.rs"));
+    }
+    if let Some(d) = c {
+        out.extend(super::c_files(d, &spec.name));
+    }
+    out
 }
 
 /// The design of `spec`, its gains in tendon space checked as written, and the file's text;
@@ -132,8 +190,8 @@ fn plural(n: usize) -> &'static str {
 fn report(
     spec: &ArmSpec,
     file: &ArmGainsFile,
-    target: &Path,
-    elapsed_ms: f64,
+    (target, written): (&Path, &[PathBuf]),
+    (rendered, elapsed_ms): (&Certificate, f64),
     json: bool,
     io: &mut Io<'_>,
 ) -> Result<(), CliError> {
@@ -152,6 +210,11 @@ fn report(
             tendon_bound: c.tendon_bound.as_deref(),
             robust_points: c.robust_points,
             true_jacobian: c.true_jacobian.as_ref(),
+            rendered_margin: rendered.margin,
+            modules: written
+                .iter()
+                .map(|p| p.to_string_lossy().into_owned())
+                .collect(),
             solve_time_ms: elapsed_ms,
         });
     }
@@ -184,8 +247,15 @@ fn report(
         text += &format!("  tendon speeds at most {b:.4?} m/s for initial errors up to {r0} m\n");
     }
     text += &format!(
-        "  Clarabel {}: {} iterations, {:.1} ms in all\n  wrote {shown}\n  no module: the templates render one section of three tendons so far\n",
-        file.solver.status, file.solver.iterations, elapsed_ms
+        "  the gains as the {} module holds them: certified, margin {:.4e}\n  Clarabel {}: {} iterations, {:.1} ms in all\n  wrote {shown}\n",
+        spec.output.float.name(),
+        rendered.margin,
+        file.solver.status,
+        file.solver.iterations,
+        elapsed_ms
     );
+    for p in written {
+        text += &format!("  wrote {}\n", crate::diag::shown(p));
+    }
     io.print(&text)
 }

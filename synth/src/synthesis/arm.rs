@@ -215,6 +215,11 @@ pub fn unsupported(spec: &ArmSpec) -> Option<(&'static str, &'static str)> {
             "synthesis.robust",
             "robust = \"proved\" is not built yet for an arm given by [[section]] (the prover takes one section of three tendons): use robust = \"grid\"",
         ))
+    } else if spec.output.float == crate::spec::FloatType::Fixed {
+        Some((
+            "output.float",
+            "the integer-only module is not built yet for an arm given by [[section]] (it takes one section of three tendons): use \"f32\" or \"f64\"",
+        ))
     } else if s.prove.is_some() {
         Some((
             "synthesis.prove",

@@ -1,0 +1,185 @@
+//! From an arm's gains file to code: fills [`codegen::arm::ArmController`] from the spec and
+//! the file, with the independent check of the gains as the module holds them (rounded to
+//! its precision) in tendon space, against the spec's levels and the file's `X`.
+
+use codegen::arm::{ArmBound, ArmController, ArmSection};
+use codegen::{Float, Sigmoid, Term, Variable};
+
+use crate::dense::Dense;
+use crate::gains::arm::ArmGainsFile;
+use crate::spec::{ArmSpec, FloatType};
+use crate::synthesis::arm;
+use crate::verify::Certificate;
+
+/// `v` as a module of `float` holds it.
+fn held_value(v: f64, float: FloatType) -> f64 {
+    match float {
+        FloatType::F32 => f64::from(v as f32),
+        _ => v,
+    }
+}
+
+/// The arm's inconsistent directions as the module holds them.
+fn held_inconsistent(spec: &ArmSpec) -> Vec<Vec<f64>> {
+    let float = spec.output.float;
+    let basis = spec.model.arm.inconsistent_basis();
+    basis
+        .iter()
+        .map(|n| n.iter().map(|v| held_value(*v, float)).collect())
+        .collect()
+}
+
+/// The gains of `file` as the spec's module holds them (rounded to its precision).
+fn held_gains(spec: &ArmSpec, file: &ArmGainsFile) -> [Vec<Dense>; 3] {
+    let float = spec.output.float;
+    file.gains().map(|ms| {
+        ms.iter()
+            .map(|m| Dense::from_fn(m.rows(), m.cols(), |r, c| held_value(m.at(r, c), float)))
+            .collect()
+    })
+}
+
+/// The law the module computes, as gains: its held gains with every command's part along
+/// its held inconsistent directions `N` removed, `(I - N N') M` (linear, so it commutes
+/// with the blend).
+pub fn effective_gains(spec: &ArmSpec, file: &ArmGainsFile) -> [Vec<Dense>; 3] {
+    let n = held_inconsistent(spec);
+    held_gains(spec, file).map(|ms| {
+        ms.into_iter()
+            .map(|m| {
+                Dense::from_fn(m.rows(), m.cols(), |r, c| {
+                    let along: f64 = n
+                        .iter()
+                        .map(|v| v[r] * (0..m.rows()).map(|k| v[k] * m.at(k, c)).sum::<f64>())
+                        .sum();
+                    m.at(r, c) - along
+                })
+            })
+            .collect()
+    })
+}
+
+/// The independent check of the law the spec's module computes ([`effective_gains`]), in
+/// tendon space, with the file's `X` and the spec's levels.
+pub fn rendered_check(spec: &ArmSpec, file: &ArmGainsFile) -> Certificate {
+    arm::check_in_tendons(spec, &file.certificate.x, &effective_gains(spec, file))
+}
+
+fn variables(rules: &arcmath::membership::RuleBase) -> [Variable; 3] {
+    let sigmoid = |s: arcmath::membership::Sigmoid| Sigmoid {
+        at: s.at,
+        width: s.width,
+    };
+    rules.vars.clone().map(|p| Variable {
+        terms: p
+            .terms
+            .iter()
+            .map(|t| Term {
+                rise: t.rise.map(sigmoid),
+                fall: t.fall.map(sigmoid),
+            })
+            .collect(),
+        values: p.values,
+    })
+}
+
+fn rows(m: &Dense) -> Vec<Vec<f64>> {
+    (0..m.rows())
+        .map(|r| (0..m.cols()).map(|c| m.at(r, c)).collect())
+        .collect()
+}
+
+/// The header's sentence on `check`, the check of the gains as rendered.
+fn sentence(float: FloatType, projects: bool, check: &Certificate) -> String {
+    let held = match float {
+        FloatType::F32 => "rounded to f32",
+        _ => "as computed, in f64",
+    };
+    let projected = if projects {
+        ", with every command's inconsistent part removed as the module does"
+    } else {
+        ""
+    };
+    let verdict = if check.certified {
+        format!("certified, worst margin {:.3e}", check.margin)
+    } else {
+        format!(
+            "NOT certified, worst margin {:.3e} at {}",
+            check.margin, check.worst
+        )
+    };
+    format!(
+        "The gains as the generated module holds them ({held}{projected}) were checked again in tendon space, independently of the solver: {verdict}."
+    )
+}
+
+/// The renderer's input for `spec` with the gains of `file`; `check` is
+/// [`rendered_check`]'s verdict. `spec_file`, `gains_file` and `command` go into the header
+/// as given.
+pub fn controller(
+    spec: &ArmSpec,
+    (spec_file, gains_file, command): (&str, &str, &str),
+    file: &ArmGainsFile,
+    check: &Certificate,
+) -> ArmController {
+    let s = &spec.synthesis;
+    let sections = spec
+        .model
+        .arm
+        .sections()
+        .iter()
+        .zip(&spec.workspaces)
+        .zip(&spec.model.rules)
+        .map(|((section, w), r)| ArmSection {
+            d: section.d,
+            tendon_angles_deg: section.tendon_angles_deg.clone(),
+            workspace: w.axes(),
+            variables: variables(r),
+        })
+        .collect();
+    let [f, k, g] = file.gains();
+    let all = |ms: &[Dense]| ms.iter().map(rows).collect::<Vec<_>>();
+    let bound = match (&check.tendon_bound, s.max_initial_error) {
+        (Some(speed), Some(r0)) if check.certified => Some(ArmBound {
+            speed: speed.clone(),
+            initial_error: r0,
+            invariance: file
+                .certificate
+                .envelope_invariance
+                .clone()
+                .unwrap_or_default(),
+        }),
+        _ => None,
+    };
+    ArmController {
+        name: spec.name.clone(),
+        description: spec.description.clone(),
+        spec_file: spec_file.to_string(),
+        spec_sha256: spec.design_sha256.clone(),
+        gains_file: gains_file.to_string(),
+        command: command.to_string(),
+        arcsynth_version: crate::ARCSYNTH_VERSION.to_string(),
+        float: match spec.output.float {
+            FloatType::F32 => Float::F32,
+            FloatType::F64 => Float::F64,
+            FloatType::Fixed => Float::Fixed,
+        },
+        sections,
+        points: file.rule.iter().map(|r| r.point.clone()).collect(),
+        f: all(&f),
+        g: all(&g),
+        k: s.integral.then(|| all(&k)),
+        inconsistent: held_inconsistent(spec),
+        period: s.sample_rate_hz.map(|hz| 1.0 / hz),
+        limit: s.max_tendon_speed.clone(),
+        bound,
+        sigma: [s.sigma1, s.sigma2],
+        eps: [s.eps1, s.eps2],
+        margin: file.certificate.margin,
+        rendered_check: sentence(
+            spec.output.float,
+            spec.model.arm.tendons() > spec.task(),
+            check,
+        ),
+    }
+}
