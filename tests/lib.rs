@@ -16,8 +16,22 @@ pub fn spec(name: &str) -> PathBuf {
     root().join("specs").join(name)
 }
 
-/// Every shipped spec.
+/// Every shipped spec of one section of three tendons (`Spec` reads it), sorted.
 pub fn shipped_specs() -> Vec<PathBuf> {
+    all_specs().into_iter().filter(|p| !is_arm(p)).collect()
+}
+
+/// The shipped specs of arms given by `[[section]]` (`specs/*.toml` that `ArmSpec` reads),
+/// sorted.
+pub fn shipped_arm_specs() -> Vec<PathBuf> {
+    all_specs().into_iter().filter(|p| is_arm(p)).collect()
+}
+
+fn is_arm(p: &Path) -> bool {
+    synth::spec::arm::has_sections(&std::fs::read_to_string(p).expect("readable spec"))
+}
+
+fn all_specs() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("specs"))
         .expect("specs/ exists")
         .map(|e| e.expect("readable entry").path())

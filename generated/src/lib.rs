@@ -21,6 +21,7 @@
     clippy::todo
 )]
 
+pub mod catheter4;
 pub mod firmware_line;
 pub mod firmware_line_ff;
 pub mod firmware_line_fixed;
@@ -34,3 +35,4 @@ pub mod paper_linear_ellipse;
 pub mod prototype_line;
 pub mod prototype_realistic;
 pub mod prototype_realistic_pi;
+pub mod two_section_line;

@@ -612,6 +612,16 @@ pub struct Solved {
     pub elapsed_ms: f64,
 }
 
+/// `synth solve`'s work for the arm `spec` (read from `path`), without writing: the design,
+/// its check in tendon space as the gains file holds it, and the file's text (what
+/// `synth solve` writes to `<out>/<name>.gains.toml`).
+pub fn solve_arm_spec(
+    spec: &crate::spec::ArmSpec,
+    path: &Path,
+) -> Result<(crate::gains::arm::ArmGainsFile, String), CliError> {
+    arm::design_file(spec, path)
+}
+
 /// `synth solve`'s work for `spec` (read from `path`), without writing: the work bound,
 /// the synthesis (with counterexample-guided rounds for `robust = "proved"`), the proof,
 /// and the checks of the gains as the module holds them. On failure, the error and the

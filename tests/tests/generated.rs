@@ -9,7 +9,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use arcsynth_tests::{root, shipped_specs, synth};
+use arcsynth_tests::{root, shipped_arm_specs, shipped_specs, synth};
 use codegen::{Controller, Float, Sigmoid, Term, Variable};
 use proptest::prelude::*;
 use synth::emit;
@@ -41,6 +41,27 @@ fn controller_shipped(file: &Path) -> (Spec, Controller) {
     (spec, c)
 }
 
+/// The renderer's input for a shipped arm spec, from its checked-in gains file (made for
+/// this spec: its design hash), as `synth solve specs/<file>` makes it.
+fn arm_shipped(file: &Path) -> (synth::spec::ArmSpec, codegen::arm::ArmController) {
+    let rel = format!("specs/{}", file.file_name().unwrap().to_str().unwrap());
+    let spec = synth::spec::ArmSpec::load(file).unwrap();
+    let gains_rel = format!("generated/gains/{}.gains.toml", spec.name);
+    let text = std::fs::read_to_string(root().join(&gains_rel))
+        .unwrap_or_else(|e| panic!("{gains_rel}: {e}\nregenerate with `{REGENERATE}`"));
+    let gains: synth::gains::arm::ArmGainsFile = toml::from_str(&text).unwrap();
+    assert_eq!(
+        gains.design.spec_sha256.as_deref(),
+        Some(spec.design_sha256.as_str()),
+        "{gains_rel} was made for another spec: regenerate with `{REGENERATE}`"
+    );
+    let check = emit::arm::rendered_check(&spec, &gains);
+    assert!(check.certified, "{gains_rel}: {check:?}");
+    let command = format!("synth solve {rel}");
+    let c = emit::arm::controller(&spec, (&rel, &gains_rel, &command), &gains, &check);
+    (spec, c)
+}
+
 /// What `synth solve specs/<file>` renders for a shipped spec, from the checked-in gains.
 fn render_shipped(file: &Path) -> (String, String) {
     let (spec, c) = controller_shipped(file);
@@ -52,14 +73,24 @@ fn generated_c_is_fresh() {
     let dir = root().join("generated/c");
     let mut stale = Vec::new();
     let mut expected = Vec::new();
+    let mut modules = Vec::new();
     for file in shipped_specs() {
         let (spec, c) = controller_shipped(&file);
         if !spec.output.c {
             continue;
         }
         let m = codegen::render_c(&c).unwrap();
+        modules.push((spec.name, m));
+    }
+    for file in shipped_arm_specs() {
+        let (spec, c) = arm_shipped(&file);
+        if spec.output.c {
+            modules.push((spec.name, codegen::arm::render_arm_c(&c).unwrap()));
+        }
+    }
+    for (name, m) in modules {
         for (ext, text) in [("h", m.header), ("c", m.source)] {
-            let name = format!("{}.{ext}", spec.name);
+            let name = format!("{name}.{ext}");
             let path = dir.join(&name);
             if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
                 stale.push(path.display().to_string());
@@ -87,13 +118,24 @@ fn generated_c_is_fresh() {
     );
 }
 
+/// Every shipped spec's Rust module as `synth solve` renders it: one section's, then the
+/// arms'.
+fn every_module() -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> =
+        shipped_specs().iter().map(|f| render_shipped(f)).collect();
+    for file in shipped_arm_specs() {
+        let (spec, c) = arm_shipped(&file);
+        out.push((spec.name, codegen::arm::render_arm_module(&c).unwrap()));
+    }
+    out
+}
+
 #[test]
 fn generated_crate_is_fresh() {
     let src = root().join("generated/src");
     let mut stale = Vec::new();
     let mut names = Vec::new();
-    for file in shipped_specs() {
-        let (name, module) = render_shipped(&file);
+    for (name, module) in every_module() {
         let path = src.join(format!("{name}.rs"));
         if std::fs::read_to_string(&path).ok().as_deref() != Some(module.as_str()) {
             stale.push(path.display().to_string());
@@ -205,8 +247,7 @@ fn rustfmt_clean(text: &str) -> Result<(), String> {
 
 #[test]
 fn shipped_modules_are_rustfmt_clean_as_rendered() {
-    for file in shipped_specs() {
-        let (name, module) = render_shipped(&file);
+    for (name, module) in every_module() {
         rustfmt_clean(&module).unwrap_or_else(|d| panic!("{name}: rustfmt would change:\n{d}"));
     }
 }

@@ -175,6 +175,30 @@ fn checked_in_gains_match_a_fresh_solve() {
     );
 }
 
+/// Every shipped arm spec (`[[section]]`) solves and certifies, and its fresh gains file is
+/// the checked-in one byte for byte.
+#[test]
+fn checked_in_arm_gains_match_a_fresh_solve() {
+    let arms = arcsynth_tests::shipped_arm_specs();
+    assert!(arms.len() >= 2, "{arms:?}");
+    for file in arms {
+        let rel = Path::new("specs").join(file.file_name().unwrap());
+        let spec = synth::spec::ArmSpec::load(&file).unwrap();
+        let (_, text) = synth::cli::solve_arm_spec(&spec, &rel)
+            .unwrap_or_else(|e| panic!("{}: {e}", rel.display()));
+        let golden_path = root()
+            .join("generated/gains")
+            .join(format!("{}.gains.toml", spec.name));
+        let golden = std::fs::read_to_string(&golden_path)
+            .unwrap_or_else(|e| panic!("{}: {e}; run `{REGENERATE}`", golden_path.display()));
+        assert!(
+            text == golden,
+            "{}: a fresh solve is not the checked-in file; if the change is intended, regenerate with `{REGENERATE}` and review the diff",
+            golden_path.display()
+        );
+    }
+}
+
 #[test]
 fn the_comparison_catches_a_change() {
     let a: Value = toml::from_str("x = [1.0, 2.0]\nname = \"a\"").unwrap();

@@ -148,7 +148,7 @@ fn targets(spec: &ArmSpec, gains: &Path, code: Option<&Path>, c: Option<&Path>) 
 
 /// The design of `spec`, its gains in tendon space checked as written, and the file's text;
 /// nothing written.
-fn design_file(spec: &ArmSpec, path: &Path) -> Result<(ArmGainsFile, String), CliError> {
+pub(super) fn design_file(spec: &ArmSpec, path: &Path) -> Result<(ArmGainsFile, String), CliError> {
     let context = format!("spec `{}` ({})", spec.name, crate::diag::shown(path));
     let failed = |error| CliError::Synthesis {
         context: context.clone(),
