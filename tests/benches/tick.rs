@@ -7,7 +7,10 @@
 //! `paper_ellipse` six rules with feedforward `G_j` (f64); the firmware design is
 //! `firmware_line` (f32) and `firmware_line_fixed` (integers only, the same gains), and
 //! `firmware_line_pi` its PI counterpart (f64, with its integrator state), and
-//! `prototype_realistic_pi` an f32 PI module.
+//! `prototype_realistic_pi` an f32 PI module. Two arms given by `[[section]]`:
+//! `catheter4` (one section, four tendons, 6 rules, f32: the removal of the inconsistent
+//! part included) and `two_section_line` (two sections, six tendons, 16 rules, f32: the
+//! end frame of the first section included).
 
 use std::hint::black_box;
 
@@ -97,6 +100,38 @@ fn ticks(c: &mut Criterion) {
             generated::paper_ellipse::control(black_box(&pts[k]), black_box(&eta_r))
         });
     });
+
+    // The arms: each tick at one of the module's own operating points, a millimetre off in
+    // every coordinate, against the next one as the reference.
+    let near = |p: &[f32]| p.iter().map(|v| v + 0.001).collect::<Vec<f32>>();
+    let cat: Vec<[f32; 3]> = generated::catheter4::OPERATING_POINTS
+        .iter()
+        .map(|p| near(p).try_into().unwrap())
+        .collect();
+    let cat_r = generated::catheter4::OPERATING_POINTS;
+    g.bench_function("fuzzy arm catheter4 f32 (4 tendons, 6 rules)", |b| {
+        b.iter(|| {
+            k = (k + 1) % cat.len();
+            generated::catheter4::control(black_box(&cat[k]), black_box(&cat_r[(k + 1) % 6]))
+        });
+    });
+    let two: Vec<[f32; 6]> = generated::two_section_line::OPERATING_POINTS
+        .iter()
+        .map(|p| near(p).try_into().unwrap())
+        .collect();
+    let two_r = generated::two_section_line::OPERATING_POINTS;
+    g.bench_function(
+        "fuzzy arm two_section_line f32 (2 sections, 16 rules)",
+        |b| {
+            b.iter(|| {
+                k = (k + 1) % two.len();
+                generated::two_section_line::control(
+                    black_box(&two[k]),
+                    black_box(&two_r[(k + 1) % two.len()]),
+                )
+            });
+        },
+    );
 
     let spec = Spec::load(&root().join("specs/paper_line.toml")).unwrap();
     let jac = JacobianController {

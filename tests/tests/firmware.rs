@@ -10,7 +10,9 @@
 //!   within `ERROR_BOUND` of eq. (29), and the binary holds no floating-point instruction
 //!   and no soft-float call;
 //! - the PI firmware (`firmware/src/pi.rs`, `firmware_line_pi` with its `State`) on the
-//!   Cortex-M4F board: every tick, the integrator included, matches the host bit for bit.
+//!   Cortex-M4F board: every tick, the integrator included, matches the host bit for bit;
+//! - the arm firmware (`firmware/src/arm.rs`, `two_section_line`: two sections, six tendons)
+//!   on the Cortex-M4F board: every tick matches the host bit for bit.
 //!
 //! Needs the `thumbv7em-none-eabihf` and `thumbv7m-none-eabi` targets, llvm-tools,
 //! `qemu-system-arm` and `arm-none-eabi-gcc`, which `scripts/setup` installs. Where they
@@ -36,6 +38,10 @@ mod task_fixed;
 #[path = "../../firmware/src/task_pi.rs"]
 #[allow(dead_code)]
 mod task_pi;
+
+#[path = "../../firmware/src/task_arm.rs"]
+#[allow(dead_code)]
+mod task_arm;
 
 const TIMEOUT: Duration = Duration::from_secs(300);
 
@@ -444,4 +450,54 @@ fn pi_firmware_on_qemu_matches_the_host_bit_for_bit() {
         task_pi::TICKS
     );
     assert!(last < first / 100.0, "{first} -> {last}");
+}
+
+#[test]
+fn arm_firmware_on_qemu_matches_the_host_bit_for_bit() {
+    if skipped("the arm firmware test") {
+        return;
+    }
+    let stdout = run_on_qemu(&["--bin", "arcsynth-firmware-arm"]).unwrap();
+    assert!(
+        stdout.contains(&format!("done {}", task_arm::TICKS)),
+        "the firmware did not finish:\n{stdout}"
+    );
+    // Each tick: eta, eta_r (six each), u (six tendons), as f32 bit patterns.
+    let target: Vec<Vec<u32>> = stdout
+        .lines()
+        .filter(|l| l.starts_with("tick "))
+        .map(|l| {
+            l.split_whitespace()
+                .skip(2)
+                .map(|w| u32::from_str_radix(w, 16).unwrap())
+                .collect()
+        })
+        .collect();
+    let mut host: Vec<Vec<u32>> = Vec::new();
+    task_arm::run(generated::two_section_line::control, |_, eta, eta_r, u| {
+        host.push(
+            eta.iter()
+                .chain(eta_r)
+                .chain(u)
+                .map(|x| x.to_bits())
+                .collect(),
+        );
+    });
+    assert_eq!(target.len(), task_arm::TICKS);
+    assert!(target.iter().all(|t| t.len() == 18));
+    assert_eq!(
+        target, host,
+        "the Cortex-M4F's ticks differ from the host's"
+    );
+    // The commands are real ones: non-zero, finite, within the limits.
+    let speeds: Vec<f32> = host
+        .iter()
+        .flat_map(|t| t[12..].iter().map(|b| f32::from_bits(*b)))
+        .collect();
+    assert!(speeds.iter().all(|v| v.is_finite() && v.abs() <= 0.3));
+    assert!(speeds.iter().any(|v| v.abs() > 1e-3), "{:?}", &speeds[..6]);
+    println!(
+        "{} two-section ticks on QEMU mps2-an386 (Cortex-M4F) equal the host's bit for bit (six tendons, 16 rules)",
+        task_arm::TICKS
+    );
 }
