@@ -2,10 +2,10 @@
  *
  * Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/two_section_line.toml` from
  *
- * - the spec `specs/two_section_line.toml`, SHA-256 `aeb2f17a8330b8d5227a799c3cd091fc0a3f77d9af30557f85b19065fd2aee7f`;
+ * - the spec `specs/two_section_line.toml`, SHA-256 `517dcfefa546c95012db480f58d11d16d3a5351530f7ff55fdebcdb017ed3559`;
  * - the certified gains `generated/gains/two_section_line.gains.toml`.
  *
- * Two sections: the tip follows a line while the first section's end follows its own, at 40 Hz, certified for dJ in conv{-0.02 I, 0.02 I}, tendons within 0.3 m/s
+ * Two sections: the tip follows a line while the first section's end follows its own, at 40 Hz, certified on the fuzzy model, the conditions with the true J for dJ in conv{-0.1 I, 0.1 I} holding at every point of a 7^6 grid (a sampled report), tendons within 0.3 m/s
  *
  * Control law: eq. (29) of Qi et al. (2016) for an arm of several sections and any number
  * of tendons (arcsynth's docs/synthesis.md, "Any arm"), with the rule weights w_j of eq. (25),
@@ -57,7 +57,7 @@ typedef float two_section_line_real;
 /* Number of rules (operating points). */
 #define TWO_SECTION_LINE_RULES 16
 /* SHA-256 of what the design depends on in the spec. */
-#define TWO_SECTION_LINE_SPEC_SHA256 "aeb2f17a8330b8d5227a799c3cd091fc0a3f77d9af30557f85b19065fd2aee7f"
+#define TWO_SECTION_LINE_SPEC_SHA256 "517dcfefa546c95012db480f58d11d16d3a5351530f7ff55fdebcdb017ed3559"
 /* The control period (ns) the certificate assumes, rounded to the nearest; 0 for none. */
 #define TWO_SECTION_LINE_PERIOD_NS 25000000u
 /* The control period T (s): call two_section_line_control every

@@ -2,10 +2,10 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/two_section_line.toml` from
 //!
-//! - the spec `specs/two_section_line.toml`, SHA-256 `aeb2f17a8330b8d5227a799c3cd091fc0a3f77d9af30557f85b19065fd2aee7f`;
+//! - the spec `specs/two_section_line.toml`, SHA-256 `517dcfefa546c95012db480f58d11d16d3a5351530f7ff55fdebcdb017ed3559`;
 //! - the certified gains `generated/gains/two_section_line.gains.toml`.
 //!
-//! Two sections: the tip follows a line while the first section's end follows its own, at 40 Hz, certified for dJ in conv{-0.02 I, 0.02 I}, tendons within 0.3 m/s
+//! Two sections: the tip follows a line while the first section's end follows its own, at 40 Hz, certified on the fuzzy model, the conditions with the true J for dJ in conv{-0.1 I, 0.1 I} holding at every point of a 7^6 grid (a sampled report), tendons within 0.3 m/s
 //!
 //! # Control law
 //!
@@ -104,7 +104,7 @@ pub const RULES: usize = 16;
 
 /// SHA-256 of what the design depends on in the spec (arcsynth's specs/README.md); the
 /// gains file carries the same.
-pub const SPEC_SHA256: &str = "aeb2f17a8330b8d5227a799c3cd091fc0a3f77d9af30557f85b19065fd2aee7f";
+pub const SPEC_SHA256: &str = "517dcfefa546c95012db480f58d11d16d3a5351530f7ff55fdebcdb017ed3559";
 
 /// The control period (ns) the certificate assumes, rounded to the nearest; 0 for none.
 pub const PERIOD_NS: u64 = 25000000;

@@ -21,6 +21,7 @@ use crate::mat3::{self, Mat3, Vec3};
 use crate::ode::{self, Settings};
 use crate::spec::{ModelError, Reference, Spec, Workspace};
 
+pub mod arm;
 mod real_loop;
 
 pub use real_loop::{Gaussian, History, Imperfections, Play};

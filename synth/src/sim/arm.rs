@@ -1,0 +1,309 @@
+//! The closed loop of any arm (several sections, any number of tendons; docs/synthesis.md, "Any arm"): the
+//! arm's own kinematics `eta' = (J(eta) + D) u` (`J` of one column per tendon, `D` a model
+//! error in tendon space), the controller sampled at the control rate with its command held
+//! in between (zero-order hold), every command limited as the generated module limits it,
+//! and the reference `eta_r' = A_r eta_r + B_r r(t)`. Three laws: the fuzzy law of a gains
+//! file in tendon space, and the paper's two Jacobian baselines, each resolving its `3 S`
+//! rates to tendon speeds by the consistent basis `R` (`u = R (J R)^-1 v`).
+//!
+//! A command outside the range of the routing matrix stretches or slackens tendons without
+//! moving the arm: the plant takes `J u = J R R' u`, its consistent part (docs/kinematics.md,
+//! "Commands in the range of C"); the run records the largest inconsistent part it saw.
+//!
+//! Plain data in (no spec): the caller builds the [`Task`] from a spec and a gains file.
+
+use crate::arm::fuzzy::ArmModel;
+use crate::dense::{Dense, Matrix};
+
+/// Substeps of the classical Runge-Kutta scheme per control period.
+pub const SUBSTEPS: usize = 8;
+
+/// What a run simulates.
+#[derive(Debug, Clone, Copy)]
+pub struct Task<'a> {
+    /// The arm and its fuzzy model (the weights of the fuzzy law).
+    pub model: &'a ArmModel,
+    /// `A_r` (`3 S x 3 S`).
+    pub a_r: &'a Matrix,
+    /// `B_r` (`3 S x m`).
+    pub b_r: &'a Matrix,
+    /// `eta_r(0)`.
+    pub eta_r0: &'a [f64],
+    /// Piecewise-constant `r(t)`: from each time on, the value given.
+    pub schedule: &'a [(f64, Vec<f64>)],
+    /// The control period (s).
+    pub period: f64,
+    /// How long (s).
+    pub duration: f64,
+    /// The tendon-speed limits (m/s), one per tendon: a command past them is scaled down as
+    /// a whole, as the module does.
+    pub limit: Option<&'a [f64]>,
+    /// The plant's model error `D` (`3 S` x tendons), added to `J(eta)`.
+    pub model_error: Option<&'a Matrix>,
+    /// `eta(0) - eta_r(0)`.
+    pub initial_error: &'a [f64],
+}
+
+/// The controller of a run.
+#[derive(Debug, Clone, Copy)]
+pub enum Law<'a> {
+    /// `u = sum_j w_j(eta) (F_j e + G_j eta_r)`, gains in tendon space (tendons x `3 S`).
+    Fuzzy {
+        /// `F_j`.
+        f: &'a [Dense],
+        /// `G_j`.
+        g: &'a [Dense],
+    },
+    /// The paper's closed-loop Jacobian controller: `u = R (J R)^-1 (eta_r' - k e)`.
+    ClosedLoopJacobian {
+        /// The gain `k` (1/s).
+        gain: f64,
+    },
+    /// The open-loop Jacobian controller: `u = R (J R)^-1 eta_r'`.
+    OpenLoopJacobian,
+}
+
+/// What a run measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmRun {
+    /// Control ticks run.
+    pub ticks: usize,
+    /// `|eta - eta_r|` at the end (m).
+    pub final_error: f64,
+    /// The largest `|eta - eta_r|` (m).
+    pub max_error: f64,
+    /// `integral |eta - eta_r| dt` at the ticks (m s).
+    pub iae: f64,
+    /// The largest tendon speed commanded (m/s).
+    pub max_speed: f64,
+    /// Why the run stopped early: an end where no arc reaches, a singular `J R`.
+    pub stopped: Option<String>,
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// `r(t)` of the schedule (zero before its first step).
+fn input_at(schedule: &[(f64, Vec<f64>)], m: usize, t: f64) -> Vec<f64> {
+    schedule
+        .iter()
+        .rev()
+        .find(|(from, _)| *from <= t)
+        .map_or_else(|| vec![0.0; m], |(_, r)| r.clone())
+}
+
+/// `A_r eta_r + B_r r`.
+fn reference_rate(task: &Task, eta_r: &[f64], r: &[f64]) -> Vec<f64> {
+    let (a, b) = (task.a_r.apply(eta_r), task.b_r.apply(r));
+    a.iter().zip(&b).map(|(x, y)| x + y).collect()
+}
+
+/// `x` solving `a x = b` (Gaussian elimination with partial pivoting); `None` where `a` is
+/// singular.
+fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
+    let n = b.len();
+    for c in 0..n {
+        let p = (c..n).max_by(|&i, &k| a[i][c].abs().total_cmp(&a[k][c].abs()))?;
+        if a[p][c] == 0.0 || a[p][c].is_nan() {
+            return None;
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        let pivot = a[c].clone();
+        for r in c + 1..n {
+            let f = a[r][c] / pivot[c];
+            for (x, y) in a[r].iter_mut().zip(&pivot).skip(c) {
+                *x -= f * y;
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for r in (0..n).rev() {
+        let s: f64 = (r + 1..n).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// The tendon speeds `R (J R)^-1 v` at `eta` (the model's `J`, no model error).
+fn jacobian_speeds(model: &ArmModel, eta: &[f64], v: &[f64]) -> Option<Vec<f64>> {
+    let r = model.arm.consistent_basis();
+    let jr = model.arm.jacobian(eta)?.mul(r);
+    let rows: Vec<Vec<f64>> = (0..jr.rows())
+        .map(|i| (0..jr.cols()).map(|k| jr.at(i, k)).collect())
+        .collect();
+    Some(r.apply(&solve(rows, v.to_vec())?))
+}
+
+/// One tick's command of `law`.
+fn command(task: &Task, law: &Law, eta: &[f64], eta_r: &[f64], rate: &[f64]) -> Option<Vec<f64>> {
+    let e: Vec<f64> = eta.iter().zip(eta_r).map(|(a, b)| a - b).collect();
+    match law {
+        Law::Fuzzy { f, g } => {
+            let w = task.model.weights(eta)?;
+            let tendons = task.model.arm.tendons();
+            let mut u = vec![0.0; tendons];
+            for (j, wj) in w.iter().enumerate() {
+                for (k, uk) in u.iter_mut().enumerate() {
+                    let row: f64 = (0..e.len())
+                        .map(|c| f[j].at(k, c) * e[c] + g[j].at(k, c) * eta_r[c])
+                        .sum();
+                    *uk += wj * row;
+                }
+            }
+            Some(u)
+        }
+        Law::ClosedLoopJacobian { gain } => {
+            let v: Vec<f64> = rate.iter().zip(&e).map(|(d, x)| d - gain * x).collect();
+            jacobian_speeds(task.model, eta, &v)
+        }
+        Law::OpenLoopJacobian => jacobian_speeds(task.model, eta, rate),
+    }
+}
+
+/// `u` scaled as a whole so that every tendon is within its limit (the module's rule).
+fn limited(u: &mut [f64], limit: Option<&[f64]>) {
+    let Some(mu) = limit else { return };
+    let scale = u
+        .iter()
+        .zip(mu)
+        .filter(|(v, m)| v.abs() > **m)
+        .map(|(v, m)| m / v.abs())
+        .fold(1.0f64, f64::min);
+    u.iter_mut().for_each(|v| *v *= scale);
+}
+
+/// `eta` after one period of `eta' = (J(eta) + D) u` with `u` held (RK4, [`SUBSTEPS`]).
+fn step(task: &Task, eta: &[f64], u: &[f64]) -> Option<Vec<f64>> {
+    let rate = |x: &[f64]| -> Option<Vec<f64>> {
+        let mut v = task.model.arm.jacobian(x)?.apply(u);
+        if let Some(d) = task.model_error {
+            v.iter_mut().zip(d.apply(u)).for_each(|(a, b)| *a += b);
+        }
+        Some(v)
+    };
+    let h = task.period / SUBSTEPS as f64;
+    let along = |a: &[f64], k: &[f64], s: f64| -> Vec<f64> {
+        a.iter().zip(k).map(|(x, d)| x + s * d).collect()
+    };
+    let mut x = eta.to_vec();
+    for _ in 0..SUBSTEPS {
+        let k1 = rate(&x)?;
+        let k2 = rate(&along(&x, &k1, h / 2.0))?;
+        let k3 = rate(&along(&x, &k2, h / 2.0))?;
+        let k4 = rate(&along(&x, &k3, h))?;
+        for i in 0..x.len() {
+            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// Runs `law` on `task`.
+pub fn run(task: &Task, law: &Law) -> ArmRun {
+    let m = task.b_r.cols();
+    let mut eta_r = task.eta_r0.to_vec();
+    let mut eta: Vec<f64> = eta_r
+        .iter()
+        .zip(task.initial_error)
+        .map(|(a, b)| a + b)
+        .collect();
+    let ticks = (task.duration / task.period).round() as usize;
+    let mut out = ArmRun {
+        ticks: 0,
+        final_error: 0.0,
+        max_error: 0.0,
+        iae: 0.0,
+        max_speed: 0.0,
+        stopped: None,
+    };
+    for k in 0..ticks {
+        let t = k as f64 * task.period;
+        let error = norm(
+            &eta.iter()
+                .zip(&eta_r)
+                .map(|(a, b)| a - b)
+                .collect::<Vec<_>>(),
+        );
+        out.max_error = out.max_error.max(error);
+        out.iae += error * task.period;
+        out.final_error = error;
+        let r = input_at(task.schedule, m, t);
+        let rate = reference_rate(task, &eta_r, &r);
+        let Some(mut u) = command(task, law, &eta, &eta_r, &rate) else {
+            out.stopped = Some(format!(
+                "at t = {t} s no command: an end no arc reaches, or J R singular"
+            ));
+            break;
+        };
+        limited(&mut u, task.limit);
+        out.max_speed = u.iter().fold(out.max_speed, |a, v| a.max(v.abs()));
+        let Some(next) = step(task, &eta, &u) else {
+            out.stopped = Some(format!("at t = {t} s the arm left the model"));
+            break;
+        };
+        eta = next;
+        // The reference in the same substeps (forward Euler, exact for A_r = 0; r held).
+        let h = task.period / SUBSTEPS as f64;
+        for _ in 0..SUBSTEPS {
+            let d = reference_rate(task, &eta_r, &r);
+            eta_r.iter_mut().zip(d).for_each(|(x, v)| *x += h * v);
+        }
+        out.ticks = k + 1;
+    }
+    if out.stopped.is_none() {
+        out.final_error = norm(
+            &eta.iter()
+                .zip(&eta_r)
+                .map(|(a, b)| a - b)
+                .collect::<Vec<_>>(),
+        );
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_solve_inverts_and_refuses_a_singular_system() {
+        let a: Vec<Vec<f64>> = (0..6)
+            .map(|i| {
+                (0..6)
+                    .map(|k| {
+                        if i == k {
+                            3.0
+                        } else {
+                            ((i * 7 + k * 3) % 5) as f64 * 0.3 - 0.6
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let x = [0.1, -0.2, 0.3, 0.05, -1.0, 2.0];
+        let b: Vec<f64> = a
+            .iter()
+            .map(|row| row.iter().zip(&x).map(|(p, q)| p * q).sum())
+            .collect();
+        let got = solve(a.clone(), b).unwrap();
+        for (g, w) in got.iter().zip(&x) {
+            assert!((g - w).abs() <= 1e-12, "{got:?}");
+        }
+        let mut singular = a;
+        singular[5] = singular[4].clone();
+        assert!(solve(singular, vec![1.0; 6]).is_none());
+    }
+
+    #[test]
+    fn the_limit_keeps_the_direction() {
+        let mut u = vec![0.6, -0.15, 0.3];
+        limited(&mut u, Some(&[0.3, 0.3, 0.3]));
+        assert_eq!(u, vec![0.3, -0.075, 0.15]);
+        let mut small = vec![0.1, -0.1];
+        limited(&mut small, Some(&[0.3, 0.3]));
+        assert_eq!(small, vec![0.1, -0.1]);
+    }
+}
