@@ -271,13 +271,13 @@ mod tests {
     #[test]
     fn the_solve_inverts_and_refuses_a_singular_system() {
         let a: Vec<Vec<f64>> = (0..6)
-            .map(|i| {
+            .map(|i: u8| {
                 (0..6)
-                    .map(|k| {
+                    .map(|k: u8| {
                         if i == k {
                             3.0
                         } else {
-                            ((i * 7 + k * 3) % 5) as f64 * 0.3 - 0.6
+                            f64::from((i * 7 + k * 3) % 5) * 0.3 - 0.6
                         }
                     })
                     .collect()
