@@ -621,3 +621,37 @@ fn integral_arm_modules_agree_tick_by_tick() {
         "{codes:?}"
     );
 }
+
+/// The shipped `catheter4` module (`generated/src/catheter4.rs`, f32), called here as firmware
+/// calls it: at 20,000 points of its workspace with references anywhere in it (commands
+/// past the limits among them), every command is consistent to `1e-6` of its largest speed
+/// and within the limits.
+#[test]
+fn the_shipped_catheter4_module_commands_consistent_speeds() {
+    use generated::catheter4 as ctl;
+    let mut rng = SplitMix(11);
+    let mut draw = || {
+        let [b] = ctl::WORKSPACE;
+        b.map(|[lo, hi]| lo + (hi - lo) * rng.next_f64() as f32)
+    };
+    let (mut worst, mut limited) = (0.0f64, 0);
+    for _ in 0..20_000 {
+        let (eta, eta_r) = (draw(), draw());
+        let u = ctl::try_control(&eta, &eta_r).expect("a command inside the workspace");
+        let largest = u.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        assert!(
+            u.iter()
+                .zip(&ctl::MAX_TENDON_SPEED)
+                .all(|(v, m)| v.abs() <= *m)
+        );
+        limited += usize::from(largest >= ctl::MAX_TENDON_SPEED[0] * (1.0 - 1e-6));
+        if largest > 0.0 {
+            let gap = (u[0] + u[2] - u[1] - u[3]).abs();
+            worst = worst.max(f64::from(gap) / f64::from(largest));
+        }
+    }
+    eprintln!(
+        "shipped catheter4 (f32): |u1 + u3 - u2 - u4| <= {worst:.2e} of the largest speed at 20,000 points, {limited} of them at a limit"
+    );
+    assert!(worst <= 1e-6, "{worst:e}");
+}
