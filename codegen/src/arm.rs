@@ -12,7 +12,7 @@
 use minijinja::{Value, context};
 use serde::Serialize;
 
-use crate::layout::{self, Grade};
+use crate::layout::{self, Grade, RuleMatrix, vec3 as list};
 use crate::{Float, RenderError, Sigmoid, Variable};
 
 /// The ABI version of an arm's module: `control` takes `[Real; TASK]` positions (every
@@ -310,13 +310,6 @@ fn rows_of(m: &[Vec<f64>], row: &impl Fn(&[f64]) -> String) -> Vec<String> {
     m.iter().map(|r| row(r)).collect()
 }
 
-#[derive(Serialize)]
-struct RuleMatrix {
-    rule: usize,
-    point: String,
-    rows: Vec<String>,
-}
-
 fn rule_matrices(
     c: &ArmController,
     ms: &[Vec<Vec<f64>>],
@@ -331,12 +324,6 @@ fn rule_matrices(
             rows: rows_of(m, row),
         })
         .collect()
-}
-
-/// `[a, b, c]` with each entry printed by `float` (Rust literals).
-fn list(float: Float, v: &[f64]) -> String {
-    let items: Vec<String> = v.iter().map(|x| float.literal(*x)).collect();
-    format!("[{}]", items.join(", "))
 }
 
 #[derive(Serialize)]

@@ -50,7 +50,8 @@ fn array(items: &[String], indent: usize) -> String {
     s
 }
 
-fn vec3(float: Float, v: &[f64]) -> String {
+/// `[a, b, ...]`, each entry a literal of `float` (any length).
+pub(crate) fn vec3(float: Float, v: &[f64]) -> String {
     let items: Vec<String> = v.iter().map(|x| float.literal(*x)).collect();
     format!("[{}]", items.join(", "))
 }
@@ -63,9 +64,9 @@ fn rows(float: Float, m: &Mat3) -> Vec<String> {
 /// rows, each printed by the output's language.
 #[derive(Serialize)]
 pub(crate) struct RuleMatrix {
-    rule: usize,
-    point: String,
-    rows: Vec<String>,
+    pub(crate) rule: usize,
+    pub(crate) point: String,
+    pub(crate) rows: Vec<String>,
 }
 
 /// The rule matrices `ms` of `c`, each row printed by `row`.
