@@ -12,6 +12,7 @@
 #include <stdint.h>
 
 #include "paper_line.h"
+#include "print.h"
 #include "semihosting.h"
 
 typedef paper_line_real real;
@@ -23,35 +24,6 @@ static const real DT = 0.1f;
 static const real REFERENCE_START[3] = {0.06f, 0.06f, 0.03f};
 /* The plant's start (m): 1 cm off the reference in x and y. */
 static const real PLANT_START[3] = {0.05f, 0.05f, 0.03f};
-
-/* Appends v as 8 hex digits (its bit pattern) to out at *n. */
-static void put_hex(char *out, size_t *n, real v)
-{
-    union {
-        real f;
-        uint32_t u;
-    } bits;
-    int shift;
-    bits.f = v;
-    out[(*n)++] = ' ';
-    for (shift = 28; shift >= 0; shift -= 4) {
-        out[(*n)++] = "0123456789abcdef"[(bits.u >> (unsigned)shift) & 0xFu];
-    }
-}
-
-/* Appends the decimal digits of k to out at *n. */
-static void put_uint(char *out, size_t *n, unsigned k)
-{
-    char digits[10];
-    size_t d = 0;
-    do {
-        digits[d++] = (char)('0' + (char)(k % 10u));
-        k /= 10u;
-    } while (k > 0u);
-    while (d > 0u) {
-        out[(*n)++] = digits[--d];
-    }
-}
 
 /* Prints `tick k eta eta_r u` as the Rust firmware does. */
 static void emit(unsigned k, const real eta[3], const real eta_r[3], const real u[3])

@@ -12,7 +12,8 @@
 //! - the PI firmware (`firmware/src/pi.rs`, `firmware_line_pi` with its `State`) on the
 //!   Cortex-M4F board: every tick, the integrator included, matches the host bit for bit;
 //! - the arm firmware (`firmware/src/arm.rs`, `two_section_line`: two sections, six tendons)
-//!   on the Cortex-M4F board: every tick matches the host bit for bit.
+//!   on the Cortex-M4F board, and its C counterpart (`firmware-c/arm.c`): every tick of each
+//!   matches the host bit for bit.
 //!
 //! Needs the `thumbv7em-none-eabihf` and `thumbv7m-none-eabi` targets, llvm-tools,
 //! `qemu-system-arm` and `arm-none-eabi-gcc`, which `scripts/setup` installs. Where they
@@ -452,27 +453,8 @@ fn pi_firmware_on_qemu_matches_the_host_bit_for_bit() {
     assert!(last < first / 100.0, "{first} -> {last}");
 }
 
-#[test]
-fn arm_firmware_on_qemu_matches_the_host_bit_for_bit() {
-    if skipped("the arm firmware test") {
-        return;
-    }
-    let stdout = run_on_qemu(&["--bin", "arcsynth-firmware-arm"]).unwrap();
-    assert!(
-        stdout.contains(&format!("done {}", task_arm::TICKS)),
-        "the firmware did not finish:\n{stdout}"
-    );
-    // Each tick: eta, eta_r (six each), u (six tendons), as f32 bit patterns.
-    let target: Vec<Vec<u32>> = stdout
-        .lines()
-        .filter(|l| l.starts_with("tick "))
-        .map(|l| {
-            l.split_whitespace()
-                .skip(2)
-                .map(|w| u32::from_str_radix(w, 16).unwrap())
-                .collect()
-        })
-        .collect();
+/// The arm task's ticks on the host: `eta`, `eta_r`, `u` as f32 bit patterns.
+fn host_arm_ticks() -> Vec<Vec<u32>> {
     let mut host: Vec<Vec<u32>> = Vec::new();
     task_arm::run(generated::two_section_line::control, |_, eta, eta_r, u| {
         host.push(
@@ -483,6 +465,34 @@ fn arm_firmware_on_qemu_matches_the_host_bit_for_bit() {
                 .collect(),
         );
     });
+    host
+}
+
+/// An arm firmware's printed ticks, each as its 18 bit patterns.
+fn arm_ticks(stdout: &str) -> Vec<Vec<u32>> {
+    assert!(
+        stdout.contains(&format!("done {}", task_arm::TICKS)),
+        "the firmware did not finish:\n{stdout}"
+    );
+    stdout
+        .lines()
+        .filter(|l| l.starts_with("tick "))
+        .map(|l| {
+            l.split_whitespace()
+                .skip(2)
+                .map(|w| u32::from_str_radix(w, 16).unwrap())
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn arm_firmware_on_qemu_matches_the_host_bit_for_bit() {
+    if skipped("the arm firmware test") {
+        return;
+    }
+    let target = arm_ticks(&run_on_qemu(&["--bin", "arcsynth-firmware-arm"]).unwrap());
+    let host = host_arm_ticks();
     assert_eq!(target.len(), task_arm::TICKS);
     assert!(target.iter().all(|t| t.len() == 18));
     assert_eq!(
@@ -498,6 +508,28 @@ fn arm_firmware_on_qemu_matches_the_host_bit_for_bit() {
     assert!(speeds.iter().any(|v| v.abs() > 1e-3), "{:?}", &speeds[..6]);
     println!(
         "{} two-section ticks on QEMU mps2-an386 (Cortex-M4F) equal the host's bit for bit (six tendons, 16 rules)",
+        task_arm::TICKS
+    );
+}
+
+#[test]
+fn c_arm_firmware_on_qemu_matches_the_host_bit_for_bit() {
+    if skipped("the C arm firmware test") {
+        return;
+    }
+    let mut make = Command::new("make");
+    make.args(["-s", "-C"])
+        .arg(root().join("firmware-c"))
+        .arg("run-arm");
+    let target = arm_ticks(&run_with_timeout(make).unwrap());
+    assert_eq!(target.len(), task_arm::TICKS);
+    assert_eq!(
+        target,
+        host_arm_ticks(),
+        "the C firmware's ticks differ from the Rust module's on the host"
+    );
+    println!(
+        "{} two-section ticks of the C firmware on QEMU mps2-an386 (Cortex-M4F) equal the Rust module's on the host bit for bit",
         task_arm::TICKS
     );
 }
