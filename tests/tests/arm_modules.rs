@@ -655,3 +655,84 @@ fn the_shipped_catheter4_module_commands_consistent_speeds() {
     );
     assert!(worst <= 1e-6, "{worst:e}");
 }
+
+/// What the spec says lands in an arm module's comments and docs escaped: descriptions and
+/// paths that close comments, open code fences, hold newlines or trigraphs render modules
+/// that build (C freestanding with every warning an error, Rust with warnings denied and its
+/// doc tests passing, no description running as code).
+#[test]
+fn hostile_text_renders_arm_modules_that_build() {
+    let descriptions = [
+        "closes a comment */ and opens one /* here",
+        "four ????= and two ??( trigraphs ???/",
+        "a fence\n```rust\nfn main() { compile_error!(\"ran\"); }\n```\nafter it",
+        "*/ int injected(void) { return 1; } /*",
+        "inline `code` and a [link] and <b>html</b> and a back\\slash \\",
+    ];
+    let spec_path = root().join("specs/two_section_line.toml");
+    let spec = ArmSpec::load(&spec_path).unwrap();
+    let text = std::fs::read_to_string(root().join("generated/gains/two_section_line.gains.toml"))
+        .unwrap();
+    let file: ArmGainsFile = toml::from_str(&text).unwrap();
+    let check = synth::emit::arm::rendered_check(&spec, &file);
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir_all(d.join("src")).unwrap();
+    let mut lib = String::from("//! The corpus.\n#![no_std]\n#![deny(warnings, missing_docs)]\n");
+    for (k, description) in descriptions.iter().enumerate() {
+        let mut c = synth::emit::arm::controller(
+            &spec,
+            (
+                "specs/x\n*/ y /*.toml",
+                "gains ??/ */.toml",
+                "synth solve\n// x",
+            ),
+            &file,
+            &check,
+        );
+        c.name = format!("arm_{k}");
+        c.description = (*description).to_string();
+        let m = codegen::arm::render_arm_c(&c).unwrap();
+        std::fs::write(d.join(format!("{}.h", c.name)), m.header).unwrap();
+        std::fs::write(d.join(format!("{}.c", c.name)), m.source).unwrap();
+        let src = format!("{}.c", c.name);
+        run(
+            "gcc",
+            &[
+                "-std=c99",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-pedantic",
+                "-Wconversion",
+                "-Wdouble-promotion",
+                "-Wshadow",
+                "-ffreestanding",
+                "-ffp-contract=off",
+                "-O1",
+                "-I.",
+                "-c",
+                &src,
+                "-o",
+                "/dev/null",
+            ],
+            d,
+            None,
+        );
+        let rust = codegen::arm::render_arm_module(&c).unwrap();
+        std::fs::write(d.join(format!("src/{}.rs", c.name)), rust).unwrap();
+        lib.push_str(&format!("pub mod {};\n", c.name));
+    }
+    std::fs::write(d.join("src/lib.rs"), lib).unwrap();
+    std::fs::write(
+        d.join("Cargo.toml"),
+        "[package]\nname = \"generated\"\nversion = \"0.0.0\"\nedition = \"2024\"\n\n[workspace]\n",
+    )
+    .unwrap();
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = run(&cargo, &["test", "--doc", "--offline", "--quiet"], d, None);
+    assert!(
+        out.contains(&format!("{} passed", descriptions.len())),
+        "{out}"
+    );
+}
