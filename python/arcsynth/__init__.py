@@ -526,6 +526,15 @@ class Arm:
         the range of C")."""
         return _array(self._native.consistent_basis, dtype=np.float64)
 
+    @property
+    def inconsistent_basis(self) -> np.ndarray:
+        """``N`` ((tendons - 3 S) x tendons, one row per direction): an orthonormal basis of
+        the commands no arm can follow, orthogonal to every column of ``R``; ``u - N' N u``
+        is ``u``'s consistent part, as a generated module removes it (docs/controller.md,
+        "Any arm's module"). No rows with three tendons a section."""
+        n = self._native.inconsistent_basis
+        return np.asarray(n, dtype=np.float64).reshape(len(n), self.tendons)
+
     def forward(self, m: Any) -> np.ndarray:
         """``eta`` from bending coordinates (eq. K1)."""
         rows = np.asarray(m, dtype=np.float64).reshape(-1, 3).tolist()

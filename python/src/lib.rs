@@ -522,6 +522,11 @@ impl Arm {
         rows(self.arm.consistent_basis())
     }
 
+    #[getter]
+    fn inconsistent_basis(&self) -> Vec<Vec<f64>> {
+        self.arm.inconsistent_basis()
+    }
+
     fn forward(&self, m: Vec<Vec3>) -> PyResult<Vec<f64>> {
         let flat: Vec<f64> = m.iter().flatten().copied().collect();
         self.sized(

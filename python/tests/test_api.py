@@ -389,6 +389,12 @@ def test_four_tendons_command_in_the_range():
     assert np.allclose(r[0] + r[2] - r[1] - r[3], 0.0, rtol=0, atol=1e-15)
     j = arm.jacobian([0.02, 0.01, 0.09])
     assert np.allclose(j @ r @ r.T, j, rtol=0, atol=1e-12 * np.abs(j).max())
+    # Its complement: one direction, (1, -1, 1, -1) / 2 up to sign, orthogonal to R.
+    n = arm.inconsistent_basis
+    assert n.shape == (1, 4)
+    assert np.allclose(np.abs(n), 0.5, rtol=0, atol=1e-12)
+    assert np.allclose(n @ r, 0.0, rtol=0, atol=1e-12)
+    assert arcsynth.Arm([(0.005, [90.0, 210.0, 330.0])]).inconsistent_basis.shape == (0, 3)
 
 
 def test_bad_arms_and_points_raise_usage_errors():
