@@ -57,6 +57,13 @@ pub const MAX_FIDELITY_WORK: f64 = 2e9;
 /// design, times the model-error vertices).
 pub const MAX_GRID_POINTS: f64 = 2e7;
 
+/// Largest number of point checks of an arm's true-Jacobian grid report (`certify_grid^(3 S)`
+/// times the model-error vertices, and the robust grid's): a point of two sections costs
+/// 38.2 us (`specs/two_section_line.toml` solved with `certify_grid` 4 and 7: 3.48 s and
+/// 12.16 s, release, for 8,192 and 235,298 point checks), so this is about 76 s here, where
+/// one section's [`MAX_GRID_POINTS`] would be 13 minutes.
+pub const MAX_ARM_GRID_POINTS: f64 = 2e6;
+
 /// Largest box budget of one proof (`synth certify --prove-boxes`, `synthesis.prove_boxes`):
 /// each box costs the enclosures of every condition over it, 0.3 ms for `paper_line`'s one
 /// condition and 0.7 ms for `firmware_line`'s four on the reference machine (`cargo bench

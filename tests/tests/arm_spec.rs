@@ -192,6 +192,14 @@ const BAD_FIELDS: &[(&str, &str, &str, &str)] = &[
         "synthesis.certify_grid",
         "21^6 points",
     ),
+    // An arm's point costs ten times one section's: its bound is 2e6 point checks, so 11^6
+    // (1,771,561 points, under one section's 2e7) is refused before any work.
+    (
+        "sample_rate_hz = 40.0",
+        "sample_rate_hz = 40.0\ncertify_grid = 11\nmodel_error_vertices = [[[0.1, 0, 0, 0, 0, 0], [0, 0.1, 0, 0, 0, 0], [0, 0, 0.1, 0, 0, 0], [0, 0, 0, 0.1, 0, 0], [0, 0, 0, 0, 0.1, 0], [0, 0, 0, 0, 0, 0.1]], [[0.0, 0, 0, 0, 0, 0], [0, 0.0, 0, 0, 0, 0], [0, 0, 0.0, 0, 0, 0], [0, 0, 0, 0.0, 0, 0], [0, 0, 0, 0, 0.0, 0], [0, 0, 0, 0, 0, 0.0]]]",
+        "synthesis.certify_grid",
+        "at most 2000000 point checks, found 3543122 (11^6 points",
+    ),
     (
         "sample_rate_hz = 40.0",
         "sample_rate_hz = 40.0\nmode = { frequency_hz = [6.0, 12.0], damping_ratio = [0.2, 1.0] }",

@@ -364,7 +364,8 @@ fn arm_synthesis(
 }
 
 /// The rules (at most [`MAX_ARM_RULES`]), the fidelity grid's work (`n^(3 S)` points
-/// times the rules) and the true-Jacobian grid's (`certify_grid^(3 S)`), before any of it.
+/// times the rules) and the true-Jacobian grid's (`certify_grid^(3 S)`, at most
+/// [`crate::budget::MAX_ARM_GRID_POINTS`] point checks), before any of it.
 fn check_work(
     rules: &[RuleBase],
     fuzzy: &FuzzySettings,
@@ -410,12 +411,12 @@ fn check_work(
     if let Some(n) = s.certify_grid {
         let vertices = s.model_error_vertices.len();
         let points = crate::budget::grid_points_in(dims as usize, n, vertices, s.robust_grid);
-        if points > crate::budget::MAX_GRID_POINTS {
+        if points > crate::budget::MAX_ARM_GRID_POINTS {
             p.add(
                 "synthesis.certify_grid",
                 format!(
                     "expected grid reports of at most {} point checks, found {} ({n}^{dims} points, times the model-error vertices{}): a smaller certify_grid",
-                    Num(crate::budget::MAX_GRID_POINTS),
+                    Num(crate::budget::MAX_ARM_GRID_POINTS),
                     Num(points),
                     if s.robust_grid { ", and the validation grid" } else { "" }
                 ),
