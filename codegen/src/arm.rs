@@ -125,10 +125,8 @@ impl ArmController {
 
 fn check_matrices(c: &ArmController, name: &str, ms: &[Vec<Vec<f64>>]) -> Result<(), String> {
     let (rules, rows, cols) = (c.rules(), c.tendons(), c.task());
-    if ms.len() != rules || ms.iter().flatten().any(|r| r.len() != cols) {
-        return Err(format!("{rules} rules of {rows} x {cols} {name}"));
-    }
-    if ms.iter().any(|m| m.len() != rows) {
+    let shaped = |m: &Vec<Vec<f64>>| m.len() == rows && m.iter().all(|r| r.len() == cols);
+    if ms.len() != rules || !ms.iter().all(shaped) {
         return Err(format!("{rules} rules of {rows} x {cols} {name}"));
     }
     Ok(())
@@ -190,14 +188,7 @@ pub(crate) fn check(c: &ArmController) -> Result<(), RenderError> {
     }) {
         return bad("one finite command bound > 0 per tendon".into());
     }
-    if vars()
-        .flat_map(|v| &v.terms)
-        .flat_map(|t| [t.rise, t.fall])
-        .flatten()
-        .any(|s| !(s.width > 0.0 && s.width.is_finite() && s.at.is_finite()))
-    {
-        return bad("every sigmoid needs a finite break point and a finite width > 0".into());
-    }
+    crate::check_sigmoids(vars())?;
     let numbers = c
         .points
         .iter()
@@ -218,16 +209,7 @@ pub(crate) fn check(c: &ArmController) -> Result<(), RenderError> {
                 .flat_map(|s| s.tendon_angles_deg.iter().chain([&s.d])),
         )
         .chain(vars().flat_map(|v| &v.values));
-    let f32_max = f64::from(f32::MAX);
-    for v in numbers {
-        if !v.is_finite() || (c.float == Float::F32 && v.abs() > f32_max) {
-            return bad(format!(
-                "{v} cannot be a constant of a {} controller",
-                c.float.name()
-            ));
-        }
-    }
-    Ok(())
+    crate::check_constants(c.float, numbers)
 }
 
 /// One premise variable: the name of the local coordinate it acts on (`y1`: section 1's

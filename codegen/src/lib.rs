@@ -318,18 +318,7 @@ fn check(c: &Controller) -> Result<(), RenderError> {
         }
     }
     contract::check(c).map_err(RenderError::Invalid)?;
-    let sigmoids = c
-        .variables
-        .iter()
-        .flat_map(|v| &v.terms)
-        .flat_map(|t| [t.rise, t.fall])
-        .flatten();
-    if sigmoids
-        .clone()
-        .any(|s| !(s.width > 0.0 && s.width.is_finite() && s.at.is_finite()))
-    {
-        return bad("every sigmoid needs a finite break point and a finite width > 0".into());
-    }
+    check_sigmoids(c.variables.iter())?;
     let numbers = c
         .points
         .iter()
@@ -346,13 +335,38 @@ fn check(c: &Controller) -> Result<(), RenderError> {
         .chain(c.b_r.iter().flatten())
         .chain(c.workspace.iter().flatten())
         .chain(c.variables.iter().flat_map(|v| &v.values));
+    check_constants(c.float, numbers)
+}
+
+/// Every sigmoid of `variables` has a finite break point and a finite width > 0.
+pub(crate) fn check_sigmoids<'a>(
+    variables: impl Iterator<Item = &'a Variable>,
+) -> Result<(), RenderError> {
+    let mut sigmoids = variables
+        .flat_map(|v| &v.terms)
+        .flat_map(|t| [t.rise, t.fall])
+        .flatten();
+    if sigmoids.any(|s| !(s.width > 0.0 && s.width.is_finite() && s.at.is_finite())) {
+        return Err(RenderError::Invalid(
+            "every sigmoid needs a finite break point and a finite width > 0".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// Every number a module of `float` holds as a constant is finite (and an f32 where the
+/// module is f32).
+pub(crate) fn check_constants<'a>(
+    float: Float,
+    numbers: impl Iterator<Item = &'a f64>,
+) -> Result<(), RenderError> {
     let f32_max = f64::from(f32::MAX);
     for v in numbers {
-        if !v.is_finite() || (c.float == Float::F32 && v.abs() > f32_max) {
-            return bad(format!(
+        if !v.is_finite() || (float == Float::F32 && v.abs() > f32_max) {
+            return Err(RenderError::Invalid(format!(
                 "{v} cannot be a constant of a {} controller",
-                c.float.name()
-            ));
+                float.name()
+            )));
         }
     }
     Ok(())

@@ -12,20 +12,7 @@ use crate::spec::{FloatType, Spec};
 /// What the renderer's input takes from the spec alone: no gains (empty `f`, `g`), the
 /// spec's operating points, its levels, no provenance beyond its name and hash.
 pub fn bare(spec: &Spec) -> Controller {
-    let term = |t: &membership::Term| Term {
-        rise: t.rise.map(|s| Sigmoid {
-            at: s.at,
-            width: s.width,
-        }),
-        fall: t.fall.map(|s| Sigmoid {
-            at: s.at,
-            width: s.width,
-        }),
-    };
-    let variables = spec.model.rules.vars.clone().map(|p| Variable {
-        terms: p.terms.iter().map(term).collect(),
-        values: p.values,
-    });
+    let variables = variables(&spec.model.rules);
     let s = &spec.synthesis;
     Controller {
         name: spec.name.clone(),
@@ -62,8 +49,26 @@ pub fn bare(spec: &Spec) -> Controller {
     }
 }
 
+/// The memberships of a rule base's x, y, z as the renderer takes them.
+pub(crate) fn variables(rules: &membership::RuleBase) -> [Variable; 3] {
+    let term = |t: &membership::Term| Term {
+        rise: t.rise.map(|s| Sigmoid {
+            at: s.at,
+            width: s.width,
+        }),
+        fall: t.fall.map(|s| Sigmoid {
+            at: s.at,
+            width: s.width,
+        }),
+    };
+    rules.vars.clone().map(|p| Variable {
+        terms: p.terms.iter().map(term).collect(),
+        values: p.values,
+    })
+}
+
 /// The renderer's number type for the spec's `output.float`.
-fn float_of(t: FloatType) -> Float {
+pub(crate) fn float_of(t: FloatType) -> Float {
     match t {
         FloatType::F32 => Float::F32,
         FloatType::F64 => Float::F64,

@@ -961,15 +961,27 @@ fn check_solve_targets(
     code_dir: Option<&Path>,
     c_dir: Option<&Path>,
 ) -> Result<(), crate::output::WriteError> {
-    let mut targets = vec![out_dir.join(GainsFile::file_name(&spec.name))];
+    let targets = solve_targets(&spec.name, out_dir, code_dir, c_dir);
+    crate::output::check_targets(targets.iter().map(PathBuf::as_path), &[path.to_path_buf()])
+}
+
+/// Every file `synth solve` of the design `name` writes: the gains file in `out_dir` first,
+/// then the module and `lib.rs` in `code_dir`, then the C module in `c_dir`.
+fn solve_targets(
+    name: &str,
+    out_dir: &Path,
+    code_dir: Option<&Path>,
+    c_dir: Option<&Path>,
+) -> Vec<PathBuf> {
+    let mut targets = vec![out_dir.join(GainsFile::file_name(name))];
     if let Some(d) = code_dir {
-        targets.push(d.join(format!("{}.rs", spec.name)));
+        targets.push(d.join(format!("{name}.rs")));
         targets.push(d.join("lib.rs"));
     }
     if let Some(d) = c_dir {
-        targets.extend(c_files(d, &spec.name));
+        targets.extend(c_files(d, name));
     }
-    crate::output::check_targets(targets.iter().map(PathBuf::as_path), &[path.to_path_buf()])
+    targets
 }
 
 /// Writes a certified design's files as one set: the gains file, and with `code_dir` the

@@ -63,7 +63,12 @@ pub(super) fn solve(
     }
     let c_dir = dirs.c_for(spec.output.c);
     let target = dirs.out.join(GainsFile::file_name(&spec.name));
-    let targets = targets(&spec, &target, dirs.code.as_deref(), c_dir.as_deref());
+    let targets = super::solve_targets(
+        &spec.name,
+        &dirs.out,
+        dirs.code.as_deref(),
+        c_dir.as_deref(),
+    );
     crate::output::check_targets(targets.iter().map(PathBuf::as_path), &[path.to_path_buf()])?;
     let (size, solves, estimate) = synthesis::arm_solve_plan(&spec);
     crate::budget::check_planned(&size, solves, estimate)
@@ -130,20 +135,6 @@ pub(super) fn solve(
         io,
     )?;
     Ok(Verdict::Success)
-}
-
-/// Every file `synth solve` of an arm writes: the gains file first, then the Rust module
-/// and `lib.rs` in `code`, then the C module in `c`.
-fn targets(spec: &ArmSpec, gains: &Path, code: Option<&Path>, c: Option<&Path>) -> Vec<PathBuf> {
-    let mut out = vec![gains.to_path_buf()];
-    if let Some(d) = code {
-        out.push(d.join(format!("{}.rs", spec.name)));
-        out.push(d.join("lib.rs"));
-    }
-    if let Some(d) = c {
-        out.extend(super::c_files(d, &spec.name));
-    }
-    out
 }
 
 /// The design of `spec`, its gains in tendon space checked as written, and the file's text;

@@ -3,8 +3,8 @@
 //! its precision) in tendon space, against the spec's levels and the file's `X`.
 
 use codegen::arm::{ArmBound, ArmController, ArmSection};
-use codegen::{Float, Sigmoid, Term, Variable};
 
+use crate::blueprint::{float_of, variables};
 use crate::dense::Dense;
 use crate::gains::arm::ArmGainsFile;
 use crate::spec::{ArmSpec, FloatType};
@@ -65,30 +65,6 @@ pub fn rendered_check(spec: &ArmSpec, file: &ArmGainsFile) -> Certificate {
     arm::check_in_tendons(spec, &file.certificate.x, &effective_gains(spec, file))
 }
 
-fn variables(rules: &arcmath::membership::RuleBase) -> [Variable; 3] {
-    let sigmoid = |s: arcmath::membership::Sigmoid| Sigmoid {
-        at: s.at,
-        width: s.width,
-    };
-    rules.vars.clone().map(|p| Variable {
-        terms: p
-            .terms
-            .iter()
-            .map(|t| Term {
-                rise: t.rise.map(sigmoid),
-                fall: t.fall.map(sigmoid),
-            })
-            .collect(),
-        values: p.values,
-    })
-}
-
-fn rows(m: &Dense) -> Vec<Vec<f64>> {
-    (0..m.rows())
-        .map(|r| (0..m.cols()).map(|c| m.at(r, c)).collect())
-        .collect()
-}
-
 /// The header's sentence on `check`, the check of the gains as rendered.
 fn sentence(float: FloatType, projects: bool, check: &Certificate) -> String {
     let held = match float {
@@ -138,7 +114,7 @@ pub fn controller(
         })
         .collect();
     let [f, k, g] = file.gains();
-    let all = |ms: &[Dense]| ms.iter().map(rows).collect::<Vec<_>>();
+    let all = |ms: &[Dense]| ms.iter().map(Dense::to_rows).collect::<Vec<_>>();
     let bound = match (&check.tendon_bound, s.max_initial_error) {
         (Some(speed), Some(r0)) if check.certified => Some(ArmBound {
             speed: speed.clone(),
@@ -159,11 +135,7 @@ pub fn controller(
         gains_file: gains_file.to_string(),
         command: command.to_string(),
         arcsynth_version: crate::ARCSYNTH_VERSION.to_string(),
-        float: match spec.output.float {
-            FloatType::F32 => Float::F32,
-            FloatType::F64 => Float::F64,
-            FloatType::Fixed => Float::Fixed,
-        },
+        float: float_of(spec.output.float),
         sections,
         points: file.rule.iter().map(|r| r.point.clone()).collect(),
         f: all(&f),
