@@ -97,6 +97,8 @@ pub struct ArmController {
     pub margin: f64,
     /// What the independent check found for the gains as this module holds them.
     pub rendered_check: String,
+    /// What the whole-workspace proof covered, when there is one (one sentence).
+    pub proof: Option<String>,
 }
 
 impl ArmController {
@@ -363,6 +365,7 @@ fn context_with(
         eps2 => sci(c.eps[1]),
         margin => format!("{:.3e}", c.margin),
         rendered_check => crate::escape_text(&layout::one_line(&c.rendered_check)),
+        proof => c.proof.as_deref().map(|p| crate::escape_text(&layout::one_line(p))),
         tendon_section => tendon_section,
         tendon_angles => c.sections.iter().flat_map(|s| s.tendon_angles_deg.iter().map(|v| double(*v))).collect::<Vec<_>>(),
         tendon_radius => c.sections.iter().flat_map(|s| std::iter::repeat_n(double(s.d), s.tendon_angles_deg.len())).collect::<Vec<_>>(),
@@ -434,6 +437,7 @@ fn c_context(c: &ArmController) -> Value {
             gains_file => path(&c.gains_file),
             command => path(&c.command),
             rendered_check => line(&c.rendered_check),
+            proof => c.proof.as_deref().map(line),
         },
     ])
 }
@@ -527,6 +531,7 @@ mod tests {
             eps: [1e-3, 1e-3],
             margin: 0.05,
             rendered_check: "checked".into(),
+            proof: None,
         }
     }
 

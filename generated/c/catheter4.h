@@ -2,10 +2,10 @@
  *
  * Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/catheter4.toml` from
  *
- * - the spec `specs/catheter4.toml`, SHA-256 `052f7a80c560f51534c7677b3355f220ad11491d9252ee965cf1569251d93f95`;
+ * - the spec `specs/catheter4.toml`, SHA-256 `679eadb75b723f8ee0f163f7be6f149ae35c67b9a1d996f4b644d7b2e7631021`;
  * - the certified gains `generated/gains/catheter4.gains.toml`.
  *
- * Straight-line tracking at 40 Hz with four tendons at 90 degrees, certified with the true Jacobian on a grid for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
+ * Straight-line tracking at 40 Hz with four tendons at 90 degrees, proved on the whole workspace with the true Jacobian for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
  *
  * Control law: eq. (29) of Qi et al. (2016) for an arm of several sections and any number
  * of tendons (arcsynth's docs/synthesis.md, "Any arm"), with the rule weights w_j of eq. (25),
@@ -20,8 +20,9 @@
  * within its limit (its direction kept, so a consistent command stays consistent), then
  * each speed is clamped to its limit (at most an ulp).
  * The design is certified (Theorem 1, checked independently of the solver, in tendon space)
- * for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3, eps2 = 1e-3; worst margin 1.114e-3.
- * The gains as the generated module holds them (rounded to f32, with every command's inconsistent part removed as the module does) were checked again in tendon space, independently of the solver: certified, worst margin 2.094e-3.
+ * for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3, eps2 = 1e-3; worst margin 1.900e-2.
+ * The gains as the generated module holds them (rounded to f32, with every command's inconsistent part removed as the module does) were checked again in tendon space, independently of the solver: certified, worst margin 1.900e-2.
+ * Proved on the whole workspace box, not sampled, with J(eta) + D_k, the arm's own J(eta) at each of the spec's 2 model-error vertices D_k (synth::prove in the law's rates, 15404 boxes): Theorem 1 with decay rate 0.1 1/s; sampled data at 40 Hz; X >= 100 I; for the law this module computes from its f32 gains, with a blended-gain error of up to 1.48e-5 per entry.
  *
  * Freestanding C99: only <stdint.h>, <stddef.h> and <stdbool.h>; no libc, no libm, no
  * allocation, no recursion. Compile with -ffp-contract=off (ISO C modes are) so that
@@ -57,7 +58,7 @@ typedef float catheter4_real;
 /* Number of rules (operating points). */
 #define CATHETER4_RULES 6
 /* SHA-256 of what the design depends on in the spec. */
-#define CATHETER4_SPEC_SHA256 "052f7a80c560f51534c7677b3355f220ad11491d9252ee965cf1569251d93f95"
+#define CATHETER4_SPEC_SHA256 "679eadb75b723f8ee0f163f7be6f149ae35c67b9a1d996f4b644d7b2e7631021"
 /* The control period (ns) the certificate assumes, rounded to the nearest; 0 for none. */
 #define CATHETER4_PERIOD_NS 25000000u
 /* The control period T (s): call catheter4_control every

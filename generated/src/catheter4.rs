@@ -2,10 +2,10 @@
 //!
 //! Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/catheter4.toml` from
 //!
-//! - the spec `specs/catheter4.toml`, SHA-256 `052f7a80c560f51534c7677b3355f220ad11491d9252ee965cf1569251d93f95`;
+//! - the spec `specs/catheter4.toml`, SHA-256 `679eadb75b723f8ee0f163f7be6f149ae35c67b9a1d996f4b644d7b2e7631021`;
 //! - the certified gains `generated/gains/catheter4.gains.toml`.
 //!
-//! Straight-line tracking at 40 Hz with four tendons at 90 degrees, certified with the true Jacobian on a grid for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
+//! Straight-line tracking at 40 Hz with four tendons at 90 degrees, proved on the whole workspace with the true Jacobian for dJ in conv{0, 0.2 ones}, tendons within 0.3 m/s
 //!
 //! # Control law
 //!
@@ -36,8 +36,9 @@
 //!
 //! The design is certified (Theorem 1, checked independently of the solver, in tendon space)
 //! for sigma1 = 1e-1, sigma2 = 1e-1, eps1 = 1e-3, eps2 = 1e-3; worst
-//! margin 1.114e-3.
-//! The gains as the generated module holds them (rounded to f32, with every command's inconsistent part removed as the module does) were checked again in tendon space, independently of the solver: certified, worst margin 2.094e-3.
+//! margin 1.900e-2.
+//! The gains as the generated module holds them (rounded to f32, with every command's inconsistent part removed as the module does) were checked again in tendon space, independently of the solver: certified, worst margin 1.900e-2.
+//! Proved on the whole workspace box, not sampled, with J(eta) + D_k, the arm's own J(eta) at each of the spec's 2 model-error vertices D_k (synth::prove in the law's rates, 15404 boxes): Theorem 1 with decay rate 0.1 1/s; sampled data at 40 Hz; X >= 100 I; for the law this module computes from its f32 gains, with a blended-gain error of up to 1.48e-5 per entry.
 //!
 //! # Contract
 //!
@@ -110,7 +111,7 @@ pub const RULES: usize = 6;
 
 /// SHA-256 of what the design depends on in the spec (arcsynth's specs/README.md); the
 /// gains file carries the same.
-pub const SPEC_SHA256: &str = "052f7a80c560f51534c7677b3355f220ad11491d9252ee965cf1569251d93f95";
+pub const SPEC_SHA256: &str = "679eadb75b723f8ee0f163f7be6f149ae35c67b9a1d996f4b644d7b2e7631021";
 
 /// The control period (ns) the certificate assumes, rounded to the nearest; 0 for none.
 pub const PERIOD_NS: u64 = 25000000;
@@ -131,7 +132,7 @@ pub const TENDON_RADIUS: [f64; TENDONS] = [0.005, 0.005, 0.005, 0.005];
 /// in the certificate's Lyapunov ellipsoid, which holds every initial error up to
 /// 0.005 m and is proved invariant (A_r = 0); checked for the gains as this module holds them.
 #[rustfmt::skip]
-pub const TENDON_BOUND: Option<[f64; TENDONS]> = Some([0.025464681880841094, 0.024500334987781293, 0.025231762859841234, 0.024890767134529177]);
+pub const TENDON_BOUND: Option<[f64; TENDONS]> = Some([0.02612189258805721, 0.025274019298439265, 0.025906859877188042, 0.025488052487710272]);
 
 /// Each section end's box in the frame of its base, `[lo, hi]` per local axis x, y, z (m).
 #[rustfmt::skip]
@@ -155,45 +156,45 @@ pub const OPERATING_POINTS: [[Real; TASK]; RULES] = [
 pub const F: [Gain; RULES] = [
     // Rule 1, eta_1 = [0.014999999999999993, -0.07499999999999997, 0.07500000000000001].
     [
-        [-1.2895514, 0.85044646, -0.20436063],
-        [-1.7552303, 1.2182722, 0.11191957],
-        [-2.0088503, 1.0855149, 0.03757482],
-        [-1.5431714, 0.7176893, -0.2787054],
+        [-1.258393, 0.927775, -0.18067029],
+        [-1.6959277, 1.2733603, 0.11743786],
+        [-1.9263295, 1.1202457, 0.04073759],
+        [-1.4887948, 0.7746605, -0.25737056],
     ],
     // Rule 2, eta_2 = [0.015000000000000003, 0.0, 0.075].
     [
-        [-0.376213, -1.002114, -1.6369563],
-        [-1.2865728, -0.08934464, -0.9549818],
-        [-1.5790468, -0.2676017, -1.0446137],
-        [-0.6686869, -1.1803712, -1.7265881],
+        [-0.37804025, -0.9390732, -1.5817672],
+        [-1.235947, -0.07327414, -0.9507045],
+        [-1.5097675, -0.25903997, -1.0299302],
+        [-0.6518608, -1.124839, -1.6609929],
     ],
     // Rule 3, eta_3 = [0.014999999999999993, 0.07499999999999997, 0.07500000000000001].
     [
-        [0.014224743, -1.7662389, -1.9090606],
-        [-0.62271184, -1.203093, -1.5112715],
-        [-1.0166619, -0.9506465, -1.241811],
-        [-0.3797253, -1.5137923, -1.6396002],
+        [-0.0011641843, -1.7167549, -1.8273491],
+        [-0.61247534, -1.1691633, -1.4519374],
+        [-0.9751206, -0.9401903, -1.1944053],
+        [-0.36380944, -1.4877819, -1.5698168],
     ],
     // Rule 4, eta_4 = [0.075, -0.075, 0.07499999999999998].
     [
-        [-1.6322359, 0.8265836, -0.11505577],
-        [-2.0449984, 1.2749952, 0.27153164],
-        [-2.2060373, 1.0723562, 0.14841974],
-        [-1.7932748, 0.6239447, -0.23816767],
+        [-1.5761203, 0.85529107, -0.11710765],
+        [-1.9735223, 1.2824326, 0.24340588],
+        [-2.1214669, 1.0762137, 0.13208768],
+        [-1.7240647, 0.6490722, -0.22842586],
     ],
     // Rule 5, eta_5 = [0.07499999999999998, 0.0, 0.075].
     [
-        [-1.5403924, -0.15992367, -0.8262384],
-        [-2.1634166, 0.6252426, -0.1725931],
-        [-2.2525496, 0.4790051, -0.18328427],
-        [-1.6295253, -0.30616117, -0.83692956],
+        [-1.507688, -0.11973792, -0.77952516],
+        [-2.0977004, 0.6264364, -0.17103437],
+        [-2.1813993, 0.47251737, -0.17665794],
+        [-1.5913873, -0.27365696, -0.78514874],
     ],
     // Rule 6, eta_6 = [0.075, 0.075, 0.07499999999999998].
     [
-        [-0.68065417, -1.3185467, -1.482676],
-        [-1.3340958, -0.6347249, -0.98062176],
-        [-1.5339493, -0.54942024, -0.83109367],
-        [-0.8805076, -1.2332419, -1.333148],
+        [-0.6703074, -1.2924776, -1.4138595],
+        [-1.2854508, -0.63879293, -0.94656235],
+        [-1.4750316, -0.57665294, -0.8119012],
+        [-0.85988814, -1.2303376, -1.2791984],
     ],
 ];
 

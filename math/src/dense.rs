@@ -79,6 +79,19 @@ impl Dense {
         Dense::from_fn(3, 3, |r, c| m[r][c])
     }
 
+    /// The leading 3 x 3 block (entries outside the shape are zero).
+    pub fn to_mat3(&self) -> Mat3 {
+        [0, 1, 2].map(|r| {
+            [0, 1, 2].map(|c| {
+                if r < self.rows && c < self.cols {
+                    self.at(r, c)
+                } else {
+                    0.0
+                }
+            })
+        })
+    }
+
     /// `[F K]` (3 x 6), or `F` (3 x 3) when there is no `K`.
     pub fn feedback(f: &Mat3, k: Option<&Mat3>) -> Self {
         match k {

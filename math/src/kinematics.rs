@@ -410,6 +410,47 @@ impl std::fmt::Display for GeometryError {
 
 impl std::error::Error for GeometryError {}
 
+/// The linear map from one section's bending coordinates to the coordinates its commands
+/// are given in, `u = T (l, a, b)`, with the section's Jacobian in those coordinates. For
+/// the paper's section `T` is [`Manipulator::t`], the tendon lengths' map; for an arm of more
+/// tendons than task coordinates the commands are the law's rates `v` (tendon speeds `R v`)
+/// and `T = R' C` (docs/kinematics.md, "Commands in the range of C"). The prover takes it:
+/// its float entries define the section, and the prover encloses `T`'s exact inverse.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CommandMap {
+    t: Mat3,
+    t_inv: Mat3,
+}
+
+impl CommandMap {
+    /// The map `T`, with its inverse as computed; `None` when `T` is singular or its inverse
+    /// not finite.
+    pub fn new(t: Mat3) -> Option<Self> {
+        let t_inv = mat3::inverse(&t)?;
+        t_inv
+            .iter()
+            .flatten()
+            .all(|v| v.is_finite())
+            .then_some(CommandMap { t, t_inv })
+    }
+
+    /// `T`.
+    pub fn t(&self) -> Mat3 {
+        self.t
+    }
+
+    /// `T^-1` as computed (the prover bounds its distance to the exact inverse).
+    pub fn t_inv(&self) -> Mat3 {
+        self.t_inv
+    }
+
+    /// `J(eta) = (d eta / d (l, a, b)) T^-1`, the tip's velocity per unit command. `None`
+    /// where no arc reaches `eta`.
+    pub fn jacobian(&self, eta: &Vec3) -> Option<Mat3> {
+        bend_of_eta(eta).map(|q| mat3::mul(&eta_bend_jacobian(q), &self.t_inv))
+    }
+}
+
 /// A three-tendon continuum section: tendons at distance `d` from the backbone, at angles
 /// `psi_i` around it.
 #[derive(Debug, Clone, PartialEq)]
@@ -525,7 +566,15 @@ impl Manipulator {
 
     /// Jacobian `J(eta) = J(g^-1(h^-1(eta)))`, eq. (17). `None` where no arc reaches `eta`.
     pub fn jacobian(&self, eta: &Vec3) -> Option<Mat3> {
-        bend_of_eta(eta).map(|q| mat3::mul(&eta_bend_jacobian(q), &self.t_inv))
+        self.command_map().jacobian(eta)
+    }
+
+    /// The tendon lengths' map `T` as a [`CommandMap`].
+    pub fn command_map(&self) -> CommandMap {
+        CommandMap {
+            t: self.t,
+            t_inv: self.t_inv,
+        }
     }
 }
 

@@ -60,8 +60,10 @@ pub struct Target<'a> {
     /// The levels, decay rate and sample period (its fuzzy local models are not used: the
     /// plant here is the manipulator's own `J(eta)`).
     pub problem: &'a Problem,
-    /// The manipulator, whose own `J(eta)` is the plant.
-    pub manipulator: &'a crate::kinematics::Manipulator,
+    /// The section's map to the commands' coordinates, whose `J(eta) = (d eta / d (l, a, b))
+    /// T^-1` is the plant ([`crate::kinematics::Manipulator::command_map`] for the paper's
+    /// section).
+    pub plant: crate::kinematics::CommandMap,
     /// The memberships.
     pub rules: &'a RuleBase,
     /// The workspace box, `[lo, hi]` per axis.
@@ -871,7 +873,7 @@ fn setup<'a>(target: &Target<'a>) -> Result<Prover<'a>, ProofError> {
             problem.tendons()
         )));
     }
-    let kin = Kinematics::new(&target.manipulator.t(), &target.manipulator.t_inv())
+    let kin = Kinematics::new(&target.plant.t(), &target.plant.t_inv())
         .ok_or_else(|| ProofError::Invalid("T^-1 could not be enclosed".into()))?;
     let coupled = !problem.a_r_is_zero() || target.g.iter().any(|g| !mat3::is_zero(g));
     let red = Reduced::new(problem, target.x, coupled)
@@ -971,7 +973,7 @@ fn counterexamples(
         } else {
             vec![mat3::weighted_sum(&w, target.k)]
         };
-        let Some(j) = target.manipulator.jacobian(eta) else {
+        let Some(j) = target.plant.jacobian(eta) else {
             continue;
         };
         for c in 0..prover.conditions() {

@@ -67,7 +67,7 @@ fn main() {
     let eta = [0.045, 0.0, 0.08];
     let target = Target {
         problem: &problem,
-        manipulator: &spec.manipulator,
+        plant: spec.manipulator.command_map(),
         rules: &spec.model.rules,
         workspace: eta.map(|v| [v - 0.001, v + 0.001]),
         vertices: &[],

@@ -645,7 +645,12 @@ pub fn solve_spec_observed(
     let started = Instant::now();
     let settings = SolveSettings::default();
     let outcome = if spec.synthesis.refine {
-        refine_design(spec, path, &settings, observe)
+        refine_design(
+            (spec, &spec.name, spec.synthesis.prove),
+            path,
+            &settings,
+            observe,
+        )
     } else {
         let problem = synthesis::problem_of(spec);
         let points: Vec<Vec3> = spec.model.local.iter().map(|m| m.point).collect();
@@ -870,27 +875,28 @@ pub(super) fn c_files(dir: &Path, name: &str) -> [PathBuf; 2] {
 
 /// `robust = "proved"`: the counterexample-guided rounds of `synth::refine`, the design
 /// with its proof, or an error (exit 6, nothing written) saying which limit stopped them.
-fn refine_design(
-    spec: &Spec,
+/// A proof and the time it took.
+pub(super) type TimedProof = (crate::prove::Proof, std::time::Duration);
+
+/// A design of `S` and its proof, if any.
+pub(super) type ProvedDesign<S> = (
+    synthesis::Design<<S as crate::refine::Rounds>::Gains, <S as crate::refine::Rounds>::Point>,
+    Option<TimedProof>,
+);
+
+/// `spec` is the spec named `name`, its `synthesis.prove` the box budget `prove`.
+pub(super) fn refine_design<S: crate::refine::Rounds>(
+    (spec, name, prove): (&S, &str, Option<usize>),
     path: &Path,
     settings: &SolveSettings,
     observe: &mut dyn FnMut(&crate::refine::Round),
-) -> Result<
-    (
-        synthesis::Design,
-        Option<(crate::prove::Proof, std::time::Duration)>,
-    ),
-    CliError,
-> {
+) -> Result<ProvedDesign<S>, CliError> {
     let started = Instant::now();
     let proof_settings = crate::prove::ProofSettings {
-        max_boxes: spec
-            .synthesis
-            .prove
-            .unwrap_or(crate::budget::DEFAULT_PROOF_BOXES),
+        max_boxes: prove.unwrap_or(crate::budget::DEFAULT_PROOF_BOXES),
         ..crate::prove::ProofSettings::default()
     };
-    let context = format!("spec `{}` ({})", spec.name, crate::diag::shown(path));
+    let context = format!("spec `{name}` ({})", crate::diag::shown(path));
     match crate::refine::synthesize_proved_observed(spec, settings, &proof_settings, observe) {
         Ok((mut design, proof, refinement)) => {
             design.optimum.refinement = Some(refinement);
@@ -1270,7 +1276,7 @@ fn run_proof(
 }
 
 /// The prover's report, for `synth certify --prove`.
-fn proof_text(p: &crate::prove::Proof, time: std::time::Duration) -> String {
+pub(super) fn proof_text(p: &crate::prove::Proof, time: std::time::Duration) -> String {
     let mut percent = 100.0 * p.proved_fraction;
     if p.proved_fraction < 1.0 {
         percent = percent.min(99.99);

@@ -16,12 +16,13 @@
 //! positive definite wherever the closed loop `A` is nonsingular (docs/certification.md,
 //! "The prover").
 
-use crate::lmi::{Problem, SolveSettings};
+use crate::lmi::{Problem, RobustPoint, SolveSettings};
 use crate::mat3::Vec3;
 use crate::prove::{Proof, ProofError, ProofSettings};
 use crate::spec::Spec;
-use crate::synthesis::{self, Design, SynthesisError};
+use crate::synthesis::{self, Design, GainMatrix, SynthesisError};
 pub use crate::synthesis::{MAX_ROUNDS, Refinement};
+use crate::verify::Certificate;
 
 /// The fraction by which a stated decay rate is raised for the synthesis.
 pub const DECAY_BACKOFF: f64 = 0.1;
@@ -47,14 +48,73 @@ pub enum RefineError {
     },
 }
 
+/// What the rounds need of a spec, whatever its arm: the problem it claims, its operating
+/// points, the independent check and the proof of a design, and the robust points at the
+/// places a proof reports.
+pub trait Rounds {
+    /// How a design holds its gains.
+    type Gains: GainMatrix;
+    /// How a design holds its operating points.
+    type Point: Clone;
+    /// The problem with the spec's own levels and rates, its robust grid included.
+    fn claimed(&self) -> Problem;
+    /// One operating point per rule.
+    fn operating_points(&self) -> Vec<Self::Point>;
+    /// The independent check of `design` against `claimed`, in the coordinates its gains
+    /// are written in.
+    fn check(&self, claimed: &Problem, design: &Design<Self::Gains, Self::Point>) -> Certificate;
+    /// The whole-workspace proof of `design` against `claimed`, and the time it took.
+    fn prove(
+        &self,
+        claimed: &Problem,
+        design: &Design<Self::Gains, Self::Point>,
+        settings: &ProofSettings,
+    ) -> Result<(Proof, std::time::Duration), ProofError>;
+    /// The robust points at the tip positions `points`, once per model-error vertex.
+    fn robust_points_at(&self, points: Vec<Vec3>) -> Vec<RobustPoint>;
+}
+
+impl Rounds for Spec {
+    type Gains = crate::mat3::Mat3;
+    type Point = Vec3;
+
+    fn claimed(&self) -> Problem {
+        synthesis::judged_problem(self, None)
+    }
+
+    fn operating_points(&self) -> Vec<Vec3> {
+        self.model.local.iter().map(|m| m.point).collect()
+    }
+
+    fn check(&self, claimed: &Problem, d: &Design) -> Certificate {
+        crate::verify::verify(claimed, &d.x, &d.f, &d.k, &d.g)
+    }
+
+    fn prove(
+        &self,
+        claimed: &Problem,
+        d: &Design,
+        settings: &ProofSettings,
+    ) -> Result<(Proof, std::time::Duration), ProofError> {
+        synthesis::prove(self, claimed, &d.x, (&d.f, &d.k, &d.g), settings)
+    }
+
+    fn robust_points_at(&self, points: Vec<Vec3>) -> Vec<RobustPoint> {
+        synthesis::robust_points_at(self, points)
+    }
+}
+
+/// A proved design, its proof (and the time the last proof took) and the rounds' record.
+pub type Proved<G, P> = (Design<G, P>, (Proof, std::time::Duration), Refinement);
+
 /// Solves, proves and refines `spec` (see the module docs). Returns the proved design,
 /// certified for the spec's own levels and decay rate, its proof (and the time the last
 /// proof took) and the rounds' record.
-pub fn synthesize_proved(
-    spec: &Spec,
+pub fn synthesize_proved<S: Rounds>(
+    spec: &S,
     settings: &SolveSettings,
     proof_settings: &ProofSettings,
-) -> Result<(Design, (Proof, std::time::Duration), Refinement), RefineError> {
+) -> Result<Proved<S::Gains, S::Point>, RefineError> {
     synthesize_proved_observed(spec, settings, proof_settings, &mut |_| {})
 }
 
@@ -73,14 +133,9 @@ pub struct Round {
     pub proof_time_s: f64,
 }
 
-/// [`synthesize_proved`], calling `observe` after each round's proof.
-pub fn synthesize_proved_observed(
-    spec: &Spec,
-    settings: &SolveSettings,
-    proof_settings: &ProofSettings,
-    observe: &mut dyn FnMut(&Round),
-) -> Result<(Design, (Proof, std::time::Duration), Refinement), RefineError> {
-    let claimed = synthesis::judged_problem(spec, None);
+/// The problem the rounds solve: `claimed` with its decay rate, sample period and
+/// reference input raised by the back-offs, and the back-offs.
+fn backed_off(claimed: &Problem) -> (Problem, f64, f64) {
     let backoff = if claimed.decay > 0.0 {
         DECAY_BACKOFF
     } else {
@@ -101,7 +156,19 @@ pub fn synthesize_proved_observed(
     if let Some(e) = problem.envelope.as_mut() {
         e.reference_input *= 1.0 + backoff;
     }
-    let points: Vec<Vec3> = spec.model.local.iter().map(|m| m.point).collect();
+    (problem, backoff, sample_backoff)
+}
+
+/// [`synthesize_proved`], calling `observe` after each round's proof.
+pub fn synthesize_proved_observed<S: Rounds>(
+    spec: &S,
+    settings: &SolveSettings,
+    proof_settings: &ProofSettings,
+    observe: &mut dyn FnMut(&Round),
+) -> Result<Proved<S::Gains, S::Point>, RefineError> {
+    let claimed = spec.claimed();
+    let (mut problem, backoff, sample_backoff) = backed_off(&claimed);
+    let points = spec.operating_points();
     let mut refinement = Refinement {
         rounds: 0,
         points_added: 0,
@@ -110,21 +177,16 @@ pub fn synthesize_proved_observed(
     };
     loop {
         refinement.rounds += 1;
-        let mut design = synthesis::synthesize(&problem, &points, settings)
-            .map_err(|e| RefineError::Synthesis(described(e, &claimed, &problem)))?;
+        let mut design: Design<S::Gains, S::Point> =
+            synthesis::synthesize_as(&problem, &points, settings)
+                .map_err(|e| RefineError::Synthesis(described(e, &claimed, &problem)))?;
         // The claim is the spec's rate: checked (it holds, the solve asked for more) and
         // recorded as such.
-        design.certificate =
-            crate::verify::verify(&claimed, &design.x, &design.f, &design.k, &design.g);
+        design.certificate = spec.check(&claimed, &design);
         design.optimum.decay_rate = claimed.decay;
-        let (proof, time) = synthesis::prove(
-            spec,
-            &claimed,
-            &design.x,
-            (&design.f, &design.k, &design.g),
-            proof_settings,
-        )
-        .map_err(RefineError::Prover)?;
+        let (proof, time) = spec
+            .prove(&claimed, &design, proof_settings)
+            .map_err(RefineError::Prover)?;
         observe(&Round {
             round: refinement.rounds,
             proved_fraction: proof.proved_fraction,
@@ -156,9 +218,7 @@ pub fn synthesize_proved_observed(
             });
         }
         refinement.points_added += added.len();
-        problem
-            .robust
-            .extend(synthesis::robust_points_at(spec, added));
+        problem.robust.extend(spec.robust_points_at(added));
     }
 }
 
@@ -200,4 +260,39 @@ fn counterexample_points(proof: &Proof) -> Vec<Vec3> {
         }
     }
     points
+}
+
+impl Rounds for crate::spec::ArmSpec {
+    type Gains = crate::dense::Dense;
+    type Point = Vec<f64>;
+
+    fn claimed(&self) -> Problem {
+        synthesis::arm::problem_of(self)
+    }
+
+    fn operating_points(&self) -> Vec<Vec<f64>> {
+        self.model.local.iter().map(|l| l.point.clone()).collect()
+    }
+
+    /// In tendon space, the gains as a gains file writes them.
+    fn check(&self, _: &Problem, d: &synthesis::arm::ArmDesign) -> Certificate {
+        let gains = synthesis::arm::tendon_gains(self, d);
+        synthesis::arm::check_in_tendons(self, &d.x, &gains)
+    }
+
+    /// For the law the module computes from the gains (`synthesis::arm::effective_gains`).
+    fn prove(
+        &self,
+        claimed: &Problem,
+        d: &synthesis::arm::ArmDesign,
+        settings: &ProofSettings,
+    ) -> Result<(Proof, std::time::Duration), ProofError> {
+        let gains = synthesis::arm::tendon_gains(self, d);
+        let effective = synthesis::arm::effective_gains(self, &gains);
+        synthesis::arm::proof::prove(self, claimed, &d.x, &effective, settings)
+    }
+
+    fn robust_points_at(&self, points: Vec<Vec3>) -> Vec<RobustPoint> {
+        synthesis::arm::proof::robust_points_at(self, points)
+    }
 }

@@ -1071,7 +1071,7 @@ pub fn prove(
     let problem = &held_problem(spec, problem);
     let target = crate::prove::Target {
         problem,
-        manipulator: &spec.manipulator,
+        plant: spec.manipulator.command_map(),
         rules: &spec.model.rules,
         workspace: spec.workspace.axes(),
         vertices: &spec.synthesis.model_error_vertices,

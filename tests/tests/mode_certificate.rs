@@ -587,7 +587,7 @@ fn reductions_agree(name: &str, points: usize, unit: &mut impl FnMut() -> f64) -
             p.period = p.period.map(|t| t * slow);
             let target = synth::prove::mode::ModeTarget {
                 problem: &p,
-                manipulator: &sp.manipulator,
+                plant: sp.manipulator.command_map(),
                 rules: &sp.model.rules,
                 workspace: ws,
                 vertices: &[],

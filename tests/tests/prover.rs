@@ -154,7 +154,7 @@ fn bump(x0: f64, half: f64, width: f64, middle: f64) -> Bump {
 fn target<'a>(b: &'a Bump, g: &'a [Mat3]) -> Target<'a> {
     Target {
         problem: &b.problem,
-        manipulator: &b.manipulator,
+        plant: b.manipulator.command_map(),
         rules: &b.rules,
         workspace: b.workspace.axes(),
         vertices: &[],
@@ -693,7 +693,7 @@ fn the_reductions_decide_as_the_full_matrices_do() {
         let held = synth::synthesis::module_gains(&spec, &file.f(), &file.k(), &file.g()).unwrap();
         let target = Target {
             problem: &problem,
-            manipulator: &spec.manipulator,
+            plant: spec.manipulator.command_map(),
             rules: &spec.model.rules,
             workspace: spec.workspace.axes(),
             vertices: &spec.synthesis.model_error_vertices,

@@ -40,7 +40,7 @@ use super::{BoxProver, Counterexample, Proof, ProofError, ProofSettings, Scratch
 use crate::dense::Square;
 use crate::dynamics::Mode;
 use crate::interval::Interval;
-use crate::kinematics::Manipulator;
+use crate::kinematics::CommandMap;
 use crate::mat3::{self, Mat3};
 use crate::membership::RuleBase;
 use crate::modal::{self, Gain, ModalProblem};
@@ -52,8 +52,9 @@ pub struct ModeTarget<'a> {
     /// (as the module holds them); its rules and points are not used: the plant here is the
     /// manipulator's own `J(eta)`.
     pub problem: &'a ModalProblem,
-    /// The manipulator.
-    pub manipulator: &'a Manipulator,
+    /// The section's map to the commands' coordinates (`J(eta)` as in
+    /// [`super::Target::plant`]).
+    pub plant: CommandMap,
     /// The memberships.
     pub rules: &'a RuleBase,
     /// The workspace box.
@@ -473,7 +474,7 @@ fn setup<'a>(target: &ModeTarget<'a>) -> Result<ModeProver<'a>, ProofError> {
     if p.gains.len() != target.rules.len() {
         return Err(ProofError::Invalid("one gain per rule".into()));
     }
-    let kin = Kinematics::new(&target.manipulator.t(), &target.manipulator.t_inv())
+    let kin = Kinematics::new(&target.plant.t(), &target.plant.t_inv())
         .ok_or_else(|| ProofError::Invalid("T^-1 could not be enclosed".into()))?;
     // V = x' X^-1 x needs X > 0; the level X >= eps1 I is the independent check's
     // ([`crate::modal::check`], within its tolerance).
@@ -539,7 +540,7 @@ fn counterexamples(
 ) -> Vec<Counterexample> {
     let mut out = Vec::new();
     for (_, eta, _) in found {
-        let Some(j) = target.manipulator.jacobian(eta) else {
+        let Some(j) = target.plant.jacobian(eta) else {
             continue;
         };
         let w = target.rules.weights(eta);

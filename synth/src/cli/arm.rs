@@ -16,6 +16,7 @@ use crate::gains::GainsFile;
 use crate::gains::arm::ArmGainsFile;
 use crate::lmi::SolveSettings;
 use crate::spec::ArmSpec;
+use crate::synthesis::arm::ArmDesign;
 use crate::synthesis::{self, SynthesisError, arm};
 use crate::verify::Certificate;
 
@@ -33,6 +34,7 @@ struct ArmSolved<'a> {
     tendon_bound: Option<&'a [f64]>,
     robust_points: Option<usize>,
     true_jacobian: Option<&'a arm::ArmGridReport>,
+    proof: Option<&'a crate::prove::Proof>,
     /// The worst margin of the check of the gains as the module holds them.
     rendered_margin: f64,
     /// The module files written (Rust module, `lib.rs`, C header and source).
@@ -58,7 +60,7 @@ pub(super) fn solve(
         }
     };
     if let Some((field, why)) = arm::unsupported(&spec) {
-        let problem = (field.to_string(), why.to_string());
+        let problem = (field.to_string(), why);
         return Err(InputError::at_fields(path, source, vec![problem]).into());
     }
     let c_dir = dirs.c_for(spec.output.c);
@@ -145,7 +147,7 @@ pub(super) fn design_file(spec: &ArmSpec, path: &Path) -> Result<(ArmGainsFile, 
         context: context.clone(),
         error,
     };
-    let design = arm::solve(spec, &SolveSettings::default()).map_err(failed)?;
+    let (design, proof) = designed(spec, path)?;
     let gains = arm::tendon_gains(spec, &design);
     let certificate = arm::check_in_tendons(spec, &design.x, &gains);
     if !certificate.certified {
@@ -162,6 +164,7 @@ pub(super) fn design_file(spec: &ArmSpec, path: &Path) -> Result<(ArmGainsFile, 
         &gains,
         (&certificate, robust),
     );
+    file.certificate.proof = proof.map(|(p, _)| p);
     file.certificate.true_jacobian = spec
         .synthesis
         .certify_grid
@@ -170,6 +173,44 @@ pub(super) fn design_file(spec: &ArmSpec, path: &Path) -> Result<(ArmGainsFile, 
     // to_toml parses the text back and compares: the file holds the numbers checked above.
     let text = file.to_toml(&command).map_err(CliError::Failure)?;
     Ok((file, text))
+}
+
+/// The design of `spec` and, with `robust = "proved"` or `prove = true`, its proof on the
+/// whole workspace (for the law the module computes): the counterexample-guided rounds,
+/// or one solve proved after it. A proof that leaves part of the box is an error (exit 6).
+fn designed(
+    spec: &ArmSpec,
+    path: &Path,
+) -> Result<(ArmDesign, Option<super::TimedProof>), CliError> {
+    let s = &spec.synthesis;
+    let settings = SolveSettings::default();
+    if s.refine {
+        let named = (spec, spec.name.as_str(), s.prove);
+        return super::refine_design(named, path, &settings, &mut |_| {});
+    }
+    let context = format!("spec `{}` ({})", spec.name, crate::diag::shown(path));
+    let design = arm::solve(spec, &settings).map_err(|error| CliError::Synthesis {
+        context: context.clone(),
+        error,
+    })?;
+    let Some(max_boxes) = s.prove else {
+        return Ok((design, None));
+    };
+    let proof_settings = crate::prove::ProofSettings {
+        max_boxes,
+        ..crate::prove::ProofSettings::default()
+    };
+    let effective = arm::effective_gains(spec, &arm::tendon_gains(spec, &design));
+    let claimed = arm::problem_of(spec);
+    let (p, time) = arm::proof::prove(spec, &claimed, &design.x, &effective, &proof_settings)
+        .map_err(|e| CliError::NotCertified(format!("{context}: {e}")))?;
+    if p.proved_fraction < 1.0 {
+        return Err(CliError::NotCertified(format!(
+            "{context}: certified, but not proved on the whole workspace (synthesis.prove = true), so nothing was written:\n{}",
+            super::proof_text(&p, time).trim_end()
+        )));
+    }
+    Ok((design, Some((p, time))))
 }
 
 /// `"s"` unless `n` is 1.
@@ -201,6 +242,7 @@ fn report(
             tendon_bound: c.tendon_bound.as_deref(),
             robust_points: c.robust_points,
             true_jacobian: c.true_jacobian.as_ref(),
+            proof: c.proof.as_ref(),
             rendered_margin: rendered.margin,
             modules: written
                 .iter()
@@ -232,6 +274,12 @@ fn report(
     if let Some(n) = c.robust_points {
         text += &format!(
             "  robust grid: imposed and checked with the arm's own J(eta) at {n} sampled point-vertex pairs; not proved between them\n"
+        );
+    }
+    if let Some(p) = &c.proof {
+        text += &format!(
+            "  {}\n",
+            emit::arm::proof_sentence(p, spec.synthesis.model_error_vertices.len())
         );
     }
     if let (Some(b), Some(r0)) = (&c.tendon_bound, c.max_initial_error) {

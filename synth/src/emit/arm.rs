@@ -11,52 +11,9 @@ use crate::spec::{ArmSpec, FloatType};
 use crate::synthesis::arm;
 use crate::verify::Certificate;
 
-/// `v` as a module of `float` holds it.
-fn held_value(v: f64, float: FloatType) -> f64 {
-    match float {
-        FloatType::F32 => f64::from(v as f32),
-        _ => v,
-    }
-}
-
-/// The arm's inconsistent directions as the module holds them.
-fn held_inconsistent(spec: &ArmSpec) -> Vec<Vec<f64>> {
-    let float = spec.output.float;
-    let basis = spec.model.arm.inconsistent_basis();
-    basis
-        .iter()
-        .map(|n| n.iter().map(|v| held_value(*v, float)).collect())
-        .collect()
-}
-
-/// The gains of `file` as the spec's module holds them (rounded to its precision).
-fn held_gains(spec: &ArmSpec, file: &ArmGainsFile) -> [Vec<Dense>; 3] {
-    let float = spec.output.float;
-    file.gains().map(|ms| {
-        ms.iter()
-            .map(|m| Dense::from_fn(m.rows(), m.cols(), |r, c| held_value(m.at(r, c), float)))
-            .collect()
-    })
-}
-
-/// The law the module computes, as gains: its held gains with every command's part along
-/// its held inconsistent directions `N` removed, `(I - N N') M` (linear, so it commutes
-/// with the blend).
+/// The law the module computes from `file`'s gains ([`arm::effective_gains`]).
 pub fn effective_gains(spec: &ArmSpec, file: &ArmGainsFile) -> [Vec<Dense>; 3] {
-    let n = held_inconsistent(spec);
-    held_gains(spec, file).map(|ms| {
-        ms.into_iter()
-            .map(|m| {
-                Dense::from_fn(m.rows(), m.cols(), |r, c| {
-                    let along: f64 = n
-                        .iter()
-                        .map(|v| v[r] * (0..m.rows()).map(|k| v[k] * m.at(k, c)).sum::<f64>())
-                        .sum();
-                    m.at(r, c) - along
-                })
-            })
-            .collect()
-    })
+    arm::effective_gains(spec, &file.gains())
 }
 
 /// The independent check of the law the spec's module computes ([`effective_gains`]), in
@@ -86,6 +43,37 @@ fn sentence(float: FloatType, projects: bool, check: &Certificate) -> String {
     };
     format!(
         "The gains as the generated module holds them ({held}{projected}) were checked again in tendon space, independently of the solver: {verdict}."
+    )
+}
+
+/// What a proof covered, in one sentence: the conditions, proved on the workspace box
+/// with the arm's own `J(eta) + D_k` at each of the spec's `vertices` model-error vertices,
+/// for the law the module computes, on the whole box or the share of its volume proved.
+pub fn proof_sentence(p: &crate::prove::Proof, vertices: usize) -> String {
+    let share = if p.proved_fraction >= 1.0 {
+        "on the whole workspace box".to_string()
+    } else {
+        format!(
+            "on {:.2} % of the workspace box's volume only (the rest unproved)",
+            (100.0 * p.proved_fraction).min(99.99)
+        )
+    };
+    let plant = match vertices {
+        0 => "the arm's own J(eta)".to_string(),
+        n => format!(
+            "J(eta) + D_k, the arm's own J(eta) at each of the spec's {n} model-error vertices D_k"
+        ),
+    };
+    let error = if p.gain_error_abs > 0.0 {
+        format!("up to {:.2e} per entry", p.gain_error_abs)
+    } else {
+        format!("{:e} relative", p.gain_error)
+    };
+    format!(
+        "Proved {share}, not sampled, with {plant} (synth::prove in the law's rates, {} boxes): {}; for the law this module computes from its {} gains, with a blended-gain error of {error}.",
+        p.boxes,
+        p.conditions.join("; "),
+        p.precision
     )
 }
 
@@ -141,13 +129,15 @@ pub fn controller(
         f: all(&f),
         g: all(&g),
         k: s.integral.then(|| all(&k)),
-        inconsistent: held_inconsistent(spec),
+        inconsistent: arm::held_inconsistent(spec),
         period: s.sample_rate_hz.map(|hz| 1.0 / hz),
         limit: s.max_tendon_speed.clone(),
         bound,
         sigma: [s.sigma1, s.sigma2],
         eps: [s.eps1, s.eps2],
         margin: file.certificate.margin,
+        proof: (file.certificate.proof.as_ref())
+            .map(|p| proof_sentence(p, s.model_error_vertices.len())),
         rendered_check: sentence(
             spec.output.float,
             spec.model.arm.tendons() > spec.task(),

@@ -113,6 +113,11 @@ pub struct ArmCertificateInfo {
     /// Whether the ellipsoid's invariance is `"proved"` (`A_r = 0`) or `"assumed"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub envelope_invariance: Option<String>,
+    /// With `robust = "proved"` or `prove = true` (one section): the proof on the whole
+    /// workspace box (`synth::prove`, in the law's rates), for the law the module computes
+    /// from the gains below (rounded to its precision, its inconsistent part removed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub proof: Option<crate::prove::Proof>,
 }
 
 /// One rule's gains in tendon space.
@@ -188,6 +193,7 @@ impl ArmGainsFile {
                 envelope_invariance: c
                     .envelope_invariant
                     .map(|p| if p { "proved" } else { "assumed" }.to_string()),
+                proof: None,
             },
             optimum: design.optimum.clone(),
             solver: SolverInfo {

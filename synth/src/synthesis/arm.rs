@@ -19,6 +19,9 @@ use crate::spec::ArmSpec;
 use crate::verify::{self, Certificate};
 
 use super::{Design, SynthesisError, synthesize_as};
+use crate::spec::FloatType;
+
+pub mod proof;
 
 /// A certified design of an arm: gains `t x t` in the law's rates, operating points in the
 /// arm's `3 S` coordinates.
@@ -207,23 +210,24 @@ fn tendon_base(spec: &ArmSpec) -> Problem {
 }
 
 /// Why an arm's spec is not solved (yet): the field and what to do. The prover and the
-/// counterexample-guided synthesis take one section of three tendons.
-pub fn unsupported(spec: &ArmSpec) -> Option<(&'static str, &'static str)> {
+/// counterexample-guided synthesis take one section ([`proof::unsupported`]).
+pub fn unsupported(spec: &ArmSpec) -> Option<(&'static str, String)> {
     let s = &spec.synthesis;
-    if s.refine {
+    let prover = proof::unsupported(spec);
+    if let (true, Some(why)) = (s.refine, &prover) {
         Some((
             "synthesis.robust",
-            "robust = \"proved\" is not built yet for an arm given by [[section]] (the prover takes one section of three tendons): use robust = \"grid\"",
+            format!("robust = \"proved\" is not built yet for {why}: use robust = \"grid\""),
         ))
     } else if spec.output.float == crate::spec::FloatType::Fixed {
         Some((
             "output.float",
-            "the integer-only module is not built yet for an arm given by [[section]] (it takes one section of three tendons): use \"f32\" or \"f64\"",
+            "the integer-only module is not built yet for an arm given by [[section]] (it takes one section of three tendons): use \"f32\" or \"f64\"".into(),
         ))
-    } else if s.prove.is_some() {
+    } else if let (Some(_), Some(why)) = (s.prove, &prover) {
         Some((
             "synthesis.prove",
-            "the whole-workspace proof is not built yet for an arm given by [[section]] (the prover takes one section of three tendons): remove prove",
+            format!("the whole-workspace proof is not built yet for {why}: remove prove"),
         ))
     } else {
         None
@@ -313,4 +317,45 @@ pub fn grid_report(spec: &ArmSpec, x: &Dense, gains: &[Vec<Dense>; 3], n: usize)
         conditions: verify::grid_conditions(&problem),
         model_error_vertices: spec.synthesis.model_error_vertices.len(),
     }
+}
+
+/// `v` as a module of `float` holds it.
+fn held_value(v: f64, float: FloatType) -> f64 {
+    match float {
+        FloatType::F32 => f64::from(v as f32),
+        _ => v,
+    }
+}
+
+/// The arm's inconsistent directions as the spec's module holds them (rounded to its
+/// precision).
+pub fn held_inconsistent(spec: &ArmSpec) -> Vec<Vec<f64>> {
+    let float = spec.output.float;
+    let basis = spec.model.arm.inconsistent_basis();
+    basis
+        .iter()
+        .map(|n| n.iter().map(|v| held_value(*v, float)).collect())
+        .collect()
+}
+
+/// The law the spec's module computes from the tendon gains `gains` (`[F, K, G]`): the gains
+/// rounded to its precision, with every command's part along its held inconsistent
+/// directions `N` removed, `(I - N N') M` (linear, so it commutes with the blend).
+pub fn effective_gains(spec: &ArmSpec, gains: &[Vec<Dense>; 3]) -> [Vec<Dense>; 3] {
+    let float = spec.output.float;
+    let n = held_inconsistent(spec);
+    gains.clone().map(|ms| {
+        ms.into_iter()
+            .map(|m| {
+                let m = Dense::from_fn(m.rows(), m.cols(), |r, c| held_value(m.at(r, c), float));
+                Dense::from_fn(m.rows(), m.cols(), |r, c| {
+                    let along: f64 = n
+                        .iter()
+                        .map(|v| v[r] * (0..m.rows()).map(|k| v[k] * m.at(k, c)).sum::<f64>())
+                        .sum();
+                    m.at(r, c) - along
+                })
+            })
+            .collect()
+    })
 }

@@ -518,7 +518,7 @@ fn prove_x(
     let p = problem(spec, (fbar, l), range, 0, samples);
     let target = crate::prove::mode::ModeTarget {
         problem: &p,
-        manipulator: &spec.manipulator,
+        plant: spec.manipulator.command_map(),
         rules: &spec.model.rules,
         workspace: spec.workspace.axes(),
         vertices: &[],
