@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 use crate::emit;
 
 mod arm;
+mod arm_run;
 mod json;
 mod mode;
 mod outcome;

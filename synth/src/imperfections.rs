@@ -44,3 +44,37 @@ impl Default for Imperfections {
         Imperfections::NONE
     }
 }
+
+/// The imperfections of one run of an arm (any number of sections and tendons): the same
+/// as [`Imperfections`], sized for the arm.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
+pub struct ArmImperfections {
+    /// Standard deviation of the measurement noise on each coordinate of `eta` (m; `3 S`
+    /// entries, or none for no noise).
+    pub noise: Vec<f64>,
+    /// Measurement latency `L` (s): the controller sees `eta(t - L)`.
+    pub latency: f64,
+    /// Width `b` of every tendon's play (m).
+    pub backlash: f64,
+    /// Largest tendon speed a motor delivers, one per tendon (m/s); each command is
+    /// clamped to its own, tendon by tendon.
+    pub max_speed: Option<Vec<f64>>,
+    /// Commands are zero before this time (s).
+    pub start_delay: f64,
+    /// Seed of the noise generator.
+    pub seed: u64,
+}
+
+impl From<&Imperfections> for ArmImperfections {
+    /// One section's imperfections as an arm's (three coordinates, three tendons).
+    fn from(i: &Imperfections) -> Self {
+        ArmImperfections {
+            noise: i.noise.to_vec(),
+            latency: i.latency,
+            backlash: i.backlash,
+            max_speed: i.max_speed.map(|m| m.to_vec()),
+            start_delay: i.start_delay,
+            seed: i.seed,
+        }
+    }
+}

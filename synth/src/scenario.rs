@@ -3,6 +3,8 @@
 //! indices, the final targeting error (Table III's targeting precision) and the largest
 //! tendon speed, each as mean and spread over the seeds (docs/reproduction.md).
 
+pub mod arm;
+
 use crate::sim::{self, Controller, Outcome, RunRefused, Setup, Timing};
 use crate::spec::Spec;
 

@@ -652,7 +652,7 @@ impl<'a> RealLoop<'a> {
         RealLoop {
             imp,
             noise: Gaussian::new(imp.seed),
-            play: Play::new(imp.backlash),
+            play: Play::new(imp.backlash, 3),
             history: History::default(),
             command: [0.0; 3],
             z: [0.0; 3],
@@ -674,8 +674,9 @@ impl<'a> RealLoop<'a> {
             seen.u = [0, 1, 2].map(|i| m.u[i] + self.play.gap[i]);
         }
         if imp.latency != 0.0 {
-            self.history.push(m.t, m.eta);
-            seen.eta = self.history.at(m.t - imp.latency);
+            self.history.push(m.t, &m.eta);
+            let past = self.history.at(m.t - imp.latency);
+            seen.eta = [past[0], past[1], past[2]];
             self.history.forget_before(m.t - imp.latency);
         }
         for (v, sigma) in seen.eta.iter_mut().zip(imp.noise) {
@@ -705,7 +706,10 @@ impl<'a> RealLoop<'a> {
         self.play
             .pieces(c, t1 - t0)
             .into_iter()
-            .map(|(a, b, tendon)| (t0 + a, if b == t1 - t0 { t1 } else { t0 + b }, held(tendon)))
+            .map(|(a, b, v)| {
+                let tendon = [v[0], v[1], v[2]];
+                (t0 + a, if b == t1 - t0 { t1 } else { t0 + b }, held(tendon))
+            })
             .collect()
     }
 

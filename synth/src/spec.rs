@@ -15,7 +15,7 @@ pub mod digest;
 mod raw;
 mod validate;
 
-pub use arm::ArmSpec;
+pub use arm::{ArmSimulation, ArmSpec};
 pub use digest::SIMULATION_ONLY;
 
 pub use validate::imperfection_problems;

@@ -8,13 +8,10 @@
 //! `cargo test -p arcsynth-tests --test arm_simulation -- --nocapture` prints the table.
 
 use arcsynth_tests::root;
-use synth::dense::Matrix;
 use synth::gains::arm::ArmGainsFile;
-use synth::sim::arm::{ArmRun, Law, Task, run};
+use synth::scenario::arm::runs as compared;
+use synth::sim::arm::ArmRun;
 use synth::spec::ArmSpec;
-
-/// The paper's gain of the closed-loop Jacobian controller (1/s).
-const JACOBIAN_GAIN: f64 = 0.1;
 
 fn load(name: &str) -> (ArmSpec, ArmGainsFile) {
     let spec = ArmSpec::load(&root().join(format!("specs/{name}.toml"))).unwrap();
@@ -23,55 +20,33 @@ fn load(name: &str) -> (ArmSpec, ArmGainsFile) {
     (spec, toml::from_str(&text).unwrap())
 }
 
-/// A model-error vertex `D_k` of the law's coordinates in tendon space: `D_k R'`.
-fn in_tendons(spec: &ArmSpec, d: &Matrix) -> Matrix {
-    let r = spec.model.arm.consistent_basis();
-    d.mul(&r.transpose())
-}
-
-/// The runs of one arm: for no model error and each vertex, the fuzzy law and both
-/// baselines, `(label, [fuzzy, closed-loop Jacobian, open-loop Jacobian])`.
-fn runs(name: &str, duration: f64, e0: &[f64]) -> Vec<(String, [ArmRun; 3])> {
+/// The runs of one arm from its `[simulation]` (its start and duration), for no model error
+/// and each vertex `D_k` of the spec's polytope (the plant `J(eta) + D_k R'`, as the
+/// synthesis perturbs it): the fuzzy law and both baselines, `(label, [fuzzy, closed-loop
+/// Jacobian, open-loop Jacobian])`, as `synth compare` runs them.
+fn runs(name: &str) -> Vec<(String, [ArmRun; 3])> {
     let (spec, file) = load(name);
-    let [f, _, g] = file.gains();
-    let errors: Vec<Option<Matrix>> = std::iter::once(None)
-        .chain(
-            spec.synthesis
-                .model_error_vertices
-                .iter()
-                .map(|d| Some(in_tendons(&spec, d))),
-        )
-        .collect();
-    let s = &spec.synthesis;
+    let errors = std::iter::once(None).chain(
+        spec.synthesis
+            .model_error_vertices
+            .iter()
+            .cloned()
+            .map(Some),
+    );
     errors
-        .iter()
         .enumerate()
         .map(|(k, d)| {
-            let task = Task {
-                model: &spec.model,
-                a_r: &spec.reference.a_r,
-                b_r: &spec.reference.b_r,
-                eta_r0: &spec.reference.initial,
-                schedule: &spec.reference.schedule,
-                period: 1.0 / s.sample_rate_hz.unwrap(),
-                duration,
-                limit: s.max_tendon_speed.as_deref(),
-                model_error: d.as_ref(),
-                initial_error: e0,
+            let sim = synth::spec::ArmSimulation {
+                model_error: d,
+                ..spec.simulation.clone()
             };
             let label = if k == 0 {
                 "no model error".to_string()
             } else {
                 format!("vertex {k}")
             };
-            let laws = [
-                Law::Fuzzy { f: &f, g: &g },
-                Law::ClosedLoopJacobian {
-                    gain: JACOBIAN_GAIN,
-                },
-                Law::OpenLoopJacobian,
-            ];
-            (label, laws.map(|l| run(&task, &l)))
+            let rows = compared(&spec, &sim, &file).expect("a control rate");
+            (label, rows.map(|(_, r)| r))
         })
         .collect()
 }
@@ -93,9 +68,13 @@ fn table(name: &str, rows: &[(String, [ArmRun; 3])]) {
 
 #[test]
 fn two_section_line_ends_its_line_five_times_closer_than_the_jacobian_baseline() {
-    let e0 = [0.002, -0.002, 0.001, -0.002, 0.002, 0.001];
-    // The line ends at 30 s (the schedule's r = 0 from then on).
-    let rows = runs("two_section_line", 30.0, &e0);
+    // The line ends at 30 s (the schedule's r = 0 from then on): [simulation] runs to it,
+    // from every end 2 to 3 mm off.
+    let rows = runs("two_section_line");
+    let (spec, _) = load("two_section_line");
+    let e0: Vec<f64> = (spec.simulation.initial.iter().zip(&spec.reference.initial))
+        .map(|(a, b)| a - b)
+        .collect();
     table("two_section_line", &rows);
     assert_eq!(rows.len(), 3);
     for (label, [fz, cl, ol]) in &rows {
@@ -121,8 +100,7 @@ fn two_section_line_ends_its_line_five_times_closer_than_the_jacobian_baseline()
 /// runs stay within a centimetre, never stop and never pass the limits.
 #[test]
 fn catheter4_follows_firmware_lines_task_with_its_lag() {
-    let e0 = [0.002, -0.002, 0.001];
-    let rows = runs("catheter4", 60.0, &e0);
+    let rows = runs("catheter4");
     table("catheter4", &rows);
     for (label, [fz, cl, _]) in &rows {
         assert!(fz.stopped.is_none() && cl.stopped.is_none(), "{label}");

@@ -226,9 +226,9 @@ const BAD_FIELDS: &[(&str, &str, &str, &str)] = &[
     ),
     (
         "[reference]",
-        "[simulation]\nduration = 10.0\n\n[reference]",
-        "simulation",
-        "not simulated yet",
+        "[simulation]\nduration = 0.0\n\n[reference]",
+        "simulation.duration",
+        "expected a positive number",
     ),
 ];
 
@@ -263,22 +263,19 @@ fn bad_arm_fields_are_located() {
     );
 }
 
-/// The commands that certify, simulate or compare refuse an arm given by `[[section]]`, naming
-/// it; `synth solve` refuses what it does not build for arms yet (the prover, the integer
-/// module) at its field, and writes nothing.
+/// `synth certify` refuses an arm given by `[[section]]`, naming it (`simulate` and `compare`
+/// run it: `tests/tests/arm_real_loop.rs`); `synth solve` refuses what it does not build for
+/// arms yet (the prover of two sections, the integer module) at its field, and writes
+/// nothing.
 #[test]
 fn what_is_not_built_for_arms_is_refused_and_nothing_written() {
     let dir = tempfile::tempdir().unwrap();
     let path = temp_spec(&dir, "two.toml", &text("two_section.toml"));
     let out = dir.path().join("out");
-    for (args, field) in [
-        (vec!["simulate"], "field `section`"),
-        (vec!["compare"], "field `section`"),
-        (
-            vec!["certify", "--gains", "none.gains.toml"],
-            "field `section`",
-        ),
-    ] {
+    for (args, field) in [(
+        vec!["certify", "--gains", "none.gains.toml"],
+        "field `section`",
+    )] {
         let mut all = vec![args[0], path.to_str().unwrap()];
         all.extend(&args[1..]);
         let run = synth(&all);

@@ -157,7 +157,7 @@ fn imperfections(spec: &Spec, args: &LoopArgs) -> Result<sim::Imperfections, Cli
     i.backlash = args.backlash.unwrap_or(i.backlash);
     i.start_delay = args.start_delay.unwrap_or(i.start_delay);
     i.seed = args.seed.unwrap_or(i.seed);
-    let problems = crate::spec::imperfection_problems(&i, spec.simulation.duration);
+    let problems = crate::spec::imperfection_problems(&(&i).into(), spec.simulation.duration);
     if let Some((field, message)) = problems.first() {
         let name = field.rsplit('.').next().unwrap_or(field);
         let flag = name.split('[').next().unwrap_or(name).replace('_', "-");
@@ -294,7 +294,13 @@ pub fn simulate(
     (csv_path, plot_path): (Option<&Path>, Option<&Path>),
     io: &mut Io<'_>,
 ) -> Result<Verdict, CliError> {
-    let spec = Spec::load(path)?;
+    let source = crate::diag::read_input(path, "spec")?;
+    if crate::spec::arm::has_sections(&source) {
+        let outputs = (csv_path.is_some(), plot_path.is_some());
+        let run = (which, args, json, outputs);
+        return super::arm_run::simulate((path, source), gains_path, run, io);
+    }
+    let spec = Spec::parse(path, source)?;
     let (s, rate) = setup(&spec, args, plot_path.is_some())?;
     let mut inputs = vec![path.to_path_buf()];
     let controller: Box<dyn Controller> = match which {
@@ -480,7 +486,12 @@ pub fn compare(
     plot: Option<&Path>,
     io: &mut Io<'_>,
 ) -> Result<Verdict, CliError> {
-    let spec = Spec::load(path)?;
+    let source = crate::diag::read_input(path, "spec")?;
+    if crate::spec::arm::has_sections(&source) {
+        let run = (args, json, plot.is_some());
+        return super::arm_run::compare((path, source), designs, run, io);
+    }
+    let spec = Spec::parse(path, source)?;
     let (s, rate) = setup(&spec, args, true)?;
     let mut controllers: Vec<Box<dyn Controller>> = Vec::new();
     let design = designs

@@ -11,7 +11,10 @@
 use serde::{Deserialize, Serialize};
 
 use super::{ARCSYNTH_VERSION, CLARABEL_VERSION, DesignInfo, SolverInfo};
+use std::path::Path;
+
 use crate::dense::Dense;
+use crate::diag::{self, InputError};
 use crate::spec::ArmSpec;
 use crate::synthesis::Optimum;
 use crate::synthesis::arm::{ArmDesign, ArmGridReport};
@@ -208,6 +211,112 @@ impl ArmGainsFile {
             },
             rule: rules(design, gains),
         }
+    }
+
+    /// Reads an arm's gains file and checks it against `spec`: the same name and (when
+    /// recorded) design hash, one rule per rule of the spec at its operating point, `F_j` and
+    /// `G_j` of one row per tendon and `3 S` columns, a `K_j` exactly when the spec asks for
+    /// integral action, and `X` of the state's size.
+    pub fn load_for(path: &Path, spec: &ArmSpec) -> Result<ArmGainsFile, InputError> {
+        let source = diag::read_input(path, "gains")?;
+        let file: ArmGainsFile = diag::parse_toml(path, &source)?;
+        let mut p: Vec<(String, String)> = Vec::new();
+        if file.design.spec_name != spec.name {
+            p.push((
+                "design.spec_name".into(),
+                format!(
+                    "expected gains for spec `{}`, found gains for `{}`",
+                    spec.name, file.design.spec_name
+                ),
+            ));
+        }
+        if let Some(h) = file
+            .design
+            .spec_sha256
+            .as_ref()
+            .filter(|h| **h != spec.design_sha256)
+        {
+            p.push((
+                "design.spec_sha256".into(),
+                format!(
+                    "expected the SHA-256 of the design part of {} ({}; everything but [simulation]), found {h}: the gains were made for another version of the spec's design; regenerate them with `synth solve`",
+                    diag::shown(&spec.file),
+                    spec.design_sha256
+                ),
+            ));
+        }
+        let rules = spec.model.local.len();
+        if file.rule.len() != rules || file.design.rules != rules {
+            p.push((
+                "rule".into(),
+                format!(
+                    "expected {rules} rules (the spec's), found {} [[rule]] entries and design.rules = {}",
+                    file.rule.len(),
+                    file.design.rules
+                ),
+            ));
+        }
+        p.extend(file.shape_problems(spec));
+        if p.is_empty() {
+            Ok(file)
+        } else {
+            Err(InputError::at_fields(path, &source, p))
+        }
+    }
+
+    /// Where the file's gains, `X` or points have another shape than `spec`'s arm asks.
+    fn shape_problems(&self, spec: &ArmSpec) -> Vec<(String, String)> {
+        let (t, n, integral) = (
+            spec.task(),
+            spec.model.arm.tendons(),
+            spec.synthesis.integral,
+        );
+        let mut out = Vec::new();
+        let shaped = |m: &Dense| m.rows() == n && m.cols() == t;
+        for (j, (r, lm)) in self.rule.iter().zip(&spec.model.local).enumerate() {
+            let mut bad =
+                |field: &str, what: String| out.push((format!("rule[{j}].{field}"), what));
+            for (name, m) in [("F", Some(&r.f)), ("G", Some(&r.g)), ("K", r.k.as_ref())] {
+                if m.is_some_and(|m| !shaped(m)) {
+                    bad(
+                        name,
+                        format!("expected {n} rows (one per tendon) of {t} columns"),
+                    );
+                }
+            }
+            if r.k.is_some() != integral {
+                bad(
+                    "K",
+                    format!(
+                        "expected a K exactly when the spec asks for integral action (synthesis.integral = {integral})"
+                    ),
+                );
+            }
+            let near = |a: &f64, b: &f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-3);
+            if r.point.len() != t || !r.point.iter().zip(&lm.point).all(|(a, b)| near(a, b)) {
+                bad(
+                    "point",
+                    format!(
+                        "expected rule {}'s operating point {:?} (from the spec)",
+                        j + 1,
+                        lm.point
+                    ),
+                );
+            }
+        }
+        let states = if integral { 2 * t } else { t };
+        let x = &self.certificate.x;
+        if x.rows() != states || x.cols() != states {
+            out.push((
+                "certificate.X".into(),
+                format!(
+                    "expected a {states} x {states} matrix, found {} x {}",
+                    x.rows(),
+                    x.cols()
+                ),
+            ));
+        }
+        out
     }
 
     /// The gains as the file holds them: `[F_j]`, `[K_j]` (empty without integral action),

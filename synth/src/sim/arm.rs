@@ -10,10 +10,19 @@
 //! moving the arm: the plant takes `J u = J R R' u`, its consistent part (docs/kinematics.md,
 //! "Commands in the range of C"); the run records the largest inconsistent part it saw.
 //!
+//! The real loop's imperfections act as for one section (docs/simulation.md, "The real
+//! loop"): the controller sees `eta(t - L)` plus Gaussian noise, gives nothing before the
+//! start-up delay, and each motor clamps its own speed; each tendon's play holds it still
+//! until its motor has taken the play up. A tendon held by its play while the others move
+//! makes the tendon speeds inconsistent: the arm bends at the least-squares `C^+ u`, which
+//! is `J u` (`J = J_b C^+`), and the run records the largest inconsistent share it applied.
+//!
 //! Plain data in (no spec): the caller builds the [`Task`] from a spec and a gains file.
 
+use super::{Gaussian, History, Play};
 use crate::arm::fuzzy::ArmModel;
 use crate::dense::{Dense, Matrix};
+pub use crate::imperfections::ArmImperfections;
 
 /// Substeps of the classical Runge-Kutta scheme per control period.
 pub const SUBSTEPS: usize = 8;
@@ -42,6 +51,8 @@ pub struct Task<'a> {
     pub model_error: Option<&'a Matrix>,
     /// `eta(0) - eta_r(0)`.
     pub initial_error: &'a [f64],
+    /// The real loop's imperfections (none: the plain sampled loop).
+    pub imperfections: &'a ArmImperfections,
 }
 
 /// The controller of a run.
@@ -54,17 +65,18 @@ pub enum Law<'a> {
         /// `G_j`.
         g: &'a [Dense],
     },
-    /// The paper's closed-loop Jacobian controller: `u = R (J R)^-1 (eta_r' - k e)`.
+    /// The paper's closed-loop Jacobian controller: `u = R (J R)^-1 (eta_r' - K e)`, `K`
+    /// diagonal.
     ClosedLoopJacobian {
-        /// The gain `k` (1/s).
-        gain: f64,
+        /// The gains `K` (1/s), one per coordinate of `eta`.
+        gain: &'a [f64],
     },
     /// The open-loop Jacobian controller: `u = R (J R)^-1 eta_r'`.
     OpenLoopJacobian,
 }
 
 /// What a run measured.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ArmRun {
     /// Control ticks run.
     pub ticks: usize,
@@ -76,6 +88,9 @@ pub struct ArmRun {
     pub iae: f64,
     /// The largest tendon speed commanded (m/s).
     pub max_speed: f64,
+    /// The largest `|u - R R' u| / max |u|` of the tendon speeds applied (their share the arm
+    /// cannot follow; 0 when every applied command is consistent to rounding).
+    pub max_inconsistent: f64,
     /// Why the run stopped early: an end where no arc reaches, a singular `J R`.
     pub stopped: Option<String>,
 }
@@ -156,7 +171,9 @@ fn command(task: &Task, law: &Law, eta: &[f64], eta_r: &[f64], rate: &[f64]) -> 
             Some(u)
         }
         Law::ClosedLoopJacobian { gain } => {
-            let v: Vec<f64> = rate.iter().zip(&e).map(|(d, x)| d - gain * x).collect();
+            let v: Vec<f64> = (rate.iter().zip(&e).zip(*gain))
+                .map(|((d, x), k)| d - k * x)
+                .collect();
             jacobian_speeds(task.model, eta, &v)
         }
         Law::OpenLoopJacobian => jacobian_speeds(task.model, eta, rate),
@@ -175,8 +192,8 @@ fn limited(u: &mut [f64], limit: Option<&[f64]>) {
     u.iter_mut().for_each(|v| *v *= scale);
 }
 
-/// `eta` after one period of `eta' = (J(eta) + D) u` with `u` held (RK4, [`SUBSTEPS`]).
-fn step(task: &Task, eta: &[f64], u: &[f64]) -> Option<Vec<f64>> {
+/// `eta` after `dt` of `eta' = (J(eta) + D) u` with `u` held (RK4, [`SUBSTEPS`]).
+fn step(task: &Task, eta: &[f64], u: &[f64], dt: f64) -> Option<Vec<f64>> {
     let rate = |x: &[f64]| -> Option<Vec<f64>> {
         let mut v = task.model.arm.jacobian(x)?.apply(u);
         if let Some(d) = task.model_error {
@@ -184,7 +201,7 @@ fn step(task: &Task, eta: &[f64], u: &[f64]) -> Option<Vec<f64>> {
         }
         Some(v)
     };
-    let h = task.period / SUBSTEPS as f64;
+    let h = dt / SUBSTEPS as f64;
     let along = |a: &[f64], k: &[f64], s: f64| -> Vec<f64> {
         a.iter().zip(k).map(|(x, d)| x + s * d).collect()
     };
@@ -201,6 +218,90 @@ fn step(task: &Task, eta: &[f64], u: &[f64]) -> Option<Vec<f64>> {
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
+/// The real loop's state between ticks: the noise generator, the plays and the measured
+/// history.
+struct RealLoop<'a> {
+    imp: &'a ArmImperfections,
+    noise: Gaussian,
+    play: Play,
+    history: History,
+}
+
+impl<'a> RealLoop<'a> {
+    fn new(imp: &'a ArmImperfections, tendons: usize) -> Self {
+        RealLoop {
+            imp,
+            noise: Gaussian::new(imp.seed),
+            play: Play::new(imp.backlash, tendons),
+            history: History::default(),
+        }
+    }
+
+    /// What the controller sees at tick time `t` of the true `eta`: delayed, then noisy.
+    fn measured(&mut self, t: f64, eta: &[f64]) -> Vec<f64> {
+        let imp = self.imp;
+        let mut seen = eta.to_vec();
+        if imp.latency != 0.0 {
+            self.history.push(t, eta);
+            seen = self.history.at(t - imp.latency);
+            self.history.forget_before(t - imp.latency);
+        }
+        for (v, sigma) in seen.iter_mut().zip(&imp.noise) {
+            if *sigma != 0.0 {
+                *v += sigma * self.noise.sample();
+            }
+        }
+        seen
+    }
+
+    /// The motors' speeds for the controller's command `u` at `t`: zero before the start-up
+    /// delay, each clamped to its motor's limit.
+    fn motors(&self, t: f64, mut u: Vec<f64>) -> Vec<f64> {
+        if t < self.imp.start_delay {
+            u.iter_mut().for_each(|v| *v = 0.0);
+        }
+        if let Some(limit) = &self.imp.max_speed {
+            u.iter_mut()
+                .zip(limit)
+                .for_each(|(v, m)| *v = v.clamp(-m, *m));
+        }
+        u
+    }
+
+    /// The tick's pieces `(length, tendon speeds)` for the motor speeds `c` held over
+    /// `period`, cut where a tendon takes up its play; the plays then advance.
+    fn pieces(&mut self, c: &[f64], period: f64) -> Vec<(f64, Vec<f64>)> {
+        if self.imp.backlash == 0.0 {
+            return vec![(period, c.to_vec())];
+        }
+        let pieces = self.play.pieces(c, period);
+        self.play.advance(c, period);
+        pieces.into_iter().map(|(a, b, v)| (b - a, v)).collect()
+    }
+}
+
+/// `|u - R R' u| / max |u|` (0 for `u = 0`).
+fn inconsistent_share(model: &ArmModel, u: &[f64]) -> f64 {
+    let largest = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if largest == 0.0 {
+        return 0.0;
+    }
+    let r = model.arm.consistent_basis();
+    let along = r.apply(&r.transpose().apply(u));
+    let gap: Vec<f64> = u.iter().zip(&along).map(|(a, b)| a - b).collect();
+    norm(&gap) / largest
+}
+
+/// `|eta - eta_r|`.
+fn distance(eta: &[f64], eta_r: &[f64]) -> f64 {
+    norm(
+        &eta.iter()
+            .zip(eta_r)
+            .map(|(a, b)| a - b)
+            .collect::<Vec<_>>(),
+    )
+}
+
 /// Runs `law` on `task`.
 pub fn run(task: &Task, law: &Law) -> ArmRun {
     let m = task.b_r.cols();
@@ -211,40 +312,47 @@ pub fn run(task: &Task, law: &Law) -> ArmRun {
         .map(|(a, b)| a + b)
         .collect();
     let ticks = (task.duration / task.period).round() as usize;
+    let mut real = RealLoop::new(task.imperfections, task.model.arm.tendons());
     let mut out = ArmRun {
         ticks: 0,
         final_error: 0.0,
         max_error: 0.0,
         iae: 0.0,
         max_speed: 0.0,
+        max_inconsistent: 0.0,
         stopped: None,
     };
     for k in 0..ticks {
         let t = k as f64 * task.period;
-        let error = norm(
-            &eta.iter()
-                .zip(&eta_r)
-                .map(|(a, b)| a - b)
-                .collect::<Vec<_>>(),
-        );
+        let error = distance(&eta, &eta_r);
         out.max_error = out.max_error.max(error);
         out.iae += error * task.period;
         out.final_error = error;
         let r = input_at(task.schedule, m, t);
         let rate = reference_rate(task, &eta_r, &r);
-        let Some(mut u) = command(task, law, &eta, &eta_r, &rate) else {
+        let seen = real.measured(t, &eta);
+        let Some(mut u) = command(task, law, &seen, &eta_r, &rate) else {
             out.stopped = Some(format!(
-                "at t = {t} s no command: an end no arc reaches, or J R singular"
+                "at t = {t} s no command: a measured end no arc reaches, or J R singular"
             ));
             break;
         };
         limited(&mut u, task.limit);
-        out.max_speed = u.iter().fold(out.max_speed, |a, v| a.max(v.abs()));
-        let Some(next) = step(task, &eta, &u) else {
-            out.stopped = Some(format!("at t = {t} s the arm left the model"));
+        let c = real.motors(t, u);
+        out.max_speed = c.iter().fold(out.max_speed, |a, v| a.max(v.abs()));
+        for (dt, speeds) in real.pieces(&c, task.period) {
+            out.max_inconsistent = out
+                .max_inconsistent
+                .max(inconsistent_share(task.model, &speeds));
+            let Some(next) = step(task, &eta, &speeds, dt) else {
+                out.stopped = Some(format!("at t = {t} s the arm left the model"));
+                break;
+            };
+            eta = next;
+        }
+        if out.stopped.is_some() {
             break;
-        };
-        eta = next;
+        }
         // The reference in the same substeps (forward Euler, exact for A_r = 0; r held).
         let h = task.period / SUBSTEPS as f64;
         for _ in 0..SUBSTEPS {
@@ -254,12 +362,7 @@ pub fn run(task: &Task, law: &Law) -> ArmRun {
         out.ticks = k + 1;
     }
     if out.stopped.is_none() {
-        out.final_error = norm(
-            &eta.iter()
-                .zip(&eta_r)
-                .map(|(a, b)| a - b)
-                .collect::<Vec<_>>(),
-        );
+        out.final_error = distance(&eta, &eta_r);
     }
     out
 }

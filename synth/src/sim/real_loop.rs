@@ -4,8 +4,6 @@
 //! command. A seeded generator makes every run reproducible; with every imperfection at
 //! zero the run is exactly the plain sampled one.
 
-use crate::mat3::Vec3;
-
 pub use crate::imperfections::Imperfections;
 
 /// SplitMix64 with Box-Muller: a fixed, seeded sequence of standard normal numbers.
@@ -51,44 +49,44 @@ impl Gaussian {
     }
 }
 
-/// One play operator per tendon: the gap `g = m - u` between motor and tendon stays in
-/// `[-b/2, b/2]`; the tendon moves with the motor only while the gap is at the side the
-/// motor pushes towards. It starts centred (`g = 0`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One play operator per tendon (any number of them): the gap `g = m - u` between motor and
+/// tendon stays in `[-b/2, b/2]`; the tendon moves with the motor only while the gap is at
+/// the side the motor pushes towards. It starts centred (`g = 0`).
+#[derive(Debug, Clone, PartialEq)]
 pub struct Play {
     /// Width `b` (m).
     pub width: f64,
     /// The gap per tendon (m).
-    pub gap: Vec3,
+    pub gap: Vec<f64>,
 }
 
 impl Play {
-    /// A centred play of width `b`.
-    pub fn new(width: f64) -> Self {
+    /// A centred play of width `b` on each of `tendons` tendons.
+    pub fn new(width: f64, tendons: usize) -> Self {
         Play {
             width,
-            gap: [0.0; 3],
+            gap: vec![0.0; tendons],
         }
     }
 
-    /// The pieces of a tick of length `dt` with motor speeds `c` held: `(start, end,
-    /// tendon speeds)` relative to the tick's start, in order, covering `[0, dt]`. Tendon
-    /// `i` stands still until its motor has taken up the play, `(b/2 - g_i) / c_i` for a
-    /// positive speed, then moves at `c_i`.
-    pub fn pieces(&self, c: &Vec3, dt: f64) -> Vec<(f64, f64, Vec3)> {
+    /// The pieces of a tick of length `dt` with motor speeds `c` held (one per tendon):
+    /// `(start, end, tendon speeds)` relative to the tick's start, in order, covering `[0,
+    /// dt]`. Tendon `i` stands still until its motor has taken up the play, `(b/2 - g_i) /
+    /// c_i` for a positive speed, then moves at `c_i`.
+    pub fn pieces(&self, c: &[f64], dt: f64) -> Vec<(f64, f64, Vec<f64>)> {
         let half = 0.5 * self.width;
-        let takeup: Vec3 = [0, 1, 2].map(|i| {
-            let room = if c[i] > 0.0 {
-                half - self.gap[i]
-            } else {
-                half + self.gap[i]
-            };
-            if c[i] == 0.0 {
-                f64::INFINITY
-            } else {
-                room.max(0.0) / c[i].abs()
-            }
-        });
+        let takeup: Vec<f64> = c
+            .iter()
+            .zip(&self.gap)
+            .map(|(&ci, &g)| {
+                let room = if ci > 0.0 { half - g } else { half + g };
+                if ci == 0.0 {
+                    f64::INFINITY
+                } else {
+                    room.max(0.0) / ci.abs()
+                }
+            })
+            .collect();
         let mut cuts: Vec<f64> = takeup
             .iter()
             .copied()
@@ -99,7 +97,11 @@ impl Play {
         let mut pieces = Vec::with_capacity(cuts.len() + 1);
         let mut start = 0.0;
         for end in cuts.into_iter().chain(std::iter::once(dt)) {
-            let speeds = [0, 1, 2].map(|i| if takeup[i] <= start { c[i] } else { 0.0 });
+            let speeds = c
+                .iter()
+                .zip(&takeup)
+                .map(|(ci, t)| if *t <= start { *ci } else { 0.0 })
+                .collect();
             pieces.push((start, end, speeds));
             start = end;
         }
@@ -107,7 +109,7 @@ impl Play {
     }
 
     /// The gaps after a tick of length `dt` with motor speeds `c`.
-    pub fn advance(&mut self, c: &Vec3, dt: f64) {
+    pub fn advance(&mut self, c: &[f64], dt: f64) {
         let half = 0.5 * self.width;
         for (g, c) in self.gap.iter_mut().zip(c) {
             *g = (*g + c * dt).clamp(-half, half);
@@ -115,18 +117,19 @@ impl Play {
     }
 }
 
-/// The tip positions at the ticks so far, for the latency: `eta(t - L)`, interpolated
-/// linearly between ticks when `L` is not a whole number of ticks (exact when it is), and
-/// `eta(0)` before the start (the first tick kept stands for every earlier time).
+/// The measured positions at the ticks so far (any number of coordinates), for the
+/// latency: `eta(t - L)`, interpolated linearly between ticks when `L` is not a whole number
+/// of ticks (exact when it is), and `eta(0)` before the start (the first tick kept stands
+/// for every earlier time).
 #[derive(Debug, Clone, Default)]
 pub struct History {
-    ticks: std::collections::VecDeque<(f64, Vec3)>,
+    ticks: std::collections::VecDeque<(f64, Vec<f64>)>,
 }
 
 impl History {
     /// Records `eta` at tick time `t` (times increasing).
-    pub fn push(&mut self, t: f64, eta: Vec3) {
-        self.ticks.push_back((t, eta));
+    pub fn push(&mut self, t: f64, eta: &[f64]) {
+        self.ticks.push_back((t, eta.to_vec()));
     }
 
     /// Drops the ticks no query at `t` or later needs (all but the last at or before `t`),
@@ -137,29 +140,29 @@ impl History {
         }
     }
 
-    /// `eta(t)` from the recorded ticks.
-    pub fn at(&self, t: f64) -> Vec3 {
-        let Some(&(t0, first)) = self.ticks.front() else {
-            return [f64::NAN; 3];
+    /// `eta(t)` from the recorded ticks (empty before any).
+    pub fn at(&self, t: f64) -> Vec<f64> {
+        let Some((t0, first)) = self.ticks.front() else {
+            return Vec::new();
         };
-        if t <= t0 {
-            return first;
+        if t <= *t0 {
+            return first.clone();
         }
         // The last tick at or before t; a time within rounding of a tick is that tick (so
         // that a latency of whole ticks reads them exactly: k/rate - L/rate need not be
         // (k - L)/rate in floating point).
         let k = self.ticks.partition_point(|(tk, _)| *tk <= t) - 1;
         let near = |tk: f64| (t - tk).abs() <= 1e-9 * tk.abs().max(1.0);
-        if let Some(&(_, b)) = self.ticks.get(k + 1).filter(|(tb, _)| near(*tb)) {
-            return b;
+        if let Some((_, b)) = self.ticks.get(k + 1).filter(|(tb, _)| near(*tb)) {
+            return b.clone();
         }
-        let (ta, a) = self.ticks[k];
+        let (ta, a) = &self.ticks[k];
         match self.ticks.get(k + 1) {
-            Some(&(tb, b)) if !near(ta) => {
+            Some((tb, b)) if !near(*ta) => {
                 let s = (t - ta) / (tb - ta);
-                [0, 1, 2].map(|i| a[i] + s * (b[i] - a[i]))
+                a.iter().zip(b).map(|(x, y)| x + s * (y - x)).collect()
             }
-            _ => a,
+            _ => a.clone(),
         }
     }
 }
@@ -172,7 +175,7 @@ mod tests {
     fn a_reversal_waits_for_the_play() {
         // b = 0.2 mm: after a push that takes up the play, reversing at 1 mm/s leaves the
         // tendon still for b / c = 0.2 s.
-        let mut p = Play::new(2e-4);
+        let mut p = Play::new(2e-4, 3);
         let push = [1e-3, 0.0, -1e-3];
         let first = p.pieces(&push, 0.25);
         assert_eq!(first.len(), 2);
@@ -188,21 +191,21 @@ mod tests {
         assert_eq!(second[1].2, back);
         // The same direction again moves at once.
         p.advance(&back, 0.25);
-        assert_eq!(p.pieces(&back, 0.25), vec![(0.0, 0.25, back)]);
+        assert_eq!(p.pieces(&back, 0.25), vec![(0.0, 0.25, back.to_vec())]);
     }
 
     #[test]
     fn no_play_is_no_delay() {
-        let p = Play::new(0.0);
+        let p = Play::new(0.0, 3);
         let c = [1e-3, -2e-3, 0.0];
-        assert_eq!(p.pieces(&c, 0.1), vec![(0.0, 0.1, c)]);
+        assert_eq!(p.pieces(&c, 0.1), vec![(0.0, 0.1, c.to_vec())]);
     }
 
     #[test]
     fn latency_reads_the_past() {
         let mut h = History::default();
         for k in 0..5 {
-            h.push(0.1 * f64::from(k), [f64::from(k), 0.0, 0.0]);
+            h.push(0.1 * f64::from(k), &[f64::from(k), 0.0, 0.0]);
         }
         assert_eq!(h.at(0.3), [3.0, 0.0, 0.0]);
         assert_eq!(h.at(-0.1), [0.0, 0.0, 0.0]);

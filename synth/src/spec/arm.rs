@@ -19,6 +19,9 @@ use crate::diag::{self, InputError, Num};
 use crate::mat3::Vec3;
 use crate::membership::{Partition, RuleBase, VARIABLES};
 
+pub mod simulation;
+pub use simulation::ArmSimulation;
+
 /// Fidelity grid of an arm of several sections unless the spec says (points per axis of
 /// each section's box: `7^(3 S)` points, 117,649 for two sections).
 pub const ARM_FIDELITY_GRID: usize = 7;
@@ -68,6 +71,8 @@ pub struct ArmSpec {
     pub reference: ArmReference,
     /// Synthesis parameters; vertices `3 S x 3 S`, one speed limit per tendon.
     pub synthesis: Synthesis<Matrix, Vec<f64>>,
+    /// `[simulation]`, or its defaults.
+    pub simulation: ArmSimulation,
     /// Output options.
     pub output: Output,
     /// SHA-256 of what the design depends on (`super::digest`), as a gains file records it.
@@ -119,12 +124,6 @@ impl ArmSpec {
 /// The whole validation of an arm's spec.
 fn validate_arm(path: &Path, raw: RawArmSpec, p: &mut Problems) -> Option<ArmSpec> {
     validate::check_name(&raw.name, p);
-    if raw.simulation.is_some() {
-        p.add(
-            "simulation",
-            "an arm given by [[section]] is not simulated yet (the simulator takes one section of three tendons): remove [simulation]",
-        );
-    }
     let fidelity_grid = raw.fuzzy.fidelity_grid.unwrap_or(if raw.section.len() > 1 {
         ARM_FIDELITY_GRID
     } else {
@@ -170,6 +169,13 @@ fn validate_arm(path: &Path, raw: RawArmSpec, p: &mut Problems) -> Option<ArmSpe
     let conditions = conditions(&model, &fuzzy, p);
     let tendon_grid = check_tendons(&model.arm, &workspaces, p);
     check_initial(&model.arm, &workspaces, &reference.initial, p);
+    let context = simulation::Context {
+        arm: &model.arm,
+        boxes: &workspaces,
+        initial: &reference.initial,
+        rate: synthesis.sample_rate_hz,
+    };
+    let simulation = simulation::simulation(raw.simulation.as_ref(), &context, p);
     p.is_empty().then(|| ArmSpec {
         file: path.to_path_buf(),
         name: raw.name,
@@ -181,6 +187,7 @@ fn validate_arm(path: &Path, raw: RawArmSpec, p: &mut Problems) -> Option<ArmSpe
         tendon_grid,
         reference,
         synthesis,
+        simulation,
         output: raw.output,
         design_sha256: String::new(),
     })

@@ -240,9 +240,53 @@ pub(super) struct RawActuator {
     pub(super) start_delay: f64,
 }
 
+/// `[simulation]` of an arm: its sizes are the arm's (`3 S` coordinates, one entry per
+/// tendon), and its runs are sampled at the control rate (no integrator tolerances).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(super) struct RawArmSimulation {
+    pub(super) duration: f64,
+    pub(super) initial: Option<Vec<f64>>,
+    pub(super) model_error: Option<Vec<Vec<f64>>>,
+    pub(super) jacobian_gain: Option<Vec<f64>>,
+    pub(super) sensor: RawArmSensor,
+    pub(super) actuator: RawArmActuator,
+    pub(super) seed: u64,
+}
+
+impl Default for RawArmSimulation {
+    fn default() -> Self {
+        RawArmSimulation {
+            duration: 100.0,
+            initial: None,
+            model_error: None,
+            jacobian_gain: None,
+            sensor: RawArmSensor::default(),
+            actuator: RawArmActuator::default(),
+            seed: 0,
+        }
+    }
+}
+
+/// `[simulation.sensor]` of an arm.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(super) struct RawArmSensor {
+    pub(super) noise: Option<Vec<f64>>,
+    pub(super) latency: f64,
+}
+
+/// `[simulation.actuator]` of an arm.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(super) struct RawArmActuator {
+    pub(super) backlash: f64,
+    pub(super) max_speed: Option<Vec<f64>>,
+    pub(super) start_delay: f64,
+}
+
 /// A spec of any arm: `[[section]]` instead of `[manipulator]`, `[workspace]` and the
-/// variables of `[fuzzy]` (specs/README.md, "Any arm"). `[simulation]` is read as a table
-/// only to refuse it with a message (the simulator takes one section of three tendons).
+/// variables of `[fuzzy]` (specs/README.md, "Any arm"), `[simulation]` of the arm's sizes.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawArmSpec {
@@ -254,7 +298,7 @@ pub(super) struct RawArmSpec {
     pub(super) fuzzy: RawFuzzySettings,
     pub(super) reference: RawReference<Vec<Vec<f64>>, Vec<f64>>,
     pub(super) synthesis: RawSynthesis<Vec<Vec<f64>>, Vec<f64>>,
-    pub(super) simulation: Option<toml::Table>,
+    pub(super) simulation: Option<RawArmSimulation>,
     #[serde(default)]
     pub(super) output: Output,
 }

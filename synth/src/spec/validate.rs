@@ -842,7 +842,7 @@ fn imperfections(sim: &RawSimulation, p: &mut Problems) -> crate::imperfections:
         start_delay: a.start_delay,
         seed: sim.seed,
     };
-    for (field, message) in imperfection_problems(&i, sim.duration) {
+    for (field, message) in imperfection_problems(&(&i).into(), sim.duration) {
         p.add(format!("simulation.{field}"), message);
     }
     i
@@ -851,7 +851,7 @@ fn imperfections(sim: &RawSimulation, p: &mut Problems) -> crate::imperfections:
 /// What is wrong with imperfections for a run of `duration` s, field by field (the names
 /// under `simulation.`; the same checks serve the command-line flags).
 pub fn imperfection_problems(
-    i: &crate::imperfections::Imperfections,
+    i: &crate::imperfections::ArmImperfections,
     duration: f64,
 ) -> Vec<(String, String)> {
     let mut out = Vec::new();
