@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 use crate::emit;
 
 mod arm;
+mod arm_certify;
 mod arm_run;
 mod json;
 mod mode;
@@ -1149,14 +1150,21 @@ fn certify(
     json: bool,
     io: &mut Io<'_>,
 ) -> Result<Verdict, CliError> {
-    let CertifyArgs { x_max, grid, proof } = args;
-    if let Some(n) = proof.filter(|n| !(1..=crate::budget::MAX_PROOF_BOXES).contains(n)) {
+    if let Some(n) = args
+        .proof
+        .filter(|n| !(1..=crate::budget::MAX_PROOF_BOXES).contains(n))
+    {
         return Err(CliError::Usage(format!(
             "--prove-boxes: expected 1 to {} boxes, found {n}",
             crate::budget::MAX_PROOF_BOXES
         )));
     }
-    let spec = Spec::load(path)?;
+    let source = crate::diag::read_input(path, "spec")?;
+    if crate::spec::arm::has_sections(&source) {
+        return arm_certify::certify((path, source), gains_path, args, json, io);
+    }
+    let CertifyArgs { x_max, grid, proof } = args;
+    let spec = Spec::parse(path, source)?;
     let x_max = certify_x_max(&spec, x_max)?;
     let file = GainsFile::load_for(gains_path, &spec)?;
     // Every level from the spec (a max-decay design's claimed rate is checked, not trusted).

@@ -263,25 +263,13 @@ fn bad_arm_fields_are_located() {
     );
 }
 
-/// `synth certify` refuses an arm given by `[[section]]`, naming it (`simulate` and `compare`
-/// run it: `tests/tests/arm_real_loop.rs`); `synth solve` refuses what it does not build for
-/// arms yet (the prover of two sections, the integer module) at its field, and writes
-/// nothing.
+/// `synth solve` refuses what it does not build for arms yet (the prover of two sections,
+/// the integer module) at its field, and writes nothing (`certify`, `simulate` and
+/// `compare` run arms: `tests/tests/arm_certify.rs`, `tests/tests/arm_real_loop.rs`).
 #[test]
 fn what_is_not_built_for_arms_is_refused_and_nothing_written() {
     let dir = tempfile::tempdir().unwrap();
-    let path = temp_spec(&dir, "two.toml", &text("two_section.toml"));
     let out = dir.path().join("out");
-    for (args, field) in [(
-        vec!["certify", "--gains", "none.gains.toml"],
-        "field `section`",
-    )] {
-        let mut all = vec![args[0], path.to_str().unwrap()];
-        all.extend(&args[1..]);
-        let run = synth(&all);
-        assert_eq!(run.code, exit::INVALID_SPEC, "{args:?}: {}", run.stderr);
-        assert!(run.stderr.contains(field), "{}", run.stderr);
-    }
     let proved = temp_spec(
         &dir,
         "proved.toml",

@@ -256,7 +256,10 @@ impl ArmGainsFile {
                 ),
             ));
         }
-        p.extend(file.shape_problems(spec));
+        if p.is_empty() {
+            // Rule by rule only where the rules are the spec's in number and name.
+            p.extend(file.shape_problems(spec));
+        }
         if p.is_empty() {
             Ok(file)
         } else {
@@ -277,10 +280,11 @@ impl ArmGainsFile {
             let mut bad =
                 |field: &str, what: String| out.push((format!("rule[{j}].{field}"), what));
             for (name, m) in [("F", Some(&r.f)), ("G", Some(&r.g)), ("K", r.k.as_ref())] {
-                if m.is_some_and(|m| !shaped(m)) {
+                if let Some(m) = m.filter(|m| !shaped(m)) {
+                    let found = format!("{} x {}", m.rows(), m.cols());
                     bad(
                         name,
-                        format!("expected {n} rows (one per tendon) of {t} columns"),
+                        format!("expected {n} rows (one per tendon) of {t} columns, found {found}"),
                     );
                 }
             }
