@@ -25,8 +25,15 @@ fn load(name: &str) -> (ArmSpec, ArmGainsFile) {
 /// The fuzzy law's run of `spec` with `sim`.
 fn fuzzy(spec: &ArmSpec, file: &ArmGainsFile, sim: &ArmSimulation) -> ArmRun {
     let plan = Plan::new(spec, sim).unwrap();
-    let [f, _, g] = file.gains();
-    run(&plan.task(spec, sim), &Law::Fuzzy { f: &f, g: &g })
+    let [f, k, g] = file.gains();
+    run(
+        &plan.task(spec, sim),
+        &Law::Fuzzy {
+            f: &f,
+            g: &g,
+            k: &k,
+        },
+    )
 }
 
 /// A start-up delay as long as the run holds the arm where it started: the final error is
@@ -226,4 +233,63 @@ fn bad_arm_simulations_are_refused_where_they_are() {
     let run = synth(&["simulate", g, "--controller", "jacobian-open", "--json"]);
     assert_eq!(run.code, exit::OK, "{}", run.stderr);
     assert!(Path::new(g).exists());
+}
+
+/// A PI design of the catheter (`integral = true`), solved here: its run integrates as the
+/// module does, and the integrator removes the min-gain P design's lag on the ramp. Under
+/// the spec's model error it ends the line more than 100 times closer than the shipped P
+/// design; with the module's limit cut to 2 mm/s (saturated at the start) it still settles.
+#[test]
+fn a_pi_catheter_removes_the_ramps_lag() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("specs/catheter4.toml"))
+        .unwrap()
+        .replace("decay_rate = 0.1", "decay_rate = 0.1\nintegral = true")
+        .replace("name = \"catheter4\"", "name = \"catheter4_pi\"")
+        .replace("robust = \"proved\"", "robust = \"grid\"");
+    let path = temp_spec(&dir, "catheter4_pi.toml", &text);
+    let out = dir.path().join("out");
+    let solved = synth(&[
+        "solve",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(solved.code, exit::OK, "{}", solved.stderr);
+    let spec = ArmSpec::load(&path).unwrap();
+    let file = ArmGainsFile::load_for(&out.join("catheter4_pi.gains.toml"), &spec).unwrap();
+    let pi = fuzzy(&spec, &file, &spec.simulation);
+    let (p_spec, p_file) = load("catheter4");
+    let p = fuzzy(&p_spec, &p_file, &p_spec.simulation);
+    eprintln!(
+        "catheter4 under D = 0.2 ones: final |e| PI {:.3e} m, P {:.3e} m",
+        pi.final_error, p.final_error
+    );
+    assert!(pi.stopped.is_none(), "{pi:?}");
+    assert!(pi.final_error * 100.0 < p.final_error, "{pi:?} {p:?}");
+    let plan = Plan::new(&spec, &spec.simulation).unwrap();
+    let limit = vec![0.002; 4];
+    let task = synth::sim::arm::Task {
+        limit: Some(&limit),
+        initial_error: &[0.008, -0.008, 0.004],
+        ..plan.task(&spec, &spec.simulation)
+    };
+    let [f, k, g] = file.gains();
+    let slow = run(
+        &task,
+        &Law::Fuzzy {
+            f: &f,
+            g: &g,
+            k: &k,
+        },
+    );
+    eprintln!(
+        "PI, limited to 2 mm/s from 12 mm off: final |e| {:.3e} m",
+        slow.final_error
+    );
+    assert!(
+        slow.stopped.is_none() && slow.max_speed <= 0.002 * (1.0 + 1e-12),
+        "{slow:?}"
+    );
+    assert!(slow.final_error < 1e-3, "{slow:?}");
 }

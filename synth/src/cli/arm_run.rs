@@ -99,12 +99,6 @@ fn set_up(
         );
         return Err(crate::diag::InputError::at_fields(path, &source, vec![problem]).into());
     }
-    if spec.synthesis.integral {
-        return Err(CliError::Usage(format!(
-            "{}: the run of an arm with integral action (synthesis.integral) is not built yet",
-            crate::diag::shown(path)
-        )));
-    }
     let sim = simulation(&spec, args)?;
     Ok((spec, sim))
 }
@@ -223,7 +217,7 @@ pub(super) fn simulate(
     let task = plan.task(&spec, &sim);
     let held = file.as_ref().map(ArmGainsFile::gains);
     let (name, law) = match (&held, which) {
-        (Some([f, _, g]), _) => ("fuzzy", Law::Fuzzy { f, g }),
+        (Some([f, k, g]), _) => ("fuzzy", Law::Fuzzy { f, g, k }),
         (None, Which::JacobianClosed) => (
             "jacobian-closed",
             Law::ClosedLoopJacobian {

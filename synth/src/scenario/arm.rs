@@ -56,6 +56,7 @@ impl Plan {
             model_error: self.model_error.as_ref(),
             initial_error: &self.initial_error,
             imperfections: &sim.imperfections,
+            boxes: &spec.workspaces,
         }
     }
 }
@@ -68,10 +69,17 @@ pub fn runs(
 ) -> Option<[(&'static str, ArmRun); 3]> {
     let plan = Plan::new(spec, sim)?;
     let task = plan.task(spec, sim);
-    let [f, _, g] = file.gains();
+    let [f, k, g] = file.gains();
     let gain = &sim.jacobian_gain;
     let laws = [
-        ("fuzzy", Law::Fuzzy { f: &f, g: &g }),
+        (
+            "fuzzy",
+            Law::Fuzzy {
+                f: &f,
+                g: &g,
+                k: &k,
+            },
+        ),
         ("jacobian-closed", Law::ClosedLoopJacobian { gain }),
         ("jacobian-open", Law::OpenLoopJacobian),
     ];

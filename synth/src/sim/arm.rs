@@ -23,6 +23,7 @@ use super::{Gaussian, History, Play};
 use crate::arm::fuzzy::ArmModel;
 use crate::dense::{Dense, Matrix};
 pub use crate::imperfections::ArmImperfections;
+use crate::kinematics::Workspace;
 
 /// Substeps of the classical Runge-Kutta scheme per control period.
 pub const SUBSTEPS: usize = 8;
@@ -53,17 +54,25 @@ pub struct Task<'a> {
     pub initial_error: &'a [f64],
     /// The real loop's imperfections (none: the plain sampled loop).
     pub imperfections: &'a ArmImperfections,
+    /// Each section's box in the frame of its base: a PI law's module gives no command and
+    /// holds its integrator when a measured end is outside its box.
+    pub boxes: &'a [Workspace],
 }
 
 /// The controller of a run.
 #[derive(Debug, Clone, Copy)]
 pub enum Law<'a> {
-    /// `u = sum_j w_j(eta) (F_j e + G_j eta_r)`, gains in tendon space (tendons x `3 S`).
+    /// `u = sum_j w_j(eta) (F_j e + G_j eta_r (+ K_j z))`, gains in tendon space (tendons x
+    /// `3 S`); with `K_j` the integrator `z += T e` steps once a tick as the module's does
+    /// (held while a limited tendon's command would be pushed further past its limit, and
+    /// before the start-up delay).
     Fuzzy {
         /// `F_j`.
         f: &'a [Dense],
         /// `G_j`.
         g: &'a [Dense],
+        /// `K_j` (empty: a P law).
+        k: &'a [Dense],
     },
     /// The paper's closed-loop Jacobian controller: `u = R (J R)^-1 (eta_r' - K e)`, `K`
     /// diagonal.
@@ -152,23 +161,41 @@ fn jacobian_speeds(model: &ArmModel, eta: &[f64], v: &[f64]) -> Option<Vec<f64>>
     Some(r.apply(&solve(rows, v.to_vec())?))
 }
 
-/// One tick's command of `law`.
-fn command(task: &Task, law: &Law, eta: &[f64], eta_r: &[f64], rate: &[f64]) -> Option<Vec<f64>> {
+/// `sum_j w_j M_j v` (tendon speeds).
+fn blend(w: &[f64], m: &[Dense], v: &[f64]) -> Vec<f64> {
+    let tendons = m.first().map_or(0, Dense::rows);
+    let mut u = vec![0.0; tendons];
+    for (wj, mj) in w.iter().zip(m) {
+        for (k, uk) in u.iter_mut().enumerate() {
+            let row: f64 = (0..v.len()).map(|c| mj.at(k, c) * v[c]).sum();
+            *uk += wj * row;
+        }
+    }
+    u
+}
+
+/// `a + b`, entry by entry.
+fn plus(a: &[f64], b: &[f64]) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x + y).collect()
+}
+
+/// One tick's command of `law` with the integrator at `z`.
+fn command(
+    task: &Task,
+    law: &Law,
+    (eta, eta_r, rate): (&[f64], &[f64], &[f64]),
+    z: &[f64],
+) -> Option<Vec<f64>> {
     let e: Vec<f64> = eta.iter().zip(eta_r).map(|(a, b)| a - b).collect();
     match law {
-        Law::Fuzzy { f, g } => {
+        Law::Fuzzy { f, g, k } => {
             let w = task.model.weights(eta)?;
-            let tendons = task.model.arm.tendons();
-            let mut u = vec![0.0; tendons];
-            for (j, wj) in w.iter().enumerate() {
-                for (k, uk) in u.iter_mut().enumerate() {
-                    let row: f64 = (0..e.len())
-                        .map(|c| f[j].at(k, c) * e[c] + g[j].at(k, c) * eta_r[c])
-                        .sum();
-                    *uk += wj * row;
-                }
-            }
-            Some(u)
+            let u = plus(&blend(&w, f, &e), &blend(&w, g, eta_r));
+            Some(if k.is_empty() {
+                u
+            } else {
+                plus(&u, &blend(&w, k, z))
+            })
         }
         Law::ClosedLoopJacobian { gain } => {
             let v: Vec<f64> = (rate.iter().zip(&e).zip(*gain))
@@ -280,6 +307,59 @@ impl<'a> RealLoop<'a> {
     }
 }
 
+/// A PI law's integrator, as the module runs it (`State::try_control`).
+struct Integrator<'a> {
+    /// `K_j` (empty: a P law, nothing to do).
+    k: &'a [Dense],
+    z: Vec<f64>,
+}
+
+impl<'a> Integrator<'a> {
+    fn of(law: &Law<'a>, task: usize) -> Self {
+        let k = match law {
+            Law::Fuzzy { k, .. } => *k,
+            _ => &[],
+        };
+        Integrator {
+            k,
+            z: vec![0.0; task],
+        }
+    }
+
+    /// After the command `u` of the measured `eta`: where a measured end is outside its box
+    /// the module gives no command (zero speeds) and the integrator holds; otherwise `z +=
+    /// T e` unless the step would push a tendon already past its limit further past
+    /// (anti-windup), or the start-up delay is running.
+    fn tick(&mut self, task: &Task, (eta, eta_r): (&[f64], &[f64]), u: &mut [f64], t: f64) {
+        if self.k.is_empty() {
+            return;
+        }
+        let inside = task
+            .model
+            .arm
+            .local_ends(eta)
+            .is_some_and(|ends| ends.iter().zip(task.boxes).all(|(end, b)| b.contains(end)));
+        if !inside {
+            u.iter_mut().for_each(|v| *v = 0.0);
+            return;
+        }
+        let dz: Vec<f64> = eta
+            .iter()
+            .zip(eta_r)
+            .map(|(a, b)| task.period * (a - b))
+            .collect();
+        let winds = task.limit.is_some_and(|mu| {
+            let w = task.model.weights(eta).unwrap_or_default();
+            let du = blend(&w, self.k, &dz);
+            (u.iter().zip(mu).zip(du))
+                .any(|((o, m), d)| (*o > *m && d > 0.0) || (*o < -*m && d < 0.0))
+        });
+        if !winds && t >= task.imperfections.start_delay {
+            self.z.iter_mut().zip(dz).for_each(|(z, d)| *z += d);
+        }
+    }
+}
+
 /// `|u - R R' u| / max |u|` (0 for `u = 0`).
 fn inconsistent_share(model: &ArmModel, u: &[f64]) -> f64 {
     let largest = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -313,6 +393,7 @@ pub fn run(task: &Task, law: &Law) -> ArmRun {
         .collect();
     let ticks = (task.duration / task.period).round() as usize;
     let mut real = RealLoop::new(task.imperfections, task.model.arm.tendons());
+    let mut pi = Integrator::of(law, eta.len());
     let mut out = ArmRun {
         ticks: 0,
         final_error: 0.0,
@@ -331,12 +412,13 @@ pub fn run(task: &Task, law: &Law) -> ArmRun {
         let r = input_at(task.schedule, m, t);
         let rate = reference_rate(task, &eta_r, &r);
         let seen = real.measured(t, &eta);
-        let Some(mut u) = command(task, law, &seen, &eta_r, &rate) else {
+        let Some(mut u) = command(task, law, (&seen, &eta_r, &rate), &pi.z) else {
             out.stopped = Some(format!(
                 "at t = {t} s no command: a measured end no arc reaches, or J R singular"
             ));
             break;
         };
+        pi.tick(task, (&seen, &eta_r), &mut u, t);
         limited(&mut u, task.limit);
         let c = real.motors(t, u);
         out.max_speed = c.iter().fold(out.max_speed, |a, v| a.max(v.abs()));
