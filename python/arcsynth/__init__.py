@@ -41,6 +41,8 @@ __all__ = [
     "Run",
     "Controller",
     "Arm",
+    "ArmSpec",
+    "ArmDesign",
     "check",
     "__version__",
 ]
@@ -174,9 +176,8 @@ def _json_or_raise(args: Sequence[str], ok: Sequence[int] = (0,)) -> Any:
 def check(path: PathLike) -> Dict[str, Any]:
     """What ``synth check --json`` prints for the spec at ``path``, as Python objects: a spec
     of one section, or of any arm (``[[section]]``, specs/README.md "Any arm": the arm, its
-    fuzzy model, the fidelity and the budget of a solve), which ``Spec.load`` refuses while
-    the synthesis takes one section of three tendons. An invalid spec raises ``SpecError``
-    with every problem ``synth check`` reports."""
+    fuzzy model, the fidelity and the budget of a solve; ``ArmSpec`` reads it). An invalid
+    spec raises ``SpecError`` with every problem ``synth check`` reports."""
     code, out, err = _run(["check", os.fspath(path), "--json"])
     if code == SpecError.exit_code:
         details = json.loads(out) if out.strip() else None
@@ -496,9 +497,9 @@ class Arm:
     """An arm of 1 to 3 constant-curvature sections, each moved by 3 to 8 tendons
     (docs/kinematics.md): ``Arm([(d, [angles in degrees]), ...])``, sections from the base
     outwards. The state ``eta`` stacks every section's end in the base frame (3 S values);
-    bending coordinates ``m`` are one ``(l, a, b)`` per section. Kinematics only: the
-    synthesis, the prover and the modules take the single three-tendon section today.
-    A bad arm, an input of the wrong size and a point no arc reaches raise ``UsageError``."""
+    bending coordinates ``m`` are one ``(l, a, b)`` per section. The kinematics only: an
+    arm's spec, designs and runs are ``ArmSpec`` and ``ArmDesign``. A bad arm, an input of
+    the wrong size and a point no arc reaches raise ``UsageError``."""
 
     def __init__(self, sections: Sequence[Any]) -> None:
         spec = [(float(d), [float(a) for a in angles]) for d, angles in sections]
@@ -559,3 +560,132 @@ class Arm:
     def project(self, u: Any) -> np.ndarray:
         """``u`` projected onto the range of ``C``: the consistent command nearest ``u``."""
         return _array(_call(self._native.project, _floats(u)), dtype=np.float64)
+
+
+class ArmSpec:
+    """A validated spec of any arm, given by ``[[section]]`` (specs/README.md, "Any arm"):
+    ``ArmSpec.load(path)`` or ``ArmSpec.from_toml(text, name)``. ``SpecError`` names every
+    problem, located in the file."""
+
+    def __init__(self, native: Any) -> None:
+        self._native = native
+
+    @staticmethod
+    def load(path: PathLike) -> "ArmSpec":
+        """Reads and validates the arm spec at ``path``."""
+        return ArmSpec(_call(_arcsynth.ArmSpec.load, os.fspath(path)))
+
+    @staticmethod
+    def from_toml(text: str, name: PathLike = "<text>") -> "ArmSpec":
+        """Validates arm spec text; ``name`` stands for its file in errors."""
+        return ArmSpec(_call(_arcsynth.ArmSpec.parse, text, os.fspath(name)))
+
+    @property
+    def name(self) -> str:
+        """The spec's name (its module's name)."""
+        return self._native.name
+
+    @property
+    def path(self) -> Path:
+        """The file it was read from."""
+        return Path(self._native.path)
+
+    @property
+    def design_sha256(self) -> str:
+        """The design hash its gains files carry."""
+        return self._native.design_sha256
+
+    @property
+    def sections(self) -> int:
+        """Sections ``S``."""
+        return self._native.sections
+
+    @property
+    def tendons(self) -> int:
+        """Tendons in all, sections in order."""
+        return self._native.tendons
+
+    @property
+    def points(self) -> np.ndarray:
+        """The operating points ``eta_j`` (rules x 3 S)."""
+        return _array(self._native.points, dtype=np.float64)
+
+    def solve(self) -> "ArmDesign":
+        """``synth solve``'s work, nothing written: the design in tendon space, certified
+        as its gains file holds it (and proved where the spec asks). ``InfeasibleError``,
+        ``NotCertifiedError`` and the others as ``synth solve`` exits. To write the files,
+        ``run(["solve", path])``."""
+        return ArmDesign(_call(self._native.solve), self)
+
+    def compare(
+        self, design: "ArmDesign", model_error: Optional[Any] = None
+    ) -> List[Dict[str, Any]]:
+        """``synth compare``'s runs under the spec's ``[simulation]``: one dict per law
+        (``controller``: ``"fuzzy"``, ``"jacobian-closed"``, ``"jacobian-open"``;
+        ``final_error``, ``max_error``, ``iae``, ``max_speed``, ``max_inconsistent``,
+        ``ticks``, ``stopped``). ``model_error`` (3 S x 3 S, the law's rates) replaces the
+        spec's; ``np.zeros`` or ``[]`` runs the arm's own kinematics."""
+        d = None
+        if model_error is not None:
+            m = np.asarray(model_error, dtype=np.float64)
+            if m.size and m.ndim != 2:
+                raise UsageError(f"model_error: expected a {3 * self.sections} x {3 * self.sections} matrix")
+            d = [] if m.size == 0 or not m.any() else m.tolist()
+        return json.loads(_call(self._native.compare, design._native, d))
+
+
+class ArmDesign:
+    """An arm's design: its gains file, the law ``u = sum_j w_j (F_j e + G_j eta_r (+ K_j
+    z))`` in tendon space (``ArmSpec.solve()`` or ``ArmDesign.load(path, spec)``)."""
+
+    def __init__(self, native: Any, spec: ArmSpec) -> None:
+        self._native = native
+        self.spec = spec
+
+    @staticmethod
+    def load(path: PathLike, spec: ArmSpec) -> "ArmDesign":
+        """The arm gains file at ``path``, checked against ``spec`` (name, hash, rules,
+        shapes); ``SpecError`` locates every mismatch."""
+        return ArmDesign(_call(_arcsynth.ArmDesign.load, os.fspath(path), spec._native), spec)
+
+    @property
+    def path(self) -> Optional[Path]:
+        """The file it was loaded from; ``None`` for a design solved and not written."""
+        p = self._native.path
+        return Path(p) if p is not None else None
+
+    @property
+    def F(self) -> np.ndarray:
+        """``F_j`` (rules x tendons x 3 S)."""
+        return _array(self._native.gains()[0], dtype=np.float64)
+
+    @property
+    def K(self) -> np.ndarray:
+        """``K_j`` (rules x tendons x 3 S; empty without integral action)."""
+        return _array(self._native.gains()[1], dtype=np.float64)
+
+    @property
+    def G(self) -> np.ndarray:
+        """``G_j`` (rules x tendons x 3 S)."""
+        return _array(self._native.gains()[2], dtype=np.float64)
+
+    @property
+    def points(self) -> np.ndarray:
+        """The rules' operating points (rules x 3 S)."""
+        return _array(self._native.points, dtype=np.float64)
+
+    @property
+    def certificate(self) -> Dict[str, Any]:
+        """``[certificate]`` of the gains file: status, margin, ``X``, the grid report and,
+        where there is one, the proof."""
+        return json.loads(_call(self._native.certificate_json))
+
+    def rendered_check(self) -> Dict[str, Any]:
+        """The independent check, again, of the law the spec's module computes from these
+        gains (rounded to its precision, inconsistent part removed), with the file's ``X``
+        and the spec's levels: ``certified``, ``margin``, ``worst``, ..."""
+        return json.loads(_call(self._native.rendered_check_json))
+
+    def to_toml(self) -> str:
+        """The gains file's text, as ``synth solve`` writes it."""
+        return _call(self._native.to_toml)

@@ -559,6 +559,173 @@ impl Arm {
     }
 }
 
+/// A validated spec of any arm (`[[section]]`, specs/README.md "Any arm").
+#[pyclass(frozen, module = "arcsynth._arcsynth")]
+struct ArmSpec {
+    spec: synth::spec::ArmSpec,
+}
+
+#[pymethods]
+impl ArmSpec {
+    /// Reads and validates the arm spec at `path`.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<ArmSpec> {
+        let spec = py.detach(|| synth::spec::ArmSpec::load(&path));
+        spec.map(|spec| ArmSpec { spec })
+            .map_err(|e| from_input(&e))
+    }
+
+    /// Validates arm spec text; `name` stands for its file in errors.
+    #[staticmethod]
+    fn parse(py: Python<'_>, text: String, name: PathBuf) -> PyResult<ArmSpec> {
+        let spec = py.detach(|| synth::spec::ArmSpec::parse(&name, text));
+        spec.map(|spec| ArmSpec { spec })
+            .map_err(|e| from_input(&e))
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.spec.name.clone()
+    }
+
+    #[getter]
+    fn path(&self) -> PathBuf {
+        self.spec.file.clone()
+    }
+
+    #[getter]
+    fn design_sha256(&self) -> String {
+        self.spec.design_sha256.clone()
+    }
+
+    #[getter]
+    fn sections(&self) -> usize {
+        self.spec.sections()
+    }
+
+    #[getter]
+    fn tendons(&self) -> usize {
+        self.spec.model.arm.tendons()
+    }
+
+    #[getter]
+    fn points(&self) -> Vec<Vec<f64>> {
+        self.spec
+            .model
+            .local
+            .iter()
+            .map(|l| l.point.clone())
+            .collect()
+    }
+
+    /// `synth solve`'s work for the arm (`synth::cli::solve_arm_spec`), nothing written:
+    /// the design certified in tendon space as its gains file holds it, and proved where the
+    /// spec asks.
+    fn solve(&self, py: Python<'_>) -> PyResult<ArmDesign> {
+        let solved = py.detach(|| synth::cli::solve_arm_spec(&self.spec, &self.spec.file));
+        let (file, _) = solved.map_err(|e| from_cli(&e))?;
+        Ok(ArmDesign {
+            spec: self.spec.clone(),
+            file,
+            path: None,
+        })
+    }
+
+    /// `synth compare`'s runs of `design` with the spec's `[simulation]` (its model error
+    /// replaced by `model_error`, `3 S x 3 S` row by row, when given; empty for none), as
+    /// JSON: one entry per law.
+    #[pyo3(signature = (design, model_error=None))]
+    fn compare(&self, design: &ArmDesign, model_error: Option<Vec<Vec<f64>>>) -> PyResult<String> {
+        let t = self.spec.task();
+        let mut sim = self.spec.simulation.clone();
+        if let Some(d) = model_error {
+            let square = d.len() == t
+                && d.iter()
+                    .all(|r| r.len() == t && r.iter().all(|v| v.is_finite()));
+            if !d.is_empty() && !square {
+                return Err(usage(format!(
+                    "model_error: expected a {t} x {t} matrix of finite entries"
+                )));
+            }
+            sim.model_error =
+                (!d.is_empty()).then(|| synth::dense::Matrix::from_fn(t, t, |r, c| d[r][c]));
+        }
+        let runs = synth::scenario::arm::runs(&self.spec, &sim, &design.file).ok_or_else(|| {
+            usage("an arm's run is sampled at the control rate: the spec has no synthesis.sample_rate_hz".into())
+        })?;
+        let rows: Vec<serde_json::Value> = runs
+            .iter()
+            .map(|(name, run)| {
+                let mut v = serde_json::to_value(run).unwrap_or_default();
+                v["controller"] = serde_json::Value::from(*name);
+                v
+            })
+            .collect();
+        Ok(serde_json::Value::from(rows).to_string())
+    }
+}
+
+/// An arm's design: its gains file, the law in tendon space.
+#[pyclass(frozen, module = "arcsynth._arcsynth")]
+struct ArmDesign {
+    spec: synth::spec::ArmSpec,
+    file: synth::gains::arm::ArmGainsFile,
+    path: Option<PathBuf>,
+}
+
+#[pymethods]
+impl ArmDesign {
+    /// The arm gains file at `path`, checked against `spec` (name, hash, rules, shapes).
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf, spec: &ArmSpec) -> PyResult<ArmDesign> {
+        let file = py.detach(|| synth::gains::arm::ArmGainsFile::load_for(&path, &spec.spec));
+        file.map(|file| ArmDesign {
+            spec: spec.spec.clone(),
+            file,
+            path: Some(path),
+        })
+        .map_err(|e| from_input(&e))
+    }
+
+    #[getter]
+    fn path(&self) -> Option<PathBuf> {
+        self.path.clone()
+    }
+
+    /// `[F_j]`, `[K_j]` (empty without integral action), `[G_j]`, each tendons x `3 S`.
+    fn gains(&self) -> [Vec<Vec<Vec<f64>>>; 3] {
+        self.file
+            .gains()
+            .map(|ms| ms.iter().map(synth::dense::Dense::to_rows).collect())
+    }
+
+    #[getter]
+    fn points(&self) -> Vec<Vec<f64>> {
+        self.file.rule.iter().map(|r| r.point.clone()).collect()
+    }
+
+    /// `[certificate]` as JSON.
+    fn certificate_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.file.certificate)
+            .map_err(|e| native(synth::exit::FAILURE, e.to_string(), None))
+    }
+
+    /// The independent check of the law the spec's module computes from these gains
+    /// (rounded to its precision, inconsistent part removed), as JSON.
+    fn rendered_check_json(&self, py: Python<'_>) -> PyResult<String> {
+        let check = py.detach(|| synth::emit::arm::rendered_check(&self.spec, &self.file));
+        serde_json::to_string(&check).map_err(|e| native(synth::exit::FAILURE, e.to_string(), None))
+    }
+
+    /// The gains file's text, as `synth solve` writes it.
+    fn to_toml(&self) -> PyResult<String> {
+        let command = format!("synth solve {}", self.spec.file.to_string_lossy());
+        self.file
+            .to_toml(&command)
+            .map_err(|e| native(synth::exit::FAILURE, e, None))
+    }
+}
+
 /// The Rust half of `arcsynth`.
 #[pymodule]
 fn _arcsynth(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -570,5 +737,7 @@ fn _arcsynth(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Design>()?;
     m.add_class::<Controller>()?;
     m.add_class::<Arm>()?;
+    m.add_class::<ArmSpec>()?;
+    m.add_class::<ArmDesign>()?;
     Ok(())
 }

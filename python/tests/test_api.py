@@ -15,9 +15,12 @@ import arcsynth
 
 ROOT = Path(__file__).resolve().parents[2]
 SYNTH = ROOT / "target" / "release" / "synth"
-# One section of three tendons: the package's Spec does not read an arm's [[section]] yet.
+# One section of three tendons (`Spec`); the arms given by [[section]] are `ArmSpec`s.
 SHIPPED = sorted(
     p.stem for p in (ROOT / "specs").glob("*.toml") if "[[section]]" not in p.read_text()
+)
+SHIPPED_ARMS = sorted(
+    p.stem for p in (ROOT / "specs").glob("*.toml") if "[[section]]" in p.read_text()
 )
 
 
@@ -440,3 +443,59 @@ def test_check_reads_any_arm_as_synth_check_does(tmp_path):
     assert e.value.field == "section"
     # A spec of one section checks as Spec.check does.
     assert arcsynth.check("specs/paper_line.toml") == spec_of("paper_line").check()
+
+
+@pytest.mark.parametrize("name", SHIPPED_ARMS)
+def test_shipped_arm_designs_are_synth_s(name):
+    """A shipped arm's spec and gains file read in Python hold what the command line reads:
+    the shapes of the law in tendon space, the certificate, and the check of the law the
+    module computes, which certifies as `synth certify` says."""
+    spec = arcsynth.ArmSpec.load(f"specs/{name}.toml")
+    design = arcsynth.ArmDesign.load(f"generated/gains/{name}.gains.toml", spec)
+    rules, task = len(design.points), 3 * spec.sections
+    assert design.F.shape == (rules, spec.tendons, task)
+    assert design.G.shape == (rules, spec.tendons, task)
+    assert np.array_equal(design.points, spec.points)
+    cert = design.certificate
+    assert cert["status"] == "certified"
+    cli = cli_json("certify", f"specs/{name}.toml", "--gains", f"generated/gains/{name}.gains.toml", "--json")
+    assert design.rendered_check()["margin"] == cli["rendered"]["margin"]
+    assert design.to_toml() == (ROOT / f"generated/gains/{name}.gains.toml").read_text()
+
+
+def test_arm_compare_is_synth_compare():
+    """`ArmSpec.compare` runs what `synth compare --json` runs, number for number: the
+    two-section arm ends its line at least 5 times closer than the closed-loop Jacobian
+    controller under the spec's model error, and `model_error=0` runs the plain arm."""
+    spec = arcsynth.ArmSpec.load("specs/two_section_line.toml")
+    design = arcsynth.ArmDesign.load("generated/gains/two_section_line.gains.toml", spec)
+    runs = spec.compare(design)
+    cli = cli_json("compare", "specs/two_section_line.toml", "--json")["runs"]
+    assert [r["controller"] for r in runs] == ["fuzzy", "jacobian-closed", "jacobian-open"]
+    assert [r["final_error"] for r in runs] == [r["final_error"] for r in cli]
+    assert runs[0]["final_error"] * 5 <= runs[1]["final_error"]
+    plain = spec.compare(design, model_error=np.zeros((6, 6)))
+    cli0 = cli_json("compare", "specs/two_section_line.toml", "--json", "--model-error", "0")["runs"]
+    assert [r["final_error"] for r in plain] == [r["final_error"] for r in cli0]
+    with pytest.raises(arcsynth.UsageError):
+        spec.compare(design, model_error=np.ones((3, 3)))
+
+
+def test_arm_solve_and_errors(tmp_path):
+    """`ArmSpec.solve` is `synth solve`'s work: the catheter's design is proved as the
+    shipped file records (the same gains, bit for bit); a bad arm spec raises `SpecError`
+    at its field and an arm's gains file for another spec is refused."""
+    spec = arcsynth.ArmSpec.load("specs/catheter4.toml")
+    solved = spec.solve()
+    assert solved.path is None
+    assert solved.certificate["proof"]["proved_fraction"] == 1.0
+    shipped = arcsynth.ArmDesign.load("generated/gains/catheter4.gains.toml", spec)
+    assert np.array_equal(solved.F, shipped.F)
+    text = (ROOT / "specs/catheter4.toml").read_text().replace("d = 0.005", "d = -0.005")
+    with pytest.raises(arcsynth.SpecError) as bad:
+        arcsynth.ArmSpec.from_toml(text, "bad.toml")
+    assert bad.value.field == "section[0].d"
+    other = arcsynth.ArmSpec.load("specs/two_section_line.toml")
+    with pytest.raises(arcsynth.SpecError) as wrong:
+        arcsynth.ArmDesign.load("generated/gains/catheter4.gains.toml", other)
+    assert wrong.value.field == "design.spec_name"

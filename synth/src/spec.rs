@@ -386,7 +386,7 @@ impl Spec {
         if table.contains_key("section") {
             let problem = (
                 "section".to_string(),
-                "an arm given by [[section]] is read by `synth check` (its model, fidelity and budget) and `synth solve` (its gains file); `synth certify`, `simulate` and `compare` take one section of three tendons ([manipulator], [workspace], [fuzzy]) so far".to_string(),
+                "expected one section's spec ([manipulator], [workspace], [fuzzy]): an arm given by [[section]] is an arm spec (synth::spec::ArmSpec, arcsynth.ArmSpec in Python), which every synth command reads but `synth compare --with`".to_string(),
             );
             return Err(InputError::at_fields(path, &source, vec![problem]));
         }
