@@ -485,39 +485,14 @@ impl GainsFile {
     pub fn load_for(path: &Path, spec: &Spec) -> Result<GainsFile, InputError> {
         let source = diag::read_input(path, "gains")?;
         let file: GainsFile = diag::parse_toml(path, &source)?;
-        let mut p: Vec<(String, String)> = Vec::new();
-        if file.design.spec_name != spec.name {
-            p.push((
-                "design.spec_name".into(),
-                format!(
-                    "expected gains for spec `{}`, found gains for `{}`",
-                    spec.name, file.design.spec_name
-                ),
-            ));
-        }
-        let want = spec.design_sha256.clone();
-        if let Some(h) = &file.design.spec_sha256
-            && *h != want
-        {
-            p.push((
-                "design.spec_sha256".into(),
-                format!(
-                    "expected the SHA-256 of the design part of {} ({want}; everything but [simulation] and [manipulator.dynamics]), found {h}: the gains were made for another version of the spec's design; regenerate them with `synth solve`",
-                    crate::diag::shown(&spec.file)
-                ),
-            ));
-        }
-        let rules = spec.model.len();
-        if file.rule.len() != rules || file.design.rules != rules {
-            p.push((
-                "rule".into(),
-                format!(
-                    "expected {rules} rules (the spec's), found {} [[rule]] entries and design.rules = {}",
-                    file.rule.len(),
-                    file.design.rules
-                ),
-            ));
-        }
+        let whose = (
+            spec.name.as_str(),
+            spec.design_sha256.as_str(),
+            spec.file.as_path(),
+        );
+        let mut p = file
+            .design
+            .mismatches(whose, file.rule.len(), spec.model.len());
         p.extend(level_mismatches(&file, spec));
         p.extend(shape_mismatches(&file, spec));
         for (j, (r, lm)) in file.rule.iter().zip(&spec.model.local).enumerate() {
@@ -542,6 +517,48 @@ impl GainsFile {
         } else {
             Err(InputError::at_fields(path, &source, p))
         }
+    }
+}
+
+impl DesignInfo {
+    /// Where a gains file's design is not for the spec `(name, design hash, file)` of
+    /// `rules` rules (the file holding `in_file` of them), as `(field, message)`: another
+    /// name, another recorded hash, another rule count.
+    pub fn mismatches(
+        &self,
+        (name, sha256, spec_file): (&str, &str, &Path),
+        in_file: usize,
+        rules: usize,
+    ) -> Vec<(String, String)> {
+        let mut p = Vec::new();
+        if self.spec_name != name {
+            p.push((
+                "design.spec_name".into(),
+                format!(
+                    "expected gains for spec `{name}`, found gains for `{}`",
+                    self.spec_name
+                ),
+            ));
+        }
+        if let Some(h) = self.spec_sha256.as_ref().filter(|h| **h != sha256) {
+            p.push((
+                "design.spec_sha256".into(),
+                format!(
+                    "expected the SHA-256 of the design part of {} ({sha256}; everything but [simulation] and [manipulator.dynamics]), found {h}: the gains were made for another version of the spec's design; regenerate them with `synth solve`",
+                    crate::diag::shown(spec_file)
+                ),
+            ));
+        }
+        if in_file != rules || self.rules != rules {
+            p.push((
+                "rule".into(),
+                format!(
+                    "expected {rules} rules (the spec's), found {in_file} [[rule]] entries and design.rules = {}",
+                    self.rules
+                ),
+            ));
+        }
+        p
     }
 }
 

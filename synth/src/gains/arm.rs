@@ -220,42 +220,13 @@ impl ArmGainsFile {
     pub fn load_for(path: &Path, spec: &ArmSpec) -> Result<ArmGainsFile, InputError> {
         let source = diag::read_input(path, "gains")?;
         let file: ArmGainsFile = diag::parse_toml(path, &source)?;
-        let mut p: Vec<(String, String)> = Vec::new();
-        if file.design.spec_name != spec.name {
-            p.push((
-                "design.spec_name".into(),
-                format!(
-                    "expected gains for spec `{}`, found gains for `{}`",
-                    spec.name, file.design.spec_name
-                ),
-            ));
-        }
-        if let Some(h) = file
-            .design
-            .spec_sha256
-            .as_ref()
-            .filter(|h| **h != spec.design_sha256)
-        {
-            p.push((
-                "design.spec_sha256".into(),
-                format!(
-                    "expected the SHA-256 of the design part of {} ({}; everything but [simulation]), found {h}: the gains were made for another version of the spec's design; regenerate them with `synth solve`",
-                    diag::shown(&spec.file),
-                    spec.design_sha256
-                ),
-            ));
-        }
+        let whose = (
+            spec.name.as_str(),
+            spec.design_sha256.as_str(),
+            spec.file.as_path(),
+        );
         let rules = spec.model.local.len();
-        if file.rule.len() != rules || file.design.rules != rules {
-            p.push((
-                "rule".into(),
-                format!(
-                    "expected {rules} rules (the spec's), found {} [[rule]] entries and design.rules = {}",
-                    file.rule.len(),
-                    file.design.rules
-                ),
-            ));
-        }
+        let mut p = file.design.mismatches(whose, file.rule.len(), rules);
         if p.is_empty() {
             // Rule by rule only where the rules are the spec's in number and name.
             p.extend(file.shape_problems(spec));
