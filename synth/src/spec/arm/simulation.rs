@@ -38,8 +38,10 @@ pub(in crate::spec) struct Context<'a> {
     pub(in crate::spec) rate: Option<f64>,
 }
 
-/// The most control ticks a run may take: a two-section tick (the fuzzy law and four RK4
-/// stages of 8 substeps, each with the arm's `J`) costs tens of microseconds.
+/// The most control ticks a run may take: a two-section tick (the law, then 8 substeps of
+/// four RK4 stages, each with the arm's `J`) costs about 0.17 ms (`synth compare
+/// specs/two_section_line.toml`, release: 0.62 s for three laws of 1,200 ticks), so a run
+/// of this many takes about 3 minutes.
 pub const MAX_TICKS: f64 = 1e6;
 
 /// `raw` checked against the arm (`None`: the defaults).
