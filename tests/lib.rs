@@ -223,3 +223,27 @@ pub fn compare_line_json() -> serde_json::Value {
     assert_eq!(run.code, 0, "{}", run.stderr);
     serde_json::from_str(&run.stdout).expect("JSON")
 }
+
+/// `examples/arms/two_section.toml` with a third section of four tendons (ten tendons for
+/// nine task variables) and two premises in y per section: eight rules.
+pub fn three_section_arm() -> String {
+    let premises = "fuzzy = { x = { values = [0.0375] }, y = { values = [-0.02, 0.02] }, z = { values = [0.075] } }";
+    std::fs::read_to_string(root().join("examples/arms/two_section.toml"))
+        .unwrap()
+        .replace(
+            "fuzzy = { x = { values = [0.015, 0.06] }, y = { values = [-0.05, 0.0, 0.05] }, z = { values = [0.075] } }",
+            premises,
+        )
+        .replace(
+            "[reference]",
+            &format!("[[section]]\nd = 0.003\ntendon_angles_deg = [0.0, 90.0, 180.0, 270.0]\nworkspace = {{ x = [0.015, 0.06], y = [-0.05, 0.05], z = [0.05, 0.1] }}\n{premises}\n\n[reference]"),
+        )
+        .replace("b_r = [[0.0], [0.0], [0.0], [0.0], [0.0], [0.0]]", "b_r = [[0.0], [0.0], [0.0], [0.0], [0.0], [0.0], [0.0], [0.0], [0.0]]")
+        // Every end at (0.03, 0, 0.075) in the frame of its base.
+        .replace(
+            "0.10862068965517241]",
+            "0.10862068965517241, 0.17982164090368608, 0.0, 0.08231272294887038]",
+        )
+        .replace("max_tendon_speed = [0.3, 0.3, 0.3, 0.3, 0.3, 0.3]", "max_tendon_speed = [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]")
+        .replace("name = \"two_section\"", "name = \"three_section\"")
+}

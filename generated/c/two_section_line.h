@@ -2,10 +2,10 @@
  *
  * Do not edit: regenerate with `scripts/regenerate`. Rendered by `synth solve specs/two_section_line.toml` from
  *
- * - the spec `specs/two_section_line.toml`, SHA-256 `517dcfefa546c95012db480f58d11d16d3a5351530f7ff55fdebcdb017ed3559`;
+ * - the spec `specs/two_section_line.toml`, SHA-256 `2f1be173b1f5ade94c5558dce0e0e8da42a534f7f479af1e18577a7b0ba26da6`;
  * - the certified gains `generated/gains/two_section_line.gains.toml`.
  *
- * Two sections: the tip follows a line while the first section's end follows its own, at 40 Hz, certified on the fuzzy model, the conditions with the true J for dJ in conv{-0.1 I, 0.1 I} holding at every point of a 7^6 grid (a sampled report), tendons within 0.3 m/s
+ * Two sections: the tip follows a line while the first section's end follows its own, at 40 Hz, certified on the fuzzy model, the conditions with the true J for dJ in conv{-0.1 I, 0.1 I} holding at every point of a 7^6 grid (a sampled report) and proved on a share of the sections' boxes, tendons within 0.3 m/s
  *
  * Control law: eq. (29) of Qi et al. (2016) for an arm of several sections and any number
  * of tendons (arcsynth's docs/synthesis.md, "Any arm"), with the rule weights w_j of eq. (25),
@@ -22,6 +22,7 @@
  * The design is certified (Theorem 1, checked independently of the solver, in tendon space)
  * for sigma1 = 1e0, sigma2 = 1e0, eps1 = 1e-3, eps2 = 1e-3; worst margin 4.724e-2.
  * The gains as the generated module holds them (rounded to f32) were checked again in tendon space, independently of the solver: certified, worst margin 4.724e-2.
+ * Proved on 3.55 % of the volume of the product of the sections' boxes (each end in the frame of its base) only (the rest unproved), not sampled, with J(eta) + D_k, the arm's own J(eta) at each of the spec's 2 model-error vertices D_k (synth::prove in the law's rates, 5000 boxes): Theorem 1 with decay rate 0.1 1/s; sampled data at 40 Hz; X >= 100 I; for the law this module computes from its f32 gains, with a blended-gain error of 4e-6 relative.
  *
  * Freestanding C99: only <stdint.h>, <stddef.h> and <stdbool.h>; no libc, no libm, no
  * allocation, no recursion. Compile with -ffp-contract=off (ISO C modes are) so that
@@ -57,7 +58,7 @@ typedef float two_section_line_real;
 /* Number of rules (operating points). */
 #define TWO_SECTION_LINE_RULES 16
 /* SHA-256 of what the design depends on in the spec. */
-#define TWO_SECTION_LINE_SPEC_SHA256 "517dcfefa546c95012db480f58d11d16d3a5351530f7ff55fdebcdb017ed3559"
+#define TWO_SECTION_LINE_SPEC_SHA256 "2f1be173b1f5ade94c5558dce0e0e8da42a534f7f479af1e18577a7b0ba26da6"
 /* The control period (ns) the certificate assumes, rounded to the nearest; 0 for none. */
 #define TWO_SECTION_LINE_PERIOD_NS 25000000u
 /* The control period T (s): call two_section_line_control every

@@ -21,15 +21,18 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)] // NaN-safe tests, see `crate::interval`
 #![allow(clippy::needless_range_loop)] // 3 x 3 matrix loops read as the math does
 
+pub mod arm;
 pub mod augmented;
+pub mod chain;
 pub mod enclose;
 pub mod imat;
 pub mod mode;
 pub mod model;
+pub mod nmat;
 pub mod num;
+pub mod quadratic;
 pub mod reduced;
-
-use std::collections::BinaryHeap;
+pub mod search;
 
 use serde::{Deserialize, Serialize};
 
@@ -43,6 +46,8 @@ use imat::{IMat3, M3};
 use model::Model;
 use num::Num;
 use reduced::Reduced;
+pub use search::PARTS;
+use search::{BoxProver, branch_and_bound};
 
 /// The blended-gain error a proof covers for an f32 module: every entry of the gains the
 /// module applies is within `GAIN_ERROR_F32 * sum_j w_j |F_j|` of the exact blend of its
@@ -94,14 +99,21 @@ pub struct ProofSettings {
     pub min_width: f64,
     /// At most this many boxes are examined; the rest count as unproved.
     pub max_boxes: usize,
+    /// The newest box first (depth first) rather than the largest: within a budget too
+    /// small for all of the box, the proved share then grows with the boxes examined (in
+    /// 6 dimensions breadth first proves almost nothing until the budget reaches the depth
+    /// boxes are proved at), where the largest first finds counterexamples anywhere before
+    /// the budget runs out. The same result either way when the budget suffices.
+    pub depth_first: bool,
 }
 
 impl Default for ProofSettings {
-    /// `min_width = 1/2048`, `max_boxes = 2,000,000`.
+    /// `min_width = 1/2048`, `max_boxes = 2,000,000`, largest boxes first.
     fn default() -> Self {
         ProofSettings {
             min_width: 1.0 / 2048.0,
             max_boxes: 2_000_000,
+            depth_first: false,
         }
     }
 }
@@ -113,6 +125,10 @@ pub struct Counterexample {
     /// The tip position.
     #[serde(deserialize_with = "crate::exact::de")]
     pub point: [f64; 3],
+    /// For an arm of several sections, every section's end in the frame of its base (`3 S`
+    /// values, the prover's coordinates); `point` is then the tip in the base frame.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ends: Vec<f64>,
     /// The model-error vertex, numbered from 1 (0 without vertices).
     pub vertex: usize,
     /// The condition that fails there.
@@ -162,6 +178,23 @@ pub struct Proof {
 
 fn is_zero(v: &f64) -> bool {
     *v == 0.0
+}
+
+impl Proof {
+    /// The share proved as a percentage for reports, with two decimals (`100.00` when all
+    /// of it is, at most `99.99` otherwise), or three significant digits below 1 % (a partial
+    /// proof never reads as a complete one, nor a small one as none).
+    pub fn percent(&self) -> String {
+        let p = 100.0 * self.proved_fraction;
+        if self.proved_fraction >= 1.0 {
+            "100.00".to_string()
+        } else if p >= 1.0 || p == 0.0 {
+            format!("{:.2}", p.min(99.99))
+        } else {
+            let decimals = (2.0 - p.log10().floor()).clamp(2.0, 12.0) as usize;
+            format!("{p:.decimals$}")
+        }
+    }
 }
 
 /// Counterexamples a report keeps.
@@ -233,7 +266,7 @@ pub fn condition_names(problem: &Problem) -> Vec<String> {
 /// The floor condition's name: `X >= x I`, or `X >= diag(x I, eps1 I)` with integral
 /// action ([`Problem::x_floor_diag`]).
 fn floor_name(problem: &Problem) -> String {
-    match problem.x_floor_diag(1.0).get(crate::lmi::N) {
+    match problem.x_floor_diag(1.0).get(problem.task()) {
         Some(z) => format!("X >= diag({} I, {z} I)", problem.x_floor()),
         None => format!("X >= {} I", problem.x_floor()),
     }
@@ -560,18 +593,7 @@ fn failing_among<T: Num>(out: &[Option<M3<T>>]) -> (u64, f64) {
     (failing, worst)
 }
 
-/// What the branch and bound asks of a prover: how many conditions, which hold on a whole
-/// box, and which fail at a point.
-trait BoxProver {
-    fn conditions(&self) -> usize;
-    /// The `pending` conditions proved on the box `b` (centre `centre`), as a bit mask.
-    fn proved_on(&mut self, b: &Box3, centre: &[f64; 3], pending: u64) -> u64;
-    /// The `pending` conditions failing at `eta` (float eigenvalues: a finding, not a
-    /// proof), and the least relative eigenvalue there.
-    fn check_at(&mut self, eta: &[f64; 3], pending: u64) -> (u64, f64);
-}
-
-impl BoxProver for Prover<'_> {
+impl BoxProver<3> for Prover<'_> {
     fn conditions(&self) -> usize {
         Prover::conditions(self)
     }
@@ -580,46 +602,6 @@ impl BoxProver for Prover<'_> {
     }
     fn check_at(&mut self, eta: &[f64; 3], pending: u64) -> (u64, f64) {
         Prover::check_at(self, eta, pending)
-    }
-}
-
-/// A box on the stack: its sides, the conditions still to prove, its share of the volume.
-#[derive(Debug, Clone, Copy)]
-struct Pending {
-    b: [[f64; 2]; 3],
-    mask: u64,
-}
-
-/// Parts the workspace is cut into for the prover's threads: a fixed number, so that the
-/// result does not depend on how many cores run it.
-pub const PARTS: usize = 8;
-
-/// What the branch and bound over one part of the workspace found.
-#[derive(Debug, Default)]
-struct Tally {
-    boxes: usize,
-    /// Share of the whole workspace's volume proved.
-    proved_volume: f64,
-    failing: usize,
-    unproved: usize,
-    /// Its budget ran out with boxes left.
-    exhausted: bool,
-    /// The worst failing centres: (relative eigenvalue, centre, failing conditions).
-    found: Vec<(f64, [f64; 3], u64)>,
-    /// The weakest unproved centres.
-    weak: Vec<(f64, [f64; 3], u64)>,
-}
-
-impl Tally {
-    /// The share of the workspace proved: 1 exactly when no box failed or was left
-    /// unproved, otherwise the proved volume, kept below 1 (a partial proof never reads as a
-    /// complete one after rounding).
-    fn fraction(&self) -> f64 {
-        if self.failing == 0 && self.unproved == 0 {
-            1.0
-        } else {
-            self.proved_volume.min(1.0 - f64::EPSILON)
-        }
     }
 }
 
@@ -651,62 +633,6 @@ pub fn prove(target: &Target<'_>, settings: &ProofSettings) -> Result<Proof, Pro
     })
 }
 
-/// The branch and bound of [`prove`] for any [`BoxProver`] (`make` builds one per thread):
-/// the workspace cut into [`PARTS`] parts, each with an equal share of the box budget, on as
-/// many threads as the machine offers, the parts' tallies merged in their order.
-fn branch_and_bound<P: BoxProver>(
-    make: impl Fn() -> Result<P, ProofError> + Sync,
-    workspace: [[f64; 2]; 3],
-    settings: &ProofSettings,
-) -> Result<Tally, ProofError> {
-    let parts = partition(workspace);
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(PARTS));
-    let worker = || -> Result<Vec<(usize, Tally)>, ProofError> {
-        let mut prover = make()?;
-        let mut done = Vec::new();
-        loop {
-            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            let Some(part) = parts.get(i) else {
-                return Ok(done);
-            };
-            // Equal shares of the budget, the remainder to the first parts.
-            let budget = settings.max_boxes / PARTS + usize::from(i < settings.max_boxes % PARTS);
-            done.push((
-                i,
-                prove_part(&mut prover, *part, workspace, budget, settings),
-            ));
-        }
-    };
-    let mut tallies: Vec<(usize, Tally)> = Vec::with_capacity(PARTS);
-    std::thread::scope(|s| -> Result<(), ProofError> {
-        let handles: Vec<_> = (0..threads).map(|_| s.spawn(worker)).collect();
-        for h in handles {
-            let done = h
-                .join()
-                .map_err(|_| ProofError::Invalid("a prover thread stopped".into()))??;
-            tallies.extend(done);
-        }
-        Ok(())
-    })?;
-    tallies.sort_by_key(|(i, _)| *i);
-    let mut all = Tally::default();
-    for (_, t) in tallies {
-        all.boxes += t.boxes;
-        all.proved_volume += t.proved_volume;
-        all.failing += t.failing;
-        all.unproved += t.unproved;
-        all.exhausted |= t.exhausted;
-        for f in t.found {
-            keep_worst(&mut all.found, f);
-        }
-        for w in t.weak {
-            keep_worst(&mut all.weak, w);
-        }
-    }
-    Ok(all)
-}
-
 /// Which conditions fail at the point `eta` by the prover's own reduced matrices, with the
 /// module's nominal gains and `dJ = 0` (float eigenvalues, the check the prover makes at a
 /// box's centre: a finding, not a proof). One entry per model-error vertex and condition of
@@ -718,148 +644,6 @@ pub fn failing_at(target: &Target<'_>, eta: &[f64; 3]) -> Result<Vec<bool>, Proo
     let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
     let (bits, _) = prover.check_at(eta, all);
     Ok((0..n).map(|c| bits >> c & 1 == 1).collect())
-}
-
-/// The workspace cut into [`PARTS`] boxes by halving, [`PARTS`]`.ilog2()` times, every
-/// box's longest side in metres.
-fn partition(ws: [[f64; 2]; 3]) -> Vec<[[f64; 2]; 3]> {
-    let mut parts = vec![ws];
-    while parts.len() < PARTS {
-        parts = parts
-            .into_iter()
-            .flat_map(|b| {
-                let axis = split_axis(&b, &[1.0; 3], 0.0).unwrap_or(0);
-                let [lo, hi] = b[axis];
-                let mid = 0.5 * lo + 0.5 * hi;
-                let (mut left, mut right) = (b, b);
-                left[axis] = [lo, mid];
-                right[axis] = [mid, hi];
-                [left, right]
-            })
-            .collect();
-    }
-    parts
-}
-
-/// Branch and bound over one part of the workspace `ws`, largest boxes first, within
-/// `budget` boxes.
-fn prove_part(
-    prover: &mut impl BoxProver,
-    part: [[f64; 2]; 3],
-    ws: [[f64; 2]; 3],
-    budget: usize,
-    settings: &ProofSettings,
-) -> Tally {
-    let conditions = prover.conditions();
-    let all = if conditions == 64 {
-        u64::MAX
-    } else {
-        (1u64 << conditions) - 1
-    };
-    let extent = ws.map(|[lo, hi]| hi - lo);
-    // Largest boxes first (then in order of creation): the budget is spread over the whole
-    // part, so counterexamples anywhere are found before it runs out.
-    let mut queue = BinaryHeap::with_capacity(budget.min(1 << 14));
-    let mut created = 0u64;
-    queue.push(Queued {
-        depth: 0,
-        seq: 0,
-        p: Pending { b: part, mask: all },
-    });
-    let mut t = Tally::default();
-    while let Some(Queued { depth, p, .. }) = queue.pop() {
-        if t.boxes >= budget {
-            t.unproved += 1 + queue.len();
-            t.exhausted = true;
-            break;
-        }
-        t.boxes += 1;
-        let b: Box3 = p.b.map(|[lo, hi]| Interval::new(lo, hi));
-        let centre = p.b.map(|[lo, hi]| 0.5 * lo + 0.5 * hi);
-        let mask = p.mask & !prover.proved_on(&b, &centre, p.mask);
-        let rel = [0, 1, 2].map(|a| (p.b[a][1] - p.b[a][0]) / extent[a].max(f64::MIN_POSITIVE));
-        if mask == 0 {
-            t.proved_volume += rel.iter().product::<f64>();
-            continue;
-        }
-        let (bits, worst) = prover.check_at(&centre, mask);
-        if bits != 0 {
-            t.failing += 1;
-            keep_worst(&mut t.found, (worst, centre, bits));
-            continue;
-        }
-        let Some(axis) = split_axis(&p.b, &rel, settings.min_width) else {
-            t.unproved += 1;
-            keep_worst(&mut t.weak, (worst, centre, 0));
-            continue;
-        };
-        let [lo, hi] = p.b[axis];
-        let mid = 0.5 * lo + 0.5 * hi;
-        let (mut left, mut right) = (p, p);
-        left.b[axis] = [lo, mid];
-        right.b[axis] = [mid, hi];
-        left.mask = mask;
-        right.mask = mask;
-        for half in [left, right] {
-            created += 1;
-            queue.push(Queued {
-                depth: depth + 1,
-                seq: created,
-                p: half,
-            });
-        }
-    }
-    t
-}
-
-/// The side to halve: the longest in metres among those still wider than `min_width` of
-/// the workspace's (`rel`); `None` when none is. (Metres, not shares of the workspace: the
-/// memberships' widths and the arc's curvature, which the enclosures must resolve, are
-/// lengths.)
-fn split_axis(b: &[[f64; 2]; 3], rel: &[f64; 3], min_width: f64) -> Option<usize> {
-    (0..3).filter(|&k| rel[k] > min_width).max_by(|&i, &k| {
-        (b[i][1] - b[i][0])
-            .total_cmp(&(b[k][1] - b[k][0]))
-            .then(k.cmp(&i))
-    })
-}
-
-/// A box in the queue: fewer splits (a larger box) first, then the older.
-#[derive(Debug, Clone, Copy)]
-struct Queued {
-    depth: u32,
-    seq: u64,
-    p: Pending,
-}
-
-impl PartialEq for Queued {
-    fn eq(&self, other: &Self) -> bool {
-        (self.depth, self.seq) == (other.depth, other.seq)
-    }
-}
-
-impl Eq for Queued {}
-
-impl PartialOrd for Queued {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl Ord for Queued {
-    /// `BinaryHeap` pops the greatest: the smallest depth, then the smallest sequence number.
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        (other.depth, other.seq).cmp(&(self.depth, self.seq))
-    }
-}
-
-/// Keeps the `MAX_COUNTEREXAMPLES` smallest margins, smallest first.
-fn keep_worst(found: &mut Vec<(f64, [f64; 3], u64)>, item: (f64, [f64; 3], u64)) {
-    let at = found.partition_point(|f| f.0 <= item.0);
-    if at < MAX_COUNTEREXAMPLES {
-        found.insert(at, item);
-        found.truncate(MAX_COUNTEREXAMPLES);
-    }
 }
 
 /// The prover for `target`: kinematics and constant blocks enclosed, `X` proved positive
@@ -994,6 +778,7 @@ fn counterexamples(
             };
             out.push(Counterexample {
                 point: *eta,
+                ends: Vec::new(),
                 vertex: if target.vertices.is_empty() { 0 } else { k + 1 },
                 condition: kind.name(target.problem),
                 margin,
@@ -1002,4 +787,48 @@ fn counterexamples(
     }
     out.sort_by(|a, b| a.margin.total_cmp(&b.margin));
     out
+}
+
+/// A deterministic stream of numbers in `[0, 1)` for the provers' tests.
+#[cfg(test)]
+pub(crate) fn stream(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed;
+    move || {
+        s = s
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+#[cfg(test)]
+mod percent_tests {
+    use super::Proof;
+
+    fn share(f: f64) -> String {
+        Proof {
+            proved_fraction: f,
+            boxes: 1,
+            conditions: Vec::new(),
+            counterexample_boxes: 0,
+            unproved_boxes: 0,
+            counterexamples: Vec::new(),
+            unproved_points: Vec::new(),
+            gain_error: 0.0,
+            gain_error_abs: 0.0,
+            precision: "f32".into(),
+            budget_exhausted: false,
+        }
+        .percent()
+    }
+
+    #[test]
+    fn a_share_never_reads_as_more_or_as_none() {
+        assert_eq!(share(1.0), "100.00");
+        assert_eq!(share(1.0 - f64::EPSILON), "99.99");
+        assert_eq!(share(0.0355), "3.55");
+        assert_eq!(share(0.0), "0.00");
+        assert_eq!(share(6.1035e-5), "0.00610");
+        assert_eq!(share(1.2e-9), "0.000000120");
+    }
 }

@@ -82,6 +82,7 @@ fn main() {
     let one = ProofSettings {
         max_boxes: 1,
         min_width: 1.0,
+        ..ProofSettings::default()
     };
     let mut times = Vec::new();
     for _ in 0..200 {

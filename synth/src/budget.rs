@@ -72,6 +72,16 @@ pub const MAX_PROOF_BOXES: usize = 400_000;
 /// The box budget of a proof when none is given.
 pub const DEFAULT_PROOF_BOXES: usize = 200_000;
 
+/// The prover's box budget for an arm of two or three sections (`synth::prove::arm`), whose
+/// boxes cost far more, measured on this 2-core machine (`tests/tests/arm_prover.rs`): a
+/// two-section box about 2.1 ms (the shipped `two_section_line`, depth first: 100,000 boxes
+/// in 212 s), a three-section one about 5.2 ms (400 boxes in 2.07 s). So 100,000 and 40,000
+/// boxes, about 3.5 minutes each. A spec's default budget is lowered to it; a larger
+/// `prove_boxes` is refused.
+pub fn max_arm_proof_boxes(sections: usize) -> usize {
+    if sections >= 3 { 40_000 } else { 100_000 }
+}
+
 /// The point checks of the grid reports for an `n^3` grid with `vertices` model-error
 /// vertices (at least one), with the `(3n)^3` validation grid of a robust design.
 pub fn grid_points(n: usize, vertices: usize, robust: bool) -> f64 {

@@ -300,7 +300,12 @@ where
             certify(
                 &spec,
                 &gains,
-                CertifyArgs { x_max, grid, proof },
+                CertifyArgs {
+                    x_max,
+                    grid,
+                    proof,
+                    boxes_given: prove_boxes.is_some(),
+                },
                 json,
                 &mut io,
             )
@@ -949,15 +954,30 @@ fn prove_design(
         max_boxes,
         path,
     )?;
-    if p.proved_fraction < 1.0 {
+    if let Some(why) = short_of(&p, spec.synthesis.prove_at_least) {
         return Err(CliError::NotCertified(format!(
-            "spec `{}` ({}): certified, but not proved on the whole workspace (synthesis.prove = true), so nothing was written:\n{}",
+            "spec `{}` ({}): certified, but {why}, so nothing was written:\n{}",
             spec.name,
             crate::diag::shown(path),
             proof_text(&p, time).trim_end()
         )));
     }
     Ok(Some((p, time)))
+}
+
+/// Why the proof `p` falls short of the share `at_least` of the workspace that `prove =
+/// true` asks (`synthesis.prove_at_least`), or `None`.
+pub(super) fn short_of(p: &crate::prove::Proof, at_least: f64) -> Option<String> {
+    if p.proved_fraction >= at_least {
+        None
+    } else if at_least >= 1.0 {
+        Some("not proved on the whole workspace (synthesis.prove = true)".into())
+    } else {
+        Some(format!(
+            "proved on {:.4} of the workspace, less than synthesis.prove_at_least = {at_least}",
+            p.proved_fraction
+        ))
+    }
 }
 
 /// Fails early (before any solve) on a `synth solve` whose outputs would replace its spec
@@ -1123,6 +1143,9 @@ struct CertifyArgs {
     grid: Option<usize>,
     /// With `--prove`: the box budget.
     proof: Option<usize>,
+    /// Whether `--prove-boxes` gave it (an arm's file is otherwise proved with its spec's
+    /// budget).
+    boxes_given: bool,
 }
 
 /// `--x-max`, or its default for `spec` (scaled by the envelope's scale with a tendon-speed
@@ -1163,7 +1186,9 @@ fn certify(
     if crate::spec::arm::has_sections(&source) {
         return arm_certify::certify((path, source), gains_path, args, json, io);
     }
-    let CertifyArgs { x_max, grid, proof } = args;
+    let CertifyArgs {
+        x_max, grid, proof, ..
+    } = args;
     let spec = Spec::parse(path, source)?;
     let x_max = certify_x_max(&spec, x_max)?;
     let file = GainsFile::load_for(gains_path, &spec)?;
@@ -1286,12 +1311,9 @@ fn run_proof(
 
 /// The prover's report, for `synth certify --prove`.
 pub(super) fn proof_text(p: &crate::prove::Proof, time: std::time::Duration) -> String {
-    let mut percent = 100.0 * p.proved_fraction;
-    if p.proved_fraction < 1.0 {
-        percent = percent.min(99.99);
-    }
+    let percent = p.percent();
     let mut text = format!(
-        "  proof on the whole workspace with the true J(eta) ({}, for the {} module's gains with a blended-gain error of {} and the X above): {percent:.2} % of the volume proved, {} box{}, {} failing at their centre, {} unproved{}, {:.0} ms\n",
+        "  proof on the whole workspace with the true J(eta) ({}, for the {} module's gains with a blended-gain error of {} and the X above): {percent} % of the volume proved, {} box{}, {} failing at their centre, {} unproved{}, {:.0} ms\n",
         p.conditions.join(", "),
         p.precision,
         if p.gain_error_abs > 0.0 {

@@ -144,6 +144,10 @@ pub struct Synthesis<V = Mat3, S = Vec3> {
     /// (`synth::prove`) with this box budget (`prove_boxes`), and writes it only if the
     /// proof covers all of it; `None` for no proof.
     pub prove: Option<usize>,
+    /// `prove_at_least`: the least share of the workspace the proof of `prove = true` must
+    /// cover for `synth solve` to write the design (1 unless given); the gains file and the
+    /// modules' headers state the share proved.
+    pub prove_at_least: f64,
     /// `integral = true`: integral action, the state `[e; z]` with `z' = e` and a gain
     /// `K_j` per rule (docs/synthesis.md, "Integral action").
     pub integral: bool,
@@ -184,6 +188,7 @@ impl<V, S> Synthesis<V, S> {
             model_error_bound: self.model_error_bound,
             refine: self.refine,
             prove: self.prove,
+            prove_at_least: self.prove_at_least,
             integral: self.integral,
             max_bandwidth: self.max_bandwidth,
             mode: self.mode,

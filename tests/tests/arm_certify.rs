@@ -39,6 +39,39 @@ fn the_shipped_arms_are_certified_and_catheter4_proved() {
     );
 }
 
+/// `synth certify --prove` of the shipped two-section file proves again, with the spec's
+/// budget, exactly the share its gains file records (the same on any machine), and judges
+/// it against the spec's `prove_at_least`: a budget of 64 boxes proves less (exit 6).
+#[test]
+fn certify_proves_two_section_line_again_and_judges_the_share() {
+    let (spec, gains) = paths("two_section_line");
+    let file: ArmGainsFile = toml::from_str(&std::fs::read_to_string(&gains).unwrap()).unwrap();
+    let recorded = file
+        .certificate
+        .proof
+        .expect("the gains file records its proof");
+    let args = |boxes: &'static str| {
+        vec![
+            "certify",
+            spec.as_str(),
+            "--gains",
+            gains.as_str(),
+            "--prove",
+            "--prove-boxes",
+            boxes,
+            "--json",
+        ]
+    };
+    let run = synth(&args("5000"));
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    assert_eq!(v["proof"]["proved_fraction"], recorded.proved_fraction);
+    assert_eq!(v["proof"]["boxes"], recorded.boxes);
+    assert!(recorded.proved_fraction >= 0.03 && recorded.proved_fraction < 1.0);
+    let run = synth(&args("64"));
+    assert_eq!(run.code, exit::NOT_CERTIFIED, "{}", run.stderr);
+}
+
 /// One gain of the shipped two-section file changed: the check with the file's `X` and the
 /// spec's levels fails, and certify says so (exit 6) rather than trusting the file's record.
 #[test]
@@ -68,8 +101,8 @@ fn what_certify_cannot_judge_for_an_arm_is_refused() {
     let (spec, gains) = paths("two_section_line");
     for (flags, words) in [
         (
-            vec!["--prove"],
-            "--prove: not built for an arm of 2 sections",
+            vec!["--prove", "--prove-boxes", "200000"],
+            "--prove-boxes: expected at most 100000 boxes for an arm of 2 sections",
         ),
         (vec!["--x-max", "10"], "--x-max"),
         (vec!["--grid", "11"], "--grid"),

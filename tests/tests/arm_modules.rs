@@ -535,24 +535,7 @@ fn two_section_modules_agree_with_each_other_and_the_law() {
 /// four tendons command consistent speeds (`|u7 + u9 - u8 - u10| <= 1e-6` of the largest).
 #[test]
 fn three_section_modules_agree_with_each_other_and_the_law() {
-    let premises = "fuzzy = { x = { values = [0.0375] }, y = { values = [-0.02, 0.02] }, z = { values = [0.075] } }";
-    let source = example("two_section.toml")
-        .replace(
-            "fuzzy = { x = { values = [0.015, 0.06] }, y = { values = [-0.05, 0.0, 0.05] }, z = { values = [0.075] } }",
-            premises,
-        )
-        .replace(
-            "[reference]",
-            &format!("[[section]]\nd = 0.003\ntendon_angles_deg = [0.0, 90.0, 180.0, 270.0]\nworkspace = {{ x = [0.015, 0.06], y = [-0.05, 0.05], z = [0.05, 0.1] }}\n{premises}\n\n[reference]"),
-        )
-        .replace("b_r = [[0.0], [0.0], [0.0], [0.0], [0.0], [0.0]]", "b_r = [[0.0], [0.0], [0.0], [0.0], [0.0], [0.0], [0.0], [0.0], [0.0]]")
-        // Every end at (0.03, 0, 0.075) in the frame of its base.
-        .replace(
-            "0.10862068965517241]",
-            "0.10862068965517241, 0.17982164090368608, 0.0, 0.08231272294887038]",
-        )
-        .replace("max_tendon_speed = [0.3, 0.3, 0.3, 0.3, 0.3, 0.3]", "max_tendon_speed = [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]")
-        .replace("name = \"two_section\"", "name = \"three_section\"");
+    let source = arcsynth_tests::three_section_arm();
     let dir = tempfile::tempdir().unwrap();
     let s = solve(&dir, "three_section", &source, "f32");
     assert_eq!((s.file.rule.len(), s.file.arm.tendons), (8, 10));

@@ -200,10 +200,11 @@ fn the_shipped_catheter4_module_is_within_the_covered_gain_error() {
 /// `prove = true` on a one-section arm: one solve, proved after it. A feasibility design
 /// (inside the feasible set) is proved and the proof lands in the gains file; the min-gain
 /// design, on the set's boundary, leaves boxes unproved and nothing is written (exit 6:
-/// `robust = "proved"` backs the claims off instead). On two sections `prove` is refused at
-/// its field before any work.
+/// `robust = "proved"` backs the claims off instead). On two sections `prove` with integral
+/// action is refused at its field before any work (`tests/tests/arm_prover.rs` proves two
+/// sections without).
 #[test]
-fn prove_true_proves_one_section_and_is_refused_for_two() {
+fn prove_true_proves_one_section_and_refuses_integral_action_on_two() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(spec("catheter4.toml"))
         .unwrap()
@@ -239,11 +240,14 @@ fn prove_true_proves_one_section_and_is_refused_for_two() {
     );
     assert!(!out.exists());
     let two = std::fs::read_to_string(root().join("examples/arms/two_section.toml")).unwrap()
-        + "prove = true\n";
+        + "prove = true\nintegral = true\n";
     let (run, out) = solve("two", &two);
     assert_eq!(run.code, exit::INVALID_SPEC, "{}", run.stderr);
     assert!(
-        run.stderr.contains("synthesis.prove") && run.stderr.contains("2 sections"),
+        run.stderr.contains("synthesis.prove")
+            && run
+                .stderr
+                .contains("integral action on an arm of 2 sections"),
         "{}",
         run.stderr
     );

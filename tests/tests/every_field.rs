@@ -392,6 +392,13 @@ const CASES: &[Case] = &[
         &[("synthesis.prove_boxes", Some("3000"))],
         Changes,
     ),
+    // 1500 boxes prove part of the paper's workspace: refused whole, written at any share.
+    case(
+        "synthesis.prove_at_least",
+        PROVE,
+        &[("synthesis.prove_at_least", Some("0.0"))],
+        Changes,
+    ),
     case(
         "synthesis.integral",
         SAMPLED,
@@ -512,6 +519,12 @@ const CASES: &[Case] = &[
         "synthesis.prove_boxes",
         &[],
         &[("synthesis.prove_boxes", Some("3000"))],
+        Refused,
+    ),
+    case(
+        "synthesis.prove_at_least",
+        &[],
+        &[("synthesis.prove_at_least", Some("0.5"))],
         Refused,
     ),
     case(

@@ -57,31 +57,58 @@ impl Kinematics {
     /// b)` times `T^-1`). NaN entries when the box reaches `z <= 0`, where the arc's
     /// parametrisation used here does not apply.
     pub fn jacobian<T: Num>(&self, b: &[T; 3]) -> M3<T> {
-        let [x, y, z] = *b;
-        if !(z.value().lo > 0.0) {
+        let Some(arc) = Arc::of_end(*b, &self.f, &self.s) else {
             return [[T::constant(Interval::new(f64::NAN, f64::NAN)); 3]; 3];
+        };
+        imat::mul_const_right(&arc.dq, &self.t_inv)
+    }
+}
+
+/// A section's arc from its end `q = (x, y, z)` (in the frame of its base), for any
+/// [`Num`]: its bending coordinates `m = (l, a, b)`, `d q / d m`, and the shape functions
+/// `(f0, f1, s0, s1)` at `rho^2`.
+pub struct Arc<T> {
+    /// `(l, a, b)`.
+    pub m: [T; 3],
+    /// `d q / d (l, a, b)`.
+    pub dq: M3<T>,
+    /// `f0`, `f1 = 2 f0'`, `s0`, `s1 = 2 s0'` at `rho^2`.
+    pub shape: [T; 4],
+}
+
+impl<T: Num> Arc<T> {
+    /// The arc to `q`, given the series of `f0`, `s0` and their first four derivatives;
+    /// `None` where `z <= 0` may hold, where the parametrisation used here does not apply.
+    pub fn of_end(q: [T; 3], f: &[Series; 5], s: &[Series; 5]) -> Option<Self> {
+        let [x, y, z] = q;
+        if !(z.value().lo > 0.0) {
+            return None;
         }
         // r = |(x, y)|, s = r / z; the half bending angle is atan(s) (docs/conventions.md),
         // and t = atan2(r, z) / r = atanc(s) / z with atanc(s) = atan(s) / s.
         let r2 = x.sqr() + y.sqr();
         let zi = z.recip();
-        let s = r2.sqrt() * zi;
-        let t = s.atanc() * zi;
+        let sr = r2.sqrt() * zi;
+        let t = sr.atanc() * zi;
         let l = (r2 + z.sqr()) * t;
-        let (a, bb) = ((t * x).scale(2.0), (t * y).scale(2.0));
+        let (a, b) = ((t * x).scale(2.0), (t * y).scale(2.0));
         // rho^2 = (2 atan(s))^2, the shape functions' argument; f1 = 2 f0'(x), s1 = 2 s0'(x).
-        let rho2 = s.atan().scale(2.0).sqr();
-        let f0 = rho2.series(&self.f[0..4]);
-        let f1 = rho2.series(&self.f[1..5]).scale(2.0);
-        let s0 = rho2.series(&self.s[0..4]);
-        let s1 = rho2.series(&self.s[1..5]).scale(2.0);
-        let ab = a * bb;
-        let jb = [
+        let rho2 = sr.atan().scale(2.0).sqr();
+        let f0 = rho2.series(&f[0..4]);
+        let f1 = rho2.series(&f[1..5]).scale(2.0);
+        let s0 = rho2.series(&s[0..4]);
+        let s1 = rho2.series(&s[1..5]).scale(2.0);
+        let ab = a * b;
+        let dq = [
             [a * f0, l * (f0 + a.sqr() * f1), l * ab * f1],
-            [bb * f0, l * ab * f1, l * (f0 + bb.sqr() * f1)],
-            [s0, l * a * s1, l * bb * s1],
+            [b * f0, l * ab * f1, l * (f0 + b.sqr() * f1)],
+            [s0, l * a * s1, l * b * s1],
         ];
-        imat::mul_const_right(&jb, &self.t_inv)
+        Some(Arc {
+            m: [l, a, b],
+            dq,
+            shape: [f0, f1, s0, s1],
+        })
     }
 }
 

@@ -36,7 +36,8 @@ use super::enclose::{self, Box3, Kinematics};
 use super::imat::{self, IMat3, M3};
 use super::model::Model;
 use super::num::Num;
-use super::{BoxProver, Counterexample, Proof, ProofError, ProofSettings, Scratch};
+use super::search::BoxProver;
+use super::{Counterexample, Proof, ProofError, ProofSettings, Scratch};
 use crate::dense::Square;
 use crate::dynamics::Mode;
 use crate::interval::Interval;
@@ -431,7 +432,7 @@ impl ModeProver<'_> {
     }
 }
 
-impl BoxProver for ModeProver<'_> {
+impl BoxProver<3> for ModeProver<'_> {
     fn conditions(&self) -> usize {
         self.conditions.len() * self.offsets.len()
     }
@@ -514,7 +515,7 @@ fn setup<'a>(target: &ModeTarget<'a>) -> Result<ModeProver<'a>, ProofError> {
 /// margins recomputed on the full matrices by [`crate::modal::margins`].
 pub fn prove(target: &ModeTarget<'_>, settings: &ProofSettings) -> Result<Proof, ProofError> {
     let prover = setup(target)?;
-    let all = super::branch_and_bound(|| setup(target), target.workspace, settings)?;
+    let all = super::search::branch_and_bound(|| setup(target), target.workspace, settings)?;
     let names: Vec<String> = prover.conditions.iter().map(|c| c.name.clone()).collect();
     Ok(Proof {
         proved_fraction: all.fraction(),
@@ -567,6 +568,7 @@ fn counterexamples(
                 if margin < 0.0 {
                     out.push(Counterexample {
                         point: *eta,
+                        ends: Vec::new(),
                         vertex: if target.vertices.is_empty() { 0 } else { v + 1 },
                         condition: at.describe(&cond),
                         margin,

@@ -58,6 +58,13 @@ pub trait Num:
                 acc + xk.mul_const(*ck)
             })
     }
+    /// `sum_k a_k b_k` (`a` and `b` of one length; a type may bound the rounding of the
+    /// whole sum at once).
+    fn sum_of_products(a: &[Self], b: &[Self]) -> Self {
+        a.iter()
+            .zip(b)
+            .fold(Self::constant(Interval::ZERO), |acc, (x, y)| acc + *x * *y)
+    }
     /// `sum_k a_k b_k`.
     fn dot(a: [Self; 3], b: [Self; 3]) -> Self {
         a[0] * b[0] + a[1] * b[1] + a[2] * b[2]

@@ -204,9 +204,9 @@ fn designed(
     let claimed = arm::problem_of(spec);
     let (p, time) = arm::proof::prove(spec, &claimed, &design.x, &effective, &proof_settings)
         .map_err(|e| CliError::NotCertified(format!("{context}: {e}")))?;
-    if p.proved_fraction < 1.0 {
+    if let Some(why) = super::short_of(&p, s.prove_at_least) {
         return Err(CliError::NotCertified(format!(
-            "{context}: certified, but not proved on the whole workspace (synthesis.prove = true), so nothing was written:\n{}",
+            "{context}: certified, but {why}, so nothing was written:\n{}",
             super::proof_text(&p, time).trim_end()
         )));
     }
@@ -279,7 +279,11 @@ fn report(
     if let Some(p) = &c.proof {
         text += &format!(
             "  {}\n",
-            emit::arm::proof_sentence(p, spec.synthesis.model_error_vertices.len())
+            emit::arm::proof_sentence(
+                p,
+                spec.synthesis.model_error_vertices.len(),
+                spec.sections(),
+            )
         );
     }
     if let (Some(b), Some(r0)) = (&c.tendon_bound, c.max_initial_error) {

@@ -63,6 +63,13 @@ fn proof(
     if let Some(why) = arm::proof::unsupported(spec) {
         return Err(CliError::Usage(format!("--prove: not built for {why}")));
     }
+    let most = crate::budget::max_arm_proof_boxes(spec.sections());
+    if spec.sections() > 1 && boxes > most {
+        return Err(CliError::Usage(format!(
+            "--prove-boxes: expected at most {most} boxes for an arm of {} sections (about 3.5 minutes), found {boxes}",
+            spec.sections()
+        )));
+    }
     let effective = crate::emit::arm::effective_gains(spec, file);
     let settings = ProofSettings {
         max_boxes: boxes,
@@ -93,12 +100,21 @@ pub(super) fn certify(
     let checked = arm::check_in_tendons(&spec, &file.certificate.x, &file.gains());
     let rendered = crate::emit::arm::rendered_check(&spec, &file);
     let report = grid.map(|n| arm::grid_report(&spec, &file.certificate.x, &file.gains(), n));
-    let proved = args.proof.map(|b| proof(&spec, &file, b)).transpose()?;
+    // Without --prove-boxes, the spec's own budget (what its gains file was proved with).
+    let budget = |b: usize| match (args.boxes_given, spec.synthesis.prove) {
+        (false, Some(own)) => own,
+        (false, None) if spec.sections() > 1 => crate::budget::max_arm_proof_boxes(spec.sections()),
+        _ => b,
+    };
+    let proved = args
+        .proof
+        .map(|b| proof(&spec, &file, budget(b)))
+        .transpose()?;
     let holds = checked.certified
         && rendered.certified
         && proved
             .as_ref()
-            .is_none_or(|(p, _)| p.proved_fraction >= 1.0);
+            .is_none_or(|(p, _)| p.proved_fraction >= spec.synthesis.prove_at_least);
     let verdict = if holds {
         Verdict::Success
     } else {

@@ -46,17 +46,25 @@ fn sentence(float: FloatType, projects: bool, check: &Certificate) -> String {
     )
 }
 
-/// What a proof covered, in one sentence: the conditions, proved on the workspace box
-/// with the arm's own `J(eta) + D_k` at each of the spec's `vertices` model-error vertices,
-/// for the law the module computes, on the whole box or the share of its volume proved.
-pub fn proof_sentence(p: &crate::prove::Proof, vertices: usize) -> String {
-    let share = if p.proved_fraction >= 1.0 {
-        "on the whole workspace box".to_string()
-    } else {
-        format!(
-            "on {:.2} % of the workspace box's volume only (the rest unproved)",
-            (100.0 * p.proved_fraction).min(99.99)
-        )
+/// What a proof covered, in one sentence: the conditions, proved on the workspace box (the
+/// product of the `sections`' boxes) with the arm's own `J(eta) + D_k` at each of the spec's
+/// `vertices` model-error vertices, for the law the module computes, on the whole box or the
+/// share of its volume proved.
+pub fn proof_sentence(p: &crate::prove::Proof, vertices: usize, sections: usize) -> String {
+    let share = match (p.proved_fraction >= 1.0, sections > 1) {
+        (true, false) => "on the whole workspace box".to_string(),
+        (false, false) => format!(
+            "on {} % of the workspace box's volume only (the rest unproved)",
+            p.percent()
+        ),
+        (true, true) => {
+            "on the whole product of the sections' boxes (each end in the frame of its base)"
+                .to_string()
+        }
+        (false, true) => format!(
+            "on {} % of the volume of the product of the sections' boxes (each end in the frame of its base) only (the rest unproved)",
+            p.percent()
+        ),
     };
     let plant = match vertices {
         0 => "the arm's own J(eta)".to_string(),
@@ -137,7 +145,7 @@ pub fn controller(
         eps: [s.eps1, s.eps2],
         margin: file.certificate.margin,
         proof: (file.certificate.proof.as_ref())
-            .map(|p| proof_sentence(p, s.model_error_vertices.len())),
+            .map(|p| proof_sentence(p, s.model_error_vertices.len(), spec.sections())),
         rendered_check: sentence(
             spec.output.float,
             spec.model.arm.tendons() > spec.task(),

@@ -348,6 +348,7 @@ fn arm_synthesis(
             ),
         );
     }
+    let s = prover_budget(raw, s, task, p);
     let not_yet = "is not built yet for an arm given by [[section]]";
     if raw.synthesis.mode.is_some() {
         p.add(
@@ -370,6 +371,36 @@ fn arm_synthesis(
     }
 }
 
+/// The prover's box budget of an arm of two or three sections: at most
+/// [`crate::budget::max_arm_proof_boxes`], the default lowered to it, a larger
+/// `prove_boxes` refused at the field.
+fn prover_budget(
+    raw: &RawArmSpec,
+    mut s: Synthesis<Vec<Vec<f64>>, Vec<f64>>,
+    task: usize,
+    p: &mut Problems,
+) -> Synthesis<Vec<Vec<f64>>, Vec<f64>> {
+    let max = crate::budget::max_arm_proof_boxes(task / 3);
+    match s.prove {
+        Some(n) if task > 3 && n > max => {
+            if raw.synthesis.prove_boxes.is_some() {
+                p.add(
+                    "synthesis.prove_boxes",
+                    format!(
+                        "expected at most {} boxes for an arm of {} sections (about 3.5 minutes), found {}",
+                        Num(max as f64),
+                        task / 3,
+                        Num(n as f64)
+                    ),
+                );
+            }
+            s.prove = Some(max);
+        }
+        _ => {}
+    }
+    s
+}
+
 /// The rules (at most [`MAX_ARM_RULES`]), the fidelity grid's work (`n^(3 S)` points
 /// times the rules) and the true-Jacobian grid's (`certify_grid^(3 S)`, at most
 /// [`crate::budget::MAX_ARM_GRID_POINTS`] point checks), before any of it.
@@ -389,6 +420,19 @@ fn check_work(
             ),
         );
         return;
+    }
+    let sigmoids: usize = rules
+        .iter()
+        .flat_map(|r| r.vars.iter().map(|v| v.terms.len().saturating_sub(1)))
+        .sum();
+    let most = crate::prove::arm::MAX_SIGMOIDS;
+    if s.prove.is_some() && rules.len() > 1 && sigmoids > most {
+        p.add(
+            "section",
+            format!(
+                "the prover of several sections checks each box at every vertex of the memberships' sigmoids: expected at most {most} sigmoids (one fewer than the operating values, each coordinate of each section), found {sigmoids}"
+            ),
+        );
     }
     let dims = 3 * rules.len() as i32;
     let points = (fuzzy.fidelity_grid as f64).powi(dims);

@@ -153,6 +153,7 @@ pub(super) struct RawSynthesis<V = [[f64; 3]; 3], S = [f64; 3]> {
     pub(super) model_error_bound: Option<f64>,
     pub(super) prove: Option<bool>,
     pub(super) prove_boxes: Option<usize>,
+    pub(super) prove_at_least: Option<f64>,
     pub(super) integral: Option<bool>,
     pub(super) max_bandwidth: Option<f64>,
     pub(super) mode: Option<RawModeCertificate>,

@@ -487,6 +487,7 @@ pub(super) fn synthesis<V: Clone, S: Clone + AsRef<[f64]>>(
     }
     check_grid_work(s.certify_grid, s.model_error_vertices.len(), robust_grid, p);
     let prove = prove_budget(s, p);
+    let prove_at_least = prove_share(s, p);
     vertices_are_read(s, prove.is_some(), p);
     let integral = integral_mode(s, p);
     let (max_bandwidth, mode) = (bandwidth(s, p), mode_certificate(s, p));
@@ -506,6 +507,7 @@ pub(super) fn synthesis<V: Clone, S: Clone + AsRef<[f64]>>(
         model_error_bound: s.model_error_bound,
         refine,
         prove,
+        prove_at_least,
         integral,
         max_bandwidth,
         mode,
@@ -792,6 +794,29 @@ fn prove_budget<V, S>(s: &RawSynthesis<V, S>, p: &mut Problems) -> Option<usize>
         }
     }
     on.then(|| s.prove_boxes.unwrap_or(crate::budget::DEFAULT_PROOF_BOXES))
+}
+
+/// `synthesis.prove_at_least`: the least share of the workspace `prove = true` must prove
+/// (1 unless given), a number in `[0, 1]`.
+fn prove_share<V, S>(s: &RawSynthesis<V, S>, p: &mut Problems) -> f64 {
+    let Some(share) = s.prove_at_least else {
+        return 1.0;
+    };
+    if s.prove != Some(true) {
+        p.add(
+            "synthesis.prove_at_least",
+            "the share a proof must cover needs prove = true (robust = \"proved\" proves all of it)",
+        );
+    } else if !(0.0..=1.0).contains(&share) {
+        p.add(
+            "synthesis.prove_at_least",
+            format!(
+                "expected a share of the workspace from 0 to 1, found {}",
+                Num(share)
+            ),
+        );
+    }
+    share
 }
 
 /// `[simulation]`: duration, tolerances, gains of the baseline, the start.

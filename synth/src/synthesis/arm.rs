@@ -209,15 +209,18 @@ fn tendon_base(spec: &ArmSpec) -> Problem {
     }
 }
 
-/// Why an arm's spec is not solved (yet): the field and what to do. The prover and the
-/// counterexample-guided synthesis take one section ([`proof::unsupported`]).
+/// Why an arm's spec is not solved (yet): the field and what to do. The counterexample-guided
+/// synthesis takes one section ([`proof::refine_unsupported`]); the prover takes two or
+/// three sections without integral action or a norm bound ([`proof::unsupported`]).
 pub fn unsupported(spec: &ArmSpec) -> Option<(&'static str, String)> {
     let s = &spec.synthesis;
     let prover = proof::unsupported(spec);
-    if let (true, Some(why)) = (s.refine, &prover) {
+    if let (true, Some(why)) = (s.refine, proof::refine_unsupported(spec)) {
         Some((
             "synthesis.robust",
-            format!("robust = \"proved\" is not built yet for {why}: use robust = \"grid\""),
+            format!(
+                "robust = \"proved\" is not built yet for {why}: use robust = \"grid\", or prove = true with prove_at_least"
+            ),
         ))
     } else if spec.output.float == crate::spec::FloatType::Fixed {
         Some((

@@ -13,8 +13,10 @@
 
 use crate::dense::Dense;
 use crate::kinematics::CommandMap;
+use crate::kinematics::Workspace;
 use crate::lmi::{Problem, RobustPoint};
-use crate::mat3::{self, Mat3, Vec3};
+use crate::mat3::{Mat3, Vec3};
+use crate::membership::RuleBase;
 use crate::prove::{GAIN_ERROR_F32, GAIN_ERROR_F64, Proof, ProofError, ProofSettings, Target};
 use crate::spec::{ArmSpec, FloatType};
 
@@ -29,20 +31,33 @@ pub struct LawGains {
     pub absolute: [Mat3; 2],
 }
 
-/// Why the prover does not take `spec`'s arm (yet), or `None`.
+/// Why the prover does not take `spec`'s arm (yet), or `None`: for two or three sections
+/// ([`crate::prove::arm`]) integral action and a norm-bound model error are not built.
 pub fn unsupported(spec: &ArmSpec) -> Option<String> {
+    let (s, syn) = (spec.sections(), &spec.synthesis);
+    let what = if syn.integral {
+        "integral action"
+    } else if syn.model_error_bound.is_some_and(|d| d > 0.0) {
+        "a norm-bound model error"
+    } else {
+        return None;
+    };
+    (s != 1).then(|| format!("{what} on an arm of {s} sections yet"))
+}
+
+/// Why the counterexample-guided synthesis does not take `spec`'s arm (yet), or `None`: it
+/// takes one section (of any number of tendons).
+pub fn refine_unsupported(spec: &ArmSpec) -> Option<String> {
     let s = spec.sections();
     (s != 1).then(|| {
-        format!(
-            "an arm of {s} sections yet: the prover takes one section (of any number of tendons)"
-        )
+        format!("an arm of {s} sections yet: it takes one section (of any number of tendons)")
     })
 }
 
 /// The map `T` from the section's bending coordinates to the law's rates: `R' C`, or the
 /// routing matrix `C` itself with three tendons.
 pub fn command_map(spec: &ArmSpec) -> Result<CommandMap, ProofError> {
-    if let Some(why) = unsupported(spec) {
+    if let Some(why) = refine_unsupported(spec) {
         return Err(ProofError::Unsupported(why));
     }
     let arm = &spec.model.arm;
@@ -56,38 +71,48 @@ pub fn command_map(spec: &ArmSpec) -> Result<CommandMap, ProofError> {
         .ok_or_else(|| ProofError::Invalid("the map R' C is singular".into()))
 }
 
-/// `R' M` for each of `ms` (three columns), or `M` with three tendons.
-fn in_law(r: Option<&Dense>, ms: &[Dense]) -> Vec<Mat3> {
+/// `R' M` for each of `ms`, or `M` with as many tendons as task coordinates.
+fn in_law(r: Option<&Dense>, ms: &[Dense]) -> Vec<Dense> {
     ms.iter()
-        .map(|m| {
-            r.map_or_else(|| m.clone(), |r| r.transpose().mul(m))
-                .to_mat3()
-        })
+        .map(|m| r.map_or_else(|| m.clone(), |r| r.transpose().mul(m)))
         .collect()
 }
 
 /// Entrywise `|R'| |M_j|` summed over the rules, or their largest where the weights sum
 /// to 1 (then `sum_j w_j |R'| |M_j|` is at most the largest).
-fn scale(r: &Dense, ms: &[Dense], unity: bool) -> Mat3 {
+fn scale(r: &Dense, ms: &[Dense], unity: bool) -> Dense {
     let abs = |d: &Dense| Dense::from_fn(d.rows(), d.cols(), |i, k| d.at(i, k).abs());
     let rt = abs(&r.transpose());
-    let mut out = mat3::ZERO;
+    let (rows, cols) = (r.cols(), ms.first().map_or(0, Dense::cols));
+    let mut out = Dense::zeros(rows, cols);
     for m in ms {
-        let e = rt.mul(&abs(m)).to_mat3();
-        for (o, v) in out.iter_mut().flatten().zip(e.iter().flatten()) {
-            *o = if unity { o.max(*v) } else { *o + v };
-        }
+        let e = rt.mul(&abs(m));
+        out = Dense::from_fn(rows, cols, |i, k| {
+            let (o, v) = (out.at(i, k), e.at(i, k));
+            if unity { o.max(v) } else { o + v }
+        });
     }
     out
 }
 
+/// [`law_gains`] of any arm, in [`Dense`] matrices (`t x t` each).
+pub struct LawGainsN {
+    /// `[F_j]`, `[K_j]`, `[G_j]` in the law's rates.
+    pub gains: [Vec<Dense>; 3],
+    /// Relative blended-gain error.
+    pub relative: f64,
+    /// Absolute blended-gain error, entry by entry, for `F` and `G`.
+    pub absolute: [Dense; 2],
+}
+
 /// The module's effective tendon gains (`[F, K, G]`, [`super::effective_gains`]) in the
-/// law's rates, with the error the prover covers. With three tendons the gains are the
-/// module's own and the error relative, as for the paper's section. Otherwise the module's
-/// error, `gain_error sum_j w_j |M_j|` on each tendon, reaches the law's rates as at most
-/// `gain_error sum_j w_j |R'| |M_j|`, which the absolute error bounds; the products `R' M`
-/// in f64 add at most `1e-14` of the same (`4` terms of at most `8` tendons a sum).
-pub fn law_gains(spec: &ArmSpec, [f, k, g]: &[Vec<Dense>; 3]) -> LawGains {
+/// law's rates, with the error the prover covers. With as many tendons as task coordinates
+/// the gains are the module's own and the error relative, as for the paper's section.
+/// Otherwise the module's error, `gain_error sum_j w_j |M_j|` on each tendon, reaches the
+/// law's rates as at most `gain_error sum_j w_j |R'| |M_j|`, which the absolute error
+/// bounds; the products `R' M` in f64 add at most `1e-14` of the same (`4` terms of at most
+/// `8` tendons a sum).
+pub fn law_gains_n(spec: &ArmSpec, [f, k, g]: &[Vec<Dense>; 3]) -> LawGainsN {
     let relative = match spec.output.float {
         FloatType::F32 => GAIN_ERROR_F32,
         _ => GAIN_ERROR_F64,
@@ -98,22 +123,36 @@ pub fn law_gains(spec: &ArmSpec, [f, k, g]: &[Vec<Dense>; 3]) -> LawGains {
         in_law(r.as_ref(), k),
         in_law(r.as_ref(), g),
     ];
+    let t = spec.task();
     match r {
-        None => LawGains {
+        None => LawGainsN {
             gains,
             relative,
-            absolute: [mat3::ZERO; 2],
+            absolute: [Dense::zeros(t, t), Dense::zeros(t, t)],
         },
         Some(r) => {
-            let unity = spec.model.rules[0].is_partition_of_unity();
-            let covered =
-                |ms: &[Dense]| scale(&r, ms, unity).map(|row| row.map(|v| v * (relative + 1e-14)));
-            LawGains {
+            let unity = spec.model.rules.iter().all(RuleBase::is_partition_of_unity);
+            let covered = |ms: &[Dense]| {
+                let s = scale(&r, ms, unity);
+                Dense::from_fn(t, t, |i, k| s.at(i, k) * (relative + 1e-14))
+            };
+            LawGainsN {
                 gains,
                 relative: 0.0,
                 absolute: [covered(f), covered(g)],
             }
         }
+    }
+}
+
+/// [`law_gains_n`] of a one-section arm, in 3 x 3 matrices.
+pub fn law_gains(spec: &ArmSpec, effective: &[Vec<Dense>; 3]) -> LawGains {
+    let n = law_gains_n(spec, effective);
+    let three = |ms: &[Dense]| ms.iter().map(Dense::to_mat3).collect();
+    LawGains {
+        gains: [three(&n.gains[0]), three(&n.gains[1]), three(&n.gains[2])],
+        relative: n.relative,
+        absolute: n.absolute.map(|d| d.to_mat3()),
     }
 }
 
@@ -139,6 +178,10 @@ pub fn prove(
     settings: &ProofSettings,
 ) -> Result<(Proof, std::time::Duration), ProofError> {
     let started = std::time::Instant::now();
+    if spec.sections() > 1 {
+        let proof = prove_sections(spec, claimed, x, effective, settings)?;
+        return Ok((proof, started.elapsed()));
+    }
     let plant = command_map(spec)?;
     let rules = &spec.model.rules[0];
     if spec
@@ -177,6 +220,84 @@ pub fn prove(
     };
     let proof = crate::prove::prove(&target, settings)?;
     Ok((proof, started.elapsed()))
+}
+
+/// [`prove`] for two or three sections ([`crate::prove::arm`]): on the product of the
+/// sections' boxes, each end in the frame of its base.
+fn prove_sections(
+    spec: &ArmSpec,
+    claimed: &Problem,
+    x: &Dense,
+    effective: &[Vec<Dense>; 3],
+    settings: &ProofSettings,
+) -> Result<Proof, ProofError> {
+    let boxes: Vec<[[f64; 2]; 3]> = spec.workspaces.iter().map(Workspace::axes).collect();
+    prove_on(spec, (claimed, x, effective), &boxes, settings)
+}
+
+/// [`prove_sections`] on the product of `boxes` (one per section, its end in the frame of
+/// its base) in place of the spec's: a part of the workspace, say.
+pub fn prove_on(
+    spec: &ArmSpec,
+    design: (&Problem, &Dense, &[Vec<Dense>; 3]),
+    boxes: &[[[f64; 2]; 3]],
+    settings: &ProofSettings,
+) -> Result<Proof, ProofError> {
+    with_target(spec, design, boxes, |t| {
+        crate::prove::arm::prove(t, settings)
+    })?
+}
+
+/// Per condition, vertex by vertex, whether the prover's own reduced matrices are positive
+/// definite at the sections' ends `q` (each in the frame of its base), with the module's
+/// nominal gains ([`crate::prove::arm::decided_at`]): for comparing them with the full ones.
+pub fn decided_at(
+    spec: &ArmSpec,
+    design: (&Problem, &Dense, &[Vec<Dense>; 3]),
+    q: &[f64],
+) -> Result<Vec<bool>, ProofError> {
+    let boxes: Vec<[[f64; 2]; 3]> = spec.workspaces.iter().map(Workspace::axes).collect();
+    with_target(spec, design, &boxes, |t| {
+        crate::prove::arm::decided_at(t, q)
+    })?
+}
+
+/// `f` of the prover's target for the design `(claimed, x, effective)` of a spec of two or
+/// three sections on the product of `boxes`: the law's gains and error ([`law_gains_n`]),
+/// the spec's vertices, the levels of `claimed`.
+fn with_target<R>(
+    spec: &ArmSpec,
+    (claimed, x, effective): (&Problem, &Dense, &[Vec<Dense>; 3]),
+    boxes: &[[[f64; 2]; 3]],
+    f: impl FnOnce(&crate::prove::arm::ArmTarget<'_>) -> R,
+) -> Result<R, ProofError> {
+    if let Some(why) = unsupported(spec) {
+        return Err(ProofError::Unsupported(why));
+    }
+    let law = law_gains_n(spec, effective);
+    let t = spec.task();
+    let vertices: Vec<Dense> = spec
+        .synthesis
+        .model_error_vertices
+        .iter()
+        .map(|d| Dense::from_fn(t, t, |r, c| d.at(r, c)))
+        .collect();
+    let problem = prover_problem(claimed);
+    let r = super::tendon_map(&spec.model.arm);
+    let [f_law, _, g_law] = &law.gains;
+    Ok(f(&crate::prove::arm::ArmTarget {
+        problem: &problem,
+        model: &spec.model,
+        tendon_map: r.as_ref(),
+        boxes,
+        vertices: &vertices,
+        x,
+        f: f_law,
+        g: g_law,
+        gain_error: law.relative,
+        gain_error_abs: [&law.absolute[0], &law.absolute[1]],
+        precision: spec.output.float.name(),
+    }))
 }
 
 /// The robust points (the law's rates) at the tip positions `points` of a one-section arm,
