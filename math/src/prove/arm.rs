@@ -3,8 +3,9 @@
 //! coordinates), by the branch and bound of [`super::search`] (docs/certification.md, "An
 //! arm's proof").
 //!
-//! On a box, [`Chain`] encloses `d eta / d m` and the sections' memberships the rule
-//! weights, as second-order Taylor models in the `3 S` coordinates ([`Quadratic`]); the plant
+//! On a box, [`Chain`] encloses `d eta / d m` as second-order Taylor models in the `3 S`
+//! coordinates ([`Quadratic`]), and the rule weights are taken at every vertex of their
+//! sigmoids' ranges over the box (`premises`, see [`ArmProver::proved_on`]); the plant
 //! in the law's rates is `J = (d eta / d m) T^-1` with `T = R' C` (`R` the law's tendon map,
 //! `C` the routing matrix; `T = C` with three tendons a section), perturbed by each
 //! model-error vertex `D_k`. The conditions are reduced exactly as for one section
@@ -93,14 +94,14 @@ fn prove_n<const N: usize>(
     target: &ArmTarget<'_>,
     settings: &ProofSettings,
 ) -> Result<Proof, ProofError> {
+    // Checked first: the sizes (the boxes' among them) and the constant parts.
+    let prover = setup::<N>(target)?;
     let workspace: [[f64; 2]; N] = std::array::from_fn(|k| target.boxes[k / 3][k % 3]);
-    setup::<N>(target)?;
     let all = branch_and_bound(|| setup::<N>(target), workspace, settings)?;
     let tip = |q: &[f64; N]| -> [f64; 3] {
         let eta = target.model.arm.from_local_ends(&ends(q));
         eta.map_or([f64::NAN; 3], |e| [e[N - 3], e[N - 2], e[N - 1]])
     };
-    let prover = setup::<N>(target)?;
     let mut counterexamples = Vec::new();
     for (_, q, bits) in &all.found {
         counterexamples.extend(prover.counterexamples(q, *bits, tip(q)));
@@ -159,10 +160,6 @@ struct ArmProver<'a, const N: usize> {
     kinds: usize,
 }
 
-fn point_of<const N: usize>(m: &Dense) -> IMatN<N> {
-    nmat::point::<N>(m)
-}
-
 /// The float lower Cholesky factor's inverse of `x`, or why not.
 fn congruence(x: &Dense) -> Result<Dense, ProofError> {
     let rows = x.to_rows();
@@ -194,24 +191,24 @@ fn level(sigma: f64, eps2: Interval) -> Interval {
 
 fn constants<const N: usize>(target: &ArmTarget<'_>) -> Result<Constants<N>, ProofError> {
     let problem = target.problem;
-    let l = point_of::<N>(&congruence(target.x)?);
+    let l = nmat::point::<N>(&congruence(target.x)?);
     let lt = nmat::transpose(&l);
-    let x = point_of::<N>(target.x);
+    let x = nmat::point::<N>(target.x);
     let congruent = |m: &IMatN<N>| nmat::mul(&nmat::mul(&l, m), &lt);
-    let t_inv = nmat::inverse(&point_of::<N>(&command_map(target)))
+    let t_inv = nmat::inverse(&nmat::point::<N>(&command_map(target)))
         .ok_or_else(|| ProofError::Invalid("T^-1 could not be enclosed".into()))?;
     let xl = nmat::mul(&x, &lt);
     let p = target
         .f
         .iter()
-        .map(|f| nmat::mul(&point_of(f), &xl))
+        .map(|f| nmat::mul(&nmat::point(f), &xl))
         .collect();
     let coupled = !problem.a_r_is_zero() || target.g.iter().any(|g| !g.is_zero());
     let q = if coupled {
         target
             .g
             .iter()
-            .map(|g| nmat::mul(&point_of(g), &x))
+            .map(|g| nmat::mul(&nmat::point(g), &x))
             .collect()
     } else {
         Vec::new()
@@ -239,7 +236,7 @@ fn constants<const N: usize>(target: &ArmTarget<'_>) -> Result<Constants<N>, Pro
         ));
     }
     let coupling = coupled.then(|| {
-        let lax = nmat::mul(&nmat::mul(&l, &point_of(&problem.a_r)), &x);
+        let lax = nmat::mul(&nmat::mul(&l, &nmat::point(&problem.a_r)), &x);
         (level(problem.sigma1, eps2).recip(), lax)
     });
     let sampled = match problem.sample_period {
@@ -271,7 +268,7 @@ fn constants<const N: usize>(target: &ArmTarget<'_>) -> Result<Constants<N>, Pro
     Ok(Constants {
         ld: vertices
             .iter()
-            .map(|d| nmat::mul(&l, &point_of(d)))
+            .map(|d| nmat::mul(&l, &nmat::point(d)))
             .collect(),
         l,
         t_inv,
@@ -318,7 +315,7 @@ fn setup<'a, const N: usize>(target: &ArmTarget<'a>) -> Result<ArmProver<'a, N>,
         ));
     }
     let floor = nmat::sub(
-        &point_of::<N>(target.x),
+        &nmat::point::<N>(target.x),
         &nmat::eye(Interval::point(problem.x_floor())),
     );
     if !nmat::positive_definite(&floor) {
@@ -615,7 +612,7 @@ fn decided_at_n<const N: usize>(
     let prover = setup::<N>(target)?;
     let q: [f64; N] = std::array::from_fn(|k| q[k]);
     let zero = [nmat::eye::<N>(Interval::ZERO); 2];
-    let all = (1u64 << prover.conditions()) - 1;
+    let all = u64::MAX >> (64 - prover.conditions());
     let theta: Vec<Interval> = prover
         .premises
         .sigmoids
