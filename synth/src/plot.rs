@@ -146,43 +146,95 @@ fn panel(out: &mut String, p: &Panel<'_>, ox: f64, oy: f64) {
     }
 }
 
+/// One recorded point of a run as the figure reads it.
+#[derive(Debug, Clone, Copy)]
+pub struct Point<'a> {
+    /// Time (s).
+    pub t: f64,
+    /// Every section's end, section 1 first (`3 S`; the tip alone for one section).
+    pub eta: &'a [f64],
+    /// The reference, of the same size.
+    pub eta_r: &'a [f64],
+    /// The tendon speeds (m/s).
+    pub speeds: &'a [f64],
+}
+
+/// One controller's run: its name and its recorded points.
+#[derive(Debug, Clone)]
+pub struct Trace<'a> {
+    /// The controller's name (the legend).
+    pub name: &'a str,
+    /// Its points, in time order.
+    pub points: Vec<Point<'a>>,
+}
+
 /// The figure for `runs` (each recorded), titled `title`.
 pub fn figure(title: &str, runs: &[Outcome]) -> String {
-    let colour = |k: usize| COLOURS[k % COLOURS.len()];
-    let path = |a: usize, b: usize, reference: bool| -> Vec<Series> {
-        let mut v: Vec<_> = runs
-            .iter()
-            .enumerate()
-            .map(|(k, o)| {
-                (
-                    o.trajectory.iter().map(|s| (s.eta[a], s.eta[b])).collect(),
-                    colour(k),
-                    false,
-                )
-            })
-            .collect();
-        if reference && let Some(o) = runs.first() {
-            v.push((
-                o.trajectory
-                    .iter()
-                    .map(|s| (s.eta_r[a], s.eta_r[b]))
-                    .collect(),
-                "#2ca02c",
-                true,
-            ));
-        }
-        v
+    let traces: Vec<Trace<'_>> = runs
+        .iter()
+        .map(|o| Trace {
+            name: &o.controller,
+            points: (o.trajectory.iter())
+                .map(|s| Point {
+                    t: s.t,
+                    eta: &s.eta,
+                    eta_r: &s.eta_r,
+                    speeds: &s.u_dot,
+                })
+                .collect(),
+        })
+        .collect();
+    figure_of(title, &traces)
+}
+
+/// The paths in the plane of coordinates `a`, `b` of every section's end: each run's in
+/// its colour, then (with `reference`) the first run's references dashed.
+fn paths(runs: &[Trace<'_>], (a, b): (usize, usize), reference: bool) -> Vec<Series> {
+    let ends = runs
+        .first()
+        .and_then(|r| r.points.first())
+        .map_or(1, |p| p.eta.len() / 3);
+    // The end's path (`eta`), or its reference's (`eta_r`).
+    let along = |r: &Trace<'_>, end: usize, of_reference: bool| -> Vec<(f64, f64)> {
+        let at = |p: &Point<'_>, i: usize| {
+            let v = if of_reference { p.eta_r } else { p.eta };
+            v.get(3 * end + i).copied().unwrap_or(f64::NAN)
+        };
+        r.points.iter().map(|p| (at(p, a), at(p, b))).collect()
     };
+    let mut v: Vec<Series> = Vec::new();
+    for (k, r) in runs.iter().enumerate() {
+        for end in 0..ends {
+            v.push((along(r, end, false), colour(k), false));
+        }
+    }
+    if reference && let Some(r) = runs.first() {
+        for end in 0..ends {
+            v.push((along(r, end, true), "#2ca02c", true));
+        }
+    }
+    v
+}
+
+/// One controller's colour, by index.
+fn colour(k: usize) -> &'static str {
+    COLOURS[k % COLOURS.len()]
+}
+
+/// The figure for `runs`, titled `title`: the paths of every section's end in the xy and
+/// xz planes (the tip alone for one section), the tracking error `|eta - eta_r|` over time
+/// and every tendon's speed over time.
+pub fn figure_of(title: &str, runs: &[Trace<'_>]) -> String {
     let error = runs
         .iter()
         .enumerate()
-        .map(|(k, o)| {
-            let pts = o
-                .trajectory
-                .iter()
-                .map(|s| {
-                    let e: f64 = (0..3).map(|i| (s.eta[i] - s.eta_r[i]).powi(2)).sum();
-                    (s.t, e.sqrt())
+        .map(|(k, r)| {
+            let pts = (r.points.iter())
+                .map(|p| {
+                    let e: f64 = (p.eta.iter().zip(p.eta_r))
+                        .map(|(x, y)| (x - y).powi(2))
+                        .sum();
+                    (p.t, e.sqrt())
                 })
                 .collect();
             (pts, colour(k), false)
@@ -191,25 +243,41 @@ pub fn figure(title: &str, runs: &[Outcome]) -> String {
     let speeds = runs
         .iter()
         .enumerate()
-        .flat_map(|(k, o)| {
-            (0..3).map(move |i| {
-                let pts = o.trajectory.iter().map(|s| (s.t, s.u_dot[i])).collect();
+        .flat_map(|(k, r)| {
+            let tendons = r.points.first().map_or(0, |p| p.speeds.len());
+            (0..tendons).map(move |i| {
+                let pts = r.points.iter().map(|p| (p.t, p.speeds[i])).collect();
                 (pts, colour(k), i > 0)
             })
         })
         .collect();
+    let several = runs
+        .first()
+        .and_then(|r| r.points.first())
+        .is_some_and(|p| p.eta.len() > 3);
+    let (xy, xz) = if several {
+        (
+            "section ends' paths, xy plane (reference dashed)",
+            "section ends' paths, xz plane (reference dashed)",
+        )
+    } else {
+        (
+            "tip path, xy plane (reference dashed)",
+            "tip path, xz plane (reference dashed)",
+        )
+    };
     let panels = [
         Panel {
-            title: "tip path, xy plane (reference dashed)",
+            title: xy,
             x_label: "x (m)",
             y_label: "y (m)",
-            series: path(0, 1, true),
+            series: paths(runs, (0, 1), true),
         },
         Panel {
-            title: "tip path, xz plane (reference dashed)",
+            title: xz,
             x_label: "x (m)",
             y_label: "z (m)",
-            series: path(0, 2, true),
+            series: paths(runs, (0, 2), true),
         },
         Panel {
             title: "tracking error |eta - eta_r|",
@@ -246,7 +314,7 @@ pub fn figure(title: &str, runs: &[Outcome]) -> String {
             r#"<line x1="60" y1="{y:.1}" x2="90" y2="{y:.1}" stroke="{}" stroke-width="2"/><text x="96" y="{:.1}" font-size="11">{}</text>"#,
             colour(k),
             y + 4.0,
-            escape(&o.controller)
+            escape(o.name)
         );
     }
     out.push_str("</svg>\n");

@@ -23,6 +23,7 @@ use crate::spec::{ModelError, Reference, Spec, Workspace};
 
 pub mod arm;
 mod real_loop;
+pub mod thinned;
 
 pub use real_loop::{Gaussian, History, Imperfections, Play};
 
@@ -827,10 +828,7 @@ struct Recorder<'a, 'o> {
     observers: Observers<'o>,
     indices: Indices,
     flags: Flags,
-    trajectory: Vec<Sample>,
-    /// Every `stride`-th sample is kept; `seen` counts them.
-    stride: usize,
-    seen: usize,
+    trajectory: thinned::Thinned<Sample>,
     /// The last observed time and state.
     last: (f64, State),
 }
@@ -852,9 +850,7 @@ impl<'a, 'o> Recorder<'a, 'o> {
             flags: Flags {
                 left_workspace_at: None,
             },
-            trajectory: Vec::new(),
-            stride: 1,
-            seen: 0,
+            trajectory: thinned::Thinned::new(MAX_RECORDED),
             last: (0.0, y0),
         }
     }
@@ -882,28 +878,11 @@ impl<'a, 'o> Recorder<'a, 'o> {
             sink(&sample).map_err(StepFault::Sink)?;
         }
         if self.setup.record {
-            self.record(sample);
+            self.trajectory.offer(sample);
         }
         self.last = (m.t, *y);
         (self.observers.progress)(m.t);
         Ok(())
-    }
-
-    /// Keeps every `stride`-th sample; at [`MAX_RECORDED`] drops every other one and
-    /// doubles the stride.
-    fn record(&mut self, sample: Sample) {
-        if self.seen.is_multiple_of(self.stride) {
-            self.trajectory.push(sample);
-        }
-        self.seen += 1;
-        if self.trajectory.len() >= MAX_RECORDED {
-            let mut k = 0;
-            self.trajectory.retain(|_| {
-                k += 1;
-                k % 2 == 1
-            });
-            self.stride *= 2;
-        }
     }
 
     /// The indices from the integrals of the last state, and the run's outcome.
@@ -923,7 +902,7 @@ impl<'a, 'o> Recorder<'a, 'o> {
             stopped,
             t_end,
             stats,
-            trajectory: self.trajectory,
+            trajectory: self.trajectory.into_vec(),
         }
     }
 }

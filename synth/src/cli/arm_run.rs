@@ -12,12 +12,14 @@ use super::{CliError, Io, Verdict};
 use crate::dense::Matrix;
 use crate::gains::arm::ArmGainsFile;
 use crate::imperfections::ArmImperfections;
-use crate::scenario::arm::{Plan, runs};
-use crate::sim::arm::{ArmRun, Law, run};
+use crate::plot::{Point, Trace};
+use crate::scenario::arm::{Plan, recorded, runs};
+use crate::sim::arm::{ArmRun, ArmSample, Law, Task, run_observed};
+use crate::sim::thinned::Thinned;
 use crate::spec::{ArmSimulation, ArmSpec};
 
 /// The flags an arm's run does not take (yet), with why.
-fn refused(args: &LoopArgs, outputs: (bool, bool)) -> Option<&'static str> {
+fn refused(args: &LoopArgs) -> Option<&'static str> {
     let dynamics =
         args.mode_frequency.is_some() || args.mode_damping.is_some() || args.actuator_lag.is_some();
     if args.rate.is_some() {
@@ -26,10 +28,6 @@ fn refused(args: &LoopArgs, outputs: (bool, bool)) -> Option<&'static str> {
         Some(
             "--mode-frequency, --mode-damping, --actuator-lag: an arm given by [[section]] runs on its kinematics (no dynamics yet)",
         )
-    } else if outputs.0 {
-        Some("--csv: not written for an arm given by [[section]] yet")
-    } else if outputs.1 {
-        Some("--plot: not drawn for an arm given by [[section]] yet")
     } else {
         None
     }
@@ -86,9 +84,8 @@ fn simulation(spec: &ArmSpec, args: &LoopArgs) -> Result<ArmSimulation, CliError
 fn set_up(
     (path, source): (&Path, String),
     args: &LoopArgs,
-    outputs: (bool, bool),
 ) -> Result<(ArmSpec, ArmSimulation), CliError> {
-    if let Some(why) = refused(args, outputs) {
+    if let Some(why) = refused(args) {
         return Err(CliError::Usage(why.to_string()));
     }
     let spec = ArmSpec::parse(path, source.clone())?;
@@ -111,6 +108,15 @@ fn gains(spec: &ArmSpec, given: Option<&Path>) -> Result<(ArmGainsFile, PathBuf)
     );
     Ok((ArmGainsFile::load_for(&path, spec)?, path))
 }
+
+/// What `synth simulate` of an arm is asked for: the law, the flags, `--json`, and the
+/// paths of `--csv` and `--plot`.
+pub(super) type ArmOutputs<'a> = (
+    Which,
+    &'a LoopArgs,
+    bool,
+    (Option<&'a Path>, Option<&'a Path>),
+);
 
 /// `synth simulate --json` of an arm.
 #[derive(Serialize)]
@@ -199,23 +205,109 @@ fn report(
     Ok(verdict)
 }
 
+/// The CSV's first line: time, every section's end, the reference, the tendon lengths and
+/// the motors' speeds.
+fn csv_header(task: usize, tendons: usize) -> String {
+    let axes = |suffix: &'static str| {
+        (0..task).map(move |i| format!("{}{}{suffix}", ["x", "y", "z"][i % 3], i / 3 + 1))
+    };
+    let tendon = |prefix: &'static str| (1..=tendons).map(move |k| format!("{prefix}{k}"));
+    let names: Vec<String> = std::iter::once("t".to_string())
+        .chain(axes(""))
+        .chain(axes("_r"))
+        .chain(tendon("u"))
+        .chain(tendon("du"))
+        .collect();
+    names.join(",") + "\n"
+}
+
+fn csv_row(s: &ArmSample) -> String {
+    let row: Vec<String> = std::iter::once(s.t)
+        .chain(s.eta.iter().copied())
+        .chain(s.eta_r.iter().copied())
+        .chain(s.lengths.iter().copied())
+        .chain(s.speeds.iter().copied())
+        .map(|v| format!("{v:e}"))
+        .collect();
+    row.join(",") + "\n"
+}
+
+/// The figure of `runs`' ticks.
+fn figure(title: &str, runs: &[(&str, &[ArmSample])]) -> String {
+    let traces: Vec<Trace<'_>> = runs
+        .iter()
+        .map(|(name, ticks)| Trace {
+            name,
+            points: (ticks.iter())
+                .map(|s| Point {
+                    t: s.t,
+                    eta: &s.eta,
+                    eta_r: &s.eta_r,
+                    speeds: &s.speeds,
+                })
+                .collect(),
+        })
+        .collect();
+    crate::plot::figure_of(title, &traces)
+}
+
+/// Runs `law`, streaming its ticks to the CSV at `csv` and keeping them (thinned) for the
+/// plot when `plot`; the CSV is committed only when the whole run is written.
+fn observed(
+    task: &Task<'_>,
+    law: &Law<'_>,
+    (csv, plot): (Option<&Path>, bool),
+) -> Result<(ArmRun, Vec<ArmSample>), CliError> {
+    let mut out = csv.map(crate::output::Pending::open).transpose()?;
+    let header = csv_header(task.eta_r0.len(), task.model.arm.tendons());
+    let failed = |e: std::io::Error| format!("cannot write the CSV: {e}");
+    if let Some(c) = out.as_mut() {
+        c.writer()
+            .write_all(header.as_bytes())
+            .map_err(|e| CliError::Failure(failed(e)))?;
+    }
+    let mut kept = Thinned::new(crate::sim::MAX_RECORDED);
+    let mut sink = |s: &ArmSample| -> Result<(), String> {
+        if let Some(c) = out.as_mut() {
+            c.writer()
+                .write_all(csv_row(s).as_bytes())
+                .map_err(failed)?;
+        }
+        if plot {
+            kept.offer(s.clone());
+        }
+        Ok(())
+    };
+    let run = run_observed(task, law, Some(&mut sink)).map_err(CliError::Failure)?;
+    if let Some(c) = out {
+        c.commit()?;
+    }
+    Ok((run, kept.into_vec()))
+}
+
 /// `synth simulate` of the arm spec at `path`: one law.
-/// `spec` is the spec's path and text; `run` the law, the flags, `--json`, and whether
-/// `--csv` and `--plot` were given.
+/// `spec` is the spec's path and text; `run` the law, the flags, `--json`, and the paths
+/// of `--csv` and `--plot`.
 pub(super) fn simulate(
     spec: (&Path, String),
     gains_path: Option<&Path>,
-    (which, args, json, outputs): (Which, &LoopArgs, bool, (bool, bool)),
+    (which, args, json, (csv, plot)): ArmOutputs<'_>,
     io: &mut Io<'_>,
 ) -> Result<Verdict, CliError> {
-    let (spec, sim) = set_up(spec, args, outputs)?;
+    let path = spec.0.to_path_buf();
+    let (spec, sim) = set_up(spec, args)?;
     let file = match which {
-        Which::Fuzzy => Some(gains(&spec, gains_path)?.0),
+        Which::Fuzzy => Some(gains(&spec, gains_path)?),
         _ => None,
     };
+    let inputs: Vec<PathBuf> = std::iter::once(path.clone())
+        .chain(file.as_ref().map(|(_, g)| g.clone()))
+        .collect();
+    crate::output::check_targets(csv.iter().chain(plot.iter()).copied(), &inputs)?;
+    let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
     let plan = Plan::new(&spec, &sim).ok_or_else(|| CliError::Failure("no rate".into()))?;
     let task = plan.task(&spec, &sim);
-    let held = file.as_ref().map(ArmGainsFile::gains);
+    let held = file.as_ref().map(|(f, _)| f.gains());
     let (name, law) = match (&held, which) {
         (Some([f, k, g]), _) => ("fuzzy", Law::Fuzzy { f, g, k }),
         (None, Which::JacobianClosed) => (
@@ -226,18 +318,22 @@ pub(super) fn simulate(
         ),
         _ => ("jacobian-open", Law::OpenLoopJacobian),
     };
-    let row = (name, run(&task, &law));
+    let (run, ticks) = observed(&task, &law, (csv, plot.is_some()))?;
+    if let Some(p) = plot {
+        let svg = figure(&format!("{}: {name}", spec.name), &[(name, &ticks)]);
+        crate::output::write_file(p, svg, &inputs)?;
+    }
+    let row = (name, run);
     report(&spec, &sim, std::slice::from_ref(&row), json, io)
 }
 
 /// `synth compare` of the arm spec at `path`: the fuzzy law of its gains file and both
 /// baselines.
-/// `spec` is the spec's path and text; `run` the flags, `--json`, and whether `--plot` was
-/// given.
+/// `spec` is the spec's path and text; `run` the flags, `--json`, and the path of `--plot`.
 pub(super) fn compare(
     spec: (&Path, String),
     designs: &Designs<'_>,
-    (args, json, plot): (&LoopArgs, bool, bool),
+    (args, json, plot): (&LoopArgs, bool, Option<&Path>),
     io: &mut Io<'_>,
 ) -> Result<Verdict, CliError> {
     if !designs.extra.is_empty() || !designs.with.is_empty() {
@@ -245,8 +341,23 @@ pub(super) fn compare(
             "--gains, --with: an arm given by [[section]] compares its one design with the baselines (more designs not yet)".into(),
         ));
     }
-    let (spec, sim) = set_up(spec, args, (false, plot))?;
-    let (file, _) = gains(&spec, designs.design)?;
-    let rows = runs(&spec, &sim, &file).ok_or_else(|| CliError::Failure("no rate".into()))?;
+    let path = spec.0.to_path_buf();
+    let (spec, sim) = set_up(spec, args)?;
+    let (file, gains_path) = gains(&spec, designs.design)?;
+    crate::output::check_targets(plot, &[path.clone(), gains_path.clone()])?;
+    let inputs = [path.as_path(), gains_path.as_path()];
+    let no_rate = || CliError::Failure("no rate".into());
+    let Some(p) = plot else {
+        let rows = runs(&spec, &sim, &file).ok_or_else(no_rate)?;
+        return report(&spec, &sim, &rows, json, io);
+    };
+    let recorded = recorded(&spec, &sim, &file).ok_or_else(no_rate)?;
+    let ticks: Vec<(&str, &[ArmSample])> = recorded
+        .iter()
+        .map(|(name, (_, t))| (*name, t.as_slice()))
+        .collect();
+    let title = format!("{}: controllers compared", spec.name);
+    crate::output::write_file(p, figure(&title, &ticks), &inputs)?;
+    let rows = recorded.map(|(name, (run, _))| (name, run));
     report(&spec, &sim, &rows, json, io)
 }

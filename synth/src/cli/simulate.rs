@@ -296,8 +296,7 @@ pub fn simulate(
 ) -> Result<Verdict, CliError> {
     let source = crate::diag::read_input(path, "spec")?;
     if crate::spec::arm::has_sections(&source) {
-        let outputs = (csv_path.is_some(), plot_path.is_some());
-        let run = (which, args, json, outputs);
+        let run = (which, args, json, (csv_path, plot_path));
         return super::arm_run::simulate((path, source), gains_path, run, io);
     }
     let spec = Spec::parse(path, source)?;
@@ -488,7 +487,7 @@ pub fn compare(
 ) -> Result<Verdict, CliError> {
     let source = crate::diag::read_input(path, "spec")?;
     if crate::spec::arm::has_sections(&source) {
-        let run = (args, json, plot.is_some());
+        let run = (args, json, plot);
         return super::arm_run::compare((path, source), designs, run, io);
     }
     let spec = Spec::parse(path, source)?;

@@ -5,7 +5,7 @@
 
 use crate::dense::{Dense, Matrix};
 use crate::gains::arm::ArmGainsFile;
-use crate::sim::arm::{ArmRun, Law, Task, run};
+use crate::sim::arm::{ArmRun, Law, Recorded, Task, run, run_recorded};
 use crate::spec::{ArmSimulation, ArmSpec};
 
 /// What a task borrows that the spec does not hold: the start's error and the model error
@@ -67,6 +67,25 @@ pub fn runs(
     sim: &ArmSimulation,
     file: &ArmGainsFile,
 ) -> Option<[(&'static str, ArmRun); 3]> {
+    compared(spec, sim, file, run)
+}
+
+/// The same runs with their ticks, evenly thinned (for a plot).
+pub fn recorded(
+    spec: &ArmSpec,
+    sim: &ArmSimulation,
+    file: &ArmGainsFile,
+) -> Option<[(&'static str, Recorded); 3]> {
+    compared(spec, sim, file, run_recorded)
+}
+
+/// `go` of every law of the comparison, by name.
+fn compared<T>(
+    spec: &ArmSpec,
+    sim: &ArmSimulation,
+    file: &ArmGainsFile,
+    go: impl Fn(&Task, &Law) -> T,
+) -> Option<[(&'static str, T); 3]> {
     let plan = Plan::new(spec, sim)?;
     let task = plan.task(spec, sim);
     let [f, k, g] = file.gains();
@@ -83,5 +102,5 @@ pub fn runs(
         ("jacobian-closed", Law::ClosedLoopJacobian { gain }),
         ("jacobian-open", Law::OpenLoopJacobian),
     ];
-    Some(laws.map(|(name, law)| (name, run(&task, &law))))
+    Some(laws.map(|(name, law)| (name, go(&task, &law))))
 }

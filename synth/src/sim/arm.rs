@@ -382,8 +382,57 @@ fn distance(eta: &[f64], eta_r: &[f64]) -> f64 {
     )
 }
 
+/// One control tick of a run, as `--csv` and `--plot` read it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmSample {
+    /// The tick's time (s).
+    pub t: f64,
+    /// Every section's end (m, base frame; `3 S`), true, not measured.
+    pub eta: Vec<f64>,
+    /// The reference (`3 S`).
+    pub eta_r: Vec<f64>,
+    /// The tendon lengths of `eta` (m; NaN where no arc reaches).
+    pub lengths: Vec<f64>,
+    /// The speeds the motors hold over the tick (m/s; limited, clamped, zero before the
+    /// start-up delay; a tendon's play may hold it still for part of the tick).
+    pub speeds: Vec<f64>,
+}
+
+/// A consumer of a run's ticks; its error stops the run.
+pub type ArmSink<'a, E> = dyn FnMut(&ArmSample) -> Result<(), E> + 'a;
+
+/// A run and its ticks, evenly thinned.
+pub type Recorded = (ArmRun, Vec<ArmSample>);
+
 /// Runs `law` on `task`.
 pub fn run(task: &Task, law: &Law) -> ArmRun {
+    match run_observed::<std::convert::Infallible>(task, law, None) {
+        Ok(run) => run,
+        Err(never) => match never {},
+    }
+}
+
+/// Runs `law` on `task` and keeps its ticks, evenly thinned to at most
+/// [`super::MAX_RECORDED`] (for a plot).
+pub fn run_recorded(task: &Task, law: &Law) -> Recorded {
+    let mut kept = super::thinned::Thinned::new(super::MAX_RECORDED);
+    let mut keep = |s: &ArmSample| -> Result<(), std::convert::Infallible> {
+        kept.offer(s.clone());
+        Ok(())
+    };
+    match run_observed(task, law, Some(&mut keep)) {
+        Ok(run) => (run, kept.into_vec()),
+        Err(never) => match never {},
+    }
+}
+
+/// Runs `law` on `task`, giving `sink` every tick; the sink's error stops the run and is
+/// returned.
+pub fn run_observed<E>(
+    task: &Task,
+    law: &Law,
+    mut sink: Option<&mut ArmSink<'_, E>>,
+) -> Result<ArmRun, E> {
     let m = task.b_r.cols();
     let mut eta_r = task.eta_r0.to_vec();
     let mut eta: Vec<f64> = eta_r
@@ -421,6 +470,9 @@ pub fn run(task: &Task, law: &Law) -> ArmRun {
         pi.tick(task, (&seen, &eta_r), &mut u, t);
         limited(&mut u, task.limit);
         let c = real.motors(t, u);
+        if let Some(sink) = sink.as_mut() {
+            sink(&sample(task, t, (&eta, &eta_r), &c))?;
+        }
         out.max_speed = c.iter().fold(out.max_speed, |a, v| a.max(v.abs()));
         for (dt, speeds) in real.pieces(&c, task.period) {
             out.max_inconsistent = out
@@ -446,7 +498,19 @@ pub fn run(task: &Task, law: &Law) -> ArmRun {
     if out.stopped.is_none() {
         out.final_error = distance(&eta, &eta_r);
     }
-    out
+    Ok(out)
+}
+
+/// The tick at `t` of the true `eta`, the reference and the motors' speeds `c`.
+fn sample(task: &Task, t: f64, (eta, eta_r): (&[f64], &[f64]), c: &[f64]) -> ArmSample {
+    let tendons = task.model.arm.tendons();
+    ArmSample {
+        t,
+        eta: eta.to_vec(),
+        eta_r: eta_r.to_vec(),
+        lengths: (task.model.arm.tendon_lengths(eta)).unwrap_or_else(|| vec![f64::NAN; tendons]),
+        speeds: c.to_vec(),
+    }
 }
 
 #[cfg(test)]
