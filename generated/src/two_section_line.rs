@@ -30,7 +30,9 @@
 //!
 //! The design is certified (Theorem 1, checked independently of the solver, in tendon space)
 //! for sigma1 = 1e0, sigma2 = 1e0, eps1 = 1e-3, eps2 = 1e-3; worst
-//! margin 4.724e-2.
+//! margin 4.724e-2. The certificate is the kinematic plant's: an arm's bending modes and
+//! motor lags are not in it (simulate them: arcsynth's docs/dynamics.md, "An arm of several
+//! sections").
 //! The gains as the generated module holds them (rounded to f32) were checked again in tendon space, independently of the solver: certified, worst margin 4.724e-2.
 //! Proved on 3.55 % of the volume of the product of the sections' boxes (each end in the frame of its base) only (the rest unproved), not sampled, with J(eta) + D_k, the arm's own J(eta) at each of the spec's 2 model-error vertices D_k (synth::prove in the law's rates, 5000 boxes): Theorem 1 with decay rate 0.1 1/s; sampled data at 40 Hz; X >= 100 I; for the law this module computes from its f32 gains, with a blended-gain error of 4e-6 relative.
 //!

@@ -14,23 +14,27 @@ use crate::gains::arm::ArmGainsFile;
 use crate::imperfections::ArmImperfections;
 use crate::plot::{Point, Trace};
 use crate::scenario::arm::{Plan, recorded, runs};
-use crate::sim::arm::{ArmRun, ArmSample, Law, Task, run_observed};
+use crate::sim::arm::{ArmRun, ArmSample, Law, MAX_SUBSTEPS, Task, run_observed};
 use crate::sim::thinned::Thinned;
 use crate::spec::{ArmSimulation, ArmSpec};
 
-/// The flags an arm's run does not take (yet), with why.
+/// The flags an arm's run does not take, with why.
 fn refused(args: &LoopArgs) -> Option<&'static str> {
-    let dynamics =
-        args.mode_frequency.is_some() || args.mode_damping.is_some() || args.actuator_lag.is_some();
-    if args.rate.is_some() {
-        Some("--rate: an arm's run is sampled at its spec's synthesis.sample_rate_hz")
-    } else if dynamics {
-        Some(
-            "--mode-frequency, --mode-damping, --actuator-lag: an arm given by [[section]] runs on its kinematics (no dynamics yet)",
-        )
-    } else {
-        None
+    args.rate
+        .is_some()
+        .then_some("--rate: an arm's run is sampled at its spec's synthesis.sample_rate_hz")
+}
+
+/// Refuses a run whose integration would take more than [`MAX_SUBSTEPS`] substeps (a fast
+/// mode or a short lag over a long run), before it starts.
+fn affordable(task: &Task<'_>) -> Result<(), CliError> {
+    let work = crate::sim::arm::substeps(task);
+    if work > MAX_SUBSTEPS {
+        return Err(CliError::Usage(format!(
+            "--mode-frequency, --mode-damping, --actuator-lag: expected at most {MAX_SUBSTEPS:.0} integration substeps, found {work:.0} (the mode's and the lag's time constants need steps under half of them): shorten simulation.duration or give a slower mode or a longer lag"
+        )));
     }
+    Ok(())
 }
 
 /// One value for every entry, or `n`.
@@ -59,6 +63,7 @@ fn simulation(spec: &ArmSpec, args: &LoopArgs) -> Result<ArmSimulation, CliError
     i.backlash = args.backlash.unwrap_or(i.backlash);
     i.start_delay = args.start_delay.unwrap_or(i.start_delay);
     i.seed = args.seed.unwrap_or(i.seed);
+    sim.dynamics = super::simulate::dynamics_over(sim.dynamics, args, None)?;
     let problems = crate::spec::imperfection_problems(i, sim.duration);
     if let Some((field, message)) = problems.first() {
         let name = field.rsplit('.').next().unwrap_or(field);
@@ -307,6 +312,7 @@ pub(super) fn simulate(
     let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
     let plan = Plan::new(&spec, &sim).ok_or_else(|| CliError::Failure("no rate".into()))?;
     let task = plan.task(&spec, &sim);
+    affordable(&task)?;
     let held = file.as_ref().map(|(f, _)| f.gains());
     let (name, law) = match (&held, which) {
         (Some([f, k, g]), _) => ("fuzzy", Law::Fuzzy { f, g, k }),
@@ -344,6 +350,8 @@ pub(super) fn compare(
     let path = spec.0.to_path_buf();
     let (spec, sim) = set_up(spec, args)?;
     let (file, gains_path) = gains(&spec, designs.design)?;
+    let plan = Plan::new(&spec, &sim).ok_or_else(|| CliError::Failure("no rate".into()))?;
+    affordable(&plan.task(&spec, &sim))?;
     crate::output::check_targets(plot, &[path.clone(), gains_path.clone()])?;
     let inputs = [path.as_path(), gains_path.as_path()];
     let no_rate = || CliError::Failure("no rate".into());

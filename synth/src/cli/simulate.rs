@@ -170,10 +170,24 @@ fn imperfections(spec: &Spec, args: &LoopArgs) -> Result<sim::Imperfections, Cli
 
 /// The spec's arm dynamics with the flags' overrides, checked.
 fn dynamics(spec: &Spec, args: &LoopArgs) -> Result<ArmDynamics, CliError> {
+    dynamics_over(spec.dynamics, args, Some("manipulator.dynamics"))
+}
+
+/// `base` (the spec's dynamics, found at `at` when it has a field for them) with the
+/// flags' overrides, checked.
+pub(super) fn dynamics_over(
+    base: ArmDynamics,
+    args: &LoopArgs,
+    at: Option<&str>,
+) -> Result<ArmDynamics, CliError> {
     if args.no_dynamics {
         return Ok(ArmDynamics::NONE);
     }
-    let mut d = spec.dynamics;
+    let none = at.map_or_else(
+        || " (an arm's spec has no dynamics: the flags give them)".to_string(),
+        |f| format!(" (the spec has no {f} mode)"),
+    );
+    let mut d = base;
     let given = (args.mode_frequency, args.mode_damping);
     d.mode = match (d.mode, given) {
         (_, (Some(frequency_hz), Some(damping_ratio))) => Some(Mode {
@@ -186,14 +200,14 @@ fn dynamics(spec: &Spec, args: &LoopArgs) -> Result<ArmDynamics, CliError> {
         }),
         (None, (None, None)) => None,
         (None, (Some(_), None)) => {
-            return Err(CliError::Usage(
-                "--mode-frequency: a bending mode needs its damping ratio too: give --mode-damping (the spec has no manipulator.dynamics mode)".into(),
-            ));
+            return Err(CliError::Usage(format!(
+                "--mode-frequency: a bending mode needs its damping ratio too: give --mode-damping{none}"
+            )));
         }
         (None, (None, Some(_))) => {
-            return Err(CliError::Usage(
-                "--mode-damping: a bending mode needs its frequency too: give --mode-frequency (the spec has no manipulator.dynamics mode)".into(),
-            ));
+            return Err(CliError::Usage(format!(
+                "--mode-damping: a bending mode needs its frequency too: give --mode-frequency{none}"
+            )));
         }
     };
     d.actuator_lag = args.actuator_lag.unwrap_or(d.actuator_lag);
@@ -203,9 +217,8 @@ fn dynamics(spec: &Spec, args: &LoopArgs) -> Result<ArmDynamics, CliError> {
             "damping_ratio" => "mode-damping",
             _ => "actuator-lag",
         };
-        return Err(CliError::Usage(format!(
-            "--{flag} (or manipulator.dynamics.{field}): {message}"
-        )));
+        let or = at.map_or_else(String::new, |f| format!(" (or {f}.{field})"));
+        return Err(CliError::Usage(format!("--{flag}{or}: {message}")));
     }
     Ok(d)
 }

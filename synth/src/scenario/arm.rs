@@ -57,6 +57,7 @@ impl Plan {
             initial_error: &self.initial_error,
             imperfections: &sim.imperfections,
             boxes: &spec.workspaces,
+            dynamics: sim.dynamics,
         }
     }
 }

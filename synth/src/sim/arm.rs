@@ -22,6 +22,7 @@
 use super::{Gaussian, History, Play};
 use crate::arm::fuzzy::ArmModel;
 use crate::dense::{Dense, Matrix};
+use crate::dynamics::ArmDynamics;
 pub use crate::imperfections::ArmImperfections;
 use crate::kinematics::Workspace;
 
@@ -57,6 +58,9 @@ pub struct Task<'a> {
     /// Each section's box in the frame of its base: a PI law's module gives no command and
     /// holds its integrator when a measured end is outside its box.
     pub boxes: &'a [Workspace],
+    /// The arm's own dynamics (docs/dynamics.md): a bending mode between the pose of the
+    /// tendon lengths and the measured ends, a lag of the tendon speeds; none: kinematic.
+    pub dynamics: ArmDynamics,
 }
 
 /// The controller of a run.
@@ -219,21 +223,112 @@ fn limited(u: &mut [f64], limit: Option<&[f64]>) {
     u.iter_mut().for_each(|v| *v *= scale);
 }
 
-/// `eta` after `dt` of `eta' = (J(eta) + D) u` with `u` held (RK4, [`SUBSTEPS`]).
-fn step(task: &Task, eta: &[f64], u: &[f64], dt: f64) -> Option<Vec<f64>> {
-    let rate = |x: &[f64]| -> Option<Vec<f64>> {
-        let mut v = task.model.arm.jacobian(x)?.apply(u);
-        if let Some(d) = task.model_error {
-            v.iter_mut().zip(d.apply(u)).for_each(|(a, b)| *a += b);
+/// Most integration substeps a run may take: [`SUBSTEPS`] for each of the spec's most
+/// control ticks (`spec::arm::simulation::MAX_TICKS`), about 3 minutes of a two-section run.
+pub const MAX_SUBSTEPS: f64 = 8e6;
+
+/// The plant's state, flat (docs/dynamics.md): the pose `eta_c` of the tendon lengths
+/// (`3 S`); with a bending mode, the ends `eta` a tracker measures and their rates (`3 S`
+/// each); with an actuator lag, the tendon speeds `v`. Without dynamics the state is the
+/// pose alone, which is the ends.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    task: usize,
+    tendons: usize,
+    dynamics: ArmDynamics,
+}
+
+impl Layout {
+    fn of(task: &Task) -> Self {
+        Layout {
+            task: task.eta_r0.len(),
+            tendons: task.model.arm.tendons(),
+            dynamics: task.dynamics,
         }
-        Some(v)
-    };
-    let h = dt / SUBSTEPS as f64;
+    }
+
+    /// The state at rest at the pose `eta`: the ends on it, still, the speeds zero.
+    fn at_rest(&self, eta: &[f64]) -> Vec<f64> {
+        let mut x = eta.to_vec();
+        if self.dynamics.mode.is_some() {
+            x.extend_from_slice(eta);
+            x.extend(std::iter::repeat_n(0.0, self.task));
+        }
+        if self.dynamics.actuator_lag > 0.0 {
+            x.extend(std::iter::repeat_n(0.0, self.tendons));
+        }
+        x
+    }
+
+    /// The pose of the tendon lengths.
+    fn pose<'x>(&self, x: &'x [f64]) -> &'x [f64] {
+        &x[..self.task]
+    }
+
+    /// The ends a tracker measures: behind the pose with a mode, the pose without.
+    fn ends<'x>(&self, x: &'x [f64]) -> &'x [f64] {
+        if self.dynamics.mode.is_some() {
+            &x[self.task..2 * self.task]
+        } else {
+            self.pose(x)
+        }
+    }
+
+    /// Substeps of `dt`: [`SUBSTEPS`], or more so that every step is under half the fastest
+    /// time constant of the mode (`2 zeta omega` for a heavily damped one) and the lag.
+    fn substeps(&self, dt: f64) -> usize {
+        let mode = self
+            .dynamics
+            .mode
+            .map_or(0.0, |m| m.omega() * (2.0 * m.damping_ratio).max(1.0));
+        let lag = self.dynamics.actuator_lag;
+        let fastest = mode.max(if lag > 0.0 { 1.0 / lag } else { 0.0 });
+        let needed = (dt * fastest / 0.5).ceil();
+        if needed > SUBSTEPS as f64 {
+            needed.min(MAX_SUBSTEPS) as usize
+        } else {
+            SUBSTEPS
+        }
+    }
+
+    /// `x'` with the motors' speeds `c` held: `eta_c' = (J(eta_c) + D) v` (`v = c` without
+    /// a lag), then eq. D1 for the ends and eq. D2 for the speeds.
+    fn rate(&self, task: &Task, x: &[f64], c: &[f64]) -> Option<Vec<f64>> {
+        let (n, lag) = (self.task, self.dynamics.actuator_lag);
+        let speeds = if lag > 0.0 {
+            &x[x.len() - self.tendons..]
+        } else {
+            c
+        };
+        let pose = self.pose(x);
+        let mut d = task.model.arm.jacobian(pose)?.apply(speeds);
+        if let Some(e) = task.model_error {
+            d.iter_mut().zip(e.apply(speeds)).for_each(|(a, b)| *a += b);
+        }
+        if let Some(m) = self.dynamics.mode {
+            let (ends, rates) = (&x[n..2 * n], &x[2 * n..3 * n]);
+            let (w, z) = (m.omega(), m.damping_ratio);
+            d.extend_from_slice(rates);
+            d.extend((0..n).map(|i| w * w * (pose[i] - ends[i]) - 2.0 * z * w * rates[i]));
+        }
+        if lag > 0.0 {
+            d.extend(c.iter().zip(speeds).map(|(c, v)| (c - v) / lag));
+        }
+        Some(d)
+    }
+}
+
+/// The state after `dt` with the motors' speeds `c` held (classical Runge-Kutta,
+/// [`Layout::substeps`]); `None` where the pose leaves the model.
+fn step(task: &Task, layout: &Layout, x: &[f64], c: &[f64], dt: f64) -> Option<Vec<f64>> {
+    let rate = |y: &[f64]| layout.rate(task, y, c);
+    let steps = layout.substeps(dt);
+    let h = dt / steps as f64;
     let along = |a: &[f64], k: &[f64], s: f64| -> Vec<f64> {
         a.iter().zip(k).map(|(x, d)| x + s * d).collect()
     };
-    let mut x = eta.to_vec();
-    for _ in 0..SUBSTEPS {
+    let mut x = x.to_vec();
+    for _ in 0..steps {
         let k1 = rate(&x)?;
         let k2 = rate(&along(&x, &k1, h / 2.0))?;
         let k3 = rate(&along(&x, &k2, h / 2.0))?;
@@ -243,6 +338,13 @@ fn step(task: &Task, eta: &[f64], u: &[f64], dt: f64) -> Option<Vec<f64>> {
         }
     }
     x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// The substeps a run of `task` takes at least (a tick's pieces aside): the work it costs
+/// before it starts.
+pub fn substeps(task: &Task) -> f64 {
+    let ticks = (task.duration / task.period).round();
+    ticks * Layout::of(task).substeps(task.period) as f64
 }
 
 /// The real loop's state between ticks: the noise generator, the plays and the measured
@@ -387,11 +489,13 @@ fn distance(eta: &[f64], eta_r: &[f64]) -> f64 {
 pub struct ArmSample {
     /// The tick's time (s).
     pub t: f64,
-    /// Every section's end (m, base frame; `3 S`), true, not measured.
+    /// Every section's end (m, base frame; `3 S`), true, not measured (behind the pose of
+    /// the tendon lengths with a bending mode).
     pub eta: Vec<f64>,
     /// The reference (`3 S`).
     pub eta_r: Vec<f64>,
-    /// The tendon lengths of `eta` (m; NaN where no arc reaches).
+    /// The tendon lengths (m; NaN where no arc reaches): those of `eta`, or with a bending
+    /// mode of the pose they command.
     pub lengths: Vec<f64>,
     /// The speeds the motors hold over the tick (m/s; limited, clamped, zero before the
     /// start-up delay; a tendon's play may hold it still for part of the tick).
@@ -435,14 +539,16 @@ pub fn run_observed<E>(
 ) -> Result<ArmRun, E> {
     let m = task.b_r.cols();
     let mut eta_r = task.eta_r0.to_vec();
-    let mut eta: Vec<f64> = eta_r
+    let start: Vec<f64> = eta_r
         .iter()
         .zip(task.initial_error)
         .map(|(a, b)| a + b)
         .collect();
+    let layout = Layout::of(task);
+    let mut x = layout.at_rest(&start);
     let ticks = (task.duration / task.period).round() as usize;
     let mut real = RealLoop::new(task.imperfections, task.model.arm.tendons());
-    let mut pi = Integrator::of(law, eta.len());
+    let mut pi = Integrator::of(law, start.len());
     let mut out = ArmRun {
         ticks: 0,
         final_error: 0.0,
@@ -454,13 +560,14 @@ pub fn run_observed<E>(
     };
     for k in 0..ticks {
         let t = k as f64 * task.period;
-        let error = distance(&eta, &eta_r);
+        let eta = layout.ends(&x);
+        let error = distance(eta, &eta_r);
         out.max_error = out.max_error.max(error);
         out.iae += error * task.period;
         out.final_error = error;
         let r = input_at(task.schedule, m, t);
         let rate = reference_rate(task, &eta_r, &r);
-        let seen = real.measured(t, &eta);
+        let seen = real.measured(t, eta);
         let Some(mut u) = command(task, law, (&seen, &eta_r, &rate), &pi.z) else {
             out.stopped = Some(format!(
                 "at t = {t} s no command: a measured end no arc reaches, or J R singular"
@@ -471,18 +578,18 @@ pub fn run_observed<E>(
         limited(&mut u, task.limit);
         let c = real.motors(t, u);
         if let Some(sink) = sink.as_mut() {
-            sink(&sample(task, t, (&eta, &eta_r), &c))?;
+            sink(&sample(task, t, (eta, layout.pose(&x), &eta_r), &c))?;
         }
         out.max_speed = c.iter().fold(out.max_speed, |a, v| a.max(v.abs()));
         for (dt, speeds) in real.pieces(&c, task.period) {
             out.max_inconsistent = out
                 .max_inconsistent
                 .max(inconsistent_share(task.model, &speeds));
-            let Some(next) = step(task, &eta, &speeds, dt) else {
+            let Some(next) = step(task, &layout, &x, &speeds, dt) else {
                 out.stopped = Some(format!("at t = {t} s the arm left the model"));
                 break;
             };
-            eta = next;
+            x = next;
         }
         if out.stopped.is_some() {
             break;
@@ -496,19 +603,25 @@ pub fn run_observed<E>(
         out.ticks = k + 1;
     }
     if out.stopped.is_none() {
-        out.final_error = distance(&eta, &eta_r);
+        out.final_error = distance(layout.ends(&x), &eta_r);
     }
     Ok(out)
 }
 
-/// The tick at `t` of the true `eta`, the reference and the motors' speeds `c`.
-fn sample(task: &Task, t: f64, (eta, eta_r): (&[f64], &[f64]), c: &[f64]) -> ArmSample {
+/// The tick at `t` of the true ends `eta`, the pose of the tendon lengths, the reference
+/// and the motors' speeds `c`.
+fn sample(
+    task: &Task,
+    t: f64,
+    (eta, pose, eta_r): (&[f64], &[f64], &[f64]),
+    c: &[f64],
+) -> ArmSample {
     let tendons = task.model.arm.tendons();
     ArmSample {
         t,
         eta: eta.to_vec(),
         eta_r: eta_r.to_vec(),
-        lengths: (task.model.arm.tendon_lengths(eta)).unwrap_or_else(|| vec![f64::NAN; tendons]),
+        lengths: (task.model.arm.tendon_lengths(pose)).unwrap_or_else(|| vec![f64::NAN; tendons]),
         speeds: c.to_vec(),
     }
 }

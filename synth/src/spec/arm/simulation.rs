@@ -28,6 +28,9 @@ pub struct ArmSimulation {
     pub jacobian_gain: Vec<f64>,
     /// The real loop's imperfections.
     pub imperfections: ArmImperfections,
+    /// The arm's own dynamics (docs/dynamics.md): none from a spec, the flags'
+    /// `--mode-frequency`, `--mode-damping` and `--actuator-lag`.
+    pub dynamics: crate::dynamics::ArmDynamics,
 }
 
 /// What a run needs of the spec besides `[simulation]`.
@@ -107,6 +110,7 @@ pub(in crate::spec) fn simulation(
         model_error,
         jacobian_gain,
         imperfections,
+        dynamics: crate::dynamics::ArmDynamics::NONE,
     }
 }
 
