@@ -22,8 +22,14 @@ pub fn rendered_check(spec: &ArmSpec, file: &ArmGainsFile) -> Certificate {
     arm::check_in_tendons(spec, &file.certificate.x, &effective_gains(spec, file))
 }
 
-/// The header's sentence on `check`, the check of the gains as rendered.
-fn sentence(float: FloatType, projects: bool, check: &Certificate) -> String {
+/// The header's sentence on `check`, the check of the gains as rendered, against the spec's
+/// levels: with `bandwidth` (the spec's `max_bandwidth`) the poles' bound it checked too.
+fn sentence(
+    float: FloatType,
+    projects: bool,
+    check: &Certificate,
+    bandwidth: Option<f64>,
+) -> String {
     let held = match float {
         FloatType::F32 => "rounded to f32",
         _ => "as computed, in f64",
@@ -34,7 +40,13 @@ fn sentence(float: FloatType, projects: bool, check: &Certificate) -> String {
         ""
     };
     let verdict = if check.certified {
-        format!("certified, worst margin {:.3e}", check.margin)
+        let poles = bandwidth.map_or_else(String::new, |b| {
+            format!(
+                "; every pole of the loop on the fuzzy model (its rule pairs) at a real part of at least -{} 1/s",
+                crate::diag::Num(b)
+            )
+        });
+        format!("certified, worst margin {:.3e}{poles}", check.margin)
     } else {
         format!(
             "NOT certified, worst margin {:.3e} at {}",
@@ -150,6 +162,7 @@ pub fn controller(
             spec.output.float,
             spec.model.arm.tendons() > spec.task(),
             check,
+            s.max_bandwidth,
         ),
     }
 }

@@ -94,6 +94,11 @@ pub struct ArmCertificateInfo {
     /// The norm bound on the model error, if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model_error_bound: Option<f64>,
+    /// The bandwidth bound (1/s) the conditions hold with (`synthesis.max_bandwidth`): the
+    /// loop's poles at real parts `>= -max_bandwidth` on the fuzzy model's rule pairs
+    /// (docs/synthesis.md, "Bandwidth"); not at the grid points, not proved.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_bandwidth: Option<f64>,
     /// `robust = "grid"`: the conditions imposed and checked with the arm's own `J(eta)` at
     /// this many points (the product of the sections' `certify_grid` grids, each at every
     /// model-error vertex). A claim on these samples, not on the whole workspace.
@@ -188,6 +193,7 @@ impl ArmGainsFile {
                 sample_rate_hz: s.sample_rate_hz,
                 decay_rate: (design.optimum.decay_rate > 0.0).then_some(design.optimum.decay_rate),
                 model_error_bound: s.model_error_bound,
+                max_bandwidth: s.max_bandwidth,
                 robust_points: (robust_points > 0).then_some(robust_points),
                 true_jacobian: None,
                 max_initial_error: s.max_initial_error,
