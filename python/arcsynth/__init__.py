@@ -618,20 +618,40 @@ class ArmSpec:
         return ArmDesign(_call(self._native.solve), self)
 
     def compare(
-        self, design: "ArmDesign", model_error: Optional[Any] = None
+        self,
+        design: "ArmDesign",
+        model_error: Optional[Any] = None,
+        mode_frequency: Optional[float] = None,
+        mode_damping: Optional[float] = None,
+        actuator_lag: Optional[float] = None,
+        trajectory: bool = False,
     ) -> List[Dict[str, Any]]:
         """``synth compare``'s runs under the spec's ``[simulation]``: one dict per law
         (``controller``: ``"fuzzy"``, ``"jacobian-closed"``, ``"jacobian-open"``;
         ``final_error``, ``max_error``, ``iae``, ``max_speed``, ``max_inconsistent``,
         ``ticks``, ``stopped``). ``model_error`` (3 S x 3 S, the law's rates) replaces the
-        spec's; ``np.zeros`` or ``[]`` runs the arm's own kinematics."""
+        spec's; ``np.zeros`` or ``[]`` runs the arm's own kinematics. ``mode_frequency``
+        (Hz) with ``mode_damping``, and ``actuator_lag`` (s), run it with its own dynamics
+        (docs/dynamics.md, "An arm of several sections"), as the flags of the same names.
+        With ``trajectory``, each dict also has ``trajectory``, an array of one row per
+        control tick (evenly thinned past 65,536), and ``columns``, the names of its
+        columns as ``synth simulate --csv`` writes them."""
         d = None
         if model_error is not None:
             m = np.asarray(model_error, dtype=np.float64)
             if m.size and m.ndim != 2:
                 raise UsageError(f"model_error: expected a {3 * self.sections} x {3 * self.sections} matrix")
             d = [] if m.size == 0 or not m.any() else m.tolist()
-        return json.loads(_call(self._native.compare, design._native, d))
+        if (mode_frequency is None) != (mode_damping is None):
+            raise UsageError("mode_frequency, mode_damping: a bending mode needs both")
+        mode = None if mode_frequency is None else (float(mode_frequency), float(mode_damping))
+        lag = None if actuator_lag is None else float(actuator_lag)
+        text = _call(self._native.compare, design._native, d, mode, lag, trajectory)
+        runs = json.loads(text)
+        for r in runs:
+            if "trajectory" in r:
+                r["trajectory"] = np.array(r["trajectory"], dtype=np.float64, ndmin=2)
+        return runs
 
 
 class ArmDesign:

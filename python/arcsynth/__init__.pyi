@@ -172,7 +172,13 @@ class ArmSpec:
     def points(self) -> np.ndarray: ...
     def solve(self) -> ArmDesign: ...
     def compare(
-        self, design: ArmDesign, model_error: Optional[Any] = ...
+        self,
+        design: ArmDesign,
+        model_error: Optional[Any] = ...,
+        mode_frequency: Optional[float] = ...,
+        mode_damping: Optional[float] = ...,
+        actuator_lag: Optional[float] = ...,
+        trajectory: bool = ...,
     ) -> List[Dict[str, Any]]: ...
 
 class ArmDesign:

@@ -18,6 +18,7 @@ use pyo3::prelude::*;
 
 use synth::cli::CliError;
 use synth::controller::FuzzyController;
+use synth::dynamics::{ArmDynamics, Mode};
 use synth::gains::GainsFile;
 use synth::mat3::Vec3;
 
@@ -632,36 +633,94 @@ impl ArmSpec {
     }
 
     /// `synth compare`'s runs of `design` with the spec's `[simulation]` (its model error
-    /// replaced by `model_error`, `3 S x 3 S` row by row, when given; empty for none), as
-    /// JSON: one entry per law.
-    #[pyo3(signature = (design, model_error=None))]
-    fn compare(&self, design: &ArmDesign, model_error: Option<Vec<Vec<f64>>>) -> PyResult<String> {
-        let t = self.spec.task();
+    /// replaced by `model_error`, `3 S x 3 S` row by row, when given; empty for none), on an
+    /// arm with a bending mode `(frequency Hz, damping ratio)` and an actuator lag (s) when
+    /// given, as JSON: one entry per law, each with its ticks (`trajectory`, rows in the
+    /// order of `columns`, evenly thinned past 65,536) when `record`.
+    #[pyo3(signature = (design, model_error=None, mode=None, actuator_lag=None, record=false))]
+    fn compare(
+        &self,
+        design: &ArmDesign,
+        model_error: Option<Vec<Vec<f64>>>,
+        mode: Option<(f64, f64)>,
+        actuator_lag: Option<f64>,
+        record: bool,
+    ) -> PyResult<String> {
         let mut sim = self.spec.simulation.clone();
         if let Some(d) = model_error {
-            let square = d.len() == t
-                && d.iter()
-                    .all(|r| r.len() == t && r.iter().all(|v| v.is_finite()));
-            if !d.is_empty() && !square {
-                return Err(usage(format!(
-                    "model_error: expected a {t} x {t} matrix of finite entries"
-                )));
-            }
-            sim.model_error =
-                (!d.is_empty()).then(|| synth::dense::Matrix::from_fn(t, t, |r, c| d[r][c]));
+            sim.model_error = self.model_error(&d)?;
         }
-        let runs = synth::scenario::arm::runs(&self.spec, &sim, &design.file).ok_or_else(|| {
+        sim.dynamics = dynamics(mode, actuator_lag)?;
+        let no_rate = || {
             usage("an arm's run is sampled at the control rate: the spec has no synthesis.sample_rate_hz".into())
-        })?;
-        let rows: Vec<serde_json::Value> = runs
-            .iter()
-            .map(|(name, run)| {
-                let mut v = serde_json::to_value(run).unwrap_or_default();
-                v["controller"] = serde_json::Value::from(*name);
-                v
-            })
-            .collect();
+        };
+        let plan = synth::scenario::arm::Plan::new(&self.spec, &sim).ok_or_else(no_rate)?;
+        if let Some(why) = synth::sim::arm::too_long(&plan.task(&self.spec, &sim)) {
+            return Err(usage(format!("mode, actuator_lag: {why}")));
+        }
+        let columns = synth::sim::arm::columns(self.spec.task(), self.spec.model.arm.tendons());
+        let entry = |name: &str, run: &synth::sim::arm::ArmRun| {
+            let mut v = serde_json::to_value(run).unwrap_or_default();
+            v["controller"] = serde_json::Value::from(name);
+            v
+        };
+        let rows: Vec<serde_json::Value> = if record {
+            let runs = synth::scenario::arm::recorded(&self.spec, &sim, &design.file)
+                .ok_or_else(no_rate)?;
+            (runs.iter())
+                .map(|(name, (run, ticks))| {
+                    let mut v = entry(name, run);
+                    let table: Vec<Vec<f64>> =
+                        ticks.iter().map(synth::sim::arm::ArmSample::row).collect();
+                    v["trajectory"] = serde_json::to_value(table).unwrap_or_default();
+                    v["columns"] = serde_json::to_value(&columns).unwrap_or_default();
+                    v
+                })
+                .collect()
+        } else {
+            let runs =
+                synth::scenario::arm::runs(&self.spec, &sim, &design.file).ok_or_else(no_rate)?;
+            runs.iter().map(|(name, run)| entry(name, run)).collect()
+        };
         Ok(serde_json::Value::from(rows).to_string())
+    }
+}
+
+impl ArmSpec {
+    /// `d` (`3 S x 3 S`, finite; empty: none) as the run's model error.
+    fn model_error(&self, d: &[Vec<f64>]) -> PyResult<Option<synth::dense::Matrix>> {
+        let t = self.spec.task();
+        let square = d.len() == t
+            && d.iter()
+                .all(|r| r.len() == t && r.iter().all(|v| v.is_finite()));
+        if !d.is_empty() && !square {
+            return Err(usage(format!(
+                "model_error: expected a {t} x {t} matrix of finite entries"
+            )));
+        }
+        Ok((!d.is_empty()).then(|| synth::dense::Matrix::from_fn(t, t, |r, c| d[r][c])))
+    }
+}
+
+/// The arm's dynamics of a run from Python's arguments, checked as the flags are.
+fn dynamics(mode: Option<(f64, f64)>, actuator_lag: Option<f64>) -> PyResult<ArmDynamics> {
+    let d = ArmDynamics {
+        mode: mode.map(|(frequency_hz, damping_ratio)| Mode {
+            frequency_hz,
+            damping_ratio,
+        }),
+        actuator_lag: actuator_lag.unwrap_or(0.0),
+    };
+    match d.problems().first() {
+        Some((field, message)) => {
+            let name = match *field {
+                "frequency_hz" => "mode_frequency",
+                "damping_ratio" => "mode_damping",
+                _ => "actuator_lag",
+            };
+            Err(usage(format!("{name}: {message}")))
+        }
+        None => Ok(d),
     }
 }
 

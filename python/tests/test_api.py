@@ -481,6 +481,35 @@ def test_arm_compare_is_synth_compare():
         spec.compare(design, model_error=np.ones((3, 3)))
 
 
+def test_arm_compare_with_dynamics_and_trajectories(tmp_path):
+    """`ArmSpec.compare` on an arm with its own dynamics is `synth compare --mode-frequency
+    --mode-damping`, number for number (the shipped fast design thrown off by a 7-Hz mode);
+    its trajectories are the rows `synth simulate --csv` writes, bit for bit; bad dynamics
+    raise `UsageError`."""
+    spec = arcsynth.ArmSpec.load("specs/two_section_line.toml")
+    design = arcsynth.ArmDesign.load("generated/gains/two_section_line.gains.toml", spec)
+    runs = spec.compare(design, mode_frequency=7, mode_damping=0.27, trajectory=True)
+    flags = ("--mode-frequency", "7", "--mode-damping", "0.27")
+    cli = cli_json("compare", "specs/two_section_line.toml", "--json", *flags)["runs"]
+    for r, c in zip(runs, cli):
+        assert (r["final_error"], r["iae"], r["max_error"]) == (c["final_error"], c["iae"], c["max_error"])
+    assert runs[0]["max_error"] > 10 * cli_json(
+        "compare", "specs/two_section_line.toml", "--json")["runs"][0]["max_error"]
+    csv = tmp_path / "run.csv"
+    cli_json("simulate", "specs/two_section_line.toml", "--json", *flags, "--csv", str(csv))
+    header = csv.read_text().splitlines()[0].split(",")
+    fuzzy = runs[0]
+    assert fuzzy["columns"] == header
+    assert fuzzy["trajectory"].shape == (fuzzy["ticks"], 1 + 12 + 12)
+    assert np.array_equal(fuzzy["trajectory"], np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2))
+    for bad in (dict(mode_frequency=7), dict(mode_frequency=7, mode_damping=0), dict(actuator_lag=-1)):
+        with pytest.raises(arcsynth.UsageError):
+            spec.compare(design, **bad)
+    with pytest.raises(arcsynth.UsageError) as long:
+        spec.compare(design, mode_frequency=1e4, mode_damping=10)
+    assert "substeps" in str(long.value)
+
+
 def test_arm_solve_and_errors(tmp_path):
     """`ArmSpec.solve` is `synth solve`'s work: the catheter's design is proved as the
     shipped file records (the same gains, bit for bit); a bad arm spec raises `SpecError`

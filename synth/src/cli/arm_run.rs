@@ -14,7 +14,7 @@ use crate::gains::arm::ArmGainsFile;
 use crate::imperfections::ArmImperfections;
 use crate::plot::{Point, Trace};
 use crate::scenario::arm::{Plan, recorded, runs};
-use crate::sim::arm::{ArmRun, ArmSample, Law, MAX_SUBSTEPS, Task, run_observed};
+use crate::sim::arm::{ArmRun, ArmSample, Law, Task, run_observed};
 use crate::sim::thinned::Thinned;
 use crate::spec::{ArmSimulation, ArmSpec};
 
@@ -25,16 +25,14 @@ fn refused(args: &LoopArgs) -> Option<&'static str> {
         .then_some("--rate: an arm's run is sampled at its spec's synthesis.sample_rate_hz")
 }
 
-/// Refuses a run whose integration would take more than [`MAX_SUBSTEPS`] substeps (a fast
-/// mode or a short lag over a long run), before it starts.
+/// Refuses a run whose integration would take too long, before it starts.
 fn affordable(task: &Task<'_>) -> Result<(), CliError> {
-    let work = crate::sim::arm::substeps(task);
-    if work > MAX_SUBSTEPS {
-        return Err(CliError::Usage(format!(
-            "--mode-frequency, --mode-damping, --actuator-lag: expected at most {MAX_SUBSTEPS:.0} integration substeps, found {work:.0} (the mode's and the lag's time constants need steps under half of them): shorten simulation.duration or give a slower mode or a longer lag"
-        )));
+    match crate::sim::arm::too_long(task) {
+        Some(why) => Err(CliError::Usage(format!(
+            "--mode-frequency, --mode-damping, --actuator-lag: {why}"
+        ))),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// One value for every entry, or `n`.
@@ -210,30 +208,13 @@ fn report(
     Ok(verdict)
 }
 
-/// The CSV's first line: time, every section's end, the reference, the tendon lengths and
-/// the motors' speeds.
+/// The CSV's first line ([`crate::sim::arm::columns`]).
 fn csv_header(task: usize, tendons: usize) -> String {
-    let axes = |suffix: &'static str| {
-        (0..task).map(move |i| format!("{}{}{suffix}", ["x", "y", "z"][i % 3], i / 3 + 1))
-    };
-    let tendon = |prefix: &'static str| (1..=tendons).map(move |k| format!("{prefix}{k}"));
-    let names: Vec<String> = std::iter::once("t".to_string())
-        .chain(axes(""))
-        .chain(axes("_r"))
-        .chain(tendon("u"))
-        .chain(tendon("du"))
-        .collect();
-    names.join(",") + "\n"
+    crate::sim::arm::columns(task, tendons).join(",") + "\n"
 }
 
 fn csv_row(s: &ArmSample) -> String {
-    let row: Vec<String> = std::iter::once(s.t)
-        .chain(s.eta.iter().copied())
-        .chain(s.eta_r.iter().copied())
-        .chain(s.lengths.iter().copied())
-        .chain(s.speeds.iter().copied())
-        .map(|v| format!("{v:e}"))
-        .collect();
+    let row: Vec<String> = s.row().iter().map(|v| format!("{v:e}")).collect();
     row.join(",") + "\n"
 }
 

@@ -347,6 +347,17 @@ pub fn substeps(task: &Task) -> f64 {
     ticks * Layout::of(task).substeps(task.period) as f64
 }
 
+/// Why a run of `task` would take more than [`MAX_SUBSTEPS`] substeps (a fast mode or a
+/// short lag over a long run), if it would.
+pub fn too_long(task: &Task) -> Option<String> {
+    let work = substeps(task);
+    (work > MAX_SUBSTEPS).then(|| {
+        format!(
+            "expected at most {MAX_SUBSTEPS:.0} integration substeps, found {work:.0} (the mode's and the lag's time constants need steps under half of them): shorten simulation.duration or give a slower mode or a longer lag"
+        )
+    })
+}
+
 /// The real loop's state between ticks: the noise generator, the plays and the measured
 /// history.
 struct RealLoop<'a> {
@@ -500,6 +511,34 @@ pub struct ArmSample {
     /// The speeds the motors hold over the tick (m/s; limited, clamped, zero before the
     /// start-up delay; a tendon's play may hold it still for part of the tick).
     pub speeds: Vec<f64>,
+}
+
+impl ArmSample {
+    /// The tick as one row of numbers, in the order of [`columns`].
+    pub fn row(&self) -> Vec<f64> {
+        std::iter::once(self.t)
+            .chain(self.eta.iter().copied())
+            .chain(self.eta_r.iter().copied())
+            .chain(self.lengths.iter().copied())
+            .chain(self.speeds.iter().copied())
+            .collect()
+    }
+}
+
+/// The names of a tick's numbers for an arm of `task` coordinates and `tendons` tendons:
+/// `t`, every section's end `x1, y1, z1, ..., zS`, the reference `x1_r, ..., zS_r`, the
+/// tendon lengths `u1..un` and the motors' speeds `du1..dun` (`synth simulate --csv`).
+pub fn columns(task: usize, tendons: usize) -> Vec<String> {
+    let axes = |suffix: &'static str| {
+        (0..task).map(move |i| format!("{}{}{suffix}", ["x", "y", "z"][i % 3], i / 3 + 1))
+    };
+    let tendon = |prefix: &'static str| (1..=tendons).map(move |k| format!("{prefix}{k}"));
+    std::iter::once("t".to_string())
+        .chain(axes(""))
+        .chain(axes("_r"))
+        .chain(tendon("u"))
+        .chain(tendon("du"))
+        .collect()
 }
 
 /// A consumer of a run's ticks; its error stops the run.
