@@ -36,3 +36,4 @@ pub mod prototype_line;
 pub mod prototype_realistic;
 pub mod prototype_realistic_pi;
 pub mod two_section_line;
+pub mod two_section_line_slow;
