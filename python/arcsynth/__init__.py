@@ -631,8 +631,9 @@ class ArmSpec:
         ``final_error``, ``max_error``, ``iae``, ``max_speed``, ``max_inconsistent``,
         ``ticks``, ``stopped``). ``model_error`` (3 S x 3 S, the law's rates) replaces the
         spec's; ``np.zeros`` or ``[]`` runs the arm's own kinematics. ``mode_frequency``
-        (Hz) with ``mode_damping``, and ``actuator_lag`` (s), run it with its own dynamics
-        (docs/dynamics.md, "An arm of several sections"), as the flags of the same names.
+        (Hz) with ``mode_damping``, and ``actuator_lag`` (s), replace the spec's
+        ``[simulation.dynamics]`` (docs/dynamics.md, "An arm of several sections"), as the
+        flags of the same names do.
         With ``trajectory``, each dict also has ``trajectory``, an array of one row per
         control tick (evenly thinned past 65,536), and ``columns``, the names of its
         columns as ``synth simulate --csv`` writes them."""

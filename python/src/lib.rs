@@ -633,9 +633,9 @@ impl ArmSpec {
     }
 
     /// `synth compare`'s runs of `design` with the spec's `[simulation]` (its model error
-    /// replaced by `model_error`, `3 S x 3 S` row by row, when given; empty for none), on an
-    /// arm with a bending mode `(frequency Hz, damping ratio)` and an actuator lag (s) when
-    /// given, as JSON: one entry per law, each with its ticks (`trajectory`, rows in the
+    /// replaced by `model_error`, `3 S x 3 S` row by row, when given; empty for none), its
+    /// `[simulation.dynamics]` replaced by a bending mode `(frequency Hz, damping ratio)` and
+    /// an actuator lag (s) where given, as JSON: one entry per law, each with its ticks (`trajectory`, rows in the
     /// order of `columns`, evenly thinned past 65,536) when `record`.
     #[pyo3(signature = (design, model_error=None, mode=None, actuator_lag=None, record=false))]
     fn compare(
@@ -650,7 +650,7 @@ impl ArmSpec {
         if let Some(d) = model_error {
             sim.model_error = self.model_error(&d)?;
         }
-        sim.dynamics = dynamics(mode, actuator_lag)?;
+        sim.dynamics = dynamics(sim.dynamics, mode, actuator_lag)?;
         let no_rate = || {
             usage("an arm's run is sampled at the control rate: the spec has no synthesis.sample_rate_hz".into())
         };
@@ -702,14 +702,20 @@ impl ArmSpec {
     }
 }
 
-/// The arm's dynamics of a run from Python's arguments, checked as the flags are.
-fn dynamics(mode: Option<(f64, f64)>, actuator_lag: Option<f64>) -> PyResult<ArmDynamics> {
+/// The spec's dynamics `base` with Python's arguments over it, checked as the flags are.
+fn dynamics(
+    base: ArmDynamics,
+    mode: Option<(f64, f64)>,
+    actuator_lag: Option<f64>,
+) -> PyResult<ArmDynamics> {
     let d = ArmDynamics {
-        mode: mode.map(|(frequency_hz, damping_ratio)| Mode {
-            frequency_hz,
-            damping_ratio,
-        }),
-        actuator_lag: actuator_lag.unwrap_or(0.0),
+        mode: mode
+            .map(|(frequency_hz, damping_ratio)| Mode {
+                frequency_hz,
+                damping_ratio,
+            })
+            .or(base.mode),
+        actuator_lag: actuator_lag.unwrap_or(base.actuator_lag),
     };
     match d.problems().first() {
         Some((field, message)) => {

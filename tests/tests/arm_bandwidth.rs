@@ -25,6 +25,7 @@ fn shipped(name: &str) -> (ArmSpec, ArmGainsFile) {
 fn largest_error(spec: &ArmSpec, file: &ArmGainsFile, mode: bool) -> f64 {
     let mut sim = ArmSimulation {
         duration: 10.0,
+        dynamics: ArmDynamics::NONE,
         ..spec.simulation.clone()
     };
     if mode {
@@ -74,6 +75,72 @@ fn the_bound_is_checked_recorded_and_stated() {
         "{}",
         verdict.worst
     );
+}
+
+#[test]
+fn its_simulation_has_the_mode_and_the_flags_override_it() {
+    let (slow, _) = shipped("two_section_line_slow");
+    let mode = slow
+        .simulation
+        .dynamics
+        .mode
+        .expect("[simulation.dynamics]");
+    assert_eq!((mode.frequency_hz, mode.damping_ratio), (7.0, 0.27));
+    let p = spec("two_section_line_slow.toml");
+    let json = |extra: &[&str]| {
+        let mut args = vec![
+            "simulate",
+            p.to_str().unwrap(),
+            "--json",
+            "--controller",
+            "jacobian-closed",
+        ];
+        args.extend_from_slice(extra);
+        let run = synth(&args);
+        assert_eq!(run.code, exit::OK, "{}", run.stderr);
+        run.stdout
+    };
+    let spec_mode = json(&[]);
+    assert_eq!(
+        spec_mode,
+        json(&["--mode-frequency", "7", "--mode-damping", "0.27"])
+    );
+    assert_ne!(spec_mode, json(&["--no-dynamics"]));
+    assert_ne!(spec_mode, json(&["--mode-frequency", "9"]));
+}
+
+/// A bad `[simulation.dynamics]` is refused at its field.
+#[test]
+fn a_bad_dynamics_table_is_located() {
+    let text = std::fs::read_to_string(spec("two_section_line_slow.toml")).unwrap();
+    for (from, to, field) in [
+        (
+            "damping_ratio = 0.27 }",
+            "damping_ratio = 0.0 }",
+            "simulation.dynamics.damping_ratio",
+        ),
+        (
+            ", damping_ratio = 0.27 }",
+            " }",
+            "simulation.dynamics.damping_ratio",
+        ),
+        (
+            "frequency_hz = 7.0",
+            "frequency_hz = 1e9",
+            "simulation.dynamics.frequency_hz",
+        ),
+        (
+            "frequency_hz = 7.0,",
+            "frequency_hz = 7.0, actuator_lag = -1.0,",
+            "simulation.dynamics.actuator_lag",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let bad = text.replacen(from, to, 1);
+        let err = ArmSpec::parse(std::path::Path::new("bad.toml"), bad).unwrap_err();
+        let shown = err.to_string();
+        assert!(shown.contains(&format!("field `{field}`")), "{to}: {shown}");
+    }
 }
 
 #[test]

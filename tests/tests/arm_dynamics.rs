@@ -3,7 +3,8 @@
 //! of the tendon speeds. A stiff arm and a fast motor run as the kinematic plant does; a slow
 //! mode breaks `two_section_line`'s fast kinematic design while the slow Jacobian baseline
 //! holds (the certificate is the kinematic plant's, and says so). The flags are checked and
-//! the work is bounded before any run.
+//! the work is bounded before any run (a spec's own `[simulation.dynamics]`:
+//! `tests/tests/arm_bandwidth.rs`).
 //!
 //! `cargo test -p arcsynth-tests --test arm_dynamics -- --nocapture` prints the runs.
 
@@ -110,11 +111,16 @@ fn the_flags_are_checked_and_the_work_bounded_before_the_run() {
     };
     let r = run(&["--mode-frequency", "10"]);
     assert_eq!(r.code, exit::USAGE, "{}", r.stderr);
-    assert!(r.stderr.contains("give --mode-damping"), "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("give --mode-damping (the spec has no simulation.dynamics mode)"),
+        "{}",
+        r.stderr
+    );
     let r = run(&["--mode-frequency", "7", "--mode-damping", "0"]);
     assert_eq!(r.code, exit::USAGE, "{}", r.stderr);
-    assert!(r.stderr.contains("--mode-damping: "), "{}", r.stderr);
-    assert!(!r.stderr.contains("manipulator.dynamics"), "{}", r.stderr);
+    let at = "--mode-damping (or simulation.dynamics.damping_ratio): ";
+    assert!(r.stderr.contains(at), "{}", r.stderr);
     // A 10 kHz mode over 30 s at 40 Hz needs 75 million substeps: refused at once.
     let r = run(&["--mode-frequency", "10000", "--mode-damping", "10"]);
     assert_eq!(r.code, exit::USAGE, "{}", r.stderr);

@@ -61,7 +61,7 @@ fn simulation(spec: &ArmSpec, args: &LoopArgs) -> Result<ArmSimulation, CliError
     i.backlash = args.backlash.unwrap_or(i.backlash);
     i.start_delay = args.start_delay.unwrap_or(i.start_delay);
     i.seed = args.seed.unwrap_or(i.seed);
-    sim.dynamics = super::simulate::dynamics_over(sim.dynamics, args, None)?;
+    sim.dynamics = super::simulate::dynamics_over(sim.dynamics, args, "simulation.dynamics")?;
     let problems = crate::spec::imperfection_problems(i, sim.duration);
     if let Some((field, message)) = problems.first() {
         let name = field.rsplit('.').next().unwrap_or(field);
@@ -130,6 +130,8 @@ struct Simulated<'a> {
     model_error: bool,
     #[serde(skip_serializing_if = "Option::is_none")]
     imperfections: Option<&'a ArmImperfections>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    dynamics: Option<&'a crate::dynamics::ArmDynamics>,
     runs: Vec<Named<'a>>,
 }
 
@@ -172,6 +174,7 @@ fn report(
             duration: sim.duration,
             model_error: sim.model_error.is_some(),
             imperfections,
+            dynamics: (!sim.dynamics.is_none()).then_some(&sim.dynamics),
             runs: rows
                 .iter()
                 .map(|(c, run)| Named { controller: c, run })
@@ -180,7 +183,7 @@ fn report(
         return Ok(verdict);
     }
     let mut text = format!(
-        "arm spec `{}`, {} s, control sampled at {rate} Hz, {}{}\n",
+        "arm spec `{}`, {} s, control sampled at {rate} Hz, {}{}{}\n",
         spec.name,
         sim.duration,
         if sim.model_error.is_some() {
@@ -192,6 +195,11 @@ fn report(
             ", with the real loop's imperfections"
         } else {
             ""
+        },
+        if sim.dynamics.is_none() {
+            String::new()
+        } else {
+            format!(", on an arm with {}", sim.dynamics.describe())
         }
     );
     for (c, r) in rows {

@@ -170,23 +170,19 @@ fn imperfections(spec: &Spec, args: &LoopArgs) -> Result<sim::Imperfections, Cli
 
 /// The spec's arm dynamics with the flags' overrides, checked.
 fn dynamics(spec: &Spec, args: &LoopArgs) -> Result<ArmDynamics, CliError> {
-    dynamics_over(spec.dynamics, args, Some("manipulator.dynamics"))
+    dynamics_over(spec.dynamics, args, "manipulator.dynamics")
 }
 
-/// `base` (the spec's dynamics, found at `at` when it has a field for them) with the
-/// flags' overrides, checked.
+/// `base` (the spec's dynamics, its table at `at`) with the flags' overrides, checked.
 pub(super) fn dynamics_over(
     base: ArmDynamics,
     args: &LoopArgs,
-    at: Option<&str>,
+    at: &str,
 ) -> Result<ArmDynamics, CliError> {
     if args.no_dynamics {
         return Ok(ArmDynamics::NONE);
     }
-    let none = at.map_or_else(
-        || " (an arm's spec has no dynamics: the flags give them)".to_string(),
-        |f| format!(" (the spec has no {f} mode)"),
-    );
+    let none = format!(" (the spec has no {at} mode)");
     let mut d = base;
     let given = (args.mode_frequency, args.mode_damping);
     d.mode = match (d.mode, given) {
@@ -217,8 +213,9 @@ pub(super) fn dynamics_over(
             "damping_ratio" => "mode-damping",
             _ => "actuator-lag",
         };
-        let or = at.map_or_else(String::new, |f| format!(" (or {f}.{field})"));
-        return Err(CliError::Usage(format!("--{flag}{or}: {message}")));
+        return Err(CliError::Usage(format!(
+            "--{flag} (or {at}.{field}): {message}"
+        )));
     }
     Ok(d)
 }

@@ -253,6 +253,7 @@ pub(super) struct RawArmSimulation {
     pub(super) sensor: RawArmSensor,
     pub(super) actuator: RawArmActuator,
     pub(super) seed: u64,
+    pub(super) dynamics: Option<RawDynamics>,
 }
 
 impl Default for RawArmSimulation {
@@ -265,6 +266,7 @@ impl Default for RawArmSimulation {
             sensor: RawArmSensor::default(),
             actuator: RawArmActuator::default(),
             seed: 0,
+            dynamics: None,
         }
     }
 }

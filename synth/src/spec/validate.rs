@@ -105,7 +105,7 @@ pub(super) fn validate(path: &Path, source: &str, raw: RawSpec, p: &mut Problems
         }
     }
     let simulation = simulation(&raw.simulation, r.initial, ws, p);
-    let dynamics = dynamics(raw.manipulator.dynamics.as_ref(), p);
+    let dynamics = dynamics(raw.manipulator.dynamics.as_ref(), "manipulator.dynamics", p);
 
     // Everything below needs the kinematics and the memberships.
     let manipulator = manipulator?;
@@ -199,8 +199,9 @@ fn feedforward_fit(
     }
 }
 
-/// `[manipulator.dynamics]`: a mode needs its frequency and its damping ratio.
-fn dynamics(raw: Option<&RawDynamics>, p: &mut Problems) -> ArmDynamics {
+/// The arm's dynamics at the table `at` (`[manipulator.dynamics]`, or an arm's
+/// `[simulation.dynamics]`): a mode needs its frequency and its damping ratio.
+pub(super) fn dynamics(raw: Option<&RawDynamics>, at: &str, p: &mut Problems) -> ArmDynamics {
     let Some(raw) = raw else {
         return ArmDynamics::NONE;
     };
@@ -217,7 +218,7 @@ fn dynamics(raw: Option<&RawDynamics>, p: &mut Problems) -> ArmDynamics {
                 ("frequency_hz", "damping_ratio")
             };
             p.add(
-                format!("manipulator.dynamics.{field}"),
+                format!("{at}.{field}"),
                 format!("a bending mode needs both frequency_hz and damping_ratio: {other} is given, {field} is missing"),
             );
             None
@@ -228,7 +229,7 @@ fn dynamics(raw: Option<&RawDynamics>, p: &mut Problems) -> ArmDynamics {
         actuator_lag: raw.actuator_lag,
     };
     for (field, message) in d.problems() {
-        p.add(format!("manipulator.dynamics.{field}"), message);
+        p.add(format!("{at}.{field}"), message);
     }
     d
 }

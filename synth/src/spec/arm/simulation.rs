@@ -28,8 +28,9 @@ pub struct ArmSimulation {
     pub jacobian_gain: Vec<f64>,
     /// The real loop's imperfections.
     pub imperfections: ArmImperfections,
-    /// The arm's own dynamics (docs/dynamics.md): none from a spec, the flags'
-    /// `--mode-frequency`, `--mode-damping` and `--actuator-lag`.
+    /// The arm's own dynamics (docs/dynamics.md, "An arm of several sections"):
+    /// `[simulation.dynamics]`, which the flags `--mode-frequency`, `--mode-damping` and
+    /// `--actuator-lag` override.
     pub dynamics: crate::dynamics::ArmDynamics,
 }
 
@@ -110,7 +111,7 @@ pub(in crate::spec) fn simulation(
         model_error,
         jacobian_gain,
         imperfections,
-        dynamics: crate::dynamics::ArmDynamics::NONE,
+        dynamics: crate::spec::validate::dynamics(raw.dynamics.as_ref(), "simulation.dynamics", p),
     }
 }
 
