@@ -188,3 +188,57 @@ fn the_outputs_refuse_an_input_and_a_failed_write_leaves_nothing() {
         .collect();
     assert_eq!(names.len(), 1, "stray files: {names:?}");
 }
+
+#[test]
+fn compare_runs_more_designs_of_the_arms_own_spec() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec_path = spec("two_section_line.toml");
+    let copy = dir.path().join("copy.gains.toml");
+    std::fs::copy(gains("two_section_line"), &copy).unwrap();
+    let svg = dir.path().join("all.svg");
+    let run = synth(&[
+        "compare",
+        s(&spec_path),
+        "--design",
+        s(&gains("two_section_line")),
+        "--gains",
+        s(&copy),
+        "--json",
+        "--plot",
+        s(&svg),
+    ]);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    let runs = v["runs"].as_array().unwrap();
+    let names: Vec<&str> = runs
+        .iter()
+        .map(|r| r["controller"].as_str().unwrap())
+        .collect();
+    let extra = format!("fuzzy ({})", copy.display());
+    assert_eq!(names, ["fuzzy", &extra, "jacobian-closed", "jacobian-open"]);
+    // The same gains from another file run the same, number for number.
+    assert_eq!(runs[0]["final_error"], runs[1]["final_error"]);
+    assert_eq!(runs[0]["iae"], runs[1]["iae"]);
+    // Four laws in the figure: 4 x (2 + 2) paths, the references, 4 errors, 4 x 6 tendons.
+    let figure = std::fs::read_to_string(&svg).unwrap();
+    assert_eq!(figure.matches("<polyline").count(), 4 * 4 + 4 + 4 + 4 * 6);
+    // Gains of another spec are refused at their field; another spec's designs at the flag.
+    let other = gains("catheter4");
+    let run = synth(&[
+        "compare",
+        s(&spec_path),
+        "--design",
+        s(&gains("two_section_line")),
+        "--gains",
+        s(&other),
+    ]);
+    assert_eq!(run.code, exit::INVALID_SPEC, "{}", run.stderr);
+    assert!(run.stderr.contains("design.spec_name"), "{}", run.stderr);
+    let run = synth(&[
+        "compare",
+        s(&spec_path),
+        "--with",
+        s(&spec("catheter4.toml")),
+    ]);
+    assert_eq!(run.code, exit::USAGE, "{}", run.stderr);
+}

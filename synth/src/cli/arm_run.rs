@@ -13,7 +13,7 @@ use crate::dense::Matrix;
 use crate::gains::arm::ArmGainsFile;
 use crate::imperfections::ArmImperfections;
 use crate::plot::{Point, Trace};
-use crate::scenario::arm::{Plan, recorded, runs};
+use crate::scenario::arm::{Plan, compared};
 use crate::sim::arm::{ArmRun, ArmSample, Law, Task, run_observed};
 use crate::sim::thinned::Thinned;
 use crate::spec::{ArmSimulation, ArmSpec};
@@ -322,8 +322,8 @@ pub(super) fn simulate(
     report(&spec, &sim, std::slice::from_ref(&row), json, io)
 }
 
-/// `synth compare` of the arm spec at `path`: the fuzzy law of its gains file and both
-/// baselines.
+/// `synth compare` of the arm spec at `path`: the fuzzy law of its gains file, of every
+/// `--gains` file, and both baselines.
 /// `spec` is the spec's path and text; `run` the flags, `--json`, and the path of `--plot`.
 pub(super) fn compare(
     spec: (&Path, String),
@@ -331,30 +331,37 @@ pub(super) fn compare(
     (args, json, plot): (&LoopArgs, bool, Option<&Path>),
     io: &mut Io<'_>,
 ) -> Result<Verdict, CliError> {
-    if !designs.extra.is_empty() || !designs.with.is_empty() {
+    if !designs.with.is_empty() {
         return Err(CliError::Usage(
-            "--gains, --with: an arm given by [[section]] compares its one design with the baselines (more designs not yet)".into(),
+            "--with: an arm given by [[section]] compares the designs of its own spec (its gains file and --gains), not another spec's".into(),
         ));
     }
     let path = spec.0.to_path_buf();
     let (spec, sim) = set_up(spec, args)?;
     let (file, gains_path) = gains(&spec, designs.design)?;
+    let mut files = vec![("fuzzy".to_string(), file)];
+    let mut inputs = vec![path, gains_path];
+    for g in designs.extra {
+        let name = format!("fuzzy ({})", crate::diag::shown(g));
+        files.push((name, ArmGainsFile::load_for(g, &spec)?));
+        inputs.push(g.clone());
+    }
     let plan = Plan::new(&spec, &sim).ok_or_else(|| CliError::Failure("no rate".into()))?;
     affordable(&plan.task(&spec, &sim))?;
-    crate::output::check_targets(plot, &[path.clone(), gains_path.clone()])?;
-    let inputs = [path.as_path(), gains_path.as_path()];
-    let no_rate = || CliError::Failure("no rate".into());
-    let Some(p) = plot else {
-        let rows = runs(&spec, &sim, &file).ok_or_else(no_rate)?;
-        return report(&spec, &sim, &rows, json, io);
-    };
-    let recorded = recorded(&spec, &sim, &file).ok_or_else(no_rate)?;
-    let ticks: Vec<(&str, &[ArmSample])> = recorded
-        .iter()
-        .map(|(name, (_, t))| (*name, t.as_slice()))
+    crate::output::check_targets(plot, &inputs)?;
+    let named: Vec<(&str, &ArmGainsFile)> = files.iter().map(|(n, f)| (n.as_str(), f)).collect();
+    let rows = compared(&spec, &sim, &named, plot.is_some())
+        .ok_or_else(|| CliError::Failure("no rate".into()))?;
+    if let Some(p) = plot {
+        let ticks: Vec<(&str, &[ArmSample])> = (rows.iter())
+            .map(|(name, (_, t))| (name.as_str(), t.as_slice()))
+            .collect();
+        let title = format!("{}: controllers compared", spec.name);
+        let ins: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+        crate::output::write_file(p, figure(&title, &ticks), &ins)?;
+    }
+    let rows: Vec<(&str, ArmRun)> = (rows.iter())
+        .map(|(name, (run, _))| (name.as_str(), run.clone()))
         .collect();
-    let title = format!("{}: controllers compared", spec.name);
-    crate::output::write_file(p, figure(&title, &ticks), &inputs)?;
-    let rows = recorded.map(|(name, (run, _))| (name, run));
     report(&spec, &sim, &rows, json, io)
 }

@@ -68,7 +68,10 @@ pub fn runs(
     sim: &ArmSimulation,
     file: &ArmGainsFile,
 ) -> Option<[(&'static str, ArmRun); 3]> {
-    compared(spec, sim, file, run)
+    let all = compared(spec, sim, &[("fuzzy", file)], false)?;
+    let [a, b, c]: [_; 3] = all.try_into().ok()?;
+    let named = |n: usize, (_, (run, _)): (String, Recorded)| (LAWS[n], run);
+    Some([named(0, a), named(1, b), named(2, c)])
 }
 
 /// The same runs with their ticks, evenly thinned (for a plot).
@@ -77,31 +80,48 @@ pub fn recorded(
     sim: &ArmSimulation,
     file: &ArmGainsFile,
 ) -> Option<[(&'static str, Recorded); 3]> {
-    compared(spec, sim, file, run_recorded)
+    let all = compared(spec, sim, &[("fuzzy", file)], true)?;
+    let [a, b, c]: [_; 3] = all.try_into().ok()?;
+    Some([(LAWS[0], a.1), (LAWS[1], b.1), (LAWS[2], c.1)])
 }
 
-/// `go` of every law of the comparison, by name.
-fn compared<T>(
+/// The names of one design's comparison, in order.
+const LAWS: [&str; 3] = ["fuzzy", "jacobian-closed", "jacobian-open"];
+
+/// The fuzzy law of every named gains file of `designs`, then both baselines, by name; each
+/// with its ticks (evenly thinned) when `record`, none otherwise. `None` without a control
+/// rate.
+pub fn compared(
     spec: &ArmSpec,
     sim: &ArmSimulation,
-    file: &ArmGainsFile,
-    go: impl Fn(&Task, &Law) -> T,
-) -> Option<[(&'static str, T); 3]> {
+    designs: &[(&str, &ArmGainsFile)],
+    record: bool,
+) -> Option<Vec<(String, Recorded)>> {
     let plan = Plan::new(spec, sim)?;
     let task = plan.task(spec, sim);
-    let [f, k, g] = file.gains();
+    let go = |law: &Law| {
+        if record {
+            run_recorded(&task, law)
+        } else {
+            (run(&task, law), Vec::new())
+        }
+    };
+    let mut out: Vec<(String, Recorded)> = designs
+        .iter()
+        .map(|(name, file)| {
+            let [f, k, g] = file.gains();
+            (
+                name.to_string(),
+                go(&Law::Fuzzy {
+                    f: &f,
+                    g: &g,
+                    k: &k,
+                }),
+            )
+        })
+        .collect();
     let gain = &sim.jacobian_gain;
-    let laws = [
-        (
-            "fuzzy",
-            Law::Fuzzy {
-                f: &f,
-                g: &g,
-                k: &k,
-            },
-        ),
-        ("jacobian-closed", Law::ClosedLoopJacobian { gain }),
-        ("jacobian-open", Law::OpenLoopJacobian),
-    ];
-    Some(laws.map(|(name, law)| (name, go(&task, &law))))
+    out.push((LAWS[1].into(), go(&Law::ClosedLoopJacobian { gain })));
+    out.push((LAWS[2].into(), go(&Law::OpenLoopJacobian)));
+    Some(out)
 }
