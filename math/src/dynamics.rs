@@ -32,9 +32,14 @@ impl Mode {
 
     /// The tip's acceleration, eq. (D1): `omega^2 (eta_c - eta) - 2 zeta omega eta'`.
     pub fn acceleration(&self, commanded: &Vec3, tip: &Vec3, tip_rate: &Vec3) -> Vec3 {
+        [0, 1, 2].map(|i| self.acceleration_of(commanded[i], tip[i], tip_rate[i]))
+    }
+
+    /// Eq. (D1) on one coordinate: `omega^2 (c - p) - 2 zeta omega p'` for the commanded
+    /// `c`, the position `p` and its rate `p'` (any number of coordinates, one at a time).
+    pub fn acceleration_of(&self, commanded: f64, position: f64, rate: f64) -> f64 {
         let w = self.omega();
-        [0, 1, 2]
-            .map(|i| w * w * (commanded[i] - tip[i]) - 2.0 * self.damping_ratio * w * tip_rate[i])
+        w * w * (commanded - position) - 2.0 * self.damping_ratio * w * rate
     }
 }
 

@@ -222,7 +222,7 @@ fn compare_runs_more_designs_of_the_arms_own_spec() {
     // Four laws in the figure: 4 x (2 + 2) paths, the references, 4 errors, 4 x 6 tendons.
     let figure = std::fs::read_to_string(&svg).unwrap();
     assert_eq!(figure.matches("<polyline").count(), 4 * 4 + 4 + 4 + 4 * 6);
-    // Gains of another spec are refused at their field; another spec's designs at the flag.
+    // Gains of another spec are refused at their field.
     let other = gains("catheter4");
     let run = synth(&[
         "compare",
@@ -234,11 +234,55 @@ fn compare_runs_more_designs_of_the_arms_own_spec() {
     ]);
     assert_eq!(run.code, exit::INVALID_SPEC, "{}", run.stderr);
     assert!(run.stderr.contains("design.spec_name"), "{}", run.stderr);
-    let run = synth(&[
-        "compare",
-        s(&spec_path),
-        "--with",
-        s(&spec("catheter4.toml")),
-    ]);
+}
+
+#[test]
+fn compare_runs_another_specs_design_on_the_same_plant_only() {
+    let slow = spec("two_section_line_slow.toml");
+    let line = spec("two_section_line.toml");
+    let (sg, lg) = (gains("two_section_line_slow"), gains("two_section_line"));
+    let with = |extra: &[&str]| {
+        let mut args = vec!["compare", s(&slow), "--design", s(&sg), "--with", s(&line)];
+        args.extend(["--with-gains", s(&lg), "--json"]);
+        args.extend_from_slice(extra);
+        synth(&args)
+    };
+    // two_section_line_slow's [simulation] has a 7-Hz mode, two_section_line's none.
+    let run = with(&[]);
     assert_eq!(run.code, exit::USAGE, "{}", run.stderr);
+    assert!(
+        run.stderr.contains("a different [simulation]"),
+        "{}",
+        run.stderr
+    );
+    // With the same dynamics from the flags, both designs run on the 7-Hz arm: the slow one
+    // holds, the fast one is thrown off, each as its own compare has it.
+    let flags = ["--mode-frequency", "7", "--mode-damping", "0.27"];
+    let run = with(&flags);
+    assert_eq!(run.code, exit::OK, "{}", run.stderr);
+    let v: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    let runs = v["runs"].as_array().unwrap();
+    let expected = format!("fuzzy ({})", lg.display());
+    assert_eq!(runs[1]["controller"], expected.as_str());
+    let alone = synth(&[
+        "compare",
+        s(&line),
+        "--design",
+        s(&lg),
+        "--json",
+        flags[0],
+        flags[1],
+        flags[2],
+        flags[3],
+    ]);
+    let alone: serde_json::Value = serde_json::from_str(&alone.stdout).unwrap();
+    assert_eq!(runs[1]["iae"], alone["runs"][0]["iae"]);
+    assert!(runs[0]["max_error"].as_f64().unwrap() < 4.25e-3);
+    assert!(runs[1]["max_error"].as_f64().unwrap() > 0.1);
+    // Another arm, or a spec of one section, is refused at the flag.
+    for other in ["catheter4.toml", "paper_line.toml"] {
+        let o = spec(other);
+        let run = synth(&["compare", s(&slow), "--design", s(&sg), "--with", s(&o)]);
+        assert_eq!(run.code, exit::USAGE, "{other}: {}", run.stderr);
+    }
 }

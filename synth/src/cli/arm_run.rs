@@ -13,7 +13,7 @@ use crate::dense::Matrix;
 use crate::gains::arm::ArmGainsFile;
 use crate::imperfections::ArmImperfections;
 use crate::plot::{Point, Trace};
-use crate::scenario::arm::{Plan, compared};
+use crate::scenario::arm::{Plan, compared, fuzzy};
 use crate::sim::arm::{ArmRun, ArmSample, Law, Task, run_observed};
 use crate::sim::thinned::Thinned;
 use crate::spec::{ArmSimulation, ArmSpec};
@@ -322,8 +322,65 @@ pub(super) fn simulate(
     report(&spec, &sim, std::slice::from_ref(&row), json, io)
 }
 
+/// A `--with` spec's design: its name in the report, the spec, its run settings and its
+/// gains file.
+type Sibling = (String, ArmSpec, ArmSimulation, ArmGainsFile);
+
+/// The `--with` specs' designs, each checked to run on the same plant as `spec` (the arm,
+/// the reference, the control rate and `[simulation]` with the flags, equal field by
+/// field); their files join `inputs`.
+fn siblings(
+    (spec, sim): (&ArmSpec, &ArmSimulation),
+    designs: &Designs<'_>,
+    args: &LoopArgs,
+    inputs: &mut Vec<PathBuf>,
+) -> Result<Vec<Sibling>, CliError> {
+    let mut out = Vec::new();
+    for (k, other) in designs.with.iter().enumerate() {
+        let source = crate::diag::read_input(other, "spec")?;
+        let shown = crate::diag::shown(other);
+        if !crate::spec::arm::has_sections(&source) {
+            return Err(CliError::Usage(format!(
+                "--with {shown}: expected a spec of an arm given by [[section]], as the compared spec is"
+            )));
+        }
+        let (o, o_sim) = set_up((other, source), args)?;
+        let differs = [
+            (
+                o.model.arm != spec.model.arm,
+                "arm ([[section]] d, tendon_angles_deg)",
+            ),
+            (o.reference != spec.reference, "[reference]"),
+            (
+                o.synthesis.sample_rate_hz != spec.synthesis.sample_rate_hz,
+                "synthesis.sample_rate_hz",
+            ),
+            (
+                o_sim != *sim,
+                "[simulation] after the flags (its dynamics too: the flags can set both)",
+            ),
+        ];
+        if let Some((_, what)) = differs.iter().find(|(d, _)| *d) {
+            return Err(CliError::Usage(format!(
+                "--with {shown}: expected a design for the same plant as `{}`, found a different {what}",
+                spec.name
+            )));
+        }
+        let (file, g) = gains(&o, designs.with_gains.get(k).map(PathBuf::as_path))?;
+        inputs.extend([other.clone(), g.clone()]);
+        out.push((
+            format!("fuzzy ({})", crate::diag::shown(&g)),
+            o,
+            o_sim,
+            file,
+        ));
+    }
+    Ok(out)
+}
+
 /// `synth compare` of the arm spec at `path`: the fuzzy law of its gains file, of every
-/// `--gains` file, and both baselines.
+/// `--gains` file and of every `--with` spec's design (on the same plant), and both
+/// baselines.
 /// `spec` is the spec's path and text; `run` the flags, `--json`, and the path of `--plot`.
 pub(super) fn compare(
     spec: (&Path, String),
@@ -331,11 +388,6 @@ pub(super) fn compare(
     (args, json, plot): (&LoopArgs, bool, Option<&Path>),
     io: &mut Io<'_>,
 ) -> Result<Verdict, CliError> {
-    if !designs.with.is_empty() {
-        return Err(CliError::Usage(
-            "--with: an arm given by [[section]] compares the designs of its own spec (its gains file and --gains), not another spec's".into(),
-        ));
-    }
     let path = spec.0.to_path_buf();
     let (spec, sim) = set_up(spec, args)?;
     let (file, gains_path) = gains(&spec, designs.design)?;
@@ -346,12 +398,20 @@ pub(super) fn compare(
         files.push((name, ArmGainsFile::load_for(g, &spec)?));
         inputs.push(g.clone());
     }
-    let plan = Plan::new(&spec, &sim).ok_or_else(|| CliError::Failure("no rate".into()))?;
+    let others = siblings((&spec, &sim), designs, args, &mut inputs)?;
+    let no_rate = || CliError::Failure("no rate".into());
+    let plan = Plan::new(&spec, &sim).ok_or_else(no_rate)?;
     affordable(&plan.task(&spec, &sim))?;
     crate::output::check_targets(plot, &inputs)?;
     let named: Vec<(&str, &ArmGainsFile)> = files.iter().map(|(n, f)| (n.as_str(), f)).collect();
-    let rows = compared(&spec, &sim, &named, plot.is_some())
-        .ok_or_else(|| CliError::Failure("no rate".into()))?;
+    let mut rows = compared(&spec, &sim, &named, plot.is_some()).ok_or_else(no_rate)?;
+    let baselines = rows.split_off(rows.len() - 2);
+    for (name, o, o_sim, o_file) in &others {
+        let o_plan = Plan::new(o, o_sim).ok_or_else(no_rate)?;
+        let run = fuzzy(&o_plan.task(o, o_sim), o_file, plot.is_some());
+        rows.push((name.clone(), run));
+    }
+    rows.extend(baselines);
     if let Some(p) = plot {
         let ticks: Vec<(&str, &[ArmSample])> = (rows.iter())
             .map(|(name, (_, t))| (name.as_str(), t.as_slice()))

@@ -99,29 +99,38 @@ pub fn compared(
 ) -> Option<Vec<(String, Recorded)>> {
     let plan = Plan::new(spec, sim)?;
     let task = plan.task(spec, sim);
-    let go = |law: &Law| {
-        if record {
-            run_recorded(&task, law)
-        } else {
-            (run(&task, law), Vec::new())
-        }
-    };
     let mut out: Vec<(String, Recorded)> = designs
         .iter()
-        .map(|(name, file)| {
-            let [f, k, g] = file.gains();
-            (
-                name.to_string(),
-                go(&Law::Fuzzy {
-                    f: &f,
-                    g: &g,
-                    k: &k,
-                }),
-            )
-        })
+        .map(|(name, file)| (name.to_string(), fuzzy(&task, file, record)))
         .collect();
     let gain = &sim.jacobian_gain;
-    out.push((LAWS[1].into(), go(&Law::ClosedLoopJacobian { gain })));
-    out.push((LAWS[2].into(), go(&Law::OpenLoopJacobian)));
+    out.push((
+        LAWS[1].into(),
+        go(&task, &Law::ClosedLoopJacobian { gain }, record),
+    ));
+    out.push((LAWS[2].into(), go(&task, &Law::OpenLoopJacobian, record)));
     Some(out)
+}
+
+/// The fuzzy law of `file` on `task`, recorded or not.
+pub fn fuzzy(task: &Task, file: &ArmGainsFile, record: bool) -> Recorded {
+    let [f, k, g] = file.gains();
+    go(
+        task,
+        &Law::Fuzzy {
+            f: &f,
+            g: &g,
+            k: &k,
+        },
+        record,
+    )
+}
+
+/// `law` on `task`, with its ticks when `record`.
+fn go(task: &Task, law: &Law, record: bool) -> Recorded {
+    if record {
+        run_recorded(task, law)
+    } else {
+        (run(task, law), Vec::new())
+    }
 }

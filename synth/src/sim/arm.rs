@@ -307,9 +307,8 @@ impl Layout {
         }
         if let Some(m) = self.dynamics.mode {
             let (ends, rates) = (&x[n..2 * n], &x[2 * n..3 * n]);
-            let (w, z) = (m.omega(), m.damping_ratio);
             d.extend_from_slice(rates);
-            d.extend((0..n).map(|i| w * w * (pose[i] - ends[i]) - 2.0 * z * w * rates[i]));
+            d.extend((0..n).map(|i| m.acceleration_of(pose[i], ends[i], rates[i])));
         }
         if lag > 0.0 {
             d.extend(c.iter().zip(speeds).map(|(c, v)| (c - v) / lag));
