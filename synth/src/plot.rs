@@ -9,6 +9,7 @@
 use std::fmt::Write as _;
 
 use crate::sim::Outcome;
+use crate::sim::arm::ArmSample;
 
 /// One controller's colour, by index.
 const COLOURS: [&str; 8] = [
@@ -180,6 +181,25 @@ pub fn figure(title: &str, runs: &[Outcome]) -> String {
                     eta: &s.eta,
                     eta_r: &s.eta_r,
                     speeds: &s.u_dot,
+                })
+                .collect(),
+        })
+        .collect();
+    figure_of(title, &traces)
+}
+
+/// The figure of an arm's runs, each its name and its ticks, titled `title`.
+pub fn arm_figure(title: &str, runs: &[(&str, &[ArmSample])]) -> String {
+    let traces: Vec<Trace<'_>> = runs
+        .iter()
+        .map(|(name, ticks)| Trace {
+            name,
+            points: (ticks.iter())
+                .map(|s| Point {
+                    t: s.t,
+                    eta: &s.eta,
+                    eta_r: &s.eta_r,
+                    speeds: &s.speeds,
                 })
                 .collect(),
         })

@@ -12,9 +12,9 @@ use super::{CliError, Io, Verdict};
 use crate::dense::Matrix;
 use crate::gains::arm::ArmGainsFile;
 use crate::imperfections::ArmImperfections;
-use crate::plot::{Point, Trace};
-use crate::scenario::arm::{Plan, compared, fuzzy};
-use crate::sim::arm::{ArmRun, ArmSample, Law, Task, run_observed};
+use crate::plot::arm_figure as figure;
+use crate::scenario::arm::{Plan, baselines, fuzzy};
+use crate::sim::arm::{ArmRun, ArmSample, Law, Recorded, Task, run_observed};
 use crate::sim::thinned::Thinned;
 use crate::spec::{ArmSimulation, ArmSpec};
 
@@ -114,7 +114,7 @@ fn gains(spec: &ArmSpec, given: Option<&Path>) -> Result<(ArmGainsFile, PathBuf)
 
 /// What `synth simulate` of an arm is asked for: the law, the flags, `--json`, and the
 /// paths of `--csv` and `--plot`.
-pub(super) type ArmOutputs<'a> = (
+pub(super) type SimulateArgs<'a> = (
     Which,
     &'a LoopArgs,
     bool,
@@ -226,25 +226,6 @@ fn csv_row(s: &ArmSample) -> String {
     row.join(",") + "\n"
 }
 
-/// The figure of `runs`' ticks.
-fn figure(title: &str, runs: &[(&str, &[ArmSample])]) -> String {
-    let traces: Vec<Trace<'_>> = runs
-        .iter()
-        .map(|(name, ticks)| Trace {
-            name,
-            points: (ticks.iter())
-                .map(|s| Point {
-                    t: s.t,
-                    eta: &s.eta,
-                    eta_r: &s.eta_r,
-                    speeds: &s.speeds,
-                })
-                .collect(),
-        })
-        .collect();
-    crate::plot::figure_of(title, &traces)
-}
-
 /// Runs `law`, streaming its ticks to the CSV at `csv` and keeping them (thinned) for the
 /// plot when `plot`; the CSV is committed only when the whole run is written.
 fn observed(
@@ -285,7 +266,7 @@ fn observed(
 pub(super) fn simulate(
     spec: (&Path, String),
     gains_path: Option<&Path>,
-    (which, args, json, (csv, plot)): ArmOutputs<'_>,
+    (which, args, json, (csv, plot)): SimulateArgs<'_>,
     io: &mut Io<'_>,
 ) -> Result<Verdict, CliError> {
     let path = spec.0.to_path_buf();
@@ -399,19 +380,25 @@ pub(super) fn compare(
         inputs.push(g.clone());
     }
     let others = siblings((&spec, &sim), designs, args, &mut inputs)?;
-    let no_rate = || CliError::Failure("no rate".into());
-    let plan = Plan::new(&spec, &sim).ok_or_else(no_rate)?;
-    affordable(&plan.task(&spec, &sim))?;
+    let plan = Plan::new(&spec, &sim).ok_or_else(|| CliError::Failure("no rate".into()))?;
+    let task = plan.task(&spec, &sim);
+    affordable(&task)?;
     crate::output::check_targets(plot, &inputs)?;
-    let named: Vec<(&str, &ArmGainsFile)> = files.iter().map(|(n, f)| (n.as_str(), f)).collect();
-    let mut rows = compared(&spec, &sim, &named, plot.is_some()).ok_or_else(no_rate)?;
-    let baselines = rows.split_off(rows.len() - 2);
+    let record = plot.is_some();
+    // The spec's designs, the --with designs (each on its own task: its module's premises
+    // and limits, the same plant), then the baselines.
+    let mut rows: Vec<(String, Recorded)> = (files.iter())
+        .map(|(name, f)| (name.clone(), fuzzy(&task, f, record)))
+        .collect();
     for (name, o, o_sim, o_file) in &others {
-        let o_plan = Plan::new(o, o_sim).ok_or_else(no_rate)?;
-        let run = fuzzy(&o_plan.task(o, o_sim), o_file, plot.is_some());
-        rows.push((name.clone(), run));
+        let o_plan = Plan::new(o, o_sim).ok_or_else(|| CliError::Failure("no rate".into()))?;
+        rows.push((name.clone(), fuzzy(&o_plan.task(o, o_sim), o_file, record)));
     }
-    rows.extend(baselines);
+    rows.extend(
+        baselines(&task, &sim, record)
+            .into_iter()
+            .map(|(name, run)| (name.to_string(), run)),
+    );
     if let Some(p) = plot {
         let ticks: Vec<(&str, &[ArmSample])> = (rows.iter())
             .map(|(name, (_, t))| (name.as_str(), t.as_slice()))

@@ -68,10 +68,8 @@ pub fn runs(
     sim: &ArmSimulation,
     file: &ArmGainsFile,
 ) -> Option<[(&'static str, ArmRun); 3]> {
-    let all = compared(spec, sim, &[("fuzzy", file)], false)?;
-    let [a, b, c]: [_; 3] = all.try_into().ok()?;
-    let named = |n: usize, (_, (run, _)): (String, Recorded)| (LAWS[n], run);
-    Some([named(0, a), named(1, b), named(2, c)])
+    let all = one_design(spec, sim, file, false)?;
+    Some(all.map(|(name, (run, _))| (name, run)))
 }
 
 /// The same runs with their ticks, evenly thinned (for a plot).
@@ -80,36 +78,37 @@ pub fn recorded(
     sim: &ArmSimulation,
     file: &ArmGainsFile,
 ) -> Option<[(&'static str, Recorded); 3]> {
-    let all = compared(spec, sim, &[("fuzzy", file)], true)?;
-    let [a, b, c]: [_; 3] = all.try_into().ok()?;
-    Some([(LAWS[0], a.1), (LAWS[1], b.1), (LAWS[2], c.1)])
+    one_design(spec, sim, file, true)
 }
 
-/// The names of one design's comparison, in order.
-const LAWS: [&str; 3] = ["fuzzy", "jacobian-closed", "jacobian-open"];
-
-/// The fuzzy law of every named gains file of `designs`, then both baselines, by name; each
-/// with its ticks (evenly thinned) when `record`, none otherwise. `None` without a control
-/// rate.
-pub fn compared(
+/// The fuzzy law of `file` and both baselines on the task of `sim`, by name; `None`
+/// without a control rate.
+fn one_design(
     spec: &ArmSpec,
     sim: &ArmSimulation,
-    designs: &[(&str, &ArmGainsFile)],
+    file: &ArmGainsFile,
     record: bool,
-) -> Option<Vec<(String, Recorded)>> {
+) -> Option<[(&'static str, Recorded); 3]> {
     let plan = Plan::new(spec, sim)?;
     let task = plan.task(spec, sim);
-    let mut out: Vec<(String, Recorded)> = designs
-        .iter()
-        .map(|(name, file)| (name.to_string(), fuzzy(&task, file, record)))
-        .collect();
+    let [(closed, c), (open, o)] = baselines(&task, sim, record);
+    Some([
+        ("fuzzy", fuzzy(&task, file, record)),
+        (closed, c),
+        (open, o),
+    ])
+}
+
+/// The paper's two Jacobian controllers on `task` (with `sim`'s gains), by name.
+pub fn baselines(task: &Task, sim: &ArmSimulation, record: bool) -> [(&'static str, Recorded); 2] {
     let gain = &sim.jacobian_gain;
-    out.push((
-        LAWS[1].into(),
-        go(&task, &Law::ClosedLoopJacobian { gain }, record),
-    ));
-    out.push((LAWS[2].into(), go(&task, &Law::OpenLoopJacobian, record)));
-    Some(out)
+    [
+        (
+            "jacobian-closed",
+            go(task, &Law::ClosedLoopJacobian { gain }, record),
+        ),
+        ("jacobian-open", go(task, &Law::OpenLoopJacobian, record)),
+    ]
 }
 
 /// The fuzzy law of `file` on `task`, recorded or not.
